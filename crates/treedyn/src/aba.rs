@@ -1,0 +1,157 @@
+//! Articulated-Body Algorithm: forward dynamics `q̈ = FD(q, v, τ, f_ext)` in O(n)
+//! (Featherstone, Table 7.1).
+//!
+//! Pass 1 (forward): velocities `V_i`, velocity-product accelerations `c_i = V_i × S_i q̇_i`,
+//! `I^A_i = I_i`, `p^A_i = V_i ×* I_i V_i − f_ext,i`.
+//! Pass 2 (backward): `U_i = I^A_i S_i`, `D_i = S_iᵀ U_i`, `u_i = τ_i − S_iᵀ p^A_i`, and the
+//! articulated inertia `I^a = I^A − U D⁻¹ Uᵀ`, bias `p^a = p^A + I^a c + U D⁻¹ u` passed to the parent.
+//! Pass 3 (forward): `A'_i = X_up[i]⁻¹ A_p(i) + c_i`, `q̈_i = D⁻¹(u_i − U_iᵀ A'_i)`,
+//! `A_i = A'_i + S_i q̈_i`, with `A_0 = −g`.
+
+use crate::data::Data;
+use crate::error::{Error, Result};
+use crate::model::Model;
+use crate::spatial::{Force, Motion, SymSpatial, Vec3};
+
+/// Joint accelerations q̈ (nv) for q (nq), v (nv), τ (nv) into `data.ddq`, with optional external
+/// wrenches (`n_bodies` entries in body frames). Errors with [`Error::Singular`] naming the joint
+/// whose articulated inertia `D_i` is singular (e.g. a massless leaf body on a moving joint).
+pub fn aba<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    f_ext: Option<&[Force]>,
+) -> Result<&'d [f64]> {
+    model.check_q(q)?;
+    model.check_v("v", v)?;
+    model.check_v("tau", tau)?;
+    if let Some(f) = f_ext {
+        model.check_f_ext(f)?;
+    }
+    let nb = model.n_bodies();
+    // pass 1 (forward): velocities, bias accelerations c_i (kept in data.a), I^A and p^A
+    data.v[0] = Motion::ZERO;
+    for i in 1..nb {
+        let j = &model.joints[i];
+        let p = model.parent[i];
+        let (iq, iv, nvj) = (j.idx_q, j.idx_v, j.nv());
+        data.x_up[i] = j.placement.compose(&j.model.transform(&q[iq..iq + j.nq()]));
+        let vj = j.model.motion(&v[iv..iv + nvj]);
+        data.v[i] = data.x_up[i].inv_act_motion(&data.v[p]) + vj;
+        data.a[i] = data.v[i].cross(&vj);
+        let inertia = &model.inertias[i];
+        data.ia[i] = SymSpatial::from_inertia(inertia);
+        data.pa[i] = data.v[i].cross_force(&inertia.mul_motion(&data.v[i]));
+        if let Some(fe) = f_ext {
+            data.pa[i] -= fe[i];
+        }
+    }
+    // pass 2 (backward): U, D⁻¹, u, and the articulated inertia and bias handed to the parent
+    for i in (1..nb).rev() {
+        let j = &model.joints[i];
+        let (iv, nvj) = (j.idx_v, j.nv());
+        let ia = data.ia[i];
+        let mut sf = [0.0; 6];
+        j.model.s_transpose_force(&data.pa[i], &mut sf);
+        let mut d = [[0.0; 6]; 6];
+        for k in 0..nvj {
+            let uk = ia.mul_motion(&j.model.s_column(k));
+            data.u_cols[iv + k] = uk;
+            data.u[iv + k] = tau[iv + k] - sf[k];
+            let mut col = [0.0; 6];
+            j.model.s_transpose_force(&uk, &mut col);
+            for l in 0..nvj {
+                d[l][k] = col[l];
+            }
+        }
+        let scale = ia.a.0[0][0].abs().max(ia.a.0[1][1].abs()).max(ia.a.0[2][2].abs())
+            .max(ia.c.0[0][0].abs()).max(ia.c.0[1][1].abs()).max(ia.c.0[2][2].abs());
+        let dinv = invert_spd(&d, nvj, scale).map_err(|pivot| Error::Singular { joint: j.name.clone(), pivot })?;
+        for k in 0..nvj {
+            data.d_inv[iv + k] = dinv[k];
+        }
+        let p = model.parent[i];
+        if p > 0 {
+            // I^a = I^A − U D⁻¹ Uᵀ,  p^a = p^A + I^a c + U D⁻¹ u
+            let mut ia_art = ia;
+            let mut pa_art = data.pa[i];
+            for k in 0..nvj {
+                let mut g = Force::ZERO;
+                let mut du = 0.0;
+                for l in 0..nvj {
+                    g += data.u_cols[iv + l] * dinv[k][l];
+                    du += dinv[k][l] * data.u[iv + l];
+                }
+                ia_art.sub_outer(&data.u_cols[iv + k], &g);
+                pa_art += data.u_cols[iv + k] * du;
+            }
+            pa_art += ia_art.mul_motion(&data.a[i]);
+            let x = data.x_up[i];
+            data.ia[p] += ia_art.act(&x);
+            data.pa[p] += x.act_force(&pa_art);
+        }
+    }
+    // pass 3 (forward): accelerations A_i and q̈_i = D⁻¹(u − Uᵀ A')
+    data.a[0] = Motion { w: Vec3::ZERO, v: -model.gravity };
+    for i in 1..nb {
+        let j = &model.joints[i];
+        let (iv, nvj) = (j.idx_v, j.nv());
+        let ap = data.x_up[i].inv_act_motion(&data.a[model.parent[i]]) + data.a[i];
+        let mut r = [0.0; 6];
+        for k in 0..nvj {
+            r[k] = data.u[iv + k] - ap.dot(&data.u_cols[iv + k]);
+        }
+        for k in 0..nvj {
+            data.ddq[iv + k] = (0..nvj).map(|l| data.d_inv[iv + k][l] * r[l]).sum();
+        }
+        data.a[i] = ap + j.model.motion(&data.ddq[iv..iv + nvj]);
+    }
+    Ok(&data.ddq)
+}
+
+/// Inverse of the symmetric positive definite `n × n` block `d` (n ≤ 6) by Cholesky; a pivot at or
+/// below `1e-12 · scale` (or not finite) is reported as `Err(pivot)`.
+fn invert_spd(d: &[[f64; 6]; 6], n: usize, scale: f64) -> std::result::Result<[[f64; 6]; 6], f64> {
+    let tol = 1e-12 * scale;
+    if n == 1 {
+        let p = d[0][0];
+        if !(p > tol) {
+            return Err(p);
+        }
+        let mut r = [[0.0; 6]; 6];
+        r[0][0] = 1.0 / p;
+        return Ok(r);
+    }
+    let mut l = [[0.0; 6]; 6];
+    for i in 0..n {
+        for k in 0..=i {
+            let s: f64 = d[i][k] - (0..k).map(|m| l[i][m] * l[k][m]).sum::<f64>();
+            if i == k {
+                if !(s > tol) {
+                    return Err(s);
+                }
+                l[i][i] = s.sqrt();
+            } else {
+                l[i][k] = s / l[k][k];
+            }
+        }
+    }
+    // inverse of L, then D⁻¹ = L⁻ᵀ L⁻¹
+    let mut li = [[0.0; 6]; 6];
+    for i in 0..n {
+        li[i][i] = 1.0 / l[i][i];
+        for k in 0..i {
+            let s: f64 = (k..i).map(|m| l[i][m] * li[m][k]).sum();
+            li[i][k] = -s / l[i][i];
+        }
+    }
+    let mut r = [[0.0; 6]; 6];
+    for i in 0..n {
+        for k in 0..n {
+            r[i][k] = (i.max(k)..n).map(|m| li[m][i] * li[m][k]).sum();
+        }
+    }
+    Ok(r)
+}

@@ -1,0 +1,131 @@
+//! Configuration-space operations on the joint manifolds (nq ≠ nv for free-flyers and planar
+//! joints): neutral, integrate, difference, random, normalize. Never add `v·dt` to q by hand.
+
+use crate::error::{check_vec, Error, Result};
+use crate::model::Model;
+
+/// The neutral configuration (zero angles and displacements, identity quaternions) into `q` (nq).
+pub fn neutral(model: &Model, q: &mut [f64]) -> Result<()> {
+    dim("q", q.len(), model.nq)?;
+    for j in &model.joints[1..] {
+        j.model.neutral(&mut q[j.idx_q..j.idx_q + j.nq()]);
+    }
+    Ok(())
+}
+
+/// `out = q ⊕ v·dt` (nq): moves each joint along its manifold for time `dt` at constant velocity
+/// `v` (free-flyer: SE(3) exponential of the body twist; planar: SE(2)).
+pub fn integrate(model: &Model, q: &[f64], v: &[f64], dt: f64, out: &mut [f64]) -> Result<()> {
+    model.check_q(q)?;
+    model.check_v("v", v)?;
+    if !dt.is_finite() {
+        return Err(Error::NonFinite { argument: "dt".into(), index: 0 });
+    }
+    dim("out", out.len(), model.nq)?;
+    for j in &model.joints[1..] {
+        let (iq, iv) = (j.idx_q, j.idx_v);
+        j.model.integrate(&q[iq..iq + j.nq()], &v[iv..iv + j.nv()], dt, &mut out[iq..iq + j.nq()]);
+    }
+    Ok(())
+}
+
+/// `out = q1 ⊖ q0` (nv): the velocity that moves q0 to q1 in unit time, `integrate(q0, out, 1) = q1`.
+/// Angles are subtracted without wrapping.
+pub fn difference(model: &Model, q0: &[f64], q1: &[f64], out: &mut [f64]) -> Result<()> {
+    check_vec("q0", q0, model.nq)?;
+    check_vec("q1", q1, model.nq)?;
+    dim("out", out.len(), model.nv)?;
+    for j in &model.joints[1..] {
+        let (iq, iv) = (j.idx_q, j.idx_v);
+        j.model.difference(&q0[iq..iq + j.nq()], &q1[iq..iq + j.nq()], &mut out[iv..iv + j.nv()]);
+    }
+    Ok(())
+}
+
+/// Normalises every free-flyer quaternion of `q` in place.
+pub fn normalize(model: &Model, q: &mut [f64]) -> Result<()> {
+    check_vec("q", q, model.nq)?;
+    for j in &model.joints[1..] {
+        j.model.normalize(&mut q[j.idx_q..j.idx_q + j.nq()]);
+    }
+    Ok(())
+}
+
+/// A random configuration into `q` (nq): uniform within finite position limits; angles without
+/// limits in [−π, π], displacements and free-flyer positions without limits in [−1, 1] m, uniformly
+/// random free-flyer orientations.
+pub fn random_configuration(model: &Model, rng: &mut Rng, q: &mut [f64]) -> Result<()> {
+    dim("q", q.len(), model.nq)?;
+    for j in &model.joints[1..] {
+        let iq = j.idx_q;
+        for k in 0..j.nq() {
+            let (lo, hi) = (model.lower_position_limit[iq + k], model.upper_position_limit[iq + k]);
+            let angular = j.model.is_revolute() || (matches!(j.model, crate::JointModel::Planar { .. }) && k == 2);
+            let d = if angular { std::f64::consts::PI } else { 1.0 };
+            let lo = if lo.is_finite() { lo } else if hi.is_finite() { hi - 2.0 * d } else { -d };
+            let hi = if hi.is_finite() { hi } else { lo + 2.0 * d };
+            q[iq + k] = lo + (hi - lo) * rng.uniform();
+        }
+        if let crate::JointModel::Floating = j.model {
+            // Shoemake's uniform random rotation
+            let (u1, u2, u3) = (rng.uniform(), rng.uniform(), rng.uniform());
+            let tau = 2.0 * std::f64::consts::PI;
+            let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+            q[iq + 3] = b * (tau * u3).cos();
+            q[iq + 4] = a * (tau * u2).sin();
+            q[iq + 5] = a * (tau * u2).cos();
+            q[iq + 6] = b * (tau * u3).sin();
+        }
+    }
+    Ok(())
+}
+
+fn dim(argument: &str, got: usize, expected: usize) -> Result<()> {
+    if got != expected {
+        return Err(Error::Dimension { argument: argument.into(), expected, got });
+    }
+    Ok(())
+}
+
+/// A small seeded pseudo-random generator (xoshiro256**, seeded by SplitMix64): reproducible
+/// random states for tests and self-checks.
+#[derive(Clone, Debug)]
+pub struct Rng {
+    s: [u64; 4],
+}
+
+impl Rng {
+    /// A generator seeded with `seed`.
+    pub fn new(seed: u64) -> Rng {
+        let mut z = seed;
+        let mut next = || {
+            z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut x = z;
+            x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            x ^ (x >> 31)
+        };
+        Rng { s: [next(), next(), next(), next()] }
+    }
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        let s = &mut self.s;
+        let r = s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
+        let t = s[1] << 17;
+        s[2] ^= s[0];
+        s[3] ^= s[1];
+        s[1] ^= s[2];
+        s[0] ^= s[3];
+        s[2] ^= t;
+        s[3] = s[3].rotate_left(45);
+        r
+    }
+    /// Uniform in [0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+    /// Uniform in [lo, hi).
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
+}

@@ -1,0 +1,98 @@
+//! The preallocated workspace of the algorithms. One `Data` per thread; no algorithm allocates.
+
+use crate::model::Model;
+use crate::spatial::{Force, Inertia, Mat6, Motion, SymSpatial, Transform};
+
+/// Workspace and results of the algorithms, sized for one [`Model`]. Each algorithm documents which
+/// fields it writes; results stay there until the next call that writes them.
+#[derive(Clone, Debug)]
+pub struct Data {
+    /// `X_up[i]`: placement of body i in its parent (`parent_M_i`), per body.
+    pub x_up: Vec<Transform>,
+    /// Placement of each body in the world (`world_M_i`), per body.
+    pub o_m: Vec<Transform>,
+    /// Placement of each frame in the world, per frame.
+    pub o_mf: Vec<Transform>,
+    /// Body spatial velocities `V_i` in body frames.
+    pub v: Vec<Motion>,
+    /// Body spatial accelerations `A_i` in body frames (with the gravity offset where stated).
+    pub a: Vec<Motion>,
+    /// Body wrenches `F_i` (transmitted by joint i) in body frames.
+    pub f: Vec<Force>,
+    /// Joint forces τ (nv).
+    pub tau: Vec<f64>,
+    /// Joint accelerations q̈ (nv), written by ABA and the Cholesky forward dynamics.
+    pub ddq: Vec<f64>,
+    /// Composite rigid-body inertias (CRBA), per body, in body frames.
+    pub ycrb: Vec<Inertia>,
+    /// Joint-space inertia matrix M (nv × nv, row-major), full (both triangles).
+    pub m: Vec<f64>,
+    /// Inverse of M (nv × nv, row-major).
+    pub minv: Vec<f64>,
+    /// Cholesky factor L of M = L Lᵀ (nv × nv, row-major, lower triangle).
+    pub chol: Vec<f64>,
+    /// Coriolis matrix C (nv × nv, row-major).
+    pub c: Vec<f64>,
+    /// Jacobian buffer (6 × nv, row-major, rows [angular; linear]).
+    pub j: Vec<f64>,
+    /// Articulated-body inertias `I^A`, per body.
+    pub ia: Vec<SymSpatial>,
+    /// Articulated bias forces `p^A`, per body.
+    pub pa: Vec<Force>,
+    /// `U = I^A S`, one column per coordinate of v.
+    pub u_cols: Vec<Force>,
+    /// `D⁻¹` rows (up to 6 entries), one per coordinate of v.
+    pub d_inv: Vec<[f64; 6]>,
+    /// `u = τ − Sᵀ p^A`, per coordinate of v.
+    pub u: Vec<f64>,
+    /// Joint motion subspace columns in the world frame, per coordinate of v.
+    pub s_world: Vec<Motion>,
+    /// Per-body external forces in body frames (scratch used by the API layers).
+    pub f_ext: Vec<Force>,
+    /// Dense 6×6 scratch per body (Coriolis matrix).
+    pub mat6_a: Vec<Mat6>,
+    /// Dense 6×6 scratch per body (Coriolis matrix).
+    pub mat6_b: Vec<Mat6>,
+    /// Scratch vector (nv).
+    pub tmp_v: Vec<f64>,
+    /// Scratch vector (nv).
+    pub tmp_v2: Vec<f64>,
+    /// Scratch vector (nq).
+    pub tmp_q: Vec<f64>,
+}
+
+impl Data {
+    /// Allocates a workspace for `model`.
+    pub fn new(model: &Model) -> Data {
+        let nb = model.n_bodies();
+        let nv = model.nv;
+        Data {
+            x_up: vec![Transform::IDENTITY; nb],
+            o_m: vec![Transform::IDENTITY; nb],
+            o_mf: vec![Transform::IDENTITY; model.frames.len()],
+            v: vec![Motion::ZERO; nb],
+            a: vec![Motion::ZERO; nb],
+            f: vec![Force::ZERO; nb],
+            tau: vec![0.0; nv],
+            ddq: vec![0.0; nv],
+            ycrb: vec![Inertia::ZERO; nb],
+            m: vec![0.0; nv * nv],
+            minv: vec![0.0; nv * nv],
+            chol: vec![0.0; nv * nv],
+            c: vec![0.0; nv * nv],
+            j: vec![0.0; 6 * nv],
+            ia: vec![SymSpatial::ZERO; nb],
+            pa: vec![Force::ZERO; nb],
+            u_cols: vec![Force::ZERO; nv],
+            d_inv: vec![[0.0; 6]; nv],
+            u: vec![0.0; nv],
+            s_world: vec![Motion::ZERO; nv],
+            f_ext: vec![Force::ZERO; nb],
+            mat6_a: vec![Mat6::ZERO; nb],
+            mat6_b: vec![Mat6::ZERO; nb],
+            tmp_v: vec![0.0; nv],
+            tmp_v2: vec![0.0; nv],
+            tmp_q: vec![0.0; model.nq],
+        }
+    }
+}

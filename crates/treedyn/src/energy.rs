@@ -1,0 +1,68 @@
+//! Energy, centre of mass and momentum.
+//!
+//! Kinetic energy `T = Σ ½ V_iᵀ I_i V_i` (= ½ vᵀ M v), potential energy `U = −Σ m_i gᵀ c_i`
+//! (world-frame centres of mass), centre of mass `Σ m_i c_i / Σ m_i`, and the spatial momentum
+//! `Σ world_X_i* I_i V_i` about the world origin.
+
+use crate::data::Data;
+use crate::error::Result;
+use crate::kinematics::forward_kinematics_unchecked;
+use crate::model::Model;
+use crate::spatial::{Force, Motion, Vec3};
+
+fn velocity_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+    forward_kinematics_unchecked(model, data, q);
+    data.v[0] = Motion::ZERO;
+    for i in 1..model.n_bodies() {
+        let j = &model.joints[i];
+        let vj = j.model.motion(&v[j.idx_v..j.idx_v + j.nv()]);
+        data.v[i] = data.x_up[i].inv_act_motion(&data.v[model.parent[i]]) + vj;
+    }
+}
+
+/// Kinetic energy ½ vᵀ M(q) v (J); leaves body velocities in `data.v`.
+pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<f64> {
+    model.check_q(q)?;
+    model.check_v("v", v)?;
+    velocity_pass(model, data, q, v);
+    Ok((1..model.n_bodies()).map(|i| model.inertias[i].kinetic_energy(&data.v[i])).sum())
+}
+
+/// Potential energy in gravity, zero at the world origin (J).
+pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> Result<f64> {
+    model.check_q(q)?;
+    forward_kinematics_unchecked(model, data, q);
+    let mut u = 0.0;
+    for i in 0..model.n_bodies() {
+        let inertia = &model.inertias[i];
+        let c = data.o_m[i].act_point(&inertia.com());
+        u -= inertia.mass * model.gravity.dot(&c);
+    }
+    Ok(u)
+}
+
+/// Centre of mass of the whole robot in the world frame (m); the origin for a massless model.
+pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Result<Vec3> {
+    model.check_q(q)?;
+    forward_kinematics_unchecked(model, data, q);
+    let mut mc = Vec3::ZERO;
+    let mut m = 0.0;
+    for i in 0..model.n_bodies() {
+        let inertia = &model.inertias[i];
+        mc += data.o_m[i].act_point(&inertia.com()) * inertia.mass;
+        m += inertia.mass;
+    }
+    Ok(if m > 0.0 { mc * (1.0 / m) } else { Vec3::ZERO })
+}
+
+/// Total spatial momentum `[angular; linear]` in the world frame, about the world origin.
+pub fn momentum(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<Force> {
+    model.check_q(q)?;
+    model.check_v("v", v)?;
+    velocity_pass(model, data, q, v);
+    let mut h = Force::ZERO;
+    for i in 1..model.n_bodies() {
+        h += data.o_m[i].act_force(&model.inertias[i].mul_motion(&data.v[i]));
+    }
+    Ok(h)
+}

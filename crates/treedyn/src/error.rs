@@ -1,0 +1,116 @@
+//! The error type of treedyn: every error names what was wrong and where.
+
+use std::fmt;
+
+/// Everything that can go wrong in treedyn, each variant naming the offending item.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Error {
+    /// A file could not be read.
+    Io {
+        /// The path.
+        path: String,
+        /// The operating system's message.
+        message: String,
+    },
+    /// The URDF is not well-formed XML.
+    Xml {
+        /// The file name, or `<string>`.
+        source: String,
+        /// The line of the error (1-based).
+        line: u32,
+        /// The XML parser's message.
+        message: String,
+    },
+    /// The URDF is well-formed XML but not a valid robot model.
+    Urdf {
+        /// The file name, or `<string>`.
+        source: String,
+        /// The line of the offending element (1-based), when known.
+        line: Option<u32>,
+        /// The offending element, e.g. `joint 'knee'`.
+        element: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// An argument has the wrong length.
+    Dimension {
+        /// The argument's name, e.g. `q`.
+        argument: String,
+        /// The expected length.
+        expected: usize,
+        /// The length given.
+        got: usize,
+    },
+    /// An argument holds NaN or ±inf.
+    NonFinite {
+        /// The argument's name.
+        argument: String,
+        /// The index of the first non-finite entry.
+        index: usize,
+    },
+    /// A name that the model does not have.
+    UnknownName {
+        /// `joint`, `frame`, `link` or `body`.
+        kind: String,
+        /// The name asked for.
+        name: String,
+    },
+    /// The joint-space inertia is singular or indefinite.
+    Singular {
+        /// The joint whose pivot vanished.
+        joint: String,
+        /// The pivot found.
+        pivot: f64,
+    },
+    /// Any other invalid argument.
+    InvalidArgument {
+        /// The argument's name.
+        argument: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Io { path, message } => write!(f, "cannot read '{path}': {message}"),
+            Error::Xml { source, line, message } => {
+                write!(f, "{source}:{line}: malformed XML: {message}")
+            }
+            Error::Urdf { source, line, element, message } => match line {
+                Some(l) => write!(f, "{source}:{l}: {element}: {message}"),
+                None => write!(f, "{source}: {element}: {message}"),
+            },
+            Error::Dimension { argument, expected, got } => {
+                write!(f, "argument '{argument}' has length {got}, expected {expected}")
+            }
+            Error::NonFinite { argument, index } => {
+                write!(f, "argument '{argument}' holds a non-finite value (NaN or inf) at index {index}")
+            }
+            Error::UnknownName { kind, name } => write!(f, "the model has no {kind} named '{name}'"),
+            Error::Singular { joint, pivot } => write!(
+                f,
+                "the joint-space inertia is singular or indefinite at joint '{joint}' (pivot {pivot:e}): \
+                 a body on or beyond this joint has (near-)zero mass or inertia along its motion"
+            ),
+            Error::InvalidArgument { argument, message } => write!(f, "argument '{argument}': {message}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// Shorthand for `Result<T, treedyn::Error>`.
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Checks the length of an argument and that it is finite.
+pub(crate) fn check_vec(argument: &str, x: &[f64], expected: usize) -> Result<()> {
+    if x.len() != expected {
+        return Err(Error::Dimension { argument: argument.to_string(), expected, got: x.len() });
+    }
+    if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+        return Err(Error::NonFinite { argument: argument.to_string(), index });
+    }
+    Ok(())
+}

@@ -1,0 +1,99 @@
+//! Jacobians: the body Jacobian `J_i` of the lecture (`V_i = J_i q̇`, body frame) and frame
+//! Jacobians in three expressions.
+//!
+//! Forward pass: world placements and the world-frame joint axes `S⁰_k = world_X_i S_k`; then the
+//! columns of every ancestor joint of the frame's body are expressed in the requested frame.
+
+use crate::data::Data;
+use crate::error::Result;
+use crate::kinematics::forward_kinematics_unchecked;
+use crate::model::Model;
+use crate::spatial::{Motion, Transform};
+
+/// In which frame a Jacobian (or a velocity) is expressed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReferenceFrame {
+    /// The frame itself (origin and axes of the frame): `V = J q̇` is the frame's body twist.
+    Local,
+    /// The world frame: spatial twist with the world origin as reference point.
+    World,
+    /// Origin at the frame, axes of the world: `[ω; ṗ]` of the frame origin in world axes.
+    LocalWorldAligned,
+}
+
+/// Computes the world-frame joint axes `data.s_world` (one per coordinate of v) and the body
+/// placements `data.o_m` at q.
+pub fn compute_joint_jacobians(model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
+    model.check_q(q)?;
+    forward_kinematics_unchecked(model, data, q);
+    world_axes(model, data);
+    Ok(())
+}
+
+pub(crate) fn world_axes(model: &Model, data: &mut Data) {
+    for i in 1..model.n_bodies() {
+        let j = &model.joints[i];
+        for k in 0..j.nv() {
+            data.s_world[j.idx_v + k] = data.o_m[i].act_motion(&j.model.s_column(k));
+        }
+    }
+}
+
+/// Jacobian (6 × nv, row-major, rows [angular; linear]) of frame `frame` at q into `data.j`.
+pub fn frame_jacobian<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    frame: usize,
+    reference: ReferenceFrame,
+) -> Result<&'d [f64]> {
+    let f = model.frame(frame)?;
+    compute_joint_jacobians(model, data, q)?;
+    let o_mf = data.o_m[f.body].compose(&f.placement);
+    jacobian_from_axes(model, data, f.body, &o_mf, reference);
+    Ok(&data.j)
+}
+
+/// The lecture's body Jacobian `J_i` of body `body` (6 × nv, body frame, `V_i = J_i q̇`) into `data.j`.
+pub fn body_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], body: usize) -> Result<&'d [f64]> {
+    if body >= model.n_bodies() {
+        return Err(crate::Error::InvalidArgument {
+            argument: "body".into(),
+            message: format!("index {body} out of range (the model has {} bodies)", model.n_bodies()),
+        });
+    }
+    compute_joint_jacobians(model, data, q)?;
+    let o_m = data.o_m[body];
+    jacobian_from_axes(model, data, body, &o_m, ReferenceFrame::Local);
+    Ok(&data.j)
+}
+
+/// Fills `data.j` from `data.s_world` for a point/frame with world placement `o_mf` on `body`.
+pub(crate) fn jacobian_from_axes(
+    model: &Model,
+    data: &mut Data,
+    body: usize,
+    o_mf: &Transform,
+    reference: ReferenceFrame,
+) {
+    let nv = model.nv;
+    data.j.iter_mut().for_each(|x| *x = 0.0);
+    let mut b = body;
+    while b > 0 {
+        let j = &model.joints[b];
+        for k in 0..j.nv() {
+            let col = j.idx_v + k;
+            let s = data.s_world[col];
+            let m = match reference {
+                ReferenceFrame::World => s,
+                ReferenceFrame::Local => o_mf.inv_act_motion(&s),
+                ReferenceFrame::LocalWorldAligned => Motion { w: s.w, v: s.v - o_mf.trans.cross(&s.w) },
+            };
+            let arr = m.to_array();
+            for r in 0..6 {
+                data.j[r * nv + col] = arr[r];
+            }
+        }
+        b = model.parent[b];
+    }
+}

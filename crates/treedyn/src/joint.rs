@@ -1,0 +1,321 @@
+//! Joint models (Featherstone's `jcalc`): joint transform `X_J(q)`, motion subspace `S`, and the
+//! configuration-space operations of each joint.
+//!
+//! Every joint here has a constant motion subspace `S` in the child frame and zero bias `c_J = Ṡ q̇`,
+//! so the joint velocity is `v_J = S q̇` and the acceleration term is `S q̈`.
+//!
+//! | variant | nq | nv | q | v |
+//! |---|---|---|---|---|
+//! | `RevoluteX/Y/Z`, `Revolute` | 1 | 1 | angle (rad) | rate |
+//! | `PrismaticX/Y/Z`, `Prismatic` | 1 | 1 | displacement (m) | rate |
+//! | `Planar` | 3 | 3 | (x, y, θ) of the child in the joint plane | `[vx, vy, ω]` in the child frame |
+//! | `Floating` | 7 | 6 | `[x, y, z, qw, qx, qy, qz]` | `[ω; v]` in the child frame |
+
+use crate::spatial::{exp6, log3, log6, Force, Mat3, Motion, Transform, Vec3};
+
+/// The motion model of one joint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum JointModel {
+    /// No motion (only used for the root body, index 0).
+    Fixed,
+    /// Revolute about the x axis.
+    RevoluteX,
+    /// Revolute about the y axis.
+    RevoluteY,
+    /// Revolute about the z axis.
+    RevoluteZ,
+    /// Revolute about a unit axis.
+    Revolute(Vec3),
+    /// Prismatic along the x axis.
+    PrismaticX,
+    /// Prismatic along the y axis.
+    PrismaticY,
+    /// Prismatic along the z axis.
+    PrismaticZ,
+    /// Prismatic along a unit axis.
+    Prismatic(Vec3),
+    /// Planar: translation along `e1`, `e2` and rotation about the unit `normal = e1 × e2`.
+    Planar {
+        /// The plane normal (rotation axis).
+        normal: Vec3,
+        /// First in-plane axis.
+        e1: Vec3,
+        /// Second in-plane axis.
+        e2: Vec3,
+    },
+    /// Free-flyer (6 DoF), unit quaternion w first.
+    Floating,
+}
+
+impl JointModel {
+    /// A revolute joint about `axis` (unit), specialised when the axis is +x, +y or +z.
+    pub fn revolute(axis: Vec3) -> JointModel {
+        match axis.0 {
+            [1.0, 0.0, 0.0] => JointModel::RevoluteX,
+            [0.0, 1.0, 0.0] => JointModel::RevoluteY,
+            [0.0, 0.0, 1.0] => JointModel::RevoluteZ,
+            _ => JointModel::Revolute(axis),
+        }
+    }
+    /// A prismatic joint along `axis` (unit), specialised when the axis is +x, +y or +z.
+    pub fn prismatic(axis: Vec3) -> JointModel {
+        match axis.0 {
+            [1.0, 0.0, 0.0] => JointModel::PrismaticX,
+            [0.0, 1.0, 0.0] => JointModel::PrismaticY,
+            [0.0, 0.0, 1.0] => JointModel::PrismaticZ,
+            _ => JointModel::Prismatic(axis),
+        }
+    }
+    /// A planar joint whose plane has the unit normal `normal`.
+    pub fn planar(normal: Vec3) -> JointModel {
+        // complete `normal` into a right-handed orthonormal basis (e1, e2, normal)
+        let helper = if normal[0].abs() < 0.9 { Vec3::new(1.0, 0.0, 0.0) } else { Vec3::new(0.0, 1.0, 0.0) };
+        let e2 = normal.cross(&helper);
+        let e2 = e2 * (1.0 / e2.norm());
+        let e1 = e2.cross(&normal);
+        let (e1, e2) = if normal.0 == [0.0, 0.0, 1.0] { (Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0)) } else { (e1, e2) };
+        JointModel::Planar { normal, e1, e2 }
+    }
+
+    /// Number of configuration coordinates.
+    #[inline]
+    pub fn nq(&self) -> usize {
+        match self {
+            JointModel::Fixed => 0,
+            JointModel::Planar { .. } => 3,
+            JointModel::Floating => 7,
+            _ => 1,
+        }
+    }
+    /// Number of velocity coordinates.
+    #[inline]
+    pub fn nv(&self) -> usize {
+        match self {
+            JointModel::Fixed => 0,
+            JointModel::Planar { .. } => 3,
+            JointModel::Floating => 6,
+            _ => 1,
+        }
+    }
+    /// The joint's rotation axis or translation direction, for 1-DoF joints.
+    pub fn axis(&self) -> Option<Vec3> {
+        match *self {
+            JointModel::RevoluteX | JointModel::PrismaticX => Some(Vec3::new(1.0, 0.0, 0.0)),
+            JointModel::RevoluteY | JointModel::PrismaticY => Some(Vec3::new(0.0, 1.0, 0.0)),
+            JointModel::RevoluteZ | JointModel::PrismaticZ => Some(Vec3::new(0.0, 0.0, 1.0)),
+            JointModel::Revolute(a) | JointModel::Prismatic(a) => Some(a),
+            _ => None,
+        }
+    }
+    /// True for revolute variants.
+    pub fn is_revolute(&self) -> bool {
+        matches!(self, JointModel::RevoluteX | JointModel::RevoluteY | JointModel::RevoluteZ | JointModel::Revolute(_))
+    }
+
+    /// Joint transform `X_J(q)`: placement of the child frame in the joint frame. `q` has `nq()` entries.
+    #[inline]
+    pub fn transform(&self, q: &[f64]) -> Transform {
+        match *self {
+            JointModel::Fixed => Transform::IDENTITY,
+            JointModel::RevoluteX => {
+                let (s, c) = q[0].sin_cos();
+                Transform::new(Mat3([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]), Vec3::ZERO)
+            }
+            JointModel::RevoluteY => {
+                let (s, c) = q[0].sin_cos();
+                Transform::new(Mat3([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]), Vec3::ZERO)
+            }
+            JointModel::RevoluteZ => {
+                let (s, c) = q[0].sin_cos();
+                Transform::new(Mat3([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), Vec3::ZERO)
+            }
+            JointModel::Revolute(a) => Transform::new(Mat3::from_axis_angle(&a, q[0]), Vec3::ZERO),
+            JointModel::PrismaticX => Transform::from_translation(Vec3::new(q[0], 0.0, 0.0)),
+            JointModel::PrismaticY => Transform::from_translation(Vec3::new(0.0, q[0], 0.0)),
+            JointModel::PrismaticZ => Transform::from_translation(Vec3::new(0.0, 0.0, q[0])),
+            JointModel::Prismatic(a) => Transform::from_translation(a * q[0]),
+            JointModel::Planar { normal, e1, e2 } => {
+                Transform::new(Mat3::from_axis_angle(&normal, q[2]), e1 * q[0] + e2 * q[1])
+            }
+            JointModel::Floating => Transform::new(
+                Mat3::from_quaternion(q[3], q[4], q[5], q[6]),
+                Vec3::new(q[0], q[1], q[2]),
+            ),
+        }
+    }
+
+    /// Column `k` of the motion subspace `S` (in the child frame).
+    #[inline]
+    pub fn s_column(&self, k: usize) -> Motion {
+        let z = Vec3::ZERO;
+        match *self {
+            JointModel::Fixed => Motion::ZERO,
+            JointModel::RevoluteX => Motion { w: Vec3::new(1.0, 0.0, 0.0), v: z },
+            JointModel::RevoluteY => Motion { w: Vec3::new(0.0, 1.0, 0.0), v: z },
+            JointModel::RevoluteZ => Motion { w: Vec3::new(0.0, 0.0, 1.0), v: z },
+            JointModel::Revolute(a) => Motion { w: a, v: z },
+            JointModel::PrismaticX => Motion { w: z, v: Vec3::new(1.0, 0.0, 0.0) },
+            JointModel::PrismaticY => Motion { w: z, v: Vec3::new(0.0, 1.0, 0.0) },
+            JointModel::PrismaticZ => Motion { w: z, v: Vec3::new(0.0, 0.0, 1.0) },
+            JointModel::Prismatic(a) => Motion { w: z, v: a },
+            JointModel::Planar { normal, e1, e2 } => match k {
+                0 => Motion { w: z, v: e1 },
+                1 => Motion { w: z, v: e2 },
+                _ => Motion { w: normal, v: z },
+            },
+            JointModel::Floating => {
+                let mut m = [0.0; 6];
+                m[k] = 1.0;
+                Motion::from_slice(&m)
+            }
+        }
+    }
+
+    /// Joint velocity `S v` (in the child frame); `v` has `nv()` entries.
+    #[inline(always)]
+    pub fn motion(&self, v: &[f64]) -> Motion {
+        let z = Vec3::ZERO;
+        match *self {
+            JointModel::Fixed => Motion::ZERO,
+            JointModel::RevoluteX => Motion { w: Vec3::new(v[0], 0.0, 0.0), v: z },
+            JointModel::RevoluteY => Motion { w: Vec3::new(0.0, v[0], 0.0), v: z },
+            JointModel::RevoluteZ => Motion { w: Vec3::new(0.0, 0.0, v[0]), v: z },
+            JointModel::Revolute(a) => Motion { w: a * v[0], v: z },
+            JointModel::PrismaticX => Motion { w: z, v: Vec3::new(v[0], 0.0, 0.0) },
+            JointModel::PrismaticY => Motion { w: z, v: Vec3::new(0.0, v[0], 0.0) },
+            JointModel::PrismaticZ => Motion { w: z, v: Vec3::new(0.0, 0.0, v[0]) },
+            JointModel::Prismatic(a) => Motion { w: z, v: a * v[0] },
+            JointModel::Planar { normal, e1, e2 } => Motion { w: normal * v[2], v: e1 * v[0] + e2 * v[1] },
+            JointModel::Floating => Motion::from_slice(v),
+        }
+    }
+
+    /// `Sᵀ f`, written into `out` (`nv()` entries).
+    #[inline(always)]
+    pub fn s_transpose_force(&self, f: &Force, out: &mut [f64]) {
+        match *self {
+            JointModel::Fixed => {}
+            JointModel::RevoluteX => out[0] = f.n[0],
+            JointModel::RevoluteY => out[0] = f.n[1],
+            JointModel::RevoluteZ => out[0] = f.n[2],
+            JointModel::Revolute(a) => out[0] = a.dot(&f.n),
+            JointModel::PrismaticX => out[0] = f.f[0],
+            JointModel::PrismaticY => out[0] = f.f[1],
+            JointModel::PrismaticZ => out[0] = f.f[2],
+            JointModel::Prismatic(a) => out[0] = a.dot(&f.f),
+            JointModel::Planar { normal, e1, e2 } => {
+                out[0] = e1.dot(&f.f);
+                out[1] = e2.dot(&f.f);
+                out[2] = normal.dot(&f.n);
+            }
+            JointModel::Floating => out[..6].copy_from_slice(&f.to_array()),
+        }
+    }
+
+    /// The neutral configuration (zero, identity quaternion) into `q` (`nq()` entries).
+    pub fn neutral(&self, q: &mut [f64]) {
+        q.iter_mut().for_each(|x| *x = 0.0);
+        if let JointModel::Floating = self {
+            q[3] = 1.0;
+        }
+    }
+
+    /// `q ⊕ v dt` on the joint's configuration manifold, into `out`.
+    pub fn integrate(&self, q: &[f64], v: &[f64], dt: f64, out: &mut [f64]) {
+        match *self {
+            JointModel::Fixed => {}
+            JointModel::Planar { .. } => {
+                let (x, y, th) = (q[0], q[1], q[2]);
+                let (vx, vy, w) = (v[0] * dt, v[1] * dt, v[2] * dt);
+                // SE(2) exponential of the body twist (vx, vy, w)
+                let (s, c) = w.sin_cos();
+                let (a, b) = if w.abs() < 1e-9 { (1.0 - w * w / 6.0, w / 2.0) } else { (s / w, (1.0 - c) / w) };
+                let dx = a * vx - b * vy;
+                let dy = b * vx + a * vy;
+                let (st, ct) = th.sin_cos();
+                out[0] = x + ct * dx - st * dy;
+                out[1] = y + st * dx + ct * dy;
+                out[2] = th + w;
+            }
+            JointModel::Floating => {
+                let m0 = self.transform(q);
+                let dm = exp6(&(Motion::from_slice(v) * dt));
+                let m1 = m0.compose(&dm);
+                out[..3].copy_from_slice(&m1.trans.0);
+                // quaternion product keeps the sign continuous with q (no Shepperd re-extraction)
+                let dq = quaternion_exp(&(Vec3::new(v[0], v[1], v[2]) * dt));
+                let p = quaternion_mul(&[q[3], q[4], q[5], q[6]], &dq);
+                let n = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2] + p[3] * p[3]).sqrt();
+                for k in 0..4 {
+                    out[3 + k] = p[k] / n;
+                }
+            }
+            _ => out[0] = q[0] + v[0] * dt,
+        }
+    }
+
+    /// The velocity `v` (`nv()` entries) with `q0 ⊕ v = q1`, into `out`.
+    pub fn difference(&self, q0: &[f64], q1: &[f64], out: &mut [f64]) {
+        match *self {
+            JointModel::Fixed => {}
+            JointModel::Planar { .. } => {
+                let w = q1[2] - q0[2];
+                let (st, ct) = q0[2].sin_cos();
+                let (gx, gy) = (q1[0] - q0[0], q1[1] - q0[1]);
+                // displacement in the q0 child frame, then inverse of the SE(2) V matrix
+                let dx = ct * gx + st * gy;
+                let dy = -st * gx + ct * gy;
+                let (s, c) = w.sin_cos();
+                let (a, b) = if w.abs() < 1e-9 { (1.0 - w * w / 6.0, w / 2.0) } else { (s / w, (1.0 - c) / w) };
+                let det = a * a + b * b;
+                out[0] = (a * dx + b * dy) / det;
+                out[1] = (-b * dx + a * dy) / det;
+                out[2] = w;
+            }
+            JointModel::Floating => {
+                let m0 = self.transform(q0);
+                let m1 = self.transform(q1);
+                let d = log6(&m0.inv_compose(&m1));
+                out[..6].copy_from_slice(&d.to_array());
+            }
+            _ => out[0] = q1[0] - q0[0],
+        }
+    }
+
+    /// Normalises the quaternion of a floating joint in place; other joints are left unchanged.
+    pub fn normalize(&self, q: &mut [f64]) {
+        if let JointModel::Floating = self {
+            let n = (q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6]).sqrt();
+            if n > 0.0 {
+                for x in &mut q[3..7] {
+                    *x /= n;
+                }
+            } else {
+                q[3] = 1.0;
+            }
+        }
+    }
+}
+
+/// Unit quaternion (w, x, y, z) of the rotation vector `w`.
+pub fn quaternion_exp(w: &Vec3) -> [f64; 4] {
+    let th = w.norm();
+    let half = 0.5 * th;
+    let s = if th < 1e-8 { 0.5 - th * th / 48.0 } else { half.sin() / th };
+    [half.cos(), w[0] * s, w[1] * s, w[2] * s]
+}
+
+/// Hamilton product of quaternions (w, x, y, z).
+pub fn quaternion_mul(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
+    [
+        a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+        a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+        a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+        a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
+    ]
+}
+
+/// Rotation vector of the rotation between two orientations (used by tests).
+pub fn rotation_difference(r0: &Mat3, r1: &Mat3) -> Vec3 {
+    log3(&r0.transpose().mul_mat(r1))
+}

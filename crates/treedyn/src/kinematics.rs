@@ -1,0 +1,40 @@
+//! Forward kinematics: the placement of every body and frame in the world.
+//!
+//! `X_up[i] = parent_M_joint · X_J(q_i)` and `world_M_i = world_M_parent(i) · X_up[i]`, one forward pass.
+
+use crate::data::Data;
+use crate::error::Result;
+use crate::model::Model;
+use crate::spatial::Transform;
+
+/// Computes `data.x_up` and `data.o_m` (world placement of every body) for configuration `q` (nq).
+pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
+    model.check_q(q)?;
+    forward_kinematics_unchecked(model, data, q);
+    Ok(())
+}
+
+/// [`forward_kinematics`] without the argument checks (q must have nq finite entries).
+pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
+    // forward pass: joint transforms composed from the root outwards
+    for i in 1..model.n_bodies() {
+        let j = &model.joints[i];
+        data.x_up[i] = j.placement.compose(&j.model.transform(&q[j.idx_q..j.idx_q + j.nq()]));
+        data.o_m[i] = data.o_m[model.parent[i]].compose(&data.x_up[i]);
+    }
+}
+
+/// Computes the world placement of every frame into `data.o_mf` from `data.o_m` (call
+/// [`forward_kinematics`] first).
+pub fn update_frame_placements(model: &Model, data: &mut Data) {
+    for (k, f) in model.frames.iter().enumerate() {
+        data.o_mf[k] = data.o_m[f.body].compose(&f.placement);
+    }
+}
+
+/// World placement of frame `frame` (an index into `model.frames`) at configuration `q`.
+pub fn frame_placement(model: &Model, data: &mut Data, q: &[f64], frame: usize) -> Result<Transform> {
+    let f = model.frame(frame)?;
+    forward_kinematics(model, data, q)?;
+    Ok(data.o_m[f.body].compose(&f.placement))
+}

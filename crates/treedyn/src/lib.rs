@@ -1,0 +1,62 @@
+//! # treedyn
+//!
+//! Rigid-body dynamics for robots whose links form a kinematic tree, following the lecture
+//! "Dynamics of Open Chains" and Featherstone's spatial algebra:
+//!
+//! - inverse dynamics by the Recursive Newton-Euler Algorithm ([`rnea()`]),
+//! - the analytical form `τ = M(q) q̈ + c̃(q, q̇)`: mass matrix by CRBA ([`crba()`]) and by RNEA columns
+//!   ([`mass_matrix_rnea`]), bias forces, gravity, Coriolis matrix, Jacobians,
+//! - forward dynamics by the Articulated-Body Algorithm ([`aba()`]) and by Cholesky
+//!   ([`forward_dynamics_crba`]).
+//!
+//! An immutable [`Model`] (built from URDF by [`urdf`]) and a preallocated [`Data`] workspace;
+//! algorithms are free functions that write into `Data` and return a view of their result.
+//! Conventions: spatial vectors `[angular; linear]`, body quantities in body frames, free-flyer
+//! `q = [x, y, z, qw, qx, qy, qz]`, `v = [ω; v]` in the base frame (see `docs/conventions.md`).
+//!
+//! ```
+//! use treedyn::{urdf, Data, rnea};
+//! let xml = r#"<robot name="p"><link name="base"/>
+//!   <link name="bob"><inertial><origin xyz="0 0 -1"/><mass value="1"/>
+//!     <inertia ixx="1e-6" iyy="1e-6" izz="1e-6" ixy="0" ixz="0" iyz="0"/></inertial></link>
+//!   <joint name="hinge" type="continuous"><parent link="base"/><child link="bob"/>
+//!     <axis xyz="0 1 0"/></joint></robot>"#;
+//! let model = urdf::model_from_urdf_str(xml, "<string>", &Default::default()).unwrap();
+//! let mut data = Data::new(&model);
+//! let q = [0.5];
+//! let tau = rnea(&model, &mut data, &q, &[0.0], &[0.0]).unwrap();
+//! // holding the pendulum still takes m g l sin(q)
+//! assert!((tau[0] - 9.81 * 0.5f64.sin()).abs() < 1e-9);
+//! ```
+#![warn(missing_docs)]
+
+pub mod aba;
+pub mod configuration;
+pub mod coriolis;
+pub mod crba;
+pub mod data;
+pub mod energy;
+pub mod error;
+pub mod forward_dynamics;
+pub mod jacobian;
+pub mod joint;
+pub mod kinematics;
+pub mod model;
+pub mod rnea;
+pub mod spatial;
+pub mod urdf;
+
+pub use aba::aba;
+pub use configuration::{difference, integrate, neutral, normalize, random_configuration, Rng};
+pub use coriolis::coriolis_matrix;
+pub use crba::crba;
+pub use data::Data;
+pub use energy::{center_of_mass, kinetic_energy, momentum, potential_energy};
+pub use error::{Error, Result};
+pub use forward_dynamics::{forward_dynamics_crba, inverse_mass_matrix};
+pub use jacobian::{body_jacobian, compute_joint_jacobians, frame_jacobian, ReferenceFrame};
+pub use joint::JointModel;
+pub use kinematics::{forward_kinematics, frame_placement, update_frame_placements};
+pub use model::{Frame, Joint, Model};
+pub use rnea::{bias_forces, gravity_forces, mass_matrix_rnea, rnea, rnea_ext};
+pub use spatial::{Force, Inertia, Mat3, Motion, Transform, Vec3};

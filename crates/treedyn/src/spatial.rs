@@ -1,0 +1,884 @@
+//! Spatial algebra: 3-vectors, rotations, twists, wrenches, rigid transforms and inertias.
+//!
+//! Conventions (see `docs/conventions.md`):
+//! - spatial vectors are stacked **[angular; linear]**: a [`Motion`] is `[ω; v]`, a [`Force`] is
+//!   `[n; f]`, where `v` is the velocity of the point at the frame origin and `n` the moment about it;
+//! - a [`Transform`] `aMb` is the placement of frame *b* in frame *a*: rotation `R` (columns are
+//!   b's axes in a) and translation `p` (b's origin in a). [`Transform::act_motion`] maps b-coordinates
+//!   to a-coordinates, [`Transform::inv_act_motion`] the other way (Featherstone's `aXb` and `bXa`);
+//! - an [`Inertia`] is stored as (mass `m`, first moment `h = m c`, rotational inertia about the
+//!   frame origin `I_o`), so that `I v = [I_o ω + h × v; m v − h × ω]` costs a handful of flops.
+//!
+//! No 6×6 matrix is formed by these operations; [`Mat6`] exists only for the few algorithms that
+//! genuinely need a dense spatial matrix (the Coriolis matrix) and for tests.
+
+use std::ops::{Add, AddAssign, Index, IndexMut, Mul, Neg, Sub, SubAssign};
+
+/// A 3-vector of `f64`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Vec3(pub [f64; 3]);
+
+impl Vec3 {
+    /// The zero vector.
+    pub const ZERO: Vec3 = Vec3([0.0; 3]);
+    /// Builds a vector from its components.
+    #[inline(always)]
+    pub const fn new(x: f64, y: f64, z: f64) -> Self {
+        Vec3([x, y, z])
+    }
+    /// Dot product.
+    #[inline(always)]
+    pub fn dot(&self, o: &Vec3) -> f64 {
+        self.0[0] * o.0[0] + self.0[1] * o.0[1] + self.0[2] * o.0[2]
+    }
+    /// Cross product `self × o`.
+    #[inline(always)]
+    pub fn cross(&self, o: &Vec3) -> Vec3 {
+        let a = &self.0;
+        let b = &o.0;
+        Vec3([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+    }
+    /// Euclidean norm.
+    #[inline]
+    pub fn norm(&self) -> f64 {
+        self.dot(self).sqrt()
+    }
+    /// True when every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.0.iter().all(|x| x.is_finite())
+    }
+    /// The skew matrix `[self]×` with `[a]× b = a × b`.
+    pub fn skew(&self) -> Mat3 {
+        let [x, y, z] = self.0;
+        Mat3([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    }
+    /// Outer product `self oᵀ`.
+    pub fn outer(&self, o: &Vec3) -> Mat3 {
+        let mut m = [[0.0; 3]; 3];
+        for (i, row) in m.iter_mut().enumerate() {
+            for (j, e) in row.iter_mut().enumerate() {
+                *e = self.0[i] * o.0[j];
+            }
+        }
+        Mat3(m)
+    }
+}
+
+impl Index<usize> for Vec3 {
+    type Output = f64;
+    #[inline(always)]
+    fn index(&self, i: usize) -> &f64 {
+        &self.0[i]
+    }
+}
+impl IndexMut<usize> for Vec3 {
+    #[inline(always)]
+    fn index_mut(&mut self, i: usize) -> &mut f64 {
+        &mut self.0[i]
+    }
+}
+impl Add for Vec3 {
+    type Output = Vec3;
+    #[inline(always)]
+    fn add(self, o: Vec3) -> Vec3 {
+        Vec3([self.0[0] + o.0[0], self.0[1] + o.0[1], self.0[2] + o.0[2]])
+    }
+}
+impl AddAssign for Vec3 {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Vec3) {
+        *self = *self + o;
+    }
+}
+impl Sub for Vec3 {
+    type Output = Vec3;
+    #[inline(always)]
+    fn sub(self, o: Vec3) -> Vec3 {
+        Vec3([self.0[0] - o.0[0], self.0[1] - o.0[1], self.0[2] - o.0[2]])
+    }
+}
+impl SubAssign for Vec3 {
+    #[inline(always)]
+    fn sub_assign(&mut self, o: Vec3) {
+        *self = *self - o;
+    }
+}
+impl Neg for Vec3 {
+    type Output = Vec3;
+    #[inline(always)]
+    fn neg(self) -> Vec3 {
+        Vec3([-self.0[0], -self.0[1], -self.0[2]])
+    }
+}
+impl Mul<f64> for Vec3 {
+    type Output = Vec3;
+    #[inline(always)]
+    fn mul(self, s: f64) -> Vec3 {
+        Vec3([self.0[0] * s, self.0[1] * s, self.0[2] * s])
+    }
+}
+
+/// A 3×3 matrix, row-major.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Mat3(pub [[f64; 3]; 3]);
+
+impl Mat3 {
+    /// The identity.
+    pub const IDENTITY: Mat3 = Mat3([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+    /// The zero matrix.
+    pub const ZERO: Mat3 = Mat3([[0.0; 3]; 3]);
+
+    /// `s · I`.
+    pub fn diag(s: f64) -> Mat3 {
+        Mat3([[s, 0.0, 0.0], [0.0, s, 0.0], [0.0, 0.0, s]])
+    }
+    /// Transpose.
+    #[inline(always)]
+    pub fn transpose(&self) -> Mat3 {
+        let m = &self.0;
+        Mat3([[m[0][0], m[1][0], m[2][0]], [m[0][1], m[1][1], m[2][1]], [m[0][2], m[1][2], m[2][2]]])
+    }
+    /// `self · v`.
+    #[inline(always)]
+    pub fn mul_vec(&self, v: &Vec3) -> Vec3 {
+        let m = &self.0;
+        let v = &v.0;
+        Vec3([
+            m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
+            m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
+            m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
+        ])
+    }
+    /// `selfᵀ · v`.
+    #[inline(always)]
+    pub fn tr_mul_vec(&self, v: &Vec3) -> Vec3 {
+        let m = &self.0;
+        let v = &v.0;
+        Vec3([
+            m[0][0] * v[0] + m[1][0] * v[1] + m[2][0] * v[2],
+            m[0][1] * v[0] + m[1][1] * v[1] + m[2][1] * v[2],
+            m[0][2] * v[0] + m[1][2] * v[1] + m[2][2] * v[2],
+        ])
+    }
+    /// Matrix product `self · o`.
+    #[inline]
+    pub fn mul_mat(&self, o: &Mat3) -> Mat3 {
+        let mut r = [[0.0; 3]; 3];
+        for (i, row) in r.iter_mut().enumerate() {
+            for (j, e) in row.iter_mut().enumerate() {
+                *e = self.0[i][0] * o.0[0][j] + self.0[i][1] * o.0[1][j] + self.0[i][2] * o.0[2][j];
+            }
+        }
+        Mat3(r)
+    }
+    /// `self · oᵀ`.
+    #[inline]
+    pub fn mul_mat_tr(&self, o: &Mat3) -> Mat3 {
+        self.mul_mat(&o.transpose())
+    }
+    /// `R · self · Rᵀ` (rotates a tensor into another frame).
+    #[inline]
+    pub fn rotate(&self, r: &Mat3) -> Mat3 {
+        r.mul_mat(self).mul_mat_tr(r)
+    }
+    /// Trace.
+    pub fn trace(&self) -> f64 {
+        self.0[0][0] + self.0[1][1] + self.0[2][2]
+    }
+    /// Column `j`.
+    pub fn col(&self, j: usize) -> Vec3 {
+        Vec3([self.0[0][j], self.0[1][j], self.0[2][j]])
+    }
+    /// True when every entry is finite.
+    pub fn is_finite(&self) -> bool {
+        self.0.iter().flatten().all(|x| x.is_finite())
+    }
+    /// Rotation from roll-pitch-yaw (URDF: `R = Rz(yaw) Ry(pitch) Rx(roll)`).
+    pub fn from_rpy(roll: f64, pitch: f64, yaw: f64) -> Mat3 {
+        let (sr, cr) = roll.sin_cos();
+        let (sp, cp) = pitch.sin_cos();
+        let (sy, cy) = yaw.sin_cos();
+        Mat3([
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ])
+    }
+    /// Rotation of angle `angle` about the unit axis `axis` (Rodrigues).
+    pub fn from_axis_angle(axis: &Vec3, angle: f64) -> Mat3 {
+        let (s, c) = angle.sin_cos();
+        let t = 1.0 - c;
+        let [x, y, z] = axis.0;
+        Mat3([
+            [t * x * x + c, t * x * y - s * z, t * x * z + s * y],
+            [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
+            [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
+        ])
+    }
+    /// Rotation matrix of the quaternion (w, x, y, z); a non-unit quaternion gives the rotation of
+    /// its normalised version (the caller ensures it is not zero).
+    pub fn from_quaternion(w: f64, x: f64, y: f64, z: f64) -> Mat3 {
+        let s = 2.0 / (w * w + x * x + y * y + z * z);
+        Mat3([
+            [1.0 - s * (y * y + z * z), s * (x * y - w * z), s * (x * z + w * y)],
+            [s * (x * y + w * z), 1.0 - s * (x * x + z * z), s * (y * z - w * x)],
+            [s * (x * z - w * y), s * (y * z + w * x), 1.0 - s * (x * x + y * y)],
+        ])
+    }
+    /// Unit quaternion (w, x, y, z) with w ≥ 0 of a rotation matrix (Shepperd's method).
+    pub fn to_quaternion(&self) -> [f64; 4] {
+        let m = &self.0;
+        let tr = self.trace();
+        let q = if tr > m[0][0].max(m[1][1]).max(m[2][2]) {
+            let s = (1.0 + tr).sqrt() * 2.0;
+            [0.25 * s, (m[2][1] - m[1][2]) / s, (m[0][2] - m[2][0]) / s, (m[1][0] - m[0][1]) / s]
+        } else if m[0][0] >= m[1][1] && m[0][0] >= m[2][2] {
+            let s = (1.0 + m[0][0] - m[1][1] - m[2][2]).sqrt() * 2.0;
+            [(m[2][1] - m[1][2]) / s, 0.25 * s, (m[0][1] + m[1][0]) / s, (m[0][2] + m[2][0]) / s]
+        } else if m[1][1] >= m[2][2] {
+            let s = (1.0 + m[1][1] - m[0][0] - m[2][2]).sqrt() * 2.0;
+            [(m[0][2] - m[2][0]) / s, (m[0][1] + m[1][0]) / s, 0.25 * s, (m[1][2] + m[2][1]) / s]
+        } else {
+            let s = (1.0 + m[2][2] - m[0][0] - m[1][1]).sqrt() * 2.0;
+            [(m[1][0] - m[0][1]) / s, (m[0][2] + m[2][0]) / s, (m[1][2] + m[2][1]) / s, 0.25 * s]
+        };
+        let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+        let sgn = if q[0] < 0.0 { -1.0 } else { 1.0 };
+        [sgn * q[0] / n, sgn * q[1] / n, sgn * q[2] / n, sgn * q[3] / n]
+    }
+    /// Symmetric eigenvalues, ascending (Jacobi iterations; for validation, not hot loops).
+    pub fn symmetric_eigenvalues(&self) -> [f64; 3] {
+        let mut a = self.0;
+        for _ in 0..50 {
+            let off = a[0][1].abs() + a[0][2].abs() + a[1][2].abs();
+            if off < 1e-300 {
+                break;
+            }
+            for (p, q) in [(0usize, 1usize), (0, 2), (1, 2)] {
+                if a[p][q].abs() < 1e-300 {
+                    continue;
+                }
+                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let t = if theta == 0.0 { 1.0 } else { t };
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                let mut b = a;
+                for k in 0..3 {
+                    b[k][p] = c * a[k][p] - s * a[k][q];
+                    b[k][q] = s * a[k][p] + c * a[k][q];
+                }
+                let b2 = b;
+                for k in 0..3 {
+                    b[p][k] = c * b2[p][k] - s * b2[q][k];
+                    b[q][k] = s * b2[p][k] + c * b2[q][k];
+                }
+                a = b;
+            }
+        }
+        let mut e = [a[0][0], a[1][1], a[2][2]];
+        e.sort_by(|x, y| x.partial_cmp(y).unwrap_or(std::cmp::Ordering::Equal));
+        e
+    }
+}
+
+impl Add for Mat3 {
+    type Output = Mat3;
+    fn add(self, o: Mat3) -> Mat3 {
+        let mut r = self.0;
+        for i in 0..3 {
+            for j in 0..3 {
+                r[i][j] += o.0[i][j];
+            }
+        }
+        Mat3(r)
+    }
+}
+impl Sub for Mat3 {
+    type Output = Mat3;
+    fn sub(self, o: Mat3) -> Mat3 {
+        let mut r = self.0;
+        for i in 0..3 {
+            for j in 0..3 {
+                r[i][j] -= o.0[i][j];
+            }
+        }
+        Mat3(r)
+    }
+}
+impl Mul<f64> for Mat3 {
+    type Output = Mat3;
+    fn mul(self, s: f64) -> Mat3 {
+        let mut r = self.0;
+        r.iter_mut().flatten().for_each(|x| *x *= s);
+        Mat3(r)
+    }
+}
+
+/// A spatial motion vector (twist or spatial acceleration), `[ω; v]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Motion {
+    /// Angular part ω.
+    pub w: Vec3,
+    /// Linear part v: velocity of the point at the frame origin.
+    pub v: Vec3,
+}
+
+/// A spatial force vector (wrench), `[n; f]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Force {
+    /// Moment about the frame origin.
+    pub n: Vec3,
+    /// Force.
+    pub f: Vec3,
+}
+
+impl Motion {
+    /// The zero motion.
+    pub const ZERO: Motion = Motion { w: Vec3::ZERO, v: Vec3::ZERO };
+    /// From the 6 numbers `[ωx, ωy, ωz, vx, vy, vz]`.
+    pub fn from_slice(s: &[f64]) -> Motion {
+        Motion { w: Vec3([s[0], s[1], s[2]]), v: Vec3([s[3], s[4], s[5]]) }
+    }
+    /// The 6 numbers `[ω; v]`.
+    pub fn to_array(&self) -> [f64; 6] {
+        [self.w[0], self.w[1], self.w[2], self.v[0], self.v[1], self.v[2]]
+    }
+    /// Motion cross product `self × m = [ω×ω₂; ω×v₂ + v×ω₂]`.
+    #[inline(always)]
+    pub fn cross(&self, m: &Motion) -> Motion {
+        Motion { w: self.w.cross(&m.w), v: self.w.cross(&m.v) + self.v.cross(&m.w) }
+    }
+    /// Force cross product `self ×* f = [ω×n + v×f; ω×f]`.
+    #[inline(always)]
+    pub fn cross_force(&self, f: &Force) -> Force {
+        Force { n: self.w.cross(&f.n) + self.v.cross(&f.f), f: self.w.cross(&f.f) }
+    }
+    /// Power pairing `⟨self, f⟩ = ω·n + v·f`.
+    #[inline(always)]
+    pub fn dot(&self, f: &Force) -> f64 {
+        self.w.dot(&f.n) + self.v.dot(&f.f)
+    }
+    /// True when every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.w.is_finite() && self.v.is_finite()
+    }
+}
+
+impl Force {
+    /// The zero force.
+    pub const ZERO: Force = Force { n: Vec3::ZERO, f: Vec3::ZERO };
+    /// From the 6 numbers `[nx, ny, nz, fx, fy, fz]`.
+    pub fn from_slice(s: &[f64]) -> Force {
+        Force { n: Vec3([s[0], s[1], s[2]]), f: Vec3([s[3], s[4], s[5]]) }
+    }
+    /// The 6 numbers `[n; f]`.
+    pub fn to_array(&self) -> [f64; 6] {
+        [self.n[0], self.n[1], self.n[2], self.f[0], self.f[1], self.f[2]]
+    }
+    /// True when every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.n.is_finite() && self.f.is_finite()
+    }
+}
+
+macro_rules! spatial_ops {
+    ($t:ident, $a:ident, $b:ident) => {
+        impl Add for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn add(self, o: $t) -> $t {
+                $t { $a: self.$a + o.$a, $b: self.$b + o.$b }
+            }
+        }
+        impl AddAssign for $t {
+            #[inline(always)]
+            fn add_assign(&mut self, o: $t) {
+                self.$a += o.$a;
+                self.$b += o.$b;
+            }
+        }
+        impl Sub for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn sub(self, o: $t) -> $t {
+                $t { $a: self.$a - o.$a, $b: self.$b - o.$b }
+            }
+        }
+        impl SubAssign for $t {
+            #[inline(always)]
+            fn sub_assign(&mut self, o: $t) {
+                self.$a -= o.$a;
+                self.$b -= o.$b;
+            }
+        }
+        impl Neg for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn neg(self) -> $t {
+                $t { $a: -self.$a, $b: -self.$b }
+            }
+        }
+        impl Mul<f64> for $t {
+            type Output = $t;
+            #[inline(always)]
+            fn mul(self, s: f64) -> $t {
+                $t { $a: self.$a * s, $b: self.$b * s }
+            }
+        }
+    };
+}
+spatial_ops!(Motion, w, v);
+spatial_ops!(Force, n, f);
+
+/// A rigid transform `aMb`: the placement of frame b in frame a.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transform {
+    /// Rotation: columns are b's axes expressed in a.
+    pub rot: Mat3,
+    /// Translation: b's origin expressed in a.
+    pub trans: Vec3,
+}
+
+impl Default for Transform {
+    fn default() -> Self {
+        Transform::IDENTITY
+    }
+}
+
+impl Transform {
+    /// The identity placement.
+    pub const IDENTITY: Transform = Transform { rot: Mat3::IDENTITY, trans: Vec3::ZERO };
+
+    /// From a rotation and a translation.
+    pub fn new(rot: Mat3, trans: Vec3) -> Self {
+        Transform { rot, trans }
+    }
+    /// A pure translation.
+    pub fn from_translation(trans: Vec3) -> Self {
+        Transform { rot: Mat3::IDENTITY, trans }
+    }
+    /// URDF `<origin xyz rpy>`.
+    pub fn from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Self {
+        Transform { rot: Mat3::from_rpy(rpy[0], rpy[1], rpy[2]), trans: Vec3(xyz) }
+    }
+    /// Composition `aMb · bMc = aMc`.
+    #[inline]
+    pub fn compose(&self, o: &Transform) -> Transform {
+        Transform { rot: self.rot.mul_mat(&o.rot), trans: self.trans + self.rot.mul_vec(&o.trans) }
+    }
+    /// Inverse `bMa`.
+    #[inline]
+    pub fn inverse(&self) -> Transform {
+        let rt = self.rot.transpose();
+        Transform { rot: rt, trans: -rt.mul_vec(&self.trans) }
+    }
+    /// `aMb⁻¹ · aMc = bMc`.
+    #[inline]
+    pub fn inv_compose(&self, o: &Transform) -> Transform {
+        Transform {
+            rot: self.rot.transpose().mul_mat(&o.rot),
+            trans: self.rot.tr_mul_vec(&(o.trans - self.trans)),
+        }
+    }
+    /// Maps a point from b-coordinates to a-coordinates.
+    #[inline]
+    pub fn act_point(&self, p: &Vec3) -> Vec3 {
+        self.trans + self.rot.mul_vec(p)
+    }
+    /// Maps a motion from b-coordinates to a-coordinates (`aXb m`).
+    #[inline(always)]
+    pub fn act_motion(&self, m: &Motion) -> Motion {
+        let w = self.rot.mul_vec(&m.w);
+        Motion { w, v: self.rot.mul_vec(&m.v) + self.trans.cross(&w) }
+    }
+    /// Maps a motion from a-coordinates to b-coordinates (`bXa m`).
+    #[inline(always)]
+    pub fn inv_act_motion(&self, m: &Motion) -> Motion {
+        Motion { w: self.rot.tr_mul_vec(&m.w), v: self.rot.tr_mul_vec(&(m.v - self.trans.cross(&m.w))) }
+    }
+    /// Maps a force from b-coordinates to a-coordinates (`aXb* f`).
+    #[inline(always)]
+    pub fn act_force(&self, f: &Force) -> Force {
+        let ff = self.rot.mul_vec(&f.f);
+        Force { n: self.rot.mul_vec(&f.n) + self.trans.cross(&ff), f: ff }
+    }
+    /// Maps a force from a-coordinates to b-coordinates (`bXa* f`).
+    #[inline(always)]
+    pub fn inv_act_force(&self, f: &Force) -> Force {
+        Force { n: self.rot.tr_mul_vec(&(f.n - self.trans.cross(&f.f))), f: self.rot.tr_mul_vec(&f.f) }
+    }
+    /// The 4×4 homogeneous matrix, row-major.
+    pub fn to_homogeneous(&self) -> [[f64; 4]; 4] {
+        let r = &self.rot.0;
+        let t = &self.trans.0;
+        [
+            [r[0][0], r[0][1], r[0][2], t[0]],
+            [r[1][0], r[1][1], r[1][2], t[1]],
+            [r[2][0], r[2][1], r[2][2], t[2]],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    }
+    /// The 6×6 motion transform matrix `aXb` (for tests and dense algorithms).
+    pub fn motion_matrix(&self) -> Mat6 {
+        let mut x = Mat6::ZERO;
+        let pr = self.trans.skew().mul_mat(&self.rot);
+        x.set_block(0, 0, &self.rot);
+        x.set_block(3, 3, &self.rot);
+        x.set_block(3, 0, &pr);
+        x
+    }
+}
+
+/// The SO(3) exponential: rotation matrix of the rotation vector `w`.
+pub fn exp3(w: &Vec3) -> Mat3 {
+    let th = w.norm();
+    if th < 1e-12 {
+        // second-order series
+        let k = w.skew();
+        return Mat3::IDENTITY + k + k.mul_mat(&k) * 0.5;
+    }
+    Mat3::from_axis_angle(&(*w * (1.0 / th)), th)
+}
+
+/// The SO(3) logarithm: rotation vector of a rotation matrix, angle in [0, π].
+pub fn log3(r: &Mat3) -> Vec3 {
+    let m = &r.0;
+    let cos_t = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
+    let t = cos_t.acos();
+    let vee = Vec3([m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1]]);
+    if t < 1e-6 {
+        // sin t / t ≈ 1 - t²/6
+        return vee * (0.5 / (1.0 - t * t / 6.0));
+    }
+    if t > std::f64::consts::PI - 1e-6 {
+        // near π: axis from the symmetric part, sign from the skew part
+        let mut best = 0;
+        for i in 1..3 {
+            if m[i][i] > m[best][best] {
+                best = i;
+            }
+        }
+        let mut axis = Vec3::ZERO;
+        let d = ((m[best][best] - cos_t) / (1.0 - cos_t)).max(0.0).sqrt();
+        axis[best] = d;
+        for j in 0..3 {
+            if j != best {
+                axis[j] = (m[best][j] + m[j][best]) / (2.0 * (1.0 - cos_t) * d);
+            }
+        }
+        if axis.dot(&vee) < 0.0 {
+            axis = -axis;
+        }
+        let n = axis.norm();
+        return axis * (t / n);
+    }
+    vee * (t / (2.0 * t.sin()))
+}
+
+/// Left Jacobian-like matrix `V(w)` of SE(3): `exp6([w; v]).trans = V(w) v`.
+fn se3_v(w: &Vec3) -> Mat3 {
+    let t = w.norm();
+    let k = w.skew();
+    let k2 = k.mul_mat(&k);
+    let (a, b) = if t < 1e-6 {
+        (0.5 - t * t / 24.0, 1.0 / 6.0 - t * t / 120.0)
+    } else {
+        ((1.0 - t.cos()) / (t * t), (t - t.sin()) / (t * t * t))
+    };
+    Mat3::IDENTITY + k * a + k2 * b
+}
+
+/// The SE(3) exponential of a twist `[w; v]` (expressed in the moving frame).
+pub fn exp6(m: &Motion) -> Transform {
+    Transform { rot: exp3(&m.w), trans: se3_v(&m.w).mul_vec(&m.v) }
+}
+
+/// The SE(3) logarithm: the twist `[w; v]` with `exp6(log6(M)) = M`.
+pub fn log6(t: &Transform) -> Motion {
+    let w = log3(&t.rot);
+    let th = w.norm();
+    let k = w.skew();
+    let k2 = k.mul_mat(&k);
+    // V⁻¹ = I − ½K + (1/θ²)(1 − (θ/2) cot(θ/2)) K²
+    let c = if th < 1e-6 {
+        1.0 / 12.0 + th * th / 720.0
+    } else {
+        (1.0 - (th / 2.0) / (th / 2.0).tan()) / (th * th)
+    };
+    let vinv = Mat3::IDENTITY - k * 0.5 + k2 * c;
+    Motion { w, v: vinv.mul_vec(&t.trans) }
+}
+
+/// A rigid-body spatial inertia `(m, h = m c, I_o)`, all in one frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Inertia {
+    /// Mass (kg).
+    pub mass: f64,
+    /// First moment of mass `m c` (kg·m), `c` the centre of mass.
+    pub h: Vec3,
+    /// Rotational inertia about the frame origin (kg·m²), symmetric.
+    pub i_o: Mat3,
+}
+
+impl Inertia {
+    /// The zero inertia (a massless body).
+    pub const ZERO: Inertia = Inertia { mass: 0.0, h: Vec3::ZERO, i_o: Mat3::ZERO };
+
+    /// From mass, centre of mass `c` and rotational inertia `i_c` about the centre of mass.
+    pub fn from_mass_com_inertia(mass: f64, c: Vec3, i_c: Mat3) -> Self {
+        // I_o = I_c + m (|c|² 1 − c cᵀ)   (parallel-axis theorem)
+        let i_o = i_c + (Mat3::diag(c.dot(&c)) - c.outer(&c)) * mass;
+        Inertia { mass, h: c * mass, i_o }
+    }
+    /// Centre of mass (the origin when the mass is zero).
+    pub fn com(&self) -> Vec3 {
+        if self.mass > 0.0 {
+            self.h * (1.0 / self.mass)
+        } else {
+            Vec3::ZERO
+        }
+    }
+    /// Rotational inertia about the centre of mass.
+    pub fn inertia_about_com(&self) -> Mat3 {
+        if self.mass > 0.0 {
+            let c = self.com();
+            self.i_o - (Mat3::diag(c.dot(&c)) - c.outer(&c)) * self.mass
+        } else {
+            self.i_o
+        }
+    }
+    /// Momentum `I m = [I_o ω + h × v; m v − h × ω]`.
+    #[inline(always)]
+    pub fn mul_motion(&self, m: &Motion) -> Force {
+        Force { n: self.i_o.mul_vec(&m.w) + self.h.cross(&m.v), f: m.v * self.mass - self.h.cross(&m.w) }
+    }
+    /// Kinetic energy `½ mᵀ I m`.
+    pub fn kinetic_energy(&self, m: &Motion) -> f64 {
+        0.5 * m.dot(&self.mul_motion(m))
+    }
+    /// Expresses in frame a an inertia given in frame b, with `x = aMb` (`aXb* I bXa`).
+    #[inline]
+    pub fn act(&self, x: &Transform) -> Inertia {
+        let r = &x.rot;
+        let p = x.trans;
+        let h = r.mul_vec(&self.h);
+        let i_rot = self.i_o.rotate(r);
+        // shift the origin from b's to a's: I_o' = I + (2 p·h + m|p|²) 1 − m p pᵀ − p hᵀ − h pᵀ
+        let i_o = i_rot + Mat3::diag(2.0 * p.dot(&h) + self.mass * p.dot(&p))
+            - p.outer(&p) * self.mass
+            - p.outer(&h)
+            - h.outer(&p);
+        Inertia { mass: self.mass, h: h + p * self.mass, i_o }
+    }
+    /// The dense 6×6 matrix (for tests and dense algorithms).
+    pub fn matrix(&self) -> Mat6 {
+        let mut m = Mat6::ZERO;
+        let hx = self.h.skew();
+        m.set_block(0, 0, &self.i_o);
+        m.set_block(0, 3, &hx);
+        m.set_block(3, 0, &hx.transpose());
+        m.set_block(3, 3, &Mat3::diag(self.mass));
+        m
+    }
+}
+
+impl Add for Inertia {
+    type Output = Inertia;
+    fn add(self, o: Inertia) -> Inertia {
+        Inertia { mass: self.mass + o.mass, h: self.h + o.h, i_o: self.i_o + o.i_o }
+    }
+}
+impl AddAssign for Inertia {
+    fn add_assign(&mut self, o: Inertia) {
+        *self = *self + o;
+    }
+}
+
+/// A symmetric 6×6 spatial matrix in 3×3 blocks `[[A, B], [Bᵀ, C]]` mapping motions to forces:
+/// the articulated-body inertia `I^A` of Featherstone's ABA.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SymSpatial {
+    /// Angular-angular block (symmetric).
+    pub a: Mat3,
+    /// Angular-linear block.
+    pub b: Mat3,
+    /// Linear-linear block (symmetric).
+    pub c: Mat3,
+}
+
+impl SymSpatial {
+    /// The zero matrix.
+    pub const ZERO: SymSpatial = SymSpatial { a: Mat3::ZERO, b: Mat3::ZERO, c: Mat3::ZERO };
+
+    /// From a rigid-body inertia.
+    pub fn from_inertia(i: &Inertia) -> Self {
+        SymSpatial { a: i.i_o, b: i.h.skew(), c: Mat3::diag(i.mass) }
+    }
+    /// `self · m`.
+    #[inline(always)]
+    pub fn mul_motion(&self, m: &Motion) -> Force {
+        Force {
+            n: self.a.mul_vec(&m.w) + self.b.mul_vec(&m.v),
+            f: self.b.tr_mul_vec(&m.w) + self.c.mul_vec(&m.v),
+        }
+    }
+    /// Subtracts the outer product `f gᵀ` (of two 6-vectors); ABA sums it over the pairs of columns
+    /// of `U D⁻¹ Uᵀ`, which keeps the total symmetric.
+    #[inline]
+    pub fn sub_outer(&mut self, f: &Force, g: &Force) {
+        // block [n; f][n'; f']ᵀ
+        self.a = self.a - f.n.outer(&g.n);
+        self.b = self.b - f.n.outer(&g.f);
+        self.c = self.c - f.f.outer(&g.f);
+    }
+    /// Expresses in frame a a matrix given in frame b, with `x = aMb` (`aXb* M bXa`).
+    #[inline]
+    pub fn act(&self, x: &Transform) -> SymSpatial {
+        let r = &x.rot;
+        let a1 = self.a.rotate(r);
+        let b1 = self.b.rotate(r);
+        let c1 = self.c.rotate(r);
+        let px = x.trans.skew();
+        // A = A' − B'P + P B'ᵀ − P C' P  (P B'ᵀ = −(B'P)ᵀ);  B = B' + P C';  C = C'
+        let pc = px.mul_mat(&c1);
+        let b1p = b1.mul_mat(&px);
+        let a = a1 - b1p - b1p.transpose() - pc.mul_mat(&px);
+        SymSpatial { a, b: b1 + pc, c: c1 }
+    }
+    /// The dense 6×6 matrix.
+    pub fn matrix(&self) -> Mat6 {
+        let mut m = Mat6::ZERO;
+        m.set_block(0, 0, &self.a);
+        m.set_block(0, 3, &self.b);
+        m.set_block(3, 0, &self.b.transpose());
+        m.set_block(3, 3, &self.c);
+        m
+    }
+}
+
+impl Add for SymSpatial {
+    type Output = SymSpatial;
+    fn add(self, o: SymSpatial) -> SymSpatial {
+        SymSpatial { a: self.a + o.a, b: self.b + o.b, c: self.c + o.c }
+    }
+}
+impl AddAssign for SymSpatial {
+    fn add_assign(&mut self, o: SymSpatial) {
+        *self = *self + o;
+    }
+}
+
+/// A dense 6×6 matrix, row-major; used by the Coriolis matrix and by tests, never in RNEA/CRBA/ABA.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mat6(pub [[f64; 6]; 6]);
+
+impl Default for Mat6 {
+    fn default() -> Self {
+        Mat6::ZERO
+    }
+}
+
+impl Mat6 {
+    /// The zero matrix.
+    pub const ZERO: Mat6 = Mat6([[0.0; 6]; 6]);
+    /// Writes a 3×3 block at (r, c).
+    pub fn set_block(&mut self, r: usize, c: usize, b: &Mat3) {
+        for i in 0..3 {
+            for j in 0..3 {
+                self.0[r + i][c + j] = b.0[i][j];
+            }
+        }
+    }
+    /// Transpose.
+    pub fn transpose(&self) -> Mat6 {
+        let mut t = Mat6::ZERO;
+        for i in 0..6 {
+            for j in 0..6 {
+                t.0[i][j] = self.0[j][i];
+            }
+        }
+        t
+    }
+    /// Product with a 6-vector.
+    pub fn mul_vec(&self, x: &[f64; 6]) -> [f64; 6] {
+        let mut y = [0.0; 6];
+        for (i, yi) in y.iter_mut().enumerate() {
+            *yi = (0..6).map(|j| self.0[i][j] * x[j]).sum();
+        }
+        y
+    }
+    /// Product with a motion, read as a 6-vector `[ω; v]`, giving a force.
+    pub fn mul_motion(&self, m: &Motion) -> Force {
+        Force::from_slice(&self.mul_vec(&m.to_array()))
+    }
+    /// Matrix product.
+    pub fn mul_mat(&self, o: &Mat6) -> Mat6 {
+        let mut r = Mat6::ZERO;
+        for i in 0..6 {
+            for k in 0..6 {
+                let a = self.0[i][k];
+                if a != 0.0 {
+                    for j in 0..6 {
+                        r.0[i][j] += a * o.0[k][j];
+                    }
+                }
+            }
+        }
+        r
+    }
+    /// The matrix of `m ×` (motion cross product).
+    pub fn motion_cross(m: &Motion) -> Mat6 {
+        let mut x = Mat6::ZERO;
+        let w = m.w.skew();
+        x.set_block(0, 0, &w);
+        x.set_block(3, 3, &w);
+        x.set_block(3, 0, &m.v.skew());
+        x
+    }
+    /// The matrix of `m ×*` (force cross product), `−(m×)ᵀ`.
+    pub fn force_cross(m: &Motion) -> Mat6 {
+        let mut x = Mat6::ZERO;
+        let w = m.w.skew();
+        x.set_block(0, 0, &w);
+        x.set_block(3, 3, &w);
+        x.set_block(0, 3, &m.v.skew());
+        x
+    }
+    /// The matrix `f ×̄*` with `(f ×̄*) m = m ×* f`.
+    pub fn force_cross_bar(f: &Force) -> Mat6 {
+        let mut x = Mat6::ZERO;
+        let n = f.n.skew() * -1.0;
+        let ff = f.f.skew() * -1.0;
+        x.set_block(0, 0, &n);
+        x.set_block(0, 3, &ff);
+        x.set_block(3, 0, &ff);
+        x
+    }
+}
+
+impl Add for Mat6 {
+    type Output = Mat6;
+    fn add(self, o: Mat6) -> Mat6 {
+        let mut r = self;
+        for i in 0..6 {
+            for j in 0..6 {
+                r.0[i][j] += o.0[i][j];
+            }
+        }
+        r
+    }
+}
+impl AddAssign for Mat6 {
+    fn add_assign(&mut self, o: Mat6) {
+        *self = *self + o;
+    }
+}
+impl Mul<f64> for Mat6 {
+    type Output = Mat6;
+    fn mul(self, s: f64) -> Mat6 {
+        let mut r = self;
+        r.0.iter_mut().flatten().for_each(|x| *x *= s);
+        r
+    }
+}

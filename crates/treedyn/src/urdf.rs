@@ -1,0 +1,445 @@
+//! URDF reader: builds a [`Model`] from a URDF file or string.
+//!
+//! Our own reader on `roxmltree`, so that every error names the file, the line and the element.
+//! Fixed joints are merged: the child link's inertia is added to the moving body that carries it
+//! (parallel-axis theorem) and the link stays addressable as a [`Frame`]. Tags other than `<link>`
+//! and `<joint>` (materials, `<gazebo>`, `<transmission>`, …) are ignored.
+
+use std::collections::HashMap;
+
+use crate::error::{Error, Result};
+use crate::joint::JointModel;
+use crate::model::{Frame, Joint, Model};
+use crate::spatial::{Inertia, Mat3, Transform, Vec3};
+
+/// Options for loading a URDF.
+#[derive(Clone, Debug)]
+pub struct UrdfOptions {
+    /// Attach the URDF root link to the world by a free-flyer joint named `root_joint`.
+    pub floating_base: bool,
+    /// Gravity in the world frame (m/s²).
+    pub gravity: Vec3,
+}
+
+impl Default for UrdfOptions {
+    fn default() -> Self {
+        UrdfOptions { floating_base: false, gravity: Vec3::new(0.0, 0.0, -9.81) }
+    }
+}
+
+/// Reads a URDF file into a [`Model`].
+pub fn model_from_urdf_file(path: &str, opts: &UrdfOptions) -> Result<Model> {
+    let xml = std::fs::read_to_string(path).map_err(|e| Error::Io { path: path.into(), message: e.to_string() })?;
+    model_from_urdf_str(&xml, path, opts)
+}
+
+struct LinkData {
+    name: String,
+    line: u32,
+    inertia: Inertia,
+}
+
+struct JointData {
+    name: String,
+    kind: String,
+    parent: usize,
+    child: usize,
+    origin: Transform,
+    axis: Vec3,
+    lower: f64,
+    upper: f64,
+    effort: f64,
+    velocity: f64,
+    damping: f64,
+    friction: f64,
+}
+
+struct Reader<'a> {
+    doc: &'a roxmltree::Document<'a>,
+    source: &'a str,
+}
+
+impl<'a> Reader<'a> {
+    fn line(&self, node: roxmltree::Node) -> u32 {
+        self.doc.text_pos_at(node.range().start).row
+    }
+    fn err(&self, node: roxmltree::Node, element: &str, message: String) -> Error {
+        Error::Urdf { source: self.source.into(), line: Some(self.line(node)), element: element.into(), message }
+    }
+    /// Parses `n` whitespace-separated finite numbers from attribute `attr` of `node`.
+    fn floats(&self, node: roxmltree::Node, attr: &str, n: usize, element: &str) -> Result<Option<Vec<f64>>> {
+        let Some(text) = node.attribute(attr) else { return Ok(None) };
+        let tag = node.tag_name().name();
+        let mut out = Vec::with_capacity(n);
+        for tok in text.split_whitespace() {
+            match tok.parse::<f64>() {
+                Ok(x) if x.is_finite() => out.push(x),
+                Ok(_) => {
+                    return Err(self.err(node, element, format!("{tag} {attr} '{tok}' is not a finite number")))
+                }
+                Err(_) => return Err(self.err(node, element, format!("{tag} {attr} '{tok}' is not a number"))),
+            }
+        }
+        if out.len() != n {
+            return Err(self.err(
+                node,
+                element,
+                format!("{tag} {attr} '{text}' has {} numbers, expected {n}", out.len()),
+            ));
+        }
+        Ok(Some(out))
+    }
+    fn float(&self, node: roxmltree::Node, attr: &str, element: &str) -> Result<Option<f64>> {
+        Ok(self.floats(node, attr, 1, element)?.map(|v| v[0]))
+    }
+    fn origin(&self, parent: roxmltree::Node, element: &str) -> Result<Transform> {
+        let Some(o) = child(parent, "origin") else { return Ok(Transform::IDENTITY) };
+        let xyz = self.floats(o, "xyz", 3, element)?.unwrap_or(vec![0.0; 3]);
+        let rpy = self.floats(o, "rpy", 3, element)?.unwrap_or(vec![0.0; 3]);
+        Ok(Transform::from_xyz_rpy([xyz[0], xyz[1], xyz[2]], [rpy[0], rpy[1], rpy[2]]))
+    }
+
+    fn link(&self, node: roxmltree::Node) -> Result<LinkData> {
+        let name = node
+            .attribute("name")
+            .ok_or_else(|| self.err(node, "link", "has no 'name' attribute".into()))?
+            .to_string();
+        let el = format!("link '{name}'");
+        let mut inertia = Inertia::ZERO;
+        if let Some(inl) = child(node, "inertial") {
+            let origin = self.origin(inl, &el)?;
+            let mass = match child(inl, "mass") {
+                Some(m) => self.float(m, "value", &el)?.ok_or_else(|| self.err(m, &el, "mass has no 'value'".into()))?,
+                None => 0.0,
+            };
+            if mass < 0.0 {
+                return Err(self.err(inl, &el, format!("negative mass {mass}")));
+            }
+            let mut i = Mat3::ZERO;
+            if let Some(t) = child(inl, "inertia") {
+                let get = |a: &str| -> Result<f64> { Ok(self.float(t, a, &el)?.unwrap_or(0.0)) };
+                let (ixx, ixy, ixz, iyy, iyz, izz) =
+                    (get("ixx")?, get("ixy")?, get("ixz")?, get("iyy")?, get("iyz")?, get("izz")?);
+                i = Mat3([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]);
+                let e = i.symmetric_eigenvalues();
+                let scale = e[2].abs().max(1e-12);
+                if e[0] < -1e-9 * scale - 1e-12 {
+                    return Err(self.err(
+                        t,
+                        &el,
+                        format!(
+                            "inertia tensor is not positive semi-definite (principal moments {:e}, {:e}, {:e})",
+                            e[0], e[1], e[2]
+                        ),
+                    ));
+                }
+                if e[0] + e[1] < e[2] - 1e-6 * scale - 1e-12 {
+                    return Err(self.err(
+                        t,
+                        &el,
+                        format!(
+                            "inertia tensor violates the triangle inequality: principal moments {:e} + {:e} < {:e}",
+                            e[0], e[1], e[2]
+                        ),
+                    ));
+                }
+            }
+            // inertia given about the COM in the inertial frame: rotate into the link frame
+            inertia = Inertia::from_mass_com_inertia(mass, origin.trans, i.rotate(&origin.rot));
+        }
+        Ok(LinkData { name, line: self.line(node), inertia })
+    }
+}
+
+fn child<'a, 'i>(node: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
+    node.children().find(|c| c.is_element() && c.tag_name().name() == tag)
+}
+
+/// Reads a URDF document into a [`Model`]. `source` names it in error messages (a path, or
+/// `<string>`).
+pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Result<Model> {
+    let doc = roxmltree::Document::parse(xml).map_err(|e| Error::Xml {
+        source: source.into(),
+        line: e.pos().row,
+        message: e.to_string(),
+    })?;
+    let r = Reader { doc: &doc, source };
+    let robot = doc.root_element();
+    if robot.tag_name().name() != "robot" {
+        return Err(r.err(robot, "document", format!("root element is <{}>, expected <robot>", robot.tag_name().name())));
+    }
+    let robot_name = robot.attribute("name").unwrap_or("robot").to_string();
+    let mut warnings = Vec::new();
+
+    // links
+    let mut links: Vec<LinkData> = Vec::new();
+    let mut link_index: HashMap<String, usize> = HashMap::new();
+    for node in robot.children().filter(|n| n.is_element() && n.tag_name().name() == "link") {
+        let l = r.link(node)?;
+        if let Some(&prev) = link_index.get(&l.name) {
+            return Err(r.err(node, &format!("link '{}'", l.name), format!("is defined twice (first on line {})", links[prev].line)));
+        }
+        link_index.insert(l.name.clone(), links.len());
+        links.push(l);
+    }
+    if links.is_empty() {
+        return Err(Error::Urdf { source: source.into(), line: None, element: format!("robot '{robot_name}'"), message: "has no links".into() });
+    }
+
+    // joints
+    let mut joints: Vec<JointData> = Vec::new();
+    let mut joint_names: HashMap<String, u32> = HashMap::new();
+    let mut parent_joint: Vec<Option<usize>> = vec![None; links.len()];
+    for node in robot.children().filter(|n| n.is_element() && n.tag_name().name() == "joint") {
+        let name = node
+            .attribute("name")
+            .ok_or_else(|| r.err(node, "joint", "has no 'name' attribute".into()))?
+            .to_string();
+        let el = format!("joint '{name}'");
+        if let Some(l) = joint_names.get(&name) {
+            return Err(r.err(node, &el, format!("is defined twice (first on line {l})")));
+        }
+        joint_names.insert(name.clone(), r.line(node));
+        let kind = node.attribute("type").ok_or_else(|| r.err(node, &el, "has no 'type' attribute".into()))?.to_string();
+        if !["revolute", "continuous", "prismatic", "fixed", "floating", "planar"].contains(&kind.as_str()) {
+            return Err(r.err(
+                node,
+                &el,
+                format!("unknown joint type '{kind}' (expected revolute, continuous, prismatic, fixed, floating or planar)"),
+            ));
+        }
+        let link_of = |tag: &str| -> Result<usize> {
+            let n = child(node, tag).ok_or_else(|| r.err(node, &el, format!("has no <{tag}> element")))?;
+            let ln = n.attribute("link").ok_or_else(|| r.err(n, &el, format!("<{tag}> has no 'link' attribute")))?;
+            link_index.get(ln).copied().ok_or_else(|| r.err(n, &el, format!("{tag} link '{ln}' does not exist")))
+        };
+        let parent = link_of("parent")?;
+        let childl = link_of("child")?;
+        if parent == childl {
+            return Err(r.err(node, &el, format!("link '{}' is its own parent", links[parent].name)));
+        }
+        if let Some(prev) = parent_joint[childl] {
+            return Err(r.err(
+                node,
+                &el,
+                format!("link '{}' has two parents: joints '{}' and '{}'", links[childl].name, joints[prev].name, name),
+            ));
+        }
+        let origin = r.origin(node, &el)?;
+        let mut axis = Vec3::new(1.0, 0.0, 0.0);
+        if let Some(a) = child(node, "axis") {
+            if let Some(v) = r.floats(a, "xyz", 3, &el)? {
+                let av = Vec3::new(v[0], v[1], v[2]);
+                let n = av.norm();
+                if n < 1e-12 && matches!(kind.as_str(), "revolute" | "continuous" | "prismatic" | "planar") {
+                    return Err(r.err(a, &el, "axis is the zero vector".into()));
+                }
+                if n >= 1e-12 {
+                    axis = av * (1.0 / n);
+                }
+            }
+        }
+        let (mut lower, mut upper) = (f64::NEG_INFINITY, f64::INFINITY);
+        let (mut effort, mut velocity) = (f64::INFINITY, f64::INFINITY);
+        if let Some(l) = child(node, "limit") {
+            if kind == "revolute" || kind == "prismatic" {
+                lower = r.float(l, "lower", &el)?.unwrap_or(0.0);
+                upper = r.float(l, "upper", &el)?.unwrap_or(0.0);
+                if lower > upper {
+                    return Err(r.err(l, &el, format!("limit lower {lower} is above upper {upper}")));
+                }
+            }
+            if let Some(e) = r.float(l, "effort", &el)? {
+                if e < 0.0 {
+                    return Err(r.err(l, &el, format!("limit effort {e} is negative")));
+                }
+                effort = e;
+            }
+            if let Some(v) = r.float(l, "velocity", &el)? {
+                if v < 0.0 {
+                    return Err(r.err(l, &el, format!("limit velocity {v} is negative")));
+                }
+                velocity = v;
+            }
+        } else if kind == "revolute" || kind == "prismatic" {
+            warnings.push(format!(
+                "{source}:{}: joint '{name}' ({kind}) has no <limit>: loaded without position, velocity or effort limits",
+                r.line(node)
+            ));
+        }
+        let (mut damping, mut friction) = (0.0, 0.0);
+        if let Some(d) = child(node, "dynamics") {
+            damping = r.float(d, "damping", &el)?.unwrap_or(0.0);
+            friction = r.float(d, "friction", &el)?.unwrap_or(0.0);
+            if damping < 0.0 || friction < 0.0 {
+                return Err(r.err(d, &el, format!("dynamics damping {damping} / friction {friction} must not be negative")));
+            }
+        }
+        if let Some(m) = child(node, "mimic") {
+            warnings.push(format!(
+                "{source}:{}: joint '{name}' mimics joint '{}' (multiplier {}, offset {}): loaded as an independent joint, the coupling is ignored",
+                r.line(node),
+                m.attribute("joint").unwrap_or("?"),
+                m.attribute("multiplier").unwrap_or("1"),
+                m.attribute("offset").unwrap_or("0"),
+            ));
+        }
+        parent_joint[childl] = Some(joints.len());
+        joints.push(JointData {
+            name,
+            kind,
+            parent,
+            child: childl,
+            origin,
+            axis,
+            lower,
+            upper,
+            effort,
+            velocity,
+            damping,
+            friction,
+        });
+    }
+
+    // the tree: exactly one root, everything reachable from it
+    let roots: Vec<usize> = (0..links.len()).filter(|&l| parent_joint[l].is_none()).collect();
+    if roots.is_empty() {
+        return Err(Error::Urdf {
+            source: source.into(),
+            line: None,
+            element: format!("robot '{robot_name}'"),
+            message: "has no root link: every link has a parent, so the joints form a cycle".into(),
+        });
+    }
+    if roots.len() > 1 {
+        let names: Vec<String> = roots.iter().map(|&l| format!("'{}'", links[l].name)).collect();
+        return Err(Error::Urdf {
+            source: source.into(),
+            line: Some(links[roots[1]].line),
+            element: format!("robot '{robot_name}'"),
+            message: format!("has several root links ({}): a URDF tree has exactly one", names.join(", ")),
+        });
+    }
+    let root = roots[0];
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); links.len()];
+    for (ji, j) in joints.iter().enumerate() {
+        children[j.parent].push(ji);
+    }
+
+    // build bodies in depth-first order (parent before child)
+    let mut m = Model {
+        name: robot_name,
+        nq: 0,
+        nv: 0,
+        body_names: Vec::new(),
+        parent: Vec::new(),
+        joints: Vec::new(),
+        inertias: Vec::new(),
+        frames: Vec::new(),
+        gravity: opts.gravity,
+        lower_position_limit: Vec::new(),
+        upper_position_limit: Vec::new(),
+        velocity_limit: Vec::new(),
+        effort_limit: Vec::new(),
+        damping: Vec::new(),
+        friction: Vec::new(),
+        v_body: Vec::new(),
+        warnings,
+    };
+    let placeholder = |name: &str| Joint {
+        name: name.into(),
+        kind: "fixed".into(),
+        model: JointModel::Fixed,
+        placement: Transform::IDENTITY,
+        idx_q: 0,
+        idx_v: 0,
+    };
+    let root_body = if opts.floating_base {
+        m.body_names.push("universe".into());
+        m.parent.push(0);
+        m.joints.push(placeholder("universe"));
+        m.inertias.push(Inertia::ZERO);
+        let jd = JointData {
+            name: "root_joint".into(),
+            kind: "floating".into(),
+            parent: root,
+            child: root,
+            origin: Transform::IDENTITY,
+            axis: Vec3::new(1.0, 0.0, 0.0),
+            lower: f64::NEG_INFINITY,
+            upper: f64::INFINITY,
+            effort: f64::INFINITY,
+            velocity: f64::INFINITY,
+            damping: 0.0,
+            friction: 0.0,
+        };
+        add_body(&mut m, 0, &links[root].name, &jd, Transform::IDENTITY);
+        1
+    } else {
+        m.body_names.push(links[root].name.clone());
+        m.parent.push(0);
+        m.joints.push(placeholder(&links[root].name));
+        m.inertias.push(Inertia::ZERO);
+        0
+    };
+    let mut visited = vec![false; links.len()];
+    // stack of (link, body carrying it, body_M_link)
+    let mut stack: Vec<(usize, usize, Transform)> = vec![(root, root_body, Transform::IDENTITY)];
+    while let Some((l, body, bml)) = stack.pop() {
+        visited[l] = true;
+        let link = &links[l];
+        m.inertias[body] += link.inertia.act(&bml);
+        m.frames.push(Frame { name: link.name.clone(), body, placement: bml, inertia: link.inertia });
+        // children pushed in reverse so that they pop (and are numbered) in document order
+        for &ji in children[l].iter().rev() {
+            let j = &joints[ji];
+            let placement = bml.compose(&j.origin);
+            if j.kind == "fixed" {
+                stack.push((j.child, body, placement));
+            } else {
+                let b = add_body(&mut m, body, &links[j.child].name, j, placement);
+                stack.push((j.child, b, Transform::IDENTITY));
+            }
+        }
+    }
+    if let Some(l) = (0..links.len()).find(|&l| !visited[l]) {
+        return Err(Error::Urdf {
+            source: source.into(),
+            line: Some(links[l].line),
+            element: format!("link '{}'", links[l].name),
+            message: "is not reachable from the root link: the joints form a cycle".into(),
+        });
+    }
+    Ok(m)
+}
+
+/// Appends a body moved by joint `j` (placement already expressed in the parent body frame).
+fn add_body(m: &mut Model, parent: usize, name: &str, j: &JointData, placement: Transform) -> usize {
+    let model = match j.kind.as_str() {
+        "revolute" | "continuous" => JointModel::revolute(j.axis),
+        "prismatic" => JointModel::prismatic(j.axis),
+        "planar" => JointModel::planar(j.axis),
+        _ => JointModel::Floating,
+    };
+    let b = m.body_names.len();
+    m.body_names.push(name.into());
+    m.parent.push(parent);
+    m.inertias.push(Inertia::ZERO);
+    m.joints.push(Joint { name: j.name.clone(), kind: j.kind.clone(), model, placement, idx_q: m.nq, idx_v: m.nv });
+    let (nq, nv) = (model.nq(), model.nv());
+    let one_dof = nq == 1;
+    for _ in 0..nq {
+        m.lower_position_limit.push(if one_dof { j.lower } else { f64::NEG_INFINITY });
+        m.upper_position_limit.push(if one_dof { j.upper } else { f64::INFINITY });
+    }
+    for _ in 0..nv {
+        m.velocity_limit.push(j.velocity);
+        m.effort_limit.push(j.effort);
+        m.damping.push(j.damping);
+        m.friction.push(j.friction);
+        m.v_body.push(b);
+    }
+    m.nq += nq;
+    m.nv += nv;
+    b
+}

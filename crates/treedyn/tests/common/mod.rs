@@ -1,0 +1,116 @@
+//! Shared helpers for the integration tests: bundled models, seeded random trees and states.
+#![allow(dead_code)]
+
+use treedyn::urdf::{model_from_urdf_file, model_from_urdf_str, UrdfOptions};
+use treedyn::{Model, Rng};
+
+/// Path of a bundled model in `models/`.
+pub fn model_path(name: &str) -> String {
+    format!("{}/../../models/{}", env!("CARGO_MANIFEST_DIR"), name)
+}
+
+/// Loads a bundled model.
+pub fn bundled(name: &str, floating_base: bool) -> Model {
+    let opts = UrdfOptions { floating_base, ..Default::default() };
+    model_from_urdf_file(&model_path(name), &opts).unwrap()
+}
+
+fn inertial(rng: &mut Rng) -> String {
+    let m = rng.range(0.2, 3.0);
+    let (a, b, c) = (rng.range(0.05, 0.4), rng.range(0.05, 0.4), rng.range(0.05, 0.4));
+    // box inertia (satisfies the triangle inequality), rotated by a random rpy
+    let (ixx, iyy, izz) = (m * (b * b + c * c) / 12.0, m * (a * a + c * c) / 12.0, m * (a * a + b * b) / 12.0);
+    format!(
+        r#"<inertial><origin xyz="{} {} {}" rpy="{} {} {}"/><mass value="{m}"/>
+        <inertia ixx="{ixx}" iyy="{iyy}" izz="{izz}" ixy="0" ixz="0" iyz="0"/></inertial>"#,
+        rng.range(-0.2, 0.2),
+        rng.range(-0.2, 0.2),
+        rng.range(-0.2, 0.2),
+        rng.range(-3.0, 3.0),
+        rng.range(-1.5, 1.5),
+        rng.range(-3.0, 3.0)
+    )
+}
+
+/// A random kinematic tree with `n` links as URDF: revolute (axis-aligned and arbitrary axes),
+/// continuous, prismatic, fixed and (when `planar`) planar joints, random placements and inertias.
+pub fn random_tree_urdf(seed: u64, n: usize, planar: bool) -> String {
+    let mut rng = Rng::new(seed);
+    let mut s = String::from("<robot name=\"random\">\n<link name=\"l0\">");
+    s += &inertial(&mut rng);
+    s += "</link>\n";
+    for i in 1..n {
+        let parent = (rng.uniform() * i as f64) as usize;
+        let r = rng.uniform();
+        let kind = if r < 0.15 {
+            "fixed"
+        } else if r < 0.25 {
+            "prismatic"
+        } else if r < 0.35 {
+            "continuous"
+        } else if planar && r < 0.42 {
+            "planar"
+        } else {
+            "revolute"
+        };
+        let axis = match (rng.uniform() * 5.0) as usize {
+            0 => "1 0 0".to_string(),
+            1 => "0 1 0".to_string(),
+            2 => "0 0 1".to_string(),
+            3 => "0 0 -1".to_string(),
+            _ => format!("{} {} {}", rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(0.1, 1.0)),
+        };
+        s += &format!("<link name=\"l{i}\">{}</link>\n", inertial(&mut rng));
+        s += &format!(
+            r#"<joint name="j{i}" type="{kind}"><parent link="l{parent}"/><child link="l{i}"/>
+            <origin xyz="{} {} {}" rpy="{} {} {}"/><axis xyz="{axis}"/>
+            <limit lower="-2" upper="2" effort="100" velocity="5"/></joint>
+"#,
+            rng.range(-0.5, 0.5),
+            rng.range(-0.5, 0.5),
+            rng.range(-0.5, 0.5),
+            rng.range(-3.0, 3.0),
+            rng.range(-1.5, 1.5),
+            rng.range(-3.0, 3.0)
+        );
+    }
+    s += "</robot>\n";
+    s
+}
+
+/// Loads a random tree.
+pub fn random_tree(seed: u64, n: usize, floating_base: bool, planar: bool) -> Model {
+    let opts = UrdfOptions { floating_base, ..Default::default() };
+    model_from_urdf_str(&random_tree_urdf(seed, n, planar), "<random>", &opts).unwrap()
+}
+
+/// Every test model: random trees (fixed and floating) and the bundled models.
+pub fn test_models() -> Vec<(String, Model)> {
+    let mut v = Vec::new();
+    for seed in 0..6u64 {
+        v.push((format!("random fixed {seed}"), random_tree(seed, 4 + 2 * seed as usize, false, true)));
+        v.push((format!("random floating {seed}"), random_tree(100 + seed, 3 + 2 * seed as usize, true, seed % 2 == 0)));
+    }
+    for name in ["arm7.urdf", "tree.urdf", "two_link_planar.urdf", "pendulum.urdf", "planar_base.urdf"] {
+        v.push((name.to_string(), bundled(name, false)));
+    }
+    v.push(("arm7.urdf floating".into(), bundled("arm7.urdf", true)));
+    v.push(("floating_body.urdf".into(), bundled("floating_body.urdf", true)));
+    v
+}
+
+/// A random state (q, v, a) of `model`.
+pub fn random_state(model: &Model, rng: &mut Rng) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let mut q = vec![0.0; model.nq];
+    treedyn::random_configuration(model, rng, &mut q).unwrap();
+    let v: Vec<f64> = (0..model.nv).map(|_| rng.range(-2.0, 2.0)).collect();
+    let a: Vec<f64> = (0..model.nv).map(|_| rng.range(-3.0, 3.0)).collect();
+    (q, v, a)
+}
+
+/// max |x − y| relative to max(1, max |y|).
+pub fn rel_err(x: &[f64], y: &[f64]) -> f64 {
+    assert_eq!(x.len(), y.len());
+    let scale = y.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    x.iter().zip(y).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / scale
+}

@@ -1,0 +1,62 @@
+//! The algorithms allocate nothing per call once `Data` exists (counting global allocator).
+mod common;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use treedyn::*;
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        System.alloc(l)
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        System.dealloc(p, l)
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        System.realloc(p, l, n)
+    }
+}
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn algorithms_do_not_allocate() {
+    for (name, model) in common::test_models() {
+        let mut data = Data::new(&model);
+        let mut rng = Rng::new(1);
+        let (q, v, a) = common::random_state(&model, &mut rng);
+        let f_ext = vec![Force::ZERO; model.n_bodies()];
+        let mut out_q = vec![0.0; model.nq];
+        let mut out_v = vec![0.0; model.nv];
+        let mut run = |data: &mut Data| {
+            rnea(&model, data, &q, &v, &a).unwrap();
+            rnea_ext(&model, data, &q, &v, &a, &f_ext).unwrap();
+            bias_forces(&model, data, &q, &v, Some(&f_ext)).unwrap();
+            gravity_forces(&model, data, &q).unwrap();
+            crba(&model, data, &q).unwrap();
+            mass_matrix_rnea(&model, data, &q).unwrap();
+            aba(&model, data, &q, &v, &a, Some(&f_ext)).unwrap();
+            forward_dynamics_crba(&model, data, &q, &v, &a, None).unwrap();
+            inverse_mass_matrix(&model, data, &q).unwrap();
+            coriolis_matrix(&model, data, &q, &v).unwrap();
+            forward_kinematics(&model, data, &q).unwrap();
+            update_frame_placements(&model, data);
+            frame_jacobian(&model, data, &q, model.frames.len() - 1, ReferenceFrame::LocalWorldAligned).unwrap();
+            body_jacobian(&model, data, &q, model.n_bodies() - 1).unwrap();
+            kinetic_energy(&model, data, &q, &v).unwrap();
+            potential_energy(&model, data, &q).unwrap();
+            center_of_mass(&model, data, &q).unwrap();
+            momentum(&model, data, &q, &v).unwrap();
+            integrate(&model, &q, &v, 0.01, &mut out_q).unwrap();
+            difference(&model, &q, &out_q, &mut out_v).unwrap();
+        };
+        run(&mut data);
+        let before = ALLOCS.load(Ordering::SeqCst);
+        run(&mut data);
+        let after = ALLOCS.load(Ordering::SeqCst);
+        assert_eq!(after - before, 0, "{name}: {} allocations in one round of calls", after - before);
+    }
+}

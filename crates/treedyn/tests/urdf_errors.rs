@@ -1,0 +1,143 @@
+//! Every URDF error names the file, the line and the element.
+use treedyn::urdf::{model_from_urdf_file, model_from_urdf_str, UrdfOptions};
+
+fn err(xml: &str) -> String {
+    match model_from_urdf_str(xml, "bad.urdf", &UrdfOptions::default()) {
+        Ok(_) => panic!("accepted a bad URDF:\n{xml}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+const INERTIA: &str = r#"<inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial>"#;
+
+fn two_links(joint: &str) -> String {
+    format!(
+        "<robot name=\"r\">\n<link name=\"a\">{INERTIA}</link>\n<link name=\"b\">{INERTIA}</link>\n{joint}\n</robot>"
+    )
+}
+
+fn assert_has(msg: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(msg.contains(p), "message {msg:?} lacks {p:?}");
+    }
+}
+
+#[test]
+fn malformed_xml() {
+    let m = err("<robot name=\"r\">\n<link name=\"a\">\n</robot>");
+    assert_has(&m, &["bad.urdf:3", "malformed XML"]);
+}
+
+#[test]
+fn not_a_robot() {
+    assert_has(&err("<model/>"), &["root element is <model>, expected <robot>"]);
+}
+
+#[test]
+fn several_roots_and_cycles() {
+    let m = err(&two_links(""));
+    assert_has(&m, &["several root links ('a', 'b')"]);
+    let cyc = r#"<robot name="r"><link name="a"/><link name="b"/><link name="c"/>
+      <joint name="j1" type="fixed"><parent link="b"/><child link="c"/></joint>
+      <joint name="j2" type="fixed"><parent link="c"/><child link="b"/></joint></robot>"#;
+    assert_has(&err(cyc), &["link 'b'", "not reachable from the root link", "cycle"]);
+    let full = r#"<robot name="r"><link name="a"/><link name="b"/>
+      <joint name="j1" type="fixed"><parent link="a"/><child link="b"/></joint>
+      <joint name="j2" type="fixed"><parent link="b"/><child link="a"/></joint></robot>"#;
+    assert_has(&err(full), &["no root link", "cycle"]);
+}
+
+#[test]
+fn missing_links_and_two_parents() {
+    let m = err(&two_links(r#"<joint name="j" type="fixed"><parent link="a"/><child link="nope"/></joint>"#));
+    assert_has(&m, &["bad.urdf:4", "joint 'j'", "child link 'nope' does not exist"]);
+    let m = err(&two_links(r#"<joint name="j" type="fixed"><parent link="x"/><child link="b"/></joint>"#));
+    assert_has(&m, &["joint 'j'", "parent link 'x' does not exist"]);
+    let m = err(&two_links(
+        r#"<joint name="j1" type="fixed"><parent link="a"/><child link="b"/></joint>
+<joint name="j2" type="fixed"><parent link="a"/><child link="b"/></joint>"#,
+    ));
+    assert_has(&m, &["bad.urdf:5", "link 'b' has two parents: joints 'j1' and 'j2'"]);
+}
+
+#[test]
+fn bad_inertias() {
+    let neg = "<robot name=\"r\"><link name=\"a\"><inertial><mass value=\"-1\"/></inertial></link></robot>";
+    assert_has(&err(neg), &["link 'a'", "negative mass -1"]);
+    let npsd = r#"<robot name="r"><link name="a"><inertial><mass value="1"/>
+      <inertia ixx="1" iyy="1" izz="1" ixy="2" ixz="0" iyz="0"/></inertial></link></robot>"#;
+    assert_has(&err(npsd), &["bad.urdf:2", "link 'a'", "not positive semi-definite"]);
+    let tri = r#"<robot name="r"><link name="a"><inertial><mass value="1"/>
+      <inertia ixx="0.1" iyy="0.1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link></robot>"#;
+    assert_has(&err(tri), &["link 'a'", "violates the triangle inequality"]);
+}
+
+#[test]
+fn bad_numbers() {
+    let m = err(&two_links(
+        r#"<joint name="knee" type="revolute"><parent link="a"/><child link="b"/>
+<limit lower="-1.57." upper="1" effort="1" velocity="1"/></joint>"#,
+    ));
+    assert_has(&m, &["bad.urdf:5", "joint 'knee'", "limit lower '-1.57.' is not a number"]);
+    let m = err(&two_links(
+        r#"<joint name="j" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0 nan 0"/></joint>"#,
+    ));
+    assert_has(&m, &["joint 'j'", "origin xyz 'nan' is not a finite number"]);
+    let m = err(&two_links(
+        r#"<joint name="j" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0 0"/></joint>"#,
+    ));
+    assert_has(&m, &["origin xyz '0 0' has 2 numbers, expected 3"]);
+}
+
+#[test]
+fn bad_joint_types_and_axes() {
+    let m = err(&two_links(r#"<joint name="j" type="ball"><parent link="a"/><child link="b"/></joint>"#));
+    assert_has(&m, &["joint 'j'", "unknown joint type 'ball'"]);
+    let m = err(&two_links(
+        r#"<joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 0"/></joint>"#,
+    ));
+    assert_has(&m, &["joint 'j'", "axis is the zero vector"]);
+}
+
+#[test]
+fn missing_file() {
+    let e = model_from_urdf_file("/nonexistent/robot.urdf", &UrdfOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("cannot read '/nonexistent/robot.urdf'"));
+}
+
+#[test]
+fn mimic_joints_warn_and_load() {
+    let xml = two_links(
+        r#"<joint name="j" type="revolute"><parent link="a"/><child link="b"/>
+<limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="other" multiplier="2" offset="0.1"/></joint>"#,
+    );
+    let m = model_from_urdf_str(&xml, "bad.urdf", &UrdfOptions::default()).unwrap();
+    assert_eq!(m.nv, 1);
+    assert_eq!(m.warnings.len(), 1);
+    assert!(m.warnings[0].contains("joint 'j' mimics joint 'other' (multiplier 2, offset 0.1)"));
+}
+
+#[test]
+fn fixed_joints_merge_and_links_stay_frames() {
+    // a link reached by a fixed joint adds its inertia to the parent body (parallel axis)
+    let xml = r#"<robot name="r"><link name="a"/>
+      <link name="b"><inertial><mass value="2"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <link name="c"><inertial><origin xyz="0.5 0 0"/><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <link name="d"/>
+      <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="5" velocity="2"/><dynamics damping="0.5" friction="0.1"/></joint>
+      <joint name="f" type="fixed"><parent link="b"/><child link="c"/><origin xyz="1 0 0"/></joint>
+      <joint name="f2" type="fixed"><parent link="c"/><child link="d"/><origin xyz="0 1 0"/></joint></robot>"#;
+    let m = model_from_urdf_str(xml, "<string>", &UrdfOptions::default()).unwrap();
+    assert_eq!(m.n_bodies(), 2);
+    assert_eq!(m.body_names, vec!["a", "b"]);
+    let i = m.inertias[1];
+    assert_eq!(i.mass, 3.0);
+    assert!((i.com().0[0] - 0.5).abs() < 1e-15);
+    // izz about b's origin: 0.1 + 0.01 + 1 * 1.5²
+    assert!((i.i_o.0[2][2] - (0.1 + 0.01 + 2.25)).abs() < 1e-12);
+    let d = &m.frames[m.frame_id("d").unwrap()];
+    assert_eq!(d.body, 1);
+    assert_eq!(d.placement.trans.0, [1.0, 1.0, 0.0]);
+    assert_eq!((m.lower_position_limit[0], m.upper_position_limit[0]), (-1.0, 1.0));
+    assert_eq!((m.effort_limit[0], m.velocity_limit[0], m.damping[0], m.friction[0]), (5.0, 2.0, 0.5, 0.1));
+}
