@@ -1,1 +1,586 @@
+//! PyO3 binding of treedyn, built by maturin into `treedyn._core`: argument conversion and
+//! checks, numpy results, errors mapped to Python exceptions. No dynamics here.
 
+use std::sync::Mutex;
+
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArray3, PyArrayLike1, PyArrayLike2, PyArrayMethods};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyUserWarning, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+
+use treedyn::urdf::{model_from_urdf_file, model_from_urdf_str, UrdfOptions};
+use treedyn::{Data, Error, Force, Model, ReferenceFrame, Rng, Transform, Vec3};
+
+create_exception!(_core, ModelError, PyValueError, "A URDF or model that is not a valid kinematic tree.");
+create_exception!(
+    _core,
+    SingularInertiaError,
+    PyValueError,
+    "The joint-space inertia is singular or indefinite (a massless body on a moving joint, say)."
+);
+
+fn to_py(e: Error) -> PyErr {
+    match e {
+        Error::Io { .. } | Error::Xml { .. } | Error::Urdf { .. } => ModelError::new_err(e.to_string()),
+        Error::Singular { .. } => SingularInertiaError::new_err(e.to_string()),
+        Error::Dimension { argument, expected, got } => {
+            PyValueError::new_err(format!("argument '{argument}' has shape ({got},), expected ({expected},)"))
+        }
+        _ => PyValueError::new_err(e.to_string()),
+    }
+}
+
+/// A 1-D float64 input: the caller's numpy array when it is contiguous float64, else a converted copy.
+struct In1<'py> {
+    arr: PyArrayLike1<'py, f64, AllowTypeChange>,
+    owned: Option<Vec<f64>>,
+}
+
+impl In1<'_> {
+    fn s(&self) -> &[f64] {
+        match &self.owned {
+            Some(v) => v,
+            None => self.arr.as_slice().expect("checked contiguous"),
+        }
+    }
+}
+
+fn shape_of(obj: &Bound<'_, PyAny>) -> String {
+    let py = obj.py();
+    match py.import("numpy").and_then(|np| np.call_method1("shape", (obj,))) {
+        Ok(s) => s.str().map(|s| s.to_string()).unwrap_or_else(|_| "?".into()),
+        Err(_) => format!("not an array ({})", obj.get_type().name().map(|n| n.to_string()).unwrap_or_default()),
+    }
+}
+
+/// Reads argument `name` as a float64 vector of length `expected`.
+fn in1<'py>(obj: &Bound<'py, PyAny>, name: &str, expected: usize) -> PyResult<In1<'py>> {
+    let arr: PyArrayLike1<'py, f64, AllowTypeChange> = obj.extract().map_err(|_| {
+        PyValueError::new_err(format!(
+            "argument '{name}' must be a 1-D array of {expected} floats, got shape {}",
+            shape_of(obj)
+        ))
+    })?;
+    let len = arr.as_array().len();
+    if len != expected {
+        return Err(PyValueError::new_err(format!("argument '{name}' has shape ({len},), expected ({expected},)")));
+    }
+    let owned = if arr.as_slice().is_ok() { None } else { Some(arr.as_array().to_vec()) };
+    Ok(In1 { arr, owned })
+}
+
+fn out1<'py>(py: Python<'py>, x: &[f64]) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, x)
+}
+
+fn out2<'py>(py: Python<'py>, x: &[f64], rows: usize, cols: usize) -> Bound<'py, PyArray2<f64>> {
+    let a = PyArray2::<f64>::zeros(py, [rows, cols], false);
+    // SAFETY: `a` was just created, is C-contiguous and not shared.
+    unsafe { a.as_slice_mut().expect("fresh array").copy_from_slice(&x[..rows * cols]) };
+    a
+}
+
+fn homogeneous(t: &Transform) -> [f64; 16] {
+    let h = t.to_homogeneous();
+    let mut o = [0.0; 16];
+    for r in 0..4 {
+        o[r * 4..r * 4 + 4].copy_from_slice(&h[r]);
+    }
+    o
+}
+
+fn out_transforms<'py>(py: Python<'py>, ts: &[Transform]) -> Bound<'py, PyArray3<f64>> {
+    let a = PyArray3::<f64>::zeros(py, [ts.len(), 4, 4], false);
+    // SAFETY: `a` was just created, is C-contiguous and not shared.
+    let s = unsafe { a.as_slice_mut().expect("fresh array") };
+    for (k, t) in ts.iter().enumerate() {
+        s[k * 16..k * 16 + 16].copy_from_slice(&homogeneous(t));
+    }
+    a
+}
+
+fn parse_reference(reference: &str) -> PyResult<ReferenceFrame> {
+    match reference {
+        "local" => Ok(ReferenceFrame::Local),
+        "world" => Ok(ReferenceFrame::World),
+        "local_world_aligned" => Ok(ReferenceFrame::LocalWorldAligned),
+        _ => Err(PyValueError::new_err(format!(
+            "argument 'reference' is '{reference}', expected 'local', 'world' or 'local_world_aligned'"
+        ))),
+    }
+}
+
+fn seed_from_clock() -> u64 {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let t = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0);
+    t ^ COUNTER.fetch_add(0x9E37_79B9_7F4A_7C15, Ordering::Relaxed)
+}
+
+/// A robot model (kinematic tree, joint models, inertias, limits) with its own workspace.
+#[pyclass(frozen, name = "Model", module = "treedyn")]
+struct PyModel {
+    model: Model,
+    data: Mutex<Data>,
+}
+
+impl PyModel {
+    fn new(model: Model) -> Self {
+        let data = Mutex::new(Data::new(&model));
+        PyModel { model, data }
+    }
+
+    /// Runs `f` on this model's workspace (or on a fresh one if another thread holds it).
+    fn with_data<R>(&self, f: impl FnOnce(&Model, &mut Data) -> R) -> R {
+        match self.data.try_lock() {
+            Ok(mut d) => f(&self.model, &mut d),
+            Err(_) => f(&self.model, &mut Data::new(&self.model)),
+        }
+    }
+
+    fn frame_index(&self, name: &str) -> PyResult<usize> {
+        self.model.frame_id(name).map_err(|_| {
+            PyValueError::new_err(format!("the model has no frame (link) named '{name}'; frames are: {}", self.model.frames.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")))
+        })
+    }
+
+    /// Per-body external wrenches from None, a {link name: [n; f]} dict, or an (n_bodies, 6) array.
+    fn f_ext(&self, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<Force>>> {
+        let Some(obj) = obj else { return Ok(None) };
+        if obj.is_none() {
+            return Ok(None);
+        }
+        let nb = self.model.n_bodies();
+        let mut out = vec![Force::ZERO; nb];
+        if let Ok(d) = obj.cast::<PyDict>() {
+            let mut list = Vec::with_capacity(d.len());
+            for (k, v) in d.iter() {
+                let name: String = k.extract().map_err(|_| PyValueError::new_err("f_ext keys must be link names (str)"))?;
+                let fid = self.frame_index(&name)?;
+                let w = in1(&v, &format!("f_ext['{name}']"), 6)?;
+                list.push((fid, Force::from_slice(w.s())));
+            }
+            self.model.frame_wrenches_to_bodies(&list, &mut out).map_err(to_py)?;
+            return Ok(Some(out));
+        }
+        let arr: PyArrayLike2<'_, f64, AllowTypeChange> = obj.extract().map_err(|_| {
+            PyValueError::new_err(format!(
+                "argument 'f_ext' must be None, a dict {{link name: wrench (6,)}} or an array of shape ({nb}, 6), got shape {}",
+                shape_of(obj)
+            ))
+        })?;
+        let a = arr.as_array();
+        if a.shape() != [nb, 6] {
+            return Err(PyValueError::new_err(format!(
+                "argument 'f_ext' has shape ({}, {}), expected ({nb}, 6) (one wrench [n; f] per body, in body frames)",
+                a.shape()[0],
+                a.shape()[1]
+            )));
+        }
+        for (i, f) in out.iter_mut().enumerate() {
+            let row: Vec<f64> = a.row(i).to_vec();
+            *f = Force::from_slice(&row);
+        }
+        Ok(Some(out))
+    }
+}
+
+#[pymethods]
+impl PyModel {
+    /// Loads a URDF from a file path or an XML string.
+    #[staticmethod]
+    #[pyo3(signature = (path_or_xml, floating_base=false, gravity=None))]
+    fn from_urdf(
+        py: Python<'_>,
+        path_or_xml: &Bound<'_, PyAny>,
+        floating_base: bool,
+        gravity: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let mut opts = UrdfOptions { floating_base, ..Default::default() };
+        if let Some(g) = gravity {
+            if !g.is_none() {
+                let g = in1(g, "gravity", 3)?;
+                let s = g.s();
+                if !s.iter().all(|x| x.is_finite()) {
+                    return Err(PyValueError::new_err("argument 'gravity' holds a non-finite value"));
+                }
+                opts.gravity = Vec3::new(s[0], s[1], s[2]);
+            }
+        }
+        let text: String = if path_or_xml.is_instance_of::<PyString>() {
+            path_or_xml.extract()?
+        } else {
+            // os.PathLike
+            let os = py.import("os")?;
+            os.call_method1("fspath", (path_or_xml,))?.extract()?
+        };
+        let model = if text.trim_start().starts_with('<') {
+            model_from_urdf_str(&text, "<string>", &opts)
+        } else {
+            model_from_urdf_file(&text, &opts)
+        }
+        .map_err(to_py)?;
+        for w in &model.warnings {
+            PyErr::warn(py, &py.get_type::<PyUserWarning>(), &std::ffi::CString::new(w.as_str()).unwrap_or_default(), 1)?;
+        }
+        Ok(PyModel::new(model))
+    }
+
+    /// A copy of this model with another gravity vector (world frame, m/s²).
+    fn with_gravity(&self, gravity: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let g = in1(gravity, "gravity", 3)?;
+        let s = g.s();
+        if !s.iter().all(|x| x.is_finite()) {
+            return Err(PyValueError::new_err("argument 'gravity' holds a non-finite value"));
+        }
+        let mut m = self.model.clone();
+        m.set_gravity(Vec3::new(s[0], s[1], s[2]));
+        Ok(PyModel::new(m))
+    }
+
+    /// The robot's name.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.model.name
+    }
+    /// Number of configuration coordinates.
+    #[getter]
+    fn nq(&self) -> usize {
+        self.model.nq
+    }
+    /// Number of velocity coordinates.
+    #[getter]
+    fn nv(&self) -> usize {
+        self.model.nv
+    }
+    /// Number of bodies (the fixed root, body 0, included).
+    #[getter]
+    fn n_bodies(&self) -> usize {
+        self.model.n_bodies()
+    }
+    /// Names of the moving joints, in body order (bodies 1..n_bodies).
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.model.joint_names().iter().map(|s| s.to_string()).collect()
+    }
+    /// URDF types of the moving joints (revolute, continuous, prismatic, planar, floating).
+    #[getter]
+    fn joint_types(&self) -> Vec<String> {
+        self.model.joints[1..].iter().map(|j| j.kind.clone()).collect()
+    }
+    /// Body names (n_bodies): the child link of each body's joint.
+    #[getter]
+    fn body_names(&self) -> Vec<String> {
+        self.model.body_names.clone()
+    }
+    /// Frame names: every URDF link.
+    #[getter]
+    fn frame_names(&self) -> Vec<String> {
+        self.model.frames.iter().map(|f| f.name.clone()).collect()
+    }
+    /// Parent body of each body (parents[0] = 0).
+    #[getter]
+    fn parents(&self) -> Vec<usize> {
+        self.model.parent.clone()
+    }
+    /// Body carrying each frame.
+    #[getter]
+    fn frame_bodies(&self) -> Vec<usize> {
+        self.model.frames.iter().map(|f| f.body).collect()
+    }
+    /// Gravity (3,), world frame.
+    #[getter]
+    fn gravity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.gravity.0)
+    }
+    /// Total mass (kg).
+    #[getter]
+    fn total_mass(&self) -> f64 {
+        self.model.total_mass()
+    }
+    /// Lower position limits (nq,), -inf where unbounded.
+    #[getter]
+    fn lower_position_limit<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.lower_position_limit)
+    }
+    /// Upper position limits (nq,), +inf where unbounded.
+    #[getter]
+    fn upper_position_limit<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.upper_position_limit)
+    }
+    /// Velocity limits (nv,).
+    #[getter]
+    fn velocity_limit<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.velocity_limit)
+    }
+    /// Effort limits (nv,).
+    #[getter]
+    fn effort_limit<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.effort_limit)
+    }
+    /// Viscous damping (nv,) from URDF <dynamics>.
+    #[getter]
+    fn damping<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.damping)
+    }
+    /// Coulomb friction (nv,) from URDF <dynamics>.
+    #[getter]
+    fn friction<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.friction)
+    }
+    /// Warnings raised while loading.
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.model.warnings.clone()
+    }
+    /// Mass of each body (n_bodies,), merged links included.
+    #[getter]
+    fn body_masses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let m: Vec<f64> = self.model.inertias.iter().map(|i| i.mass).collect();
+        out1(py, &m)
+    }
+
+    /// First index in q of joint `name`.
+    fn q_index(&self, name: &str) -> PyResult<usize> {
+        Ok(self.model.joints[self.model.joint_id(name).map_err(to_py)?].idx_q)
+    }
+    /// First index in v of joint `name`.
+    fn v_index(&self, name: &str) -> PyResult<usize> {
+        Ok(self.model.joints[self.model.joint_id(name).map_err(to_py)?].idx_v)
+    }
+    /// (nq, nv) of joint `name`.
+    fn joint_dims(&self, name: &str) -> PyResult<(usize, usize)> {
+        let j = &self.model.joints[self.model.joint_id(name).map_err(to_py)?];
+        Ok((j.nq(), j.nv()))
+    }
+
+    /// The neutral configuration (nq,).
+    fn neutral<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let mut q = vec![0.0; self.model.nq];
+        treedyn::neutral(&self.model, &mut q).map_err(to_py)?;
+        Ok(out1(py, &q))
+    }
+    /// A random configuration (nq,) within finite limits; `seed` makes it reproducible.
+    #[pyo3(signature = (seed=None))]
+    fn random_configuration<'py>(&self, py: Python<'py>, seed: Option<u64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let mut rng = Rng::new(seed.unwrap_or_else(seed_from_clock));
+        let mut q = vec![0.0; self.model.nq];
+        treedyn::random_configuration(&self.model, &mut rng, &mut q).map_err(to_py)?;
+        Ok(out1(py, &q))
+    }
+    /// q ⊕ v·dt (nq,) on the configuration manifold.
+    #[pyo3(signature = (q, v, dt=1.0))]
+    fn integrate<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, dt: f64) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (q, v) = (in1(q, "q", self.model.nq)?, in1(v, "v", self.model.nv)?);
+        let mut out = vec![0.0; self.model.nq];
+        treedyn::integrate(&self.model, q.s(), v.s(), dt, &mut out).map_err(to_py)?;
+        Ok(out1(py, &out))
+    }
+    /// q1 ⊖ q0 (nv,): the velocity taking q0 to q1 in unit time.
+    fn difference<'py>(&self, py: Python<'py>, q0: &Bound<'py, PyAny>, q1: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (q0, q1) = (in1(q0, "q0", self.model.nq)?, in1(q1, "q1", self.model.nq)?);
+        let mut out = vec![0.0; self.model.nv];
+        treedyn::difference(&self.model, q0.s(), q1.s(), &mut out).map_err(to_py)?;
+        Ok(out1(py, &out))
+    }
+    /// A copy of q (nq,) with unit free-flyer quaternions.
+    fn normalize<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let q = in1(q, "q", self.model.nq)?;
+        let mut out = q.s().to_vec();
+        treedyn::normalize(&self.model, &mut out).map_err(to_py)?;
+        Ok(out1(py, &out))
+    }
+
+    /// Body placements in the world: (n_bodies, 4, 4), or {body name: (4, 4)} with as_dict=True.
+    #[pyo3(signature = (q, as_dict=false))]
+    fn forward_kinematics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, as_dict: bool) -> PyResult<Py<PyAny>> {
+        let q = in1(q, "q", self.model.nq)?;
+        let arr = self.with_data(|m, d| -> PyResult<_> {
+            treedyn::forward_kinematics(m, d, q.s()).map_err(to_py)?;
+            Ok(out_transforms(py, &d.o_m))
+        })?;
+        if !as_dict {
+            return Ok(arr.into_any().unbind());
+        }
+        let dict = PyDict::new(py);
+        for (i, name) in self.model.body_names.iter().enumerate() {
+            dict.set_item(name, arr.get_item(i)?)?;
+        }
+        Ok(dict.into_any().unbind())
+    }
+    /// Frame placements in the world: (n_frames, 4, 4) in `frame_names` order.
+    fn frame_placements<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let q = in1(q, "q", self.model.nq)?;
+        self.with_data(|m, d| {
+            treedyn::forward_kinematics(m, d, q.s()).map_err(to_py)?;
+            treedyn::update_frame_placements(m, d);
+            Ok(out_transforms(py, &d.o_mf))
+        })
+    }
+    /// World placement (4, 4) of the frame (URDF link) `name`.
+    fn frame_placement<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = in1(q, "q", self.model.nq)?;
+        let fid = self.frame_index(name)?;
+        let t = self.with_data(|m, d| treedyn::frame_placement(m, d, q.s(), fid)).map_err(to_py)?;
+        Ok(out2(py, &homogeneous(&t), 4, 4))
+    }
+    /// Jacobian (6, nv), rows [angular; linear], of frame `name` in `reference`: 'local',
+    /// 'world' or 'local_world_aligned'.
+    #[pyo3(signature = (q, name, reference="local"))]
+    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, name: &str, reference: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = in1(q, "q", self.model.nq)?;
+        let fid = self.frame_index(name)?;
+        let r = parse_reference(reference)?;
+        let nv = self.model.nv;
+        self.with_data(|m, d| {
+            let j = treedyn::frame_jacobian(m, d, q.s(), fid, r).map_err(to_py)?;
+            Ok(out2(py, j, 6, nv))
+        })
+    }
+    /// The lecture's body Jacobian J_i (6, nv) of body `body` (name or index): V_i = J_i v in the
+    /// body frame.
+    fn body_jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, body: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = in1(q, "q", self.model.nq)?;
+        let b = match body.extract::<usize>() {
+            Ok(i) => i,
+            Err(_) => {
+                let name: String = body.extract().map_err(|_| PyValueError::new_err("argument 'body' must be a body name or index"))?;
+                self.model.body_id(&name).map_err(to_py)?
+            }
+        };
+        let nv = self.model.nv;
+        self.with_data(|m, d| {
+            let j = treedyn::body_jacobian(m, d, q.s(), b).map_err(to_py)?;
+            Ok(out2(py, j, 6, nv))
+        })
+    }
+
+    /// Inverse dynamics τ (nv,) by RNEA; f_ext: None, {link name: [n; f] in the link frame} or
+    /// (n_bodies, 6) wrenches in body frames.
+    #[pyo3(signature = (q, v, a, f_ext=None))]
+    fn rnea<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, a: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        let (q, v, a) = (in1(q, "q", nq)?, in1(v, "v", nv)?, in1(a, "a", nv)?);
+        let fe = self.f_ext(f_ext)?;
+        self.with_data(|m, d| {
+            let tau = match &fe {
+                None => treedyn::rnea(m, d, q.s(), v.s(), a.s()),
+                Some(f) => treedyn::rnea_ext(m, d, q.s(), v.s(), a.s(), f),
+            }
+            .map_err(to_py)?;
+            Ok(out1(py, tau))
+        })
+    }
+    /// Alias of `rnea`.
+    #[pyo3(signature = (q, v, a, f_ext=None))]
+    fn inverse_dynamics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, a: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.rnea(py, q, v, a, f_ext)
+    }
+    /// Bias forces c̃(q, v) = RNEA(q, v, 0) (nv,), gravity and f_ext included.
+    #[pyo3(signature = (q, v, f_ext=None))]
+    fn bias_forces<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (q, v) = (in1(q, "q", self.model.nq)?, in1(v, "v", self.model.nv)?);
+        let fe = self.f_ext(f_ext)?;
+        self.with_data(|m, d| Ok(out1(py, treedyn::bias_forces(m, d, q.s(), v.s(), fe.as_deref()).map_err(to_py)?)))
+    }
+    /// Generalised gravity g(q) (nv,).
+    fn gravity_forces<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let q = in1(q, "q", self.model.nq)?;
+        self.with_data(|m, d| Ok(out1(py, treedyn::gravity_forces(m, d, q.s()).map_err(to_py)?)))
+    }
+    /// Mass matrix M(q) (nv, nv) by 'crba' or by the lecture's 'rnea' columns.
+    #[pyo3(signature = (q, method="crba"))]
+    fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, method: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = in1(q, "q", self.model.nq)?;
+        let nv = self.model.nv;
+        self.with_data(|m, d| {
+            let r = match method {
+                "crba" => treedyn::crba(m, d, q.s()),
+                "rnea" => treedyn::mass_matrix_rnea(m, d, q.s()),
+                _ => return Err(PyValueError::new_err(format!("argument 'method' is '{method}', expected 'crba' or 'rnea'"))),
+            };
+            Ok(out2(py, r.map_err(to_py)?, nv, nv))
+        })
+    }
+    /// Alias of `mass_matrix(q, method="crba")`.
+    fn crba<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.mass_matrix(py, q, "crba")
+    }
+    /// Coriolis matrix C(q, v) (nv, nv) with C v = c̃ − g and Ṁ − 2C skew-symmetric.
+    fn coriolis_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (q, v) = (in1(q, "q", self.model.nq)?, in1(v, "v", self.model.nv)?);
+        let nv = self.model.nv;
+        self.with_data(|m, d| Ok(out2(py, treedyn::coriolis_matrix(m, d, q.s(), v.s()).map_err(to_py)?, nv, nv)))
+    }
+    /// Forward dynamics q̈ (nv,) by the Articulated-Body Algorithm.
+    #[pyo3(signature = (q, v, tau, f_ext=None))]
+    fn aba<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.forward_dynamics(py, q, v, tau, f_ext, "aba")
+    }
+    /// Forward dynamics q̈ (nv,) by 'aba' or by 'crba' (Cholesky solve of M q̈ = τ − c̃).
+    #[pyo3(signature = (q, v, tau, f_ext=None, method="aba"))]
+    fn forward_dynamics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>, method: &str) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        let (q, v, tau) = (in1(q, "q", nq)?, in1(v, "v", nv)?, in1(tau, "tau", nv)?);
+        let fe = self.f_ext(f_ext)?;
+        self.with_data(|m, d| {
+            let r = match method {
+                "aba" => treedyn::aba(m, d, q.s(), v.s(), tau.s(), fe.as_deref()),
+                "crba" => treedyn::forward_dynamics_crba(m, d, q.s(), v.s(), tau.s(), fe.as_deref()),
+                _ => return Err(PyValueError::new_err(format!("argument 'method' is '{method}', expected 'aba' or 'crba'"))),
+            };
+            Ok(out1(py, r.map_err(to_py)?))
+        })
+    }
+    /// Inverse mass matrix M⁻¹(q) (nv, nv).
+    fn inverse_mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = in1(q, "q", self.model.nq)?;
+        let nv = self.model.nv;
+        self.with_data(|m, d| Ok(out2(py, treedyn::inverse_mass_matrix(m, d, q.s()).map_err(to_py)?, nv, nv)))
+    }
+    /// Kinetic energy ½ vᵀ M v (J).
+    fn kinetic_energy(&self, q: &Bound<'_, PyAny>, v: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let (q, v) = (in1(q, "q", self.model.nq)?, in1(v, "v", self.model.nv)?);
+        self.with_data(|m, d| treedyn::kinetic_energy(m, d, q.s(), v.s())).map_err(to_py)
+    }
+    /// Potential energy in gravity (J), zero at the world origin.
+    fn potential_energy(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let q = in1(q, "q", self.model.nq)?;
+        self.with_data(|m, d| treedyn::potential_energy(m, d, q.s())).map_err(to_py)
+    }
+    /// Centre of mass (3,) in the world frame.
+    fn center_of_mass<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let q = in1(q, "q", self.model.nq)?;
+        let c = self.with_data(|m, d| treedyn::center_of_mass(m, d, q.s())).map_err(to_py)?;
+        Ok(out1(py, &c.0))
+    }
+    /// Total spatial momentum (6,) [angular; linear] in the world frame, about the world origin.
+    fn momentum<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (q, v) = (in1(q, "q", self.model.nq)?, in1(v, "v", self.model.nv)?);
+        let h = self.with_data(|m, d| treedyn::momentum(m, d, q.s(), v.s())).map_err(to_py)?;
+        Ok(out1(py, &h.to_array()))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Model('{}', nq={}, nv={}, bodies={}, frames={}, mass={:.3} kg)",
+            self.model.name,
+            self.model.nq,
+            self.model.nv,
+            self.model.n_bodies(),
+            self.model.frames.len(),
+            self.model.total_mass()
+        )
+    }
+}
+
+/// treedyn's compiled core.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyModel>()?;
+    m.add("ModelError", m.py().get_type::<ModelError>())?;
+    m.add("SingularInertiaError", m.py().get_type::<SingularInertiaError>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

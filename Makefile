@@ -1,0 +1,39 @@
+# treedyn: everything a fresh machine needs, from the machine's Rust and Python alone.
+#   make demo   set up, build, run the main job on the bundled 7-DoF arm
+#   make test   set up, build, run cargo test and pytest
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.deps-stamp
+export VIRTUAL_ENV := $(abspath $(VENV))
+export PATH := $(abspath $(VENV))/bin:$(PATH)
+
+.PHONY: demo test build venv cargo-test pytest clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet "maturin>=1.5,<2" "numpy>=1.22" "pytest>=7" "pin>=3" "example-robot-data>=4"
+	touch $@
+
+venv: $(STAMP)
+
+# the extension in release mode, installed into .venv (editable: python/ is used in place)
+build: $(STAMP)
+	$(VENV)/bin/maturin develop --release --quiet
+
+demo: build
+	$(VENV)/bin/treedyn info arm7
+	@echo
+	$(VENV)/bin/treedyn check arm7
+
+cargo-test:
+	cargo test --quiet
+
+pytest: build
+	$(PY) -m pytest -q
+
+test: cargo-test pytest
+
+clean:
+	rm -rf $(VENV) target

@@ -1,0 +1,27 @@
+"""treedyn: rigid-body dynamics for robots whose links form a kinematic tree.
+
+Load a URDF and compute inverse dynamics (RNEA), the mass matrix (CRBA), bias forces, gravity,
+the Coriolis matrix, Jacobians and forward dynamics (ABA), with numpy arrays in and out::
+
+    import treedyn as td
+    model = td.Model.from_urdf("robot.urdf")
+    q = model.neutral()
+    tau = model.rnea(q, v, a)
+
+Conventions (docs/conventions.md): spatial vectors [angular; linear], body quantities in body
+frames, free-flyer q = [x, y, z, qw, qx, qy, qz] and v = [ω; v] in the base frame, gravity
+(0, 0, -9.81) m/s² by default, SI units.
+"""
+
+from ._core import Model, ModelError, SingularInertiaError, __version__
+from .models import bundled_model_path, bundled_model_names, load
+
+__all__ = [
+    "Model",
+    "ModelError",
+    "SingularInertiaError",
+    "__version__",
+    "bundled_model_path",
+    "bundled_model_names",
+    "load",
+]

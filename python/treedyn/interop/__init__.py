@@ -1,0 +1,1 @@
+"""Interoperability with other rigid-body libraries (see :mod:`treedyn.interop.pinocchio`)."""

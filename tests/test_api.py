@@ -1,0 +1,212 @@
+"""The Python API: shapes, aliases, argument checks and errors (no crash on any input)."""
+
+import pathlib
+import threading
+
+import numpy as np
+import pytest
+
+import treedyn as td
+
+MODELS = pathlib.Path(__file__).resolve().parent.parent / "models"
+
+
+def test_model_summary(arm):
+    assert (arm.nq, arm.nv, arm.n_bodies) == (7, 7, 8)
+    assert arm.joint_names == [f"joint{i}" for i in range(1, 8)]
+    assert arm.body_names[0] == "base_link"
+    assert "tool" in arm.frame_names and "flange" in arm.frame_names
+    assert arm.total_mass == pytest.approx(17.3)
+    assert arm.q_index("joint3") == 2 and arm.v_index("joint3") == 2
+    assert arm.joint_dims("joint3") == (1, 1)
+    np.testing.assert_allclose(arm.gravity, [0, 0, -9.81])
+    assert np.all(arm.lower_position_limit < arm.upper_position_limit)
+    assert arm.damping.shape == (7,) and arm.friction.shape == (7,)
+    assert "treedyn_arm7" in repr(arm)
+
+
+def test_floating_base_dims(floating_arm):
+    m = floating_arm
+    assert (m.nq, m.nv) == (14, 13)
+    assert m.joint_names[0] == "root_joint" and m.joint_types[0] == "floating"
+    q = m.neutral()
+    np.testing.assert_array_equal(q[:7], [0, 0, 0, 1, 0, 0, 0])
+    q = m.random_configuration(seed=3)
+    assert np.linalg.norm(q[3:7]) == pytest.approx(1.0, abs=1e-12)
+    np.testing.assert_array_equal(q, m.random_configuration(seed=3))
+
+
+def test_shapes_and_aliases(arm):
+    q = arm.random_configuration(seed=1)
+    v = np.linspace(-1, 1, 7)
+    a = np.linspace(1, -1, 7)
+    tau = arm.rnea(q, v, a)
+    assert tau.shape == (7,) and tau.dtype == np.float64
+    np.testing.assert_array_equal(tau, arm.inverse_dynamics(q, v, a))
+    M = arm.mass_matrix(q)
+    assert M.shape == (7, 7)
+    np.testing.assert_allclose(M, arm.mass_matrix(q, method="rnea"), atol=1e-12)
+    np.testing.assert_allclose(tau, M @ a + arm.bias_forces(q, v), atol=1e-10)
+    np.testing.assert_allclose(arm.aba(q, v, tau), a, atol=1e-9)
+    np.testing.assert_allclose(arm.forward_dynamics(q, v, tau, method="crba"), a, atol=1e-9)
+    np.testing.assert_allclose(arm.inverse_mass_matrix(q) @ M, np.eye(7), atol=1e-9)
+    assert arm.coriolis_matrix(q, v).shape == (7, 7)
+    assert arm.forward_kinematics(q).shape == (8, 4, 4)
+    fk = arm.forward_kinematics(q, as_dict=True)
+    assert set(fk) == set(arm.body_names)
+    assert arm.frame_placements(q).shape == (len(arm.frame_names), 4, 4)
+    T = arm.frame_placement(q, "tool")
+    np.testing.assert_allclose(T[3], [0, 0, 0, 1])
+    for ref in ("local", "world", "local_world_aligned"):
+        assert arm.jacobian(q, "tool", ref).shape == (6, 7)
+    assert arm.body_jacobian(q, "link7").shape == (6, 7)
+    assert arm.center_of_mass(q).shape == (3,)
+    assert arm.momentum(q, v).shape == (6,)
+    assert arm.kinetic_energy(q, v) == pytest.approx(0.5 * v @ M @ v)
+    assert isinstance(arm.potential_energy(q), float)
+
+
+def test_lists_and_integer_arrays_are_accepted(arm):
+    q = [0.1] * 7
+    ref = arm.rnea(np.full(7, 0.1), np.zeros(7), np.zeros(7))
+    np.testing.assert_array_equal(arm.rnea(q, [0] * 7, np.zeros(7, dtype=int)), ref)
+    # non-contiguous views are copied, not misread
+    big = np.zeros((7, 2))
+    big[:, 0] = 0.1
+    np.testing.assert_array_equal(arm.rnea(big[:, 0], np.zeros(7), np.zeros(7)), ref)
+
+
+def test_external_wrench_dict_and_array_agree(arm):
+    q = arm.random_configuration(seed=2)
+    v = np.zeros(7)
+    a = np.zeros(7)
+    w = np.array([0.1, -0.2, 0.3, 1.0, 2.0, -3.0])
+    # "tool" is merged into link7's body by fixed joints: the dict form carries the wrench over
+    tau_dict = arm.rnea(q, v, a, f_ext={"tool": w})
+    T_body = arm.forward_kinematics(q)[7]
+    T_tool = arm.frame_placement(q, "tool")
+    X = np.linalg.inv(T_body) @ T_tool  # body_M_tool
+    R, p = X[:3, :3], X[:3, 3]
+    f = R @ w[3:]
+    n = R @ w[:3] + np.cross(p, f)
+    arr = np.zeros((arm.n_bodies, 6))
+    arr[7] = np.concatenate([n, f])
+    np.testing.assert_allclose(tau_dict, arm.rnea(q, v, a, f_ext=arr), atol=1e-12)
+    # τ = RNEA − Jᵀ F_ext (the lecture's analytical form), J the tool's local Jacobian
+    J = arm.jacobian(q, "tool", "local")
+    np.testing.assert_allclose(tau_dict, arm.rnea(q, v, a) - J.T @ w, atol=1e-10)
+
+
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda m, q, v: m.rnea(q[:3], v, v), r"argument 'q' has shape \(3,\), expected \(7,\)"),
+        (lambda m, q, v: m.rnea(q, v[:2], v), r"argument 'v' has shape \(2,\), expected \(7,\)"),
+        (lambda m, q, v: m.aba(q, v, np.ones(8)), r"argument 'tau' has shape \(8,\), expected \(7,\)"),
+        (lambda m, q, v: m.rnea(np.zeros((2, 7)), v, v), r"argument 'q' must be a 1-D array of 7 floats, got shape \(2, 7\)"),
+        (lambda m, q, v: m.rnea(q, v, "abc"), r"argument 'a'"),
+        (lambda m, q, v: m.rnea(q * np.nan, v, v), r"argument 'q' holds a non-finite value .* index 0"),
+        (lambda m, q, v: m.aba(q, v, np.r_[v[:6], np.inf]), r"argument 'tau' holds a non-finite value .* index 6"),
+        (lambda m, q, v: m.jacobian(q, "nope"), r"no frame \(link\) named 'nope'"),
+        (lambda m, q, v: m.jacobian(q, "tool", "global"), r"argument 'reference' is 'global'"),
+        (lambda m, q, v: m.mass_matrix(q, method="lu"), r"argument 'method' is 'lu'"),
+        (lambda m, q, v: m.q_index("nope"), r"no joint named 'nope'"),
+        (lambda m, q, v: m.rnea(q, v, v, f_ext={"tool": [1, 2]}), r"argument 'f_ext\['tool'\]' has shape \(2,\), expected \(6,\)"),
+        (lambda m, q, v: m.rnea(q, v, v, f_ext={"nope": np.zeros(6)}), r"no frame \(link\) named 'nope'"),
+        (lambda m, q, v: m.rnea(q, v, v, f_ext=np.zeros((3, 6))), r"argument 'f_ext' has shape \(3, 6\), expected \(8, 6\)"),
+        (lambda m, q, v: m.rnea(q, v, v, f_ext={"tool": [np.nan] * 6}), r"non-finite"),
+        (lambda m, q, v: m.integrate(q, v, float("nan")), r"argument 'dt'"),
+    ],
+)
+def test_bad_arguments_raise_value_errors(arm, call, match):
+    q = arm.neutral()
+    v = np.zeros(7)
+    with pytest.raises(ValueError, match=match):
+        call(arm, q, v)
+
+
+def test_zero_quaternion_is_an_error_and_non_unit_is_normalised(floating_arm):
+    m = floating_arm
+    q = m.random_configuration(seed=1)
+    v = np.zeros(m.nv)
+    bad = q.copy()
+    bad[3:7] = 0.0
+    with pytest.raises(ValueError, match="quaternion of joint 'root_joint'"):
+        m.rnea(bad, v, v)
+    scaled = q.copy()
+    scaled[3:7] *= 3.0
+    np.testing.assert_allclose(m.rnea(scaled, v, v), m.rnea(q, v, v), atol=1e-12)
+    np.testing.assert_allclose(m.normalize(scaled), q, atol=1e-15)
+
+
+def test_urdf_errors_are_model_errors(tmp_path):
+    with pytest.raises(td.ModelError, match="several root links"):
+        td.Model.from_urdf('<robot name="x"><link name="a"/><link name="b"/></robot>')
+    bad = tmp_path / "bad.urdf"
+    bad.write_text('<robot name="x">\n<link name="a">\n</robot>\n')
+    with pytest.raises(td.ModelError, match=r"bad.urdf:3: malformed XML"):
+        td.Model.from_urdf(bad)
+    with pytest.raises(td.ModelError, match="cannot read"):
+        td.Model.from_urdf(str(tmp_path / "missing.urdf"))
+    assert issubclass(td.ModelError, ValueError)
+
+
+def test_mimic_joint_warns():
+    xml = """<robot name="m"><link name="a"/><link name="b"><inertial><mass value="1"/>
+      <inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <joint name="finger" type="revolute"><parent link="a"/><child link="b"/>
+      <limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="other"/></joint></robot>"""
+    with pytest.warns(UserWarning, match="joint 'finger' mimics joint 'other'"):
+        m = td.Model.from_urdf(xml)
+    assert m.nv == 1
+
+
+def test_singular_inertia_names_the_joint():
+    xml = """<robot name="s"><link name="a"/><link name="b"/>
+      <joint name="massless" type="revolute"><parent link="a"/><child link="b"/>
+      <limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"""
+    m = td.Model.from_urdf(xml)
+    with pytest.raises(td.SingularInertiaError, match="joint 'massless'"):
+        m.aba([0.0], [0.0], [1.0])
+    with pytest.raises(td.SingularInertiaError, match="joint 'massless'"):
+        m.forward_dynamics([0.0], [0.0], [1.0], method="crba")
+    with pytest.raises(td.SingularInertiaError, match="joint 'massless'"):
+        m.inverse_mass_matrix([0.0])
+
+
+def test_configuration_ops_on_the_manifold(floating_arm):
+    m = floating_arm
+    q0 = m.random_configuration(seed=5)
+    q1 = m.random_configuration(seed=6)
+    d = m.difference(q0, q1)
+    assert d.shape == (m.nv,)
+    q1b = m.integrate(q0, d)
+    np.testing.assert_allclose(m.difference(q1, q1b), 0.0, atol=1e-9)
+    np.testing.assert_allclose(m.difference(q0, m.integrate(q0, d, 0.3)), 0.3 * d, atol=1e-9)
+
+
+def test_bundled_models_load_by_name():
+    for name in td.bundled_model_names():
+        m = td.load(name)
+        assert m.nq >= 0
+    with pytest.raises(ValueError, match="no bundled model named 'nope'"):
+        td.load("nope")
+
+
+def test_threads_share_a_model(arm):
+    qs = [arm.random_configuration(seed=s) for s in range(50)]
+    v = np.ones(7)
+    serial = [arm.rnea(q, v, v) for q in qs]
+    out = {}
+
+    def work(k):
+        out[k] = [arm.rnea(q, v, v) for q in qs]
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for k in range(8):
+        for a, b in zip(out[k], serial):
+            np.testing.assert_array_equal(a, b)
