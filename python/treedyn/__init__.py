@@ -14,14 +14,14 @@ frames, free-flyer q = [x, y, z, qw, qx, qy, qz] and v = [ω; v] in the base fra
 """
 
 from ._core import Model, ModelError, SingularInertiaError, __version__
-from .models import bundled_model_path, bundled_model_names, load
+from .models import bundled_model_names, bundled_model_xml, load
 
 __all__ = [
     "Model",
     "ModelError",
     "SingularInertiaError",
     "__version__",
-    "bundled_model_path",
+    "bundled_model_xml",
     "bundled_model_names",
     "load",
 ]

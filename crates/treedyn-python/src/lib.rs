@@ -575,10 +575,17 @@ impl PyModel {
     }
 }
 
+/// `{name: URDF text}` of the models bundled with treedyn.
+#[pyfunction]
+fn bundled_models() -> std::collections::BTreeMap<&'static str, &'static str> {
+    treedyn::bundled::BUNDLED_MODELS.iter().copied().collect()
+}
+
 /// treedyn's compiled core.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyModel>()?;
+    m.add_function(wrap_pyfunction!(bundled_models, m)?)?;
     m.add("ModelError", m.py().get_type::<ModelError>())?;
     m.add("SingularInertiaError", m.py().get_type::<SingularInertiaError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

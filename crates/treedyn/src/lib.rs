@@ -31,6 +31,7 @@
 #![warn(missing_docs)]
 
 pub mod aba;
+pub mod bundled;
 pub mod configuration;
 pub mod coriolis;
 pub mod crba;

@@ -1,0 +1,452 @@
+"""Oracle tests: treedyn against Pinocchio on robots from example-robot-data.
+
+Every quantity is compared to a relative tolerance of 1e-9:
+``max |treedyn - pinocchio| / max(1, max |pinocchio|)``.
+
+Needs the ``pin`` (Pinocchio) and ``example-robot-data`` packages; skipped if Pinocchio is missing.
+Set ``TREEDYN_PIN_ERRORS=/some/file.json`` to dump the largest relative error per quantity.
+"""
+
+from __future__ import annotations
+
+import functools
+import glob
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+import sysconfig
+import warnings
+
+import numpy as np
+import pytest
+
+pin = pytest.importorskip("pinocchio")
+
+import treedyn as td  # noqa: E402
+from treedyn.interop.pinocchio import PinocchioMap, motion_from_pin, motion_to_pin  # noqa: E402
+
+RTOL = 1e-9
+N_STATES = 3
+
+
+# --------------------------------------------------------------------------- locating robots
+
+
+def _robots_dir() -> str | None:
+    """example-robot-data's ``robots`` folder, found next to the installed Pinocchio (cmeel layout)."""
+    candidates = []
+    spec = importlib.util.find_spec("pinocchio")
+    if spec is not None and spec.origin:
+        d = os.path.dirname(os.path.abspath(spec.origin))
+        while True:
+            candidates.append(os.path.join(d, "share", "example-robot-data", "robots"))
+            candidates.append(os.path.join(d, "cmeel.prefix", "share", "example-robot-data", "robots"))
+            parent = os.path.dirname(d)
+            if parent == d:
+                break
+            d = parent
+    for key in ("purelib", "platlib"):
+        candidates.append(os.path.join(sysconfig.get_paths()[key], "cmeel.prefix", "share", "example-robot-data", "robots"))
+    for c in candidates:
+        if os.path.isdir(c):
+            return c
+    return None
+
+
+ROBOTS_DIR = _robots_dir()
+
+# id -> (path relative to the robots folder, floating base)
+ROBOTS = {
+    # fixed-base arms
+    "panda": ("panda_description/urdf/panda.urdf", False),
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", False),
+    "kinova": ("kinova_description/robots/kinova.urdf", False),  # continuous joints
+    "xarm7": ("xarm_description/urdf/xarm7.urdf", False),
+    "z1": ("z1_description/urdf/z1.urdf", False),
+    # trees
+    "baxter": ("baxter_description/urdf/baxter.urdf", False),  # prismatic grippers
+    "tiago_pro": ("tiago_pro_description/robots/tiago_pro.urdf", False),  # continuous + prismatic
+    "tiago_dual": ("tiago_description/robots/tiago_dual.urdf", False),
+    # floating bases
+    "solo12": ("solo_description/robots/solo12.urdf", True),
+    "anymal": ("anymal_b_simple_description/robots/anymal.urdf", True),
+    "talos_full": ("talos_data/robots/talos_full_v2.urdf", True),
+    "g1": ("g1_description/urdf/g1_29dof_with_hand_rev_1_0.urdf", True),
+    "romeo": ("romeo_description/urdf/romeo.urdf", True),
+    "go2": ("go2_description/urdf/go2.urdf", True),
+    "kinova_floating": ("kinova_description/robots/kinova.urdf", True),  # free flyer + continuous
+}
+ROBOT_IDS = list(ROBOTS)
+
+
+@functools.lru_cache(maxsize=None)
+def _load(robot: str):
+    """(treedyn model, pinocchio model, PinocchioMap) for a robot id; skips if unavailable."""
+    if ROBOTS_DIR is None:
+        pytest.skip("example-robot-data not found next to pinocchio")
+    rel, floating = ROBOTS[robot]
+    matches = glob.glob(os.path.join(ROBOTS_DIR, rel))
+    if not matches:
+        pytest.skip(f"{rel} is not in this example-robot-data")
+    path = matches[0]
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # mimic joints: loaded as independent joints (as Pinocchio does)
+            model = td.Model.from_urdf(path, floating_base=floating)
+    except td.ModelError as e:
+        pytest.skip(f"treedyn cannot load {rel}: {e}")
+    pin_model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer()) if floating else pin.buildModelFromUrdf(path)
+    return model, pin_model, PinocchioMap(model, pin_model)
+
+
+@pytest.fixture(params=ROBOT_IDS)
+def robot(request):
+    return _load(request.param)
+
+
+# --------------------------------------------------------------------------- error bookkeeping
+
+_MAX_ERR: dict[str, float] = {}
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _dump_errors():
+    yield
+    out = os.environ.get("TREEDYN_PIN_ERRORS")
+    if out:
+        with open(out, "w") as f:
+            json.dump(_MAX_ERR, f, indent=1, sort_keys=True)
+
+
+def _check(quantity: str, got, ref, rtol: float = RTOL) -> None:
+    got = np.asarray(got, dtype=float)
+    ref = np.asarray(ref, dtype=float)
+    assert got.shape == ref.shape, f"{quantity}: shape {got.shape} != {ref.shape}"
+    err = float(np.max(np.abs(got - ref), initial=0.0) / max(1.0, float(np.max(np.abs(ref), initial=0.0))))
+    _MAX_ERR[quantity] = max(_MAX_ERR.get(quantity, 0.0), err)
+    assert err <= rtol, f"{quantity}: relative error {err:.3e} > {rtol:.0e}"
+
+
+def _states(model, pmap, seed: int):
+    """N_STATES seeded (q, q_pin, v, a, tau) tuples (treedyn v, a, tau)."""
+    rng = np.random.default_rng(seed)
+    for k in range(N_STATES):
+        q = np.asarray(model.random_configuration(seed=1000 * seed + k))
+        yield q, pmap.q_to_pin(q), rng.normal(size=model.nv), rng.normal(size=model.nv), rng.normal(size=model.nv)
+
+
+def _sym_upper(M):
+    """Pinocchio fills only the upper triangle of data.M / data.Minv."""
+    return np.triu(M) + np.triu(M, 1).T
+
+
+def _some_frames(model):
+    names = list(model.frame_names)
+    bodies = list(model.body_names)
+    return sorted({names[-1], names[len(names) // 2], bodies[-1]})
+
+
+# --------------------------------------------------------------------------- dynamics oracles
+
+
+def test_rnea(robot):
+    model, pm, pmap = robot
+    pd = pm.createData()
+    for q, qp, v, a, _ in _states(model, pmap, 1):
+        _check("rnea", model.rnea(q, v, a), pmap.v_from_pin(pin.rnea(pm, pd, qp, pmap.v_to_pin(v), pmap.v_to_pin(a))))
+
+
+def test_crba(robot):
+    model, pm, pmap = robot
+    pd = pm.createData()
+    for q, qp, *_ in _states(model, pmap, 2):
+        M_ref = pmap.matrix_from_pin(_sym_upper(pin.crba(pm, pd, qp)))
+        _check("crba", model.mass_matrix(q), M_ref)
+        _check("mass_matrix_rnea", model.mass_matrix(q, method="rnea"), M_ref)
+
+
+def test_aba(robot):
+    model, pm, pmap = robot
+    pd = pm.createData()
+    for q, qp, v, _, tau in _states(model, pmap, 3):
+        ref = pmap.v_from_pin(pin.aba(pm, pd, qp, pmap.v_to_pin(v), pmap.v_to_pin(tau)))
+        if not np.all(np.isfinite(ref)):
+            # massless subtrees (e.g. romeo's hands): M is singular, Pinocchio returns NaN/inf
+            for f in (lambda: model.aba(q, v, tau), lambda: model.forward_dynamics(q, v, tau, method="crba"),
+                      lambda: model.inverse_mass_matrix(q)):
+                with pytest.raises(td.SingularInertiaError):
+                    f()
+            continue
+        _check("aba", model.aba(q, v, tau), ref)
+        _check("forward_dynamics_crba", model.forward_dynamics(q, v, tau, method="crba"), ref)
+        _check("inverse_mass_matrix", model.inverse_mass_matrix(q),
+               pmap.matrix_from_pin(_sym_upper(pin.computeMinverse(pm, pd, qp))))
+
+
+def test_gravity_and_nonlinear_effects(robot):
+    model, pm, pmap = robot
+    pd = pm.createData()
+    for q, qp, v, *_ in _states(model, pmap, 4):
+        _check("gravity", model.gravity_forces(q), pmap.v_from_pin(pin.computeGeneralizedGravity(pm, pd, qp)))
+        _check("nonlinear_effects", model.bias_forces(q, v),
+               pmap.v_from_pin(pin.nonLinearEffects(pm, pd, qp, pmap.v_to_pin(v))))
+
+
+def test_coriolis_matrix(robot):
+    model, pm, pmap = robot
+    pd = pm.createData()
+    for q, qp, v, *_ in _states(model, pmap, 5):
+        C_ref = pmap.matrix_from_pin(pin.computeCoriolisMatrix(pm, pd, qp, pmap.v_to_pin(v)))
+        _check("coriolis_matrix", model.coriolis_matrix(q, v), C_ref)
+
+
+def test_rnea_external_wrench_on_link(robot):
+    """Wrench [n; f] on a link frame (treedyn dict form) vs Pinocchio's per-joint fext."""
+    model, pm, pmap = robot
+    pd = pm.createData()
+    links = _some_frames(model)
+    rng = np.random.default_rng(6)
+    for q, qp, v, a, _ in _states(model, pmap, 6):
+        wrenches = {name: rng.normal(size=6) for name in links}
+        # independent construction from world placements: f_joint = (oMi⁻¹ oMf) · f_link
+        pin.framesForwardKinematics(pm, pd, qp)
+        fext = [pin.Force.Zero() for _ in range(pm.njoints)]
+        for name, w in wrenches.items():
+            fid = pm.getFrameId(name, pin.BODY)
+            jid = pm.frames[fid].parentJoint
+            iMf = pd.oMi[jid].actInv(pd.oMf[fid])
+            fext[jid] = fext[jid] + iMf.act(pin.Force(motion_to_pin(w)))
+        # the helper builds the same thing from static frame placements
+        for f_helper, f_ref in zip(pmap.fext_to_pin(wrenches), fext):
+            np.testing.assert_allclose(f_helper.vector, f_ref.vector, rtol=0, atol=1e-12)
+        ref = pmap.v_from_pin(pin.rnea(pm, pd, qp, pmap.v_to_pin(v), pmap.v_to_pin(a), fext))
+        _check("rnea_fext_dict", model.rnea(q, v, a, f_ext=wrenches), ref)
+
+
+def test_rnea_external_wrench_body_array(robot):
+    """(n_bodies, 6) body-frame wrenches: treedyn body k is Pinocchio joint ``joint_names[k-1]``'s frame."""
+    model, pm, pmap = robot
+    pd = pm.createData()
+    rng = np.random.default_rng(7)
+    names = list(model.joint_names)
+    assert model.n_bodies == len(names) + 1
+    for q, qp, v, a, _ in _states(model, pmap, 7):
+        W = rng.normal(size=(model.n_bodies, 6))
+        W[0] = 0.0  # universe
+        fext = [pin.Force.Zero() for _ in range(pm.njoints)]
+        for k in range(1, model.n_bodies):
+            fext[pm.getJointId(names[k - 1])] = pin.Force(motion_to_pin(W[k]))
+        ref = pmap.v_from_pin(pin.rnea(pm, pd, qp, pmap.v_to_pin(v), pmap.v_to_pin(a), fext))
+        _check("rnea_fext_array", model.rnea(q, v, a, f_ext=W), ref)
+
+
+# --------------------------------------------------------------------------- kinematics oracles
+
+
+def test_frame_placements(robot):
+    model, pm, pmap = robot
+    pd = pm.createData()
+    names = list(model.frame_names)
+    fids = [pm.getFrameId(n, pin.BODY) for n in names]
+    assert all(f < pm.nframes for f in fids), "a treedyn frame has no Pinocchio BODY frame"
+    for q, qp, *_ in _states(model, pmap, 8):
+        pin.framesForwardKinematics(pm, pd, qp)
+        ref = np.stack([pd.oMf[f].homogeneous for f in fids])
+        _check("frame_placements", model.frame_placements(q), ref)
+        _check("frame_placement", model.frame_placement(q, names[-1]), ref[-1])
+
+
+def test_body_placements(robot):
+    model, pm, pmap = robot
+    pd = pm.createData()
+    names = list(model.joint_names)
+    for q, qp, *_ in _states(model, pmap, 9):
+        pin.forwardKinematics(pm, pd, qp)
+        ref = np.stack([np.eye(4)] + [pd.oMi[pm.getJointId(n)].homogeneous for n in names])
+        _check("body_placements", model.forward_kinematics(q), ref)
+
+
+REFERENCES = {"local": "LOCAL", "world": "WORLD", "local_world_aligned": "LOCAL_WORLD_ALIGNED"}
+
+
+@pytest.mark.parametrize("reference", list(REFERENCES))
+def test_frame_jacobians(robot, reference):
+    model, pm, pmap = robot
+    pd = pm.createData()
+    rf = getattr(pin.ReferenceFrame, REFERENCES[reference])
+    for q, qp, *_ in _states(model, pmap, 10):
+        for name in _some_frames(model):
+            fid = pm.getFrameId(name, pin.BODY)
+            ref = pmap.jacobian_from_pin(pin.computeFrameJacobian(pm, pd, qp, fid, rf))
+            _check(f"jacobian_{reference}", model.jacobian(q, name, reference=reference), ref)
+
+
+def test_center_of_mass_and_energies(robot):
+    model, pm, pmap = robot
+    pd = pm.createData()
+    for q, qp, v, *_ in _states(model, pmap, 11):
+        _check("center_of_mass", model.center_of_mass(q), pin.centerOfMass(pm, pd, qp))
+        _check("kinetic_energy", model.kinetic_energy(q, v), pin.computeKineticEnergy(pm, pd, qp, pmap.v_to_pin(v)))
+        _check("potential_energy", model.potential_energy(q), pin.computePotentialEnergy(pm, pd, qp))
+
+
+# --------------------------------------------------------------------------- the map itself
+
+
+def test_joint_matching_and_dimensions(robot):
+    model, pm, pmap = robot
+    assert pmap.nv == pm.nv == model.nv
+    assert pmap.pin_nq == pm.nq
+    assert sorted(pmap.v_perm.tolist()) == list(range(model.nv))
+    for j in pmap.joints:
+        assert pm.names[j.pin_id] == j.name
+        assert pm.joints[j.pin_id].idx_v == j.pin_iv
+
+
+def test_q_round_trip(robot):
+    model, pm, pmap = robot
+    kinds = np.zeros(model.nq, dtype=object)
+    for j in pmap.joints:
+        kinds[j.td_iq : j.td_iq + j.td_nq] = j.kind
+    cont = kinds == "continuous"
+    for seed in range(3):
+        q = np.asarray(model.random_configuration(seed=seed))
+        back = pmap.q_from_pin(pmap.q_to_pin(q))
+        np.testing.assert_array_equal(back[~cont], q[~cont])
+        # continuous angles come back in (-pi, pi]
+        np.testing.assert_allclose(np.angle(np.exp(1j * (back[cont] - q[cont]))), 0.0, atol=1e-12)
+        assert np.all(np.abs(back[cont]) <= np.pi)
+        # and Pinocchio configurations survive the opposite trip
+        qp = pmap.q_to_pin(q)
+        np.testing.assert_allclose(pmap.q_to_pin(pmap.q_from_pin(qp)), qp, rtol=0, atol=1e-15)
+    # batched input
+    Q = np.stack([np.asarray(model.random_configuration(seed=s)) for s in range(4)])
+    np.testing.assert_array_equal(pmap.q_to_pin(Q), np.stack([pmap.q_to_pin(x) for x in Q]))
+
+
+def test_neutral_matches(robot):
+    model, pm, pmap = robot
+    np.testing.assert_array_equal(pmap.q_to_pin(model.neutral()), pin.neutral(pm))
+    np.testing.assert_array_equal(pmap.q_from_pin(pin.neutral(pm)), model.neutral())
+
+
+def test_v_and_matrix_maps_are_consistent(robot):
+    model, pm, pmap = robot
+    rng = np.random.default_rng(12)
+    v = rng.normal(size=model.nv)
+    A = rng.normal(size=(model.nv, model.nv))
+    np.testing.assert_array_equal(pmap.v_from_pin(pmap.v_to_pin(v)), v)
+    np.testing.assert_array_equal(pmap.matrix_from_pin(pmap.matrix_to_pin(A)), A)
+    np.testing.assert_allclose(pmap.matrix_to_pin(A) @ pmap.v_to_pin(v), pmap.v_to_pin(A @ v), atol=1e-12)
+    J = rng.normal(size=(6, model.nv))
+    np.testing.assert_array_equal(pmap.jacobian_from_pin(pmap.jacobian_to_pin(J)), J)
+    np.testing.assert_allclose(pmap.jacobian_to_pin(J) @ pmap.v_to_pin(v), motion_to_pin(J @ v), atol=1e-12)
+
+
+# --------------------------------------------------------------------------- hand-written models
+
+LINK = '<link name="{n}"><inertial><origin xyz="{c}" rpy="{r}"/><mass value="{m}"/><inertia ixx="{i[0]}" iyy="{i[1]}" izz="{i[2]}" ixy="{i[3]}" ixz="{i[4]}" iyz="{i[5]}"/></inertial></link>'
+
+
+def _small_urdf(first_type: str, first_axis: str = "0 0 1") -> str:
+    """A three-body chain: base --first--> b --revolute y--> c --continuous x--> d."""
+    lim = '<limit lower="-2" upper="2" effort="1" velocity="1"/>'
+    links = [
+        '<link name="base"/>',
+        LINK.format(n="b", c="0.1 0.2 0.05", r="0.3 0.2 0.1", m=2, i=(0.1, 0.2, 0.15, 0.01, 0.0, 0.02)),
+        LINK.format(n="c", c="0.1 0 0.3", r="0 0 0", m=1, i=(0.05, 0.04, 0.03, 0, 0, 0)),
+        LINK.format(n="d", c="0 0.1 0", r="0.5 0 0", m=0.5, i=(0.01, 0.02, 0.02, 0, 0.001, 0)),
+        '<link name="tool"/>',
+    ]
+    joints = [
+        f'<joint name="j1" type="{first_type}"><parent link="base"/><child link="b"/>'
+        f'<origin xyz="0.5 0.1 0.2" rpy="0.4 0.1 -0.3"/><axis xyz="{first_axis}"/>{lim}</joint>',
+        f'<joint name="j2" type="revolute"><parent link="b"/><child link="c"/><origin xyz="0.3 0 0"/><axis xyz="0 1 0"/>{lim}</joint>',
+        '<joint name="j3" type="continuous"><parent link="c"/><child link="d"/><origin xyz="0 0 0.4" rpy="0 0.2 0"/><axis xyz="1 0 0"/></joint>',
+        '<joint name="jt" type="fixed"><parent link="d"/><child link="tool"/><origin xyz="0.1 0.2 0.3" rpy="0.1 0.2 0.3"/></joint>',
+    ]
+    return '<robot name="small">' + "".join(links + joints) + "</robot>"
+
+
+@pytest.mark.parametrize("first_type", ["planar", "prismatic", "revolute", "continuous"])
+def test_small_chain(first_type):
+    urdf = _small_urdf(first_type)
+    model = td.Model.from_urdf(urdf)
+    pm = pin.buildModelFromXML(urdf)
+    pd = pm.createData()
+    pmap = PinocchioMap(model, pm)
+    for q, qp, v, a, tau in _states(model, pmap, 13):
+        np.testing.assert_allclose(pmap.q_from_pin(qp)[:2], q[:2])
+        _check("rnea", model.rnea(q, v, a), pmap.v_from_pin(pin.rnea(pm, pd, qp, pmap.v_to_pin(v), pmap.v_to_pin(a))))
+        _check("aba", model.aba(q, v, tau), pmap.v_from_pin(pin.aba(pm, pd, qp, pmap.v_to_pin(v), pmap.v_to_pin(tau))))
+        _check("crba", model.mass_matrix(q), pmap.matrix_from_pin(_sym_upper(pin.crba(pm, pd, qp))))
+        pin.framesForwardKinematics(pm, pd, qp)
+        _check("frame_placement", model.frame_placement(q, "tool"), pd.oMf[pm.getFrameId("tool", pin.BODY)].homogeneous)
+        for ref in REFERENCES:
+            J = pin.computeFrameJacobian(pm, pd, qp, pm.getFrameId("tool", pin.BODY), getattr(pin.ReferenceFrame, REFERENCES[ref]))
+            _check(f"jacobian_{ref}", model.jacobian(q, "tool", reference=ref), pmap.jacobian_from_pin(J))
+
+
+def test_planar_and_continuous_coordinates():
+    model = td.Model.from_urdf(_small_urdf("planar"))
+    pmap = PinocchioMap(model, pin.buildModelFromXML(_small_urdf("planar")))
+    # td q = (x, y, θ | j2 | j3 angle); pin q = (x, y, cos θ, sin θ | j2 | cos, sin)
+    q = np.array([0.3, -0.2, 2.5, 0.7, -3.0])
+    np.testing.assert_allclose(pmap.q_to_pin(q), [0.3, -0.2, np.cos(2.5), np.sin(2.5), 0.7, np.cos(-3.0), np.sin(-3.0)])
+    np.testing.assert_allclose(pmap.q_from_pin(pmap.q_to_pin(q)), q, atol=1e-15)
+    # an angle beyond pi comes back wrapped
+    np.testing.assert_allclose(pmap.q_from_pin(pmap.q_to_pin(q + [0, 0, 0, 0, 2 * np.pi]))[-1], -3.0, atol=1e-12)
+
+
+def test_planar_with_other_normal_is_refused():
+    urdf = _small_urdf("planar", first_axis="1 0 0")
+    with pytest.raises(NotImplementedError, match="j1"):
+        PinocchioMap(td.Model.from_urdf(urdf), pin.buildModelFromXML(urdf))
+
+
+def test_free_flyer_conventions():
+    urdf = _small_urdf("revolute")
+    model = td.Model.from_urdf(urdf, floating_base=True)
+    pm = pin.buildModelFromXML(urdf, pin.JointModelFreeFlyer())
+    pmap = PinocchioMap(model, pm)
+    q = np.asarray(model.neutral(), dtype=float)
+    q[:7] = [1.0, 2.0, 3.0, 0.5, 0.5, -0.5, 0.5]  # td: x y z qw qx qy qz
+    qp = pmap.q_to_pin(q)
+    np.testing.assert_array_equal(qp[:7], [1.0, 2.0, 3.0, 0.5, -0.5, 0.5, 0.5])  # pin: x y z qx qy qz qw
+    # the quaternion means the same rotation in both libraries
+    pd = pm.createData()
+    pin.forwardKinematics(pm, pd, qp)
+    np.testing.assert_allclose(model.forward_kinematics(q)[1], pd.oMi[1].homogeneous, atol=1e-15)
+    v = np.arange(1.0, model.nv + 1)  # td: ω = (1, 2, 3), v = (4, 5, 6)
+    np.testing.assert_array_equal(pmap.v_to_pin(v)[:6], [4, 5, 6, 1, 2, 3])
+    np.testing.assert_array_equal(motion_to_pin([1, 2, 3, 4, 5, 6]), [4, 5, 6, 1, 2, 3])
+    np.testing.assert_array_equal(motion_from_pin(motion_to_pin([1, 2, 3, 4, 5, 6])), [1, 2, 3, 4, 5, 6])
+
+
+def test_mismatched_models_raise():
+    fixed = _small_urdf("revolute")
+    with pytest.raises(ValueError, match="root_joint"):
+        PinocchioMap(td.Model.from_urdf(fixed), pin.buildModelFromXML(fixed, pin.JointModelFreeFlyer()))
+    with pytest.raises(ValueError, match="root_joint"):
+        PinocchioMap(td.Model.from_urdf(fixed, floating_base=True), pin.buildModelFromXML(fixed))
+    # same names, different joint types
+    with pytest.raises(ValueError, match="j1"):
+        PinocchioMap(td.Model.from_urdf(_small_urdf("continuous")), pin.buildModelFromXML(_small_urdf("revolute")))
+    with pytest.raises(ValueError, match="j1"):
+        PinocchioMap(td.Model.from_urdf(_small_urdf("revolute")), pin.buildModelFromXML(_small_urdf("prismatic")))
+    pmap = PinocchioMap(td.Model.from_urdf(fixed), pin.buildModelFromXML(fixed))
+    with pytest.raises(ValueError):
+        pmap.q_to_pin(np.zeros(pmap.nq + 1))
+    with pytest.raises(ValueError):
+        pmap.matrix_from_pin(np.zeros((pmap.nv, pmap.nv + 1)))
+    with pytest.raises(ValueError):
+        pmap.jacobian_from_pin(np.zeros((pmap.nv, 6)))
+    with pytest.raises(ValueError):
+        motion_to_pin(np.zeros(5))
+
+
+def test_module_does_not_import_pinocchio():
+    code = "import sys, treedyn, treedyn.interop.pinocchio; assert 'pinocchio' not in sys.modules"
+    subprocess.run([sys.executable, "-c", code], check=True)
