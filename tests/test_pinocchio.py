@@ -77,6 +77,10 @@ ROBOTS = {
     "romeo": ("romeo_description/urdf/romeo.urdf", True),
     "go2": ("go2_description/urdf/go2.urdf", True),
     "kinova_floating": ("kinova_description/robots/kinova.urdf", True),  # free flyer + continuous
+    "icub": ("icub_description/robots/icub.urdf", True),  # unaligned revolute axes
+    "centauro": ("centauro_description/urdf/centauro.urdf", True),
+    "a1": ("a1_description/urdf/a1.urdf", True),
+    "double_pendulum_continuous": ("double_pendulum_description/urdf/double_pendulum_continuous.urdf", False),
 }
 ROBOT_IDS = list(ROBOTS)
 
@@ -181,8 +185,18 @@ def test_aba(robot):
             continue
         _check("aba", model.aba(q, v, tau), ref)
         _check("forward_dynamics_crba", model.forward_dynamics(q, v, tau, method="crba"), ref)
-        _check("inverse_mass_matrix", model.inverse_mass_matrix(q),
-               pmap.matrix_from_pin(_sym_upper(pin.computeMinverse(pm, pd, qp))))
+        # M⁻¹: oracle = LAPACK inverse of Pinocchio's M, and Pinocchio's own computeMinverse. On
+        # ill-conditioned models (icub, cond(M) ~ 1e9) computeMinverse itself is off by ~1e-9
+        # relative (residual |M M⁻¹ - I| ~ 1e-8); there require treedyn to be at least as accurate.
+        M = pmap.matrix_from_pin(_sym_upper(pin.crba(pm, pd, qp)))
+        Minv = np.asarray(model.inverse_mass_matrix(q))
+        _check("inverse_mass_matrix", Minv, np.linalg.inv(M))
+        Minv_pin = pmap.matrix_from_pin(_sym_upper(pin.computeMinverse(pm, pd, qp)))
+        if np.linalg.cond(M) < 1e8:
+            _check("inverse_mass_matrix_pin", Minv, Minv_pin)
+        else:
+            eye = np.eye(model.nv)
+            assert np.max(np.abs(M @ Minv - eye)) <= np.max(np.abs(M @ Minv_pin - eye))
 
 
 def test_gravity_and_nonlinear_effects(robot):
@@ -284,12 +298,19 @@ def test_frame_jacobians(robot, reference):
 
 
 def test_center_of_mass_and_energies(robot):
+    """Pinocchio's centerOfMass / computePotentialEnergy skip the links welded to the universe
+    (their inertia is pin_model.inertias[0]); treedyn counts every link, so add them back."""
     model, pm, pmap = robot
     pd = pm.createData()
+    m0, c0 = pm.inertias[0].mass, np.asarray(pm.inertias[0].lever)
+    np.testing.assert_allclose(model.total_mass, m0 + sum(I.mass for I in pm.inertias[1:]), rtol=1e-12)
     for q, qp, v, *_ in _states(model, pmap, 11):
-        _check("center_of_mass", model.center_of_mass(q), pin.centerOfMass(pm, pd, qp))
+        com_moving = pin.centerOfMass(pm, pd, qp)
+        m_moving = pd.mass[0]
+        _check("center_of_mass", model.center_of_mass(q), (m_moving * com_moving + m0 * c0) / (m_moving + m0))
         _check("kinetic_energy", model.kinetic_energy(q, v), pin.computeKineticEnergy(pm, pd, qp, pmap.v_to_pin(v)))
-        _check("potential_energy", model.potential_energy(q), pin.computePotentialEnergy(pm, pd, qp))
+        pe_root = -m0 * float(np.dot(pm.gravity.linear, c0))
+        _check("potential_energy", model.potential_energy(q), pin.computePotentialEnergy(pm, pd, qp) + pe_root)
 
 
 # --------------------------------------------------------------------------- the map itself

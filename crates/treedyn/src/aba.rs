@@ -65,6 +65,7 @@ pub fn aba<'d>(
             for l in 0..nvj {
                 d[l][k] = col[l];
             }
+            d[k][k] += model.armature[iv + k];
         }
         let scale = ia.a.0[0][0].abs().max(ia.a.0[1][1].abs()).max(ia.a.0[2][2].abs())
             .max(ia.c.0[0][0].abs()).max(ia.c.0[1][1].abs()).max(ia.c.0[2][2].abs());

@@ -47,6 +47,9 @@ pub(crate) fn crba_unchecked(model: &Model, data: &mut Data) {
                 }
             }
         }
+        for k in ji.idx_v..ji.idx_v + ji.nv() {
+            data.m[k * nv + k] += model.armature[k];
+        }
         let p = model.parent[i];
         if p > 0 {
             let yp = data.ycrb[i].act(&data.x_up[i]);

@@ -20,12 +20,14 @@ fn velocity_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
     }
 }
 
-/// Kinetic energy ½ vᵀ M(q) v (J); leaves body velocities in `data.v`.
+/// Kinetic energy ½ vᵀ M(q) v (J), armature included; leaves body velocities in `data.v`.
 pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<f64> {
     model.check_q(q)?;
     model.check_v("v", v)?;
     velocity_pass(model, data, q, v);
-    Ok((1..model.n_bodies()).map(|i| model.inertias[i].kinetic_energy(&data.v[i])).sum())
+    let bodies: f64 = (1..model.n_bodies()).map(|i| model.inertias[i].kinetic_energy(&data.v[i])).sum();
+    let rotors: f64 = v.iter().zip(&model.armature).map(|(v, r)| 0.5 * r * v * v).sum();
+    Ok(bodies + rotors)
 }
 
 /// Potential energy in gravity, zero at the world origin (J).

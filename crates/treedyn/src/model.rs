@@ -86,6 +86,9 @@ pub struct Model {
     pub damping: Vec<f64>,
     /// Coulomb friction per coordinate of v (N·m or N), from URDF `<dynamics>`.
     pub friction: Vec<f64>,
+    /// Armature (rotor inertia reflected through the gearbox) per coordinate of v (kg·m² or kg),
+    /// added to the diagonal of M by RNEA, CRBA and ABA alike; zero unless set.
+    pub armature: Vec<f64>,
     /// Joint (body) owning each coordinate of v.
     pub v_body: Vec<usize>,
     /// Warnings raised while building the model (mimic joints dropped, …).
@@ -151,6 +154,18 @@ impl Model {
             }
             out[frame.body] += frame.placement.act_force(w);
         }
+        Ok(())
+    }
+    /// Sets the armature (nv entries, finite and ≥ 0).
+    pub fn set_armature(&mut self, armature: &[f64]) -> Result<()> {
+        check_vec("armature", armature, self.nv)?;
+        if let Some(k) = armature.iter().position(|&x| x < 0.0) {
+            return Err(Error::InvalidArgument {
+                argument: "armature".into(),
+                message: format!("entry {k} is negative ({})", armature[k]),
+            });
+        }
+        self.armature.copy_from_slice(armature);
         Ok(())
     }
     /// Changes gravity (world frame, m/s²).

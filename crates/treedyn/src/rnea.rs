@@ -3,7 +3,8 @@
 //! Forward pass (lecture, eq. of velocity/acceleration propagation):
 //! `V_i = X_up[i]⁻¹ V_p(i) + S_i q̇_i`, `A_i = X_up[i]⁻¹ A_p(i) + S_i q̈_i + V_i × S_i q̇_i`,
 //! with `A_0 = −g` so that gravity acts on every body.
-//! Backward pass: `F_i = I_i A_i + V_i ×* I_i V_i − F_ext,i + Σ_children X* F_j`, `τ_i = S_iᵀ F_i`.
+//! Backward pass: `F_i = I_i A_i + V_i ×* I_i V_i − F_ext,i + Σ_children X* F_j`, `τ_i = S_iᵀ F_i`
+//! (plus the armature term `armature_i q̈_i`).
 //!
 //! The same file holds the lecture's construction of the mass matrix by RNEA columns,
 //! `M[:, j] = RNEA(q, 0, e_j)` with gravity off ([`mass_matrix_rnea`]).
@@ -131,7 +132,13 @@ pub(crate) fn rnea_pass(
     // backward pass: τ_i = S_iᵀ F_i, and F_i carried to the parent
     for i in (1..nb).rev() {
         let j = &model.joints[i];
-        j.model.s_transpose_force(&data.f[i], &mut data.tau[j.idx_v..j.idx_v + j.nv()]);
+        let (iv, nvj) = (j.idx_v, j.nv());
+        j.model.s_transpose_force(&data.f[i], &mut data.tau[iv..iv + nvj]);
+        if let Some(a) = a {
+            for k in iv..iv + nvj {
+                data.tau[k] += model.armature[k] * a[k];
+            }
+        }
         let p = model.parent[i];
         if p > 0 {
             let fp = data.x_up[i].act_force(&data.f[i]);

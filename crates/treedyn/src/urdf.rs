@@ -37,6 +37,28 @@ struct LinkData {
     name: String,
     line: u32,
     inertia: Inertia,
+    /// Line and message when the link's own inertia tensor is not physically consistent.
+    problem: Option<(u32, String)>,
+}
+
+/// Why a rotational inertia about the centre of mass is impossible, if it is: not positive
+/// semi-definite, or principal moments violating the triangle inequality.
+fn inertia_problem(i: &Mat3) -> Option<String> {
+    let e = i.symmetric_eigenvalues();
+    let scale = e[2].abs().max(1e-12);
+    if e[0] < -1e-9 * scale - 1e-12 {
+        return Some(format!(
+            "inertia tensor is not positive semi-definite (principal moments {:e}, {:e}, {:e})",
+            e[0], e[1], e[2]
+        ));
+    }
+    if e[0] + e[1] < e[2] - 1e-6 * scale - 1e-12 {
+        return Some(format!(
+            "inertia tensor violates the triangle inequality: principal moments {:e} + {:e} < {:e}",
+            e[0], e[1], e[2]
+        ));
+    }
+    None
 }
 
 struct JointData {
@@ -106,6 +128,7 @@ impl<'a> Reader<'a> {
             .to_string();
         let el = format!("link '{name}'");
         let mut inertia = Inertia::ZERO;
+        let mut problem = None;
         if let Some(inl) = child(node, "inertial") {
             let origin = self.origin(inl, &el)?;
             let mass = match child(inl, "mass") {
@@ -121,33 +144,13 @@ impl<'a> Reader<'a> {
                 let (ixx, ixy, ixz, iyy, iyz, izz) =
                     (get("ixx")?, get("ixy")?, get("ixz")?, get("iyy")?, get("iyz")?, get("izz")?);
                 i = Mat3([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]);
-                let e = i.symmetric_eigenvalues();
-                let scale = e[2].abs().max(1e-12);
-                if e[0] < -1e-9 * scale - 1e-12 {
-                    return Err(self.err(
-                        t,
-                        &el,
-                        format!(
-                            "inertia tensor is not positive semi-definite (principal moments {:e}, {:e}, {:e})",
-                            e[0], e[1], e[2]
-                        ),
-                    ));
-                }
-                if e[0] + e[1] < e[2] - 1e-6 * scale - 1e-12 {
-                    return Err(self.err(
-                        t,
-                        &el,
-                        format!(
-                            "inertia tensor violates the triangle inequality: principal moments {:e} + {:e} < {:e}",
-                            e[0], e[1], e[2]
-                        ),
-                    ));
-                }
+                // judged after merging: a bad tensor on a link welded to a real body is harmless
+                problem = inertia_problem(&i).map(|m| (self.line(t), m));
             }
             // inertia given about the COM in the inertial frame: rotate into the link frame
             inertia = Inertia::from_mass_com_inertia(mass, origin.trans, i.rotate(&origin.rot));
         }
-        Ok(LinkData { name, line: self.line(node), inertia })
+        Ok(LinkData { name, line: self.line(node), inertia, problem })
     }
 }
 
@@ -343,6 +346,7 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
         effort_limit: Vec::new(),
         damping: Vec::new(),
         friction: Vec::new(),
+        armature: Vec::new(),
         v_body: Vec::new(),
         warnings,
     };
@@ -410,7 +414,45 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
             message: "is not reachable from the root link: the joints form a cycle".into(),
         });
     }
+    check_body_inertias(&mut m, &links, source)?;
     Ok(m)
+}
+
+/// Rejects bodies whose merged inertia is impossible (naming the offending link), and warns about
+/// links whose own tensor is impossible but whose body's merged inertia is valid.
+fn check_body_inertias(m: &mut Model, links: &[LinkData], source: &str) -> Result<()> {
+    let link_of_frame: HashMap<&str, &LinkData> = links.iter().map(|l| (l.name.as_str(), l)).collect();
+    for b in 0..m.n_bodies() {
+        let on_body: Vec<&LinkData> =
+            m.frames.iter().filter(|f| f.body == b).map(|f| link_of_frame[f.name.as_str()]).collect();
+        let body_problem = inertia_problem(&m.inertias[b].inertia_about_com());
+        for l in on_body.iter().filter(|l| l.problem.is_some()) {
+            let (line, msg) = l.problem.clone().unwrap_or_default();
+            match &body_problem {
+                Some(_) => {
+                    return Err(Error::Urdf {
+                        source: source.into(),
+                        line: Some(line),
+                        element: format!("link '{}'", l.name),
+                        message: msg,
+                    })
+                }
+                None => m.warnings.push(format!(
+                    "{source}:{line}: link '{}': {msg}; accepted because body '{}', which it is part of, has a physically valid inertia",
+                    l.name, m.body_names[b]
+                )),
+            }
+        }
+        if let Some(msg) = body_problem {
+            return Err(Error::Urdf {
+                source: source.into(),
+                line: None,
+                element: format!("body '{}'", m.body_names[b]),
+                message: format!("merged {msg}"),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Appends a body moved by joint `j` (placement already expressed in the parent body frame).
@@ -437,6 +479,7 @@ fn add_body(m: &mut Model, parent: usize, name: &str, j: &JointData, placement: 
         m.effort_limit.push(j.effort);
         m.damping.push(j.damping);
         m.friction.push(j.friction);
+        m.armature.push(0.0);
         m.v_body.push(b);
     }
     m.nq += nq;

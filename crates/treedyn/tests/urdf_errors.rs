@@ -141,3 +141,23 @@ fn fixed_joints_merge_and_links_stay_frames() {
     assert_eq!((m.lower_position_limit[0], m.upper_position_limit[0]), (-1.0, 1.0));
     assert_eq!((m.effort_limit[0], m.velocity_limit[0], m.damping[0], m.friction[0]), (5.0, 2.0, 0.5, 0.1));
 }
+
+#[test]
+fn impossible_inertia_on_a_welded_link_warns_when_the_body_is_valid() {
+    // real files (anymal, tiago) weld dummy links with impossible tensors to real bodies
+    let xml = r#"<robot name="r">
+      <link name="base"><inertial><mass value="1e-6"/><inertia ixx="1e-6" ixy="1e-6" ixz="1e-6" iyy="1e-6" iyz="1e-6" izz="1e-6"/></inertial></link>
+      <link name="trunk"><inertial><mass value="10"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <joint name="weld" type="fixed"><parent link="base"/><child link="trunk"/></joint></robot>"#;
+    let opts = UrdfOptions { floating_base: true, ..Default::default() };
+    let m = model_from_urdf_str(xml, "dummy.urdf", &opts).unwrap();
+    assert_eq!(m.warnings.len(), 1);
+    assert!(m.warnings[0].contains("dummy.urdf:2: link 'base': inertia tensor"), "{}", m.warnings[0]);
+    assert!(m.warnings[0].contains("accepted because body 'base'"));
+    // the same tensor on a body of its own is an error
+    let alone = r#"<robot name="r"><link name="w"/>
+      <link name="base"><inertial><mass value="1e-6"/><inertia ixx="1e-6" ixy="1e-6" ixz="1e-6" iyy="1e-6" iyz="1e-6" izz="1e-6"/></inertial></link>
+      <joint name="j" type="continuous"><parent link="w"/><child link="base"/></joint></robot>"#;
+    let e = model_from_urdf_str(alone, "dummy.urdf", &UrdfOptions::default()).unwrap_err().to_string();
+    assert!(e.contains("dummy.urdf:2: link 'base': inertia tensor"), "{e}");
+}

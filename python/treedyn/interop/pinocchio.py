@@ -21,6 +21,14 @@ planar joint ``v``          ``(vx, vy, ω)``, child frame         same
 joint order                 treedyn's                            Pinocchio's (matched by name)
 ==========================  ==================================  ==================================
 
+Two definitions differ and are *not* converted here: Pinocchio's ``centerOfMass`` and
+``computePotentialEnergy`` leave out the links welded to the universe in a fixed-base model
+(their inertia is ``pin_model.inertias[0]``), whereas treedyn's ``center_of_mass``,
+``potential_energy`` and ``total_mass`` count every link. With ``I0 = pin_model.inertias[0]``,
+treedyn's CoM is ``(data.mass[0] * com_pin + I0.mass * I0.lever) / (data.mass[0] + I0.mass)``
+and its potential energy is ``pe_pin - I0.mass * gravity · I0.lever``. Floating-base models
+agree directly (``I0`` is zero).
+
 Revolute and prismatic joints map one to one. Velocity-like vectors (``v``, ``a``, ``τ``) only
 need a permutation plus the free-flyer half swap, so joint-space matrices (mass matrix, Coriolis
 matrix, inverse mass matrix) and Jacobian columns are permuted the same way.
@@ -255,6 +263,7 @@ class PinocchioMap:
             )
 
     def _check_last(self, x: Any, n: int, what: str) -> np.ndarray:
+        """``x`` as a float array of shape ``(..., n)``; ValueError otherwise."""
         x = np.asarray(x, dtype=float)
         if x.ndim == 0 or x.shape[-1] != n:
             raise ValueError(f"{what}: expected last dimension {n}, got shape {x.shape}")
@@ -327,6 +336,7 @@ class PinocchioMap:
     # ----------------------------------------------------------------- matrices
 
     def _check_square(self, m: Any, what: str) -> np.ndarray:
+        """``m`` as a float array of shape ``(nv, nv)``; ValueError otherwise."""
         m = np.asarray(m, dtype=float)
         if m.shape != (self.nv, self.nv):
             raise ValueError(f"{what}: expected shape ({self.nv}, {self.nv}), got {m.shape}")
@@ -398,6 +408,7 @@ class PinocchioMap:
             if not pm.existFrame(link, pin.FrameType.BODY):
                 raise ValueError(f"link '{link}' has no BODY frame in the Pinocchio model")
             frame = pm.frames[pm.getFrameId(link, pin.FrameType.BODY)]
-            f_link = pin.Force(motion_to_pin(w))
-            fext[frame.parentJoint] = fext[frame.parentJoint] + frame.placement.act(f_link)
+            jid = frame.parentJoint if hasattr(frame, "parentJoint") else frame.parent  # Pinocchio 3 / 2
+            # frame.placement is the link frame in its joint's frame: jXf* maps the link wrench there
+            fext[jid] = fext[jid] + frame.placement.act(pin.Force(motion_to_pin(w)))
         return fext

@@ -88,7 +88,13 @@ pub fn random_tree(seed: u64, n: usize, floating_base: bool, planar: bool) -> Mo
 pub fn test_models() -> Vec<(String, Model)> {
     let mut v = Vec::new();
     for seed in 0..6u64 {
-        v.push((format!("random fixed {seed}"), random_tree(seed, 4 + 2 * seed as usize, false, true)));
+        let mut m = random_tree(seed, 4 + 2 * seed as usize, false, true);
+        if seed % 2 == 1 {
+            // rotor inertias on every coordinate
+            let arm: Vec<f64> = (0..m.nv).map(|k| 0.01 * (k + 1) as f64).collect();
+            m.set_armature(&arm).unwrap();
+        }
+        v.push((format!("random fixed {seed}"), m));
         v.push((format!("random floating {seed}"), random_tree(100 + seed, 3 + 2 * seed as usize, true, seed % 2 == 0)));
     }
     for name in ["arm7.urdf", "tree.urdf", "two_link_planar.urdf", "pendulum.urdf", "planar_base.urdf"] {
