@@ -123,12 +123,15 @@ fn seed_from_clock() -> u64 {
 struct PyModel {
     model: Model,
     data: Mutex<Data>,
+    /// The URDF text the model was read from, and its path when read from a file.
+    urdf_xml: Option<String>,
+    urdf_path: Option<String>,
 }
 
 impl PyModel {
-    fn new(model: Model) -> Self {
+    fn new(model: Model, urdf_xml: Option<String>, urdf_path: Option<String>) -> Self {
         let data = Mutex::new(Data::new(&model));
-        PyModel { model, data }
+        PyModel { model, data, urdf_xml, urdf_path }
     }
 
     /// Runs `f` on this model's workspace (or on a fresh one if another thread holds it).
@@ -215,16 +218,29 @@ impl PyModel {
             let os = py.import("os")?;
             os.call_method1("fspath", (path_or_xml,))?.extract()?
         };
-        let model = if text.trim_start().starts_with('<') {
-            model_from_urdf_str(&text, "<string>", &opts)
+        let (model, xml, path) = if text.trim_start().starts_with('<') {
+            (model_from_urdf_str(&text, "<string>", &opts), text, None)
         } else {
-            model_from_urdf_file(&text, &opts)
-        }
-        .map_err(to_py)?;
+            let xml = std::fs::read_to_string(&text)
+                .map_err(|e| to_py(Error::Io { path: text.clone(), message: e.to_string() }))?;
+            (model_from_urdf_str(&xml, &text, &opts), xml, Some(text))
+        };
+        let model = model.map_err(to_py)?;
         for w in &model.warnings {
             PyErr::warn(py, &py.get_type::<PyUserWarning>(), &std::ffi::CString::new(w.as_str()).unwrap_or_default(), 1)?;
         }
-        Ok(PyModel::new(model))
+        Ok(PyModel::new(model, Some(xml), path))
+    }
+
+    /// The URDF text the model was read from.
+    #[getter]
+    fn urdf_xml(&self) -> Option<&str> {
+        self.urdf_xml.as_deref()
+    }
+    /// The URDF file the model was read from (None when read from a string).
+    #[getter]
+    fn urdf_path(&self) -> Option<&str> {
+        self.urdf_path.as_deref()
     }
 
     /// A copy of this model with another gravity vector (world frame, m/s²).
@@ -236,7 +252,7 @@ impl PyModel {
         }
         let mut m = self.model.clone();
         m.set_gravity(Vec3::new(s[0], s[1], s[2]));
-        Ok(PyModel::new(m))
+        Ok(PyModel::new(m, self.urdf_xml.clone(), self.urdf_path.clone()))
     }
 
     /// The robot's name.

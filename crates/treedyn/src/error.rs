@@ -62,6 +62,18 @@ pub enum Error {
         /// The pivot found.
         pivot: f64,
     },
+    /// A simulation diverged (non-finite or exploding state, step size underflow).
+    Diverged {
+        /// Simulation time where it happened (s).
+        time: f64,
+        /// What happened.
+        message: String,
+    },
+    /// A simulation was stopped by its progress callback (e.g. Ctrl-C).
+    Interrupted {
+        /// Simulation time where it stopped (s).
+        time: f64,
+    },
     /// Any other invalid argument.
     InvalidArgument {
         /// The argument's name.
@@ -95,6 +107,8 @@ impl fmt::Display for Error {
                  a body on or beyond this joint has (near-)zero mass or inertia along its motion"
             ),
             Error::InvalidArgument { argument, message } => write!(f, "argument '{argument}': {message}"),
+            Error::Diverged { time, message } => write!(f, "the simulation diverged at t = {time} s: {message}"),
+            Error::Interrupted { time } => write!(f, "the simulation was interrupted at t = {time} s"),
         }
     }
 }

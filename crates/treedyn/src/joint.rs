@@ -190,6 +190,31 @@ impl JointModel {
         }
     }
 
+    /// The coordinates `x` (`nv()` entries) with `S x = m`, for a motion `m` in the span of S
+    /// (S has orthonormal columns for every joint here), into `out`.
+    #[inline]
+    pub fn motion_coordinates(&self, m: &Motion, out: &mut [f64]) {
+        let f = Force { n: m.w, f: m.v };
+        self.s_transpose_force(&f, out);
+    }
+
+    /// The inverse of the right-trivialised exponential differential, to third order, for Lie-group
+    /// joints: `u + ½[ξ, u] + (1/12)[ξ, [ξ, u]]` with `[·,·]` the motion cross product. It maps a body
+    /// velocity `u` at `q ⊕ ξ` to the rate of the exponential coordinates ξ (RKMK integrators).
+    /// Vector-space joints return `u`. `xi`, `u`, `out` have `nv()` entries.
+    pub fn dexp_inv(&self, xi: &[f64], u: &[f64], out: &mut [f64]) {
+        match self {
+            JointModel::Planar { .. } | JointModel::Floating => {
+                let x = self.motion(xi);
+                let um = self.motion(u);
+                let xu = x.cross(&um);
+                let r = um + xu * 0.5 + x.cross(&xu) * (1.0 / 12.0);
+                self.motion_coordinates(&r, out);
+            }
+            _ => out[..u.len()].copy_from_slice(u),
+        }
+    }
+
     /// `Sᵀ f`, written into `out` (`nv()` entries).
     #[inline(always)]
     pub fn s_transpose_force(&self, f: &Force, out: &mut [f64]) {

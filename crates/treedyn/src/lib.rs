@@ -33,6 +33,7 @@
 pub mod aba;
 pub mod bundled;
 pub mod configuration;
+pub mod controller;
 pub mod coriolis;
 pub mod crba;
 pub mod data;
@@ -44,10 +45,13 @@ pub mod joint;
 pub mod kinematics;
 pub mod model;
 pub mod rnea;
+pub mod simulate;
 pub mod spatial;
+pub mod trajectory;
 pub mod urdf;
 
 pub use aba::aba;
+pub use controller::{ComputedTorque, ConstantTorque, Controller, GravityCompensation, Pd, ZeroTorque};
 pub use configuration::{difference, integrate, neutral, normalize, random_configuration, Rng};
 pub use coriolis::coriolis_matrix;
 pub use crba::crba;
@@ -60,4 +64,6 @@ pub use joint::JointModel;
 pub use kinematics::{forward_kinematics, frame_placement, update_frame_placements};
 pub use model::{Frame, Joint, Model};
 pub use rnea::{bias_forces, gravity_forces, mass_matrix_rnea, rnea, rnea_ext};
+pub use simulate::{simulate, Integrator, SimFailure, SimOptions, Trajectory};
+pub use trajectory::{inverse_dynamics_trajectory, Reference};
 pub use spatial::{Force, Inertia, Mat3, Motion, Transform, Vec3};
