@@ -13,7 +13,7 @@ export PATH := $(abspath $(VENV))/bin:$(PATH)
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet "maturin>=1.5,<2" "numpy>=1.22" "pytest>=7" "pin>=3" "example-robot-data>=4"
+	$(PY) -m pip install --quiet "maturin>=1.5,<2" "numpy>=1.22" "matplotlib>=3.5" "pytest>=7" "pin>=3" "example-robot-data>=4"
 	touch $@
 
 venv: $(STAMP)
@@ -22,10 +22,14 @@ venv: $(STAMP)
 build: $(STAMP)
 	$(VENV)/bin/maturin develop --release --quiet
 
+# 5 s of the bundled arm falling under gravity, RK4 at 1 kHz, with the rotor inertia (armature)
+# of typical actuators, 0.1 kg m^2 per joint
 demo: build
 	$(VENV)/bin/treedyn info arm7
 	@echo
-	$(VENV)/bin/treedyn check arm7
+	@mkdir -p demo
+	$(VENV)/bin/treedyn simulate arm7 --duration 5 --dt 1e-3 --integrator rk4 --armature 0.1 \
+		--q0 0,0.5,0,0,0,0,0 --out demo/run.npz --plot demo/run.png
 
 cargo-test:
 	cargo test --quiet

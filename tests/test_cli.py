@@ -46,3 +46,45 @@ def test_errors_exit_non_zero(capsys, tmp_path):
 def test_console_script_runs():
     r = subprocess.run([sys.executable, "-m", "treedyn.cli", "--help"], capture_output=True, text=True)
     assert r.returncode == 0 and "info" in r.stdout and "check" in r.stdout
+
+
+def test_simulate_writes_every_format(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    npz, csv, png = tmp_path / "run.npz", tmp_path / "run.csv", tmp_path / "run.png"
+    rc = main(["simulate", "arm7", "--duration", "0.5", "--armature", "0.1", "--q0", "0,0.5,0,0,0,0,0",
+               "--out", str(npz), "--out", str(csv), "--plot", str(png), "--no-progress"])
+    assert rc == 0
+    out = capsys.readouterr().out
+    assert "samples 501" in out and "real-time factor" in out and "relative energy drift" in out
+    import numpy as np
+
+    with np.load(npz) as z:
+        assert set(z.files) == {"t", "q", "v", "a", "tau", "kinetic_energy", "potential_energy"}
+        assert z["q"].shape == (501, 7)
+    header = csv.read_text().splitlines()[0].split(",")
+    assert header[:3] == ["t", "q0", "q1"] and "v6" in header and header[-1] == "potential_energy"
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    # inverse dynamics of the written trajectory: zero torque (free fall) recovered
+    tau = tmp_path / "tau.csv"
+    assert main(["inverse-dynamics", "arm7", str(npz), "--armature", "0.1", "--use-velocities", "--out", str(tau)]) == 0
+    t = np.loadtxt(tau, delimiter=",", skiprows=1)
+    assert t.shape == (501, 8) and np.abs(t[:, 1:]).max() < 1e-9
+
+
+def test_simulate_rejects_bad_arguments(capsys):
+    assert main(["simulate", "no_such_robot"]) == 2
+    assert "no bundled model named 'no_such_robot'" in capsys.readouterr().err
+    assert main(["simulate", "arm7", "--q0", "1,2", "--no-progress"]) == 2
+    assert "argument 'q0' has shape (2,), expected (7,)" in capsys.readouterr().err
+    for bad in (["--dt", "-1"], ["--duration", "0"], ["--q0", "a,b"], ["--integrator", "leapfrog"]):
+        with pytest.raises(SystemExit) as e:
+            main(["simulate", "arm7", *bad])
+        assert e.value.code == 2
+
+
+def test_simulate_pd_and_gravity_controllers(capsys):
+    assert main(["simulate", "arm7", "--duration", "0.3", "--controller", "gravity", "--q0", "0.1,0.5,0,-1,0,0.5,0",
+                 "--no-progress"]) == 0
+    assert "not conservative" in capsys.readouterr().out
+    assert main(["simulate", "arm7", "--duration", "0.3", "--controller", "pd", "--kp", "50", "--kd", "10",
+                 "--armature", "0.1", "--target", "0.2,0.2,0.2,-0.5,0,0.3,0", "--joint-dynamics", "--no-progress"]) == 0

@@ -13,13 +13,20 @@ frames, free-flyer q = [x, y, z, qw, qx, qy, qz] and v = [ω; v] in the base fra
 (0, 0, -9.81) m/s² by default, SI units.
 """
 
-from ._core import Model, ModelError, SingularInertiaError, __version__
+from . import controllers
+from ._core import Model, ModelError, SimulationError, SingularInertiaError, __version__
 from .models import bundled_model_names, bundled_model_xml, load
+from .simulation import Trajectory, inverse_dynamics_trajectory, simulate
 
 __all__ = [
     "Model",
     "ModelError",
     "SingularInertiaError",
+    "SimulationError",
+    "Trajectory",
+    "controllers",
+    "inverse_dynamics_trajectory",
+    "simulate",
     "__version__",
     "bundled_model_xml",
     "bundled_model_names",

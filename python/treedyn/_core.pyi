@@ -14,6 +14,11 @@ class ModelError(ValueError):
 class SingularInertiaError(ValueError):
     """The joint-space inertia is singular or indefinite; names the joint."""
 
+class SimulationError(RuntimeError):
+    """A simulation that diverged or was interrupted; ``trajectory`` holds the samples so far."""
+
+    trajectory: object
+
 _FExt = Mapping[str, ArrayLike] | ArrayLike | None
 _Ref = Literal["local", "world", "local_world_aligned"]
 
@@ -25,6 +30,21 @@ class Model:
         path_or_xml: str | os.PathLike[str], floating_base: bool = False, gravity: ArrayLike | None = None
     ) -> Model: ...
     def with_gravity(self, gravity: ArrayLike) -> Model: ...
+    def with_armature(self, armature: float | ArrayLike) -> Model: ...
+    @property
+    def armature(self) -> NDArray[np.float64]: ...
+    @property
+    def urdf_xml(self) -> str | None: ...
+    @property
+    def urdf_path(self) -> str | None: ...
+    def inverse_dynamics_trajectory(
+        self, t: ArrayLike, q: ArrayLike, v: ArrayLike | None = None, a: ArrayLike | None = None
+    ) -> NDArray[np.float64]: ...
+    def _simulate(
+        self, q0: ArrayLike, v0: ArrayLike, t0: float, t1: float, dt: float, integrator: str, rtol: float, atol: float,
+        controller: object, f_ext: _FExt = None, joint_dynamics: bool = False, max_speed: float = 1e6,
+        progress: object = None,
+    ) -> dict[str, object]: ...
     @property
     def name(self) -> str: ...
     @property

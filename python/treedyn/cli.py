@@ -1,4 +1,4 @@
-"""The ``treedyn`` command line: ``treedyn info MODEL`` and ``treedyn check MODEL``."""
+"""The ``treedyn`` command line: ``info``, ``check``, ``simulate`` and ``inverse-dynamics``."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import warnings
 import numpy as np
 
 from . import __version__
-from ._core import Model, ModelError
+from ._core import Model, ModelError, SimulationError
 from .models import bundled_model_names, load
 
 
@@ -20,7 +20,92 @@ def _load(args) -> Model:
         model = load(args.model, floating_base=args.floating_base)
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)
+    armature = getattr(args, "armature", None)
+    if armature is not None:
+        model = model.with_armature(armature[0] if len(armature) == 1 else armature)
     return model
+
+
+def _numbers(text: str) -> list[float]:
+    """Comma-separated numbers, for --q0, --v0, --kp, ..."""
+    try:
+        return [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a comma-separated list of numbers") from None
+
+
+def _positive(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+    if not (x > 0 and np.isfinite(x)):
+        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return x
+
+
+def cmd_simulate(args) -> int:
+    from . import controllers
+    from .simulation import simulate
+
+    model = _load(args)
+    q0 = np.array(args.q0) if args.q0 is not None else model.neutral()
+    v0 = np.array(args.v0) if args.v0 is not None else np.zeros(model.nv)
+    if args.controller == "zero":
+        ctrl = controllers.Zero()
+    elif args.controller == "gravity":
+        ctrl = controllers.GravityCompensation()
+    else:
+        kp = args.kp[0] if len(args.kp) == 1 else np.array(args.kp)
+        kd = args.kd[0] if len(args.kd) == 1 else np.array(args.kd)
+        target = np.array(args.target) if args.target is not None else q0
+        ctrl = controllers.PD(kp, kd, q_target=target)
+    traj = simulate(model, q0, v0, t_span=(0.0, args.duration), dt=args.dt, integrator=args.integrator,
+                    controller=ctrl, joint_dynamics=args.joint_dynamics, rtol=args.rtol, atol=args.atol,
+                    progress=not args.no_progress)
+    wall = traj.info["wall_time"]
+    print(f"{model.name}: {args.duration:g} s simulated with {args.integrator} (dt {args.dt:g} s), controller {args.controller}")
+    print(f"  samples {len(traj)}, integrator steps {traj.steps}" + (f" ({traj.rejected_steps} rejected)" if traj.rejected_steps else ""))
+    print(f"  wall time {wall:.3f} s, real-time factor {args.duration / max(wall, 1e-12):.1f}x, "
+          f"{traj.steps / max(wall, 1e-12):.0f} steps/s")
+    conservative = args.controller == "zero" and not args.joint_dynamics
+    if conservative:
+        print(f"  relative energy drift {traj.energy_drift():.3e} (max |E - E0| / max(|E0|, max T))")
+    else:
+        e = traj.energy
+        print(f"  energy {e[0]:.6g} J -> {e[-1]:.6g} J (not conservative: controller or joint friction)")
+    for out in args.out or []:
+        traj.save(out)
+        print(f"  wrote {out}")
+    if args.plot:
+        traj.plot(args.plot, joint_names=model.joint_names, title=f"{model.name}: {args.integrator}, dt {args.dt:g} s")
+        print(f"  wrote {args.plot}")
+    if args.html:
+        for w in traj.to_html(model, args.html, title=f"{model.name} ({args.duration:g} s)"):
+            print(f"warning: {w}", file=sys.stderr)
+        print(f"  wrote {args.html}")
+    return 0
+
+
+def cmd_inverse_dynamics(args) -> int:
+    from .simulation import read_arrays
+
+    model = _load(args)
+    arr = read_arrays(args.trajectory)
+    v = arr.get("v") if args.use_velocities and arr.get("v") is not None and arr["v"].shape[1] == model.nv else None
+    a = arr.get("a") if args.use_velocities and arr.get("a") is not None and arr["a"].shape[1] == model.nv else None
+    tau = model.inverse_dynamics_trajectory(arr["t"], arr["q"], v, a)
+    out = args.out
+    if out.endswith(".npz"):
+        np.savez(out, t=arr["t"], tau=tau)
+    elif out.endswith(".csv"):
+        header = ",".join(["t"] + [f"tau{i}" for i in range(model.nv)])
+        np.savetxt(out, np.column_stack([arr["t"], tau]), delimiter=",", header=header, comments="", fmt="%.17g")
+    else:
+        raise ValueError(f"cannot write '{out}': the extension must be .csv or .npz")
+    how = "given v and a" if v is not None and a is not None else "finite differences of q on the manifold"
+    print(f"{model.name}: tau for {len(arr['t'])} samples ({how}); max |tau| {np.abs(tau).max():.6g}; wrote {out}")
+    return 0
 
 
 def cmd_info(args) -> int:
@@ -107,12 +192,52 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.set_defaults(func=cmd_check)
 
+    p = sub.add_parser(
+        "simulate",
+        help="simulate the model from initial conditions and write the trajectory, plot and 3D replay",
+        description="Integrate the equations of motion from (q0, v0); print steps, wall time, real-time "
+        "factor and energy drift; write npz/csv, a PNG plot and a self-contained HTML replay.",
+    )
+    add_model_args(p)
+    p.add_argument("--duration", type=_positive, default=5.0, help="simulated time in s (default 5)")
+    p.add_argument("--dt", type=_positive, default=1e-3, help="step (or output interval for dopri5), s (default 1e-3)")
+    p.add_argument("--integrator", default="rk4", choices=["euler", "semi_implicit_euler", "rk4", "dopri5"])
+    p.add_argument("--rtol", type=_positive, default=1e-8, help="dopri5 relative tolerance (default 1e-8)")
+    p.add_argument("--atol", type=_positive, default=1e-10, help="dopri5 absolute tolerance (default 1e-10)")
+    p.add_argument("--controller", default="zero", choices=["zero", "gravity", "pd"],
+                   help="zero torque, gravity compensation, or PD to --target with gravity feed-forward")
+    p.add_argument("--kp", type=_numbers, default=[100.0], help="PD stiffness, one value or nv comma-separated")
+    p.add_argument("--kd", type=_numbers, default=[20.0], help="PD damping, one value or nv comma-separated")
+    p.add_argument("--target", type=_numbers, help="PD target configuration (nq comma-separated; default q0)")
+    p.add_argument("--q0", type=_numbers, help="initial configuration, nq comma-separated numbers (default neutral)")
+    p.add_argument("--v0", type=_numbers, help="initial velocity, nv comma-separated numbers (default zero)")
+    p.add_argument("--armature", type=_numbers, help="rotor inertia per joint: one value or nv comma-separated")
+    p.add_argument("--joint-dynamics", action="store_true", help="apply URDF <dynamics> damping and Coulomb friction")
+    p.add_argument("--out", action="append", help="write the trajectory (.npz or .csv); repeatable")
+    p.add_argument("--plot", help="write a PNG of positions, velocities, torques and energy")
+    p.add_argument("--html", help="write a self-contained HTML 3D replay")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser(
+        "inverse-dynamics",
+        help="joint torques along a trajectory file (csv or npz with t and q)",
+        description="tau(t) = RNEA(q, v, a) along a sampled trajectory; v and a are taken from the file "
+        "with --use-velocities, else differentiated from q on the configuration manifold.",
+    )
+    add_model_args(p)
+    p.add_argument("trajectory", help="a .csv (columns t, q0, q1, ...) or .npz (arrays t, q)")
+    p.add_argument("--out", required=True, help="output .csv or .npz")
+    p.add_argument("--use-velocities", action="store_true", help="use the file's v and a instead of differentiating q")
+    p.add_argument("--armature", type=_numbers, help="rotor inertia per joint: one value or nv comma-separated")
+    p.set_defaults(func=cmd_inverse_dynamics)
+
     args = parser.parse_args(argv)
     if getattr(args, "states", 1) < 1:
         parser.error("--states must be at least 1")
     try:
         return args.func(args)
-    except (ModelError, ValueError, OSError) as e:
+    except (ModelError, SimulationError, ValueError, OSError) as e:
         print(f"treedyn {args.command}: error: {e}", file=sys.stderr)
         return 2
 

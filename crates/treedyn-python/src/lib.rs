@@ -5,14 +5,20 @@ use std::sync::Mutex;
 
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArray3, PyArrayLike1, PyArrayLike2, PyArrayMethods};
 use pyo3::create_exception;
-use pyo3::exceptions::{PyUserWarning, PyValueError};
+use pyo3::exceptions::{PyRuntimeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
-use treedyn::urdf::{model_from_urdf_file, model_from_urdf_str, UrdfOptions};
+use treedyn::urdf::{model_from_urdf_str, UrdfOptions};
 use treedyn::{Data, Error, Force, Model, ReferenceFrame, Rng, Transform, Vec3};
 
 create_exception!(_core, ModelError, PyValueError, "A URDF or model that is not a valid kinematic tree.");
+create_exception!(
+    _core,
+    SimulationError,
+    PyRuntimeError,
+    "A simulation that could not go on (diverged, interrupted); `.trajectory` holds the samples so far."
+);
 create_exception!(
     _core,
     SingularInertiaError,
@@ -68,6 +74,60 @@ fn in1<'py>(obj: &Bound<'py, PyAny>, name: &str, expected: usize) -> PyResult<In
     }
     let owned = if arr.as_slice().is_ok() { None } else { Some(arr.as_array().to_vec()) };
     Ok(In1 { arr, owned })
+}
+
+/// Reads argument `name` as a float64 matrix with `cols` columns; returns (rows, row-major data).
+fn in2(obj: &Bound<'_, PyAny>, name: &str, cols: usize) -> PyResult<(usize, Vec<f64>)> {
+    let arr: PyArrayLike2<'_, f64, AllowTypeChange> = obj.extract().map_err(|_| {
+        PyValueError::new_err(format!("argument '{name}' must be a 2-D array with {cols} columns, got shape {}", shape_of(obj)))
+    })?;
+    let a = arr.as_array();
+    if a.shape()[1] != cols {
+        return Err(PyValueError::new_err(format!(
+            "argument '{name}' has shape ({}, {}), expected (n, {cols})",
+            a.shape()[0],
+            a.shape()[1]
+        )));
+    }
+    Ok((a.shape()[0], a.iter().copied().collect()))
+}
+
+/// A Python callable `f(t, q, v) -> tau` as a controller; a Python exception stops the run and is
+/// re-raised as is.
+struct PyController {
+    f: Py<PyAny>,
+    error: Option<PyErr>,
+}
+
+impl treedyn::Controller for PyController {
+    fn torque(&mut self, model: &Model, _: &mut Data, t: f64, q: &[f64], v: &[f64], tau: &mut [f64]) -> treedyn::Result<()> {
+        let r = Python::attach(|py| -> PyResult<()> {
+            let out = self.f.call1(py, (t, out1(py, q), out1(py, v)))?;
+            let x = in1(out.bind(py), "controller(t, q, v)", model.nv)?;
+            tau.copy_from_slice(x.s());
+            Ok(())
+        });
+        r.map_err(|e| {
+            let msg = e.to_string();
+            self.error = Some(e);
+            Error::InvalidArgument { argument: "controller".into(), message: msg }
+        })
+    }
+}
+
+fn trajectory_dict<'py>(py: Python<'py>, tr: &treedyn::Trajectory) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let n = tr.len();
+    d.set_item("t", out1(py, &tr.t))?;
+    d.set_item("q", out2(py, &tr.q, n, tr.nq))?;
+    d.set_item("v", out2(py, &tr.v, n, tr.nv))?;
+    d.set_item("a", out2(py, &tr.a, n, tr.nv))?;
+    d.set_item("tau", out2(py, &tr.tau, n, tr.nv))?;
+    d.set_item("kinetic_energy", out1(py, &tr.kinetic_energy))?;
+    d.set_item("potential_energy", out1(py, &tr.potential_energy))?;
+    d.set_item("steps", tr.steps)?;
+    d.set_item("rejected_steps", tr.rejected_steps)?;
+    Ok(d)
 }
 
 fn out1<'py>(py: Python<'py>, x: &[f64]) -> Bound<'py, PyArray1<f64>> {
@@ -187,6 +247,96 @@ impl PyModel {
         }
         Ok(Some(out))
     }
+}
+
+/// The built-in controllers, or a Python callable.
+enum AnyController {
+    Builtin(Box<dyn treedyn::Controller>),
+    Python(PyController),
+}
+
+impl AnyController {
+    fn as_mut(&mut self) -> &mut dyn treedyn::Controller {
+        match self {
+            AnyController::Builtin(c) => c.as_mut(),
+            AnyController::Python(c) => c,
+        }
+    }
+    fn take_py_error(&mut self) -> Option<PyErr> {
+        match self {
+            AnyController::Python(c) => c.error.take(),
+            _ => None,
+        }
+    }
+}
+
+impl PyModel {
+    /// A controller from a callable or a spec tuple built by `treedyn.controllers`:
+    /// ("zero",), ("constant", tau), ("gravity",), ("pd", kp, kd, q_target, v_target, gravity_ff),
+    /// ("computed_torque", kp, kd, t, q, v | None, a | None).
+    fn controller(&self, _py: Python<'_>, spec: &Bound<'_, PyAny>) -> PyResult<AnyController> {
+        use treedyn::{ComputedTorque, ConstantTorque, GravityCompensation, Pd, Reference, ZeroTorque};
+        let m = &self.model;
+        let nv = m.nv;
+        if spec.is_callable() {
+            return Ok(AnyController::Python(PyController { f: spec.clone().unbind(), error: None }));
+        }
+        let kind: String = spec.get_item(0).and_then(|k| k.extract()).map_err(|_| {
+            PyValueError::new_err("argument 'controller' must be a callable f(t, q, v) -> tau or a treedyn.controllers object")
+        })?;
+        let item = |i: usize| spec.get_item(i);
+        let c: Box<dyn treedyn::Controller> = match kind.as_str() {
+            "zero" => Box::new(ZeroTorque),
+            "gravity" => Box::new(GravityCompensation),
+            "constant" => Box::new(ConstantTorque::new(m, in1(&item(1)?, "tau", nv)?.s()).map_err(to_py)?),
+            "pd" => Box::new(
+                Pd::new(
+                    m,
+                    in1(&item(1)?, "kp", nv)?.s(),
+                    in1(&item(2)?, "kd", nv)?.s(),
+                    in1(&item(3)?, "q_target", m.nq)?.s(),
+                    in1(&item(4)?, "v_target", nv)?.s(),
+                    item(5)?.extract()?,
+                )
+                .map_err(to_py)?,
+            ),
+            "computed_torque" => {
+                let t: Vec<f64> = in1_any(&item(3)?, "t")?;
+                let n = t.len();
+                let rows = |name: &str, obj: Bound<'_, PyAny>, cols: usize| -> PyResult<Option<Vec<f64>>> {
+                    if obj.is_none() {
+                        return Ok(None);
+                    }
+                    let (r, x) = in2(&obj, name, cols)?;
+                    if r != n {
+                        return Err(PyValueError::new_err(format!("argument '{name}' has {r} rows, expected {n} (one per time in t)")));
+                    }
+                    Ok(Some(x))
+                };
+                let q = rows("q", item(4)?, m.nq)?.unwrap_or_default();
+                let v = rows("v", item(5)?, nv)?;
+                let a = rows("a", item(6)?, nv)?;
+                let reference = Reference::new(m, &t, &q, v.as_deref(), a.as_deref()).map_err(to_py)?;
+                Box::new(
+                    ComputedTorque::new(m, in1(&item(1)?, "kp", nv)?.s(), in1(&item(2)?, "kd", nv)?.s(), reference)
+                        .map_err(to_py)?,
+                )
+            }
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "unknown controller '{other}' (expected zero, constant, gravity, pd, computed_torque, or a callable)"
+                )))
+            }
+        };
+        Ok(AnyController::Builtin(c))
+    }
+}
+
+/// Reads a 1-D float array of any length.
+fn in1_any(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+    let arr: PyArrayLike1<'_, f64, AllowTypeChange> =
+        obj.extract().map_err(|_| PyValueError::new_err(format!("argument '{name}' must be a 1-D array, got shape {}", shape_of(obj))))?;
+    Ok(arr.as_array().to_vec())
 }
 
 #[pymethods]
@@ -578,6 +728,124 @@ impl PyModel {
         Ok(out1(py, &h.to_array()))
     }
 
+    /// The armature (rotor inertia) per coordinate of v (nv,).
+    #[getter]
+    fn armature<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.armature)
+    }
+    /// A copy of this model with armature (nv,) or one value for every coordinate (kg·m² / kg),
+    /// used by rnea, mass_matrix, aba and the energies.
+    fn with_armature(&self, armature: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let nv = self.model.nv;
+        let values = match armature.extract::<f64>() {
+            Ok(x) => vec![x; nv],
+            Err(_) => in1(armature, "armature", nv)?.s().to_vec(),
+        };
+        let mut m = self.model.clone();
+        m.set_armature(&values).map_err(to_py)?;
+        Ok(PyModel::new(m, self.urdf_xml.clone(), self.urdf_path.clone()))
+    }
+
+    /// Joint forces τ (n, nv) along a sampled trajectory: t (n,), q (n, nq), and optionally v, a
+    /// (n, nv); missing derivatives are taken on the manifold by finite differences.
+    #[pyo3(signature = (t, q, v=None, a=None))]
+    fn inverse_dynamics_trajectory<'py>(
+        &self,
+        py: Python<'py>,
+        t: &Bound<'py, PyAny>,
+        q: &Bound<'py, PyAny>,
+        v: Option<&Bound<'py, PyAny>>,
+        a: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let tt: PyArrayLike1<'_, f64, AllowTypeChange> =
+            t.extract().map_err(|_| PyValueError::new_err(format!("argument 't' must be a 1-D array, got shape {}", shape_of(t))))?;
+        let tv = tt.as_array().to_vec();
+        let n = tv.len();
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        let rows = |name: &str, obj: &Bound<'py, PyAny>, cols: usize| -> PyResult<Vec<f64>> {
+            let (r, x) = in2(obj, name, cols)?;
+            if r != n {
+                return Err(PyValueError::new_err(format!("argument '{name}' has {r} rows, expected {n} (one per time in t)")));
+            }
+            Ok(x)
+        };
+        let qv = rows("q", q, nq)?;
+        let vv = match v { Some(o) if !o.is_none() => Some(rows("v", o, nv)?), _ => None };
+        let av = match a { Some(o) if !o.is_none() => Some(rows("a", o, nv)?), _ => None };
+        let tau = self
+            .with_data(|m, d| treedyn::inverse_dynamics_trajectory(m, d, &tv, &qv, vv.as_deref(), av.as_deref()))
+            .map_err(to_py)?;
+        Ok(out2(py, &tau, n, nv))
+    }
+
+    /// Runs a simulation (see `treedyn.simulate`, which wraps this): returns a dict of arrays t,
+    /// q, v, a, tau, kinetic_energy, potential_energy and step counts.
+    #[pyo3(signature = (q0, v0, t0, t1, dt, integrator, rtol, atol, controller, f_ext=None, joint_dynamics=false, max_speed=1e6, progress=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn _simulate<'py>(
+        &self,
+        py: Python<'py>,
+        q0: &Bound<'py, PyAny>,
+        v0: &Bound<'py, PyAny>,
+        t0: f64,
+        t1: f64,
+        dt: f64,
+        integrator: &str,
+        rtol: f64,
+        atol: f64,
+        controller: &Bound<'py, PyAny>,
+        f_ext: Option<&Bound<'py, PyAny>>,
+        joint_dynamics: bool,
+        max_speed: f64,
+        progress: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let model = &self.model;
+        let (q0, v0) = (in1(q0, "q0", model.nq)?, in1(v0, "v0", model.nv)?);
+        let opts = treedyn::SimOptions {
+            t0,
+            t1,
+            dt,
+            integrator: treedyn::Integrator::from_name(integrator, rtol, atol).map_err(to_py)?,
+            joint_dynamics,
+            f_ext: self.f_ext(f_ext)?,
+            max_speed,
+            ..Default::default()
+        };
+        let mut ctrl = self.controller(py, controller)?;
+        let mut py_error: Option<PyErr> = None;
+        let mut report = |frac: f64| -> bool {
+            if let Err(e) = py.check_signals() {
+                py_error = Some(e);
+                return false;
+            }
+            if let Some(p) = progress {
+                if !p.is_none() {
+                    if let Err(e) = p.call1((frac,)) {
+                        py_error = Some(e);
+                        return false;
+                    }
+                }
+            }
+            true
+        };
+        let result = treedyn::simulate(model, q0.s(), v0.s(), &opts, ctrl.as_mut(), &mut report);
+        let callback_error = ctrl.take_py_error();
+        match result {
+            Ok(tr) => trajectory_dict(py, &tr),
+            Err(failure) => {
+                if let Some(e) = py_error.or(callback_error) {
+                    return Err(e);
+                }
+                let err = match failure.error {
+                    Error::Diverged { .. } | Error::Interrupted { .. } => SimulationError::new_err(failure.error.to_string()),
+                    other => to_py(other),
+                };
+                err.value(py).setattr("trajectory", trajectory_dict(py, &failure.trajectory)?)?;
+                Err(err)
+            }
+        }
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Model('{}', nq={}, nv={}, bodies={}, frames={}, mass={:.3} kg)",
@@ -604,6 +872,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(bundled_models, m)?)?;
     m.add("ModelError", m.py().get_type::<ModelError>())?;
     m.add("SingularInertiaError", m.py().get_type::<SingularInertiaError>())?;
+    m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
