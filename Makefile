@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.deps-stamp
 export VIRTUAL_ENV := $(abspath $(VENV))
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 
-.PHONY: demo test build venv cargo-test pytest clean
+.PHONY: demo test build venv cargo-test pytest bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -38,6 +38,12 @@ pytest: build
 	$(PY) -m pytest -q
 
 test: cargo-test pytest
+
+# benchmarks (not part of make test): simulation throughput on the bundled arm, panda and a humanoid
+ROBOTS = $(shell $(PY) -c "import sysconfig; print(sysconfig.get_paths()['purelib'])" 2>/dev/null)/cmeel.prefix/share/example-robot-data/robots
+bench: $(STAMP)
+	cargo run --release --quiet -p treedyn-benches --bin simulate -- \
+		$(ROBOTS)/panda_description/urdf/panda.urdf $(ROBOTS)/talos_data/robots/talos_full_v2.urdf:floating
 
 clean:
 	rm -rf $(VENV) target
