@@ -100,10 +100,12 @@ def test_external_wrench_dict_and_array_agree(arm):
 @pytest.mark.parametrize(
     "call, match",
     [
-        (lambda m, q, v: m.rnea(q[:3], v, v), r"argument 'q' has shape \(3,\), expected \(7,\)"),
-        (lambda m, q, v: m.rnea(q, v[:2], v), r"argument 'v' has shape \(2,\), expected \(7,\)"),
-        (lambda m, q, v: m.aba(q, v, np.ones(8)), r"argument 'tau' has shape \(8,\), expected \(7,\)"),
-        (lambda m, q, v: m.rnea(np.zeros((2, 7)), v, v), r"argument 'q' must be a 1-D array of 7 floats, got shape \(2, 7\)"),
+        (lambda m, q, v: m.rnea(q[:3], v, v), r"argument 'q' has shape \(3,\), expected \(7,\) or \(n, 7\)"),
+        (lambda m, q, v: m.rnea(q, v[:2], v), r"argument 'v' has shape \(2,\), expected \(7,\) or \(n, 7\)"),
+        (lambda m, q, v: m.aba(q, v, np.ones(8)), r"argument 'tau' has shape \(8,\), expected \(7,\) or \(n, 7\)"),
+        (lambda m, q, v: m.rnea(np.zeros((2, 5)), v, v), r"argument 'q' has shape \(2, 5\), expected \(7,\) or \(n, 7\)"),
+        (lambda m, q, v: m.rnea(np.zeros((2, 3, 7)), v, v), r"argument 'q' has shape \(2, 3, 7\)"),
+        (lambda m, q, v: m.rnea(np.zeros((2, 7)), np.zeros((3, 7)), v), r"batch sizes differ: 'q' has 2 rows, 'v' has 3"),
         (lambda m, q, v: m.rnea(q, v, "abc"), r"argument 'a'"),
         (lambda m, q, v: m.rnea(q * np.nan, v, v), r"argument 'q' holds a non-finite value .* index 0"),
         (lambda m, q, v: m.aba(q, v, np.r_[v[:6], np.inf]), r"argument 'tau' holds a non-finite value .* index 6"),
@@ -210,3 +212,57 @@ def test_threads_share_a_model(arm):
     for k in range(8):
         for a, b in zip(out[k], serial):
             np.testing.assert_array_equal(a, b)
+
+
+def test_batched_calls_match_single_calls(floating_arm):
+    m = floating_arm
+    rng = np.random.default_rng(0)
+    for n in (1, 5, 100):  # below and above the parallel threshold
+        Q = np.array([m.random_configuration(seed=k) for k in range(n)])
+        V = rng.uniform(-1, 1, (n, m.nv))
+        A = rng.uniform(-1, 1, (n, m.nv))
+        cases = [
+            (m.rnea(Q, V, A), [m.rnea(q, v, a) for q, v, a in zip(Q, V, A)]),
+            (m.aba(Q, V, A), [m.aba(q, v, a) for q, v, a in zip(Q, V, A)]),
+            (m.mass_matrix(Q), [m.mass_matrix(q) for q in Q]),
+            (m.coriolis_matrix(Q, V), [m.coriolis_matrix(q, v) for q, v in zip(Q, V)]),
+            (m.jacobian(Q, "tool", "world"), [m.jacobian(q, "tool", "world") for q in Q]),
+            (m.frame_placement(Q, "tool"), [m.frame_placement(q, "tool") for q in Q]),
+            (m.forward_kinematics(Q), [m.forward_kinematics(q) for q in Q]),
+            (m.kinetic_energy(Q, V), [m.kinetic_energy(q, v) for q, v in zip(Q, V)]),
+            (m.integrate(Q, V, 0.1), [m.integrate(q, v, 0.1) for q, v in zip(Q, V)]),
+            (m.rnea(Q, np.zeros(m.nv), A), [m.rnea(q, np.zeros(m.nv), a) for q, a in zip(Q, A)]),  # broadcast
+        ]
+        for batched, singles in cases:
+            assert batched.shape == (n,) + np.shape(singles[0])
+            np.testing.assert_array_equal(batched, np.array(singles))
+
+
+def test_out_arrays_are_written_in_place(arm):
+    Q = np.array([arm.random_configuration(seed=k) for k in range(64)])
+    out = np.empty((64, 7))
+    res = arm.rnea(Q, np.zeros(7), np.zeros(7), out=out)
+    assert res is out
+    np.testing.assert_array_equal(out, arm.gravity_forces(Q))
+    single = np.empty(7)
+    assert arm.gravity_forces(Q[0], out=single) is single
+    with pytest.raises(ValueError, match=r"argument 'out' has shape \[7\], expected \[64, 7\]"):
+        arm.rnea(Q, np.zeros(7), np.zeros(7), out=single)
+    with pytest.raises(ValueError, match="argument 'out' must be a float64"):
+        arm.gravity_forces(Q[0], out=np.empty(7, dtype=np.float32))
+
+
+def test_batch_errors_name_the_state(arm):
+    Q = np.zeros((50, 7))
+    Q[17, 2] = np.nan
+    with pytest.raises(ValueError, match=r"state 17 of the batch: argument 'q' holds a non-finite value .* index 2"):
+        arm.rnea(Q, np.zeros(7), np.zeros(7))
+
+
+def test_thread_count_can_be_set():
+    from treedyn import _core
+
+    _core.set_num_threads(1)
+    assert _core.get_num_threads() == 1
+    _core.set_num_threads(0)
+    assert _core.get_num_threads() >= 1

@@ -14,7 +14,7 @@ frames, free-flyer q = [x, y, z, qw, qx, qy, qz] and v = [ω; v] in the base fra
 """
 
 from . import controllers
-from ._core import Model, ModelError, SimulationError, SingularInertiaError, __version__
+from ._core import Model, ModelError, SimulationError, SingularInertiaError, __version__, get_num_threads, set_num_threads
 from .models import bundled_model_names, bundled_model_xml, load
 from .simulation import Trajectory, inverse_dynamics_trajectory, simulate
 
@@ -27,6 +27,8 @@ __all__ = [
     "controllers",
     "inverse_dynamics_trajectory",
     "simulate",
+    "set_num_threads",
+    "get_num_threads",
     "__version__",
     "bundled_model_xml",
     "bundled_model_names",

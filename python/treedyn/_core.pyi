@@ -120,3 +120,9 @@ class Model:
 
 def bundled_models() -> dict[str, str]:
     """{name: URDF text} of the models bundled with treedyn."""
+
+def set_num_threads(n: int) -> None:
+    """Sets the number of worker threads of batched calls (0: all cores)."""
+
+def get_num_threads() -> int:
+    """The number of worker threads of batched calls."""

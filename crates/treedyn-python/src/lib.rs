@@ -3,13 +3,33 @@
 
 use std::sync::Mutex;
 
-use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArray3, PyArrayLike1, PyArrayLike2, PyArrayMethods};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
 use treedyn::urdf::{model_from_urdf_str, UrdfOptions};
+
+mod batch;
+use batch::{input, run, shape_of};
+
+type Arr<'py> = Bound<'py, numpy::PyArrayDyn<f64>>;
+
+fn write_transforms(ts: &[Transform], o: &mut [f64]) {
+    for (k, t) in ts.iter().enumerate() {
+        o[k * 16..k * 16 + 16].copy_from_slice(&homogeneous(t));
+    }
+}
+
+fn scalar_or_array(py: Python<'_>, arr: Arr<'_>, batched: bool) -> PyResult<Py<PyAny>> {
+    if batched {
+        Ok(arr.into_any().unbind())
+    } else {
+        let x: f64 = arr.readonly().as_slice().map_err(|e| PyValueError::new_err(e.to_string()))?[0];
+        Ok(x.into_pyobject(py)?.into_any().unbind())
+    }
+}
 use treedyn::{Data, Error, Force, Model, ReferenceFrame, Rng, Transform, Vec3};
 
 create_exception!(_core, ModelError, PyValueError, "A URDF or model that is not a valid kinematic tree.");
@@ -26,7 +46,7 @@ create_exception!(
     "The joint-space inertia is singular or indefinite (a massless body on a moving joint, say)."
 );
 
-fn to_py(e: Error) -> PyErr {
+pub(crate) fn to_py(e: Error) -> PyErr {
     match e {
         Error::Io { .. } | Error::Xml { .. } | Error::Urdf { .. } => ModelError::new_err(e.to_string()),
         Error::Singular { .. } => SingularInertiaError::new_err(e.to_string()),
@@ -49,14 +69,6 @@ impl In1<'_> {
             Some(v) => v,
             None => self.arr.as_slice().expect("checked contiguous"),
         }
-    }
-}
-
-fn shape_of(obj: &Bound<'_, PyAny>) -> String {
-    let py = obj.py();
-    match py.import("numpy").and_then(|np| np.call_method1("shape", (obj,))) {
-        Ok(s) => s.str().map(|s| s.to_string()).unwrap_or_else(|_| "?".into()),
-        Err(_) => format!("not an array ({})", obj.get_type().name().map(|n| n.to_string()).unwrap_or_default()),
     }
 }
 
@@ -148,16 +160,6 @@ fn homogeneous(t: &Transform) -> [f64; 16] {
         o[r * 4..r * 4 + 4].copy_from_slice(&h[r]);
     }
     o
-}
-
-fn out_transforms<'py>(py: Python<'py>, ts: &[Transform]) -> Bound<'py, PyArray3<f64>> {
-    let a = PyArray3::<f64>::zeros(py, [ts.len(), 4, 4], false);
-    // SAFETY: `a` was just created, is C-contiguous and not shared.
-    let s = unsafe { a.as_slice_mut().expect("fresh array") };
-    for (k, t) in ts.iter().enumerate() {
-        s[k * 16..k * 16 + 16].copy_from_slice(&homogeneous(t));
-    }
-    a
 }
 
 fn parse_reference(reference: &str) -> PyResult<ReferenceFrame> {
@@ -535,36 +537,41 @@ impl PyModel {
         treedyn::random_configuration(&self.model, &mut rng, &mut q).map_err(to_py)?;
         Ok(out1(py, &q))
     }
-    /// q ⊕ v·dt (nq,) on the configuration manifold.
-    #[pyo3(signature = (q, v, dt=1.0))]
-    fn integrate<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, dt: f64) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (q, v) = (in1(q, "q", self.model.nq)?, in1(v, "v", self.model.nv)?);
-        let mut out = vec![0.0; self.model.nq];
-        treedyn::integrate(&self.model, q.s(), v.s(), dt, &mut out).map_err(to_py)?;
-        Ok(out1(py, &out))
+    /// q ⊕ v·dt (nq,) on the configuration manifold; batched over a leading axis.
+    #[pyo3(signature = (q, v, dt=1.0, out=None))]
+    fn integrate<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, dt: f64, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        let (q, v) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?);
+        run(py, &self.model, &self.data, [&q, &v], ["q", "v"], out, &[nq], |m, _, [q, v], o| treedyn::integrate(m, q, v, dt, o))
     }
-    /// q1 ⊖ q0 (nv,): the velocity taking q0 to q1 in unit time.
-    fn difference<'py>(&self, py: Python<'py>, q0: &Bound<'py, PyAny>, q1: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (q0, q1) = (in1(q0, "q0", self.model.nq)?, in1(q1, "q1", self.model.nq)?);
-        let mut out = vec![0.0; self.model.nv];
-        treedyn::difference(&self.model, q0.s(), q1.s(), &mut out).map_err(to_py)?;
-        Ok(out1(py, &out))
+    /// q1 ⊖ q0 (nv,): the velocity taking q0 to q1 in unit time; batched over a leading axis.
+    #[pyo3(signature = (q0, q1, out=None))]
+    fn difference<'py>(&self, py: Python<'py>, q0: &Bound<'py, PyAny>, q1: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        let (q0, q1) = (input(q0, "q0", nq, true)?, input(q1, "q1", nq, true)?);
+        run(py, &self.model, &self.data, [&q0, &q1], ["q0", "q1"], out, &[nv], |m, _, [a, b], o| treedyn::difference(m, a, b, o))
     }
-    /// A copy of q (nq,) with unit free-flyer quaternions.
-    fn normalize<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let q = in1(q, "q", self.model.nq)?;
-        let mut out = q.s().to_vec();
-        treedyn::normalize(&self.model, &mut out).map_err(to_py)?;
-        Ok(out1(py, &out))
+    /// A copy of q (nq,) with unit free-flyer quaternions; batched over a leading axis.
+    #[pyo3(signature = (q, out=None))]
+    fn normalize<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        let nq = self.model.nq;
+        let q = input(q, "q", nq, true)?;
+        run(py, &self.model, &self.data, [&q], ["q"], out, &[nq], |m, _, [q], o| {
+            o.copy_from_slice(q);
+            treedyn::normalize(m, o)
+        })
     }
 
-    /// Body placements in the world: (n_bodies, 4, 4), or {body name: (4, 4)} with as_dict=True.
-    #[pyo3(signature = (q, as_dict=false))]
-    fn forward_kinematics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, as_dict: bool) -> PyResult<Py<PyAny>> {
-        let q = in1(q, "q", self.model.nq)?;
-        let arr = self.with_data(|m, d| -> PyResult<_> {
-            treedyn::forward_kinematics(m, d, q.s()).map_err(to_py)?;
-            Ok(out_transforms(py, &d.o_m))
+    /// Body placements in the world: (n_bodies, 4, 4) (batched: (N, n_bodies, 4, 4)), or
+    /// {body name: (4, 4)} with as_dict=True.
+    #[pyo3(signature = (q, as_dict=false, out=None))]
+    fn forward_kinematics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, as_dict: bool, out: Option<&Bound<'py, PyAny>>) -> PyResult<Py<PyAny>> {
+        let nb = self.model.n_bodies();
+        let q = input(q, "q", self.model.nq, !as_dict)?;
+        let arr = run(py, &self.model, &self.data, [&q], ["q"], out, &[nb, 4, 4], |m, d, [q], o| {
+            treedyn::forward_kinematics(m, d, q)?;
+            write_transforms(&d.o_m, o);
+            Ok(())
         })?;
         if !as_dict {
             return Ok(arr.into_any().unbind());
@@ -575,39 +582,47 @@ impl PyModel {
         }
         Ok(dict.into_any().unbind())
     }
-    /// Frame placements in the world: (n_frames, 4, 4) in `frame_names` order.
-    fn frame_placements<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray3<f64>>> {
-        let q = in1(q, "q", self.model.nq)?;
-        self.with_data(|m, d| {
-            treedyn::forward_kinematics(m, d, q.s()).map_err(to_py)?;
+    /// Frame placements in the world: (n_frames, 4, 4) in `frame_names` order; batched over a
+    /// leading axis.
+    #[pyo3(signature = (q, out=None))]
+    fn frame_placements<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        let nf = self.model.frames.len();
+        let q = input(q, "q", self.model.nq, true)?;
+        run(py, &self.model, &self.data, [&q], ["q"], out, &[nf, 4, 4], |m, d, [q], o| {
+            treedyn::forward_kinematics(m, d, q)?;
             treedyn::update_frame_placements(m, d);
-            Ok(out_transforms(py, &d.o_mf))
+            write_transforms(&d.o_mf, o);
+            Ok(())
         })
     }
-    /// World placement (4, 4) of the frame (URDF link) `name`.
-    fn frame_placement<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let q = in1(q, "q", self.model.nq)?;
+    /// World placement (4, 4) of the frame (URDF link) `name`; batched over a leading axis.
+    #[pyo3(signature = (q, name, out=None))]
+    fn frame_placement<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, name: &str, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        let q = input(q, "q", self.model.nq, true)?;
         let fid = self.frame_index(name)?;
-        let t = self.with_data(|m, d| treedyn::frame_placement(m, d, q.s(), fid)).map_err(to_py)?;
-        Ok(out2(py, &homogeneous(&t), 4, 4))
+        run(py, &self.model, &self.data, [&q], ["q"], out, &[4, 4], |m, d, [q], o| {
+            let t = treedyn::frame_placement(m, d, q, fid)?;
+            write_transforms(&[t], o);
+            Ok(())
+        })
     }
     /// Jacobian (6, nv), rows [angular; linear], of frame `name` in `reference`: 'local',
-    /// 'world' or 'local_world_aligned'.
-    #[pyo3(signature = (q, name, reference="local"))]
-    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, name: &str, reference: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let q = in1(q, "q", self.model.nq)?;
+    /// 'world' or 'local_world_aligned'; batched over a leading axis.
+    #[pyo3(signature = (q, name, reference="local", out=None))]
+    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, name: &str, reference: &str, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        let q = input(q, "q", self.model.nq, true)?;
         let fid = self.frame_index(name)?;
         let r = parse_reference(reference)?;
-        let nv = self.model.nv;
-        self.with_data(|m, d| {
-            let j = treedyn::frame_jacobian(m, d, q.s(), fid, r).map_err(to_py)?;
-            Ok(out2(py, j, 6, nv))
+        run(py, &self.model, &self.data, [&q], ["q"], out, &[6, self.model.nv], |m, d, [q], o| {
+            o.copy_from_slice(treedyn::frame_jacobian(m, d, q, fid, r)?);
+            Ok(())
         })
     }
     /// The lecture's body Jacobian J_i (6, nv) of body `body` (name or index): V_i = J_i v in the
-    /// body frame.
-    fn body_jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, body: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let q = in1(q, "q", self.model.nq)?;
+    /// body frame; batched over a leading axis.
+    #[pyo3(signature = (q, body, out=None))]
+    fn body_jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, body: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        let q = input(q, "q", self.model.nq, true)?;
         let b = match body.extract::<usize>() {
             Ok(i) => i,
             Err(_) => {
@@ -615,117 +630,157 @@ impl PyModel {
                 self.model.body_id(&name).map_err(to_py)?
             }
         };
-        let nv = self.model.nv;
-        self.with_data(|m, d| {
-            let j = treedyn::body_jacobian(m, d, q.s(), b).map_err(to_py)?;
-            Ok(out2(py, j, 6, nv))
+        run(py, &self.model, &self.data, [&q], ["q"], out, &[6, self.model.nv], |m, d, [q], o| {
+            o.copy_from_slice(treedyn::body_jacobian(m, d, q, b)?);
+            Ok(())
         })
     }
 
     /// Inverse dynamics τ (nv,) by RNEA; f_ext: None, {link name: [n; f] in the link frame} or
-    /// (n_bodies, 6) wrenches in body frames.
-    #[pyo3(signature = (q, v, a, f_ext=None))]
-    fn rnea<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, a: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    /// (n_bodies, 6) wrenches in body frames (shared by every state of a batch). Batched: q (N, nq),
+    /// v and a (N, nv) (or 1-D, broadcast) give (N, nv).
+    #[pyo3(signature = (q, v, a, f_ext=None, out=None))]
+    fn rnea<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, a: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
         let (nq, nv) = (self.model.nq, self.model.nv);
-        let (q, v, a) = (in1(q, "q", nq)?, in1(v, "v", nv)?, in1(a, "a", nv)?);
+        let (q, v, a) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?, input(a, "a", nv, true)?);
         let fe = self.f_ext(f_ext)?;
-        self.with_data(|m, d| {
-            let tau = match &fe {
-                None => treedyn::rnea(m, d, q.s(), v.s(), a.s()),
-                Some(f) => treedyn::rnea_ext(m, d, q.s(), v.s(), a.s(), f),
-            }
-            .map_err(to_py)?;
-            Ok(out1(py, tau))
+        run(py, &self.model, &self.data, [&q, &v, &a], ["q", "v", "a"], out, &[nv], |m, d, [q, v, a], o| {
+            o.copy_from_slice(match &fe {
+                None => treedyn::rnea(m, d, q, v, a)?,
+                Some(f) => treedyn::rnea_ext(m, d, q, v, a, f)?,
+            });
+            Ok(())
         })
     }
     /// Alias of `rnea`.
-    #[pyo3(signature = (q, v, a, f_ext=None))]
-    fn inverse_dynamics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, a: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        self.rnea(py, q, v, a, f_ext)
+    #[pyo3(signature = (q, v, a, f_ext=None, out=None))]
+    fn inverse_dynamics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, a: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        self.rnea(py, q, v, a, f_ext, out)
     }
-    /// Bias forces c̃(q, v) = RNEA(q, v, 0) (nv,), gravity and f_ext included.
-    #[pyo3(signature = (q, v, f_ext=None))]
-    fn bias_forces<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (q, v) = (in1(q, "q", self.model.nq)?, in1(v, "v", self.model.nv)?);
+    /// Bias forces c̃(q, v) = RNEA(q, v, 0) (nv,), gravity and f_ext included; batched.
+    #[pyo3(signature = (q, v, f_ext=None, out=None))]
+    fn bias_forces<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        let (q, v) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?);
         let fe = self.f_ext(f_ext)?;
-        self.with_data(|m, d| Ok(out1(py, treedyn::bias_forces(m, d, q.s(), v.s(), fe.as_deref()).map_err(to_py)?)))
+        run(py, &self.model, &self.data, [&q, &v], ["q", "v"], out, &[nv], |m, d, [q, v], o| {
+            o.copy_from_slice(treedyn::bias_forces(m, d, q, v, fe.as_deref())?);
+            Ok(())
+        })
     }
-    /// Generalised gravity g(q) (nv,).
-    fn gravity_forces<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let q = in1(q, "q", self.model.nq)?;
-        self.with_data(|m, d| Ok(out1(py, treedyn::gravity_forces(m, d, q.s()).map_err(to_py)?)))
+    /// Generalised gravity g(q) (nv,); batched.
+    #[pyo3(signature = (q, out=None))]
+    fn gravity_forces<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        let q = input(q, "q", self.model.nq, true)?;
+        run(py, &self.model, &self.data, [&q], ["q"], out, &[self.model.nv], |m, d, [q], o| {
+            o.copy_from_slice(treedyn::gravity_forces(m, d, q)?);
+            Ok(())
+        })
     }
-    /// Mass matrix M(q) (nv, nv) by 'crba' or by the lecture's 'rnea' columns.
-    #[pyo3(signature = (q, method="crba"))]
-    fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, method: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let q = in1(q, "q", self.model.nq)?;
+    /// Mass matrix M(q) (nv, nv) by 'crba' or by the lecture's 'rnea' columns; batched.
+    #[pyo3(signature = (q, method="crba", out=None))]
+    fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, method: &str, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        let q = input(q, "q", self.model.nq, true)?;
         let nv = self.model.nv;
-        self.with_data(|m, d| {
-            let r = match method {
-                "crba" => treedyn::crba(m, d, q.s()),
-                "rnea" => treedyn::mass_matrix_rnea(m, d, q.s()),
-                _ => return Err(PyValueError::new_err(format!("argument 'method' is '{method}', expected 'crba' or 'rnea'"))),
-            };
-            Ok(out2(py, r.map_err(to_py)?, nv, nv))
+        let by_rnea = match method {
+            "crba" => false,
+            "rnea" => true,
+            _ => return Err(PyValueError::new_err(format!("argument 'method' is '{method}', expected 'crba' or 'rnea'"))),
+        };
+        run(py, &self.model, &self.data, [&q], ["q"], out, &[nv, nv], |m, d, [q], o| {
+            o.copy_from_slice(if by_rnea { treedyn::mass_matrix_rnea(m, d, q)? } else { treedyn::crba(m, d, q)? });
+            Ok(())
         })
     }
     /// Alias of `mass_matrix(q, method="crba")`.
-    fn crba<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        self.mass_matrix(py, q, "crba")
+    #[pyo3(signature = (q, out=None))]
+    fn crba<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        self.mass_matrix(py, q, "crba", out)
     }
-    /// Coriolis matrix C(q, v) (nv, nv) with C v = c̃ − g and Ṁ − 2C skew-symmetric.
-    fn coriolis_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let (q, v) = (in1(q, "q", self.model.nq)?, in1(v, "v", self.model.nv)?);
-        let nv = self.model.nv;
-        self.with_data(|m, d| Ok(out2(py, treedyn::coriolis_matrix(m, d, q.s(), v.s()).map_err(to_py)?, nv, nv)))
-    }
-    /// Forward dynamics q̈ (nv,) by the Articulated-Body Algorithm.
-    #[pyo3(signature = (q, v, tau, f_ext=None))]
-    fn aba<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        self.forward_dynamics(py, q, v, tau, f_ext, "aba")
-    }
-    /// Forward dynamics q̈ (nv,) by 'aba' or by 'crba' (Cholesky solve of M q̈ = τ − c̃).
-    #[pyo3(signature = (q, v, tau, f_ext=None, method="aba"))]
-    fn forward_dynamics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>, method: &str) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    /// Coriolis matrix C(q, v) (nv, nv) with C v = c̃ − g and Ṁ − 2C skew-symmetric; batched.
+    #[pyo3(signature = (q, v, out=None))]
+    fn coriolis_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
         let (nq, nv) = (self.model.nq, self.model.nv);
-        let (q, v, tau) = (in1(q, "q", nq)?, in1(v, "v", nv)?, in1(tau, "tau", nv)?);
-        let fe = self.f_ext(f_ext)?;
-        self.with_data(|m, d| {
-            let r = match method {
-                "aba" => treedyn::aba(m, d, q.s(), v.s(), tau.s(), fe.as_deref()),
-                "crba" => treedyn::forward_dynamics_crba(m, d, q.s(), v.s(), tau.s(), fe.as_deref()),
-                _ => return Err(PyValueError::new_err(format!("argument 'method' is '{method}', expected 'aba' or 'crba'"))),
-            };
-            Ok(out1(py, r.map_err(to_py)?))
+        let (q, v) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?);
+        run(py, &self.model, &self.data, [&q, &v], ["q", "v"], out, &[nv, nv], |m, d, [q, v], o| {
+            o.copy_from_slice(treedyn::coriolis_matrix(m, d, q, v)?);
+            Ok(())
         })
     }
-    /// Inverse mass matrix M⁻¹(q) (nv, nv).
-    fn inverse_mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let q = in1(q, "q", self.model.nq)?;
+    /// Forward dynamics q̈ (nv,) by the Articulated-Body Algorithm; batched.
+    #[pyo3(signature = (q, v, tau, f_ext=None, out=None))]
+    fn aba<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        self.forward_dynamics(py, q, v, tau, f_ext, "aba", out)
+    }
+    /// Forward dynamics q̈ (nv,) by 'aba' or by 'crba' (Cholesky solve of M q̈ = τ − c̃); batched.
+    #[pyo3(signature = (q, v, tau, f_ext=None, method="aba", out=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn forward_dynamics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>, method: &str, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        let (q, v, tau) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?, input(tau, "tau", nv, true)?);
+        let fe = self.f_ext(f_ext)?;
+        let by_aba = match method {
+            "aba" => true,
+            "crba" => false,
+            _ => return Err(PyValueError::new_err(format!("argument 'method' is '{method}', expected 'aba' or 'crba'"))),
+        };
+        run(py, &self.model, &self.data, [&q, &v, &tau], ["q", "v", "tau"], out, &[nv], |m, d, [q, v, t], o| {
+            o.copy_from_slice(if by_aba {
+                treedyn::aba(m, d, q, v, t, fe.as_deref())?
+            } else {
+                treedyn::forward_dynamics_crba(m, d, q, v, t, fe.as_deref())?
+            });
+            Ok(())
+        })
+    }
+    /// Inverse mass matrix M⁻¹(q) (nv, nv); batched.
+    #[pyo3(signature = (q, out=None))]
+    fn inverse_mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        let q = input(q, "q", self.model.nq, true)?;
         let nv = self.model.nv;
-        self.with_data(|m, d| Ok(out2(py, treedyn::inverse_mass_matrix(m, d, q.s()).map_err(to_py)?, nv, nv)))
+        run(py, &self.model, &self.data, [&q], ["q"], out, &[nv, nv], |m, d, [q], o| {
+            o.copy_from_slice(treedyn::inverse_mass_matrix(m, d, q)?);
+            Ok(())
+        })
     }
-    /// Kinetic energy ½ vᵀ M v (J).
-    fn kinetic_energy(&self, q: &Bound<'_, PyAny>, v: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let (q, v) = (in1(q, "q", self.model.nq)?, in1(v, "v", self.model.nv)?);
-        self.with_data(|m, d| treedyn::kinetic_energy(m, d, q.s(), v.s())).map_err(to_py)
+    /// Kinetic energy ½ vᵀ M v (J): a float, or (N,) for a batch.
+    fn kinetic_energy<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
+        let (q, v) = (input(q, "q", self.model.nq, true)?, input(v, "v", self.model.nv, true)?);
+        let batched = q.rows.is_some() || v.rows.is_some();
+        let arr = run(py, &self.model, &self.data, [&q, &v], ["q", "v"], None, &[], |m, d, [q, v], o| {
+            o[0] = treedyn::kinetic_energy(m, d, q, v)?;
+            Ok(())
+        })?;
+        scalar_or_array(py, arr, batched)
     }
-    /// Potential energy in gravity (J), zero at the world origin.
-    fn potential_energy(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let q = in1(q, "q", self.model.nq)?;
-        self.with_data(|m, d| treedyn::potential_energy(m, d, q.s())).map_err(to_py)
+    /// Potential energy in gravity (J), zero at the world origin: a float, or (N,) for a batch.
+    fn potential_energy<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
+        let q = input(q, "q", self.model.nq, true)?;
+        let batched = q.rows.is_some();
+        let arr = run(py, &self.model, &self.data, [&q], ["q"], None, &[], |m, d, [q], o| {
+            o[0] = treedyn::potential_energy(m, d, q)?;
+            Ok(())
+        })?;
+        scalar_or_array(py, arr, batched)
     }
-    /// Centre of mass (3,) in the world frame.
-    fn center_of_mass<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let q = in1(q, "q", self.model.nq)?;
-        let c = self.with_data(|m, d| treedyn::center_of_mass(m, d, q.s())).map_err(to_py)?;
-        Ok(out1(py, &c.0))
+    /// Centre of mass (3,) in the world frame; batched.
+    #[pyo3(signature = (q, out=None))]
+    fn center_of_mass<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        let q = input(q, "q", self.model.nq, true)?;
+        run(py, &self.model, &self.data, [&q], ["q"], out, &[3], |m, d, [q], o| {
+            o.copy_from_slice(&treedyn::center_of_mass(m, d, q)?.0);
+            Ok(())
+        })
     }
-    /// Total spatial momentum (6,) [angular; linear] in the world frame, about the world origin.
-    fn momentum<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (q, v) = (in1(q, "q", self.model.nq)?, in1(v, "v", self.model.nv)?);
-        let h = self.with_data(|m, d| treedyn::momentum(m, d, q.s(), v.s())).map_err(to_py)?;
-        Ok(out1(py, &h.to_array()))
+    /// Total spatial momentum (6,) [angular; linear] in the world frame, about the world origin;
+    /// batched.
+    #[pyo3(signature = (q, v, out=None))]
+    fn momentum<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        let (q, v) = (input(q, "q", self.model.nq, true)?, input(v, "v", self.model.nv, true)?);
+        run(py, &self.model, &self.data, [&q, &v], ["q", "v"], out, &[6], |m, d, [q, v], o| {
+            o.copy_from_slice(&treedyn::momentum(m, d, q, v)?.to_array());
+            Ok(())
+        })
     }
 
     /// The armature (rotor inertia) per coordinate of v (nv,).
@@ -865,6 +920,18 @@ fn bundled_models() -> std::collections::BTreeMap<&'static str, &'static str> {
     treedyn::bundled::BUNDLED_MODELS.iter().copied().collect()
 }
 
+/// Sets the number of worker threads used by batched calls (0: all cores).
+#[pyfunction]
+fn set_num_threads(n: usize) -> PyResult<()> {
+    batch::set_num_threads(n)
+}
+
+/// The number of worker threads used by batched calls.
+#[pyfunction]
+fn get_num_threads() -> usize {
+    batch::num_threads()
+}
+
 /// treedyn's compiled core.
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -874,5 +941,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SingularInertiaError", m.py().get_type::<SingularInertiaError>())?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_function(wrap_pyfunction!(set_num_threads, m)?)?;
+    m.add_function(wrap_pyfunction!(get_num_threads, m)?)?;
     Ok(())
 }

@@ -1,0 +1,189 @@
+//! Arguments with an optional leading batch axis, and running an algorithm over a batch in
+//! parallel (rayon, one `Data` per worker, GIL released), writing into numpy arrays in place.
+
+use std::sync::{Arc, Mutex};
+
+use numpy::{AllowTypeChange, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use rayon::prelude::*;
+
+use treedyn::{Data, Model};
+
+/// A float64 argument of shape `(width,)` or `(n, width)`.
+pub(crate) struct Input<'py> {
+    arr: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    owned: Option<Vec<f64>>,
+    /// Number of rows when the argument is batched.
+    pub rows: Option<usize>,
+    width: usize,
+}
+
+impl Input<'_> {
+    fn all(&self) -> &[f64] {
+        match &self.owned {
+            Some(v) => v,
+            None => self.arr.as_slice().expect("checked contiguous"),
+        }
+    }
+    /// Row `i` (the whole argument when it is not batched: it is broadcast over the batch).
+    pub fn row(&self, i: usize) -> &[f64] {
+        match self.rows {
+            None => self.all(),
+            Some(_) => &self.all()[i * self.width..(i + 1) * self.width],
+        }
+    }
+}
+
+pub(crate) fn shape_of(obj: &Bound<'_, PyAny>) -> String {
+    let py = obj.py();
+    match py.import("numpy").and_then(|np| np.call_method1("shape", (obj,))) {
+        Ok(s) => s.str().map(|s| s.to_string()).unwrap_or_else(|_| "?".into()),
+        Err(_) => format!("not an array ({})", obj.get_type().name().map(|n| n.to_string()).unwrap_or_default()),
+    }
+}
+
+/// Reads argument `name`: `(width,)`, or `(n, width)` when `batch` is allowed.
+pub(crate) fn input<'py>(obj: &Bound<'py, PyAny>, name: &str, width: usize, batch: bool) -> PyResult<Input<'py>> {
+    let expected = if batch { format!("({width},) or (n, {width})") } else { format!("({width},)") };
+    let arr: PyArrayLikeDyn<'py, f64, AllowTypeChange> = obj.extract().map_err(|_| {
+        PyValueError::new_err(format!("argument '{name}' must be a float array of shape {expected}, got shape {}", shape_of(obj)))
+    })?;
+    let shape = arr.shape().to_vec();
+    let rows = match shape.as_slice() {
+        [w] if *w == width => None,
+        [n, w] if batch && *w == width => Some(*n),
+        _ => {
+            let got = match shape.len() {
+                1 => format!("({},)", shape[0]),
+                _ => format!("({})", shape.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ")),
+            };
+            return Err(PyValueError::new_err(format!("argument '{name}' has shape {got}, expected {expected}")));
+        }
+    };
+    let owned = if arr.as_slice().is_ok() { None } else { Some(arr.as_array().iter().copied().collect()) };
+    Ok(Input { arr, owned, rows, width })
+}
+
+/// The thread pool of batched calls (all cores unless `set_num_threads` said otherwise).
+static POOL: Mutex<Option<Arc<rayon::ThreadPool>>> = Mutex::new(None);
+
+/// Sets the number of worker threads of batched calls (0: all cores).
+pub(crate) fn set_num_threads(n: usize) -> PyResult<()> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .map_err(|e| PyValueError::new_err(format!("cannot start {n} threads: {e}")))?;
+    *POOL.lock().unwrap_or_else(|p| p.into_inner()) = Some(Arc::new(pool));
+    Ok(())
+}
+
+/// The number of worker threads of batched calls.
+pub(crate) fn num_threads() -> usize {
+    pool().current_num_threads()
+}
+
+fn pool() -> Arc<rayon::ThreadPool> {
+    let mut g = POOL.lock().unwrap_or_else(|p| p.into_inner());
+    g.get_or_insert_with(|| Arc::new(rayon::ThreadPoolBuilder::new().build().expect("rayon pool"))).clone()
+}
+
+/// Batches smaller than this run on the calling thread.
+const PARALLEL_MIN: usize = 32;
+
+/// The output array: `out` (checked: float64, C-contiguous, writeable, shape) or a new one.
+fn output<'py>(py: Python<'py>, out: Option<&Bound<'py, PyAny>>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    match out {
+        Some(o) if !o.is_none() => {
+            let a = o.cast::<PyArrayDyn<f64>>().map_err(|_| {
+                PyValueError::new_err(format!("argument 'out' must be a float64 numpy array of shape {shape:?}"))
+            })?;
+            if a.shape() != shape {
+                return Err(PyValueError::new_err(format!("argument 'out' has shape {:?}, expected {shape:?}", a.shape())));
+            }
+            if !a.is_c_contiguous() {
+                return Err(PyValueError::new_err("argument 'out' must be C-contiguous"));
+            }
+            Ok(a.clone())
+        }
+        _ => Ok(PyArrayDyn::<f64>::zeros(py, shape, false)),
+    }
+}
+
+/// Runs `f(model, data, [row i of each input], out_i)` for every state of the batch, in parallel
+/// without the GIL for large batches; returns the output array of shape `[n] + item_shape` (or
+/// `item_shape` when no input is batched). `data` is this model's workspace for a single state.
+pub(crate) fn run<'py, const K: usize, F>(
+    py: Python<'py>,
+    model: &Model,
+    data: &Mutex<Data>,
+    inputs: [&Input<'py>; K],
+    names: [&str; K],
+    out: Option<&Bound<'py, PyAny>>,
+    item_shape: &[usize],
+    f: F,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+where
+    F: Fn(&Model, &mut Data, [&[f64]; K], &mut [f64]) -> treedyn::Result<()> + Sync,
+{
+    let mut rows: Option<(usize, &str)> = None;
+    for (inp, name) in inputs.iter().zip(names) {
+        if let Some(n) = inp.rows {
+            match rows {
+                Some((m, other)) if m != n => {
+                    return Err(PyValueError::new_err(format!(
+                        "batch sizes differ: '{other}' has {m} rows, '{name}' has {n}"
+                    )))
+                }
+                _ => rows = Some((n, name)),
+            }
+        }
+    }
+    let item: usize = item_shape.iter().product();
+    let shape: Vec<usize> = match rows {
+        Some((n, _)) => std::iter::once(n).chain(item_shape.iter().copied()).collect(),
+        None => item_shape.to_vec(),
+    };
+    let arr = output(py, out, &shape)?;
+    let mut rw = arr.try_readwrite().map_err(|_| PyValueError::new_err("argument 'out' overlaps an input or is not writeable"))?;
+    let out_s = rw.as_slice_mut().map_err(|_| PyValueError::new_err("argument 'out' must be C-contiguous"))?;
+    let n = rows.map(|r| r.0).unwrap_or(1);
+    let state = |i: usize| -> [&[f64]; K] { std::array::from_fn(|k| inputs[k].row(i)) };
+    let result: Result<(), (usize, treedyn::Error)> = if n < PARALLEL_MIN {
+        let mut guard = data.try_lock();
+        let mut local;
+        let d: &mut Data = match guard.as_mut() {
+            Ok(g) => g,
+            Err(_) => {
+                local = Data::new(model);
+                &mut local
+            }
+        };
+        out_s.chunks_mut(item.max(1)).take(n).enumerate().try_for_each(|(i, o)| f(model, d, state(i), o).map_err(|e| (i, e)))
+    } else {
+        let pool = pool();
+        let rows_in: Vec<[&[f64]; K]> = (0..n).map(state).collect();
+        py.detach(|| {
+            pool.install(|| {
+                out_s
+                    .par_chunks_mut(item.max(1))
+                    .zip(rows_in.par_iter())
+                    .enumerate()
+                    .try_for_each_init(|| Data::new(model), |d, (i, (o, s))| f(model, d, *s, o).map_err(|e| (i, e)))
+            })
+        })
+    };
+    drop(rw);
+    match result {
+        Ok(()) => Ok(arr),
+        Err((i, e)) => {
+            let err = crate::to_py(e);
+            if rows.is_some() {
+                let msg = format!("state {i} of the batch: {}", err.value(py));
+                Err(PyErr::from_type(err.get_type(py), msg))
+            } else {
+                Err(err)
+            }
+        }
+    }
+}
