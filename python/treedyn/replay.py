@@ -18,7 +18,7 @@ Mesh files (by extension, case-insensitive):
 
 - STL, binary and ASCII.
 - OBJ: ``v`` and ``f`` (polygons are fan-triangulated; ``i``, ``i/j``, ``i//k``, ``i/j/k`` forms;
-  negative indices), ``usemtl`` colours from ``mtllib`` files (``Kd``, ``d``).
+  negative indices), ``usemtl`` colours from ``mtllib`` files (``Kd``, ``d``; ``Tr`` ignored).
 - Collada DAE, the subset that robot descriptions use: ``<float_array>`` sources with
   ``<accessor stride>``, ``<vertices>``, ``<triangles>``, ``<polylist>`` (``<vcount>``),
   ``<polygons>`` (one ``<p>`` per polygon; holes ``<ph>`` are ignored), ``<trifans>``,
@@ -37,7 +37,9 @@ and ``AMENT_PREFIX_PATH``; ``file://`` is stripped; relative names are relative 
 (the current folder for a model without a file). A mesh that cannot be found or read gives a
 warning naming the link and the file, and that link is drawn as part of the stick figure instead.
 
-Meshes with more triangles in all than ``max_triangles`` are decimated by vertex clustering.
+Meshes with more triangles in all than ``max_triangles`` are decimated by vertex clustering; when
+the meshes are under the budget, what is left is spent on splitting long triangles, which the
+painter's algorithm (depth sort by triangle centre) orders better.
 """
 
 from __future__ import annotations
@@ -382,11 +384,11 @@ def _read_mtl(path: str) -> dict[str, tuple]:
                     out[cur][:3] = [float(x) for x in parts[1:4]]
                 elif cur is not None and parts[0] == "d" and len(parts) >= 2:
                     out[cur][3] = float(parts[1])
-                elif cur is not None and parts[0] == "Tr" and len(parts) >= 2:
-                    out[cur][3] = 1.0 - float(parts[1])
     except OSError:
         return {}
-    return {k: tuple(v) for k, v in out.items()}
+    # an (almost) invisible material is an exporter's quirk, never the intent: drawn opaque
+    # ("Tr" is ignored: exporters disagree whether it is transparency or opacity)
+    return {k: tuple(v[:3]) + ((v[3] if v[3] > 0.05 else 1.0),) for k, v in out.items()}
 
 
 def _load_obj(data: bytes, folder: str) -> Mesh:
@@ -540,7 +542,8 @@ def _load_dae(data: bytes) -> Mesh:
                                 rgba[3] = t
                         except ValueError:
                             pass
-                    return tuple(min(1.0, max(0.0, c)) for c in rgba)
+                    rgba = [min(1.0, max(0.0, c)) for c in rgba]
+                    return tuple(_srgb(c) for c in rgba[:3]) + (rgba[3],)
         return None
 
     geom_cache: dict[str, list[tuple[np.ndarray, np.ndarray, str | None]]] = {}
@@ -679,6 +682,11 @@ def _load_dae(data: bytes) -> Mesh:
     return _compact(Mesh(v, f, colors))
 
 
+def _srgb(c: float) -> float:
+    """Linear -> sRGB: DAE exporters (Blender, ...) write linear colours."""
+    return 12.92 * c if c <= 0.0031308 else 1.055 * c ** (1 / 2.4) - 0.055
+
+
 def _fan(idx: np.ndarray, vcount: np.ndarray) -> np.ndarray:
     out = []
     start = 0
@@ -770,28 +778,65 @@ def decimate(mesh: Mesh, target: int) -> Mesh:
 # primitives (unit size: scaled by each part's matrix)
 
 
-def _unit_box() -> Mesh:
-    v = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
-    # vertex index = 4*ix + 2*iy + iz; faces counter-clockwise seen from outside
-    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
-    f = []
-    for a, b, c, d in quads:
-        f += [(a, b, c), (a, c, d)]
-    return Mesh(v, np.array(f))
+def _grid_face(o, u, w, nu: int, nw: int, verts: list, faces: list) -> None:
+    """A parallelogram o + [0,1] u + [0,1] w as nu x nw quads, facing u x w."""
+    base = len(verts)
+    for i in range(nu + 1):
+        for j in range(nw + 1):
+            verts.append(o + u * (i / nu) + w * (j / nw))
+    for i in range(nu):
+        for j in range(nw):
+            a = base + i * (nw + 1) + j
+            b, c, d = a + (nw + 1), a + (nw + 1) + 1, a + 1
+            faces += [(a, b, c), (a, c, d)]
 
 
-def _unit_cylinder(n: int = 24) -> Mesh:
+def _unit_box(nx: int = 1, ny: int = 1, nz: int = 1) -> Mesh:
+    """The cube [-0.5, 0.5]^3, each face split into a grid (long triangles sort badly)."""
+    X, Y, Z = np.eye(3)
+    h = -0.5 * np.ones(3)
+    verts: list = []
+    faces: list = []
+    _grid_face(h + X, Y, Z, ny, nz, verts, faces)  # +x
+    _grid_face(h, Z, Y, nz, ny, verts, faces)  # -x
+    _grid_face(h + Y, Z, X, nz, nx, verts, faces)  # +y
+    _grid_face(h, X, Z, nx, nz, verts, faces)  # -y
+    _grid_face(h + Z, X, Y, nx, ny, verts, faces)  # +z
+    _grid_face(h, Y, X, ny, nx, verts, faces)  # -z
+    return _compact(Mesh(np.array(verts, dtype=np.float64), np.array(faces)))
+
+
+def _unit_cylinder(nh: int = 1, nr: int = 1, n: int = 24) -> Mesh:
+    """Radius 1, length 1 along z, centred; ``nh`` bands along z, ``nr`` rings on each cap."""
     ang = 2 * np.pi * np.arange(n) / n
     ring = np.stack([np.cos(ang), np.sin(ang)], axis=1)
-    bottom = np.column_stack([ring, np.full(n, -0.5)])
-    top = np.column_stack([ring, np.full(n, 0.5)])
-    v = np.vstack([bottom, top, [[0, 0, -0.5], [0, 0, 0.5]]])
-    cb, ct = 2 * n, 2 * n + 1
+    verts = []
+    for k in range(nh + 1):  # side rings, bottom to top
+        verts += [(x, y, -0.5 + k / nh) for x, y in ring]
     f = []
-    for i in range(n):
-        j = (i + 1) % n
-        f += [(i, j, n + j), (i, n + j, n + i), (cb, j, i), (ct, n + i, n + j)]
-    return Mesh(v, np.array(f))
+    for k in range(nh):
+        for i in range(n):
+            j = (i + 1) % n
+            a, b = k * n + i, k * n + j
+            f += [(a, b, b + n), (a, b + n, a + n)]
+    for z, top in ((-0.5, False), (0.5, True)):
+        centre = len(verts)
+        verts.append((0.0, 0.0, z))
+        rings = [centre]
+        for m in range(1, nr + 1):
+            rings.append(len(verts))
+            verts += [(x * m / nr, y * m / nr, z) for x, y in ring]
+        for i in range(n):
+            j = (i + 1) % n
+            o = rings[1]
+            f.append((centre, o + i, o + j) if top else (centre, o + j, o + i))
+            for m in range(1, nr):
+                ii, oo = rings[m], rings[m + 1]
+                if top:
+                    f += [(ii + i, oo + i, oo + j), (ii + i, oo + j, ii + j)]
+                else:
+                    f += [(ii + i, oo + j, oo + i), (ii + i, ii + j, oo + j)]
+    return _compact(Mesh(np.array(verts, dtype=np.float64), np.array(f)))
 
 
 def _unit_sphere(n_lat: int = 10, n_lon: int = 20) -> Mesh:
@@ -876,6 +921,93 @@ def _select_samples(t: np.ndarray, max_fps: float | None) -> np.ndarray:
     return np.unique(i)
 
 
+def _fit_budget(geoms: list, budget: int) -> None:
+    """Decimates ``geoms`` (each drawn ``uses`` times) to about ``budget`` triangles in all."""
+    orig = [g.mesh for g in geoms]
+    total = sum(len(m.faces) * g.uses for m, g in zip(orig, geoms))
+    scale = budget / max(total, 1)
+    best = None
+    for _ in range(4):  # clustering lands below its target: raise the targets while it fits
+        meshes = [decimate(m, max(int(len(m.faces) * scale), 4)) for m in orig]
+        got = sum(len(m.faces) * g.uses for m, g in zip(meshes, geoms))
+        if got <= budget and (best is None or got > best[0]):
+            best = (got, meshes)
+        if got > budget:
+            scale *= 0.9 * budget / got
+        elif got > 0.9 * budget:
+            break
+        else:
+            scale *= min(4.0, budget / max(got, 1))
+    if best is None:
+        best = (0, [decimate(m, 4) for m in orig])
+    for g, m in zip(geoms, best[1]):
+        g.mesh = m
+
+
+def _refine(geoms: list, budget: int, ratio: float = 0.25, passes: int = 6) -> None:
+    """Splits the triangles whose longest edge exceeds ``ratio`` times their mesh's size, longest
+    first, at the midpoint of that edge (winding kept), adding at most ``budget`` triangles."""
+    for _ in range(passes):
+        cands = []
+        for gi, g in enumerate(geoms):
+            v, f = g.mesh.vertices, g.mesh.faces
+            if len(f) == 0:
+                continue
+            diag = float(np.linalg.norm(v.max(axis=0) - v.min(axis=0))) or 1.0
+            e = np.stack([np.linalg.norm(v[f[:, 1]] - v[f[:, 2]], axis=1),
+                          np.linalg.norm(v[f[:, 2]] - v[f[:, 0]], axis=1),
+                          np.linalg.norm(v[f[:, 0]] - v[f[:, 1]], axis=1)], axis=1)
+            r = e.max(axis=1) / diag
+            idx = np.nonzero(r > ratio)[0]
+            if len(idx):
+                cands.append((gi, idx, r[idx], e[idx].argmax(axis=1)))
+        if not cands or budget <= 0:
+            return
+        allr = np.concatenate([c[2] for c in cands])
+        cost = np.concatenate([np.full(len(c[1]), geoms[c[0]].uses) for c in cands])
+        order = np.argsort(-allr, kind="stable")
+        fits = np.cumsum(cost[order]) <= budget
+        if not fits.any():
+            return
+        chosen = np.zeros(len(allr), dtype=bool)
+        chosen[order[fits]] = True
+        budget -= int(cost[chosen].sum())
+        off = 0
+        for gi, idx, _, opp in cands:
+            sel = chosen[off: off + len(idx)]
+            off += len(idx)
+            if sel.any():
+                geoms[gi].mesh = _split(geoms[gi].mesh, idx[sel], opp[sel])
+
+
+def _split(mesh: Mesh, tris: np.ndarray, opp: np.ndarray) -> Mesh:
+    v, f = mesh.vertices, mesh.faces
+    sub = f[tris]
+    k = np.arange(len(tris))
+    a = sub[k, opp]
+    b = sub[k, (opp + 1) % 3]
+    c = sub[k, (opp + 2) % 3]
+    key = np.stack([np.minimum(b, c), np.maximum(b, c)], axis=1)
+    ukey, inv = np.unique(key, axis=0, return_inverse=True)
+    inv = inv.reshape(-1)
+    mid = 0.5 * (v[ukey[:, 0]] + v[ukey[:, 1]])
+    m = len(v) + inv
+    nv = np.vstack([v, mid])
+    f2 = f.copy()
+    f2[tris] = np.stack([a, b, m], axis=1)
+    nf = np.vstack([f2, np.stack([a, m, c], axis=1)])
+    colors = None
+    if mesh.colors is not None:
+        colors = np.vstack([mesh.colors, mesh.colors[tris]])
+    return Mesh(nv, nf, colors)
+
+
+def _segments(length: float, seg_len: float, most: int = 6) -> int:
+    if not math.isfinite(seg_len) or seg_len <= 0 or not length > 0:
+        return 1
+    return int(min(most, max(1, math.ceil(abs(length) / seg_len - 1e-9))))
+
+
 @dataclass
 class _Geom:
     mesh: Mesh
@@ -932,6 +1064,11 @@ def write_html(model, traj, path, *, title: str | None = None, max_fps: float = 
     mesh_geoms: dict[str, int] = {}
     fallback: set[int] = set()
 
+    # primitives are split into pieces of about a tenth of the robot's size (painter's order)
+    pts = frames[:, :, :3, 3].reshape(-1, 3)
+    robot_size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+    seg_len = robot_size / 10 if robot_size > 1e-6 else math.inf
+
     def add_geom(key: str, table: dict, make) -> int:
         if key not in table:
             table[key] = len(scene.geoms)
@@ -946,10 +1083,12 @@ def write_html(model, traj, path, *, title: str | None = None, max_fps: float = 
         for vis in vis_list:
             local = vis.origin.copy()
             if vis.kind == "box":
-                g = add_geom("box", prim_geoms, _unit_box)
+                n = [_segments(x, seg_len) for x in vis.size]
+                g = add_geom(f"box{n}", prim_geoms, lambda n=n: _unit_box(*n))
                 local = local @ np.diag(list(vis.size) + [1.0])
             elif vis.kind == "cylinder":
-                g = add_geom("cylinder", prim_geoms, _unit_cylinder)
+                n = (_segments(vis.length, seg_len), _segments(vis.radius, seg_len, 4))
+                g = add_geom(f"cylinder{n}", prim_geoms, lambda n=n: _unit_cylinder(*n))
                 local = local @ np.diag([vis.radius, vis.radius, vis.length, 1.0])
             elif vis.kind == "sphere":
                 g = add_geom("sphere", prim_geoms, _unit_sphere)
@@ -980,22 +1119,20 @@ def write_html(model, traj, path, *, title: str | None = None, max_fps: float = 
             scene.geoms[g].uses += 1
             scene.parts.append({"frame": li, "geom": g, "m": local, "rgba": vis.rgba})
 
-    # triangle budget: decimate mesh geometries in proportion to their share
-    total = sum(len(g.mesh.faces) * g.uses for g in scene.geoms)
+    # triangle budget: decimate mesh geometries in proportion to their share, then spend what
+    # is left on splitting long triangles (the painter's algorithm orders small ones better)
+    mesh_ids = sorted(set(mesh_geoms.values()) - {-1})
     prim_total = sum(len(scene.geoms[g].mesh.faces) * scene.geoms[g].uses for g in prim_geoms.values())
-    if total > max_triangles:
-        budget = max(max_triangles - prim_total, 1)
-        mesh_total = total - prim_total
-        before = mesh_total
-        for gi in set(mesh_geoms.values()) - {-1}:
-            geom = scene.geoms[gi]
-            if geom.uses == 0:
-                continue
-            share = budget * len(geom.mesh.faces) / mesh_total / geom.uses
-            geom.mesh = decimate(geom.mesh, max(int(share), 4))
-        after = sum(len(scene.geoms[g].mesh.faces) * scene.geoms[g].uses
-                    for g in set(mesh_geoms.values()) - {-1})
+    budget = max(max_triangles - prim_total, 0)
+    before = sum(len(scene.geoms[g].mesh.faces) * scene.geoms[g].uses for g in mesh_ids)
+    if before > budget:
+        _fit_budget([scene.geoms[g] for g in mesh_ids if scene.geoms[g].uses], int(budget * 0.9))
+        after = sum(len(scene.geoms[g].mesh.faces) * scene.geoms[g].uses for g in mesh_ids)
         warnings.append(f"meshes decimated from {before} to {after} triangles (max_triangles={max_triangles})")
+    else:
+        after = before
+    if mesh_ids and after < budget:
+        _refine([scene.geoms[g] for g in mesh_ids if scene.geoms[g].uses], budget - after)
 
     for gi in set(mesh_geoms.values()) - {-1}:
         geom = scene.geoms[gi]

@@ -136,7 +136,7 @@
 
   // ---------------------------------------------------------------- drawing
   var LIGHT = (function () { var l = [-0.35, 0.55, -0.75], n = Math.hypot(l[0], l[1], l[2]); return [l[0] / n, l[1] / n, l[2] / n]; })();
-  var AMBIENT = 0.42, DIFFUSE = 0.73;
+  var AMBIENT = 0.4, DIFFUSE = 0.64;
 
   function line3(a, b, style, width) {
     var p = toCam(a[0], a[1], a[2], [0, 0, 0]), q = toCam(b[0], b[1], b[2], [0, 0, 0]);
@@ -209,7 +209,8 @@
         var ax = cam[ia], ay = cam[ia + 1];
         var ux = cam[ib] - ax, uy = cam[ib + 1] - ay, uz = bz - az;
         var wx = cam[ic] - ax, wy = cam[ic + 1] - ay, wz = cz - az;
-        var nx = uy * wz - uz * wy, ny = uz * wx - ux * wz, nz = ux * wy - uy * wx;
+        // camera axes (right, up, forward) are left-handed: the outward normal is w x u here
+        var nx = wy * uz - wz * uy, ny = wz * ux - wx * uz, nz = wx * uy - wy * ux;
         var towards = nx * ax + ny * ay + nz * az < 0; // the normal points at the eye
         if (cull && towards === flip) continue; // a back face of a closed mesh
         if (!towards) { nx = -nx; ny = -ny; nz = -nz; } // two-sided shading
@@ -232,9 +233,10 @@
     for (var n = 0; n < nDraw; n++) keys[n] = Math.floor((dMax - drawDepth[n]) * scale) * SLOT + n;
     var sorted = keys.subarray(0, nDraw);
     sorted.sort();
-    var lastStyle = "";
-    ctx.lineJoin = "round";
-    ctx.lineWidth = 0.8;
+    // consecutive triangles of one colour are filled as one path (far fewer canvas calls, the
+    // painter's order is kept); each triangle is grown by half a pixel to hide the
+    // anti-aliasing seams between neighbours (cheaper than outlining them)
+    var lastStyle = null, open = false, G = 0.5;
     for (var r = 0; r < nDraw; r++) {
       var slot = sorted[r] % SLOT;
       var tri = drawTri[slot];
@@ -242,15 +244,26 @@
       var lt = tri - part.tOff, pi = part.g.i, po = part.vOff;
       var A = 2 * (po + pi[3 * lt]), B = 2 * (po + pi[3 * lt + 1]), Cc = 2 * (po + pi[3 * lt + 2]);
       var style = part.styles[drawLevel[slot]];
-      if (style !== lastStyle) { ctx.fillStyle = style; ctx.strokeStyle = style; lastStyle = style; }
-      ctx.beginPath();
-      ctx.moveTo(scr[A], scr[A + 1]);
-      ctx.lineTo(scr[B], scr[B + 1]);
-      ctx.lineTo(scr[Cc], scr[Cc + 1]);
+      if (style !== lastStyle) {
+        if (open) ctx.fill();
+        ctx.fillStyle = style;
+        lastStyle = style;
+        ctx.beginPath();
+        open = true;
+      }
+      var x0 = scr[A], y0 = scr[A + 1], x1 = scr[B], y1 = scr[B + 1], x2 = scr[Cc], y2 = scr[Cc + 1];
+      if (!part.translucent) {
+        var mx = (x0 + x1 + x2) / 3, my = (y0 + y1 + y2) / 3, l;
+        l = G / (Math.sqrt((x0 - mx) * (x0 - mx) + (y0 - my) * (y0 - my)) + 1e-6); x0 += (x0 - mx) * l; y0 += (y0 - my) * l;
+        l = G / (Math.sqrt((x1 - mx) * (x1 - mx) + (y1 - my) * (y1 - my)) + 1e-6); x1 += (x1 - mx) * l; y1 += (y1 - my) * l;
+        l = G / (Math.sqrt((x2 - mx) * (x2 - mx) + (y2 - my) * (y2 - my)) + 1e-6); x2 += (x2 - mx) * l; y2 += (y2 - my) * l;
+      }
+      ctx.moveTo(x0, y0);
+      ctx.lineTo(x1, y1);
+      ctx.lineTo(x2, y2);
       ctx.closePath();
-      ctx.fill();
-      if (!part.translucent) ctx.stroke();
     }
+    if (open) ctx.fill();
     return nDraw;
   }
 

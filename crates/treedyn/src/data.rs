@@ -29,8 +29,9 @@ pub struct Data {
     pub m: Vec<f64>,
     /// Inverse of M (nv × nv, row-major).
     pub minv: Vec<f64>,
-    /// Cholesky factor L of M = L Lᵀ (nv × nv, row-major, lower triangle).
-    pub chol: Vec<f64>,
+    /// LTDL factors of M = Lᵀ D L (nv × nv, row-major: D on the diagonal, L below it on the tree
+    /// pattern).
+    pub ltdl: Vec<f64>,
     /// Coriolis matrix C (nv × nv, row-major).
     pub c: Vec<f64>,
     /// Jacobian buffer (6 × nv, row-major, rows [angular; linear]).
@@ -78,7 +79,7 @@ impl Data {
             ycrb: vec![Inertia::ZERO; nb],
             m: vec![0.0; nv * nv],
             minv: vec![0.0; nv * nv],
-            chol: vec![0.0; nv * nv],
+            ltdl: vec![0.0; nv * nv],
             c: vec![0.0; nv * nv],
             j: vec![0.0; 6 * nv],
             ia: vec![SymSpatial::ZERO; nb],

@@ -1,19 +1,23 @@
-//! Forward dynamics by the joint-space equation: `M(q) q̈ = τ − c̃(q, v)`, solved with a Cholesky
-//! factorisation `M = L Lᵀ` (the lecture's `q̈ = M⁻¹(τ − c̃)`), and the inverse mass matrix `M⁻¹`.
+//! Forward dynamics by the joint-space equation `M(q) q̈ = τ − c̃(q, v)` (the lecture's
+//! `q̈ = M⁻¹(τ − c̃)`), and the inverse mass matrix `M⁻¹`, with Featherstone's sparse
+//! factorisation `M = Lᵀ D L` (Table 6.3).
 //!
-//! Steps: CRBA for M, RNEA(q, v, 0) for c̃, Cholesky of M, two triangular solves.
+//! L is unit lower triangular with the sparsity of the tree: row k holds only the ancestor
+//! coordinates of k (the λ chain, `model.parent_dof`), so the factorisation costs
+//! O(Σ depth²) instead of the dense O(n³), and each solve O(Σ depth).
+//! Steps: CRBA for M, RNEA(q, v, 0) for c̃, LTDL of M, back-substitution.
 
 use crate::crba::crba_unchecked;
 use crate::data::Data;
 use crate::error::{Error, Result};
-use crate::kinematics::forward_kinematics_unchecked;
-use crate::model::Model;
+use crate::kinematics::joint_placements;
+use crate::model::{Model, NO_PARENT};
 use crate::rnea::rnea_pass;
 use crate::spatial::Force;
 
-/// Joint accelerations q̈ (nv) into `data.ddq` by Cholesky solve of `M q̈ = τ − c̃`; also leaves M in
-/// `data.m` and its factor in `data.chol`. Errors with [`Error::Singular`] naming the joint of the
-/// first vanishing pivot.
+/// Joint accelerations q̈ (nv) into `data.ddq` by solving `M q̈ = τ − c̃` with the LTDL factors;
+/// also leaves M in `data.m` and its factors in `data.ltdl`. Errors with [`Error::Singular`]
+/// naming the joint of the first vanishing pivot.
 pub fn forward_dynamics_crba<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -30,27 +34,27 @@ pub fn forward_dynamics_crba<'d>(
     }
     rnea_pass(model, data, q, Some(v), None, f_ext, model.gravity);
     crba_unchecked(model, data);
-    let nv = model.nv;
-    cholesky(model, &data.m, &mut data.chol)?;
-    for k in 0..nv {
+    ltdl(model, &data.m, &mut data.ltdl)?;
+    for k in 0..model.nv {
         data.ddq[k] = tau[k] - data.tau[k];
     }
-    cholesky_solve(nv, &data.chol, &mut data.ddq);
+    ltdl_solve(model, &data.ltdl, &mut data.ddq);
     Ok(&data.ddq)
 }
 
-/// The inverse mass matrix M⁻¹(q) (nv × nv, row-major) into `data.minv`; also leaves M in `data.m`.
+/// The inverse mass matrix M⁻¹(q) (nv × nv, row-major) into `data.minv`; also leaves M in `data.m`
+/// and its LTDL factors in `data.ltdl`.
 pub fn inverse_mass_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
     model.check_q(q)?;
-    forward_kinematics_unchecked(model, data, q);
+    joint_placements(model, data, q);
     crba_unchecked(model, data);
+    ltdl(model, &data.m, &mut data.ltdl)?;
     let nv = model.nv;
-    cholesky(model, &data.m, &mut data.chol)?;
     let mut col = std::mem::take(&mut data.tmp_v);
     for j in 0..nv {
         col.iter_mut().for_each(|x| *x = 0.0);
         col[j] = 1.0;
-        cholesky_solve(nv, &data.chol, &mut col);
+        ltdl_solve(model, &data.ltdl, &mut col);
         for i in 0..nv {
             data.minv[i * nv + j] = col[i];
         }
@@ -59,48 +63,63 @@ pub fn inverse_mass_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> 
     Ok(&data.minv)
 }
 
-/// Dense Cholesky `M = L Lᵀ` of the row-major nv × nv matrix `m` into `l` (lower triangle).
-/// A pivot at or below `1e-14 · M_kk` (relative cancellation) or not finite is reported as singular
-/// at the joint owning that coordinate.
-pub fn cholesky(model: &Model, m: &[f64], l: &mut [f64]) -> Result<()> {
+/// Factorises `M = Lᵀ D L` (M row-major nv × nv, symmetric) into `h`: D on the diagonal, L
+/// strictly below it (entries off the λ chains are not touched and not read). A pivot at or
+/// below `1e-14 · M_kk` (or not finite) is reported as singular at the joint owning that coordinate.
+pub fn ltdl(model: &Model, m: &[f64], h: &mut [f64]) -> Result<()> {
     let nv = model.nv;
-    for i in 0..nv {
-        for k in 0..=i {
-            let mut s = m[i * nv + k];
-            for p in 0..k {
-                s -= l[i * nv + p] * l[k * nv + p];
-            }
-            if i == k {
-                let mkk = m[i * nv + i];
-                if !(s > 1e-14 * mkk.abs()) || !s.is_finite() {
-                    return Err(Error::Singular { joint: model.joints[model.v_body[i]].name.clone(), pivot: s });
-                }
-                l[i * nv + i] = s.sqrt();
-            } else {
-                l[i * nv + k] = s / l[k * nv + k];
-            }
+    let lambda = &model.parent_dof;
+    // copy the lower triangle's tree pattern
+    for k in 0..nv {
+        h[k * nv + k] = m[k * nv + k];
+        let mut i = lambda[k];
+        while i != NO_PARENT {
+            h[k * nv + i] = m[k * nv + i];
+            i = lambda[i];
         }
-        for k in i + 1..nv {
-            l[i * nv + k] = 0.0;
+    }
+    // from the leaves to the root
+    for k in (0..nv).rev() {
+        let d = h[k * nv + k];
+        if !(d > 1e-14 * m[k * nv + k].abs()) || !d.is_finite() {
+            return Err(Error::Singular { joint: model.joints[model.v_body[k]].name.clone(), pivot: d });
+        }
+        let mut i = lambda[k];
+        while i != NO_PARENT {
+            let a = h[k * nv + i] / d;
+            let mut j = i;
+            while j != NO_PARENT {
+                h[i * nv + j] -= a * h[k * nv + j];
+                j = lambda[j];
+            }
+            h[k * nv + i] = a;
+            i = lambda[i];
         }
     }
     Ok(())
 }
 
-/// Solves `L Lᵀ x = b` in place (`b` becomes x).
-pub fn cholesky_solve(nv: usize, l: &[f64], b: &mut [f64]) {
-    for i in 0..nv {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i * nv + k] * b[k];
-        }
-        b[i] = s / l[i * nv + i];
-    }
+/// Solves `Lᵀ D L x = b` in place (`b` becomes x) with the factors from [`ltdl`].
+pub fn ltdl_solve(model: &Model, h: &[f64], b: &mut [f64]) {
+    let nv = model.nv;
+    let lambda = &model.parent_dof;
+    // Lᵀ z = b, from the leaves
     for i in (0..nv).rev() {
-        let mut s = b[i];
-        for k in i + 1..nv {
-            s -= l[k * nv + i] * b[k];
+        let mut j = lambda[i];
+        while j != NO_PARENT {
+            b[j] -= h[i * nv + j] * b[i];
+            j = lambda[j];
         }
-        b[i] = s / l[i * nv + i];
+    }
+    for i in 0..nv {
+        b[i] /= h[i * nv + i];
+    }
+    // L x = D⁻¹ z, from the root
+    for i in 0..nv {
+        let mut j = lambda[i];
+        while j != NO_PARENT {
+            b[i] -= h[i * nv + j] * b[j];
+            j = lambda[j];
+        }
     }
 }

@@ -144,6 +144,40 @@ impl JointModel {
         }
     }
 
+    /// `placement · X_J(q)`: the child frame in the parent body frame, with the product specialised
+    /// for axis-aligned joints (a rotation about a coordinate axis mixes two columns).
+    #[inline]
+    pub fn child_placement(&self, placement: &Transform, q: &[f64]) -> Transform {
+        let r = &placement.rot;
+        match *self {
+            JointModel::RevoluteX | JointModel::RevoluteY | JointModel::RevoluteZ => {
+                let (s, c) = q[0].sin_cos();
+                // R · R_axis(q): columns (a, b) of the plane of rotation become (c a + s b, −s a + c b)
+                let (ia, ib) = match *self {
+                    JointModel::RevoluteX => (1, 2),
+                    JointModel::RevoluteY => (2, 0),
+                    _ => (0, 1),
+                };
+                let mut m = r.0;
+                for row in m.iter_mut() {
+                    let (a, b) = (row[ia], row[ib]);
+                    row[ia] = c * a + s * b;
+                    row[ib] = -s * a + c * b;
+                }
+                Transform { rot: Mat3(m), trans: placement.trans }
+            }
+            JointModel::PrismaticX | JointModel::PrismaticY | JointModel::PrismaticZ => {
+                let k = match *self {
+                    JointModel::PrismaticX => 0,
+                    JointModel::PrismaticY => 1,
+                    _ => 2,
+                };
+                Transform { rot: *r, trans: placement.trans + r.col(k) * q[0] }
+            }
+            _ => placement.compose(&self.transform(q)),
+        }
+    }
+
     /// Column `k` of the motion subspace `S` (in the child frame).
     #[inline]
     pub fn s_column(&self, k: usize) -> Motion {

@@ -19,8 +19,16 @@ pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[
     // forward pass: joint transforms composed from the root outwards
     for i in 1..model.n_bodies() {
         let j = &model.joints[i];
-        data.x_up[i] = j.placement.compose(&j.model.transform(&q[j.idx_q..j.idx_q + j.nq()]));
+        data.x_up[i] = j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]);
         data.o_m[i] = data.o_m[model.parent[i]].compose(&data.x_up[i]);
+    }
+}
+
+/// `data.x_up[i]` (placement of body i in its parent) for every body; q unchecked.
+pub(crate) fn joint_placements(model: &Model, data: &mut Data, q: &[f64]) {
+    for i in 1..model.n_bodies() {
+        let j = &model.joints[i];
+        data.x_up[i] = j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]);
     }
 }
 

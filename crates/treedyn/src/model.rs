@@ -9,6 +9,9 @@ use crate::error::{check_vec, Error, Result};
 use crate::joint::JointModel;
 use crate::spatial::{Force, Inertia, Transform, Vec3};
 
+/// `parent_dof` of a coordinate whose joint hangs from the fixed root.
+pub const NO_PARENT: usize = usize::MAX;
+
 /// One moving joint (or the placeholder of the root body).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Joint {
@@ -91,6 +94,12 @@ pub struct Model {
     pub armature: Vec<f64>,
     /// Joint (body) owning each coordinate of v.
     pub v_body: Vec<usize>,
+    /// Featherstone's λ: the parent coordinate of each coordinate of v (the previous coordinate
+    /// of the same joint, else the last coordinate of the nearest moving ancestor), or
+    /// [`NO_PARENT`]. `parent_dof[k] < k`: the sparsity pattern of M and of its LTDL factor.
+    pub parent_dof: Vec<usize>,
+    /// (body, index in q of the quaternion's w) of every free-flyer joint.
+    pub quaternions: Vec<(usize, usize)>,
     /// Warnings raised while building the model (mimic joints dropped, …).
     pub warnings: Vec<String>,
 }
@@ -130,6 +139,17 @@ impl Model {
     /// Total mass (kg).
     pub fn total_mass(&self) -> f64 {
         self.inertias.iter().map(|i| i.mass).sum()
+    }
+    /// True when coordinate `anc` is a strict ancestor of coordinate `k` on the λ chain.
+    pub fn is_ancestor_dof(&self, anc: usize, k: usize) -> bool {
+        let mut j = self.parent_dof[k];
+        while j != NO_PARENT {
+            if j == anc {
+                return true;
+            }
+            j = self.parent_dof[j];
+        }
+        false
     }
     /// True when body `anc` is `i` or one of its ancestors.
     pub fn is_ancestor(&self, anc: usize, mut i: usize) -> bool {
@@ -178,21 +198,13 @@ impl Model {
     /// Checks that `q` has nq finite entries and that free-flyer quaternions are not zero.
     pub fn check_q(&self, q: &[f64]) -> Result<()> {
         check_vec("q", q, self.nq)?;
-        for j in &self.joints[1..] {
-            if let JointModel::Floating = j.model {
-                let s = &q[j.idx_q + 3..j.idx_q + 7];
-                let n2: f64 = s.iter().map(|x| x * x).sum();
-                if n2 < 1e-12 {
-                    return Err(Error::InvalidArgument {
-                        argument: "q".into(),
-                        message: format!(
-                            "the quaternion of joint '{}' (q[{}..{}]) is zero",
-                            j.name,
-                            j.idx_q + 3,
-                            j.idx_q + 7
-                        ),
-                    });
-                }
+        for &(b, iw) in &self.quaternions {
+            let s = &q[iw..iw + 4];
+            if s[0] * s[0] + s[1] * s[1] + s[2] * s[2] + s[3] * s[3] < 1e-12 {
+                return Err(Error::InvalidArgument {
+                    argument: "q".into(),
+                    message: format!("the quaternion of joint '{}' (q[{}..{}]) is zero", self.joints[b].name, iw, iw + 4),
+                });
             }
         }
         Ok(())

@@ -106,7 +106,7 @@ pub(crate) fn rnea_pass(
         let j = &model.joints[i];
         let p = model.parent[i];
         let (iq, iv, nv) = (j.idx_q, j.idx_v, j.nv());
-        data.x_up[i] = j.placement.compose(&j.model.transform(&q[iq..iq + j.nq()]));
+        data.x_up[i] = j.model.child_placement(&j.placement, &q[iq..iq + j.nq()]);
         let x = data.x_up[i];
         let inertia = &model.inertias[i];
         match v {

@@ -181,6 +181,15 @@ impl Mat3 {
     pub fn rotate(&self, r: &Mat3) -> Mat3 {
         r.mul_mat(self).mul_mat_tr(r)
     }
+    /// `R · self · Rᵀ` for a symmetric `self`: only the upper triangle is computed, then mirrored.
+    #[inline]
+    pub fn rotate_symmetric(&self, r: &Mat3) -> Mat3 {
+        let t = r.mul_mat(self);
+        let (t, r) = (&t.0, &r.0);
+        let e = |i: usize, j: usize| t[i][0] * r[j][0] + t[i][1] * r[j][1] + t[i][2] * r[j][2];
+        let (a00, a01, a02, a11, a12, a22) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+        Mat3([[a00, a01, a02], [a01, a11, a12], [a02, a12, a22]])
+    }
     /// Trace.
     pub fn trace(&self) -> f64 {
         self.0[0][0] + self.0[1][1] + self.0[2][2]
@@ -663,13 +672,20 @@ impl Inertia {
         let r = &x.rot;
         let p = x.trans;
         let h = r.mul_vec(&self.h);
-        let i_rot = self.i_o.rotate(r);
-        // shift the origin from b's to a's: I_o' = I + (2 p·h + m|p|²) 1 − m p pᵀ − p hᵀ − h pᵀ
-        let i_o = i_rot + Mat3::diag(2.0 * p.dot(&h) + self.mass * p.dot(&p))
-            - p.outer(&p) * self.mass
-            - p.outer(&h)
-            - h.outer(&p);
-        Inertia { mass: self.mass, h: h + p * self.mass, i_o }
+        let mut i_o = self.i_o.rotate_symmetric(r);
+        // shift the origin from b's to a's: I_o' = I + (2 p·h + m|p|²) 1 − p (m p + h)ᵀ − h pᵀ
+        let k = h + p * self.mass;
+        let d = p.dot(&h) + p.dot(&k);
+        for i in 0..3 {
+            for j in i..3 {
+                let s = if i == j { d } else { 0.0 } - p[i] * k[j] - h[i] * p[j];
+                i_o.0[i][j] += s;
+                if i != j {
+                    i_o.0[j][i] += s;
+                }
+            }
+        }
+        Inertia { mass: self.mass, h: k, i_o }
     }
     /// The dense 6×6 matrix (for tests and dense algorithms).
     pub fn matrix(&self) -> Mat6 {

@@ -77,13 +77,14 @@ struct JointData {
 }
 
 struct Reader<'a> {
-    doc: &'a roxmltree::Document<'a>,
     source: &'a str,
+    /// Byte offset of the start of every line.
+    line_starts: Vec<usize>,
 }
 
 impl<'a> Reader<'a> {
     fn line(&self, node: roxmltree::Node) -> u32 {
-        self.doc.text_pos_at(node.range().start).row
+        self.line_starts.partition_point(|&s| s <= node.range().start) as u32
     }
     fn err(&self, node: roxmltree::Node, element: &str, message: String) -> Error {
         Error::Urdf { source: self.source.into(), line: Some(self.line(node)), element: element.into(), message }
@@ -166,7 +167,8 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
         line: e.pos().row,
         message: e.to_string(),
     })?;
-    let r = Reader { doc: &doc, source };
+    let line_starts = std::iter::once(0).chain(xml.match_indices('\n').map(|(i, _)| i + 1)).collect();
+    let r = Reader { source, line_starts };
     let robot = doc.root_element();
     if robot.tag_name().name() != "robot" {
         return Err(r.err(robot, "document", format!("root element is <{}>, expected <robot>", robot.tag_name().name())));
@@ -348,6 +350,8 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
         friction: Vec::new(),
         armature: Vec::new(),
         v_body: Vec::new(),
+        quaternions: Vec::new(),
+        parent_dof: Vec::new(),
         warnings,
     };
     let placeholder = |name: &str| Joint {
@@ -469,10 +473,21 @@ fn add_body(m: &mut Model, parent: usize, name: &str, j: &JointData, placement: 
     m.inertias.push(Inertia::ZERO);
     m.joints.push(Joint { name: j.name.clone(), kind: j.kind.clone(), model, placement, idx_q: m.nq, idx_v: m.nv });
     let (nq, nv) = (model.nq(), model.nv());
+    if let JointModel::Floating = model {
+        m.quaternions.push((b, m.nq + 3));
+    }
     let one_dof = nq == 1;
     for _ in 0..nq {
         m.lower_position_limit.push(if one_dof { j.lower } else { f64::NEG_INFINITY });
         m.upper_position_limit.push(if one_dof { j.upper } else { f64::INFINITY });
+    }
+    // λ: the coordinate before this joint's first is the parent body's last (bodies are numbered
+    // parent first, so that is the parent joint's idx_v + nv − 1)
+    let pj = &m.joints[parent];
+    let mut prev = if parent == 0 { crate::model::NO_PARENT } else { pj.idx_v + pj.nv() - 1 };
+    for k in 0..nv {
+        m.parent_dof.push(prev);
+        prev = m.nv + k;
     }
     for _ in 0..nv {
         m.velocity_limit.push(j.velocity);

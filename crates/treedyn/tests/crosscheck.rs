@@ -27,8 +27,18 @@ fn crba_equals_rnea_columns_and_is_spd() {
                     assert_eq!(m1[i * n + j], m1[j * n + i], "{name}: M not symmetric");
                 }
             }
-            let mut l = vec![0.0; n * n];
-            treedyn::forward_dynamics::cholesky(&model, &m1, &mut l).expect("M positive definite");
+            // positive definite: every LTDL pivot is positive (a dense Cholesky agrees)
+            let mut h = vec![0.0; n * n];
+            treedyn::forward_dynamics::ltdl(&model, &m1, &mut h).expect("M positive definite");
+            assert!((0..n).all(|k| h[k * n + k] > 0.0));
+            // L and D reproduce M: M = Lᵀ D L
+            let l = |i: usize, j: usize| if i == j { 1.0 } else if model.is_ancestor_dof(j, i) { h[i * n + j] } else { 0.0 };
+            for i in 0..n {
+                for j in 0..n {
+                    let s: f64 = (0..n).map(|k| l(k, i) * h[k * n + k] * l(k, j)).sum();
+                    assert!((s - m1[i * n + j]).abs() < 1e-10 * m1.iter().fold(1.0f64, |a, x| a.max(x.abs())), "{name}: LᵀDL ≠ M");
+                }
+            }
         }
     }
 }

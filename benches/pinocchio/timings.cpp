@@ -1,0 +1,298 @@
+// Per-call time of Pinocchio's main algorithms on the benchmark states (bench/states, written by
+// benches/states.py), printed as JSON on stdout. The same states and the same timing scheme as
+// treedyn's fast mode (benches/src/bin/algorithms.rs): each repeat cycles through all the states
+// (as Pinocchio's benchmark/timings.cpp cycles through its random configurations) enough times to
+// last about --min-ms milliseconds; the result is the median over --repeats repeats.
+//
+// Usage: timings [--states DIR] [--variant NAME] [--repeats R] [--min-ms MS] [--only MODEL,...]
+//
+// Built twice by build.sh: "as shipped" (-DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION, no -march: the
+// calls resolve to the precompiled code of libpinocchio_default.so that the Python bindings run)
+// and "native" (-O3 -march=native: the algorithms compiled from the headers).
+
+#include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+#include <pinocchio/multibody/data.hpp>
+#include <pinocchio/multibody/model.hpp>
+#include <pinocchio/parsers/urdf.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using Eigen::VectorXd;
+// The precompiled instantiations of libpinocchio_default.so take Eigen::Ref<const VectorXs>
+// arguments (computeFrameJacobian: VectorXs): pass exactly those types so that the "as shipped"
+// build links to them instead of instantiating the templates itself.
+typedef Eigen::Ref<const VectorXd> CRef;
+
+// ---------------------------------------------------------------- the states files
+
+// Value of "key" in the flat JSON header written by states.py (strings unquoted, no escapes
+// beyond what file paths need).
+static std::string json_value(const std::string & text, const std::string & key)
+{
+  const std::string pat = "\"" + key + "\":";
+  size_t p = text.find(pat);
+  if (p == std::string::npos)
+    throw std::runtime_error("key '" + key + "' missing in states header");
+  p += pat.size();
+  while (p < text.size() && isspace((unsigned char)text[p]))
+    ++p;
+  if (p < text.size() && text[p] == '"')
+  {
+    std::string out;
+    for (++p; p < text.size() && text[p] != '"'; ++p)
+    {
+      if (text[p] == '\\' && p + 1 < text.size())
+        ++p;
+      out += text[p];
+    }
+    return out;
+  }
+  size_t e = text.find_first_of(",\n}", p);
+  return text.substr(p, e - p);
+}
+
+struct States
+{
+  std::string name, urdf, frame;
+  bool floating = false;
+  int order = 0, nq = 0, nv = 0, count = 0;
+  std::vector<VectorXd> q, v, a, tau;
+};
+
+static States read_states(const fs::path & header_path)
+{
+  std::ifstream hf(header_path);
+  std::stringstream ss;
+  ss << hf.rdbuf();
+  const std::string h = ss.str();
+  States s;
+  s.name = json_value(h, "name");
+  s.urdf = json_value(h, "urdf");
+  s.frame = json_value(h, "frame");
+  s.floating = json_value(h, "floating") == "true";
+  s.order = std::stoi(json_value(h, "order"));
+  s.nq = std::stoi(json_value(h, "pin_nq"));
+  s.nv = std::stoi(json_value(h, "nv"));
+  s.count = std::stoi(json_value(h, "count"));
+  const fs::path bin = header_path.parent_path() / json_value(h, "pinocchio_file");
+  std::ifstream bf(bin, std::ios::binary);
+  if (!bf)
+    throw std::runtime_error("cannot open " + bin.string());
+  // little-endian float64 (x86-64 and aarch64 alike)
+  auto read_block = [&](std::vector<VectorXd> & out, int n) {
+    out.assign(s.count, VectorXd(n));
+    for (auto & x : out)
+      if (!bf.read(reinterpret_cast<char *>(x.data()), sizeof(double) * n))
+        throw std::runtime_error(bin.string() + " is too short");
+  };
+  read_block(s.q, s.nq);
+  read_block(s.v, s.nv);
+  read_block(s.a, s.nv);
+  read_block(s.tau, s.nv);
+  return s;
+}
+
+// ---------------------------------------------------------------- timing
+
+static double now_ns()
+{
+  return (double)std::chrono::duration_cast<std::chrono::nanoseconds>(
+           std::chrono::steady_clock::now().time_since_epoch())
+    .count();
+}
+
+// ns per call of f(k), k cycling over the count states: median over `repeats` repeats, each of
+// `passes` passes over all states, `passes` chosen after a warm-up so that a repeat lasts min_ms.
+template<typename F>
+static double time_calls(F && f, int count, int repeats, double min_ms)
+{
+  double t0 = now_ns();
+  for (int k = 0; k < count; ++k)
+    f(k); // warm-up pass
+  double pass_ns = std::max(now_ns() - t0, 1.0);
+  long passes = std::max(1L, (long)(min_ms * 1e6 / pass_ns));
+  std::vector<double> per_call;
+  for (int r = 0; r < repeats; ++r)
+  {
+    double t = now_ns();
+    for (long p = 0; p < passes; ++p)
+      for (int k = 0; k < count; ++k)
+        f(k);
+    per_call.push_back((now_ns() - t) / (double)(passes * count));
+  }
+  std::sort(per_call.begin(), per_call.end());
+  return per_call[per_call.size() / 2];
+}
+
+static volatile double g_sink; // keeps results observable
+
+int main(int argc, char ** argv)
+{
+  std::string states_dir, variant = "pinocchio", only;
+  int repeats = 7;
+  double min_ms = 20.0;
+  if (const char * e = std::getenv("TREEDYN_BENCH_STATES"))
+    states_dir = e;
+  for (int i = 1; i < argc; ++i)
+  {
+    std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc)
+        throw std::runtime_error("missing value after " + a);
+      return argv[++i];
+    };
+    if (a == "--states")
+      states_dir = next();
+    else if (a == "--variant")
+      variant = next();
+    else if (a == "--repeats")
+      repeats = std::stoi(next());
+    else if (a == "--min-ms")
+      min_ms = std::stod(next());
+    else if (a == "--only")
+      only = "," + next() + ",";
+    else
+    {
+      std::cerr << "usage: timings [--states DIR] [--variant NAME] [--repeats R] [--min-ms MS] "
+                   "[--only MODEL,...]\n";
+      return 2;
+    }
+  }
+  if (states_dir.empty())
+    states_dir = "bench/states";
+
+  std::vector<fs::path> headers;
+  for (const auto & entry : fs::directory_iterator(states_dir))
+    if (entry.path().extension() == ".json")
+      headers.push_back(entry.path());
+  if (headers.empty())
+  {
+    std::cerr << "no states in " << states_dir << " (run benches/states.py first)\n";
+    return 1;
+  }
+  std::vector<States> all;
+  for (const auto & h : headers)
+    all.push_back(read_states(h));
+  std::sort(all.begin(), all.end(), [](const States & x, const States & y) {
+    return x.order < y.order;
+  });
+
+  std::printf("{\n  \"library\": \"pinocchio\",\n  \"variant\": \"%s\",\n", variant.c_str());
+  std::printf("  \"pinocchio_version\": \"%s\",\n", PINOCCHIO_VERSION);
+  std::printf(
+    "  \"eigen_version\": \"%d.%d.%d\",\n", EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION,
+    EIGEN_MINOR_VERSION);
+#ifdef PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION
+  std::printf("  \"template_instantiation\": true,\n");
+#else
+  std::printf("  \"template_instantiation\": false,\n");
+#endif
+  std::printf("  \"simd\": \"%s\",\n", Eigen::SimdInstructionSetsInUse());
+  std::printf("  \"repeats\": %d,\n  \"min_ms\": %g,\n  \"models\": {", repeats, min_ms);
+
+  bool first_model = true;
+  for (const States & s : all)
+  {
+    if (!only.empty() && only.find("," + s.name + ",") == std::string::npos)
+      continue;
+    pinocchio::Model model;
+    if (s.floating)
+      pinocchio::urdf::buildModel(s.urdf, pinocchio::JointModelFreeFlyer(), model);
+    else
+      pinocchio::urdf::buildModel(s.urdf, model);
+    if (model.nq != s.nq || model.nv != s.nv)
+    {
+      std::cerr << s.name << ": the states have (nq, nv) = (" << s.nq << ", " << s.nv
+                << ") but the model (" << model.nq << ", " << model.nv << ")\n";
+      return 1;
+    }
+    if (!model.existFrame(s.frame, pinocchio::BODY))
+    {
+      std::cerr << s.name << ": no BODY frame " << s.frame << "\n";
+      return 1;
+    }
+    const pinocchio::FrameIndex frame = model.getFrameId(s.frame, pinocchio::BODY);
+    pinocchio::Data data(model);
+    pinocchio::Data::Matrix6x J = pinocchio::Data::Matrix6x::Zero(6, model.nv);
+    const int n = s.count;
+    const auto & Q = s.q;
+    const auto & V = s.v;
+    const auto & A = s.a;
+    const auto & T = s.tau;
+
+    // convention-independent checksums: compared with treedyn's by report.py
+    double rnea_sum = 0, aba_sum = 0;
+    for (int k = 0; k < n; ++k)
+    {
+      rnea_sum += pinocchio::rnea(model, data, CRef(Q[k]), CRef(V[k]), CRef(A[k])).sum();
+      aba_sum += pinocchio::aba(model, data, CRef(Q[k]), CRef(V[k]), CRef(T[k])).sum();
+    }
+
+    std::printf(
+      "%s\n    \"%s\": {\n      \"nq\": %d, \"nv\": %d, \"count\": %d, \"frame\": \"%s\",\n",
+      first_model ? "" : ",", s.name.c_str(), s.nq, s.nv, n, s.frame.c_str());
+    std::printf("      \"check\": {\"rnea_sum\": %.12e, \"aba_sum\": %.12e},\n", rnea_sum, aba_sum);
+    first_model = false;
+    std::printf("      \"ns\": {");
+    std::fflush(stdout);
+
+    double ns[8];
+    ns[0] = time_calls(
+      [&](int k) {
+        pinocchio::forwardKinematics(model, data, CRef(Q[k]));
+        g_sink = data.oMi.back().translation()[0];
+      },
+      n, repeats, min_ms);
+    ns[1] = time_calls(
+      [&](int k) {
+        // J is zeroed once: the columns of joints that do not support the frame stay zero
+        pinocchio::computeFrameJacobian(model, data, Q[k], frame, pinocchio::LOCAL, J);
+        g_sink = J(0, model.nv - 1);
+      },
+      n, repeats, min_ms);
+    ns[2] = time_calls(
+      [&](int k) { g_sink = pinocchio::rnea(model, data, CRef(Q[k]), CRef(V[k]), CRef(A[k]))[0]; },
+      n, repeats, min_ms);
+    ns[3] = time_calls(
+      [&](int k) { g_sink = pinocchio::crba(model, data, CRef(Q[k]))(0, 0); }, n, repeats, min_ms);
+    ns[4] = time_calls(
+      [&](int k) { g_sink = pinocchio::aba(model, data, CRef(Q[k]), CRef(V[k]), CRef(T[k]))[0]; },
+      n, repeats, min_ms);
+    ns[5] = time_calls(
+      [&](int k) { g_sink = pinocchio::nonLinearEffects(model, data, CRef(Q[k]), CRef(V[k]))[0]; },
+      n, repeats, min_ms);
+    ns[6] = time_calls(
+      [&](int k) {
+        g_sink = pinocchio::computeCoriolisMatrix(model, data, CRef(Q[k]), CRef(V[k]))(0, 0);
+      },
+      n, repeats, min_ms);
+    ns[7] = time_calls(
+      [&](int k) { g_sink = pinocchio::computeMinverse(model, data, CRef(Q[k]))(0, 0); }, n,
+      repeats, min_ms);
+
+    const char * keys[8] = {"fk", "jacobian", "rnea", "crba", "aba", "bias", "coriolis", "minv"};
+    for (int i = 0; i < 8; ++i)
+      std::printf("%s\"%s\": %.2f", i ? ", " : "", keys[i], ns[i]);
+    std::printf("}\n    }");
+    std::fflush(stdout);
+    std::cerr << variant << ": " << s.name << " done\n";
+  }
+  std::printf("\n  }\n}\n");
+  return 0;
+}

@@ -1,0 +1,290 @@
+"""Per-call time of treedyn's Python API against Pinocchio's Python bindings, on the benchmark states.
+
+Reads bench/states (or $TREEDYN_BENCH_STATES, or --states), written by states.py, and times each
+call with timeit while cycling through the states: a pass calls the function once per state (the
+Python loop's own overhead, the same for both libraries, is included); the result is the best
+of --repeats repeats, in ns per call. Prints JSON on stdout (and writes it to --out if given).
+
+treedyn                                 Pinocchio
+model.forward_kinematics(q)             pin.forwardKinematics(m, d, q)
+model.jacobian(q, frame, "local")       pin.computeFrameJacobian(m, d, q, frame_id, pin.LOCAL)
+model.rnea(q, v, a)                     pin.rnea(m, d, q, v, a)
+model.mass_matrix(q)                    pin.crba(m, d, q)            (upper triangle only)
+model.aba(q, v, tau)                    pin.aba(m, d, q, v, tau)
+model.bias_forces(q, v)                 pin.nonLinearEffects(m, d, q, v)
+model.coriolis_matrix(q, v)             pin.computeCoriolisMatrix(m, d, q, v)
+model.inverse_mass_matrix(q)            pin.computeMinverse(m, d, q) (upper triangle only)
+
+bench_batched() (only with --batched, or from report.py) times a 10,000-state batch: a Python loop
+over pin.rnea / pin.aba, pin.rneaInParallel / pin.abaInParallel, and treedyn's batched API when
+treedyn.Model has `rnea_batch` (skipped otherwise).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+import timeit
+import warnings
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from models import ALGORITHMS, default_states_dir  # noqa: E402
+from states import import_treedyn  # noqa: E402
+
+
+def read_states(states_dir: str, name: str) -> dict:
+    """Header and both conventions' arrays (count x n, row-major) of one model."""
+    with open(os.path.join(states_dir, f"{name}.json")) as f:
+        h = json.load(f)
+    c, nv = h["count"], h["nv"]
+    out = dict(h)
+    for lib, nq in (("treedyn", h["nq"]), ("pinocchio", h["pin_nq"])):
+        x = np.fromfile(os.path.join(states_dir, h[f"{lib}_file"]), dtype="<f8")
+        sizes = [c * nq, c * nv, c * nv, c * nv]
+        if x.size != sum(sizes):
+            raise SystemExit(f"{h[f'{lib}_file']}: {x.size} values, expected {sum(sizes)}")
+        parts = np.split(x, np.cumsum(sizes)[:-1])
+        out[lib] = {
+            "q": parts[0].reshape(c, nq),
+            "v": parts[1].reshape(c, nv),
+            "a": parts[2].reshape(c, nv),
+            "tau": parts[3].reshape(c, nv),
+        }
+    return out
+
+
+def list_models(states_dir: str) -> list[str]:
+    heads = []
+    for fn in os.listdir(states_dir):
+        if fn.endswith(".json"):
+            with open(os.path.join(states_dir, fn)) as f:
+                h = json.load(f)
+            heads.append((h["order"], h["name"]))
+    if not heads:
+        raise SystemExit(f"no states in {states_dir} (run benches/states.py first)")
+    return [n for _, n in sorted(heads)]
+
+
+def load(h: dict):
+    """(treedyn model, pinocchio model, pinocchio data) for the header h."""
+    import pinocchio as pin
+
+    treedyn = import_treedyn()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        td = treedyn.Model.from_urdf(h["urdf"], floating_base=h["floating"])
+    pm = pin.buildModelFromUrdf(h["urdf"], pin.JointModelFreeFlyer()) if h["floating"] else pin.buildModelFromUrdf(h["urdf"])
+    if (td.nq, td.nv, pm.nq, pm.nv) != (h["nq"], h["nv"], h["pin_nq"], h["nv"]):
+        raise SystemExit(f"{h['name']}: the models do not match the states' dimensions")
+    return td, pm, pm.createData()
+
+
+def per_call_ns(fn, args: list[tuple], repeats: int, min_s: float) -> float:
+    """Best over `repeats` of the mean ns per call of fn(*args[k]), k cycling over all args."""
+
+    def one_pass():
+        for x in args:
+            fn(*x)
+
+    t0 = time.perf_counter()
+    one_pass()  # warm-up
+    dt = max(time.perf_counter() - t0, 1e-9)
+    number = max(1, int(min_s / dt))
+    best = min(timeit.Timer(one_pass).repeat(repeat=repeats, number=number))
+    return best / (number * len(args)) * 1e9
+
+
+def rows(x: np.ndarray, n: int) -> list[np.ndarray]:
+    """The first n rows of x as separate contiguous 1-D arrays."""
+    return [np.ascontiguousarray(r) for r in x[:n]]
+
+
+def bench_model(h: dict, count: int, repeats: int, min_s: float) -> dict:
+    import pinocchio as pin
+
+    td, pm, pd = load(h)
+    n = min(count, h["count"])
+    T, P = h["treedyn"], h["pinocchio"]
+    tq, tv, ta, tt = (rows(T[k], n) for k in ("q", "v", "a", "tau"))
+    pq, pv, pa, pt = (rows(P[k], n) for k in ("q", "v", "a", "tau"))
+    frame = h["frame"]
+    fid = pm.getFrameId(frame, pin.FrameType.BODY)
+    LOCAL = pin.ReferenceFrame.LOCAL
+
+    cases = {
+        "fk": (
+            lambda q: td.forward_kinematics(q), [(q,) for q in tq],
+            lambda q: pin.forwardKinematics(pm, pd, q), [(q,) for q in pq],
+        ),
+        "jacobian": (
+            lambda q: td.jacobian(q, frame, "local"), [(q,) for q in tq],
+            lambda q: pin.computeFrameJacobian(pm, pd, q, fid, LOCAL), [(q,) for q in pq],
+        ),
+        "rnea": (
+            td.rnea, list(zip(tq, tv, ta)),
+            lambda q, v, a: pin.rnea(pm, pd, q, v, a), list(zip(pq, pv, pa)),
+        ),
+        "crba": (
+            td.mass_matrix, [(q,) for q in tq],
+            lambda q: pin.crba(pm, pd, q), [(q,) for q in pq],
+        ),
+        "aba": (
+            td.aba, list(zip(tq, tv, tt)),
+            lambda q, v, t: pin.aba(pm, pd, q, v, t), list(zip(pq, pv, pt)),
+        ),
+        "bias": (
+            td.bias_forces, list(zip(tq, tv)),
+            lambda q, v: pin.nonLinearEffects(pm, pd, q, v), list(zip(pq, pv)),
+        ),
+        "coriolis": (
+            td.coriolis_matrix, list(zip(tq, tv)),
+            lambda q, v: pin.computeCoriolisMatrix(pm, pd, q, v), list(zip(pq, pv)),
+        ),
+        "minv": (
+            td.inverse_mass_matrix, [(q,) for q in tq],
+            lambda q: pin.computeMinverse(pm, pd, q), [(q,) for q in pq],
+        ),
+    }
+    out = {"nq": h["nq"], "nv": h["nv"], "states": n, "frame": frame, "treedyn": {}, "pinocchio": {}}
+    for key, _label in ALGORITHMS:
+        f_td, a_td, f_pin, a_pin = cases[key]
+        out["treedyn"][key] = round(per_call_ns(f_td, a_td, repeats, min_s), 1)
+        out["pinocchio"][key] = round(per_call_ns(f_pin, a_pin, repeats, min_s), 1)
+    return out
+
+
+# --------------------------------------------------------------------------- batched API
+
+BATCHED_MODELS = ("panda", "talos_full")
+
+
+def bench_batched(h: dict, batch: int = 10_000, num_threads: int | None = None, repeats: int = 3) -> dict:
+    """One batch of `batch` states (the model's states, cycled): ms per batch and ns per state.
+
+    Pinocchio: a Python loop over pin.rnea / pin.aba, and pin.rneaInParallel / pin.abaInParallel
+    (column-major nq x N / nv x N arrays, a ModelPool of num_threads models). treedyn: its batched
+    methods (Model.rnea_batch / Model.aba_batch, N x nq / N x nv arrays) when they exist; skipped
+    otherwise. The results of every variant are checked against the Python loop.
+    """
+    import pinocchio as pin
+
+    treedyn = import_treedyn()
+    num_threads = num_threads or os.cpu_count() or 1
+    td, pm, pd = load(h)
+    c = h["count"]
+    idx = np.arange(batch) % c
+    T = {k: np.ascontiguousarray(h["treedyn"][k][idx]) for k in ("q", "v", "a", "tau")}
+    P = {k: np.ascontiguousarray(h["pinocchio"][k][idx]) for k in ("q", "v", "a", "tau")}
+    # column-major (n x N) copies for Pinocchio's parallel algorithms
+    PF = {k: np.asfortranarray(x.T) for k, x in P.items()}
+    pool = pin.ModelPool(pm, num_threads)
+    out = {"batch": batch, "num_threads": num_threads, "ms": {}, "ns_per_state": {}, "skipped": []}
+
+    def timed(label, fn):
+        fn()  # warm-up, and the result to check
+        best = min(timeit.Timer(fn).repeat(repeat=repeats, number=1))
+        out["ms"][label] = round(best * 1e3, 3)
+        out["ns_per_state"][label] = round(best / batch * 1e9, 1)
+
+    def loop(f, *arrays):
+        def run():
+            return np.array([f(*xs) for xs in zip(*arrays)])
+
+        return run
+
+    for alg, third in (("rnea", "a"), ("aba", "tau")):
+        pin_f = pin.rnea if alg == "rnea" else pin.aba
+        ref = loop(lambda q, v, x: pin_f(pm, pd, q, v, x).copy(), P["q"], P["v"], P[third])
+        timed(f"{alg}: pin.{alg} Python loop", ref)
+        expected = ref()  # batch x nv, Pinocchio's ordering
+
+        res = np.asfortranarray(np.zeros((pm.nv, batch)))
+        par = pin.rneaInParallel if alg == "rnea" else pin.abaInParallel
+
+        def run_par():
+            par(num_threads, pool, PF["q"], PF["v"], PF[third], res)
+
+        timed(f"{alg}: pin.{alg}InParallel ({num_threads} threads)", run_par)
+        err = np.abs(res.T - expected).max() / (1 + np.abs(expected).max())
+        if not err < 1e-9:
+            raise SystemExit(f"{h['name']}: pin.{alg}InParallel disagrees with pin.{alg} (relative error {err:.2e})")
+
+        td_loop = getattr(td, alg)
+        timed(f"{alg}: treedyn model.{alg} Python loop", loop(td_loop, T["q"], T["v"], T[third]))
+
+        name = f"{alg}_batch"
+        if hasattr(treedyn.Model, name):
+            from treedyn.interop.pinocchio import PinocchioMap
+
+            pmap = PinocchioMap(td, pm)
+            f = getattr(td, name)
+            try:
+                got = np.asarray(f(T["q"], T["v"], T[third]))
+            except TypeError as e:  # the API is being written: report instead of failing the run
+                out["skipped"].append(f"treedyn Model.{name}: {e}")
+                continue
+            err = np.abs(pmap.v_to_pin(got) - expected).max() / (1 + np.abs(expected).max())
+            if not err < 1e-8:
+                raise SystemExit(f"{h['name']}: treedyn {name} disagrees with Pinocchio (relative error {err:.2e})")
+            timed(f"{alg}: treedyn model.{name}", lambda: f(T["q"], T["v"], T[third]))
+        else:
+            out["skipped"].append(f"treedyn Model.{name} (not available)")
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--states", default=default_states_dir())
+    ap.add_argument("--count", type=int, default=1000, help="states per pass (at most the number generated)")
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--min-ms", type=float, default=20.0, help="minimum duration of one timed repeat")
+    ap.add_argument("--only", default=None, help="comma-separated model names")
+    ap.add_argument(
+        "--batched",
+        default="auto",
+        help="comma-separated models for bench_batched, '' for none; 'auto' (default): "
+        f"{','.join(BATCHED_MODELS)} when treedyn.Model has rnea_batch, else none",
+    )
+    ap.add_argument("--out", default=None)
+    args = ap.parse_args()
+
+    import pinocchio as pin
+
+    treedyn = import_treedyn()
+    names = list_models(args.states)
+    if args.only:
+        names = [n for n in names if n in args.only.split(",")]
+    result = {
+        "treedyn_version": getattr(treedyn, "__version__", "?"),
+        "pinocchio_version": pin.__version__,
+        "numpy_version": np.__version__,
+        "python": sys.version.split()[0],
+        "repeats": args.repeats,
+        "min_ms": args.min_ms,
+        "models": {},
+        "batched": {},
+    }
+    for name in names:
+        h = read_states(args.states, name)
+        result["models"][name] = bench_model(h, args.count, args.repeats, args.min_ms / 1e3)
+        print(f"python api: {name} done", file=sys.stderr)
+    batched = args.batched
+    if batched == "auto":
+        batched = ",".join(BATCHED_MODELS) if hasattr(treedyn.Model, "rnea_batch") else ""
+    for name in [n for n in batched.split(",") if n]:
+        result["batched"][name] = bench_batched(read_states(args.states, name))
+        print(f"python batched: {name} done", file=sys.stderr)
+    text = json.dumps(result, indent=2)
+    if args.out:
+        with open(args.out, "w") as f:
+            f.write(text + "\n")
+    print(text)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,249 @@
+//! Shared code of the treedyn-vs-Pinocchio benchmarks: reading the states written by
+//! `benches/states.py`, the list of timed algorithms and one call of each.
+//!
+//! States directory: `$TREEDYN_BENCH_STATES`, else `bench/states` of the repository.
+
+use std::path::{Path, PathBuf};
+
+use treedyn::urdf::{model_from_urdf_file, UrdfOptions};
+use treedyn::{Data, Model, ReferenceFrame};
+
+/// One model's benchmark states in treedyn's conventions (row-major, `count` rows each).
+pub struct States {
+    pub name: String,
+    pub urdf: String,
+    pub floating: bool,
+    pub order: i64,
+    pub nq: usize,
+    pub nv: usize,
+    pub count: usize,
+    /// The frame whose Jacobian is timed.
+    pub frame: String,
+    pub q: Vec<f64>,
+    pub v: Vec<f64>,
+    pub a: Vec<f64>,
+    pub tau: Vec<f64>,
+}
+
+impl States {
+    #[inline(always)]
+    pub fn q(&self, k: usize) -> &[f64] {
+        &self.q[k * self.nq..(k + 1) * self.nq]
+    }
+    #[inline(always)]
+    pub fn v(&self, k: usize) -> &[f64] {
+        &self.v[k * self.nv..(k + 1) * self.nv]
+    }
+    #[inline(always)]
+    pub fn a(&self, k: usize) -> &[f64] {
+        &self.a[k * self.nv..(k + 1) * self.nv]
+    }
+    #[inline(always)]
+    pub fn tau(&self, k: usize) -> &[f64] {
+        &self.tau[k * self.nv..(k + 1) * self.nv]
+    }
+}
+
+/// `$TREEDYN_BENCH_STATES`, else `<repo>/bench/states`.
+pub fn states_dir() -> PathBuf {
+    match std::env::var_os("TREEDYN_BENCH_STATES") {
+        Some(d) => PathBuf::from(d),
+        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("bench").join("states"),
+    }
+}
+
+/// Value of `key` in the flat JSON header written by states.py (one `"key": value` per line).
+fn json_value(text: &str, key: &str) -> Result<String, String> {
+    let pat = format!("\"{key}\":");
+    let start = text.find(&pat).ok_or_else(|| format!("key '{key}' missing"))? + pat.len();
+    let rest = text[start..].trim_start();
+    if let Some(s) = rest.strip_prefix('"') {
+        let mut out = String::new();
+        let mut chars = s.chars();
+        while let Some(c) = chars.next() {
+            match c {
+                '"' => return Ok(out),
+                '\\' => out.extend(chars.next()),
+                c => out.push(c),
+            }
+        }
+        Err(format!("unterminated string for '{key}'"))
+    } else {
+        let end = rest.find([',', '\n', '}']).unwrap_or(rest.len());
+        Ok(rest[..end].trim().to_string())
+    }
+}
+
+fn read_f64(bytes: &[u8], offset: &mut usize, n: usize, path: &Path) -> Result<Vec<f64>, String> {
+    let end = *offset + 8 * n;
+    if bytes.len() < end {
+        return Err(format!("{} is too short", path.display()));
+    }
+    let out = bytes[*offset..end].chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+    *offset = end;
+    Ok(out)
+}
+
+/// Reads one model's states (`<name>.json` and its treedyn binary file).
+pub fn read_states(header: &Path) -> Result<States, String> {
+    let err = |e: String| format!("{}: {e}", header.display());
+    let text = std::fs::read_to_string(header).map_err(|e| err(e.to_string()))?;
+    let get = |k: &str| json_value(&text, k).map_err(err);
+    let num = |k: &str| -> Result<usize, String> { get(k)?.parse().map_err(|e| err(format!("{k}: {e}"))) };
+    let (nq, nv, count) = (num("nq")?, num("nv")?, num("count")?);
+    let bin = header.with_file_name(get("treedyn_file")?);
+    let bytes = std::fs::read(&bin).map_err(|e| format!("{}: {e}", bin.display()))?;
+    let mut off = 0;
+    Ok(States {
+        name: get("name")?,
+        urdf: get("urdf")?,
+        floating: get("floating")? == "true",
+        order: get("order")?.parse().map_err(|e| err(format!("order: {e}")))?,
+        nq,
+        nv,
+        count,
+        frame: get("frame")?,
+        q: read_f64(&bytes, &mut off, count * nq, &bin)?,
+        v: read_f64(&bytes, &mut off, count * nv, &bin)?,
+        a: read_f64(&bytes, &mut off, count * nv, &bin)?,
+        tau: read_f64(&bytes, &mut off, count * nv, &bin)?,
+    })
+}
+
+/// All models' states of `dir`, in the order of states.py's model list.
+pub fn read_all_states(dir: &Path) -> Result<Vec<States>, String> {
+    let entries = std::fs::read_dir(dir)
+        .map_err(|e| format!("{}: {e} (run `python benches/states.py` first)", dir.display()))?;
+    let mut all = Vec::new();
+    for e in entries {
+        let p = e.map_err(|e| e.to_string())?.path();
+        if p.extension().is_some_and(|x| x == "json") {
+            all.push(read_states(&p)?);
+        }
+    }
+    if all.is_empty() {
+        return Err(format!("no states in {} (run `python benches/states.py` first)", dir.display()));
+    }
+    all.sort_by_key(|s| s.order);
+    Ok(all)
+}
+
+/// A model loaded for benchmarking, with its workspace and states.
+pub struct Bench {
+    pub model: Model,
+    pub data: Data,
+    pub states: States,
+    pub frame: usize,
+}
+
+impl Bench {
+    pub fn new(states: States) -> Result<Bench, String> {
+        let opts = UrdfOptions { floating_base: states.floating, ..Default::default() };
+        let model = model_from_urdf_file(&states.urdf, &opts).map_err(|e| e.to_string())?;
+        if model.nq != states.nq || model.nv != states.nv {
+            return Err(format!(
+                "{}: the states have (nq, nv) = ({}, {}) but the model ({}, {})",
+                states.name, states.nq, states.nv, model.nq, model.nv
+            ));
+        }
+        let frame = model.frame_id(&states.frame).map_err(|e| e.to_string())?;
+        let data = Data::new(&model);
+        Ok(Bench { model, data, states, frame })
+    }
+
+    /// Sums of RNEA's τ and of ABA's q̈ over all states: independent of the coordinate order, so
+    /// comparable with Pinocchio's (a check that both programs run the same model on the same states).
+    pub fn checksums(&mut self) -> (f64, f64) {
+        let (mut r, mut a) = (0.0, 0.0);
+        for k in 0..self.states.count {
+            let s = &self.states;
+            r += treedyn::rnea(&self.model, &mut self.data, s.q(k), s.v(k), s.a(k)).unwrap().iter().sum::<f64>();
+            a += treedyn::aba(&self.model, &mut self.data, s.q(k), s.v(k), s.tau(k), None).unwrap().iter().sum::<f64>();
+        }
+        (r, a)
+    }
+}
+
+/// The timed algorithms: (key used in every result file, label).
+pub const ALGORITHMS: [(&str, &str); 8] = [
+    ("fk", "forward kinematics"),
+    ("jacobian", "frame Jacobian (LOCAL)"),
+    ("rnea", "RNEA"),
+    ("crba", "CRBA"),
+    ("aba", "ABA"),
+    ("bias", "bias forces / NLE"),
+    ("coriolis", "Coriolis matrix"),
+    ("minv", "inverse mass matrix"),
+];
+
+pub const FK: usize = 0;
+pub const JACOBIAN: usize = 1;
+pub const RNEA: usize = 2;
+pub const CRBA: usize = 3;
+pub const ABA: usize = 4;
+pub const BIAS: usize = 5;
+pub const CORIOLIS: usize = 6;
+pub const MINV: usize = 7;
+
+/// One call of algorithm `A` on state `k`; returns one entry of the result (to keep it observable).
+#[inline(always)]
+pub fn call<const A: usize>(b: &mut Bench, k: usize) -> f64 {
+    let (m, d, s) = (&b.model, &mut b.data, &b.states);
+    match A {
+        FK => {
+            treedyn::forward_kinematics(m, d, s.q(k)).unwrap();
+            d.o_m[m.n_bodies() - 1].trans.0[0]
+        }
+        JACOBIAN => treedyn::frame_jacobian(m, d, s.q(k), b.frame, ReferenceFrame::Local).unwrap()[0],
+        RNEA => treedyn::rnea(m, d, s.q(k), s.v(k), s.a(k)).unwrap()[0],
+        CRBA => treedyn::crba(m, d, s.q(k)).unwrap()[0],
+        ABA => treedyn::aba(m, d, s.q(k), s.v(k), s.tau(k), None).unwrap()[0],
+        BIAS => treedyn::bias_forces(m, d, s.q(k), s.v(k), None).unwrap()[0],
+        CORIOLIS => treedyn::coriolis_matrix(m, d, s.q(k), s.v(k)).unwrap()[0],
+        MINV => treedyn::inverse_mass_matrix(m, d, s.q(k)).unwrap()[0],
+        _ => unreachable!(),
+    }
+}
+
+/// Calls `f(A)` with `A` the const index of algorithm `alg` (so that each algorithm gets its own
+/// monomorphised loop, with no dispatch inside it).
+#[macro_export]
+macro_rules! dispatch {
+    ($alg:expr, $f:ident ( $($args:expr),* )) => {
+        match $alg {
+            $crate::FK => $f::<{ $crate::FK }>($($args),*),
+            $crate::JACOBIAN => $f::<{ $crate::JACOBIAN }>($($args),*),
+            $crate::RNEA => $f::<{ $crate::RNEA }>($($args),*),
+            $crate::CRBA => $f::<{ $crate::CRBA }>($($args),*),
+            $crate::ABA => $f::<{ $crate::ABA }>($($args),*),
+            $crate::BIAS => $f::<{ $crate::BIAS }>($($args),*),
+            $crate::CORIOLIS => $f::<{ $crate::CORIOLIS }>($($args),*),
+            $crate::MINV => $f::<{ $crate::MINV }>($($args),*),
+            _ => unreachable!(),
+        }
+    };
+}
+
+/// CPU features the crate was compiled for (shows whether `-C target-cpu=native` was used).
+pub fn target_features() -> Vec<&'static str> {
+    let mut f = Vec::new();
+    if cfg!(target_feature = "sse4.2") {
+        f.push("sse4.2");
+    }
+    if cfg!(target_feature = "avx") {
+        f.push("avx");
+    }
+    if cfg!(target_feature = "avx2") {
+        f.push("avx2");
+    }
+    if cfg!(target_feature = "fma") {
+        f.push("fma");
+    }
+    if cfg!(target_feature = "avx512f") {
+        f.push("avx512f");
+    }
+    if cfg!(target_feature = "neon") {
+        f.push("neon");
+    }
+    f
+}
