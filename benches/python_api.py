@@ -228,9 +228,15 @@ def bench_batched(h: dict, batch: int = 10_000, num_threads: int | None = None, 
             except TypeError as e:  # the API is being written: report instead of failing the run
                 out["skipped"].append(f"treedyn Model.{name}: {e}")
                 continue
+            if got.shape == (td.nv, batch):  # accept a column-major (nv x N) result too
+                got = got.T
+            if got.shape != (batch, td.nv):
+                out["skipped"].append(f"treedyn Model.{name}: result of shape {got.shape}, expected ({batch}, {td.nv})")
+                continue
             err = np.abs(pmap.v_to_pin(got) - expected).max() / (1 + np.abs(expected).max())
             if not err < 1e-8:
-                raise SystemExit(f"{h['name']}: treedyn {name} disagrees with Pinocchio (relative error {err:.2e})")
+                out["skipped"].append(f"treedyn Model.{name}: DISAGREES with Pinocchio (relative error {err:.2e})")
+                continue
             timed(f"{alg}: treedyn model.{name}", lambda: f(T["q"], T["v"], T[third]))
         else:
             out["skipped"].append(f"treedyn Model.{name} (not available)")

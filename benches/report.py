@@ -69,19 +69,57 @@ def build(py: str) -> dict:
     return times
 
 
-def run_all(py: str, repeats: int, min_ms: float) -> None:
+def merge_min(runs: list[dict], leaf_paths) -> dict:
+    """The first run, with each timing replaced by its minimum over all runs."""
+    out = json.loads(json.dumps(runs[0]))
+    for get in leaf_paths(out):
+        d, key = get(out)
+        d[key] = min(get(r)[0][key] for r in runs)
+    return out
+
+
+def native_leaves(res: dict):
+    for m, r in res["models"].items():
+        for a in r["ns"]:
+            yield lambda x, m=m, a=a: (x["models"][m]["ns"], a)
+
+
+def python_leaves(res: dict):
+    for m, r in res["models"].items():
+        for lib in ("treedyn", "pinocchio"):
+            for a in r[lib]:
+                yield lambda x, m=m, lib=lib, a=a: (x["models"][m][lib], a)
+
+
+def run_all(py: str, repeats: int, min_ms: float, rounds: int) -> None:
+    """Runs every timing program `rounds` times, interleaved (so that a burst of load from other
+    processes hits one round of one program, not all); keeps each cell's minimum over the rounds."""
     os.makedirs(JSON_DIR, exist_ok=True)
     common = ["--states", STATES, "--repeats", str(repeats), "--min-ms", str(min_ms)]
     programs = [(f"treedyn-{v}", [rust_bin(v), "--variant", v]) for v in RUST_VARIANTS]
     programs += [
         (f"pinocchio-{v}", [os.path.join(BUILD, f"pinocchio-timings-{v}"), "--variant", v]) for v in ("shipped", "native")
     ]
-    for name, cmd in programs:
-        out = run(cmd + common, capture=True)
-        json.loads(out)  # fail here, not later, on a malformed output
-        with open(os.path.join(JSON_DIR, f"{name}.json"), "w") as f:
+    py_cmd = [py, os.path.join(ROOT, "benches", "python_api.py"), "--states", STATES]
+    runs: dict[str, list[dict]] = {name: [] for name, _ in programs}
+    runs["python_api"] = []
+    for r in range(rounds):
+        log(f"round {r + 1} of {rounds}")
+        for name, cmd in programs:
+            out = run(cmd + common, capture=True)
+            runs[name].append(json.loads(out))
+            with open(os.path.join(JSON_DIR, f"{name}.round{r + 1}.json"), "w") as f:
+                f.write(out)
+        # the batched benchmark (when treedyn has it) only in the first round
+        out = run(py_cmd + ([] if r == 0 else ["--batched", ""]), capture=True)
+        runs["python_api"].append(json.loads(out))
+        with open(os.path.join(JSON_DIR, f"python_api.round{r + 1}.json"), "w") as f:
             f.write(out)
-    run([py, os.path.join(ROOT, "benches", "python_api.py"), "--states", STATES, "--out", os.path.join(JSON_DIR, "python_api.json")], capture=True)
+    for name, rs in runs.items():
+        merged = merge_min(rs, python_leaves if name == "python_api" else native_leaves)
+        merged["rounds"] = len(rs)
+        with open(os.path.join(JSON_DIR, f"{name}.json"), "w") as f:
+            json.dump(merged, f, indent=2)
 
 
 # ------------------------------------------------------------------------------ report
@@ -130,9 +168,8 @@ def fmt_ns(x: float | None) -> str:
 def fmt_ratio(a: float | None, b: float | None) -> str:
     if a is None or b is None or b == 0:
         return "–"
-    r = a / b
-    s = f"{r:.2f}"
-    return f"**{s}**" if r < 1 else s
+    s = f"{a / b:.2f}"
+    return f"**{s}**" if float(s) < 1 else s
 
 
 def check_consistency(results: dict) -> list[str]:
@@ -229,7 +266,9 @@ def report(build_times: dict, wall: float | None, load_before: str, load_after: 
         "",
         f"Method: {states} random states per model (`benches/states.py`, the same states in both conventions); "
         "each timing cycles through all states, repeats lasting ≥ "
-        f"{r0['min_ms']:g} ms, median of {r0['repeats']} repeats (Python: best of {py_api['repeats']}). "
+        f"{r0['min_ms']:g} ms, median of {r0['repeats']} repeats (Python: best of {py_api['repeats']}); "
+        f"each program run {r0.get('rounds', 1)} times, interleaved, keeping the minimum (other processes share "
+        "this machine). "
         "ns per call; ratios < 1 (bold): treedyn faster. Pinocchio \"as shipped\" calls the precompiled "
         "`libpinocchio_default.so` (what its Python bindings run), except `computeMinverse(model, data, q)`, "
         "which the wheel does not precompile and is compiled from the headers at -O3. Pinocchio's `crba` and "
@@ -267,6 +306,7 @@ def main() -> None:
     ap.add_argument("--skip-run", action="store_true", help="only rebuild the report from bench/json")
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--min-ms", type=float, default=20.0)
+    ap.add_argument("--rounds", type=int, default=2, help="runs of every program; each cell keeps its minimum")
     ap.add_argument("--out", default=os.path.join(BENCH, "results.md"))
     args = ap.parse_args()
     py = sys.executable
@@ -279,7 +319,7 @@ def main() -> None:
             build_times = build(py)
         load_before = loadavg()
         t = time.time()
-        run_all(py, args.repeats, args.min_ms)
+        run_all(py, args.repeats, args.min_ms, args.rounds)
         build_times["timings"] = time.time() - t
         load_after = loadavg()
     text = report(build_times, None if args.skip_run else time.time() - t0, load_before, load_after)

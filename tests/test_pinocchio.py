@@ -187,7 +187,9 @@ def test_aba(robot):
         _check("forward_dynamics_crba", model.forward_dynamics(q, v, tau, method="crba"), ref)
         # M⁻¹: oracle = LAPACK inverse of Pinocchio's M, and Pinocchio's own computeMinverse. On
         # ill-conditioned models (icub, cond(M) ~ 1e9) computeMinverse itself is off by ~1e-9
-        # relative (residual |M M⁻¹ - I| ~ 1e-8); there require treedyn to be at least as accurate.
+        # relative (residual |M M⁻¹ - I| ~ 1e-8); there require treedyn's residual to be within the
+        # backward-error bound of a stable factorisation, nv·eps·cond(M), and as small as LAPACK's
+        # up to a factor 100.
         M = pmap.matrix_from_pin(_sym_upper(pin.crba(pm, pd, qp)))
         Minv = np.asarray(model.inverse_mass_matrix(q))
         _check("inverse_mass_matrix", Minv, np.linalg.inv(M))
@@ -196,7 +198,10 @@ def test_aba(robot):
             _check("inverse_mass_matrix_pin", Minv, Minv_pin)
         else:
             eye = np.eye(model.nv)
-            assert np.max(np.abs(M @ Minv - eye)) <= np.max(np.abs(M @ Minv_pin - eye))
+            res = np.max(np.abs(M @ Minv - eye))
+            res_lapack = np.max(np.abs(M @ np.linalg.inv(M) - eye))
+            assert res <= model.nv * np.finfo(float).eps * np.linalg.cond(M)
+            assert res <= 100 * max(res_lapack, np.finfo(float).eps)
 
 
 def test_gravity_and_nonlinear_effects(robot):

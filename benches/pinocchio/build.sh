@@ -30,13 +30,21 @@ if [ ${#missing[@]} -gt 0 ]; then
   exit 1
 fi
 
+# the urdfdom-headers version the wheel was built against (its CMake export), 3.0.0 for pin 4.1
+TARGETS="$P/lib/cmake/pinocchio/pinocchioTargets.cmake"
+URDF_DEFS=()
+[ -f "$TARGETS" ] && mapfile -t URDF_DEFS < <(grep -o 'PINOCCHIO_URDFDOM_HEADERS_[A-Z]*_VERSION=[0-9]*' "$TARGETS" | sort -u | sed 's/^/-D/')
+[ ${#URDF_DEFS[@]} -eq 3 ] || URDF_DEFS=(-DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3
+  -DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0 -DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0)
+PIN_VERSION="$(sed -n 's/^# *define PINOCCHIO_VERSION "\(.*\)"/\1/p' "$P/include/pinocchio/config.hpp")"
+case "$PIN_VERSION" in 4.*) ;; *) echo "build.sh: warning: Pinocchio $PIN_VERSION, this benchmark was written for 4.1" >&2 ;; esac
+
 mkdir -p "$OUT"
 COMMON=(-std=c++17 -DNDEBUG
   -I"$P/include" -I"$P/include/pinocchio/deprecated" -I"$P/include/eigen3"
   -I"$P/include/urdfdom_headers" -I"$P/include/urdfdom"
   -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS
-  -DBOOST_FUSION_INVOKE_MAX_ARITY=12 -DPINOCCHIO_WITH_URDFDOM -DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3
-  -DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0 -DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0
+  -DBOOST_FUSION_INVOKE_MAX_ARITY=12 -DPINOCCHIO_WITH_URDFDOM "${URDF_DEFS[@]}"
   -Wno-stringop-overread -Wno-array-bounds -Wno-deprecated-declarations)
 LINK=(-L"$P/lib" -Wl,-rpath,"$P/lib" -lpinocchio_parsers -lpinocchio_default)
 SHIPPED_FLAGS=(-O3 -DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION)
@@ -50,7 +58,7 @@ NATIVE_FLAGS=(-O3 -march=native -DEIGEN_MAX_ALIGN_BYTES=16 -DEIGEN_MAX_STATIC_AL
   echo "link: ${LINK[*]//$P/\$P}"
   echo "shipped: ${SHIPPED_FLAGS[*]}"
   echo "native: ${NATIVE_FLAGS[*]}"
-  echo "cxx: $($CXX --version | head -1)"
+  echo "cxx: $($CXX --version | head -1); Pinocchio $PIN_VERSION"
 } > "$OUT/pinocchio-flags.txt"
 
 build() { # variant flags...

@@ -1,5 +1,5 @@
 // treedyn replay viewer: a Canvas 2D renderer for the data that treedyn.replay.write_html embeds
-// (<script type="application/json" id="treedyn-data">). Painter's algorithm (triangles sorted by
+// (the JSON block with id "treedyn-data"). Painter's algorithm (triangles sorted by
 // depth, far to near), flat Lambert shading, a ground grid, an orbit camera and playback controls.
 // Written for treedyn; no WebGL, no libraries, no network.
 (function () {
@@ -234,9 +234,9 @@
     var sorted = keys.subarray(0, nDraw);
     sorted.sort();
     // consecutive triangles of one colour are filled as one path (far fewer canvas calls, the
-    // painter's order is kept); each triangle is grown by half a pixel to hide the
+    // painter's order is kept); each triangle is grown by 3/4 pixel to hide the
     // anti-aliasing seams between neighbours (cheaper than outlining them)
-    var lastStyle = null, open = false, G = 0.5;
+    var lastStyle = null, open = false, G = 0.75;
     for (var r = 0; r < nDraw; r++) {
       var slot = sorted[r] % SLOT;
       var tri = drawTri[slot];

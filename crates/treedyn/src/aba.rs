@@ -1,14 +1,15 @@
 //! Articulated-Body Algorithm: forward dynamics `q̈ = FD(q, v, τ, f_ext)` in O(n)
-//! (Featherstone, Table 7.1), in world coordinates.
+//! (Featherstone, Table 7.1).
 //!
-//! Pass 1 (forward): world placements, axes `S⁰_i`, velocities `V_i = V_p(i) + S⁰_i q̇_i`,
-//! velocity-product accelerations `c_i = V_i × S⁰_i q̇_i`, `I^A_i = I⁰_i`,
-//! `p^A_i = V_i ×* I⁰_i V_i − f_ext,i`.
-//! Pass 2 (backward): `U_i = I^A_i S⁰_i`, `D_i = S⁰_iᵀ U_i`, `u_i = τ_i − S⁰_iᵀ p^A_i`, and the
-//! articulated inertia `I^a = I^A − U D⁻¹ Uᵀ` and bias `p^a = p^A + I^a c + U D⁻¹ u` added to the
-//! parent's — a plain sum, every quantity sharing the world frame (no 6×6 congruence per joint).
-//! Pass 3 (forward): `A'_i = A_p(i) + c_i`, `q̈_i = D⁻¹(u_i − U_iᵀ A'_i)`, `A_i = A'_i + S⁰_i q̈_i`,
-//! with `A_0 = −g`.
+//! Body-frame coordinates throughout: articulated inertias stay expressed about each body's own
+//! origin, which keeps light distal bodies accurate wherever the robot is in the world.
+//!
+//! Pass 1 (forward): velocities `V_i`, velocity-product accelerations `c_i = V_i × S_i q̇_i`,
+//! `I^A_i = I_i`, `p^A_i = V_i ×* I_i V_i − f_ext,i`.
+//! Pass 2 (backward): `U_i = I^A_i S_i`, `D_i = S_iᵀ U_i`, `u_i = τ_i − S_iᵀ p^A_i`, and the
+//! articulated inertia `I^a = I^A − U D⁻¹ Uᵀ`, bias `p^a = p^A + I^a c + U D⁻¹ u` passed to the parent.
+//! Pass 3 (forward): `A'_i = X_up[i]⁻¹ A_p(i) + c_i`, `q̈_i = D⁻¹(u_i − U_iᵀ A'_i)`,
+//! `A_i = A'_i + S_i q̈_i`, with `A_0 = −g`.
 
 use crate::data::Data;
 use crate::error::{Error, Result};
@@ -16,10 +17,8 @@ use crate::model::Model;
 use crate::spatial::{Force, Motion, SymSpatial, Vec3};
 
 /// Joint accelerations q̈ (nv) for q (nq), v (nv), τ (nv) into `data.ddq`, with optional external
-/// wrenches (`n_bodies` entries, each in its body frame). Errors with [`Error::Singular`] naming the
-/// joint whose articulated inertia `D_i` is singular (e.g. a massless leaf body on a moving joint).
-/// Leaves world-frame velocities and accelerations in `data.v`, `data.a`, and the placements in
-/// `data.x_up`, `data.o_m`.
+/// wrenches (`n_bodies` entries in body frames). Errors with [`Error::Singular`] naming the joint
+/// whose articulated inertia `D_i` is singular (e.g. a massless leaf body on a moving joint).
 pub fn aba<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -35,28 +34,21 @@ pub fn aba<'d>(
         model.check_f_ext(f)?;
     }
     let nb = model.n_bodies();
-    // pass 1 (forward): world placements and axes, velocities, c_i (kept in data.a), I^A and p^A
+    // pass 1 (forward): velocities, bias accelerations c_i (kept in data.a), I^A and p^A
     data.v[0] = Motion::ZERO;
     for i in 1..nb {
         let j = &model.joints[i];
         let p = model.parent[i];
         let (iq, iv, nvj) = (j.idx_q, j.idx_v, j.nv());
         data.x_up[i] = j.model.child_placement(&j.placement, &q[iq..iq + j.nq()]);
-        data.o_m[i] = data.o_m[p].compose(&data.x_up[i]);
-        let o = data.o_m[i];
-        let mut vj = Motion::ZERO;
-        for k in 0..nvj {
-            let s = o.act_motion(&j.model.s_column(k));
-            data.s_world[iv + k] = s;
-            vj += s * v[iv + k];
-        }
-        data.v[i] = data.v[p] + vj;
+        let vj = j.model.motion(&v[iv..iv + nvj]);
+        data.v[i] = data.x_up[i].inv_act_motion(&data.v[p]) + vj;
         data.a[i] = data.v[i].cross(&vj);
-        let inertia = model.inertias[i].act(&o);
-        data.ia[i] = SymSpatial::from_inertia(&inertia);
+        let inertia = &model.inertias[i];
+        data.ia[i] = SymSpatial::from_inertia(inertia);
         data.pa[i] = data.v[i].cross_force(&inertia.mul_motion(&data.v[i]));
         if let Some(fe) = f_ext {
-            data.pa[i] -= o.act_force(&fe[i]);
+            data.pa[i] -= fe[i];
         }
     }
     // pass 2 (backward): U, D⁻¹, u, and the articulated inertia and bias handed to the parent
@@ -68,15 +60,24 @@ pub fn aba<'d>(
             .max(ia.c.0[0][0].abs()).max(ia.c.0[1][1].abs()).max(ia.c.0[2][2].abs());
         let p = model.parent[i];
         if nvj == 1 {
-            // the common case, without the small dense blocks of multi-DoF joints
-            let s = data.s_world[iv];
-            let uc = ia.mul_motion(&s);
-            let dd = s.dot(&uc) + model.armature[iv];
+            // the common case: U = I^A S is a column of I^A for axis-aligned joints
+            let (uc, s_pa, dd) = match j.model.unit_axis() {
+                Some(k) => {
+                    let uc = ia.column(k);
+                    (uc, data.pa[i].to_array()[k], uc.to_array()[k])
+                }
+                None => {
+                    let s = j.model.s_column(0);
+                    let uc = ia.mul_motion(&s);
+                    (uc, s.dot(&data.pa[i]), s.dot(&uc))
+                }
+            };
+            let dd = dd + model.armature[iv];
             if !(dd > 1e-12 * scale) {
                 return Err(Error::Singular { joint: j.name.clone(), pivot: dd });
             }
             let dinv = 1.0 / dd;
-            let ui = tau[iv] - s.dot(&data.pa[i]);
+            let ui = tau[iv] - s_pa;
             data.u_cols[iv] = uc;
             data.u[iv] = ui;
             data.d_inv[iv][0] = dinv;
@@ -84,18 +85,23 @@ pub fn aba<'d>(
                 let mut ia_art = ia;
                 ia_art.sub_outer(&uc, &(uc * dinv));
                 let pa_art = data.pa[i] + ia_art.mul_motion(&data.a[i]) + uc * (dinv * ui);
-                data.ia[p] += ia_art;
-                data.pa[p] += pa_art;
+                let x = data.x_up[i];
+                data.ia[p] += ia_art.act(&x);
+                data.pa[p] += x.act_force(&pa_art);
             }
             continue;
         }
+        let mut sf = [0.0; 6];
+        j.model.s_transpose_force(&data.pa[i], &mut sf);
         let mut d = [[0.0; 6]; 6];
         for k in 0..nvj {
-            let uk = ia.mul_motion(&data.s_world[iv + k]);
+            let uk = ia.mul_motion(&j.model.s_column(k));
             data.u_cols[iv + k] = uk;
-            data.u[iv + k] = tau[iv + k] - data.s_world[iv + k].dot(&data.pa[i]);
+            data.u[iv + k] = tau[iv + k] - sf[k];
+            let mut col = [0.0; 6];
+            j.model.s_transpose_force(&uk, &mut col);
             for l in 0..nvj {
-                d[l][k] = data.s_world[iv + l].dot(&uk);
+                d[l][k] = col[l];
             }
             d[k][k] += model.armature[iv + k];
         }
@@ -118,8 +124,9 @@ pub fn aba<'d>(
                 pa_art += data.u_cols[iv + k] * du;
             }
             pa_art += ia_art.mul_motion(&data.a[i]);
-            data.ia[p] += ia_art;
-            data.pa[p] += pa_art;
+            let x = data.x_up[i];
+            data.ia[p] += ia_art.act(&x);
+            data.pa[p] += x.act_force(&pa_art);
         }
     }
     // pass 3 (forward): accelerations A_i and q̈_i = D⁻¹(u − Uᵀ A')
@@ -127,24 +134,21 @@ pub fn aba<'d>(
     for i in 1..nb {
         let j = &model.joints[i];
         let (iv, nvj) = (j.idx_v, j.nv());
-        let ap = data.a[model.parent[i]] + data.a[i];
+        let ap = data.x_up[i].inv_act_motion(&data.a[model.parent[i]]) + data.a[i];
         if nvj == 1 {
             let qdd = data.d_inv[iv][0] * (data.u[iv] - ap.dot(&data.u_cols[iv]));
             data.ddq[iv] = qdd;
-            data.a[i] = ap + data.s_world[iv] * qdd;
+            data.a[i] = ap + j.model.motion(&[qdd]);
             continue;
         }
         let mut r = [0.0; 6];
         for k in 0..nvj {
             r[k] = data.u[iv + k] - ap.dot(&data.u_cols[iv + k]);
         }
-        let mut acc = ap;
         for k in 0..nvj {
-            let qdd: f64 = (0..nvj).map(|l| data.d_inv[iv + k][l] * r[l]).sum();
-            data.ddq[iv + k] = qdd;
-            acc += data.s_world[iv + k] * qdd;
+            data.ddq[iv + k] = (0..nvj).map(|l| data.d_inv[iv + k][l] * r[l]).sum();
         }
-        data.a[i] = acc;
+        data.a[i] = ap + j.model.motion(&data.ddq[iv..iv + nvj]);
     }
     Ok(&data.ddq)
 }

@@ -1,20 +1,20 @@
 //! Composite-Rigid-Body Algorithm: the joint-space inertia matrix `M(q)` of `τ = M(q) q̈ + c̃(q, q̇)`
-//! (Featherstone, Table 6.2), in world coordinates.
+//! (Featherstone, Table 6.2).
 //!
-//! Forward pass: world placements, world joint axes `S⁰_k = world_X_i S_k` and world inertias
-//! `I⁰_i = world_X_i* I_i`. Backward pass: composite inertias `I^c_p(i) += I^c_i` (a plain sum, the
-//! inertias sharing the world frame), and for every joint i and ancestor-or-self joint j,
-//! `M_ij = S⁰_jᵀ (I^c_i S⁰_i)`. Working in world coordinates removes the transform of every
-//! composite inertia and of every column carried towards the root.
+//! Backward pass: composite inertias `I^c_p(i) += X_up[i]* I^c_i X_up[i]⁻¹`; for each joint i,
+//! `F = I^c_i S_i`, `M_ii = S_iᵀ F`, then `F` is carried towards the root and `M_ij = S_jᵀ F` for
+//! every ancestor joint j. Body-frame coordinates keep the entries of light distal bodies accurate
+//! wherever the robot is in the world (a world-frame variant loses ~1e-9 relative on ill-conditioned
+//! humanoids).
 
 use crate::data::Data;
 use crate::error::Result;
 use crate::kinematics::joint_placements;
-use crate::model::{Model, NO_PARENT};
+use crate::model::Model;
 
 /// Mass matrix M(q) (nv × nv, row-major, symmetric: both triangles filled) into `data.m`.
-/// Also leaves the world-frame composite inertias in `data.ycrb`, the world joint axes in
-/// `data.s_world` and the placements in `data.x_up`, `data.o_m`.
+/// Also leaves the composite inertias (body frames) in `data.ycrb` and the joint placements in
+/// `data.x_up`.
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
     model.check_q(q)?;
     joint_placements(model, data, q);
@@ -26,35 +26,40 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64
 pub(crate) fn crba_unchecked(model: &Model, data: &mut Data) {
     let nb = model.n_bodies();
     let nv = model.nv;
-    // forward pass: world placements, axes and inertias
-    for i in 1..nb {
-        let j = &model.joints[i];
-        data.o_m[i] = data.o_m[model.parent[i]].compose(&data.x_up[i]);
-        let o = data.o_m[i];
-        for k in 0..j.nv() {
-            data.s_world[j.idx_v + k] = o.act_motion(&j.model.s_column(k));
-        }
-        data.ycrb[i] = model.inertias[i].act(&o);
-    }
-    // backward pass: M_kl = S⁰_lᵀ I^c_i S⁰_k for every ancestor coordinate l of k (λ chain),
-    // then I^c_p += I^c_i
+    data.ycrb.copy_from_slice(&model.inertias);
+    // backward pass: the columns F = I^c S carried to the root, then I^c_p += X* I^c_i
     for i in (1..nb).rev() {
         let ji = &model.joints[i];
         for k in ji.idx_v..ji.idx_v + ji.nv() {
-            let f = data.ycrb[i].mul_motion(&data.s_world[k]);
-            data.m[k * nv + k] = data.s_world[k].dot(&f) + model.armature[k];
-            let mut l = model.parent_dof[k];
-            while l != NO_PARENT {
-                let mkl = data.s_world[l].dot(&f);
+            let mut f = match ji.model.unit_axis() {
+                Some(c) => data.ycrb[i].column(c),
+                None => data.ycrb[i].mul_motion(&ji.model.s_column(k - ji.idx_v)),
+            };
+            // the joint's own block (earlier coordinates of a multi-DoF joint, then the diagonal)
+            let mut sf = [0.0; 6];
+            ji.model.s_transpose_force(&f, &mut sf);
+            for l in ji.idx_v..=k {
+                let mkl = sf[l - ji.idx_v];
                 data.m[k * nv + l] = mkl;
                 data.m[l * nv + k] = mkl;
-                l = model.parent_dof[l];
+            }
+            data.m[k * nv + k] += model.armature[k];
+            let mut b = i;
+            while model.parent[b] > 0 {
+                f = data.x_up[b].act_force(&f);
+                b = model.parent[b];
+                let jb = &model.joints[b];
+                jb.model.s_transpose_force(&f, &mut sf);
+                for (l, mkl) in (jb.idx_v..jb.idx_v + jb.nv()).zip(sf) {
+                    data.m[k * nv + l] = mkl;
+                    data.m[l * nv + k] = mkl;
+                }
             }
         }
         let p = model.parent[i];
         if p > 0 {
-            let yi = data.ycrb[i];
-            data.ycrb[p] += yi;
+            let yp = data.ycrb[i].act(&data.x_up[i]);
+            data.ycrb[p] += yp;
         }
     }
 }

@@ -107,6 +107,20 @@ impl JointModel {
             _ => None,
         }
     }
+    /// `Some(k)` when S is the unit vector `e_k` of `[ω; v]` (axis-aligned revolute: 0..3,
+    /// prismatic: 3..6), so that products with S select a component.
+    #[inline]
+    pub fn unit_axis(&self) -> Option<usize> {
+        match self {
+            JointModel::RevoluteX => Some(0),
+            JointModel::RevoluteY => Some(1),
+            JointModel::RevoluteZ => Some(2),
+            JointModel::PrismaticX => Some(3),
+            JointModel::PrismaticY => Some(4),
+            JointModel::PrismaticZ => Some(5),
+            _ => None,
+        }
+    }
     /// True for revolute variants.
     pub fn is_revolute(&self) -> bool {
         matches!(self, JointModel::RevoluteX | JointModel::RevoluteY | JointModel::RevoluteZ | JointModel::Revolute(_))

@@ -662,6 +662,16 @@ impl Inertia {
     pub fn mul_motion(&self, m: &Motion) -> Force {
         Force { n: self.i_o.mul_vec(&m.w) + self.h.cross(&m.v), f: m.v * self.mass - self.h.cross(&m.w) }
     }
+    /// Column `k` of the 6×6 matrix (`self · e_k`), as a force: `[I_o e_k; −h × e_k]` for an
+    /// angular unit vector, `[h × e_j; m e_j]` for a linear one.
+    #[inline(always)]
+    pub fn column(&self, k: usize) -> Force {
+        const E: [Vec3; 3] = [Vec3([1.0, 0.0, 0.0]), Vec3([0.0, 1.0, 0.0]), Vec3([0.0, 0.0, 1.0])];
+        match k {
+            0..=2 => Force { n: self.i_o.col(k), f: E[k].cross(&self.h) },
+            _ => Force { n: self.h.cross(&E[k - 3]), f: E[k - 3] * self.mass },
+        }
+    }
     /// Kinetic energy `½ mᵀ I m`.
     pub fn kinetic_energy(&self, m: &Motion) -> f64 {
         0.5 * m.dot(&self.mul_motion(m))
@@ -748,20 +758,46 @@ impl SymSpatial {
         self.b = self.b - f.n.outer(&g.f);
         self.c = self.c - f.f.outer(&g.f);
     }
-    /// Expresses in frame a a matrix given in frame b, with `x = aMb` (`aXb* M bXa`).
+    /// Expresses in frame a a matrix given in frame b, with `x = aMb` (`aXb* M bXa`): rotate the
+    /// blocks, then shift the reference point by `p`, with `P = [p]×`:
+    /// `A = A' − B'P + P B'ᵀ − P C' P`, `B = B' + P C'`, `C = C'`, each product with P a cross product.
     #[inline]
     pub fn act(&self, x: &Transform) -> SymSpatial {
         let r = &x.rot;
-        let a1 = self.a.rotate(r);
+        let p = x.trans;
+        let a1 = self.a.rotate_symmetric(r);
         let b1 = self.b.rotate(r);
-        let c1 = self.c.rotate(r);
-        let px = x.trans.skew();
-        // A = A' − B'P + P B'ᵀ − P C' P  (P B'ᵀ = −(B'P)ᵀ);  B = B' + P C';  C = C'
-        let pc = px.mul_mat(&c1);
-        let b1p = b1.mul_mat(&px);
-        let a = a1 - b1p - b1p.transpose() - pc.mul_mat(&px);
-        SymSpatial { a, b: b1 + pc, c: c1 }
+        let c1 = self.c.rotate_symmetric(r);
+        let mut bp = [[0.0; 3]; 3]; // B'P: row i is (row i of B') × p
+        let mut pc = [[0.0; 3]; 3]; // PC': column j is p × (column j of C')
+        for i in 0..3 {
+            bp[i] = Vec3(b1.0[i]).cross(&p).0;
+            let c = p.cross(&c1.col(i));
+            for k in 0..3 {
+                pc[k][i] = c[k];
+            }
+        }
+        let mut a = a1;
+        let mut b = b1;
+        for i in 0..3 {
+            let pcp = Vec3(pc[i]).cross(&p); // row i of P C' P
+            for k in 0..3 {
+                a.0[i][k] -= bp[i][k] + bp[k][i] + pcp[k];
+                b.0[i][k] += pc[i][k];
+            }
+        }
+        SymSpatial { a, b, c: c1 }
     }
+    /// Column `k` of the 6×6 matrix (`self · e_k`), as a force.
+    #[inline(always)]
+    pub fn column(&self, k: usize) -> Force {
+        if k < 3 {
+            Force { n: self.a.col(k), f: Vec3(self.b.0[k]) }
+        } else {
+            Force { n: self.b.col(k - 3), f: self.c.col(k - 3) }
+        }
+    }
+
     /// The dense 6×6 matrix.
     pub fn matrix(&self) -> Mat6 {
         let mut m = Mat6::ZERO;

@@ -1,0 +1,713 @@
+"""treedyn.replay: URDF visuals, mesh loaders, package:// resolution, decimation, the HTML writer,
+and the page itself in headless Chromium (skipped without chromium, chromedriver and selenium).
+
+The mesh fixtures (a cube in every format) are written by the tests into tmp_path."""
+
+from __future__ import annotations
+
+import base64
+import json
+import math
+import os
+import re
+import shutil
+import struct
+import sysconfig
+import tempfile
+import time
+import zlib
+
+import numpy as np
+import pytest
+
+import treedyn as td
+from treedyn import replay
+from treedyn.replay import Mesh, MeshError, decimate, load_mesh, parse_visuals, resolve_mesh_path, write_html
+
+# --------------------------------------------------------------------------- helpers
+
+
+class Traj:
+    def __init__(self, t, q):
+        self.t = np.asarray(t, dtype=float)
+        self.q = np.asarray(q, dtype=float)
+
+
+def sine_traj(model, duration=5.0, rate=200.0, amp=0.8):
+    t = np.linspace(0.0, duration, int(round(duration * rate)) + 1)
+    q = np.tile(model.neutral(), (len(t), 1))
+    for k in range(model.nv):
+        q[:, k] += amp * np.sin(2 * np.pi * 0.3 * t + 0.7 * k)
+    return Traj(t, q)
+
+
+def page_data(path) -> dict:
+    text = open(path, encoding="utf-8").read()
+    m = re.search(r'<script type="application/json" id="treedyn-data">(.*?)</script>', text, re.S)
+    assert m, "no embedded data"
+    return json.loads(m.group(1))
+
+
+def n_triangles(data) -> int:
+    total = 0
+    for p in data["parts"]:
+        g = data["geoms"][p["geom"]]
+        total += len(base64.b64decode(g["i"])) // (4 if g["u32"] else 2) // 3
+    return total
+
+
+# the unit cube [0, 1]^3: 8 corners, 6 quads wound counter-clockwise seen from outside
+CUBE_V = [(x, y, z) for x in (0, 1) for y in (0, 1) for z in (0, 1)]  # index 4x + 2y + z
+CUBE_QUADS = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+CUBE_TRIS = [t for a, b, c, d in CUBE_QUADS for t in ((a, b, c), (a, c, d))]
+
+
+def write_stl_binary(path, scale=1.0):
+    with open(path, "wb") as fh:
+        fh.write(b"solid but binary".ljust(80, b" "))  # a binary header that says "solid"
+        fh.write(struct.pack("<I", len(CUBE_TRIS)))
+        for tri in CUBE_TRIS:
+            fh.write(struct.pack("<3f", 0, 0, 0))
+            for i in tri:
+                fh.write(struct.pack("<3f", *(scale * c for c in CUBE_V[i])))
+            fh.write(b"\0\0")
+
+
+def write_stl_ascii(path):
+    lines = ["solid cube"]
+    for tri in CUBE_TRIS:
+        lines += ["  facet normal 0 0 0", "    outer loop"]
+        lines += [f"      vertex {x:e} {y:e} {z:e}" for x, y, z in (CUBE_V[i] for i in tri)]
+        lines += ["    endloop", "  endfacet"]
+    lines.append("endsolid cube")
+    with open(path, "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+
+
+def write_obj(path):
+    folder = os.path.dirname(path)
+    with open(os.path.join(folder, "cube.mtl"), "w") as fh:
+        fh.write("newmtl red\nKd 1 0 0\nd 1\nnewmtl blue\nKd 0 0 1\n")
+    out = ["# cube", "mtllib cube.mtl", "o cube"]
+    out += [f"v {x} {y} {z}" for x, y, z in CUBE_V]
+    out += ["vt 0 0", "vn 0 0 1"]
+    out.append("usemtl red")
+    for k, (a, b, c, d) in enumerate(CUBE_QUADS):
+        if k == 3:
+            out.append("usemtl blue")
+        if k % 3 == 0:  # v/vt/vn
+            out.append(f"f {a + 1}/1/1 {b + 1}/1/1 {c + 1}/1/1 {d + 1}/1/1")
+        elif k % 3 == 1:  # v//vn, negative (relative) indices
+            out.append("f " + " ".join(f"{i - 8}//1" for i in (a, b, c, d)))
+        else:  # v/vt
+            out.append("f " + " ".join(f"{i + 1}/1" for i in (a, b, c, d)))
+    with open(path, "w") as fh:
+        fh.write("\n".join(out) + "\n")
+
+
+def write_dae(path, *, up="Z_UP", meter="1", node_xf="", prim="triangles"):
+    pos = " ".join(f"{c}" for v in CUBE_V for c in v)
+    nrm = "0 0 1 0 0 -1"
+    if prim == "triangles":
+        p = " ".join(f"{i} {k % 2}" for tri in CUBE_TRIS for k, i in enumerate(tri))
+        body = f'<triangles material="mat" count="12"><input semantic="VERTEX" source="#cube-v" offset="0"/>' \
+               f'<input semantic="NORMAL" source="#cube-n" offset="1"/><p>{p}</p></triangles>'
+    elif prim == "polylist":
+        p = " ".join(f"{i} 0" for q in CUBE_QUADS for i in q)
+        body = f'<polylist material="mat" count="6"><input semantic="VERTEX" source="#cube-v" offset="0"/>' \
+               f'<input semantic="NORMAL" source="#cube-n" offset="1"/><vcount>{" ".join(["4"] * 6)}</vcount>' \
+               f'<p>{p}</p></polylist>'
+    else:  # polygons: one <p> per polygon
+        ps = "".join("<p>" + " ".join(f"{i} 0" for i in q) + "</p>" for q in CUBE_QUADS)
+        body = f'<polygons material="mat" count="6"><input semantic="VERTEX" source="#cube-v" offset="0"/>' \
+               f'<input semantic="NORMAL" source="#cube-n" offset="1"/>{ps}</polygons>'
+    text = f"""<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="u" meter="{meter}"/><up_axis>{up}</up_axis></asset>
+  <library_effects><effect id="fx"><profile_COMMON><technique sid="common"><lambert>
+    <diffuse><color>0.2140 0.2140 0.2140 1</color></diffuse></lambert></technique></profile_COMMON></effect></library_effects>
+  <library_materials><material id="mat-id"><instance_effect url="#fx"/></material></library_materials>
+  <library_geometries><geometry id="cube"><mesh>
+    <source id="cube-p"><float_array id="cube-p-a" count="24">{pos}</float_array>
+      <technique_common><accessor source="#cube-p-a" count="8" stride="3">
+        <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/></accessor></technique_common></source>
+    <source id="cube-n"><float_array id="cube-n-a" count="6">{nrm}</float_array>
+      <technique_common><accessor source="#cube-n-a" count="2" stride="3"/></technique_common></source>
+    <vertices id="cube-v"><input semantic="POSITION" source="#cube-p"/></vertices>
+    {body}
+  </mesh></geometry></library_geometries>
+  <library_visual_scenes><visual_scene id="scene">
+    <node id="n1">{node_xf}
+      <instance_geometry url="#cube"><bind_material><technique_common>
+        <instance_material symbol="mat" target="#mat-id"/></technique_common></bind_material></instance_geometry>
+    </node>
+  </visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#scene"/></scene>
+</COLLADA>
+"""
+    with open(path, "w") as fh:
+        fh.write(text)
+
+
+def one_link_urdf(geometry: str, extra_links: str = "") -> str:
+    return f"""<robot name="fixture">
+  <link name="base"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><geometry>{geometry}</geometry></visual></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/><origin xyz="0 0 0.5"/>
+    <axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="10" velocity="10"/></joint>
+  <link name="arm"><inertial><origin xyz="0 0 0.25"/><mass value="1"/>
+    <inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0 0 0.25"/><geometry><box size="0.05 0.05 0.5"/></geometry></visual></link>
+  {extra_links}
+</robot>
+"""
+
+
+# --------------------------------------------------------------------------- URDF visuals
+
+VISUALS_URDF = """<robot name="v">
+  <material name="blue"><color rgba="0 0 1 1"/></material>
+  <link name="a">
+    <visual><origin xyz="1 2 3" rpy="0.1 0.2 0.3"/><geometry><box size="0.1 0.2 0.3"/></geometry>
+      <material name="blue"/></visual>
+    <visual><geometry><cylinder radius="0.05" length="0.4"/></geometry>
+      <material name="inline"><color rgba="0.5 0.25 0 0.8"/></material></visual>
+  </link>
+  <link name="b">
+    <visual><geometry><sphere radius="0.07"/></geometry><material name="inline"/></visual>
+    <visual><origin rpy="0 0 1.5707963267948966"/>
+      <geometry><mesh filename="package://pkg/meshes/m.stl" scale="0.001 0.002 0.003"/></geometry></visual>
+    <collision><geometry><box size="9 9 9"/></geometry></collision>
+  </link>
+  <link name="c"/>
+</robot>"""
+
+
+def test_parse_visuals_geometry_and_materials():
+    vis = parse_visuals(VISUALS_URDF)
+    assert sorted(vis) == ["a", "b"]
+    box, cyl = vis["a"]
+    assert box.kind == "box" and box.size == (0.1, 0.2, 0.3)
+    assert box.rgba == (0.0, 0.0, 1.0, 1.0)  # named robot-level material
+    np.testing.assert_allclose(box.origin[:3, 3], [1, 2, 3])
+    assert cyl.kind == "cylinder" and cyl.radius == 0.05 and cyl.length == 0.4
+    assert cyl.rgba == (0.5, 0.25, 0.0, 0.8)  # inline colour
+    sph, mesh = vis["b"]
+    assert sph.kind == "sphere" and sph.radius == 0.07
+    assert sph.rgba == (0.5, 0.25, 0.0, 0.8)  # a name defined inside another visual
+    assert mesh.kind == "mesh" and mesh.filename == "package://pkg/meshes/m.stl"
+    assert mesh.scale == (0.001, 0.002, 0.003) and mesh.rgba is None  # no material: default grey
+    np.testing.assert_allclose(mesh.origin[:3, :3] @ [1, 0, 0], [0, 1, 0], atol=1e-12)
+
+
+def test_rpy_is_fixed_axis_xyz():
+    r, p, y = 0.1, 0.2, 0.3
+
+    def rot(axis, a):
+        c, s = math.cos(a), math.sin(a)
+        i, j = [(1, 2), (2, 0), (0, 1)][axis]
+        m = np.eye(3)
+        m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
+        return m
+
+    np.testing.assert_allclose(replay.rpy_matrix(r, p, y), rot(2, y) @ rot(1, p) @ rot(0, r), atol=1e-15)
+    vis = parse_visuals(VISUALS_URDF)
+    np.testing.assert_allclose(vis["a"][0].origin[:3, :3], rot(2, y) @ rot(1, p) @ rot(0, r), atol=1e-15)
+
+
+def test_bad_visual_is_a_warning():
+    w: list[str] = []
+    vis = parse_visuals('<robot name="x"><link name="l"><visual><geometry><cone/></geometry></visual>'
+                        '<visual><geometry><box size="1 2"/></geometry></visual></link></robot>', w)
+    assert vis == {} and len(w) == 2 and all("'l'" in x for x in w)
+
+
+# --------------------------------------------------------------------------- mesh files
+
+
+def check_cube(mesh: Mesh, lo=(0, 0, 0), hi=(1, 1, 1)):
+    assert mesh.n_triangles == 12
+    assert len(mesh.vertices) == 8
+    np.testing.assert_allclose(mesh.bounds()[0], lo, atol=1e-6)
+    np.testing.assert_allclose(mesh.bounds()[1], hi, atol=1e-6)
+    assert replay._closed_and_oriented(mesh.faces)
+
+
+def test_stl_binary_and_ascii(tmp_path):
+    write_stl_binary(tmp_path / "b.stl")
+    write_stl_ascii(tmp_path / "a.STL")
+    check_cube(load_mesh(str(tmp_path / "b.stl")))
+    check_cube(load_mesh(str(tmp_path / "a.STL")))
+    m = load_mesh(str(tmp_path / "b.stl"))
+    assert replay._signed_volume(m.vertices, m.faces) == pytest.approx(1.0)
+
+
+def test_obj_polygons_negative_indices_and_colours(tmp_path):
+    write_obj(str(tmp_path / "cube.obj"))
+    m = load_mesh(str(tmp_path / "cube.obj"))
+    check_cube(m)
+    assert replay._signed_volume(m.vertices, m.faces) == pytest.approx(1.0)
+    colours = {tuple(c) for c in m.colors}
+    assert colours == {(1.0, 0.0, 0.0, 1.0), (0.0, 0.0, 1.0, 1.0)}
+    assert sum(1 for c in m.colors if c[2] == 1.0) == 6  # three blue quads
+
+
+@pytest.mark.parametrize("prim", ["triangles", "polylist", "polygons"])
+def test_dae_primitives(tmp_path, prim):
+    write_dae(str(tmp_path / "c.dae"), prim=prim)
+    m = load_mesh(str(tmp_path / "c.dae"))
+    check_cube(m)
+    assert replay._signed_volume(m.vertices, m.faces) == pytest.approx(1.0)
+    # diffuse 0.214 (linear) is shown as sRGB 0.5
+    np.testing.assert_allclose(m.colors[0], [0.5, 0.5, 0.5, 1.0], atol=2e-3)
+
+
+def test_dae_units_up_axis_and_node_transforms(tmp_path):
+    # centimetres, Y up, node: translate then scale (applied to the geometry in reverse order)
+    write_dae(str(tmp_path / "c.dae"), meter="0.01", up="Y_UP",
+              node_xf="<translate>100 0 0</translate><scale>2 1 1</scale>")
+    m = load_mesh(str(tmp_path / "c.dae"))
+    # in the file: x in [100, 102], y, z in [0, 1] (cm); Y_UP -> Z_UP: (x, y, z) -> (x, -z, y)
+    check_cube(m, lo=(1.0, -0.01, 0.0), hi=(1.02, 0.0, 0.01))
+    # a 4x4 <matrix> (row-major) and <rotate> (degrees)
+    write_dae(str(tmp_path / "d.dae"),
+              node_xf="<matrix>1 0 0 0 0 1 0 0 0 0 1 5 0 0 0 1</matrix><rotate>0 0 1 90</rotate>")
+    check_cube(load_mesh(str(tmp_path / "d.dae")), lo=(-1, 0, 5), hi=(0, 1, 6))
+
+
+def test_bad_mesh_files(tmp_path):
+    (tmp_path / "x.ply").write_text("ply\n")
+    (tmp_path / "x.dae").write_text("<COLLADA><not closed")
+    (tmp_path / "x.stl").write_bytes(b"\0" * 80 + struct.pack("<I", 1000))  # truncated binary STL
+    (tmp_path / "y.obj").write_text("v 0 0 0\nv 1 0 0\nf 1 2 9\n")
+    for name in ("x.ply", "x.dae", "x.stl", "y.obj", "missing.stl"):
+        with pytest.raises(MeshError):
+            load_mesh(str(tmp_path / name))
+
+
+# --------------------------------------------------------------------------- file names
+
+
+def test_package_resolution(tmp_path, monkeypatch):
+    monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
+    monkeypatch.delenv("AMENT_PREFIX_PATH", raising=False)
+    # a ROS-like tree: ws/src/my_robot/{urdf,meshes} and prefix/share/other_pkg/meshes
+    urdf_dir = tmp_path / "ws" / "src" / "my_robot" / "urdf"
+    urdf_dir.mkdir(parents=True)
+    (tmp_path / "ws" / "src" / "my_robot" / "meshes").mkdir()
+    write_stl_binary(tmp_path / "ws" / "src" / "my_robot" / "meshes" / "m.stl")
+    share = tmp_path / "ws" / "share" / "other_pkg" / "meshes"
+    share.mkdir(parents=True)
+    write_stl_binary(share / "o.stl")
+    elsewhere = tmp_path / "elsewhere" / "my_robot" / "meshes"
+    elsewhere.mkdir(parents=True)
+    write_stl_binary(elsewhere / "m.stl")
+    d = str(urdf_dir)
+
+    mine = str(tmp_path / "ws" / "src" / "my_robot" / "meshes" / "m.stl")
+    # upward search: an ancestor named like the package, and <dir>/share/PKG
+    assert resolve_mesh_path("package://my_robot/meshes/m.stl", d) == mine
+    assert resolve_mesh_path("package://other_pkg/meshes/o.stl", d) == str(share / "o.stl")
+    # package_dirs first: a mapping, and a list of folders that hold packages
+    other = str(elsewhere / "m.stl")
+    assert resolve_mesh_path("package://my_robot/meshes/m.stl", d,
+                             {"my_robot": str(tmp_path / "elsewhere" / "my_robot")}) == other
+    assert resolve_mesh_path("package://my_robot/meshes/m.stl", d, [str(tmp_path / "elsewhere")]) == other
+    assert resolve_mesh_path("package://my_robot/meshes/m.stl", None, [str(tmp_path / "elsewhere")]) == other
+    # a mapping that lacks the file falls back to the search
+    assert resolve_mesh_path("package://my_robot/meshes/m.stl", d, {"my_robot": str(tmp_path)}) == mine
+    # ROS_PACKAGE_PATH
+    monkeypatch.setenv("ROS_PACKAGE_PATH", str(tmp_path / "elsewhere"))
+    assert resolve_mesh_path("package://my_robot/meshes/m.stl", None) == other
+    # relative, absolute, file://
+    assert resolve_mesh_path("../meshes/m.stl", d) == mine
+    assert resolve_mesh_path(mine, None) == mine
+    assert resolve_mesh_path("file://" + mine, "/nonexistent") == mine
+    assert resolve_mesh_path("package://nope/m.stl", d) is None
+    assert resolve_mesh_path("../meshes/none.stl", d) is None
+
+
+def test_write_html_with_meshes_package_dirs_and_missing_mesh(tmp_path):
+    pkg = tmp_path / "pkgs" / "fixture_pkg" / "meshes"
+    pkg.mkdir(parents=True)
+    write_stl_binary(pkg / "cube.stl")
+    write_obj(str(pkg / "cube.obj"))
+    write_dae(str(pkg / "cube.dae"))
+    robot = tmp_path / "robot"
+    robot.mkdir()
+    extra = """
+  <joint name="j2" type="fixed"><parent link="arm"/><child link="tip"/><origin xyz="0 0 0.5"/></joint>
+  <link name="tip"><visual><geometry><mesh filename="package://fixture_pkg/meshes/cube.obj"/></geometry></visual>
+    <visual><geometry><mesh filename="package://fixture_pkg/meshes/cube.dae" scale="0.1 0.1 0.1"/></geometry></visual></link>
+  <joint name="j3" type="fixed"><parent link="arm"/><child link="ghost"/><origin xyz="0.2 0 0.5"/></joint>
+  <link name="ghost"><visual><geometry><mesh filename="package://fixture_pkg/meshes/nothere.stl"/></geometry></visual></link>
+"""
+    urdf = robot / "r.urdf"
+    urdf.write_text(one_link_urdf('<mesh filename="package://fixture_pkg/meshes/cube.stl" scale="0.1 0.1 0.1"/>', extra))
+    model = td.Model.from_urdf(str(urdf))
+    traj = sine_traj(model, 1.0, 100.0)
+    out = tmp_path / "r.html"
+    warnings = write_html(model, traj, str(out), package_dirs=[str(tmp_path / "pkgs")])
+    assert len(warnings) == 1
+    assert "'ghost'" in warnings[0] and "nothere.stl" in warnings[0]
+    data = page_data(out)
+    links = {link["name"]: link for link in data["links"]}
+    assert links["ghost"]["fallback"] and not links["base"]["fallback"] and not links["tip"]["fallback"]
+    names = data["stick"]["names"]
+    assert [names[i] for i in data["stick"]["fallback"]] == ["ghost"]
+    # STL cube + arm box + OBJ cube (two colours: two parts) + DAE cube
+    assert len(data["parts"]) == 5
+    edges = {(names[a], names[b]) for a, b in data["stick"]["edges"]}
+    assert edges == {("base", "arm"), ("arm", "tip"), ("arm", "ghost")}
+    assert len(data["times"]) == 61
+
+    # without package_dirs the meshes cannot be found: a warning for each, links fall back
+    warnings = write_html(model, traj, str(out))
+    assert len(warnings) == 4 and all("not found" in w for w in warnings)
+    data = page_data(out)
+    assert len(data["parts"]) == 1  # the arm box only
+    assert sorted(data["stick"]["fallback"]) == sorted(names.index(n) for n in ("base", "tip", "ghost"))
+
+    # a mapping, and a broken file: "could not be read"
+    (pkg / "nothere.stl").write_bytes(b"garbage")
+    warnings = write_html(model, traj, str(out), package_dirs={"fixture_pkg": str(tmp_path / "pkgs" / "fixture_pkg")})
+    assert len(warnings) == 1 and "'ghost'" in warnings[0] and "could not be read" in warnings[0]
+
+
+# --------------------------------------------------------------------------- decimation
+
+
+def fine_sphere(n_lat=120, n_lon=240) -> Mesh:
+    th = np.linspace(-np.pi / 2, np.pi / 2, n_lat + 1)[1:-1]
+    ph = np.linspace(0, 2 * np.pi, n_lon, endpoint=False)
+    v = [[0, 0, -1]] + [[np.cos(a) * np.cos(b), np.cos(a) * np.sin(b), np.sin(a)] for a in th for b in ph] + [[0, 0, 1]]
+    f = []
+    top = len(v) - 1
+    r = lambda i, j: 1 + i * n_lon + j % n_lon  # noqa: E731
+    for j in range(n_lon):
+        f.append((0, r(0, j + 1), r(0, j)))
+        f.append((top, r(n_lat - 2, j), r(n_lat - 2, j + 1)))
+    for i in range(n_lat - 2):
+        for j in range(n_lon):
+            f += [(r(i, j), r(i, j + 1), r(i + 1, j + 1)), (r(i, j), r(i + 1, j + 1), r(i + 1, j))]
+    return Mesh(np.array(v, dtype=float), np.array(f))
+
+
+def test_decimate_caps_triangles_and_keeps_shape():
+    m = fine_sphere()
+    assert m.n_triangles > 50000
+    d = decimate(m, 2000)
+    assert 300 < d.n_triangles <= 2000
+    np.testing.assert_allclose(d.bounds()[0], [-1, -1, -1], atol=0.1)
+    np.testing.assert_allclose(d.bounds()[1], [1, 1, 1], atol=0.1)
+    assert np.all(np.abs(np.linalg.norm(d.vertices, axis=1) - 1) < 0.1)
+    assert decimate(d, 10**6) is d
+
+
+def test_write_html_caps_total_triangles(tmp_path):
+    m = fine_sphere(80, 160)  # ~25k triangles, written as a binary STL used twice
+    with open(tmp_path / "s.stl", "wb") as fh:
+        fh.write(b"\0" * 80 + struct.pack("<I", m.n_triangles))
+        for tri in m.faces:
+            fh.write(struct.pack("<3f", 0, 0, 0) + b"".join(struct.pack("<3f", *m.vertices[i]) for i in tri) + b"\0\0")
+    extra = """<joint name="j2" type="fixed"><parent link="arm"/><child link="tip"/><origin xyz="0 0 0.5"/></joint>
+  <link name="tip"><visual><geometry><mesh filename="s.stl" scale="0.1 0.1 0.1"/></geometry></visual></link>"""
+    (tmp_path / "r.urdf").write_text(one_link_urdf('<mesh filename="s.stl" scale="0.2 0.2 0.2"/>', extra))
+    model = td.Model.from_urdf(str(tmp_path / "r.urdf"))
+    warnings = write_html(model, sine_traj(model, 0.5, 50), str(tmp_path / "r.html"), max_triangles=5000)
+    assert len(warnings) == 1 and "decimated" in warnings[0]
+    data = page_data(tmp_path / "r.html")
+    assert 2500 < n_triangles(data) <= 5000
+
+
+# --------------------------------------------------------------------------- the page
+
+
+def test_write_html_arm7(tmp_path):
+    model = td.load("arm7")
+    traj = sine_traj(model, 5.0, 200.0)  # 1001 samples
+    out = tmp_path / "arm7.html"
+    warnings = write_html(model, traj, str(out), title="arm <7>")
+    assert warnings == []
+    text = out.read_text(encoding="utf-8")
+    assert text.startswith("<!DOCTYPE html>") and "<title>arm &lt;7&gt;</title>" in text
+    # self-contained: no external scripts, styles, images or fetches
+    assert not re.search(r"""<(script|link|img|iframe)[^>]+(src|href)\s*=\s*["']?(https?:)?//""", text, re.I)
+    assert not re.search(r"<script[^>]+src=", text, re.I)
+    assert "fetch(" not in text and "XMLHttpRequest" not in text and "import(" not in text
+    assert 'id="time"' in text and 'type="range"' in text and 'id="play"' in text and "<canvas" in text
+    assert text.count("<script") == 2  # the data and the viewer, both inline
+    data = page_data(out)
+    assert len(data["times"]) == 301  # 5 s at 60 samples/s, both ends
+    assert data["times"][0] == 0.0 and data["times"][-1] == pytest.approx(5.0)
+    per_second = np.bincount(np.floor(np.array(data["times"][:-1]) + 1e-9).astype(int))
+    assert np.all(np.diff(data["times"]) > 0) and per_second.max() <= 60
+    n_links = len(data["links"])
+    assert n_links == 10  # every arm7 link, flange and tool included, has visuals
+    poses = np.frombuffer(base64.b64decode(data["poses"]), dtype="<f4")
+    assert poses.size == 301 * n_links * 12
+    points = np.frombuffer(base64.b64decode(data["stick"]["points"]), dtype="<f4")
+    assert points.size == 301 * len(model.frame_names) * 3
+    # the embedded placements are the model's frame placements at those samples
+    k = 150
+    i = int(np.argmin(np.abs(traj.t - data["times"][k])))
+    expect = model.frame_placements(traj.q[i])
+    got = poses.reshape(301, n_links, 12)[k]
+    names = [link["name"] for link in data["links"]]
+    for j, name in enumerate(names):
+        e = expect[model.frame_names.index(name)]
+        np.testing.assert_allclose(got[j, :9].reshape(3, 3), e[:3, :3], atol=1e-6)
+        np.testing.assert_allclose(got[j, 9:], e[:3, 3], atol=1e-6)
+    colours = {tuple(p["rgba"]) for p in data["parts"]}
+    assert (0.15, 0.35, 0.75, 1.0) in colours  # arm7's named "blue"
+    lo, hi = np.array(data["bbox"][:3]), np.array(data["bbox"][3:])
+    assert np.all(hi - lo > 0.1) and hi[2] > 0.5
+
+    # sampling: max_fps, and slower trajectories kept whole
+    write_html(model, traj, str(out), max_fps=10)
+    assert len(page_data(out)["times"]) == 51
+    slow = sine_traj(model, 2.0, 25.0)
+    write_html(model, slow, str(out))
+    assert len(page_data(out)["times"]) == 51
+
+
+def test_write_html_stick_only_and_bad_input(tmp_path):
+    xml = """<robot name="sticks"><link name="a"/><joint name="j" type="revolute"><parent link="a"/><child link="b"/>
+      <origin xyz="0 0 1"/><axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+      <link name="b"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <joint name="k" type="fixed"><parent link="b"/><child link="c"/><origin xyz="0 0 1"/></joint><link name="c"/></robot>"""
+    model = td.Model.from_urdf(xml)
+    out = tmp_path / "s.html"
+    assert write_html(model, Traj([0.0, 1.0], [[0.0], [1.0]]), str(out)) == []
+    data = page_data(out)
+    assert data["parts"] == [] and data["links"] == []
+    assert len(data["stick"]["edges"]) == 2
+    assert write_html(model, Traj([0.0], [[0.3]]), str(out)) == []  # a single sample
+    with pytest.raises(ValueError):
+        write_html(model, Traj([0.0, 1.0], [[0.0, 1.0], [1.0, 2.0]]), str(out))
+    with pytest.raises(ValueError):
+        write_html(model, Traj([1.0, 0.0], [[0.0], [1.0]]), str(out))
+    with pytest.raises(ValueError):
+        write_html(model, Traj([], np.zeros((0, 1))), str(out))
+
+
+# --------------------------------------------------------------------------- headless Chromium
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMEDRIVER = "/usr/bin/chromedriver"
+
+
+def decode_png(data: bytes) -> tuple[int, int, int, bytes]:
+    """(width, height, channels, raw pixels) of an 8-bit RGB or RGBA, non-interlaced PNG."""
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    pos, idat, width = 8, [], None
+    while pos < len(data):
+        (length,) = struct.unpack(">I", data[pos: pos + 4])
+        kind = data[pos + 4: pos + 8]
+        body = data[pos + 8: pos + 8 + length]
+        pos += 12 + length
+        if kind == b"IHDR":
+            width, height, depth, ctype, _, _, interlace = struct.unpack(">IIBBBBB", body)
+            assert depth == 8 and ctype in (2, 6) and interlace == 0, (depth, ctype, interlace)
+            ch = 3 if ctype == 2 else 4
+        elif kind == b"IDAT":
+            idat.append(body)
+        elif kind == b"IEND":
+            break
+    raw = zlib.decompress(b"".join(idat))
+    stride = width * ch
+    out = bytearray(height * stride)
+    prev = bytearray(stride)
+    for y in range(height):
+        ftype = raw[y * (stride + 1)]
+        line = bytearray(raw[y * (stride + 1) + 1: (y + 1) * (stride + 1)])
+        if ftype == 1:
+            for i in range(ch, stride):
+                line[i] = (line[i] + line[i - ch]) & 255
+        elif ftype == 2:
+            line = bytearray((a + b) & 255 for a, b in zip(line, prev))
+        elif ftype == 3:
+            for i in range(stride):
+                left = line[i - ch] if i >= ch else 0
+                line[i] = (line[i] + ((left + prev[i]) >> 1)) & 255
+        elif ftype == 4:
+            for i in range(stride):
+                a = line[i - ch] if i >= ch else 0
+                b = prev[i]
+                c = prev[i - ch] if i >= ch else 0
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                pred = a if pa <= pb and pa <= pc else (b if pb <= pc else c)
+                line[i] = (line[i] + pred) & 255
+        out[y * stride: (y + 1) * stride] = line
+        prev = line
+    return width, height, ch, bytes(out)
+
+
+def pixels(png: bytes) -> np.ndarray:
+    w, h, ch, raw = decode_png(png)
+    return np.frombuffer(raw, dtype=np.uint8).reshape(h, w, ch)[:, :, :3]
+
+
+def test_png_decoder_matches_known_image():
+    # a 3x2 RGB image, every row with another filter (None, Sub, Up; Paeth and Average below)
+    rows = [bytes([10, 20, 30, 40, 50, 60, 70, 80, 90]), bytes([1, 2, 3, 4, 5, 6, 7, 8, 9])]
+    raw = b"\x00" + rows[0] + b"\x01" + bytes([1, 2, 3, 3, 3, 3, 3, 3, 3])
+    ihdr = struct.pack(">IIBBBBB", 3, 2, 8, 2, 0, 0, 0)
+
+    def chunk(kind, body):
+        return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
+
+    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
+    assert decode_png(png)[3] == rows[0] + rows[1]
+    for ftype in (2, 3, 4):  # Up, Average, Paeth: encode row 1 against row 0 and decode back
+        enc = bytearray()
+        for i, x in enumerate(rows[1]):
+            a = rows[1][i - 3] if i >= 3 else 0
+            b = rows[0][i]
+            c = rows[0][i - 3] if i >= 3 else 0
+            if ftype == 2:
+                pred = b
+            elif ftype == 3:
+                pred = (a + b) >> 1
+            else:
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                pred = a if pa <= pb and pa <= pc else (b if pb <= pc else c)
+            enc.append((x - pred) & 255)
+        raw = b"\x00" + rows[0] + bytes([ftype]) + bytes(enc)
+        png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
+        assert decode_png(png)[3] == rows[0] + rows[1], ftype
+
+
+@pytest.fixture(scope="module")
+def browser():
+    if not os.path.exists(CHROMIUM):
+        pytest.skip(f"{CHROMIUM} not installed (apt-get install chromium)")
+    if not os.path.exists(CHROMEDRIVER):
+        pytest.skip(f"{CHROMEDRIVER} not installed (apt-get install chromium-driver)")
+    webdriver = pytest.importorskip("selenium.webdriver", reason="selenium not installed (pip install selenium)")
+    from selenium.webdriver.chrome.service import Service
+
+    profile = tempfile.mkdtemp(prefix="treedyn-chromium-")
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = CHROMIUM
+    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                "--disable-dev-shm-usage", f"--user-data-dir={profile}", "--window-size=800,600",
+                "--force-device-scale-factor=1"):
+        opts.add_argument(arg)
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(service=Service(executable_path=CHROMEDRIVER), options=opts)
+    driver.set_page_load_timeout(30)
+    try:
+        yield driver
+    finally:
+        driver.quit()
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+def open_page(driver, path):
+    driver.get("file://" + os.path.abspath(path))
+    for _ in range(100):
+        if driver.execute_script("return !!window.treedynViewer"):
+            break
+        time.sleep(0.05)
+    severe = [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
+    assert severe == [], severe
+
+
+def canvas_png(driver) -> bytes:
+    from selenium.webdriver.common.by import By
+
+    return driver.find_element(By.ID, "canvas").screenshot_as_png
+
+
+def set_slider(driver, value):
+    driver.execute_script("var s = document.getElementById('time'); s.value = arguments[0];"
+                          "s.dispatchEvent(new Event('input', {bubbles: true}));", str(value))
+
+
+def test_browser_arm7(browser, tmp_path):
+    from selenium.webdriver.common.by import By
+
+    model = td.load("arm7")
+    out = tmp_path / "arm7.html"
+    assert write_html(model, sine_traj(model, 5.0, 200.0), str(out)) == []
+    open_page(browser, out)
+    # it plays on its own, in real time
+    t0 = browser.execute_script("return treedynViewer.state.time")
+    time.sleep(0.4)
+    t1 = browser.execute_script("return treedynViewer.state.time")
+    assert 0.1 < t1 - t0 < 2.0
+    play = browser.find_element(By.ID, "play")
+    assert play.text == "Pause"
+    play.click()
+    assert play.text == "Play"
+    assert browser.execute_script("return treedynViewer.state.playing") is False
+
+    set_slider(browser, 0.5)
+    assert browser.find_element(By.ID, "time-label").text.startswith("0.500")
+    first = pixels(canvas_png(browser))
+    assert first.shape[0] > 300 and first.shape[1] > 600
+    colours = np.unique(first.reshape(-1, 3), axis=0)
+    assert len(colours) > 20  # background, grid, shaded links
+    # the arm's blue links are there
+    assert np.any((first[:, :, 2].astype(int) - first[:, :, 0] > 60) & (first[:, :, 2] > 100))
+
+    set_slider(browser, 3.2)
+    assert browser.find_element(By.ID, "time-label").text.startswith("3.200")
+    second = pixels(canvas_png(browser))
+    changed = np.any(first != second, axis=2).mean()
+    assert changed > 0.002, changed
+    # and back: the same picture again
+    set_slider(browser, 0.5)
+    assert np.any(pixels(canvas_png(browser)) != first, axis=2).mean() < 0.001
+
+    # the stick-figure toggle and an orbit drag change the picture; no errors on the way
+    browser.find_element(By.ID, "stick").click()
+    with_stick = browser.execute_script("return document.getElementById('canvas').toDataURL()")
+    browser.find_element(By.ID, "stick").click()
+    without = browser.execute_script("return document.getElementById('canvas').toDataURL()")
+    assert with_stick != without
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    canvas = browser.find_element(By.ID, "canvas")
+    ActionChains(browser).move_to_element(canvas).click_and_hold().move_by_offset(80, 30).release().perform()
+    time.sleep(0.1)
+    assert browser.execute_script("return document.getElementById('canvas').toDataURL()") != without
+    severe = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
+    assert severe == [], severe
+
+
+def _robots_dir() -> str | None:
+    cands = []
+    for key in ("purelib", "platlib"):
+        cands.append(os.path.join(sysconfig.get_paths()[key], "cmeel.prefix", "share", "example-robot-data", "robots"))
+    for p in map(os.path.abspath, __import__("sys").path):
+        cands.append(os.path.join(p, "cmeel.prefix", "share", "example-robot-data", "robots"))
+    return next((c for c in cands if os.path.isdir(c)), None)
+
+
+def test_browser_ur5_meshes(browser, tmp_path):
+    robots = _robots_dir()
+    urdf = os.path.join(robots or "", "ur_description", "urdf", "ur5_robot.urdf")
+    if robots is None or not os.path.exists(urdf):
+        pytest.skip("example-robot-data's ur5 not installed")
+    model = td.Model.from_urdf(urdf)
+    out = tmp_path / "ur5.html"
+    warnings = write_html(model, sine_traj(model, 2.0, 100.0), str(out))
+    assert [w for w in warnings if "decimated" not in w] == []  # every DAE mesh loaded
+    data = page_data(out)
+    assert {link["name"] for link in data["links"]} >= {"base_link", "shoulder_link", "wrist_3_link"}
+    assert not any(link["fallback"] for link in data["links"])
+    assert n_triangles(data) <= 30000
+    open_page(browser, out)
+    browser.execute_script("treedynViewer.pause()")
+    set_slider(browser, 1.0)
+    img = pixels(canvas_png(browser))
+    assert len(np.unique(img.reshape(-1, 3), axis=0)) > 20
+    drawn = browser.execute_script("return treedynViewer.state.drawn")
+    assert drawn > 3000  # mesh triangles on screen
+    severe = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
+    assert severe == [], severe
