@@ -15,9 +15,10 @@ model.bias_forces(q, v)                 pin.nonLinearEffects(m, d, q, v)
 model.coriolis_matrix(q, v)             pin.computeCoriolisMatrix(m, d, q, v)
 model.inverse_mass_matrix(q)            pin.computeMinverse(m, d, q) (upper triangle only)
 
-bench_batched() (only with --batched, or from report.py) times a 10,000-state batch: a Python loop
-over pin.rnea / pin.aba, pin.rneaInParallel / pin.abaInParallel, and treedyn's batched API when
-treedyn.Model has `rnea_batch` (skipped otherwise).
+bench_batched() (--batched, by default panda and talos_full when treedyn has a batched API) times a
+10,000-state batch: Python loops over pin.rnea / pin.aba and over treedyn's model.rnea / model.aba,
+pin.rneaInParallel / pin.abaInParallel, and treedyn's batched form: Model.rnea_batch if it exists,
+else model.rnea itself with a leading batch axis (skipped when neither exists).
 """
 
 from __future__ import annotations
@@ -167,9 +168,10 @@ def bench_batched(h: dict, batch: int = 10_000, num_threads: int | None = None, 
     """One batch of `batch` states (the model's states, cycled): ms per batch and ns per state.
 
     Pinocchio: a Python loop over pin.rnea / pin.aba, and pin.rneaInParallel / pin.abaInParallel
-    (column-major nq x N / nv x N arrays, a ModelPool of num_threads models). treedyn: its batched
-    methods (Model.rnea_batch / Model.aba_batch, N x nq / N x nv arrays) when they exist; skipped
-    otherwise. The results of every variant are checked against the Python loop.
+    (column-major nq x N / nv x N arrays, a ModelPool of num_threads models). treedyn: a Python
+    loop, and its batched form (Model.rnea_batch / aba_batch if they exist, else model.rnea /
+    model.aba with N x nq / N x nv arrays), with num_threads threads; skipped when it has none.
+    Pinocchio's parallel results and treedyn's batched results are checked against the loop.
     """
     import pinocchio as pin
 
@@ -183,6 +185,9 @@ def bench_batched(h: dict, batch: int = 10_000, num_threads: int | None = None, 
     # column-major (n x N) copies for Pinocchio's parallel algorithms
     PF = {k: np.asfortranarray(x.T) for k, x in P.items()}
     pool = pin.ModelPool(pm, num_threads)
+    from treedyn.interop.pinocchio import PinocchioMap
+
+    pmap = PinocchioMap(td, pm)
     out = {"batch": batch, "num_threads": num_threads, "ms": {}, "ns_per_state": {}, "skipped": []}
 
     def timed(label, fn):
@@ -217,29 +222,33 @@ def bench_batched(h: dict, batch: int = 10_000, num_threads: int | None = None, 
         td_loop = getattr(td, alg)
         timed(f"{alg}: treedyn model.{alg} Python loop", loop(td_loop, T["q"], T["v"], T[third]))
 
+        # treedyn's batched form: Model.<alg>_batch(Q, V, X) if it exists, else Model.<alg> itself
+        # with a leading batch axis (N x nq / N x nv arrays) when treedyn has set_num_threads
         name = f"{alg}_batch"
         if hasattr(treedyn.Model, name):
-            from treedyn.interop.pinocchio import PinocchioMap
-
-            pmap = PinocchioMap(td, pm)
-            f = getattr(td, name)
-            try:
-                got = np.asarray(f(T["q"], T["v"], T[third]))
-            except TypeError as e:  # the API is being written: report instead of failing the run
-                out["skipped"].append(f"treedyn Model.{name}: {e}")
-                continue
-            if got.shape == (td.nv, batch):  # accept a column-major (nv x N) result too
-                got = got.T
-            if got.shape != (batch, td.nv):
-                out["skipped"].append(f"treedyn Model.{name}: result of shape {got.shape}, expected ({batch}, {td.nv})")
-                continue
-            err = np.abs(pmap.v_to_pin(got) - expected).max() / (1 + np.abs(expected).max())
-            if not err < 1e-8:
-                out["skipped"].append(f"treedyn Model.{name}: DISAGREES with Pinocchio (relative error {err:.2e})")
-                continue
-            timed(f"{alg}: treedyn model.{name}", lambda: f(T["q"], T["v"], T[third]))
+            f, label = getattr(td, name), f"{alg}: treedyn model.{name}"
+        elif hasattr(treedyn, "set_num_threads"):
+            f, label = td_loop, f"{alg}: treedyn model.{alg} batched"
         else:
             out["skipped"].append(f"treedyn Model.{name} (not available)")
+            continue
+        if hasattr(treedyn, "set_num_threads"):
+            treedyn.set_num_threads(num_threads)
+        try:
+            got = np.asarray(f(T["q"], T["v"], T[third]))
+        except (TypeError, ValueError) as e:  # an API in the making: report instead of failing the run
+            out["skipped"].append(f"{label}: {e}")
+            continue
+        if got.shape == (td.nv, batch):  # accept a column-major (nv x N) result too
+            got = got.T
+        if got.shape != (batch, td.nv):
+            out["skipped"].append(f"{label}: result of shape {got.shape}, expected ({batch}, {td.nv})")
+            continue
+        err = np.abs(pmap.v_to_pin(got) - expected).max() / (1 + np.abs(expected).max())
+        if not err < 1e-8:
+            out["skipped"].append(f"{label}: DISAGREES with Pinocchio (relative error {err:.2e})")
+            continue
+        timed(f"{label} ({num_threads} threads)", lambda: f(T["q"], T["v"], T[third]))
     return out
 
 
@@ -254,7 +263,8 @@ def main() -> None:
         "--batched",
         default="auto",
         help="comma-separated models for bench_batched, '' for none; 'auto' (default): "
-        f"{','.join(BATCHED_MODELS)} when treedyn.Model has rnea_batch, else none",
+        f"{','.join(BATCHED_MODELS)} when treedyn has a batched API (Model.rnea_batch, or set_num_threads "
+        "and a leading batch axis), else none",
     )
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
@@ -281,7 +291,8 @@ def main() -> None:
         print(f"python api: {name} done", file=sys.stderr)
     batched = args.batched
     if batched == "auto":
-        batched = ",".join(BATCHED_MODELS) if hasattr(treedyn.Model, "rnea_batch") else ""
+        has_batch = hasattr(treedyn.Model, "rnea_batch") or hasattr(treedyn, "set_num_threads")
+        batched = ",".join(BATCHED_MODELS) if has_batch else ""
     for name in [n for n in batched.split(",") if n]:
         result["batched"][name] = bench_batched(read_states(args.states, name))
         print(f"python batched: {name} done", file=sys.stderr)

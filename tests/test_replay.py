@@ -586,8 +586,11 @@ def browser():
         pytest.skip(f"{CHROMIUM} not installed (apt-get install chromium)")
     if not os.path.exists(CHROMEDRIVER):
         pytest.skip(f"{CHROMEDRIVER} not installed (apt-get install chromium-driver)")
-    webdriver = pytest.importorskip("selenium.webdriver", reason="selenium not installed (pip install selenium)")
-    from selenium.webdriver.chrome.service import Service
+    try:
+        from selenium import webdriver
+        from selenium.webdriver.chrome.service import Service
+    except ImportError as exc:
+        pytest.skip(f"selenium not installed (pip install selenium): {exc}")
 
     profile = tempfile.mkdtemp(prefix="treedyn-chromium-")
     opts = webdriver.ChromeOptions()

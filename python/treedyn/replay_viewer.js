@@ -234,9 +234,9 @@
     var sorted = keys.subarray(0, nDraw);
     sorted.sort();
     // consecutive triangles of one colour are filled as one path (far fewer canvas calls, the
-    // painter's order is kept); each triangle is grown by 3/4 pixel to hide the
+    // painter's order is kept); each triangle is grown by half a pixel to hide the
     // anti-aliasing seams between neighbours (cheaper than outlining them)
-    var lastStyle = null, open = false, G = 0.75;
+    var lastStyle = null, open = false, G = 0.5;
     for (var r = 0; r < nDraw; r++) {
       var slot = sorted[r] % SLOT;
       var tri = drawTri[slot];

@@ -10,20 +10,27 @@ use rayon::prelude::*;
 
 use treedyn::{Data, Model};
 
-/// A float64 argument of shape `(width,)` or `(n, width)`.
+/// A float64 argument of shape `(width,)` or `(n, width)`: the caller's array itself when it is
+/// C-contiguous float64 (read while the GIL is held), else a converted copy.
 pub(crate) struct Input<'py> {
-    arr: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-    owned: Option<Vec<f64>>,
+    src: Src<'py>,
     /// Number of rows when the argument is batched.
     pub rows: Option<usize>,
     width: usize,
 }
 
+enum Src<'py> {
+    Direct(Bound<'py, PyArrayDyn<f64>>),
+    Owned(Vec<f64>),
+}
+
 impl Input<'_> {
     fn all(&self) -> &[f64] {
-        match &self.owned {
-            Some(v) => v,
-            None => self.arr.as_slice().expect("checked contiguous"),
+        match &self.src {
+            // SAFETY: checked C-contiguous float64 at construction; read only while the GIL is held
+            // (batched calls copy their inputs before releasing it, see `run`).
+            Src::Direct(a) => unsafe { a.as_slice().expect("checked contiguous") },
+            Src::Owned(v) => v,
         }
     }
     /// Row `i` (the whole argument when it is not batched: it is broadcast over the batch).
@@ -32,6 +39,11 @@ impl Input<'_> {
             None => self.all(),
             Some(_) => &self.all()[i * self.width..(i + 1) * self.width],
         }
+    }
+    /// The memory the argument occupies, to detect an `out=` array overlapping it.
+    fn span(&self) -> (usize, usize) {
+        let s = self.all();
+        (s.as_ptr() as usize, s.as_ptr() as usize + std::mem::size_of_val(s))
     }
 }
 
@@ -45,11 +57,20 @@ pub(crate) fn shape_of(obj: &Bound<'_, PyAny>) -> String {
 
 /// Reads argument `name`: `(width,)`, or `(n, width)` when `batch` is allowed.
 pub(crate) fn input<'py>(obj: &Bound<'py, PyAny>, name: &str, width: usize, batch: bool) -> PyResult<Input<'py>> {
-    let expected = if batch { format!("({width},) or (n, {width})") } else { format!("({width},)") };
-    let arr: PyArrayLikeDyn<'py, f64, AllowTypeChange> = obj.extract().map_err(|_| {
-        PyValueError::new_err(format!("argument '{name}' must be a float array of shape {expected}, got shape {}", shape_of(obj)))
-    })?;
-    let shape = arr.shape().to_vec();
+    let expected = || if batch { format!("({width},) or (n, {width})") } else { format!("({width},)") };
+    let (src, shape): (Src<'py>, Vec<usize>) = match obj.cast::<PyArrayDyn<f64>>() {
+        Ok(a) if a.is_c_contiguous() => (Src::Direct(a.clone()), a.shape().to_vec()),
+        _ => {
+            let arr: PyArrayLikeDyn<'py, f64, AllowTypeChange> = obj.extract().map_err(|_| {
+                PyValueError::new_err(format!(
+                    "argument '{name}' must be a float array of shape {}, got shape {}",
+                    expected(),
+                    shape_of(obj)
+                ))
+            })?;
+            (Src::Owned(arr.as_array().iter().copied().collect()), arr.shape().to_vec())
+        }
+    };
     let rows = match shape.as_slice() {
         [w] if *w == width => None,
         [n, w] if batch && *w == width => Some(*n),
@@ -58,11 +79,10 @@ pub(crate) fn input<'py>(obj: &Bound<'py, PyAny>, name: &str, width: usize, batc
                 1 => format!("({},)", shape[0]),
                 _ => format!("({})", shape.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ")),
             };
-            return Err(PyValueError::new_err(format!("argument '{name}' has shape {got}, expected {expected}")));
+            return Err(PyValueError::new_err(format!("argument '{name}' has shape {got}, expected {}", expected())));
         }
     };
-    let owned = if arr.as_slice().is_ok() { None } else { Some(arr.as_array().iter().copied().collect()) };
-    Ok(Input { arr, owned, rows, width })
+    Ok(Input { src, rows, width })
 }
 
 /// The thread pool of batched calls (all cores unless `set_num_threads` said otherwise).
@@ -91,8 +111,9 @@ fn pool() -> Arc<rayon::ThreadPool> {
 /// Batches smaller than this run on the calling thread.
 const PARALLEL_MIN: usize = 32;
 
-/// The output array: `out` (checked: float64, C-contiguous, writeable, shape) or a new one.
-fn output<'py>(py: Python<'py>, out: Option<&Bound<'py, PyAny>>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+/// The output array: `out` (checked: float64, C-contiguous, writeable, shape, not overlapping an
+/// input) or a new one.
+fn output<'py>(py: Python<'py>, out: Option<&Bound<'py, PyAny>>, shape: &[usize], inputs: &[&Input<'py>]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     match out {
         Some(o) if !o.is_none() => {
             let a = o.cast::<PyArrayDyn<f64>>().map_err(|_| {
@@ -104,9 +125,22 @@ fn output<'py>(py: Python<'py>, out: Option<&Bound<'py, PyAny>>, shape: &[usize]
             if !a.is_c_contiguous() {
                 return Err(PyValueError::new_err("argument 'out' must be C-contiguous"));
             }
+            if !a.getattr("flags")?.getattr("writeable")?.extract::<bool>()? {
+                return Err(PyValueError::new_err("argument 'out' is not writeable"));
+            }
+            let start = a.data() as usize;
+            let end = start + a.len() * std::mem::size_of::<f64>();
+            if inputs.iter().any(|i| {
+                let (s, e) = i.span();
+                s < end && start < e
+            }) {
+                return Err(PyValueError::new_err("argument 'out' overlaps an input"));
+            }
             Ok(a.clone())
         }
-        _ => Ok(PyArrayDyn::<f64>::zeros(py, shape, false)),
+        // SAFETY: every element is written by the algorithm before the array is returned (or the
+        // array is dropped on error).
+        _ => Ok(unsafe { PyArrayDyn::<f64>::new(py, shape, false) }),
     }
 }
 
@@ -144,9 +178,12 @@ where
         Some((n, _)) => std::iter::once(n).chain(item_shape.iter().copied()).collect(),
         None => item_shape.to_vec(),
     };
-    let arr = output(py, out, &shape)?;
-    let mut rw = arr.try_readwrite().map_err(|_| PyValueError::new_err("argument 'out' overlaps an input or is not writeable"))?;
-    let out_s = rw.as_slice_mut().map_err(|_| PyValueError::new_err("argument 'out' must be C-contiguous"))?;
+    let arr = output(py, out, &shape, &inputs)?;
+    // SAFETY: `arr` is C-contiguous (checked or new) and overlaps no input (checked).
+    let out_s = unsafe { arr.as_slice_mut().map_err(|_| PyValueError::new_err("argument 'out' must be C-contiguous"))? };
+    if item > 0 && out_s.len() / item < rows.map(|r| r.0).unwrap_or(1) {
+        return Err(PyValueError::new_err("argument 'out' is too small"));
+    }
     let n = rows.map(|r| r.0).unwrap_or(1);
     let state = |i: usize| -> [&[f64]; K] { std::array::from_fn(|k| inputs[k].row(i)) };
     let result: Result<(), (usize, treedyn::Error)> = if n < PARALLEL_MIN {
@@ -162,7 +199,16 @@ where
         out_s.chunks_mut(item.max(1)).take(n).enumerate().try_for_each(|(i, o)| f(model, d, state(i), o).map_err(|e| (i, e)))
     } else {
         let pool = pool();
-        let rows_in: Vec<[&[f64]; K]> = (0..n).map(state).collect();
+        // copies, so that nothing the caller's other threads do to the inputs while the GIL is
+        // released can reach the computation
+        let owned: Vec<Vec<f64>> = inputs.iter().map(|i| i.all().to_vec()).collect();
+        let row = |k: usize, i: usize| -> &[f64] {
+            match inputs[k].rows {
+                None => &owned[k],
+                Some(_) => &owned[k][i * inputs[k].width..(i + 1) * inputs[k].width],
+            }
+        };
+        let rows_in: Vec<[&[f64]; K]> = (0..n).map(|i| std::array::from_fn(|k| row(k, i))).collect();
         py.detach(|| {
             pool.install(|| {
                 out_s
@@ -173,7 +219,6 @@ where
             })
         })
     };
-    drop(rw);
     match result {
         Ok(()) => Ok(arr),
         Err((i, e)) => {
