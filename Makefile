@@ -13,7 +13,7 @@ export PATH := $(abspath $(VENV))/bin:$(PATH)
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet "maturin>=1.5,<2" "numpy>=1.22" "matplotlib>=3.5" "pytest>=7" "pin>=3" "example-robot-data>=4"
+	$(PY) -m pip install --quiet "maturin>=1.5,<2" "numpy>=1.22" "matplotlib>=3.5" "pytest>=7" "pin>=3" "example-robot-data>=4" "selenium>=4.10"
 	touch $@
 
 venv: $(STAMP)
@@ -29,7 +29,7 @@ demo: build
 	@echo
 	@mkdir -p demo
 	$(VENV)/bin/treedyn simulate arm7 --duration 5 --dt 1e-3 --integrator rk4 --armature 0.1 \
-		--q0 0,0.5,0,0,0,0,0 --out demo/run.npz --plot demo/run.png
+		--q0 0,0.5,0,0,0,0,0 --out demo/run.npz --plot demo/run.png --html demo/run.html
 
 cargo-test:
 	cargo test --quiet
