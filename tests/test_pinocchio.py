@@ -183,8 +183,13 @@ def test_aba(robot):
                 with pytest.raises(td.SingularInertiaError):
                     f()
             continue
-        _check("aba", model.aba(q, v, tau), ref)
-        _check("forward_dynamics_crba", model.forward_dynamics(q, v, tau, method="crba"), ref)
+        # forward dynamics is as ill-conditioned as M: past 1e-9, allow 1e-4 of the backward-error
+        # bound nv·eps·cond(M) (icub reaches cond(M) ~ 1e11 at some states; there both libraries
+        # sit far inside the bound but ~1e-8 apart)
+        M_pin = pmap.matrix_from_pin(_sym_upper(pin.crba(pm, pd, qp)))
+        tol = max(RTOL, 1e-4 * model.nv * np.finfo(float).eps * np.linalg.cond(M_pin))
+        _check("aba", model.aba(q, v, tau), ref, tol)
+        _check("forward_dynamics_crba", model.forward_dynamics(q, v, tau, method="crba"), ref, tol)
         # M⁻¹: oracle = LAPACK inverse of Pinocchio's M, and Pinocchio's own computeMinverse. On
         # ill-conditioned models (icub, cond(M) ~ 1e9) computeMinverse itself is off by ~1e-9
         # relative (residual |M M⁻¹ - I| ~ 1e-8); there require treedyn's residual to be within the
@@ -192,7 +197,7 @@ def test_aba(robot):
         # up to a factor 100.
         M = pmap.matrix_from_pin(_sym_upper(pin.crba(pm, pd, qp)))
         Minv = np.asarray(model.inverse_mass_matrix(q))
-        _check("inverse_mass_matrix", Minv, np.linalg.inv(M))
+        _check("inverse_mass_matrix", Minv, np.linalg.inv(M), tol)
         Minv_pin = pmap.matrix_from_pin(_sym_upper(pin.computeMinverse(pm, pd, qp)))
         if np.linalg.cond(M) < 1e8:
             _check("inverse_mass_matrix_pin", Minv, Minv_pin)

@@ -98,6 +98,9 @@ pub struct Model {
     /// of the same joint, else the last coordinate of the nearest moving ancestor), or
     /// [`NO_PARENT`]. `parent_dof[k] < k`: the sparsity pattern of M and of its LTDL factor.
     pub parent_dof: Vec<usize>,
+    /// Number of coordinates in the subtree of each coordinate (itself included); in depth-first
+    /// order the subtree of k is the range `k..k + subtree_size[k]`.
+    pub subtree_size: Vec<usize>,
     /// (body, index in q of the quaternion's w) of every free-flyer joint.
     pub quaternions: Vec<(usize, usize)>,
     /// Warnings raised while building the model (mimic joints dropped, …).

@@ -352,6 +352,7 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
         v_body: Vec::new(),
         quaternions: Vec::new(),
         parent_dof: Vec::new(),
+        subtree_size: Vec::new(),
         warnings,
     };
     let placeholder = |name: &str| Joint {
@@ -391,23 +392,25 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
         0
     };
     let mut visited = vec![false; links.len()];
-    // stack of (link, body carrying it, body_M_link)
-    let mut stack: Vec<(usize, usize, Transform)> = vec![(root, root_body, Transform::IDENTITY)];
-    while let Some((l, body, bml)) = stack.pop() {
+    // depth-first, bodies numbered when first visited (pre-order, children in document order), so
+    // that every subtree is a contiguous range of bodies and of coordinates.
+    // Stack entries: (link, the moving joint reaching it if any, body it hangs from, placement of
+    // the link — or of the moving joint's frame — in that body)
+    let mut stack: Vec<(usize, Option<usize>, usize, Transform)> = vec![(root, None, root_body, Transform::IDENTITY)];
+    while let Some((l, joint, hang, placement)) = stack.pop() {
         visited[l] = true;
+        let (body, bml) = match joint {
+            Some(ji) => (add_body(&mut m, hang, &links[l].name, &joints[ji], placement), Transform::IDENTITY),
+            None => (hang, placement),
+        };
         let link = &links[l];
         m.inertias[body] += link.inertia.act(&bml);
         m.frames.push(Frame { name: link.name.clone(), body, placement: bml, inertia: link.inertia });
         // children pushed in reverse so that they pop (and are numbered) in document order
         for &ji in children[l].iter().rev() {
             let j = &joints[ji];
-            let placement = bml.compose(&j.origin);
-            if j.kind == "fixed" {
-                stack.push((j.child, body, placement));
-            } else {
-                let b = add_body(&mut m, body, &links[j.child].name, j, placement);
-                stack.push((j.child, b, Transform::IDENTITY));
-            }
+            let moving = if j.kind == "fixed" { None } else { Some(ji) };
+            stack.push((j.child, moving, body, bml.compose(&j.origin)));
         }
     }
     if let Some(l) = (0..links.len()).find(|&l| !visited[l]) {
@@ -419,6 +422,13 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
         });
     }
     check_body_inertias(&mut m, &links, source)?;
+    m.subtree_size = vec![1; m.nv];
+    for k in (0..m.nv).rev() {
+        let p = m.parent_dof[k];
+        if p != crate::model::NO_PARENT {
+            m.subtree_size[p] += m.subtree_size[k];
+        }
+    }
     Ok(m)
 }
 
