@@ -39,11 +39,18 @@ pytest: build
 
 test: cargo-test pytest
 
-# benchmarks (not part of make test): simulation throughput on the bundled arm, panda and a humanoid
+# benchmarks (not part of make test): simulation throughput, then treedyn vs Pinocchio (Rust vs C++,
+# Python vs Python) on 7 example-robot-data models -> bench/results.md (~7 min on 2 cores from scratch)
 ROBOTS = $(shell $(PY) -c "import sysconfig; print(sysconfig.get_paths()['purelib'])" 2>/dev/null)/cmeel.prefix/share/example-robot-data/robots
-bench: $(STAMP)
+BENCH_STAMP := $(VENV)/.bench-deps-stamp
+$(BENCH_STAMP): $(STAMP)
+	$(PY) -m pip install --quiet cmeel-eigen cmeel-urdfdom-headers
+	touch $@
+
+bench: build $(BENCH_STAMP)
 	cargo run --release --quiet -p treedyn-benches --bin simulate -- \
 		$(ROBOTS)/panda_description/urdf/panda.urdf $(ROBOTS)/talos_data/robots/talos_full_v2.urdf:floating
+	$(PY) benches/report.py
 
 clean:
-	rm -rf $(VENV) target
+	rm -rf $(VENV) target bench/states bench/build bench/json
