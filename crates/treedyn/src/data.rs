@@ -54,6 +54,8 @@ pub struct Data {
     pub mat6_a: Vec<Mat6>,
     /// Dense 6×6 scratch per body (Coriolis matrix).
     pub mat6_b: Vec<Mat6>,
+    /// Bodies of a supporting chain (scratch, capacity n_bodies).
+    pub chain: Vec<usize>,
     /// Scratch vector (nv).
     pub tmp_v: Vec<f64>,
     /// Scratch vector (nv).
@@ -91,6 +93,7 @@ impl Data {
             f_ext: vec![Force::ZERO; nb],
             mat6_a: vec![Mat6::ZERO; nb],
             mat6_b: vec![Mat6::ZERO; nb],
+            chain: Vec::with_capacity(nb),
             tmp_v: vec![0.0; nv],
             tmp_v2: vec![0.0; nv],
             tmp_q: vec![0.0; model.nq],

@@ -1,8 +1,9 @@
 //! Jacobians: the body Jacobian `J_i` of the lecture (`V_i = J_i q̇`, body frame) and frame
 //! Jacobians in three expressions.
 //!
-//! Forward pass: world placements and the world-frame joint axes `S⁰_k = world_X_i S_k`; then the
-//! columns of every ancestor joint of the frame's body are expressed in the requested frame.
+//! Forward pass along the frame's supporting chain only (root to the frame's body): world
+//! placements and the world-frame joint axes `S⁰_k = world_X_i S_k`; then the columns of those
+//! joints are expressed in the requested frame. O(depth), not O(n).
 
 use crate::data::Data;
 use crate::error::Result;
@@ -48,7 +49,8 @@ pub fn frame_jacobian<'d>(
     reference: ReferenceFrame,
 ) -> Result<&'d [f64]> {
     let f = model.frame(frame)?;
-    compute_joint_jacobians(model, data, q)?;
+    model.check_q(q)?;
+    chain_kinematics(model, data, q, f.body);
     let o_mf = data.o_m[f.body].compose(&f.placement);
     jacobian_from_axes(model, data, f.body, &o_mf, reference);
     Ok(&data.j)
@@ -62,10 +64,31 @@ pub fn body_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], body: usi
             message: format!("index {body} out of range (the model has {} bodies)", model.n_bodies()),
         });
     }
-    compute_joint_jacobians(model, data, q)?;
+    model.check_q(q)?;
+    chain_kinematics(model, data, q, body);
     let o_m = data.o_m[body];
     jacobian_from_axes(model, data, body, &o_m, ReferenceFrame::Local);
     Ok(&data.j)
+}
+
+/// Placements and world axes of the bodies supporting `body` (root first) into `data.x_up`,
+/// `data.o_m`, `data.s_world`; other bodies are left as they were.
+fn chain_kinematics(model: &Model, data: &mut Data, q: &[f64], body: usize) {
+    data.chain.clear();
+    let mut b = body;
+    while b > 0 {
+        data.chain.push(b);
+        b = model.parent[b];
+    }
+    for c in (0..data.chain.len()).rev() {
+        let i = data.chain[c];
+        let j = &model.joints[i];
+        data.x_up[i] = j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]);
+        data.o_m[i] = data.o_m[model.parent[i]].compose(&data.x_up[i]);
+        for k in 0..j.nv() {
+            data.s_world[j.idx_v + k] = data.o_m[i].act_motion(&j.model.s_column(k));
+        }
+    }
 }
 
 /// Fills `data.j` from `data.s_world` for a point/frame with world placement `o_mf` on `body`.
