@@ -155,7 +155,7 @@ pub fn aba<'d>(
 
 /// Inverse of the symmetric positive definite `n × n` block `d` (n ≤ 6) by Cholesky; a pivot at or
 /// below `1e-12 · scale` (or not finite) is reported as `Err(pivot)`.
-fn invert_spd(d: &[[f64; 6]; 6], n: usize, scale: f64) -> std::result::Result<[[f64; 6]; 6], f64> {
+pub(crate) fn invert_spd(d: &[[f64; 6]; 6], n: usize, scale: f64) -> std::result::Result<[[f64; 6]; 6], f64> {
     let tol = 1e-12 * scale;
     if n == 1 {
         let p = d[0][0];

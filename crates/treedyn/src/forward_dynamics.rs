@@ -1,6 +1,5 @@
 //! Forward dynamics by the joint-space equation `M(q) q̈ = τ − c̃(q, v)` (the lecture's
-//! `q̈ = M⁻¹(τ − c̃)`), and the inverse mass matrix `M⁻¹`, with Featherstone's sparse
-//! factorisation `M = Lᵀ D L` (Table 6.3).
+//! `q̈ = M⁻¹(τ − c̃)`), with Featherstone's sparse factorisation `M = Lᵀ D L` (Table 6.3).
 //!
 //! L is unit lower triangular with the sparsity of the tree: row k holds only the ancestor
 //! coordinates of k (the λ chain, `model.parent_dof`), so the factorisation costs
@@ -10,7 +9,6 @@
 use crate::crba::crba_unchecked;
 use crate::data::Data;
 use crate::error::{Error, Result};
-use crate::kinematics::joint_placements;
 use crate::model::{Model, NO_PARENT};
 use crate::rnea::rnea_pass;
 use crate::spatial::Force;
@@ -40,62 +38,6 @@ pub fn forward_dynamics_crba<'d>(
     }
     ltdl_solve(model, &data.ltdl, &mut data.ddq);
     Ok(&data.ddq)
-}
-
-/// The inverse mass matrix M⁻¹(q) (nv × nv, row-major) into `data.minv`, as `L⁻¹ D⁻¹ L⁻ᵀ` from the
-/// LTDL factors (L⁻¹ keeps the tree pattern): O(Σ depth² + Σ subtree²). Also leaves M in `data.m`,
-/// its factors in `data.ltdl`, and L⁻¹ (transposed) in `data.c`.
-pub fn inverse_mass_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
-    model.check_q(q)?;
-    joint_placements(model, data, q);
-    crba_unchecked(model, data);
-    ltdl(model, &data.m, &mut data.ltdl)?;
-    let nv = model.nv;
-    let lambda = &model.parent_dof;
-    // L⁻¹ has the tree pattern of L: row k of L L⁻¹ = e_k gives, walking the ancestors m of k,
-    // L⁻¹_kj = −Σ_m L_km L⁻¹_mj over the ancestors-or-self j of m (kept in the upper triangle of
-    // `minv`'s scratch, data.c, transposed: c[j·nv + k] = L⁻¹_kj)
-    let linv = &mut data.c;
-    for k in 0..nv {
-        linv[k * nv + k] = 1.0;
-        let mut j = lambda[k];
-        while j != NO_PARENT {
-            linv[j * nv + k] = 0.0;
-            j = lambda[j];
-        }
-        let mut m = lambda[k];
-        while m != NO_PARENT {
-            let a = data.ltdl[k * nv + m];
-            let mut j = m;
-            while j != NO_PARENT {
-                linv[j * nv + k] -= a * linv[j * nv + m];
-                j = lambda[j];
-            }
-            m = lambda[m];
-        }
-    }
-    // M⁻¹ = L⁻¹ D⁻¹ L⁻ᵀ: coordinate k contributes L⁻¹_ik L⁻¹_jk / D_k to every pair (i, j) of its
-    // subtree, a contiguous range k..k + subtree_size[k] in depth-first order
-    data.minv.iter_mut().for_each(|x| *x = 0.0);
-    for k in 0..nv {
-        let end = k + model.subtree_size[k];
-        let dk = 1.0 / data.ltdl[k * nv + k];
-        for i in k..end {
-            let a = linv[k * nv + i] * dk;
-            if a == 0.0 {
-                continue;
-            }
-            for jj in k..=i {
-                data.minv[i * nv + jj] += a * linv[k * nv + jj];
-            }
-        }
-    }
-    for i in 0..nv {
-        for jj in 0..i {
-            data.minv[jj * nv + i] = data.minv[i * nv + jj];
-        }
-    }
-    Ok(&data.minv)
 }
 
 /// Factorises `M = Lᵀ D L` (M row-major nv × nv, symmetric) into `h`: D on the diagonal, L
