@@ -202,20 +202,31 @@ where
         // copies, so that nothing the caller's other threads do to the inputs while the GIL is
         // released can reach the computation
         let owned: Vec<Vec<f64>> = inputs.iter().map(|i| i.all().to_vec()).collect();
-        let row = |k: usize, i: usize| -> &[f64] {
-            match inputs[k].rows {
-                None => &owned[k],
-                Some(_) => &owned[k][i * inputs[k].width..(i + 1) * inputs[k].width],
+        let shape: [(bool, usize); K] = std::array::from_fn(|k| (inputs[k].rows.is_some(), inputs[k].width));
+        let owned = &owned;
+        let row = move |k: usize, i: usize| -> &[f64] {
+            match shape[k] {
+                (false, _) => &owned[k],
+                (true, w) => &owned[k][i * w..(i + 1) * w],
             }
         };
-        let rows_in: Vec<[&[f64]; K]> = (0..n).map(|i| std::array::from_fn(|k| row(k, i))).collect();
+        // one contiguous block of states and one workspace per worker (a few blocks more than workers
+        // so that an uneven machine still balances)
+        let blocks = (pool.current_num_threads() * 4).min(n).max(1);
+        let per_block = n.div_ceil(blocks);
+        let item1 = item.max(1);
         py.detach(|| {
             pool.install(|| {
-                out_s
-                    .par_chunks_mut(item.max(1))
-                    .zip(rows_in.par_iter())
-                    .enumerate()
-                    .try_for_each_init(|| Data::new(model), |d, (i, (o, s))| f(model, d, *s, o).map_err(|e| (i, e)))
+                out_s[..n * item1].par_chunks_mut(per_block * item1).enumerate().try_for_each(|(b, block)| {
+                    let mut d = Data::new(model);
+                    let first = b * per_block;
+                    for (k, o) in block.chunks_mut(item1).enumerate() {
+                        let i = first + k;
+                        let s: [&[f64]; K] = std::array::from_fn(|a| row(a, i));
+                        f(model, &mut d, s, o).map_err(|e| (i, e))?;
+                    }
+                    Ok(())
+                })
             })
         })
     };
