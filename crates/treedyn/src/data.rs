@@ -46,9 +46,11 @@ pub struct Data {
     pub d_inv: Vec<[f64; 6]>,
     /// `u = τ − Sᵀ p^A`, per coordinate of v.
     pub u: Vec<f64>,
-    /// Bias forces per (body, column) of the M⁻¹ recursion (n_bodies × nv).
+    /// Bias forces per (body, column) of the M⁻¹ recursion (n_bodies × nv; allocated by the first
+    /// call of `inverse_mass_matrix`, as it grows with n²).
     pub minv_p: Vec<Force>,
-    /// Accelerations per (body, column) of the M⁻¹ recursion (n_bodies × nv).
+    /// Accelerations per (body, column) of the M⁻¹ recursion (n_bodies × nv; allocated with
+    /// `minv_p`).
     pub minv_a: Vec<Motion>,
     /// Joint motion subspace columns in the world frame, per coordinate of v.
     pub s_world: Vec<Motion>,
@@ -93,8 +95,8 @@ impl Data {
             u_cols: vec![Force::ZERO; nv],
             d_inv: vec![[0.0; 6]; nv],
             u: vec![0.0; nv],
-            minv_p: vec![Force::ZERO; nb * nv],
-            minv_a: vec![Motion::ZERO; nb * nv],
+            minv_p: Vec::new(),
+            minv_a: Vec::new(),
             s_world: vec![Motion::ZERO; nv],
             f_ext: vec![Force::ZERO; nb],
             mat6_a: vec![Mat6::ZERO; nb],

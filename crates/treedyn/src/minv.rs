@@ -26,6 +26,10 @@ pub fn inverse_mass_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> 
     joint_placements(model, data, q);
     let nb = model.n_bodies();
     let nv = model.nv;
+    if data.minv_p.len() != nb * nv {
+        data.minv_p.resize(nb * nv, Force::ZERO);
+        data.minv_a.resize(nb * nv, Motion::ZERO);
+    }
     for i in 1..nb {
         data.ia[i] = SymSpatial::from_inertia(&model.inertias[i]);
         let iv = model.joints[i].idx_v;
