@@ -184,7 +184,7 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser(
         "check",
         help="validate a model and run the algorithm cross-checks on random states",
-        description="Run the self-checks (CRBA vs RNEA columns, ABA vs Cholesky, RNEA(ABA) = tau, "
+        description="Run the self-checks (CRBA vs RNEA columns, ABA vs the LTDL solve of M, RNEA(ABA) = tau, "
         "Coriolis identities, energy rate, Jacobians vs finite differences) on random states.",
     )
     add_model_args(p)

@@ -62,7 +62,7 @@ def run_checks(model: Model, states: int = 5, seed: int = 0) -> list[Check]:
         "CRBA = RNEA columns": 1e-10,
         "M symmetric": 1e-14,
         "M positive definite (min eigenvalue > 0)": 0.0,
-        "ABA = Cholesky forward dynamics": 1e-8,
+        "ABA = LTDL solve of M a = tau - c": 1e-8,
         "RNEA(ABA(tau)) = tau": 1e-8,
         "M^-1 M = I": 1e-8,
         "1/2 v'Mv = kinetic energy": 1e-10,
@@ -83,7 +83,7 @@ def run_checks(model: Model, states: int = 5, seed: int = 0) -> list[Check]:
         lam = np.linalg.eigvalsh(M) if model.nv else np.ones(1)
         note("M positive definite (min eigenvalue > 0)", 0.0 if lam.min() > 0 else float(-lam.min()) + 1.0)
         a = model.aba(q, v, tau)
-        note("ABA = Cholesky forward dynamics", _rel(a, model.forward_dynamics(q, v, tau, method="crba")))
+        note("ABA = LTDL solve of M a = tau - c", _rel(a, model.forward_dynamics(q, v, tau, method="crba")))
         note("RNEA(ABA(tau)) = tau", _rel(model.rnea(q, v, a), tau))
         note("M^-1 M = I", _rel(model.inverse_mass_matrix(q) @ M, np.eye(model.nv)))
         note("1/2 v'Mv = kinetic energy", _rel(model.kinetic_energy(q, v), 0.5 * v @ M @ v))

@@ -21,7 +21,7 @@ pub struct Data {
     pub f: Vec<Force>,
     /// Joint forces τ (nv).
     pub tau: Vec<f64>,
-    /// Joint accelerations q̈ (nv), written by ABA and the Cholesky forward dynamics.
+    /// Joint accelerations q̈ (nv), written by ABA and the joint-space (LTDL) forward dynamics.
     pub ddq: Vec<f64>,
     /// Composite rigid-body inertias (CRBA), per body, in body frames.
     pub ycrb: Vec<Inertia>,

@@ -6,8 +6,8 @@
 //! - inverse dynamics by the Recursive Newton-Euler Algorithm ([`rnea()`]),
 //! - the analytical form `τ = M(q) q̈ + c̃(q, q̇)`: mass matrix by CRBA ([`crba()`]) and by RNEA columns
 //!   ([`mass_matrix_rnea`]), bias forces, gravity, Coriolis matrix, Jacobians,
-//! - forward dynamics by the Articulated-Body Algorithm ([`aba()`]) and by Cholesky
-//!   ([`forward_dynamics_crba`]).
+//! - forward dynamics by the Articulated-Body Algorithm ([`aba()`]) and by the sparse LTDL
+//!   factorisation of M ([`forward_dynamics_crba`]), and M⁻¹ ([`inverse_mass_matrix`]).
 //!
 //! An immutable [`Model`] (built from URDF by [`urdf`]) and a preallocated [`Data`] workspace;
 //! algorithms are free functions that write into `Data` and return a view of their result.
