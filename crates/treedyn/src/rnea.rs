@@ -69,7 +69,7 @@ pub fn gravity_forces<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Resul
 }
 
 /// Mass matrix by the lecture's RNEA columns: `M[:, j] = RNEA(q, 0, e_j)` with gravity off.
-/// O(n²) RNEA passes' worth of work; for checking [`crate::crba`]. Result in `data.m` (nv × nv,
+/// O(n²) RNEA passes' worth of work; for checking [`crate::crba()`]. Result in `data.m` (nv × nv,
 /// row-major).
 pub fn mass_matrix_rnea<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
     model.check_q(q)?;
