@@ -42,7 +42,7 @@ pub fn aba<'d>(
         let (iq, iv, nvj) = (j.idx_q, j.idx_v, j.nv());
         data.x_up[i] = j.model.child_placement(&j.placement, &q[iq..iq + j.nq()]);
         let vj = j.model.motion(&v[iv..iv + nvj]);
-        data.v[i] = data.x_up[i].inv_act_motion(&data.v[p]) + vj;
+        data.v[i] = data.x_up[i].inv_act_motion_kind(&data.v[p], j.up_rotation) + vj;
         data.a[i] = data.v[i].cross(&vj);
         let inertia = &model.inertias[i];
         data.ia[i] = SymSpatial::from_inertia(inertia);
@@ -86,8 +86,8 @@ pub fn aba<'d>(
                 ia_art.sub_outer(&uc, &(uc * dinv));
                 let pa_art = data.pa[i] + ia_art.mul_motion(&data.a[i]) + uc * (dinv * ui);
                 let x = data.x_up[i];
-                data.ia[p] += ia_art.act(&x);
-                data.pa[p] += x.act_force(&pa_art);
+                data.ia[p] += ia_art.act_kind(&x, j.up_rotation);
+                data.pa[p] += x.act_force_kind(&pa_art, j.up_rotation);
             }
             continue;
         }
@@ -125,8 +125,8 @@ pub fn aba<'d>(
             }
             pa_art += ia_art.mul_motion(&data.a[i]);
             let x = data.x_up[i];
-            data.ia[p] += ia_art.act(&x);
-            data.pa[p] += x.act_force(&pa_art);
+            data.ia[p] += ia_art.act_kind(&x, j.up_rotation);
+            data.pa[p] += x.act_force_kind(&pa_art, j.up_rotation);
         }
     }
     // pass 3 (forward): accelerations A_i and q̈_i = D⁻¹(u − Uᵀ A')
@@ -134,7 +134,7 @@ pub fn aba<'d>(
     for i in 1..nb {
         let j = &model.joints[i];
         let (iv, nvj) = (j.idx_v, j.nv());
-        let ap = data.x_up[i].inv_act_motion(&data.a[model.parent[i]]) + data.a[i];
+        let ap = data.x_up[i].inv_act_motion_kind(&data.a[model.parent[i]], j.up_rotation) + data.a[i];
         if nvj == 1 {
             let qdd = data.d_inv[iv][0] * (data.u[iv] - ap.dot(&data.u_cols[iv]));
             data.ddq[iv] = qdd;

@@ -46,7 +46,7 @@ pub(crate) fn crba_unchecked(model: &Model, data: &mut Data) {
             data.m[k * nv + k] += model.armature[k];
             let mut b = i;
             while model.parent[b] > 0 {
-                f = data.x_up[b].act_force(&f);
+                f = data.x_up[b].act_force_kind(&f, model.joints[b].up_rotation);
                 b = model.parent[b];
                 let jb = &model.joints[b];
                 jb.model.s_transpose_force(&f, &mut sf);
@@ -58,7 +58,7 @@ pub(crate) fn crba_unchecked(model: &Model, data: &mut Data) {
         }
         let p = model.parent[i];
         if p > 0 {
-            let yp = data.ycrb[i].act(&data.x_up[i]);
+            let yp = data.ycrb[i].act_kind(&data.x_up[i], ji.up_rotation);
             data.ycrb[p] += yp;
         }
     }

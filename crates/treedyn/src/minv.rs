@@ -72,13 +72,13 @@ pub fn inverse_mass_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> 
                 data.minv[iv * nv + c] = u;
                 if p > 0 {
                     let f = data.minv_p[i * nv + c] + uc * (dinv * u);
-                    data.minv_p[p * nv + c] += x.act_force(&f);
+                    data.minv_p[p * nv + c] += x.act_force_kind(&f, j.up_rotation);
                 }
             }
             if p > 0 {
                 let mut ia_art = ia;
                 ia_art.sub_outer(&uc, &(uc * dinv));
-                data.ia[p] += ia_art.act(&x);
+                data.ia[p] += ia_art.act_kind(&x, j.up_rotation);
             }
             continue;
         }
@@ -114,14 +114,14 @@ pub fn inverse_mass_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> 
                 ia_art.sub_outer(&data.u_cols[iv + k], &g);
             }
             let x = data.x_up[i];
-            data.ia[p] += ia_art.act(&x);
+            data.ia[p] += ia_art.act_kind(&x, j.up_rotation);
             for c in cols {
                 let mut f = data.minv_p[i * nv + c];
                 for k in 0..nvj {
                     let du: f64 = (0..nvj).map(|l| dinv[k][l] * data.minv[(iv + l) * nv + c]).sum();
                     f += data.u_cols[iv + k] * du;
                 }
-                data.minv_p[p * nv + c] += x.act_force(&f);
+                data.minv_p[p * nv + c] += x.act_force_kind(&f, j.up_rotation);
             }
         }
     }

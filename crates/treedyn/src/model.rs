@@ -28,6 +28,9 @@ pub struct Joint {
     pub idx_q: usize,
     /// First index of this joint's coordinates in `v`.
     pub idx_v: usize,
+    /// The structure of the rotation of `X_up = placement · X_J(q)` (identity placement rotation and
+    /// an axis-aligned joint make it a plane rotation or the identity), for cheap transforms.
+    pub up_rotation: crate::spatial::RotationKind,
 }
 
 impl Joint {

@@ -112,12 +112,12 @@ pub(crate) fn rnea_pass(
         match v {
             Some(v) => {
                 let vj = j.model.motion(&v[iv..iv + nv]);
-                data.v[i] = x.inv_act_motion(&data.v[p]) + vj;
-                data.a[i] = x.inv_act_motion(&data.a[p]) + data.v[i].cross(&vj);
+                data.v[i] = x.inv_act_motion_kind(&data.v[p], j.up_rotation) + vj;
+                data.a[i] = x.inv_act_motion_kind(&data.a[p], j.up_rotation) + data.v[i].cross(&vj);
             }
             None => {
                 data.v[i] = Motion::ZERO;
-                data.a[i] = x.inv_act_motion(&data.a[p]);
+                data.a[i] = x.inv_act_motion_kind(&data.a[p], j.up_rotation);
             }
         }
         if let Some(a) = a {
@@ -141,7 +141,7 @@ pub(crate) fn rnea_pass(
         }
         let p = model.parent[i];
         if p > 0 {
-            let fp = data.x_up[i].act_force(&data.f[i]);
+            let fp = data.x_up[i].act_force_kind(&data.f[i], j.up_rotation);
             data.f[p] += fp;
         }
     }

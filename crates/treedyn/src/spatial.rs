@@ -324,6 +324,88 @@ impl Mul<f64> for Mat3 {
     }
 }
 
+/// The structure of a rotation, known ahead for the transforms `X_up` of a joint: cheap special
+/// cases of the general 3×3 products.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RotationKind {
+    /// Any rotation.
+    General,
+    /// The identity (a pure translation).
+    Identity,
+    /// A rotation about the x axis.
+    AboutX,
+    /// A rotation about the y axis.
+    AboutY,
+    /// A rotation about the z axis.
+    AboutZ,
+}
+
+/// `R v` (or `Rᵀ v` when `T`) for R a rotation in the coordinate plane (I, J):
+/// `R[I][I] = R[J][J] = c`, `R[J][I] = s = −R[I][J]`.
+#[inline(always)]
+fn plane_apply<const I: usize, const J: usize, const T: bool>(r: &Mat3, v: &Vec3) -> Vec3 {
+    let (c, s) = (r.0[I][I], if T { -r.0[J][I] } else { r.0[J][I] });
+    let mut o = *v;
+    o.0[I] = c * v.0[I] - s * v.0[J];
+    o.0[J] = s * v.0[I] + c * v.0[J];
+    o
+}
+
+/// `R M Rᵀ` for R a rotation in the coordinate plane (I, J).
+#[inline(always)]
+fn plane_conjugate<const I: usize, const J: usize>(r: &Mat3, m: &Mat3) -> Mat3 {
+    let (c, s) = (r.0[I][I], r.0[J][I]);
+    let mut t = m.0;
+    for k in 0..3 {
+        let (a, b) = (t[I][k], t[J][k]);
+        t[I][k] = c * a - s * b;
+        t[J][k] = s * a + c * b;
+    }
+    for row in t.iter_mut() {
+        let (a, b) = (row[I], row[J]);
+        row[I] = c * a - s * b;
+        row[J] = s * a + c * b;
+    }
+    Mat3(t)
+}
+
+impl RotationKind {
+    /// `R v` with R of this kind.
+    #[inline(always)]
+    pub fn apply(self, r: &Mat3, v: &Vec3) -> Vec3 {
+        match self {
+            RotationKind::General => r.mul_vec(v),
+            RotationKind::Identity => *v,
+            RotationKind::AboutX => plane_apply::<1, 2, false>(r, v),
+            RotationKind::AboutY => plane_apply::<2, 0, false>(r, v),
+            RotationKind::AboutZ => plane_apply::<0, 1, false>(r, v),
+        }
+    }
+    /// `Rᵀ v` with R of this kind.
+    #[inline(always)]
+    pub fn apply_transpose(self, r: &Mat3, v: &Vec3) -> Vec3 {
+        match self {
+            RotationKind::General => r.tr_mul_vec(v),
+            RotationKind::Identity => *v,
+            RotationKind::AboutX => plane_apply::<1, 2, true>(r, v),
+            RotationKind::AboutY => plane_apply::<2, 0, true>(r, v),
+            RotationKind::AboutZ => plane_apply::<0, 1, true>(r, v),
+        }
+    }
+    /// `R M Rᵀ` with R of this kind (`symmetric`: M is, which the general case exploits).
+    #[inline(always)]
+    pub fn conjugate(self, r: &Mat3, m: &Mat3, symmetric: bool) -> Mat3 {
+        match self {
+            RotationKind::General if symmetric => m.rotate_symmetric(r),
+            RotationKind::General => m.rotate(r),
+            RotationKind::Identity => *m,
+            RotationKind::AboutX => plane_conjugate::<1, 2>(r, m),
+            RotationKind::AboutY => plane_conjugate::<2, 0>(r, m),
+            RotationKind::AboutZ => plane_conjugate::<0, 1>(r, m),
+        }
+    }
+}
+
 /// A spatial motion vector (twist or spatial acceleration), `[ω; v]`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Motion {
@@ -500,6 +582,20 @@ impl Transform {
     pub fn act_motion(&self, m: &Motion) -> Motion {
         let w = self.rot.mul_vec(&m.w);
         Motion { w, v: self.rot.mul_vec(&m.v) + self.trans.cross(&w) }
+    }
+    /// [`Transform::inv_act_motion`] for a rotation of known kind.
+    #[inline(always)]
+    pub fn inv_act_motion_kind(&self, m: &Motion, k: RotationKind) -> Motion {
+        Motion {
+            w: k.apply_transpose(&self.rot, &m.w),
+            v: k.apply_transpose(&self.rot, &(m.v - self.trans.cross(&m.w))),
+        }
+    }
+    /// [`Transform::act_force`] for a rotation of known kind.
+    #[inline(always)]
+    pub fn act_force_kind(&self, f: &Force, k: RotationKind) -> Force {
+        let ff = k.apply(&self.rot, &f.f);
+        Force { n: k.apply(&self.rot, &f.n) + self.trans.cross(&ff), f: ff }
     }
     /// Maps a motion from a-coordinates to b-coordinates (`bXa m`).
     #[inline(always)]
@@ -679,10 +775,15 @@ impl Inertia {
     /// Expresses in frame a an inertia given in frame b, with `x = aMb` (`aXb* I bXa`).
     #[inline]
     pub fn act(&self, x: &Transform) -> Inertia {
+        self.act_kind(x, RotationKind::General)
+    }
+    /// [`Inertia::act`] for a rotation of known kind.
+    #[inline]
+    pub fn act_kind(&self, x: &Transform, kind: RotationKind) -> Inertia {
         let r = &x.rot;
         let p = x.trans;
-        let h = r.mul_vec(&self.h);
-        let mut i_o = self.i_o.rotate_symmetric(r);
+        let h = kind.apply(r, &self.h);
+        let mut i_o = kind.conjugate(r, &self.i_o, true);
         // shift the origin from b's to a's: I_o' = I + (2 p·h + m|p|²) 1 − p (m p + h)ᵀ − h pᵀ
         let k = h + p * self.mass;
         let d = p.dot(&h) + p.dot(&k);
@@ -763,11 +864,16 @@ impl SymSpatial {
     /// `A = A' − B'P + P B'ᵀ − P C' P`, `B = B' + P C'`, `C = C'`, each product with P a cross product.
     #[inline]
     pub fn act(&self, x: &Transform) -> SymSpatial {
+        self.act_kind(x, RotationKind::General)
+    }
+    /// [`SymSpatial::act`] for a rotation of known kind.
+    #[inline]
+    pub fn act_kind(&self, x: &Transform, kind: RotationKind) -> SymSpatial {
         let r = &x.rot;
         let p = x.trans;
-        let a1 = self.a.rotate_symmetric(r);
-        let b1 = self.b.rotate(r);
-        let c1 = self.c.rotate_symmetric(r);
+        let a1 = kind.conjugate(r, &self.a, true);
+        let b1 = kind.conjugate(r, &self.b, false);
+        let c1 = kind.conjugate(r, &self.c, true);
         let mut bp = [[0.0; 3]; 3]; // B'P: row i is (row i of B') × p
         let mut pc = [[0.0; 3]; 3]; // PC': column j is p × (column j of C')
         for i in 0..3 {

@@ -362,6 +362,7 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
         placement: Transform::IDENTITY,
         idx_q: 0,
         idx_v: 0,
+        up_rotation: crate::spatial::RotationKind::Identity,
     };
     let root_body = if opts.floating_base {
         m.body_names.push("universe".into());
@@ -469,6 +470,23 @@ fn check_body_inertias(m: &mut Model, links: &[LinkData], source: &str) -> Resul
     Ok(())
 }
 
+/// The structure of `X_up`'s rotation for a joint with this placement.
+fn up_rotation(model: &JointModel, placement: &Transform) -> crate::spatial::RotationKind {
+    use crate::spatial::RotationKind;
+    if placement.rot != Mat3::IDENTITY {
+        return RotationKind::General;
+    }
+    match model {
+        JointModel::RevoluteX => RotationKind::AboutX,
+        JointModel::RevoluteY => RotationKind::AboutY,
+        JointModel::RevoluteZ => RotationKind::AboutZ,
+        JointModel::PrismaticX | JointModel::PrismaticY | JointModel::PrismaticZ | JointModel::Prismatic(_) => {
+            RotationKind::Identity
+        }
+        _ => RotationKind::General,
+    }
+}
+
 /// Appends a body moved by joint `j` (placement already expressed in the parent body frame).
 fn add_body(m: &mut Model, parent: usize, name: &str, j: &JointData, placement: Transform) -> usize {
     let model = match j.kind.as_str() {
@@ -481,7 +499,15 @@ fn add_body(m: &mut Model, parent: usize, name: &str, j: &JointData, placement: 
     m.body_names.push(name.into());
     m.parent.push(parent);
     m.inertias.push(Inertia::ZERO);
-    m.joints.push(Joint { name: j.name.clone(), kind: j.kind.clone(), model, placement, idx_q: m.nq, idx_v: m.nv });
+    m.joints.push(Joint {
+        name: j.name.clone(),
+        kind: j.kind.clone(),
+        model,
+        placement,
+        idx_q: m.nq,
+        idx_v: m.nv,
+        up_rotation: up_rotation(&model, &placement),
+    });
     let (nq, nv) = (model.nq(), model.nv());
     if let JointModel::Floating = model {
         m.quaternions.push((b, m.nq + 3));

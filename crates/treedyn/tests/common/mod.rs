@@ -61,17 +61,20 @@ pub fn random_tree_urdf(seed: u64, n: usize, planar: bool) -> String {
             _ => format!("{} {} {}", rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(0.1, 1.0)),
         };
         s += &format!("<link name=\"l{i}\">{}</link>\n", inertial(&mut rng));
+        // many real joints have no rotation in their origin (the cheap transforms' case)
+        let rpy = if rng.uniform() < 0.4 {
+            "0 0 0".to_string()
+        } else {
+            format!("{} {} {}", rng.range(-3.0, 3.0), rng.range(-1.5, 1.5), rng.range(-3.0, 3.0))
+        };
         s += &format!(
             r#"<joint name="j{i}" type="{kind}"><parent link="l{parent}"/><child link="l{i}"/>
-            <origin xyz="{} {} {}" rpy="{} {} {}"/><axis xyz="{axis}"/>
+            <origin xyz="{} {} {}" rpy="{rpy}"/><axis xyz="{axis}"/>
             <limit lower="-2" upper="2" effort="100" velocity="5"/></joint>
 "#,
             rng.range(-0.5, 0.5),
             rng.range(-0.5, 0.5),
             rng.range(-0.5, 0.5),
-            rng.range(-3.0, 3.0),
-            rng.range(-1.5, 1.5),
-            rng.range(-3.0, 3.0)
         );
     }
     s += "</robot>\n";
