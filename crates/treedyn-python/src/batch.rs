@@ -1,6 +1,7 @@
 //! Arguments with an optional leading batch axis, and running an algorithm over a batch in
 //! parallel (rayon, one `Data` per worker, GIL released), writing into numpy arrays in place.
 
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use numpy::{AllowTypeChange, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
@@ -28,7 +29,7 @@ impl Input<'_> {
     fn all(&self) -> &[f64] {
         match &self.src {
             // SAFETY: checked C-contiguous float64 at construction; read only while the GIL is held
-            // (batched calls copy their inputs before releasing it, see `run`).
+            // (the parallel path of `run` reads through atomics instead).
             Src::Direct(a) => unsafe { a.as_slice().expect("checked contiguous") },
             Src::Owned(v) => v,
         }
@@ -199,15 +200,19 @@ where
         out_s.chunks_mut(item.max(1)).take(n).enumerate().try_for_each(|(i, o)| f(model, d, state(i), o).map_err(|e| (i, e)))
     } else {
         let pool = pool();
-        // copies, so that nothing the caller's other threads do to the inputs while the GIL is
-        // released can reach the computation
-        let owned: Vec<Vec<f64>> = inputs.iter().map(|i| i.all().to_vec()).collect();
-        let shape: [(bool, usize); K] = std::array::from_fn(|k| (inputs[k].rows.is_some(), inputs[k].width));
-        let owned = &owned;
-        let row = move |k: usize, i: usize| -> &[f64] {
-            match shape[k] {
-                (false, _) => &owned[k],
-                (true, w) => &owned[k][i * w..(i + 1) * w],
+        // The workers read the inputs in place, without the GIL, with relaxed atomic loads: another
+        // Python thread writing into an input meanwhile gives it unspecified values, never undefined
+        // behaviour (a plain read racing with a write would be).
+        let src: [(usize, bool, usize); K] =
+            std::array::from_fn(|k| (inputs[k].all().as_ptr() as usize, inputs[k].rows.is_some(), inputs[k].width));
+        let load = move |k: usize, i: usize, buf: &mut [f64]| {
+            let (ptr, batched, w) = src[k];
+            let base = if batched { i * w } else { 0 };
+            // SAFETY: in bounds of the input checked at construction (row i of n, width w); f64 and
+            // AtomicU64 have the same size and alignment.
+            let row = unsafe { std::slice::from_raw_parts((ptr as *const AtomicU64).add(base), w) };
+            for (dst, x) in buf.iter_mut().zip(row) {
+                *dst = f64::from_bits(x.load(Ordering::Relaxed));
             }
         };
         // one contiguous block of states and one workspace per worker (a few blocks more than workers
@@ -219,10 +224,14 @@ where
             pool.install(|| {
                 out_s[..n * item1].par_chunks_mut(per_block * item1).enumerate().try_for_each(|(b, block)| {
                     let mut d = Data::new(model);
+                    let mut bufs: [Vec<f64>; K] = std::array::from_fn(|k| vec![0.0; src[k].2]);
                     let first = b * per_block;
                     for (k, o) in block.chunks_mut(item1).enumerate() {
                         let i = first + k;
-                        let s: [&[f64]; K] = std::array::from_fn(|a| row(a, i));
+                        for (a, buf) in bufs.iter_mut().enumerate() {
+                            load(a, i, buf);
+                        }
+                        let s: [&[f64]; K] = std::array::from_fn(|a| bufs[a].as_slice());
                         f(model, &mut d, s, o).map_err(|e| (i, e))?;
                     }
                     Ok(())
