@@ -7,7 +7,6 @@
 
 use crate::data::Data;
 use crate::error::Result;
-use crate::kinematics::forward_kinematics_unchecked;
 use crate::model::Model;
 use crate::spatial::{Motion, Transform};
 
@@ -22,15 +21,8 @@ pub enum ReferenceFrame {
     LocalWorldAligned,
 }
 
-/// Computes the world-frame joint axes `data.s_world` (one per coordinate of v) and the body
-/// placements `data.o_m` at q.
-pub fn compute_joint_jacobians(model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
-    model.check_q(q)?;
-    forward_kinematics_unchecked(model, data, q);
-    world_axes(model, data);
-    Ok(())
-}
-
+/// The world-frame joint axes `data.s_world` (one per coordinate of v) from the body placements
+/// in `data.o_m`.
 pub(crate) fn world_axes(model: &Model, data: &mut Data) {
     for i in 1..model.n_bodies() {
         let j = &model.joints[i];

@@ -11,7 +11,7 @@
 //! | `Planar` | 3 | 3 | (x, y, θ) of the child in the joint plane | `[vx, vy, ω]` in the child frame |
 //! | `Floating` | 7 | 6 | `[x, y, z, qw, qx, qy, qz]` | `[ω; v]` in the child frame |
 
-use crate::spatial::{exp6, log3, log6, Force, Mat3, Motion, Transform, Vec3};
+use crate::spatial::{exp6, log6, Force, Mat3, Motion, Transform, Vec3};
 
 /// The motion model of one joint.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -386,9 +386,4 @@ pub fn quaternion_mul(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
         a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
         a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
     ]
-}
-
-/// Rotation vector of the rotation between two orientations (used by tests).
-pub fn rotation_difference(r0: &Mat3, r1: &Mat3) -> Vec3 {
-    log3(&r0.transpose().mul_mat(r1))
 }

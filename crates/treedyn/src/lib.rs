@@ -61,7 +61,7 @@ pub use energy::{center_of_mass, kinetic_energy, momentum, potential_energy};
 pub use error::{Error, Result};
 pub use forward_dynamics::forward_dynamics_crba;
 pub use minv::inverse_mass_matrix;
-pub use jacobian::{body_jacobian, compute_joint_jacobians, frame_jacobian, ReferenceFrame};
+pub use jacobian::{body_jacobian, frame_jacobian, ReferenceFrame};
 pub use joint::JointModel;
 pub use kinematics::{forward_kinematics, frame_placement, update_frame_placements};
 pub use model::{Frame, Joint, Model};

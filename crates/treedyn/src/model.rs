@@ -157,13 +157,6 @@ impl Model {
         }
         false
     }
-    /// True when body `anc` is `i` or one of its ancestors.
-    pub fn is_ancestor(&self, anc: usize, mut i: usize) -> bool {
-        while i > anc {
-            i = self.parent[i];
-        }
-        i == anc
-    }
     /// Converts wrenches given per frame (each `[n; f]` in that frame) into per-body wrenches in
     /// body frames, written into `out` (`n_bodies` entries, added to what is there).
     pub fn frame_wrenches_to_bodies(&self, wrenches: &[(usize, Force)], out: &mut [Force]) -> Result<()> {
