@@ -9,6 +9,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rayon::prelude::*;
 
+use treedyn::lanes::{LaneData, LANES};
 use treedyn::{Data, Model};
 
 /// A float64 argument of shape `(width,)` or `(n, width)`: the caller's array itself when it is
@@ -161,6 +162,30 @@ pub(crate) fn run<'py, const K: usize, F>(
 where
     F: Fn(&Model, &mut Data, [&[f64]; K], &mut [f64]) -> treedyn::Result<()> + Sync,
 {
+    run_with_lanes(py, model, data, inputs, names, out, item_shape, f, None::<&NoLanes<K>>)
+}
+
+/// A kernel computing [`LANES`] states at once (SIMD across states).
+pub(crate) type LaneKernel<'a, const K: usize> =
+    dyn Fn(&Model, &mut LaneData, [[&[f64]; LANES]; K], [&mut [f64]; LANES]) -> Result<(), (usize, treedyn::Error)> + Sync + 'a;
+type NoLanes<const K: usize> = LaneKernel<'static, K>;
+
+/// [`run`], with the states of large batches taken [`LANES`] at a time by `lane` when given.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn run_with_lanes<'py, const K: usize, F>(
+    py: Python<'py>,
+    model: &Model,
+    data: &Mutex<Data>,
+    inputs: [&Input<'py>; K],
+    names: [&str; K],
+    out: Option<&Bound<'py, PyAny>>,
+    item_shape: &[usize],
+    f: F,
+    lane: Option<&LaneKernel<'_, K>>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+where
+    F: Fn(&Model, &mut Data, [&[f64]; K], &mut [f64]) -> treedyn::Result<()> + Sync,
+{
     let mut rows: Option<(usize, &str)> = None;
     for (inp, name) in inputs.iter().zip(names) {
         if let Some(n) = inp.rows {
@@ -226,7 +251,27 @@ where
                     let mut d = Data::new(model);
                     let mut bufs: [Vec<f64>; K] = std::array::from_fn(|k| vec![0.0; src[k].2]);
                     let first = b * per_block;
-                    for (k, o) in block.chunks_mut(item1).enumerate() {
+                    let count = block.len() / item1;
+                    let mut done = 0;
+                    if let Some(kernel) = lane {
+                        // groups of LANES states through the SIMD kernel
+                        let mut ws = LaneData::new(model);
+                        let mut lbufs: [[Vec<f64>; K]; LANES] =
+                            std::array::from_fn(|_| std::array::from_fn(|k| vec![0.0; src[k].2]));
+                        while done + LANES <= count {
+                            for (l, lb) in lbufs.iter_mut().enumerate() {
+                                for (a, buf) in lb.iter_mut().enumerate() {
+                                    load(a, first + done + l, buf);
+                                }
+                            }
+                            let ins: [[&[f64]; LANES]; K] = std::array::from_fn(|a| std::array::from_fn(|l| lbufs[l][a].as_slice()));
+                            let mut outs = block[done * item1..(done + LANES) * item1].chunks_mut(item1);
+                            let outs: [&mut [f64]; LANES] = std::array::from_fn(|_| outs.next().expect("LANES chunks"));
+                            kernel(model, &mut ws, ins, outs).map_err(|(l, e)| (first + done + l, e))?;
+                            done += LANES;
+                        }
+                    }
+                    for (k, o) in block.chunks_mut(item1).enumerate().skip(done) {
                         let i = first + k;
                         for (a, buf) in bufs.iter_mut().enumerate() {
                             load(a, i, buf);

@@ -644,13 +644,18 @@ impl PyModel {
         let (nq, nv) = (self.model.nq, self.model.nv);
         let (q, v, a) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?, input(a, "a", nv, true)?);
         let fe = self.f_ext(f_ext)?;
-        run(py, &self.model, &self.data, [&q, &v, &a], ["q", "v", "a"], out, &[nv], |m, d, [q, v, a], o| {
+        // large batches without external forces go LANES states at a time (SIMD across states)
+        let kernel = |m: &Model, ws: &mut treedyn::lanes::LaneData, [q, v, a]: [[&[f64]; treedyn::lanes::LANES]; 3], o: [&mut [f64]; treedyn::lanes::LANES]| {
+            treedyn::lanes::rnea_lanes(m, ws, q, v, a, o)
+        };
+        let lane: Option<&batch::LaneKernel<'_, 3>> = if fe.is_none() && treedyn::lanes::supports(&self.model) { Some(&kernel) } else { None };
+        batch::run_with_lanes(py, &self.model, &self.data, [&q, &v, &a], ["q", "v", "a"], out, &[nv], |m, d, [q, v, a], o| {
             o.copy_from_slice(match &fe {
                 None => treedyn::rnea(m, d, q, v, a)?,
                 Some(f) => treedyn::rnea_ext(m, d, q, v, a, f)?,
             });
             Ok(())
-        })
+        }, lane)
     }
     /// Alias of `rnea`.
     #[pyo3(signature = (q, v, a, f_ext=None, out=None))]
@@ -663,19 +668,30 @@ impl PyModel {
         let (nq, nv) = (self.model.nq, self.model.nv);
         let (q, v) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?);
         let fe = self.f_ext(f_ext)?;
-        run(py, &self.model, &self.data, [&q, &v], ["q", "v"], out, &[nv], |m, d, [q, v], o| {
+        let zeros = vec![0.0; nv];
+        let kernel = |m: &Model, ws: &mut treedyn::lanes::LaneData, [q, v]: [[&[f64]; treedyn::lanes::LANES]; 2], o: [&mut [f64]; treedyn::lanes::LANES]| {
+            treedyn::lanes::rnea_lanes(m, ws, q, v, [zeros.as_slice(); treedyn::lanes::LANES], o)
+        };
+        let lane: Option<&batch::LaneKernel<'_, 2>> = if fe.is_none() && treedyn::lanes::supports(&self.model) { Some(&kernel) } else { None };
+        batch::run_with_lanes(py, &self.model, &self.data, [&q, &v], ["q", "v"], out, &[nv], |m, d, [q, v], o| {
             o.copy_from_slice(treedyn::bias_forces(m, d, q, v, fe.as_deref())?);
             Ok(())
-        })
+        }, lane)
     }
     /// Generalised gravity g(q) (nv,); batched.
     #[pyo3(signature = (q, out=None))]
     fn gravity_forces<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
         let q = input(q, "q", self.model.nq, true)?;
-        run(py, &self.model, &self.data, [&q], ["q"], out, &[self.model.nv], |m, d, [q], o| {
+        let zeros = vec![0.0; self.model.nv];
+        let kernel = |m: &Model, ws: &mut treedyn::lanes::LaneData, [q]: [[&[f64]; treedyn::lanes::LANES]; 1], o: [&mut [f64]; treedyn::lanes::LANES]| {
+            let z = [zeros.as_slice(); treedyn::lanes::LANES];
+            treedyn::lanes::rnea_lanes(m, ws, q, z, z, o)
+        };
+        let lane: Option<&batch::LaneKernel<'_, 1>> = if treedyn::lanes::supports(&self.model) { Some(&kernel) } else { None };
+        batch::run_with_lanes(py, &self.model, &self.data, [&q], ["q"], out, &[self.model.nv], |m, d, [q], o| {
             o.copy_from_slice(treedyn::gravity_forces(m, d, q)?);
             Ok(())
-        })
+        }, lane)
     }
     /// Mass matrix M(q) (nv, nv) by 'crba' or by the lecture's 'rnea' columns; batched.
     #[pyo3(signature = (q, method="crba", out=None))]

@@ -43,6 +43,7 @@ pub mod forward_dynamics;
 pub mod jacobian;
 pub mod joint;
 pub mod kinematics;
+pub mod lanes;
 pub mod minv;
 pub mod model;
 pub mod rnea;
