@@ -9,7 +9,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rayon::prelude::*;
 
-use treedyn::lanes::{LaneData, LANES};
+use treedyn::lanes::{AbaLaneData, LANES};
 use treedyn::{Data, Model};
 
 /// A float64 argument of shape `(width,)` or `(n, width)`: the caller's array itself when it is
@@ -167,7 +167,7 @@ where
 
 /// A kernel computing [`LANES`] states at once (SIMD across states).
 pub(crate) type LaneKernel<'a, const K: usize> =
-    dyn Fn(&Model, &mut LaneData, [[&[f64]; LANES]; K], [&mut [f64]; LANES]) -> Result<(), (usize, treedyn::Error)> + Sync + 'a;
+    dyn Fn(&Model, &mut AbaLaneData, [[&[f64]; LANES]; K], [&mut [f64]; LANES]) -> Result<(), (usize, treedyn::Error)> + Sync + 'a;
 type NoLanes<const K: usize> = LaneKernel<'static, K>;
 
 /// [`run`], with the states of large batches taken [`LANES`] at a time by `lane` when given.
@@ -255,7 +255,7 @@ where
                     let mut done = 0;
                     if let Some(kernel) = lane {
                         // groups of LANES states through the SIMD kernel
-                        let mut ws = LaneData::new(model);
+                        let mut ws = AbaLaneData::new(model);
                         let mut lbufs: [[Vec<f64>; K]; LANES] =
                             std::array::from_fn(|_| std::array::from_fn(|k| vec![0.0; src[k].2]));
                         while done + LANES <= count {

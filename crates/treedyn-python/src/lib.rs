@@ -645,8 +645,8 @@ impl PyModel {
         let (q, v, a) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?, input(a, "a", nv, true)?);
         let fe = self.f_ext(f_ext)?;
         // large batches without external forces go LANES states at a time (SIMD across states)
-        let kernel = |m: &Model, ws: &mut treedyn::lanes::LaneData, [q, v, a]: [[&[f64]; treedyn::lanes::LANES]; 3], o: [&mut [f64]; treedyn::lanes::LANES]| {
-            treedyn::lanes::rnea_lanes(m, ws, q, v, a, o)
+        let kernel = |m: &Model, ws: &mut treedyn::lanes::AbaLaneData, [q, v, a]: [[&[f64]; treedyn::lanes::LANES]; 3], o: [&mut [f64]; treedyn::lanes::LANES]| {
+            treedyn::lanes::rnea_lanes(m, ws.rnea_data(), q, v, a, o)
         };
         let lane: Option<&batch::LaneKernel<'_, 3>> = if fe.is_none() && treedyn::lanes::supports(&self.model) { Some(&kernel) } else { None };
         batch::run_with_lanes(py, &self.model, &self.data, [&q, &v, &a], ["q", "v", "a"], out, &[nv], |m, d, [q, v, a], o| {
@@ -669,8 +669,8 @@ impl PyModel {
         let (q, v) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?);
         let fe = self.f_ext(f_ext)?;
         let zeros = vec![0.0; nv];
-        let kernel = |m: &Model, ws: &mut treedyn::lanes::LaneData, [q, v]: [[&[f64]; treedyn::lanes::LANES]; 2], o: [&mut [f64]; treedyn::lanes::LANES]| {
-            treedyn::lanes::rnea_lanes(m, ws, q, v, [zeros.as_slice(); treedyn::lanes::LANES], o)
+        let kernel = |m: &Model, ws: &mut treedyn::lanes::AbaLaneData, [q, v]: [[&[f64]; treedyn::lanes::LANES]; 2], o: [&mut [f64]; treedyn::lanes::LANES]| {
+            treedyn::lanes::rnea_lanes(m, ws.rnea_data(), q, v, [zeros.as_slice(); treedyn::lanes::LANES], o)
         };
         let lane: Option<&batch::LaneKernel<'_, 2>> = if fe.is_none() && treedyn::lanes::supports(&self.model) { Some(&kernel) } else { None };
         batch::run_with_lanes(py, &self.model, &self.data, [&q, &v], ["q", "v"], out, &[nv], |m, d, [q, v], o| {
@@ -683,9 +683,9 @@ impl PyModel {
     fn gravity_forces<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
         let q = input(q, "q", self.model.nq, true)?;
         let zeros = vec![0.0; self.model.nv];
-        let kernel = |m: &Model, ws: &mut treedyn::lanes::LaneData, [q]: [[&[f64]; treedyn::lanes::LANES]; 1], o: [&mut [f64]; treedyn::lanes::LANES]| {
+        let kernel = |m: &Model, ws: &mut treedyn::lanes::AbaLaneData, [q]: [[&[f64]; treedyn::lanes::LANES]; 1], o: [&mut [f64]; treedyn::lanes::LANES]| {
             let z = [zeros.as_slice(); treedyn::lanes::LANES];
-            treedyn::lanes::rnea_lanes(m, ws, q, z, z, o)
+            treedyn::lanes::rnea_lanes(m, ws.rnea_data(), q, z, z, o)
         };
         let lane: Option<&batch::LaneKernel<'_, 1>> = if treedyn::lanes::supports(&self.model) { Some(&kernel) } else { None };
         batch::run_with_lanes(py, &self.model, &self.data, [&q], ["q"], out, &[self.model.nv], |m, d, [q], o| {
@@ -740,14 +740,20 @@ impl PyModel {
             "crba" => false,
             _ => return Err(PyValueError::new_err(format!("argument 'method' is '{method}', expected 'aba' or 'crba'"))),
         };
-        run(py, &self.model, &self.data, [&q, &v, &tau], ["q", "v", "tau"], out, &[nv], |m, d, [q, v, t], o| {
+        // large batches of ABA without external forces go LANES states at a time
+        let kernel = |m: &Model, w: &mut treedyn::lanes::AbaLaneData, [q, v, t]: [[&[f64]; treedyn::lanes::LANES]; 3], o: [&mut [f64]; treedyn::lanes::LANES]| {
+            treedyn::lanes::aba_lanes(m, w, q, v, t, o)
+        };
+        let lane: Option<&batch::LaneKernel<'_, 3>> =
+            if by_aba && fe.is_none() && treedyn::lanes::supports_aba(&self.model) { Some(&kernel) } else { None };
+        batch::run_with_lanes(py, &self.model, &self.data, [&q, &v, &tau], ["q", "v", "tau"], out, &[nv], |m, d, [q, v, t], o| {
             o.copy_from_slice(if by_aba {
                 treedyn::aba(m, d, q, v, t, fe.as_deref())?
             } else {
                 treedyn::forward_dynamics_crba(m, d, q, v, t, fe.as_deref())?
             });
             Ok(())
-        })
+        }, lane)
     }
     /// Inverse mass matrix M⁻¹(q) (nv, nv); batched.
     #[pyo3(signature = (q, out=None))]

@@ -12,7 +12,7 @@
 use crate::error::{Error, Result};
 use crate::joint::JointModel;
 use crate::model::Model;
-use crate::spatial::{Inertia, Mat3, Transform, Vec3};
+use crate::spatial::{Inertia, Mat3, RotationKind, Transform, Vec3};
 
 /// Number of states per call of [`rnea_lanes`].
 pub const LANES: usize = 4;
@@ -332,4 +332,412 @@ fn passes(model: &Model, ws: &mut LaneData) {
             ws.f[p] = ForceL { n: acc.n.add(&fp.n), f: acc.f.add(&fp.f) };
         }
     }
+}
+
+// ------------------------------------------------------------------------------------------------
+// ABA over LANES states: the articulated-body algorithm of `crate::aba`, with the same operations
+// in the same order per state (bit-identical results). Multi-DoF joints (the free-flyer) are only
+// supported at the root, where their small dense block is solved per state.
+
+#[derive(Clone, Copy, Debug, Default)]
+struct M3([[Lane; 3]; 3]);
+
+impl M3 {
+    #[inline(always)]
+    fn from_const(m: &Mat3) -> M3 {
+        M3(std::array::from_fn(|i| std::array::from_fn(|j| [m.0[i][j]; LANES])))
+    }
+    #[inline(always)]
+    fn mul_vec(&self, v: &V3) -> V3 {
+        let (m, v) = (&self.0, &v.0);
+        V3(std::array::from_fn(|r| lanes(|l| m[r][0][l] * v[0][l] + m[r][1][l] * v[1][l] + m[r][2][l] * v[2][l])))
+    }
+    #[inline(always)]
+    fn tr_mul_vec(&self, v: &V3) -> V3 {
+        let (m, v) = (&self.0, &v.0);
+        V3(std::array::from_fn(|c| lanes(|l| m[0][c][l] * v[0][l] + m[1][c][l] * v[1][l] + m[2][c][l] * v[2][l])))
+    }
+    #[inline(always)]
+    fn col(&self, k: usize) -> V3 {
+        V3([self.0[0][k], self.0[1][k], self.0[2][k]])
+    }
+    #[inline(always)]
+    fn add(&self, o: &M3) -> M3 {
+        M3(std::array::from_fn(|i| std::array::from_fn(|j| lanes(|l| self.0[i][j][l] + o.0[i][j][l]))))
+    }
+    /// `self − a bᵀ` (as `Mat3 - Vec3::outer`).
+    #[inline(always)]
+    fn sub_outer(&self, a: &V3, b: &V3) -> M3 {
+        M3(std::array::from_fn(|i| std::array::from_fn(|j| lanes(|l| self.0[i][j][l] - a.0[i][l] * b.0[j][l]))))
+    }
+}
+
+/// `a b` (as `Mat3::mul_mat`).
+#[inline(always)]
+fn mat_mul(a: &M3, b: &M3) -> M3 {
+    let (a, b) = (&a.0, &b.0);
+    M3(std::array::from_fn(|i| {
+        std::array::from_fn(|j| lanes(|l| a[i][0][l] * b[0][j][l] + a[i][1][l] * b[1][j][l] + a[i][2][l] * b[2][j][l]))
+    }))
+}
+
+/// `R M Rᵀ` (as `Mat3::rotate_symmetric` or `Mat3::rotate`).
+#[inline(always)]
+fn rotate(m: &M3, r: &M3, symmetric: bool) -> M3 {
+    let t = mat_mul(r, m);
+    let e = |i: usize, j: usize| {
+        lanes(|l| t.0[i][0][l] * r.0[j][0][l] + t.0[i][1][l] * r.0[j][1][l] + t.0[i][2][l] * r.0[j][2][l])
+    };
+    if symmetric {
+        let (a00, a01, a02, a11, a12, a22) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+        M3([[a00, a01, a02], [a01, a11, a12], [a02, a12, a22]])
+    } else {
+        M3(std::array::from_fn(|i| std::array::from_fn(|j| e(i, j))))
+    }
+}
+
+/// `R M Rᵀ` for a rotation in the plane (I, J) (as `spatial::plane_conjugate`).
+#[inline(always)]
+fn plane_conjugate<const I: usize, const J: usize>(r: &M3, m: &M3) -> M3 {
+    let (c, s) = (r.0[I][I], r.0[J][I]);
+    let mut t = m.0;
+    for k in 0..3 {
+        let (a, b) = (t[I][k], t[J][k]);
+        t[I][k] = lanes(|l| c[l] * a[l] - s[l] * b[l]);
+        t[J][k] = lanes(|l| s[l] * a[l] + c[l] * b[l]);
+    }
+    for row in t.iter_mut() {
+        let (a, b) = (row[I], row[J]);
+        row[I] = lanes(|l| c[l] * a[l] - s[l] * b[l]);
+        row[J] = lanes(|l| s[l] * a[l] + c[l] * b[l]);
+    }
+    M3(t)
+}
+
+/// As `RotationKind::conjugate`.
+#[inline(always)]
+fn conjugate(kind: RotationKind, r: &M3, m: &M3, symmetric: bool) -> M3 {
+    match kind {
+        RotationKind::General => rotate(m, r, symmetric),
+        RotationKind::Identity => *m,
+        RotationKind::AboutX => plane_conjugate::<1, 2>(r, m),
+        RotationKind::AboutY => plane_conjugate::<2, 0>(r, m),
+        RotationKind::AboutZ => plane_conjugate::<0, 1>(r, m),
+    }
+}
+
+/// Articulated inertias per lane, `[[A, B], [Bᵀ, C]]` (as `SymSpatial`).
+#[derive(Clone, Copy, Debug, Default)]
+struct SL {
+    a: M3,
+    b: M3,
+    c: M3,
+}
+
+impl SL {
+    #[inline(always)]
+    fn from_inertia(i: &Inertia) -> SL {
+        SL { a: M3::from_const(&i.i_o), b: M3::from_const(&i.h.skew()), c: M3::from_const(&Mat3::diag(i.mass)) }
+    }
+    #[inline(always)]
+    fn mul_motion(&self, m: &MotionL) -> ForceL {
+        ForceL { n: self.a.mul_vec(&m.w).add(&self.b.mul_vec(&m.v)), f: self.b.tr_mul_vec(&m.w).add(&self.c.mul_vec(&m.v)) }
+    }
+    #[inline(always)]
+    fn column(&self, k: usize) -> ForceL {
+        if k < 3 {
+            ForceL { n: self.a.col(k), f: V3(self.b.0[k]) }
+        } else {
+            ForceL { n: self.b.col(k - 3), f: self.c.col(k - 3) }
+        }
+    }
+    #[inline(always)]
+    fn add(&self, o: &SL) -> SL {
+        SL { a: self.a.add(&o.a), b: self.b.add(&o.b), c: self.c.add(&o.c) }
+    }
+    /// As `SymSpatial::act_kind`.
+    #[inline(always)]
+    fn act_kind(&self, x: &XL, kind: RotationKind) -> SL {
+        let r = M3(x.rot);
+        let p = &x.trans;
+        let a1 = conjugate(kind, &r, &self.a, true);
+        let b1 = conjugate(kind, &r, &self.b, false);
+        let c1 = conjugate(kind, &r, &self.c, true);
+        let mut bp = [[[0.0; LANES]; 3]; 3];
+        let mut pc = [[[0.0; LANES]; 3]; 3];
+        for i in 0..3 {
+            bp[i] = V3(b1.0[i]).cross(p).0;
+            let c = p.cross(&c1.col(i));
+            for k in 0..3 {
+                pc[k][i] = c.0[k];
+            }
+        }
+        let mut a = a1;
+        let mut b = b1;
+        for i in 0..3 {
+            let pcp = V3(pc[i]).cross(p);
+            for k in 0..3 {
+                a.0[i][k] = lanes(|l| a.0[i][k][l] - (bp[i][k][l] + bp[k][i][l] + pcp.0[k][l]));
+                b.0[i][k] = lanes(|l| b.0[i][k][l] + pc[i][k][l]);
+            }
+        }
+        SL { a, b, c: c1 }
+    }
+    fn lane(&self, l: usize) -> crate::spatial::SymSpatial {
+        let m = |x: &M3| Mat3(std::array::from_fn(|i| std::array::from_fn(|j| x.0[i][j][l])));
+        crate::spatial::SymSpatial { a: m(&self.a), b: m(&self.b), c: m(&self.c) }
+    }
+}
+
+#[inline(always)]
+fn fscale(f: &ForceL, s: &Lane) -> ForceL {
+    let sc = |v: &V3| V3(std::array::from_fn(|k| lanes(|l| v.0[k][l] * s[l])));
+    ForceL { n: sc(&f.n), f: sc(&f.f) }
+}
+
+#[inline(always)]
+fn fadd(a: &ForceL, b: &ForceL) -> ForceL {
+    ForceL { n: a.n.add(&b.n), f: a.f.add(&b.f) }
+}
+
+/// `⟨m, f⟩` per lane (as `Motion::dot`).
+#[inline(always)]
+fn mdot(m: &MotionL, f: &ForceL) -> Lane {
+    let d = |a: &V3, b: &V3| lanes(|l| a.0[0][l] * b.0[0][l] + a.0[1][l] * b.0[1][l] + a.0[2][l] * b.0[2][l]);
+    let (x, y) = (d(&m.w, &f.n), d(&m.v, &f.f));
+    lanes(|l| x[l] + y[l])
+}
+
+fn force_lane(f: &ForceL, l: usize) -> crate::spatial::Force {
+    crate::spatial::Force { n: Vec3(std::array::from_fn(|k| f.n.0[k][l])), f: Vec3(std::array::from_fn(|k| f.f.0[k][l])) }
+}
+
+fn motion_lane(m: &MotionL, l: usize) -> crate::spatial::Motion {
+    crate::spatial::Motion { w: Vec3(std::array::from_fn(|k| m.w.0[k][l])), v: Vec3(std::array::from_fn(|k| m.v.0[k][l])) }
+}
+
+/// Workspace of [`aba_lanes`] (and, through [`AbaLaneData::rnea_data`], of [`rnea_lanes`]), sized
+/// for one model.
+#[derive(Clone, Debug)]
+pub struct AbaLaneData {
+    rnea: LaneData,
+    ia: Vec<SL>,
+    pa: Vec<ForceL>,
+    u_cols: Vec<ForceL>,
+    u: Vec<Lane>,
+    d_inv: Vec<[[f64; 6]; LANES]>,
+}
+
+impl AbaLaneData {
+    /// The part used by [`rnea_lanes`].
+    pub fn rnea_data(&mut self) -> &mut LaneData {
+        &mut self.rnea
+    }
+    /// A workspace for `model`.
+    pub fn new(model: &Model) -> AbaLaneData {
+        let (nb, nv) = (model.n_bodies(), model.nv);
+        AbaLaneData {
+            rnea: LaneData::new(model),
+            ia: vec![SL::default(); nb],
+            pa: vec![ForceL::default(); nb],
+            u_cols: vec![ForceL::default(); nv],
+            u: vec![[0.0; LANES]; nv],
+            d_inv: vec![[[0.0; 6]; LANES]; nv],
+        }
+    }
+}
+
+/// True when [`aba_lanes`] handles `model`: no planar joint, multi-DoF joints only at the root.
+pub fn supports_aba(model: &Model) -> bool {
+    supports(model) && (1..model.n_bodies()).all(|i| model.joints[i].nv() == 1 || model.parent[i] == 0)
+}
+
+/// ABA for [`LANES`] states without external forces: `q[l]` (nq), `v[l]`, `tau[l]` (nv); q̈ of
+/// lane l into `ddq[l]`. Same checks and errors as [`crate::aba()`], as `(lane, error)`.
+pub fn aba_lanes(
+    model: &Model,
+    ws: &mut AbaLaneData,
+    q: [&[f64]; LANES],
+    v: [&[f64]; LANES],
+    tau: [&[f64]; LANES],
+    ddq: [&mut [f64]; LANES],
+) -> std::result::Result<(), (usize, Error)> {
+    for l in 0..LANES {
+        model.check_q(q[l]).map_err(|e| (l, e))?;
+        model.check_v("v", v[l]).map_err(|e| (l, e))?;
+        model.check_v("tau", tau[l]).map_err(|e| (l, e))?;
+    }
+    pack_placements(model, &mut ws.rnea, &q);
+    for k in 0..model.nv {
+        ws.rnea.qd[k] = lanes(|l| v[l][k]);
+        ws.rnea.tau[k] = lanes(|l| tau[l][k]);
+    }
+    let r = aba_dispatch(model, ws);
+    r?;
+    for (l, out) in ddq.into_iter().enumerate() {
+        for k in 0..model.nv {
+            out[k] = ws.rnea.qdd[k][l];
+        }
+    }
+    Ok(())
+}
+
+fn pack_placements(model: &Model, ws: &mut LaneData, q: &[&[f64]; LANES]) {
+    for i in 1..model.n_bodies() {
+        let j = &model.joints[i];
+        let x = &mut ws.x[i];
+        for (l, ql) in q.iter().enumerate() {
+            let t: Transform = j.model.child_placement(&j.placement, &ql[j.idx_q..j.idx_q + j.nq()]);
+            for r in 0..3 {
+                for c in 0..3 {
+                    x.rot[r][c][l] = t.rot.0[r][c];
+                }
+                x.trans.0[r][l] = t.trans.0[r];
+            }
+        }
+    }
+}
+
+fn aba_dispatch(model: &Model, ws: &mut AbaLaneData) -> std::result::Result<(), (usize, Error)> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2 (checked above).
+            return unsafe { aba_passes_avx2(model, ws) };
+        }
+    }
+    aba_passes(model, ws)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn aba_passes_avx2(model: &Model, ws: &mut AbaLaneData) -> std::result::Result<(), (usize, Error)> {
+    aba_passes(model, ws)
+}
+
+#[inline(always)]
+fn aba_passes(model: &Model, ws: &mut AbaLaneData) -> std::result::Result<(), (usize, Error)> {
+    let nb = model.n_bodies();
+    let AbaLaneData { rnea: r, ia, pa, u_cols, u, d_inv } = ws;
+    // pass 1 (forward): velocities, bias accelerations c_i (kept in r.a), I^A and p^A
+    r.v[0] = MotionL::default();
+    for i in 1..nb {
+        let j = &model.joints[i];
+        let (p, iv, nvj) = (model.parent[i], j.idx_v, j.nv());
+        let x = r.x[i];
+        let vj = joint_motion(&j.model, &r.qd[iv..iv + nvj]);
+        let vp = inv_act_motion(&x, &r.v[p]);
+        let vi = MotionL { w: vp.w.add(&vj.w), v: vp.v.add(&vj.v) };
+        r.v[i] = vi;
+        r.a[i] = motion_cross(&vi, &vj);
+        let inertia = &model.inertias[i];
+        ia[i] = SL::from_inertia(inertia);
+        pa[i] = force_cross(&vi, &inertia_mul(inertia, &vi));
+    }
+    // pass 2 (backward): U, D⁻¹, u, and the articulated inertia and bias handed to the parent
+    for i in (1..nb).rev() {
+        let j = &model.joints[i];
+        let (iv, nvj) = (j.idx_v, j.nv());
+        let iai = ia[i];
+        let p = model.parent[i];
+        if nvj != 1 {
+            // a multi-DoF root joint: its dense block per state (as crate::aba's general case)
+            for l in 0..LANES {
+                let s = iai.lane(l);
+                let scale = s.a.0[0][0].abs().max(s.a.0[1][1].abs()).max(s.a.0[2][2].abs())
+                    .max(s.c.0[0][0].abs()).max(s.c.0[1][1].abs()).max(s.c.0[2][2].abs());
+                let mut sf = [0.0; 6];
+                j.model.s_transpose_force(&force_lane(&pa[i], l), &mut sf);
+                let mut d = [[0.0; 6]; 6];
+                for k in 0..nvj {
+                    let uk = s.mul_motion(&j.model.s_column(k));
+                    for c in 0..3 {
+                        u_cols[iv + k].n.0[c][l] = uk.n[c];
+                        u_cols[iv + k].f.0[c][l] = uk.f[c];
+                    }
+                    u[iv + k][l] = r.tau[iv + k][l] - sf[k];
+                    let mut col = [0.0; 6];
+                    j.model.s_transpose_force(&uk, &mut col);
+                    for m in 0..nvj {
+                        d[m][k] = col[m];
+                    }
+                    d[k][k] += model.armature[iv + k];
+                }
+                let dinv = crate::aba::invert_spd(&d, nvj, scale)
+                    .map_err(|pivot| (l, Error::Singular { joint: j.name.clone(), pivot }))?;
+                for k in 0..nvj {
+                    d_inv[iv + k][l] = dinv[k];
+                }
+            }
+            continue;
+        }
+        let scale = lanes(|l| {
+            iai.a.0[0][0][l].abs().max(iai.a.0[1][1][l].abs()).max(iai.a.0[2][2][l].abs())
+                .max(iai.c.0[0][0][l].abs()).max(iai.c.0[1][1][l].abs()).max(iai.c.0[2][2][l].abs())
+        });
+        let (uc, s_pa, dd) = match j.model.unit_axis() {
+            Some(k) => {
+                let uc = iai.column(k);
+                let pick = |f: &ForceL| if k < 3 { f.n.0[k] } else { f.f.0[k - 3] };
+                (uc, pick(&pa[i]), pick(&uc))
+            }
+            None => {
+                let s = j.model.s_column(0);
+                let sl = MotionL { w: V3(std::array::from_fn(|k| [s.w[k]; LANES])), v: V3(std::array::from_fn(|k| [s.v[k]; LANES])) };
+                let uc = iai.mul_motion(&sl);
+                (uc, mdot(&sl, &pa[i]), mdot(&sl, &uc))
+            }
+        };
+        let arm = model.armature[iv];
+        let dd = lanes(|l| dd[l] + arm);
+        if let Some(l) = (0..LANES).find(|&l| !(dd[l] > 1e-12 * scale[l])) {
+            return Err((l, Error::Singular { joint: j.name.clone(), pivot: dd[l] }));
+        }
+        let dinv = lanes(|l| 1.0 / dd[l]);
+        let ui = lanes(|l| r.tau[iv][l] - s_pa[l]);
+        u_cols[iv] = uc;
+        u[iv] = ui;
+        for l in 0..LANES {
+            d_inv[iv][l][0] = dinv[l];
+        }
+        if p > 0 {
+            let g = fscale(&uc, &dinv);
+            let art = SL { a: iai.a.sub_outer(&uc.n, &g.n), b: iai.b.sub_outer(&uc.n, &g.f), c: iai.c.sub_outer(&uc.f, &g.f) };
+            let pa_art = fadd(&fadd(&pa[i], &art.mul_motion(&r.a[i])), &fscale(&uc, &lanes(|l| dinv[l] * ui[l])));
+            let x = r.x[i];
+            ia[p] = ia[p].add(&art.act_kind(&x, j.up_rotation));
+            pa[p] = fadd(&pa[p], &act_force(&x, &pa_art));
+        }
+    }
+    // pass 3 (forward): accelerations A_i and q̈_i = D⁻¹(u − Uᵀ A')
+    let g = model.gravity;
+    r.a[0] = MotionL { w: V3::default(), v: V3(std::array::from_fn(|k| [-g[k]; LANES])) };
+    for i in 1..nb {
+        let j = &model.joints[i];
+        let (iv, nvj) = (j.idx_v, j.nv());
+        let t = inv_act_motion(&r.x[i], &r.a[model.parent[i]]);
+        let c = r.a[i];
+        let ap = MotionL { w: t.w.add(&c.w), v: t.v.add(&c.v) };
+        if nvj == 1 {
+            let d = mdot(&ap, &u_cols[iv]);
+            let qdd = lanes(|l| d_inv[iv][l][0] * (u[iv][l] - d[l]));
+            r.qdd[iv] = qdd;
+            let m = joint_motion(&j.model, &r.qdd[iv..iv + 1]);
+            r.a[i] = MotionL { w: ap.w.add(&m.w), v: ap.v.add(&m.v) };
+            continue;
+        }
+        for l in 0..LANES {
+            let apl = motion_lane(&ap, l);
+            let mut rr = [0.0; 6];
+            for k in 0..nvj {
+                rr[k] = u[iv + k][l] - apl.dot(&force_lane(&u_cols[iv + k], l));
+            }
+            for k in 0..nvj {
+                r.qdd[iv + k][l] = (0..nvj).map(|m| d_inv[iv + k][l][m] * rr[m]).sum();
+            }
+        }
+        let m = joint_motion(&j.model, &r.qdd[iv..iv + nvj]);
+        r.a[i] = MotionL { w: ap.w.add(&m.w), v: ap.v.add(&m.v) };
+    }
+    Ok(())
 }
