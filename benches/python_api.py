@@ -294,7 +294,10 @@ def main() -> None:
         has_batch = hasattr(treedyn.Model, "rnea_batch") or hasattr(treedyn, "set_num_threads")
         batched = ",".join(BATCHED_MODELS) if has_batch else ""
     for name in [n for n in batched.split(",") if n]:
-        result["batched"][name] = bench_batched(read_states(args.states, name))
+        states = read_states(args.states, name)
+        result["batched"][name] = bench_batched(states)
+        # the same on one thread (per-state cost without the parallelism)
+        result["batched"][f"{name} (1 thread)"] = bench_batched(states, num_threads=1)
         print(f"python batched: {name} done", file=sys.stderr)
     text = json.dumps(result, indent=2)
     if args.out:
