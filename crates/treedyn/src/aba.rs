@@ -106,9 +106,7 @@ pub fn aba<'d>(
             d[k][k] += model.armature[iv + k];
         }
         let dinv = invert_spd(&d, nvj, scale).map_err(|pivot| Error::Singular { joint: j.name.clone(), pivot })?;
-        for k in 0..nvj {
-            data.d_inv[iv + k] = dinv[k];
-        }
+        data.d_inv[iv..iv + nvj].copy_from_slice(&dinv[..nvj]);
         if p > 0 {
             // I^a = I^A − U D⁻¹ Uᵀ,  p^a = p^A + I^a c + U D⁻¹ u
             let mut ia_art = ia;

@@ -29,6 +29,9 @@
 //! assert!((tau[0] - 9.81 * 0.5f64.sin()).abs() < 1e-9);
 //! ```
 #![warn(missing_docs)]
+// Index loops read next to the book's equations (rows, columns, joint coordinates), and the
+// negated comparisons `!(x > tol)` are deliberate: they also reject NaN.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod aba;
 pub mod bundled;

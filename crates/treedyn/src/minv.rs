@@ -94,9 +94,7 @@ pub fn inverse_mass_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> 
             d[k][k] += model.armature[iv + k];
         }
         let dinv = invert_spd(&d, nvj, scale).map_err(|pivot| Error::Singular { joint: j.name.clone(), pivot })?;
-        for k in 0..nvj {
-            data.d_inv[iv + k] = dinv[k];
-        }
+        data.d_inv[iv..iv + nvj].copy_from_slice(&dinv[..nvj]);
         for c in cols.clone() {
             j.model.s_transpose_force(&data.minv_p[i * nv + c], &mut sp);
             for k in 0..nvj {

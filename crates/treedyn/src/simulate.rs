@@ -251,6 +251,7 @@ fn check_state(model: &Model, t: f64, q: &[f64], v: &[f64], max_speed: f64) -> R
 /// Simulates from `(q0, v0)` under `controller`; `progress(fraction)` is called now and then and
 /// stops the run (with an error) when it returns `false`. Returns the trajectory, or the failure
 /// with the samples recorded so far.
+#[allow(clippy::result_large_err)] // returned once per run, with the whole trajectory anyway
 pub fn simulate(
     model: &Model,
     q0: &[f64],
@@ -450,9 +451,9 @@ const DP_E: [f64; 7] =
 fn dopri5(
     model: &Model,
     dy: &mut Dynamics,
-    q: &mut Vec<f64>,
-    v: &mut Vec<f64>,
-    a: &mut Vec<f64>,
+    q: &mut [f64],
+    v: &mut [f64],
+    a: &mut [f64],
     opts: &SimOptions,
     rtol: f64,
     atol: f64,
