@@ -11,6 +11,7 @@ use crate::data::Data;
 use crate::error::Result;
 use crate::kinematics::joint_placements;
 use crate::model::Model;
+use crate::spatial::{RotationKind, Transform};
 
 /// Mass matrix M(q) (nv × nv, row-major, symmetric: both triangles filled) into `data.m`.
 /// Also leaves the composite inertias (body frames) in `data.ycrb` and the joint placements in
@@ -23,43 +24,104 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64
 }
 
 /// CRBA on the joint placements already in `data.x_up`.
+///
+/// The columns `F = I^c S` travel towards the root as one block per body: the coordinates of a
+/// subtree are contiguous, so body i carries the columns `iv..iv + subtree_size` to its parent with
+/// one transform applied to a structure-of-arrays block (`data.fcols`, six component rows), a loop
+/// the compiler vectorises. The arithmetic per column is that of a column carried alone.
 pub(crate) fn crba_unchecked(model: &Model, data: &mut Data) {
     let nb = model.n_bodies();
     let nv = model.nv;
     data.ycrb.copy_from_slice(&model.inertias);
-    // backward pass: the columns F = I^c S carried to the root, then I^c_p += X* I^c_i
     for i in (1..nb).rev() {
         let ji = &model.joints[i];
-        for k in ji.idx_v..ji.idx_v + ji.nv() {
-            let mut f = match ji.model.unit_axis() {
+        let (iv, nvi) = (ji.idx_v, ji.nv());
+        let end = iv + model.subtree_size[iv];
+        // the joint's own columns F = I^c S
+        for k in iv..iv + nvi {
+            let f = match ji.model.unit_axis() {
                 Some(c) => data.ycrb[i].column(c),
-                None => data.ycrb[i].mul_motion(&ji.model.s_column(k - ji.idx_v)),
+                None => data.ycrb[i].mul_motion(&ji.model.s_column(k - iv)),
             };
-            // the joint's own block (earlier coordinates of a multi-DoF joint, then the diagonal)
-            let mut sf = [0.0; 6];
-            ji.model.s_transpose_force(&f, &mut sf);
-            for l in ji.idx_v..=k {
-                let mkl = sf[l - ji.idx_v];
-                data.m[k * nv + l] = mkl;
-                data.m[l * nv + k] = mkl;
+            for (r, x) in f.to_array().iter().enumerate() {
+                data.fcols[r * nv + k] = *x;
+            }
+        }
+        // rows of M: M_kc = S_kᵀ F_c for the joint's coordinates k and the subtree's columns c ≥ k
+        for k in iv..iv + nvi {
+            let s = ji.model.s_column(k - iv).to_array();
+            let axis = ji.model.unit_axis().or(if nvi == 6 { Some(k - iv) } else { None });
+            for c in k..end {
+                let x = match axis {
+                    Some(a) => data.fcols[a * nv + c],
+                    None => {
+                        let mut x = 0.0;
+                        for (r, sr) in s.iter().enumerate() {
+                            if *sr != 0.0 {
+                                x += sr * data.fcols[r * nv + c];
+                            }
+                        }
+                        x
+                    }
+                };
+                data.m[k * nv + c] = x;
+                data.m[c * nv + k] = x;
             }
             data.m[k * nv + k] += model.armature[k];
-            let mut b = i;
-            while model.parent[b] > 0 {
-                f = data.x_up[b].act_force_kind(&f, model.joints[b].up_rotation);
-                b = model.parent[b];
-                let jb = &model.joints[b];
-                jb.model.s_transpose_force(&f, &mut sf);
-                for (l, mkl) in (jb.idx_v..jb.idx_v + jb.nv()).zip(sf) {
-                    data.m[k * nv + l] = mkl;
-                    data.m[l * nv + k] = mkl;
-                }
-            }
         }
         let p = model.parent[i];
         if p > 0 {
+            carry_block(&mut data.fcols, nv, iv, end, &data.x_up[i], ji.up_rotation);
             let yp = data.ycrb[i].act_kind(&data.x_up[i], ji.up_rotation);
             data.ycrb[p] += yp;
+        }
+    }
+}
+
+/// `F_c ← X* F_c` (the arithmetic of `Transform::act_force_kind`) for the columns `a..b` of the
+/// structure-of-arrays block `fc` (rows n₀ n₁ n₂ f₀ f₁ f₂ of `nv` columns each).
+fn carry_block(fc: &mut [f64], nv: usize, a: usize, b: usize, x: &Transform, kind: RotationKind) {
+    let (n, f) = fc[..6 * nv].split_at_mut(3 * nv);
+    let (n0, n12) = n.split_at_mut(nv);
+    let (n1, n2) = n12.split_at_mut(nv);
+    let (f0, f12) = f.split_at_mut(nv);
+    let (f1, f2) = f12.split_at_mut(nv);
+    let (n0, n1, n2, f0, f1, f2) = (&mut n0[a..b], &mut n1[a..b], &mut n2[a..b], &mut f0[a..b], &mut f1[a..b], &mut f2[a..b]);
+    let m = &x.rot.0;
+    let [p0, p1, p2] = x.trans.0;
+    // R v with R of the given kind, the order of Mat3::mul_vec / plane_apply
+    macro_rules! carry {
+        (|$x:ident, $y:ident, $z:ident| $rot:expr) => {
+            for c in 0..n0.len() {
+                let ($x, $y, $z) = (f0[c], f1[c], f2[c]);
+                let (g0, g1, g2) = $rot;
+                let ($x, $y, $z) = (n0[c], n1[c], n2[c]);
+                let (r0, r1, r2) = $rot;
+                n0[c] = r0 + (p1 * g2 - p2 * g1);
+                n1[c] = r1 + (p2 * g0 - p0 * g2);
+                n2[c] = r2 + (p0 * g1 - p1 * g0);
+                (f0[c], f1[c], f2[c]) = (g0, g1, g2);
+            }
+        };
+    }
+    match kind {
+        RotationKind::General => carry!(|x, y, z| (
+            m[0][0] * x + m[0][1] * y + m[0][2] * z,
+            m[1][0] * x + m[1][1] * y + m[1][2] * z,
+            m[2][0] * x + m[2][1] * y + m[2][2] * z
+        )),
+        RotationKind::Identity => carry!(|x, y, z| (x, y, z)),
+        RotationKind::AboutX => {
+            let (cs, sn) = (m[1][1], m[2][1]);
+            carry!(|x, y, z| (x, cs * y - sn * z, sn * y + cs * z))
+        }
+        RotationKind::AboutY => {
+            let (cs, sn) = (m[2][2], m[0][2]);
+            carry!(|x, y, z| (sn * z + cs * x, y, cs * z - sn * x))
+        }
+        RotationKind::AboutZ => {
+            let (cs, sn) = (m[0][0], m[1][0]);
+            carry!(|x, y, z| (cs * x - sn * y, sn * x + cs * y, z))
         }
     }
 }

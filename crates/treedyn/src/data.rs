@@ -60,6 +60,8 @@ pub struct Data {
     pub mat6_a: Vec<Mat6>,
     /// Dense 6×6 scratch per body (Coriolis matrix).
     pub mat6_b: Vec<Mat6>,
+    /// CRBA's columns `F = I^c S` in structure-of-arrays form (6 × nv: rows n₀ n₁ n₂ f₀ f₁ f₂).
+    pub fcols: Vec<f64>,
     /// Bodies of a supporting chain (scratch, capacity n_bodies).
     pub chain: Vec<usize>,
     /// Scratch vector (nv).
@@ -101,6 +103,7 @@ impl Data {
             f_ext: vec![Force::ZERO; nb],
             mat6_a: vec![Mat6::ZERO; nb],
             mat6_b: vec![Mat6::ZERO; nb],
+            fcols: vec![0.0; 6 * nv],
             chain: Vec::with_capacity(nb),
             tmp_v: vec![0.0; nv],
             tmp_v2: vec![0.0; nv],

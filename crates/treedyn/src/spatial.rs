@@ -343,7 +343,7 @@ pub enum RotationKind {
 /// `R v` (or `Rᵀ v` when `T`) for R a rotation in the coordinate plane (I, J):
 /// `R[I][I] = R[J][J] = c`, `R[J][I] = s = −R[I][J]`.
 #[inline(always)]
-fn plane_apply<const I: usize, const J: usize, const T: bool>(r: &Mat3, v: &Vec3) -> Vec3 {
+pub(crate) fn plane_apply<const I: usize, const J: usize, const T: bool>(r: &Mat3, v: &Vec3) -> Vec3 {
     let (c, s) = (r.0[I][I], if T { -r.0[J][I] } else { r.0[J][I] });
     let mut o = *v;
     o.0[I] = c * v.0[I] - s * v.0[J];
