@@ -56,8 +56,7 @@ pub fn aba<'d>(
         let j = &model.joints[i];
         let (iv, nvj) = (j.idx_v, j.nv());
         let ia = data.ia[i];
-        let scale = ia.a.0[0][0].abs().max(ia.a.0[1][1].abs()).max(ia.a.0[2][2].abs())
-            .max(ia.c.0[0][0].abs()).max(ia.c.0[1][1].abs()).max(ia.c.0[2][2].abs());
+        let scale = ia.diagonal_scale();
         let p = model.parent[i];
         if nvj == 1 {
             // the common case: U = I^A S is a column of I^A for axis-aligned joints
@@ -93,20 +92,12 @@ pub fn aba<'d>(
         }
         let mut sf = [0.0; 6];
         j.model.s_transpose_force(&data.pa[i], &mut sf);
-        let mut d = [[0.0; 6]; 6];
         for k in 0..nvj {
-            let uk = ia.mul_motion(&j.model.s_column(k));
-            data.u_cols[iv + k] = uk;
             data.u[iv + k] = tau[iv + k] - sf[k];
-            let mut col = [0.0; 6];
-            j.model.s_transpose_force(&uk, &mut col);
-            for l in 0..nvj {
-                d[l][k] = col[l];
-            }
-            d[k][k] += model.armature[iv + k];
         }
-        let dinv = invert_spd(&d, nvj, scale).map_err(|pivot| Error::Singular { joint: j.name.clone(), pivot })?;
-        data.d_inv[iv..iv + nvj].copy_from_slice(&dinv[..nvj]);
+        joint_block(model, j, &ia, &mut data.u_cols[iv..iv + nvj], &mut data.d_inv[iv..iv + nvj])?;
+        let mut dinv = [[0.0; 6]; 6];
+        dinv[..nvj].copy_from_slice(&data.d_inv[iv..iv + nvj]);
         if p > 0 {
             // I^a = I^A − U D⁻¹ Uᵀ,  p^a = p^A + I^a c + U D⁻¹ u
             let mut ia_art = ia;
@@ -149,6 +140,32 @@ pub fn aba<'d>(
         data.a[i] = ap + j.model.motion(&data.ddq[iv..iv + nvj]);
     }
     Ok(&data.ddq)
+}
+
+/// The articulated block of a multi-DoF joint: `U = I^A S` into `u_cols` (one per coordinate),
+/// and `D⁻¹ = (Sᵀ U + armature)⁻¹` (rows into `d_inv`), armature from `model` at `iv..`.
+pub(crate) fn joint_block(
+    model: &Model,
+    j: &crate::model::Joint,
+    ia: &SymSpatial,
+    u_cols: &mut [Force],
+    d_inv: &mut [[f64; 6]],
+) -> Result<()> {
+    let (iv, nvj) = (j.idx_v, j.nv());
+    let mut d = [[0.0; 6]; 6];
+    for k in 0..nvj {
+        let uk = ia.mul_motion(&j.model.s_column(k));
+        u_cols[k] = uk;
+        let mut col = [0.0; 6];
+        j.model.s_transpose_force(&uk, &mut col);
+        for l in 0..nvj {
+            d[l][k] = col[l];
+        }
+        d[k][k] += model.armature[iv + k];
+    }
+    let dinv = invert_spd(&d, nvj, ia.diagonal_scale()).map_err(|pivot| Error::Singular { joint: j.name.clone(), pivot })?;
+    d_inv[..nvj].copy_from_slice(&dinv[..nvj]);
+    Ok(())
 }
 
 /// Inverse of the symmetric positive definite `n × n` block `d` (n ≤ 6) by Cholesky; a pivot at or

@@ -231,19 +231,7 @@ pub fn rnea_lanes(
         }
     }
     // joint transforms per state (sines and cosines), packed per lane
-    for i in 1..model.n_bodies() {
-        let j = &model.joints[i];
-        let x = &mut ws.x[i];
-        for (l, ql) in q.iter().enumerate() {
-            let t: Transform = j.model.child_placement(&j.placement, &ql[j.idx_q..j.idx_q + j.nq()]);
-            for r in 0..3 {
-                for c in 0..3 {
-                    x.rot[r][c][l] = t.rot.0[r][c];
-                }
-                x.trans.0[r][l] = t.trans.0[r];
-            }
-        }
-    }
+    pack_placements(model, ws, &q);
     for k in 0..model.nv {
         ws.qd[k] = lanes(|l| v[l][k]);
         ws.qdd[k] = lanes(|l| a[l][k]);
@@ -582,6 +570,7 @@ pub fn aba_lanes(
     Ok(())
 }
 
+/// The joint transforms `X_up` of every body for each lane's q, packed per lane.
 fn pack_placements(model: &Model, ws: &mut LaneData, q: &[&[f64]; LANES]) {
     for i in 1..model.n_bodies() {
         let j = &model.joints[i];
@@ -644,8 +633,7 @@ fn aba_passes(model: &Model, ws: &mut AbaLaneData) -> std::result::Result<(), (u
             // a multi-DoF root joint: its dense block per state (as crate::aba's general case)
             for l in 0..LANES {
                 let s = iai.lane(l);
-                let scale = s.a.0[0][0].abs().max(s.a.0[1][1].abs()).max(s.a.0[2][2].abs())
-                    .max(s.c.0[0][0].abs()).max(s.c.0[1][1].abs()).max(s.c.0[2][2].abs());
+                let scale = s.diagonal_scale();
                 let mut sf = [0.0; 6];
                 j.model.s_transpose_force(&force_lane(&pa[i], l), &mut sf);
                 let mut d = [[0.0; 6]; 6];

@@ -11,7 +11,7 @@
 //! only, `M⁻¹[i, c] = D⁻¹(u_i[c] − U⁰_iᵀ A_p[c])`, `A_i[c] = A_p[c] + S⁰_i M⁻¹[i, c]`; then the
 //! lower triangle is mirrored.
 
-use crate::aba::invert_spd;
+use crate::aba::joint_block;
 use crate::data::Data;
 use crate::error::{Error, Result};
 use crate::kinematics::joint_placements;
@@ -43,8 +43,7 @@ pub fn inverse_mass_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> 
         let (iv, nvj) = (j.idx_v, j.nv());
         let cols = iv..iv + model.subtree_size[iv];
         let ia = data.ia[i];
-        let scale = ia.a.0[0][0].abs().max(ia.a.0[1][1].abs()).max(ia.a.0[2][2].abs())
-            .max(ia.c.0[0][0].abs()).max(ia.c.0[1][1].abs()).max(ia.c.0[2][2].abs());
+        let scale = ia.diagonal_scale();
         let mut sp = [0.0; 6];
         if nvj == 1 {
             let (uc, dd) = match j.model.unit_axis() {
@@ -82,19 +81,9 @@ pub fn inverse_mass_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> 
             }
             continue;
         }
-        let mut d = [[0.0; 6]; 6];
-        for k in 0..nvj {
-            let uk = ia.mul_motion(&j.model.s_column(k));
-            data.u_cols[iv + k] = uk;
-            let mut col = [0.0; 6];
-            j.model.s_transpose_force(&uk, &mut col);
-            for l in 0..nvj {
-                d[l][k] = col[l];
-            }
-            d[k][k] += model.armature[iv + k];
-        }
-        let dinv = invert_spd(&d, nvj, scale).map_err(|pivot| Error::Singular { joint: j.name.clone(), pivot })?;
-        data.d_inv[iv..iv + nvj].copy_from_slice(&dinv[..nvj]);
+        joint_block(model, j, &ia, &mut data.u_cols[iv..iv + nvj], &mut data.d_inv[iv..iv + nvj])?;
+        let mut dinv = [[0.0; 6]; 6];
+        dinv[..nvj].copy_from_slice(&data.d_inv[iv..iv + nvj]);
         for c in cols.clone() {
             j.model.s_transpose_force(&data.minv_p[i * nv + c], &mut sp);
             for k in 0..nvj {

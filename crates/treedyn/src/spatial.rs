@@ -842,6 +842,12 @@ impl SymSpatial {
     pub fn from_inertia(i: &Inertia) -> Self {
         SymSpatial { a: i.i_o, b: i.h.skew(), c: Mat3::diag(i.mass) }
     }
+    /// The largest magnitude on the diagonal: the scale against which a vanishing pivot is judged.
+    #[inline]
+    pub fn diagonal_scale(&self) -> f64 {
+        let (a, c) = (&self.a.0, &self.c.0);
+        a[0][0].abs().max(a[1][1].abs()).max(a[2][2].abs()).max(c[0][0].abs()).max(c[1][1].abs()).max(c[2][2].abs())
+    }
     /// `self · m`.
     #[inline(always)]
     pub fn mul_motion(&self, m: &Motion) -> Force {
