@@ -1,98 +1,75 @@
-//! RNEA over LANES states at once equals the single-state RNEA, bit for bit.
+//! RNEA and ABA over LANES states at once equal the single-state algorithms, bit for bit.
 mod common;
 use common::*;
-use treedyn::lanes::{rnea_lanes, supports, LaneData, LANES};
+use treedyn::lanes::{aba_lanes, rnea_lanes, supports, supports_aba, AbaLaneData, LANES};
 use treedyn::*;
 
-#[test]
-fn lanes_equal_single_state_rnea() {
+type Lanes<'a> = [&'a [f64]; LANES];
+
+/// Runs `lanes` on LANES random states of every supported test model and compares each lane with
+/// `single` on that state; returns the number of models checked.
+fn compare(
+    seed: u64,
+    supported: fn(&Model) -> bool,
+    lanes: impl Fn(&Model, &mut AbaLaneData, Lanes, Lanes, Lanes, [&mut [f64]; LANES]) -> std::result::Result<(), (usize, Error)>,
+    single: impl Fn(&Model, &mut Data, &[f64], &[f64], &[f64]) -> Vec<f64>,
+) -> usize {
     let mut checked = 0;
     for (name, model) in test_models() {
-        if !supports(&model) {
+        if !supported(&model) {
             continue;
         }
         let mut data = Data::new(&model);
-        let mut ws = LaneData::new(&model);
-        let mut rng = Rng::new(21);
+        let mut ws = AbaLaneData::new(&model);
+        let mut rng = Rng::new(seed);
         for _ in 0..3 {
             let states: Vec<_> = (0..LANES).map(|_| random_state(&model, &mut rng)).collect();
             let mut out = vec![vec![0.0; model.nv]; LANES];
-            {
-                let mut it = out.iter_mut();
-                let outs: [&mut [f64]; LANES] = std::array::from_fn(|_| it.next().unwrap().as_mut_slice());
-                rnea_lanes(
-                    &model,
-                    &mut ws,
-                    std::array::from_fn(|l| states[l].0.as_slice()),
-                    std::array::from_fn(|l| states[l].1.as_slice()),
-                    std::array::from_fn(|l| states[l].2.as_slice()),
-                    outs,
-                )
-                .unwrap();
-            }
-            for (l, (q, v, a)) in states.iter().enumerate() {
-                let tau = rnea(&model, &mut data, q, v, a).unwrap();
+            let mut it = out.iter_mut();
+            let outs: [&mut [f64]; LANES] = std::array::from_fn(|_| it.next().unwrap().as_mut_slice());
+            let col = |c: usize| -> Lanes { std::array::from_fn(|l| [&states[l].0, &states[l].1, &states[l].2][c].as_slice()) };
+            lanes(&model, &mut ws, col(0), col(1), col(2), outs).unwrap();
+            for (l, (q, v, x)) in states.iter().enumerate() {
+                let expect = single(&model, &mut data, q, v, x);
                 for k in 0..model.nv {
                     // equal values (a zero may differ in sign)
-                    assert!(out[l][k] == tau[k], "{name}, lane {l}, coordinate {k}: {} vs {}", out[l][k], tau[k]);
+                    assert!(out[l][k] == expect[k], "{name}, lane {l}, coordinate {k}: {} vs {}", out[l][k], expect[k]);
                 }
             }
         }
         checked += 1;
     }
-    assert!(checked >= 10);
+    checked
+}
+
+#[test]
+fn lanes_equal_single_state_rnea() {
+    let n = compare(
+        21,
+        supports,
+        |m, ws, q, v, a, o| rnea_lanes(m, ws.rnea_data(), q, v, a, o),
+        |m, d, q, v, a| rnea(m, d, q, v, a).unwrap().to_vec(),
+    );
+    assert!(n >= 10, "{n}");
+}
+
+#[test]
+fn lanes_equal_single_state_aba() {
+    let n = compare(22, supports_aba, aba_lanes, |m, d, q, v, tau| aba(m, d, q, v, tau, None).unwrap().to_vec());
+    assert!(n >= 10, "{n}");
 }
 
 #[test]
 fn lanes_report_the_failing_lane() {
     let model = bundled("arm7.urdf", false);
-    let mut ws = LaneData::new(&model);
+    let mut ws = AbaLaneData::new(&model);
     let q = [0.1; 7];
     let mut bad = [0.1; 7];
     bad[3] = f64::NAN;
     let z = [0.0; 7];
     let mut out = [[0.0; 7]; LANES];
     let [o0, o1, o2, o3] = &mut out;
-    let e = rnea_lanes(&model, &mut ws, [&q, &q, &bad, &q], [&z; LANES], [&z; LANES], [o0, o1, o2, o3]).unwrap_err();
+    let e = rnea_lanes(&model, ws.rnea_data(), [&q, &q, &bad, &q], [&z; LANES], [&z; LANES], [o0, o1, o2, o3]).unwrap_err();
     assert_eq!(e.0, 2);
     assert!(e.1.to_string().contains("argument 'q' holds a non-finite value"));
-}
-
-#[test]
-fn aba_lanes_equal_single_state_aba() {
-    use treedyn::lanes::{aba_lanes, supports_aba, AbaLaneData};
-    let mut checked = 0;
-    for (name, model) in test_models() {
-        if !supports_aba(&model) {
-            continue;
-        }
-        let mut data = Data::new(&model);
-        let mut ws = AbaLaneData::new(&model);
-        let mut rng = Rng::new(22);
-        for _ in 0..3 {
-            let states: Vec<_> = (0..LANES).map(|_| random_state(&model, &mut rng)).collect();
-            let mut out = vec![vec![0.0; model.nv]; LANES];
-            {
-                let mut it = out.iter_mut();
-                let outs: [&mut [f64]; LANES] = std::array::from_fn(|_| it.next().unwrap().as_mut_slice());
-                aba_lanes(
-                    &model,
-                    &mut ws,
-                    std::array::from_fn(|l| states[l].0.as_slice()),
-                    std::array::from_fn(|l| states[l].1.as_slice()),
-                    std::array::from_fn(|l| states[l].2.as_slice()),
-                    outs,
-                )
-                .unwrap();
-            }
-            for (l, (q, v, tau)) in states.iter().enumerate() {
-                let ddq = aba(&model, &mut data, q, v, tau, None).unwrap();
-                for k in 0..model.nv {
-                    assert!(out[l][k] == ddq[k], "{name}, lane {l}, coordinate {k}: {} vs {}", out[l][k], ddq[k]);
-                }
-            }
-        }
-        checked += 1;
-    }
-    assert!(checked >= 10, "{checked}");
 }
