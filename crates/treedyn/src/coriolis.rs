@@ -74,7 +74,7 @@ pub fn coriolis_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f6
     let nv = model.nv;
     forward_kinematics_unchecked(model, data, q);
     world_axes(model, data);
-    // forward pass: world twists V_i (data.v), world inertias I_i (data.ycrb) and B_i (data.mat6_b)
+    // forward pass: world twists V_i (data.v), world inertias I_i (data.ycrb) and B_i (data.coriolis_b)
     data.v[0] = Motion::ZERO;
     for i in 1..nb {
         let j = &model.joints[i];
@@ -84,15 +84,15 @@ pub fn coriolis_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f6
         }
         data.v[i] = vw;
         data.ycrb[i] = model.inertias[i].act(&data.o_m[i]);
-        data.mat6_b[i] = coriolis_b(&data.ycrb[i], &vw);
+        data.coriolis_b[i] = coriolis_b(&data.ycrb[i], &vw);
     }
     // backward pass: composite I^c and B^c over each subtree
     for i in (1..nb).rev() {
         let p = model.parent[i];
         if p > 0 {
-            let (yi, bi) = (data.ycrb[i], data.mat6_b[i]);
+            let (yi, bi) = (data.ycrb[i], data.coriolis_b[i]);
             data.ycrb[p] += yi;
-            data.mat6_b[p] += bi;
+            data.coriolis_b[p] += bi;
         }
     }
     data.c.iter_mut().for_each(|x| *x = 0.0);
@@ -100,7 +100,7 @@ pub fn coriolis_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f6
         let bk = model.v_body[k];
         let sk = data.s_world[k];
         let sdk = data.v[bk].cross(&sk);
-        let (ic, bc) = (&data.ycrb[bk], &data.mat6_b[bk]);
+        let (ic, bc) = (&data.ycrb[bk], &data.coriolis_b[bk]);
         let fk = ic.mul_motion(&sk);
         let gk = mat6_tr_mul(bc, &sk);
         let hk = ic.mul_motion(&sdk) + mat6_mul(bc, &sk);

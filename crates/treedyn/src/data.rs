@@ -54,22 +54,14 @@ pub struct Data {
     pub minv_a: Vec<Motion>,
     /// Joint motion subspace columns in the world frame, per coordinate of v.
     pub s_world: Vec<Motion>,
-    /// Per-body external forces in body frames (scratch used by the API layers).
-    pub f_ext: Vec<Force>,
-    /// Dense 6×6 scratch per body (Coriolis matrix).
-    pub mat6_a: Vec<Mat6>,
-    /// Dense 6×6 scratch per body (Coriolis matrix).
-    pub mat6_b: Vec<Mat6>,
+    /// The Coriolis matrix's `B_i` (and their subtree sums), per body, world frame.
+    pub coriolis_b: Vec<Mat6>,
     /// CRBA's columns `F = I^c S` in structure-of-arrays form (6 × nv: rows n₀ n₁ n₂ f₀ f₁ f₂).
     pub fcols: Vec<f64>,
     /// Bodies of a supporting chain (scratch, capacity n_bodies).
     pub chain: Vec<usize>,
     /// Scratch vector (nv).
     pub tmp_v: Vec<f64>,
-    /// Scratch vector (nv).
-    pub tmp_v2: Vec<f64>,
-    /// Scratch vector (nq).
-    pub tmp_q: Vec<f64>,
 }
 
 impl Data {
@@ -100,14 +92,10 @@ impl Data {
             minv_p: Vec::new(),
             minv_a: Vec::new(),
             s_world: vec![Motion::ZERO; nv],
-            f_ext: vec![Force::ZERO; nb],
-            mat6_a: vec![Mat6::ZERO; nb],
-            mat6_b: vec![Mat6::ZERO; nb],
+            coriolis_b: vec![Mat6::ZERO; nb],
             fcols: vec![0.0; 6 * nv],
             chain: Vec::with_capacity(nb),
             tmp_v: vec![0.0; nv],
-            tmp_v2: vec![0.0; nv],
-            tmp_q: vec![0.0; model.nq],
         }
     }
 }
