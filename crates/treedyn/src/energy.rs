@@ -20,33 +20,15 @@ fn velocity_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
     }
 }
 
-/// Kinetic energy ½ vᵀ M(q) v (J), armature included; leaves body velocities in `data.v`.
-pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<f64> {
-    model.check_q(q)?;
-    model.check_v("v", v)?;
-    velocity_pass(model, data, q, v);
+/// `Σ ½ V_iᵀ I_i V_i + ½ Σ armature_k v_k²` from the body velocities in `data.v`.
+fn kinetic_from_velocities(model: &Model, data: &Data, v: &[f64]) -> f64 {
     let bodies: f64 = (1..model.n_bodies()).map(|i| model.inertias[i].kinetic_energy(&data.v[i])).sum();
     let rotors: f64 = v.iter().zip(&model.armature).map(|(v, r)| 0.5 * r * v * v).sum();
-    Ok(bodies + rotors)
+    bodies + rotors
 }
 
-/// Potential energy in gravity, zero at the world origin (J).
-pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> Result<f64> {
-    model.check_q(q)?;
-    forward_kinematics_unchecked(model, data, q);
-    let mut u = 0.0;
-    for i in 0..model.n_bodies() {
-        let inertia = &model.inertias[i];
-        let c = data.o_m[i].act_point(&inertia.com());
-        u -= inertia.mass * model.gravity.dot(&c);
-    }
-    Ok(u)
-}
-
-/// Centre of mass of the whole robot in the world frame (m); the origin for a massless model.
-pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Result<Vec3> {
-    model.check_q(q)?;
-    forward_kinematics_unchecked(model, data, q);
+/// `(Σ m_i c_i, Σ m_i)` in the world frame from the placements in `data.o_m`.
+fn mass_moment(model: &Model, data: &Data) -> (Vec3, f64) {
     let mut mc = Vec3::ZERO;
     let mut m = 0.0;
     for i in 0..model.n_bodies() {
@@ -54,6 +36,38 @@ pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Result<Vec3>
         mc += data.o_m[i].act_point(&inertia.com()) * inertia.mass;
         m += inertia.mass;
     }
+    (mc, m)
+}
+
+/// Kinetic energy ½ vᵀ M(q) v (J), armature included; leaves body velocities in `data.v`.
+pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<f64> {
+    model.check_q(q)?;
+    model.check_v("v", v)?;
+    velocity_pass(model, data, q, v);
+    Ok(kinetic_from_velocities(model, data, v))
+}
+
+/// Potential energy in gravity, zero at the world origin (J): `−gᵀ Σ m_i c_i`.
+pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> Result<f64> {
+    model.check_q(q)?;
+    forward_kinematics_unchecked(model, data, q);
+    Ok(-model.gravity.dot(&mass_moment(model, data).0))
+}
+
+/// Kinetic and potential energy `(T, U)` (J) from one kinematic pass (what
+/// [`kinetic_energy`] and [`potential_energy`] give separately).
+pub fn mechanical_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<(f64, f64)> {
+    model.check_q(q)?;
+    model.check_v("v", v)?;
+    velocity_pass(model, data, q, v);
+    Ok((kinetic_from_velocities(model, data, v), -model.gravity.dot(&mass_moment(model, data).0)))
+}
+
+/// Centre of mass of the whole robot in the world frame (m); the origin for a massless model.
+pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Result<Vec3> {
+    model.check_q(q)?;
+    forward_kinematics_unchecked(model, data, q);
+    let (mc, m) = mass_moment(model, data);
     Ok(if m > 0.0 { mc * (1.0 / m) } else { Vec3::ZERO })
 }
 

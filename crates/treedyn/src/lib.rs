@@ -61,7 +61,7 @@ pub use configuration::{difference, integrate, neutral, normalize, random_config
 pub use coriolis::coriolis_matrix;
 pub use crba::crba;
 pub use data::Data;
-pub use energy::{center_of_mass, kinetic_energy, momentum, potential_energy};
+pub use energy::{center_of_mass, kinetic_energy, mechanical_energy, momentum, potential_energy};
 pub use error::{Error, Result};
 pub use forward_dynamics::forward_dynamics_crba;
 pub use minv::inverse_mass_matrix;

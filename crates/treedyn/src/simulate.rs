@@ -19,7 +19,7 @@ use crate::aba::aba;
 use crate::configuration::integrate;
 use crate::controller::Controller;
 use crate::data::Data;
-use crate::energy::{kinetic_energy, potential_energy};
+use crate::energy::mechanical_energy;
 use crate::error::{check_vec, Error, Result};
 use crate::joint::JointModel;
 use crate::model::Model;
@@ -225,8 +225,9 @@ impl Recorder {
         tr.v.extend_from_slice(v);
         tr.a.extend_from_slice(a);
         tr.tau.extend_from_slice(&dynamics.tau);
-        tr.kinetic_energy.push(kinetic_energy(dynamics.model, &mut dynamics.data, q, v)?);
-        tr.potential_energy.push(potential_energy(dynamics.model, &mut dynamics.data, q)?);
+        let (t, u) = mechanical_energy(dynamics.model, &mut dynamics.data, q, v)?;
+        tr.kinetic_energy.push(t);
+        tr.potential_energy.push(u);
         Ok(())
     }
 }

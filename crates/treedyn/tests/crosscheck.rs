@@ -93,6 +93,9 @@ fn rnea_is_m_a_plus_bias() {
         let ke = kinetic_energy(&model, &mut data, &q, &v).unwrap();
         let vmv: f64 = 0.5 * v.iter().zip(mat_vec(&m, &v)).map(|(x, y)| x * y).sum::<f64>();
         assert!((ke - vmv).abs() < 1e-10 * vmv.abs().max(1.0), "{name}: KE");
+        // both energies from one pass equal the separate calls
+        let pe = potential_energy(&model, &mut data, &q).unwrap();
+        assert_eq!(mechanical_energy(&model, &mut data, &q, &v).unwrap(), (ke, pe), "{name}: energies");
     }
 }
 

@@ -51,6 +51,7 @@ fn algorithms_do_not_allocate() {
             body_jacobian(&model, data, &q, model.n_bodies() - 1).unwrap();
             kinetic_energy(&model, data, &q, &v).unwrap();
             potential_energy(&model, data, &q).unwrap();
+            mechanical_energy(&model, data, &q, &v).unwrap();
             center_of_mass(&model, data, &q).unwrap();
             momentum(&model, data, &q, &v).unwrap();
             integrate(&model, &q, &v, 0.01, &mut out_q).unwrap();
