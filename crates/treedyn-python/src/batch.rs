@@ -27,7 +27,8 @@ enum Src<'py> {
 }
 
 impl Input<'_> {
-    fn all(&self) -> &[f64] {
+    /// Every value, row-major.
+    pub fn values(&self) -> &[f64] {
         match &self.src {
             // SAFETY: checked C-contiguous float64 at construction; read only while the GIL is held
             // (the parallel path of `run` reads through atomics instead).
@@ -38,13 +39,13 @@ impl Input<'_> {
     /// Row `i` (the whole argument when it is not batched: it is broadcast over the batch).
     pub fn row(&self, i: usize) -> &[f64] {
         match self.rows {
-            None => self.all(),
-            Some(_) => &self.all()[i * self.width..(i + 1) * self.width],
+            None => self.values(),
+            Some(_) => &self.values()[i * self.width..(i + 1) * self.width],
         }
     }
     /// The memory the argument occupies, to detect an `out=` array overlapping it.
     fn span(&self) -> (usize, usize) {
-        let s = self.all();
+        let s = self.values();
         (s.as_ptr() as usize, s.as_ptr() as usize + std::mem::size_of_val(s))
     }
 }
@@ -229,7 +230,7 @@ where
         // Python thread writing into an input meanwhile gives it unspecified values, never undefined
         // behaviour (a plain read racing with a write would be).
         let src: [(usize, bool, usize); K] =
-            std::array::from_fn(|k| (inputs[k].all().as_ptr() as usize, inputs[k].rows.is_some(), inputs[k].width));
+            std::array::from_fn(|k| (inputs[k].values().as_ptr() as usize, inputs[k].rows.is_some(), inputs[k].width));
         let load = move |k: usize, i: usize, buf: &mut [f64]| {
             let (ptr, batched, w) = src[k];
             let base = if batched { i * w } else { 0 };

@@ -57,51 +57,29 @@ pub(crate) fn to_py(e: Error) -> PyErr {
     }
 }
 
-/// A 1-D float64 input: the caller's numpy array when it is contiguous float64, else a converted copy.
-struct In1<'py> {
-    arr: PyArrayLike1<'py, f64, AllowTypeChange>,
-    owned: Option<Vec<f64>>,
+/// Reads argument `name` as a float64 vector of length `width` (no batch axis).
+fn in1<'py>(obj: &Bound<'py, PyAny>, name: &str, width: usize) -> PyResult<batch::Input<'py>> {
+    input(obj, name, width, false)
 }
 
-impl In1<'_> {
-    fn s(&self) -> &[f64] {
-        match &self.owned {
-            Some(v) => v,
-            None => self.arr.as_slice().expect("checked contiguous"),
-        }
-    }
-}
-
-/// Reads argument `name` as a float64 vector of length `expected`.
-fn in1<'py>(obj: &Bound<'py, PyAny>, name: &str, expected: usize) -> PyResult<In1<'py>> {
-    let arr: PyArrayLike1<'py, f64, AllowTypeChange> = obj.extract().map_err(|_| {
+/// Reads argument `name` as a float64 matrix of shape (rows, cols), row-major; `what` says what
+/// the rows are, for the error message.
+fn in_rows(obj: &Bound<'_, PyAny>, name: &str, rows: usize, cols: usize, what: &str) -> PyResult<Vec<f64>> {
+    let arr: PyArrayLike2<'_, f64, AllowTypeChange> = obj.extract().map_err(|_| {
         PyValueError::new_err(format!(
-            "argument '{name}' must be a 1-D array of {expected} floats, got shape {}",
+            "argument '{name}' must be a 2-D float array of shape ({rows}, {cols}) ({what}), got shape {}",
             shape_of(obj)
         ))
     })?;
-    let len = arr.as_array().len();
-    if len != expected {
-        return Err(PyValueError::new_err(format!("argument '{name}' has shape ({len},), expected ({expected},)")));
-    }
-    let owned = if arr.as_slice().is_ok() { None } else { Some(arr.as_array().to_vec()) };
-    Ok(In1 { arr, owned })
-}
-
-/// Reads argument `name` as a float64 matrix with `cols` columns; returns (rows, row-major data).
-fn in2(obj: &Bound<'_, PyAny>, name: &str, cols: usize) -> PyResult<(usize, Vec<f64>)> {
-    let arr: PyArrayLike2<'_, f64, AllowTypeChange> = obj.extract().map_err(|_| {
-        PyValueError::new_err(format!("argument '{name}' must be a 2-D array with {cols} columns, got shape {}", shape_of(obj)))
-    })?;
     let a = arr.as_array();
-    if a.shape()[1] != cols {
+    if a.shape() != [rows, cols] {
         return Err(PyValueError::new_err(format!(
-            "argument '{name}' has shape ({}, {}), expected (n, {cols})",
+            "argument '{name}' has shape ({}, {}), expected ({rows}, {cols}) ({what})",
             a.shape()[0],
             a.shape()[1]
         )));
     }
-    Ok((a.shape()[0], a.iter().copied().collect()))
+    Ok(a.iter().copied().collect())
 }
 
 /// A Python callable `f(t, q, v) -> tau` as a controller; a Python exception stops the run and is
@@ -116,7 +94,7 @@ impl treedyn::Controller for PyController {
         let r = Python::attach(|py| -> PyResult<()> {
             let out = self.f.call1(py, (t, out1(py, q), out1(py, v)))?;
             let x = in1(out.bind(py), "controller(t, q, v)", model.nv)?;
-            tau.copy_from_slice(x.s());
+            tau.copy_from_slice(x.values());
             Ok(())
         });
         r.map_err(|e| {
@@ -224,28 +202,14 @@ impl PyModel {
                 let name: String = k.extract().map_err(|_| PyValueError::new_err("f_ext keys must be link names (str)"))?;
                 let fid = self.frame_index(&name)?;
                 let w = in1(&v, &format!("f_ext['{name}']"), 6)?;
-                list.push((fid, Force::from_slice(w.s())));
+                list.push((fid, Force::from_slice(w.values())));
             }
             self.model.frame_wrenches_to_bodies(&list, &mut out).map_err(to_py)?;
             return Ok(Some(out));
         }
-        let arr: PyArrayLike2<'_, f64, AllowTypeChange> = obj.extract().map_err(|_| {
-            PyValueError::new_err(format!(
-                "argument 'f_ext' must be None, a dict {{link name: wrench (6,)}} or an array of shape ({nb}, 6), got shape {}",
-                shape_of(obj)
-            ))
-        })?;
-        let a = arr.as_array();
-        if a.shape() != [nb, 6] {
-            return Err(PyValueError::new_err(format!(
-                "argument 'f_ext' has shape ({}, {}), expected ({nb}, 6) (one wrench [n; f] per body, in body frames)",
-                a.shape()[0],
-                a.shape()[1]
-            )));
-        }
+        let w = in_rows(obj, "f_ext", nb, 6, "one wrench [n; f] per body, in body frames; or a dict {link name: wrench (6,)}")?;
         for (i, f) in out.iter_mut().enumerate() {
-            let row: Vec<f64> = a.row(i).to_vec();
-            *f = Force::from_slice(&row);
+            *f = Force::from_slice(&w[i * 6..i * 6 + 6]);
         }
         Ok(Some(out))
     }
@@ -290,14 +254,14 @@ impl PyModel {
         let c: Box<dyn treedyn::Controller> = match kind.as_str() {
             "zero" => Box::new(ZeroTorque),
             "gravity" => Box::new(GravityCompensation),
-            "constant" => Box::new(ConstantTorque::new(m, in1(&item(1)?, "tau", nv)?.s()).map_err(to_py)?),
+            "constant" => Box::new(ConstantTorque::new(m, in1(&item(1)?, "tau", nv)?.values()).map_err(to_py)?),
             "pd" => Box::new(
                 Pd::new(
                     m,
-                    in1(&item(1)?, "kp", nv)?.s(),
-                    in1(&item(2)?, "kd", nv)?.s(),
-                    in1(&item(3)?, "q_target", m.nq)?.s(),
-                    in1(&item(4)?, "v_target", nv)?.s(),
+                    in1(&item(1)?, "kp", nv)?.values(),
+                    in1(&item(2)?, "kd", nv)?.values(),
+                    in1(&item(3)?, "q_target", m.nq)?.values(),
+                    in1(&item(4)?, "v_target", nv)?.values(),
                     item(5)?.extract()?,
                 )
                 .map_err(to_py)?,
@@ -309,18 +273,14 @@ impl PyModel {
                     if obj.is_none() {
                         return Ok(None);
                     }
-                    let (r, x) = in2(&obj, name, cols)?;
-                    if r != n {
-                        return Err(PyValueError::new_err(format!("argument '{name}' has {r} rows, expected {n} (one per time in t)")));
-                    }
-                    Ok(Some(x))
+                    in_rows(&obj, name, n, cols, "one row per time in t").map(Some)
                 };
                 let q = rows("q", item(4)?, m.nq)?.unwrap_or_default();
                 let v = rows("v", item(5)?, nv)?;
                 let a = rows("a", item(6)?, nv)?;
                 let reference = Reference::new(m, &t, &q, v.as_deref(), a.as_deref()).map_err(to_py)?;
                 Box::new(
-                    ComputedTorque::new(m, in1(&item(1)?, "kp", nv)?.s(), in1(&item(2)?, "kd", nv)?.s(), reference)
+                    ComputedTorque::new(m, in1(&item(1)?, "kp", nv)?.values(), in1(&item(2)?, "kd", nv)?.values(), reference)
                         .map_err(to_py)?,
                 )
             }
@@ -356,7 +316,7 @@ impl PyModel {
         if let Some(g) = gravity {
             if !g.is_none() {
                 let g = in1(g, "gravity", 3)?;
-                let s = g.s();
+                let s = g.values();
                 if !s.iter().all(|x| x.is_finite()) {
                     return Err(PyValueError::new_err("argument 'gravity' holds a non-finite value"));
                 }
@@ -398,7 +358,7 @@ impl PyModel {
     /// A copy of this model with another gravity vector (world frame, m/s²).
     fn with_gravity(&self, gravity: &Bound<'_, PyAny>) -> PyResult<Self> {
         let g = in1(gravity, "gravity", 3)?;
-        let s = g.s();
+        let s = g.values();
         if !s.iter().all(|x| x.is_finite()) {
             return Err(PyValueError::new_err("argument 'gravity' holds a non-finite value"));
         }
@@ -816,7 +776,7 @@ impl PyModel {
         let nv = self.model.nv;
         let values = match armature.extract::<f64>() {
             Ok(x) => vec![x; nv],
-            Err(_) => in1(armature, "armature", nv)?.s().to_vec(),
+            Err(_) => in1(armature, "armature", nv)?.values().to_vec(),
         };
         let mut m = self.model.clone();
         m.set_armature(&values).map_err(to_py)?;
@@ -834,18 +794,10 @@ impl PyModel {
         v: Option<&Bound<'py, PyAny>>,
         a: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let tt: PyArrayLike1<'_, f64, AllowTypeChange> =
-            t.extract().map_err(|_| PyValueError::new_err(format!("argument 't' must be a 1-D array, got shape {}", shape_of(t))))?;
-        let tv = tt.as_array().to_vec();
+        let tv = in1_any(t, "t")?;
         let n = tv.len();
         let (nq, nv) = (self.model.nq, self.model.nv);
-        let rows = |name: &str, obj: &Bound<'py, PyAny>, cols: usize| -> PyResult<Vec<f64>> {
-            let (r, x) = in2(obj, name, cols)?;
-            if r != n {
-                return Err(PyValueError::new_err(format!("argument '{name}' has {r} rows, expected {n} (one per time in t)")));
-            }
-            Ok(x)
-        };
+        let rows = |name: &str, obj: &Bound<'py, PyAny>, cols: usize| in_rows(obj, name, n, cols, "one row per time in t");
         let qv = rows("q", q, nq)?;
         let vv = match v { Some(o) if !o.is_none() => Some(rows("v", o, nv)?), _ => None };
         let av = match a { Some(o) if !o.is_none() => Some(rows("a", o, nv)?), _ => None };
@@ -905,7 +857,7 @@ impl PyModel {
             }
             true
         };
-        let result = treedyn::simulate(model, q0.s(), v0.s(), &opts, ctrl.as_mut(), &mut report);
+        let result = treedyn::simulate(model, q0.values(), v0.values(), &opts, ctrl.as_mut(), &mut report);
         let callback_error = ctrl.take_py_error();
         match result {
             Ok(tr) => trajectory_dict(py, &tr),
