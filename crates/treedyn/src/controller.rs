@@ -74,7 +74,7 @@ impl Pd {
     pub fn new(model: &Model, kp: &[f64], kd: &[f64], q_target: &[f64], v_target: &[f64], gravity_feedforward: bool) -> Result<Self> {
         check_vec("kp", kp, model.nv)?;
         check_vec("kd", kd, model.nv)?;
-        model.check_q(q_target).map_err(|e| rename(e, "q_target"))?;
+        model.check_q(q_target).map_err(|e| e.for_argument("q_target"))?;
         check_vec("v_target", v_target, model.nv)?;
         Ok(Pd {
             kp: kp.to_vec(),
@@ -154,14 +154,5 @@ impl Controller for ComputedTorque {
         }
         tau.copy_from_slice(rnea(model, data, q, v, &self.a_cmd)?);
         Ok(())
-    }
-}
-
-fn rename(e: Error, argument: &str) -> Error {
-    match e {
-        Error::Dimension { expected, got, .. } => Error::Dimension { argument: argument.into(), expected, got },
-        Error::NonFinite { index, .. } => Error::NonFinite { argument: argument.into(), index },
-        Error::InvalidArgument { message, .. } => Error::InvalidArgument { argument: argument.into(), message },
-        other => other,
     }
 }

@@ -115,6 +115,19 @@ impl fmt::Display for Error {
 
 impl std::error::Error for Error {}
 
+impl Error {
+    /// The same error about an argument, reported under another name (`q` checked as `q0`, as
+    /// `q[17]`, …); errors not about an argument are unchanged.
+    pub(crate) fn for_argument(self, argument: &str) -> Error {
+        match self {
+            Error::Dimension { expected, got, .. } => Error::Dimension { argument: argument.into(), expected, got },
+            Error::NonFinite { index, .. } => Error::NonFinite { argument: argument.into(), index },
+            Error::InvalidArgument { message, .. } => Error::InvalidArgument { argument: argument.into(), message },
+            other => other,
+        }
+    }
+}
+
 /// Shorthand for `Result<T, treedyn::Error>`.
 pub type Result<T> = std::result::Result<T, Error>;
 

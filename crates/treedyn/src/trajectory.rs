@@ -35,21 +35,21 @@ impl Reference {
         let n = t.len();
         check_times(t)?;
         let (nq, nv) = (model.nq, model.nv);
-        check_rows(model, "q", q, n, nq)?;
+        check_rows("q", q, n, nq)?;
         for k in 0..n {
             model.check_q(&q[k * nq..(k + 1) * nq]).map_err(|e| at_sample(e, "q", k))?;
         }
         let given_v = v.is_some();
         let v = match v {
             Some(v) => {
-                check_rows(model, "v", v, n, nv)?;
+                check_rows("v", v, n, nv)?;
                 v.to_vec()
             }
             None => derivative_q(model, t, q, 1)?,
         };
         let a = match (a, given_v) {
             (Some(a), _) => {
-                check_rows(model, "a", a, n, nv)?;
+                check_rows("a", a, n, nv)?;
                 a.to_vec()
             }
             (None, true) => derivative_v(t, &v, nv),
@@ -128,7 +128,7 @@ fn check_times(t: &[f64]) -> Result<()> {
     Ok(())
 }
 
-fn check_rows(_: &Model, name: &str, x: &[f64], n: usize, width: usize) -> Result<()> {
+fn check_rows(name: &str, x: &[f64], n: usize, width: usize) -> Result<()> {
     if x.len() != n * width {
         return Err(Error::InvalidArgument {
             argument: name.into(),
@@ -142,11 +142,7 @@ fn check_rows(_: &Model, name: &str, x: &[f64], n: usize, width: usize) -> Resul
 }
 
 fn at_sample(e: Error, name: &str, k: usize) -> Error {
-    match e {
-        Error::NonFinite { index, .. } => Error::NonFinite { argument: format!("{name}[{k}]"), index },
-        Error::InvalidArgument { message, .. } => Error::InvalidArgument { argument: format!("{name}[{k}]"), message },
-        other => other,
-    }
+    e.for_argument(&format!("{name}[{k}]"))
 }
 
 /// Finite-difference weights (Fornberg, 1988) at `z` for nodes `x`: `w[j][d]` is the weight of
