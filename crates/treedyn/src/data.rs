@@ -58,7 +58,8 @@ pub struct Data {
     pub coriolis_b: Vec<Mat6>,
     /// CRBA's columns `F = I^c S` in structure-of-arrays form (6 × nv: rows n₀ n₁ n₂ f₀ f₁ f₂).
     pub fcols: Vec<f64>,
-    /// Bodies of a supporting chain (scratch, capacity n_bodies).
+    /// Bodies supporting a frame, root first (scratch of frame placements and Jacobians, capacity
+    /// n_bodies).
     pub chain: Vec<usize>,
     /// Scratch vector (nv).
     pub tmp_v: Vec<f64>,

@@ -7,6 +7,7 @@
 
 use crate::data::Data;
 use crate::error::Result;
+use crate::kinematics::chain_placements;
 use crate::model::Model;
 use crate::spatial::{Motion, Transform};
 
@@ -66,17 +67,9 @@ pub fn body_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], body: usi
 /// Placements and world axes of the bodies supporting `body` (root first) into `data.x_up`,
 /// `data.o_m`, `data.s_world`; other bodies are left as they were.
 fn chain_kinematics(model: &Model, data: &mut Data, q: &[f64], body: usize) {
-    data.chain.clear();
-    let mut b = body;
-    while b > 0 {
-        data.chain.push(b);
-        b = model.parent[b];
-    }
-    for c in (0..data.chain.len()).rev() {
-        let i = data.chain[c];
+    chain_placements(model, data, q, body);
+    for &i in &data.chain {
         let j = &model.joints[i];
-        data.x_up[i] = j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]);
-        data.o_m[i] = data.o_m[model.parent[i]].compose(&data.x_up[i]);
         for k in 0..j.nv() {
             data.s_world[j.idx_v + k] = data.o_m[i].act_motion(&j.model.s_column(k));
         }

@@ -40,9 +40,29 @@ pub fn update_frame_placements(model: &Model, data: &mut Data) {
     }
 }
 
-/// World placement of frame `frame` (an index into `model.frames`) at configuration `q`.
+/// World placement of frame `frame` (an index into `model.frames`) at configuration `q`; only the
+/// bodies supporting the frame are computed (their `data.x_up`, `data.o_m`).
 pub fn frame_placement(model: &Model, data: &mut Data, q: &[f64], frame: usize) -> Result<Transform> {
     let f = model.frame(frame)?;
-    forward_kinematics(model, data, q)?;
+    model.check_q(q)?;
+    chain_placements(model, data, q, f.body);
     Ok(data.o_m[f.body].compose(&f.placement))
+}
+
+/// `data.x_up` and `data.o_m` of the bodies supporting `body`, listed root first in `data.chain`;
+/// other bodies are left as they were. q unchecked.
+pub(crate) fn chain_placements(model: &Model, data: &mut Data, q: &[f64], body: usize) {
+    data.chain.clear();
+    let mut b = body;
+    while b > 0 {
+        data.chain.push(b);
+        b = model.parent[b];
+    }
+    data.chain.reverse();
+    for c in 0..data.chain.len() {
+        let i = data.chain[c];
+        let j = &model.joints[i];
+        data.x_up[i] = j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]);
+        data.o_m[i] = data.o_m[model.parent[i]].compose(&data.x_up[i]);
+    }
 }
