@@ -266,3 +266,17 @@ def test_thread_count_can_be_set():
     assert _core.get_num_threads() == 1
     _core.set_num_threads(0)
     assert _core.get_num_threads() >= 1
+
+
+def test_log6_inverts_the_exponential_of_a_twist():
+    from treedyn import _core
+
+    c, s = np.cos(0.3), np.sin(0.3)
+    T = np.array([[c, -s, 0, 1.0], [s, c, 0, 0], [0, 0, 1, 0.5], [0, 0, 0, 1]])
+    w = _core.log6(T)
+    assert w[:3] == pytest.approx([0, 0, 0.3])
+    # the translation of exp([ω; v]) for ω about z: V(ω) v
+    V = np.array([[s / 0.3, -(1 - c) / 0.3, 0], [(1 - c) / 0.3, s / 0.3, 0], [0, 0, 1]])
+    np.testing.assert_allclose(V @ w[3:], T[:3, 3], atol=1e-12)
+    with pytest.raises(ValueError, match=r"argument 'placement' has shape \(3, 3\)"):
+        _core.log6(np.eye(3))

@@ -133,3 +133,6 @@ def set_num_threads(n: int) -> None:
 
 def get_num_threads() -> int:
     """The number of worker threads of batched calls."""
+
+def log6(placement: ArrayLike) -> NDArray[np.float64]:
+    """The SE(3) logarithm [ω; v] (6,) of a (4, 4) placement."""

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._core import Model
+from ._core import Model, log6
 
 
 @dataclass
@@ -31,20 +31,6 @@ class Check:
 def _rel(x, ref) -> float:
     x, ref = np.asarray(x, float), np.asarray(ref, float)
     return float(np.max(np.abs(x - ref), initial=0.0) / max(1.0, float(np.max(np.abs(ref), initial=0.0))))
-
-
-def _log6(T: np.ndarray) -> np.ndarray:
-    """SE(3) logarithm [ω; v] of a 4×4 placement (small-motion accurate)."""
-    R, p = T[:3, :3], T[:3, 3]
-    c = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
-    th = np.arccos(c)
-    vee = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    w = vee * (0.5 if th < 1e-6 else th / (2.0 * np.sin(th)))
-    K = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
-    t = np.linalg.norm(w)
-    coef = 1.0 / 12.0 if t < 1e-6 else (1.0 - (t / 2.0) / np.tan(t / 2.0)) / (t * t)
-    vinv = np.eye(3) - 0.5 * K + coef * K @ K
-    return np.concatenate([w, vinv @ p])
 
 
 def random_states(model: Model, n: int, seed: int = 0):
@@ -104,7 +90,7 @@ def run_checks(model: Model, states: int = 5, seed: int = 0) -> list[Check]:
         Tms = model.frame_placements(model.integrate(q, v, -h))
         for k, name in enumerate(model.frame_names):
             inv = np.linalg.inv(T0s[k])
-            fd = (_log6(inv @ Tps[k]) - _log6(inv @ Tms[k])) / (2 * h)
+            fd = (log6(inv @ Tps[k]) - log6(inv @ Tms[k])) / (2 * h)
             note("Jacobians = finite differences of kinematics", _rel(model.jacobian(q, name, "local") @ v, fd))
     return [Check(name, worst.get(name, 0.0), t) for name, t in tol.items()]
 

@@ -888,6 +888,21 @@ impl PyModel {
     }
 }
 
+/// The SE(3) logarithm `[ω; v]` (6,) of a placement (4, 4): the twist whose exponential (in the
+/// moving frame) gives it.
+#[pyfunction]
+fn log6<'py>(py: Python<'py>, placement: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let m = in_rows(placement, "placement", 4, 4, "a homogeneous transform")?;
+    let t = Transform::new(
+        treedyn::Mat3([[m[0], m[1], m[2]], [m[4], m[5], m[6]], [m[8], m[9], m[10]]]),
+        Vec3::new(m[3], m[7], m[11]),
+    );
+    if !(t.rot.is_finite() && t.trans.is_finite()) {
+        return Err(PyValueError::new_err("argument 'placement' holds a non-finite value"));
+    }
+    Ok(out1(py, &treedyn::spatial::log6(&t).to_array()))
+}
+
 /// `{name: URDF text}` of the models bundled with treedyn.
 #[pyfunction]
 fn bundled_models() -> std::collections::BTreeMap<&'static str, &'static str> {
@@ -911,6 +926,7 @@ fn get_num_threads() -> usize {
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyModel>()?;
     m.add_function(wrap_pyfunction!(bundled_models, m)?)?;
+    m.add_function(wrap_pyfunction!(log6, m)?)?;
     m.add("ModelError", m.py().get_type::<ModelError>())?;
     m.add("SingularInertiaError", m.py().get_type::<SingularInertiaError>())?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
