@@ -213,13 +213,10 @@ fn coordinate_magnitudes(model: &Model, q: &[f64], out: &mut [f64]) {
     }
 }
 
-struct Recorder {
-    traj: Trajectory,
-}
-
-impl Recorder {
-    fn push(&mut self, dynamics: &mut Dynamics, t: f64, q: &[f64], v: &[f64], a: &[f64]) -> Result<()> {
-        let tr = &mut self.traj;
+impl Trajectory {
+    /// Appends the sample (t, q, v, a), the controller τ of `dynamics` and the energies.
+    fn record(&mut self, dynamics: &mut Dynamics, t: f64, q: &[f64], v: &[f64], a: &[f64]) -> Result<()> {
+        let tr = self;
         tr.t.push(t);
         tr.q.extend_from_slice(q);
         tr.v.extend_from_slice(v);
@@ -261,11 +258,11 @@ pub fn simulate(
     controller: &mut dyn Controller,
     progress: &mut dyn FnMut(f64) -> bool,
 ) -> std::result::Result<Trajectory, SimFailure> {
-    let mut rec = Recorder { traj: Trajectory { nq: model.nq, nv: model.nv, ..Default::default() } };
+    let mut rec = Trajectory { nq: model.nq, nv: model.nv, ..Default::default() };
     let result = run(model, q0, v0, opts, controller, progress, &mut rec);
     match result {
-        Ok(()) => Ok(rec.traj),
-        Err(error) => Err(SimFailure { error, trajectory: rec.traj }),
+        Ok(()) => Ok(rec),
+        Err(error) => Err(SimFailure { error, trajectory: rec }),
     }
 }
 
@@ -295,7 +292,7 @@ fn run(
     opts: &SimOptions,
     controller: &mut dyn Controller,
     progress: &mut dyn FnMut(f64) -> bool,
-    rec: &mut Recorder,
+    rec: &mut Trajectory,
 ) -> Result<()> {
     validate(model, q0, v0, opts)?;
     let (nq, nv) = (model.nq, model.nv);
@@ -316,7 +313,7 @@ fn run(
     let n_out = if span == 0.0 { 0 } else { ((span / opts.dt) - 1e-9).ceil().max(1.0) as usize };
     let out_time = |k: usize| if k == n_out { opts.t1 } else { opts.t0 + k as f64 * opts.dt };
     dy.eval(opts.t0, &q, &v, &mut a)?;
-    rec.push(&mut dy, opts.t0, &q, &v, &a)?;
+    rec.record(&mut dy, opts.t0, &q, &v, &a)?;
     let report_every = (n_out / 200).max(1);
     let mut ws = Work::new(nq, nv);
     match opts.integrator {
@@ -328,10 +325,10 @@ fn run(
                 let (t, t_next) = (out_time(k - 1), out_time(k));
                 let h = t_next - t;
                 fixed_step(model, &mut dy, scheme, t, h, &mut q, &mut v, &a, &mut ws)?;
-                rec.traj.steps += 1;
+                rec.steps += 1;
                 check_state(model, t_next, &q, &v, opts.max_speed)?;
                 dy.eval(t_next, &q, &v, &mut a)?;
-                rec.push(&mut dy, t_next, &q, &v, &a)?;
+                rec.record(&mut dy, t_next, &q, &v, &a)?;
                 if k % report_every == 0 && !progress(k as f64 / n_out as f64) {
                     return Err(Error::Interrupted { time: t_next });
                 }
@@ -456,7 +453,7 @@ fn dopri5(
     atol: f64,
     n_out: usize,
     out_time: &dyn Fn(usize) -> f64,
-    rec: &mut Recorder,
+    rec: &mut Trajectory,
     ws: &mut Work,
     progress: &mut dyn FnMut(f64) -> bool,
 ) -> Result<()> {
@@ -516,7 +513,7 @@ fn dopri5(
         }
         let factor = if err == 0.0 { 5.0 } else { (0.9 * err.powf(-0.2)).clamp(0.2, 5.0) };
         if err > 1.0 {
-            rec.traj.rejected_steps += 1;
+            rec.rejected_steps += 1;
             h *= factor.min(1.0);
             if h < 1e-14 * t.abs().max(1.0) {
                 return Err(Error::Diverged { time: t, message: format!("step size underflow (h = {h:e})") });
@@ -525,7 +522,7 @@ fn dopri5(
         }
         // accepted: samples inside (t, t + h] by Hermite interpolation of (ξ, v)
         let t_new = t + h;
-        rec.traj.steps += 1;
+        rec.steps += 1;
         check_state(model, t_new, &ws.q_new, &ws.v_new, opts.max_speed)?;
         while next_out <= n_out && out_time(next_out) <= t_new + 1e-12 * t_new.abs().max(1.0) {
             let to = out_time(next_out);
@@ -538,7 +535,7 @@ fn dopri5(
             }
             integrate(model, q, &ws.tmp, 1.0, &mut q_out)?;
             dy.eval(to, &q_out, &v_out, &mut a_out)?;
-            rec.push(dy, to, &q_out, &v_out, &a_out)?;
+            rec.record(dy, to, &q_out, &v_out, &a_out)?;
             next_out += 1;
         }
         t = t_new;
