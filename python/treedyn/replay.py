@@ -888,23 +888,8 @@ def _b64(arr: np.ndarray) -> str:
 
 
 def _urdf_source(model) -> tuple[str | None, str | None]:
-    xml = getattr(model, "urdf_xml", None)
-    path = getattr(model, "urdf_path", None)
-    if xml is None and path:
-        with open(path, encoding="utf-8") as fh:
-            xml = fh.read()
-    if xml is None:  # older cores without urdf_xml: a bundled model can be found by robot name
-        try:
-            from ._core import bundled_models
-
-            for text in bundled_models().values():
-                m = re.search(r"<robot[^>]*\bname\s*=\s*[\"']([^\"']*)[\"']", text)
-                if m and m.group(1) == model.name:
-                    xml = text
-                    break
-        except Exception:
-            pass
-    return xml, path
+    """The URDF text the model was read from, and its path (None for a string or bundled model)."""
+    return model.urdf_xml, model.urdf_path
 
 
 def _select_samples(t: np.ndarray, max_fps: float | None) -> np.ndarray:
