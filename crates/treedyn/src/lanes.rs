@@ -254,14 +254,8 @@ fn check(model: &Model, q: &[f64], v: &[f64], a: &[f64]) -> Result<()> {
 fn passes_dispatch(model: &Model, ws: &mut LaneData) {
     #[cfg(target_arch = "x86_64")]
     {
-        use std::sync::atomic::{AtomicU8, Ordering};
-        static AVX2: AtomicU8 = AtomicU8::new(0); // 0 unknown, 1 no, 2 yes
-        let mut has = AVX2.load(Ordering::Relaxed);
-        if has == 0 {
-            has = if std::arch::is_x86_feature_detected!("avx2") { 2 } else { 1 };
-            AVX2.store(has, Ordering::Relaxed);
-        }
-        if has == 2 {
+        // (the standard library caches the detection)
+        if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor has AVX2 (checked above).
             unsafe { passes_avx2(model, ws) };
             return;
