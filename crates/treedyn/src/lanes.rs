@@ -225,7 +225,7 @@ pub fn rnea_lanes(
     tau: [&mut [f64]; LANES],
 ) -> std::result::Result<(), (usize, Error)> {
     for l in 0..LANES {
-        check(model, q[l], v[l], a[l]).map_err(|e| (l, e))?;
+        check(model, q[l], v[l], ("a", a[l])).map_err(|e| (l, e))?;
         if tau[l].len() != model.nv {
             return Err((l, Error::Dimension { argument: "tau".into(), expected: model.nv, got: tau[l].len() }));
         }
@@ -245,10 +245,11 @@ pub fn rnea_lanes(
     Ok(())
 }
 
-fn check(model: &Model, q: &[f64], v: &[f64], a: &[f64]) -> Result<()> {
+/// The checks of the single-state algorithms: q, v and the third argument (`a` or `tau`).
+fn check(model: &Model, q: &[f64], v: &[f64], (name, x): (&str, &[f64])) -> Result<()> {
     model.check_q(q)?;
     model.check_v("v", v)?;
-    model.check_v("a", a)
+    model.check_v(name, x)
 }
 
 fn passes_dispatch(model: &Model, ws: &mut LaneData) {
@@ -545,9 +546,7 @@ pub fn aba_lanes(
     ddq: [&mut [f64]; LANES],
 ) -> std::result::Result<(), (usize, Error)> {
     for l in 0..LANES {
-        model.check_q(q[l]).map_err(|e| (l, e))?;
-        model.check_v("v", v[l]).map_err(|e| (l, e))?;
-        model.check_v("tau", tau[l]).map_err(|e| (l, e))?;
+        check(model, q[l], v[l], ("tau", tau[l])).map_err(|e| (l, e))?;
     }
     pack_placements(model, &mut ws.rnea, &q);
     for k in 0..model.nv {
