@@ -226,9 +226,7 @@ pub fn rnea_lanes(
 ) -> std::result::Result<(), (usize, Error)> {
     for l in 0..LANES {
         check(model, q[l], v[l], ("a", a[l])).map_err(|e| (l, e))?;
-        if tau[l].len() != model.nv {
-            return Err((l, Error::Dimension { argument: "tau".into(), expected: model.nv, got: tau[l].len() }));
-        }
+        check_out(model, "tau", tau[l].len()).map_err(|e| (l, e))?;
     }
     // joint transforms per state (sines and cosines), packed per lane
     pack_placements(model, ws, &q);
@@ -241,6 +239,14 @@ pub fn rnea_lanes(
         for k in 0..model.nv {
             t[k] = ws.tau[k][l];
         }
+    }
+    Ok(())
+}
+
+/// An output of nv entries.
+fn check_out(model: &Model, name: &str, len: usize) -> Result<()> {
+    if len != model.nv {
+        return Err(Error::Dimension { argument: name.into(), expected: model.nv, got: len });
     }
     Ok(())
 }
@@ -547,6 +553,7 @@ pub fn aba_lanes(
 ) -> std::result::Result<(), (usize, Error)> {
     for l in 0..LANES {
         check(model, q[l], v[l], ("tau", tau[l])).map_err(|e| (l, e))?;
+        check_out(model, "ddq", ddq[l].len()).map_err(|e| (l, e))?;
     }
     pack_placements(model, &mut ws.rnea, &q);
     for k in 0..model.nv {
