@@ -127,18 +127,58 @@ def test_bad_arguments_raise_value_errors(arm, call, match):
         call(arm, q, v)
 
 
-def test_zero_quaternion_is_an_error_and_non_unit_is_normalised(floating_arm):
+def test_quaternions_must_be_unit_to_within_the_tolerance(floating_arm):
     m = floating_arm
     q = m.random_configuration(seed=1)
     v = np.zeros(m.nv)
     bad = q.copy()
     bad[3:7] = 0.0
-    with pytest.raises(ValueError, match="quaternion of joint 'root_joint'"):
+    with pytest.raises(ValueError, match=r"quaternion of joint 'root_joint' \(q\[3\.\.7\]\) is zero"):
         m.rnea(bad, v, v)
     scaled = q.copy()
     scaled[3:7] *= 3.0
-    np.testing.assert_allclose(m.rnea(scaled, v, v), m.rnea(q, v, v), atol=1e-12)
+    for call in (lambda x: m.rnea(x, v, v), m.crba, lambda x: m.aba(x, v, v), m.forward_kinematics):
+        with pytest.raises(ValueError, match=r"has norm 3\.0+, not 1 .*normalize\(q\)"):
+            call(scaled)
+    with pytest.raises(ValueError, match=r"argument 'q0': the quaternion of joint 'root_joint' \(q0\[3\.\.7\]\)"):
+        m.difference(scaled, q)
+    # rounding (float32 storage, say) is within the tolerance and means the normalised rotation
+    rounded = q.copy()
+    rounded[3:7] *= 1.0 + 4e-7
+    np.testing.assert_allclose(m.rnea(rounded, v, v), m.rnea(q, v, v), atol=1e-12)
+    np.testing.assert_allclose(m.rnea(q.astype(np.float32), v, v), m.rnea(q.astype(np.float32).astype(float), v, v))
+    # normalize is how to repair one
     np.testing.assert_allclose(m.normalize(scaled), q, atol=1e-15)
+
+
+def test_inexact_dtypes_are_refused(arm):
+    q = arm.neutral()
+    v = np.zeros(arm.nv)
+    for bad, what in ((q.astype(complex), "complex"), (q > 0, "booleans"), (["x"] * arm.nq, "strings")):
+        with pytest.raises(ValueError, match=f"argument 'q' must hold real numbers .*{what}"):
+            arm.rnea(bad, v, v)
+    np.testing.assert_array_equal(arm.rnea(np.zeros(arm.nq, dtype=np.int32), v, v), arm.rnea(q, v, v))
+
+
+def test_overflow_is_an_error_not_garbage(floating_arm):
+    m = floating_arm
+    q = m.neutral()
+    huge = np.full(m.nv, 1e200)
+    zero = np.zeros(m.nv)
+    with pytest.raises(ValueError, match=r"the result 'tau' is not finite .*overflow"):
+        m.rnea(q, huge, zero)
+    with pytest.raises(ValueError, match=r"the result 'ddq' is not finite .*overflow"):
+        m.aba(q, huge, zero)
+    with pytest.raises(ValueError, match=r"state 2 of the batch: the result 'ddq' is not finite"):
+        vs = np.zeros((40, m.nv))
+        vs[2] = huge
+        m.aba(np.tile(q, (40, 1)), vs, np.zeros((40, m.nv)))
+    with pytest.raises(ValueError, match=r"the result 'kinetic energy' is not finite"):
+        m.kinetic_energy(q, huge)
+    # a far-away base does not overflow the mass matrix: it is computed in body frames
+    far = q.copy()
+    far[0] = 1e300
+    np.testing.assert_allclose(m.crba(far), m.crba(q), rtol=1e-13, atol=1e-13)
 
 
 def test_urdf_errors_are_model_errors(tmp_path):

@@ -88,3 +88,50 @@ def test_simulate_pd_and_gravity_controllers(capsys):
     assert "not conservative" in capsys.readouterr().out
     assert main(["simulate", "arm7", "--duration", "0.3", "--controller", "pd", "--kp", "50", "--kd", "10",
                  "--armature", "0.1", "--target", "0.2,0.2,0.2,-0.5,0,0.3,0", "--joint-dynamics", "--no-progress"]) == 0
+
+
+_LINK = '<link name="{n}"><inertial><origin xyz="{c}"/><mass value="{m}"/><inertia ixx="{i}" iyy="{i}" izz="{i}" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+_JOINT = '<joint name="{n}" type="{t}"><parent link="{p}"/><child link="{c}"/><origin xyz="0.3 0 0"/><axis xyz="{a}"/>{lim}</joint>'
+_LIMIT = '<limit lower="-1" upper="1" effort="1" velocity="1"/>'
+
+
+def _two_link(tmp_path, tip_mass, tip_inertia, tip_axis="0 0 1", tip_type="revolute", tip_limit=""):
+    path = tmp_path / "two.urdf"
+    path.write_text(
+        '<robot name="two"><link name="base"/>'
+        + _LINK.format(n="upper", c="0.1 0 0", m=1, i=0.01)
+        + _LINK.format(n="tip", c="0 0 0", m=tip_mass, i=tip_inertia)
+        + _JOINT.format(n="shoulder", t="revolute", p="base", c="upper", a="0 0 1", lim=_LIMIT)
+        + _JOINT.format(n="wrist", t=tip_type, p="upper", c="tip", a=tip_axis, lim=tip_limit)
+        + "</robot>"
+    )
+    return str(path)
+
+
+def test_check_prints_the_tree_and_model_notes(tmp_path, capsys):
+    assert main(["check", _two_link(tmp_path, 0.5, 1e-3, tip_limit=_LIMIT), "--states", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "tree:\n  base  (fixed, 0 kg)\n  `-- upper  (shoulder: revolute, 1 kg)\n      `-- tip  (wrist: revolute, 0.5 kg)" in out
+    assert "condition number of M over 2 random states" in out and "0 failed" in out
+
+
+def test_check_reports_a_singular_mass_matrix_by_joint(tmp_path, capsys):
+    assert main(["check", _two_link(tmp_path, 0, 0), "--states", "2"]) == 1
+    out = capsys.readouterr().out
+    assert "body 'tip' (joint 'wrist') has zero mass" in out
+    assert "joint 'wrist' (revolute) has no position limits" in out
+    assert "URDF: " in out and "joint 'wrist' (revolute) has no <limit>" in out
+    assert "joint 'wrist': M is singular along it" in out
+    assert "FAIL the forward dynamics are undefined: the joint-space inertia is singular or indefinite at joint 'wrist'" in out
+
+
+def test_check_reports_tiny_masses_and_inertias(tmp_path, capsys):
+    # a 10 mg point on the wrist's axis: M is singular along the spin
+    assert main(["check", _two_link(tmp_path, 1e-8, 0, tip_axis="1 0 0", tip_type="continuous"), "--states", "2"]) == 1
+    out = capsys.readouterr().out
+    assert "body 'tip' (joint 'wrist') has a tiny mass 1e-08 kg" in out
+    assert "body 'tip' (joint 'wrist') has a zero or tiny principal moment of inertia" in out
+    assert "joint 'wrist': M is singular along it" in out
+    # a light but sound tip is only nearly singular
+    assert main(["check", _two_link(tmp_path, 1e-9, 1e-16, tip_axis="1 0 0", tip_type="continuous"), "--states", "2"]) == 0
+    assert "joint 'wrist': M is nearly singular along it" in capsys.readouterr().out

@@ -144,24 +144,32 @@ def cmd_info(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from .selfcheck import model_warnings, run_checks
+    from . import SingularInertiaError
+    from .selfcheck import kinematic_tree, model_warnings, run_checks
 
     model = _load(args)
     print(f"{model.name}: nq={model.nq} nv={model.nv} bodies={model.n_bodies} mass={model.total_mass:.6g} kg")
+    print("tree:")
+    for line in kinematic_tree(model):
+        print(f"  {line}")
+    notes = model_warnings(model, states=args.states, seed=args.seed)
+    if notes:
+        print("model notes:")
+        for n in notes:
+            print(f"  - {n}")
     print(f"self-checks on {args.states} random states (seed {args.seed}):")
     t0 = time.perf_counter()
-    checks = run_checks(model, states=args.states, seed=args.seed)
+    try:
+        checks = run_checks(model, states=args.states, seed=args.seed)
+    except SingularInertiaError as e:
+        print(f"  FAIL the forward dynamics are undefined: {e}")
+        return 1
     width = max(len(c.name) for c in checks)
     for c in checks:
         status = "ok  " if c.passed else "FAIL"
         print(f"  {status} {c.name:<{width}}  residual {c.residual:.2e}  (tolerance {c.tolerance:.0e})")
     failed = [c for c in checks if not c.passed]
     print(f"{len(checks) - len(failed)} passed, {len(failed)} failed ({time.perf_counter() - t0:.2f} s)")
-    notes = model_warnings(model, states=args.states, seed=args.seed)
-    if notes:
-        print("model notes:")
-        for n in notes:
-            print(f"  - {n}")
     return 1 if failed else 0
 
 

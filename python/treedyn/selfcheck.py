@@ -95,22 +95,83 @@ def run_checks(model: Model, states: int = 5, seed: int = 0) -> list[Check]:
     return [Check(name, worst.get(name, 0.0), t) for name, t in tol.items()]
 
 
-def model_warnings(model: Model, states: int = 5, seed: int = 0) -> list[str]:
-    """Findings about the model itself: massless moving bodies, joints without limits, the
-    condition number of M at random states."""
-    out: list[str] = []
-    masses = model.body_masses
+def kinematic_tree(model: Model) -> list[str]:
+    """The tree as indented lines: each body under its parent, with the joint that moves it, its
+    type and the body's mass (merged fixed links included)."""
+    children: dict[int, list[int]] = {}
     for i in range(1, model.n_bodies):
-        if masses[i] <= 0.0:
-            out.append(f"body '{model.body_names[i]}' (joint '{model.joint_names[i - 1]}') has zero mass")
+        children.setdefault(model.parents[i], []).append(i)
+    masses = model.body_masses
+    lines = [f"{model.body_names[0]}  (fixed, {masses[0]:.4g} kg)"]
+
+    def walk(b: int, prefix: str) -> None:
+        kids = children.get(b, [])
+        for n, c in enumerate(kids):
+            last = n == len(kids) - 1
+            joint = model.joint_names[c - 1]
+            lines.append(
+                f"{prefix}{'`-- ' if last else '|-- '}{model.body_names[c]}  "
+                f"({joint}: {model.joint_types[c - 1]}, {masses[c]:.4g} kg)"
+            )
+            walk(c, prefix + ("    " if last else "|   "))
+
+    walk(0, "")
+    return lines
+
+
+#: A body lighter than this fraction of the robot's mass is reported as tiny.
+TINY_MASS = 1e-6
+#: A principal moment of inertia below this fraction of m·(size)², with size the robot's
+#: largest body-COM offset (or 1 cm), is reported as tiny.
+TINY_INERTIA = 1e-8
+#: A diagonal entry of M below this fraction of the largest one is reported as near-singular.
+TINY_PIVOT = 1e-10
+
+
+def model_warnings(model: Model, states: int = 5, seed: int = 0) -> list[str]:
+    """Findings about the model itself, one line each: what the URDF reader accepted but dropped
+    or doubted (``model.warnings``), bodies with zero or tiny mass or inertia, joints without
+    position limits, joints along which M is
+    singular or nearly so, and the condition number of M at random states."""
+    out: list[str] = [f"URDF: {w}" for w in model.warnings]
+    masses = model.body_masses
+    inertias = model.body_inertias
+    total = max(float(model.total_mass), 1e-300)
+    size = max(0.01, float(np.abs(model.body_coms).max(initial=0.0)))
+    for i in range(1, model.n_bodies):
+        who = f"body '{model.body_names[i]}' (joint '{model.joint_names[i - 1]}')"
+        m = float(masses[i])
+        if m <= 0.0:
+            out.append(f"{who} has zero mass")
+        elif m < TINY_MASS * total:
+            out.append(f"{who} has a tiny mass {m:.3g} kg ({m / total:.1e} of the robot's)")
+        # (indefinite tensors and triangle-inequality violations are load errors of the URDF reader)
+        lam = np.linalg.eigvalsh(0.5 * (inertias[i] + inertias[i].T))
+        if m > 0.0 and lam[0] < TINY_INERTIA * m * size * size:
+            out.append(f"{who} has a zero or tiny principal moment of inertia ({lam[0]:.3g} kg m^2)")
     for j, name in enumerate(model.joint_names):
         kind = model.joint_types[j]
         iq = model.q_index(name)
         if kind in ("revolute", "prismatic") and not np.isfinite(model.upper_position_limit[iq]):
             out.append(f"joint '{name}' ({kind}) has no position limits")
     conds = []
+    worst_pivot: dict[int, float] = {}
     for q, _, _ in random_states(model, states, seed):
-        conds.append(np.linalg.cond(model.mass_matrix(q)) if model.nv else 1.0)
+        if not model.nv:
+            break
+        M = model.mass_matrix(q)
+        d = np.diag(M)
+        for k in range(model.nv):
+            worst_pivot[k] = min(worst_pivot.get(k, np.inf), d[k] / max(d.max(), 1e-300))
+        conds.append(np.linalg.cond(M))
+    for j, name in enumerate(model.joint_names):
+        iv = model.v_index(name)
+        nq, nv = model.joint_dims(name)
+        r = min((worst_pivot[k] for k in range(iv, iv + nv)), default=1.0)
+        if r <= 0.0:
+            out.append(f"joint '{name}': M is singular along it (the bodies it moves have no inertia about its motion)")
+        elif r < TINY_PIVOT:
+            out.append(f"joint '{name}': M is nearly singular along it (diagonal entry {r:.1e} of the largest)")
     if conds:
         out.append(f"condition number of M over {len(conds)} random states: {min(conds):.3g} .. {max(conds):.3g}")
     return out

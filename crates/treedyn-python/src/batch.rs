@@ -58,12 +58,31 @@ pub(crate) fn shape_of(obj: &Bound<'_, PyAny>) -> String {
     }
 }
 
+/// Refuses arguments whose numbers do not convert to float64 without losing meaning: complex
+/// (the imaginary part would be dropped), booleans, strings and objects. Integers and float32 convert exactly.
+fn reject_inexact_dtype(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<()> {
+    let np = obj.py().import("numpy")?;
+    let Ok(kind) = np.call_method1("asarray", (obj,)).and_then(|a| a.getattr("dtype")?.getattr("kind")?.extract::<String>()) else {
+        return Ok(()); // not convertible at all: the extraction below reports it with the shape
+    };
+    let what = match kind.as_str() {
+        "f" | "i" | "u" => return Ok(()),
+        "c" => "complex numbers (the imaginary part would be dropped)",
+        "b" => "booleans",
+        "U" | "S" => "strings",
+        "O" => "Python objects",
+        _ => "values that are not real numbers",
+    };
+    Err(PyValueError::new_err(format!("argument '{name}' must hold real numbers (float or int), got {what}")))
+}
+
 /// Reads argument `name`: `(width,)`, or `(n, width)` when `batch` is allowed.
 pub(crate) fn input<'py>(obj: &Bound<'py, PyAny>, name: &str, width: usize, batch: bool) -> PyResult<Input<'py>> {
     let expected = || if batch { format!("({width},) or (n, {width})") } else { format!("({width},)") };
     let (src, shape): (Src<'py>, Vec<usize>) = match obj.cast::<PyArrayDyn<f64>>() {
         Ok(a) if a.is_c_contiguous() => (Src::Direct(a.clone()), a.shape().to_vec()),
         _ => {
+            reject_inexact_dtype(obj, name)?;
             let arr: PyArrayLikeDyn<'py, f64, AllowTypeChange> = obj.extract().map_err(|_| {
                 PyValueError::new_err(format!(
                     "argument '{name}' must be a float array of shape {}, got shape {}",

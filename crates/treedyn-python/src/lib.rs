@@ -3,7 +3,7 @@
 
 use std::sync::Mutex;
 
-use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArray3, PyArrayLike1, PyArrayLike2, PyArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
@@ -467,6 +467,21 @@ impl PyModel {
     fn body_masses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         let m: Vec<f64> = self.model.inertias.iter().map(|i| i.mass).collect();
         out1(py, &m)
+    }
+
+    /// Centre of mass of each body (n_bodies, 3), in the body frame (m), merged links included.
+    #[getter]
+    fn body_coms<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let c: Vec<f64> = self.model.inertias.iter().flat_map(|i| i.com().0).collect();
+        out2(py, &c, self.model.n_bodies(), 3)
+    }
+
+    /// Rotational inertia of each body about its centre of mass (n_bodies, 3, 3), in body-frame
+    /// axes (kg·m²), merged links included.
+    #[getter]
+    fn body_inertias<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let v: Vec<f64> = self.model.inertias.iter().flat_map(|i| i.inertia_about_com().0.concat()).collect();
+        Ok(PyArray1::from_vec(py, v).reshape([self.model.n_bodies(), 3, 3])?)
     }
 
     /// First index in q of joint `name`.

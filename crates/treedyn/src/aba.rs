@@ -12,7 +12,7 @@
 //! `A_i = A'_i + S_i q̈_i`, with `A_0 = −g`.
 
 use crate::data::Data;
-use crate::error::{Error, Result};
+use crate::error::{finite_result, Error, Result};
 use crate::model::Model;
 use crate::spatial::{Force, Motion, SymSpatial, Vec3};
 
@@ -139,7 +139,7 @@ pub fn aba<'d>(
         }
         data.a[i] = ap + j.model.motion(&data.ddq[iv..iv + nvj]);
     }
-    Ok(&data.ddq)
+    finite_result("ddq", &data.ddq)
 }
 
 /// The articulated block of a multi-DoF joint: `U = I^A S` into `u_cols` (one per coordinate),

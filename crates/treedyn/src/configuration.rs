@@ -32,8 +32,8 @@ pub fn integrate(model: &Model, q: &[f64], v: &[f64], dt: f64, out: &mut [f64]) 
 /// `out = q1 ⊖ q0` (nv): the velocity that moves q0 to q1 in unit time, `integrate(q0, out, 1) = q1`.
 /// Angles are subtracted without wrapping.
 pub fn difference(model: &Model, q0: &[f64], q1: &[f64], out: &mut [f64]) -> Result<()> {
-    check_vec("q0", q0, model.nq)?;
-    check_vec("q1", q1, model.nq)?;
+    model.check_configuration("q0", q0)?;
+    model.check_configuration("q1", q1)?;
     dim("out", out.len(), model.nv)?;
     for j in &model.joints[1..] {
         let (iq, iv) = (j.idx_q, j.idx_v);

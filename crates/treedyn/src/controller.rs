@@ -74,7 +74,7 @@ impl Pd {
     pub fn new(model: &Model, kp: &[f64], kd: &[f64], q_target: &[f64], v_target: &[f64], gravity_feedforward: bool) -> Result<Self> {
         check_vec("kp", kp, model.nv)?;
         check_vec("kd", kd, model.nv)?;
-        model.check_q(q_target).map_err(|e| e.for_argument("q_target"))?;
+        model.check_configuration("q_target", q_target)?;
         check_vec("v_target", v_target, model.nv)?;
         Ok(Pd {
             kp: kp.to_vec(),

@@ -12,7 +12,7 @@
 //! dot products per pair.
 
 use crate::data::Data;
-use crate::error::Result;
+use crate::error::{finite_result, Result};
 use crate::jacobian::world_axes;
 use crate::kinematics::forward_kinematics_unchecked;
 use crate::model::{Model, NO_PARENT};
@@ -115,5 +115,5 @@ pub fn coriolis_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f6
             l = model.parent_dof[l];
         }
     }
-    Ok(&data.c)
+    finite_result("C", &data.c)
 }

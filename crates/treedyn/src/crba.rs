@@ -8,7 +8,7 @@
 //! humanoids).
 
 use crate::data::Data;
-use crate::error::Result;
+use crate::error::{finite_result, Result};
 use crate::kinematics::joint_placements;
 use crate::model::Model;
 use crate::spatial::{RotationKind, Transform};
@@ -20,7 +20,7 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64
     model.check_q(q)?;
     joint_placements(model, data, q);
     crba_unchecked(model, data);
-    Ok(&data.m)
+    finite_result("M", &data.m)
 }
 
 /// CRBA on the joint placements already in `data.x_up`.

@@ -5,7 +5,7 @@
 //! `Σ world_X_i* I_i V_i` about the world origin.
 
 use crate::data::Data;
-use crate::error::Result;
+use crate::error::{finite_result, Result};
 use crate::kinematics::forward_kinematics_unchecked;
 use crate::model::Model;
 use crate::spatial::{Force, Motion, Vec3};
@@ -44,14 +44,14 @@ pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> R
     model.check_q(q)?;
     model.check_v("v", v)?;
     velocity_pass(model, data, q, v);
-    Ok(kinetic_from_velocities(model, data, v))
+    Ok(finite_result("kinetic energy", &[kinetic_from_velocities(model, data, v)])?[0])
 }
 
 /// Potential energy in gravity, zero at the world origin (J): `−gᵀ Σ m_i c_i`.
 pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> Result<f64> {
     model.check_q(q)?;
     forward_kinematics_unchecked(model, data, q);
-    Ok(-model.gravity.dot(&mass_moment(model, data).0))
+    Ok(finite_result("potential energy", &[-model.gravity.dot(&mass_moment(model, data).0)])?[0])
 }
 
 /// Kinetic and potential energy `(T, U)` (J) from one kinematic pass (what
@@ -60,7 +60,9 @@ pub fn mechanical_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -
     model.check_q(q)?;
     model.check_v("v", v)?;
     velocity_pass(model, data, q, v);
-    Ok((kinetic_from_velocities(model, data, v), -model.gravity.dot(&mass_moment(model, data).0)))
+    let e = [kinetic_from_velocities(model, data, v), -model.gravity.dot(&mass_moment(model, data).0)];
+    finite_result("mechanical energy", &e)?;
+    Ok((e[0], e[1]))
 }
 
 /// Centre of mass of the whole robot in the world frame (m); the origin for a massless model.
@@ -68,7 +70,9 @@ pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Result<Vec3>
     model.check_q(q)?;
     forward_kinematics_unchecked(model, data, q);
     let (mc, m) = mass_moment(model, data);
-    Ok(if m > 0.0 { mc * (1.0 / m) } else { Vec3::ZERO })
+    let c = if m > 0.0 { mc * (1.0 / m) } else { Vec3::ZERO };
+    finite_result("center of mass", &c.0)?;
+    Ok(c)
 }
 
 /// Total spatial momentum `[angular; linear]` in the world frame, about the world origin.
@@ -80,5 +84,6 @@ pub fn momentum(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<
     for i in 1..model.n_bodies() {
         h += data.o_m[i].act_force(&model.inertias[i].mul_motion(&data.v[i]));
     }
+    finite_result("momentum", &h.to_array())?;
     Ok(h)
 }

@@ -62,6 +62,14 @@ pub enum Error {
         /// The pivot found.
         pivot: f64,
     },
+    /// A result is NaN or ±inf although every input was finite: the inputs are too large for
+    /// double precision (e.g. velocities near 1e154, whose squares overflow).
+    Overflow {
+        /// The result, e.g. `tau` or `M`.
+        result: String,
+        /// The index of its first non-finite entry.
+        index: usize,
+    },
     /// A simulation diverged (non-finite or exploding state, step size underflow).
     Diverged {
         /// Simulation time where it happened (s).
@@ -107,6 +115,11 @@ impl fmt::Display for Error {
                  a body on or beyond this joint has (near-)zero mass or inertia along its motion"
             ),
             Error::InvalidArgument { argument, message } => write!(f, "argument '{argument}': {message}"),
+            Error::Overflow { result, index } => write!(
+                f,
+                "the result '{result}' is not finite (NaN or inf at index {index}) although every input is: \
+                 the inputs are too large for double precision (overflow)"
+            ),
             Error::Diverged { time, message } => write!(f, "the simulation diverged at t = {time} s: {message}"),
             Error::Interrupted { time } => write!(f, "the simulation was interrupted at t = {time} s"),
         }
@@ -130,6 +143,29 @@ impl Error {
 
 /// Shorthand for `Result<T, treedyn::Error>`.
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// `Ok(x)` when every entry of the result `x` is finite, else [`Error::Overflow`] naming it. The
+/// scan has no early exit (eight independent accumulators of `x·0`, which is NaN exactly for a
+/// non-finite x) so that it vectorises: a few percent of the cheapest algorithm at most.
+#[inline]
+pub(crate) fn finite_result<'a>(result: &str, x: &'a [f64]) -> Result<&'a [f64]> {
+    let mut acc = [0.0f64; 8];
+    let chunks = x.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..8 {
+            acc[k] += c[k] * 0.0;
+        }
+    }
+    for (k, &r) in rest.iter().enumerate() {
+        acc[k] += r * 0.0;
+    }
+    if acc.iter().all(|a| *a == 0.0) {
+        return Ok(x);
+    }
+    let index = x.iter().position(|v| !v.is_finite()).unwrap_or(0);
+    Err(Error::Overflow { result: result.to_string(), index })
+}
 
 /// Checks the length of an argument and that it is finite.
 pub(crate) fn check_vec(argument: &str, x: &[f64], expected: usize) -> Result<()> {

@@ -8,7 +8,7 @@
 
 use crate::crba::crba_unchecked;
 use crate::data::Data;
-use crate::error::{Error, Result};
+use crate::error::{finite_result, Error, Result};
 use crate::model::{Model, NO_PARENT};
 use crate::rnea::rnea_pass;
 use crate::spatial::Force;
@@ -37,7 +37,7 @@ pub fn forward_dynamics_crba<'d>(
         data.ddq[k] = tau[k] - data.tau[k];
     }
     ltdl_solve(model, &data.ltdl, &mut data.ddq);
-    Ok(&data.ddq)
+    finite_result("ddq", &data.ddq)
 }
 
 /// Factorises `M = Lᵀ D L` (M row-major nv × nv, symmetric) into `h`: D on the diagonal, L

@@ -6,7 +6,7 @@
 //! joints are expressed in the requested frame. O(depth), not O(n).
 
 use crate::data::Data;
-use crate::error::Result;
+use crate::error::{finite_result, Result};
 use crate::kinematics::chain_placements;
 use crate::model::Model;
 use crate::spatial::{Motion, Transform};
@@ -46,7 +46,7 @@ pub fn frame_jacobian<'d>(
     chain_kinematics(model, data, q, f.body);
     let o_mf = data.o_m[f.body].compose(&f.placement);
     jacobian_from_axes(model, data, f.body, &o_mf, reference);
-    Ok(&data.j)
+    finite_result("J", &data.j)
 }
 
 /// The lecture's body Jacobian `J_i` of body `body` (6 × nv, body frame, `V_i = J_i q̇`) into `data.j`.
@@ -61,7 +61,7 @@ pub fn body_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], body: usi
     chain_kinematics(model, data, q, body);
     let o_m = data.o_m[body];
     jacobian_from_axes(model, data, body, &o_m, ReferenceFrame::Local);
-    Ok(&data.j)
+    finite_result("J", &data.j)
 }
 
 /// Placements and world axes of the bodies supporting `body` (root first) into `data.x_up`,

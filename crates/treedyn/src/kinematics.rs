@@ -3,7 +3,7 @@
 //! `X_up[i] = parent_M_joint · X_J(q_i)` and `world_M_i = world_M_parent(i) · X_up[i]`, one forward pass.
 
 use crate::data::Data;
-use crate::error::Result;
+use crate::error::{finite_result, Result};
 use crate::model::Model;
 use crate::spatial::Transform;
 
@@ -11,6 +11,16 @@ use crate::spatial::Transform;
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
     model.check_q(q)?;
     forward_kinematics_unchecked(model, data, q);
+    // rotations stay orthonormal; only translations can overflow (prismatic or free-flyer
+    // coordinates near 1e308)
+    let mut acc = 0.0;
+    for m in &data.o_m[1..] {
+        acc += (m.trans.0[0] + m.trans.0[1] + m.trans.0[2]) * 0.0;
+    }
+    if acc != 0.0 {
+        let body = data.o_m.iter().position(|m| !m.trans.is_finite()).unwrap_or(0);
+        return Err(crate::Error::Overflow { result: format!("placement of body '{}'", model.body_names[body]), index: body });
+    }
     Ok(())
 }
 
@@ -46,7 +56,9 @@ pub fn frame_placement(model: &Model, data: &mut Data, q: &[f64], frame: usize) 
     let f = model.frame(frame)?;
     model.check_q(q)?;
     chain_placements(model, data, q, f.body);
-    Ok(data.o_m[f.body].compose(&f.placement))
+    let m = data.o_m[f.body].compose(&f.placement);
+    finite_result("frame placement", &m.trans.0)?;
+    Ok(m)
 }
 
 /// `data.x_up` and `data.o_m` of the bodies supporting `body`, listed root first in `data.chain`;

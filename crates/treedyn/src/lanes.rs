@@ -9,7 +9,7 @@
 //! (sines and cosines do not vectorise) and packed. On x86-64 an AVX2 build of the passes is chosen
 //! at run time when the processor has it.
 
-use crate::error::{Error, Result};
+use crate::error::{finite_result, Error, Result};
 use crate::joint::JointModel;
 use crate::model::Model;
 use crate::spatial::{Inertia, Mat3, RotationKind, Transform, Vec3};
@@ -239,6 +239,7 @@ pub fn rnea_lanes(
         for k in 0..model.nv {
             t[k] = ws.tau[k][l];
         }
+        finite_result("tau", t).map_err(|e| (l, e))?;
     }
     Ok(())
 }
@@ -566,6 +567,7 @@ pub fn aba_lanes(
         for k in 0..model.nv {
             out[k] = ws.rnea.qdd[k][l];
         }
+        finite_result("ddq", out).map_err(|e| (l, e))?;
     }
     Ok(())
 }

@@ -13,7 +13,7 @@
 
 use crate::aba::joint_block;
 use crate::data::Data;
-use crate::error::{Error, Result};
+use crate::error::{finite_result, Error, Result};
 use crate::kinematics::joint_placements;
 use crate::model::Model;
 use crate::spatial::{Force, Motion, SymSpatial};
@@ -160,5 +160,5 @@ pub fn inverse_mass_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> 
             data.minv[c * nv + r] = data.minv[r * nv + c];
         }
     }
-    Ok(&data.minv)
+    finite_result("Minv", &data.minv)
 }

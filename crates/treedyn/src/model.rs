@@ -193,16 +193,33 @@ impl Model {
     }
 }
 
+/// How far from unit a free-flyer quaternion in q may be: `|‖quat‖² − 1|` at most this (rounding
+/// of stored or single-precision states passes, a forgotten normalisation does not).
+pub const QUATERNION_TOLERANCE: f64 = 1e-6;
+
 impl Model {
-    /// Checks that `q` has nq finite entries and that free-flyer quaternions are not zero.
+    /// Checks that `q` has nq finite entries and that every free-flyer quaternion is unit to within
+    /// [`QUATERNION_TOLERANCE`] (`|‖quat‖² − 1| ≤ 1e-6`); a quaternion further off (zero, or one a
+    /// caller forgot to normalise) is an error naming the joint, never silently reinterpreted.
     pub fn check_q(&self, q: &[f64]) -> Result<()> {
-        check_vec("q", q, self.nq)?;
+        self.check_configuration("q", q)
+    }
+    /// [`Model::check_q`] for an argument called `name` (`q0`, `q_target`, …).
+    pub fn check_configuration(&self, name: &str, q: &[f64]) -> Result<()> {
+        check_vec(name, q, self.nq)?;
         for &(b, iw) in &self.quaternions {
             let s = &q[iw..iw + 4];
-            if s[0] * s[0] + s[1] * s[1] + s[2] * s[2] + s[3] * s[3] < 1e-12 {
+            let n2 = s[0] * s[0] + s[1] * s[1] + s[2] * s[2] + s[3] * s[3];
+            if (n2 - 1.0).abs() > QUATERNION_TOLERANCE {
+                let joint = &self.joints[b].name;
+                let what = if n2 < 1e-24 { "is zero".to_string() } else { format!("has norm {:.9}, not 1", n2.sqrt()) };
                 return Err(Error::InvalidArgument {
-                    argument: "q".into(),
-                    message: format!("the quaternion of joint '{}' (q[{}..{}]) is zero", self.joints[b].name, iw, iw + 4),
+                    argument: name.into(),
+                    message: format!(
+                        "the quaternion of joint '{joint}' ({name}[{iw}..{}]) {what} (|norm² − 1| must be at most \
+                         {QUATERNION_TOLERANCE:e}); normalise the configuration first (normalize(q))",
+                        iw + 4
+                    ),
                 });
             }
         }

@@ -10,7 +10,7 @@
 //! `M[:, j] = RNEA(q, 0, e_j)` with gravity off ([`mass_matrix_rnea`]).
 
 use crate::data::Data;
-use crate::error::Result;
+use crate::error::{finite_result, Result};
 use crate::model::Model;
 use crate::spatial::{Force, Motion, Vec3};
 
@@ -22,7 +22,7 @@ pub fn rnea<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], a: &[f6
     model.check_v("v", v)?;
     model.check_v("a", a)?;
     rnea_pass(model, data, q, Some(v), Some(a), None, model.gravity);
-    Ok(&data.tau)
+    finite_result("tau", &data.tau)
 }
 
 /// [`rnea`] with external wrenches `f_ext` (`n_bodies` entries, each `[n; f]` acting on the body,
@@ -40,7 +40,7 @@ pub fn rnea_ext<'d>(
     model.check_v("a", a)?;
     model.check_f_ext(f_ext)?;
     rnea_pass(model, data, q, Some(v), Some(a), Some(f_ext), model.gravity);
-    Ok(&data.tau)
+    finite_result("tau", &data.tau)
 }
 
 /// Bias forces `c̃(q, v) = RNEA(q, v, 0)` (nv), gravity and optional external wrenches included;
@@ -58,14 +58,14 @@ pub fn bias_forces<'d>(
         model.check_f_ext(f)?;
     }
     rnea_pass(model, data, q, Some(v), None, f_ext, model.gravity);
-    Ok(&data.tau)
+    finite_result("tau", &data.tau)
 }
 
 /// Generalised gravity `g(q) = RNEA(q, 0, 0)` (nv); result in `data.tau`.
 pub fn gravity_forces<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
     model.check_q(q)?;
     rnea_pass(model, data, q, None, None, None, model.gravity);
-    Ok(&data.tau)
+    finite_result("tau", &data.tau)
 }
 
 /// Mass matrix by the lecture's RNEA columns: `M[:, j] = RNEA(q, 0, e_j)` with gravity off.
@@ -85,7 +85,7 @@ pub fn mass_matrix_rnea<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Res
         }
     }
     data.tmp_v = e;
-    Ok(&data.m)
+    finite_result("M", &data.m)
 }
 
 /// The two passes of RNEA without argument checks; `None` means zero for v and a.

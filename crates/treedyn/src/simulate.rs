@@ -267,7 +267,7 @@ pub fn simulate(
 }
 
 fn validate(model: &Model, q0: &[f64], v0: &[f64], opts: &SimOptions) -> Result<()> {
-    model.check_q(q0).map_err(|e| e.for_argument("q0"))?;
+    model.check_configuration("q0", q0)?;
     check_vec("v0", v0, model.nv)?;
     let bad = |argument: &str, message: String| Err(Error::InvalidArgument { argument: argument.into(), message });
     if !(opts.dt > 0.0 && opts.dt.is_finite()) {
