@@ -1,9 +1,11 @@
 //! Jacobians: the body Jacobian `J_i` of the lecture (`V_i = J_i q̇`, body frame) and frame
 //! Jacobians in three expressions.
 //!
-//! Forward pass along the frame's supporting chain only (root to the frame's body): world
-//! placements and the world-frame joint axes `S⁰_k = world_X_i S_k`; then the columns of those
-//! joints are expressed in the requested frame. O(depth), not O(n).
+//! Local frame (and the body Jacobian): one pass from the frame's body up to the root carrying the
+//! placement `f_M_i` of each supporting body in the frame; column k of joint i is `f_X_i S_k`. No
+//! world placement is needed. World and local-world-aligned: forward pass along the supporting
+//! chain (root to the frame's body) for the world placements and world-frame axes
+//! `S⁰_k = world_X_i S_k`, then each column is expressed in the requested frame. O(depth), not O(n).
 
 use crate::data::Data;
 use crate::error::{finite_result, Result};
@@ -43,9 +45,13 @@ pub fn frame_jacobian<'d>(
 ) -> Result<&'d [f64]> {
     let f = model.frame(frame)?;
     model.check_q(q)?;
-    chain_kinematics(model, data, q, f.body);
-    let o_mf = data.o_m[f.body].compose(&f.placement);
-    jacobian_from_axes(model, data, f.body, &o_mf, reference);
+    if reference == ReferenceFrame::Local {
+        local_jacobian(model, data, q, f.body, f.placement.inverse());
+    } else {
+        chain_kinematics(model, data, q, f.body);
+        let o_mf = data.o_m[f.body].compose(&f.placement);
+        jacobian_from_axes(model, data, f.body, &o_mf, reference);
+    }
     finite_result("J", &data.j)
 }
 
@@ -58,10 +64,39 @@ pub fn body_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], body: usi
         });
     }
     model.check_q(q)?;
-    chain_kinematics(model, data, q, body);
-    let o_m = data.o_m[body];
-    jacobian_from_axes(model, data, body, &o_m, ReferenceFrame::Local);
+    local_jacobian(model, data, q, body, Transform::IDENTITY);
     finite_result("J", &data.j)
+}
+
+/// Jacobian in a frame f rigidly attached to `body`, with `f_m_body` the body's placement in f,
+/// into `data.j`; q unchecked. `data.x_up` and `data.o_m` are not touched.
+fn local_jacobian(model: &Model, data: &mut Data, q: &[f64], body: usize, f_m_body: Transform) {
+    let nv = model.nv;
+    data.j.iter_mut().for_each(|x| *x = 0.0);
+    // backward pass (frame to root): f_M_i, and the columns f_X_i S_i of each supporting joint
+    let mut f_m_i = f_m_body;
+    let mut i = body;
+    while i > 0 {
+        let j = &model.joints[i];
+        for k in 0..j.nv() {
+            let col = j.idx_v + k;
+            let m = match j.model.unit_axis() {
+                Some(c) if c < 3 => {
+                    let w = f_m_i.rot.col(c);
+                    Motion { w, v: f_m_i.trans.cross(&w) }
+                }
+                Some(c) => Motion { w: crate::spatial::Vec3::ZERO, v: f_m_i.rot.col(c - 3) },
+                None => f_m_i.act_motion(&j.model.s_column(k)),
+            };
+            let arr = m.to_array();
+            for r in 0..6 {
+                data.j[r * nv + col] = arr[r];
+            }
+        }
+        let x_up = j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]);
+        f_m_i = f_m_i.compose_inverse(&x_up); // f_M_parent = f_M_i · (parent_M_i)⁻¹
+        i = model.parent[i];
+    }
 }
 
 /// Placements and world axes of the bodies supporting `body` (root first) into `data.x_up`,

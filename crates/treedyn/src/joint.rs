@@ -160,7 +160,7 @@ impl JointModel {
 
     /// `placement · X_J(q)`: the child frame in the parent body frame, with the product specialised
     /// for axis-aligned joints (a rotation about a coordinate axis mixes two columns).
-    #[inline]
+    #[inline(always)]
     pub fn child_placement(&self, placement: &Transform, q: &[f64]) -> Transform {
         let r = &placement.rot;
         match *self {
@@ -188,8 +188,15 @@ impl JointModel {
                 };
                 Transform { rot: *r, trans: placement.trans + r.col(k) * q[0] }
             }
-            _ => placement.compose(&self.transform(q)),
+            _ => self.general_child_placement(placement, q),
         }
+    }
+
+    /// [`JointModel::child_placement`] of the joints without a specialised product, kept out of
+    /// line so that the axis-aligned cases inline into the algorithms' loops.
+    #[inline(never)]
+    fn general_child_placement(&self, placement: &Transform, q: &[f64]) -> Transform {
+        placement.compose(&self.transform(q))
     }
 
     /// Column `k` of the motion subspace `S` (in the child frame).

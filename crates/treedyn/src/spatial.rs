@@ -572,6 +572,12 @@ impl Transform {
             trans: self.rot.tr_mul_vec(&(o.trans - self.trans)),
         }
     }
+    /// `aMc · bMc⁻¹ = aMb`.
+    #[inline]
+    pub fn compose_inverse(&self, o: &Transform) -> Transform {
+        let rot = self.rot.mul_mat_tr(&o.rot);
+        Transform { trans: self.trans - rot.mul_vec(&o.trans), rot }
+    }
     /// Maps a point from b-coordinates to a-coordinates.
     #[inline]
     pub fn act_point(&self, p: &Vec3) -> Vec3 {
