@@ -26,11 +26,18 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(
 
 /// [`forward_kinematics`] without the argument checks (q must have nq finite entries).
 pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
-    // forward pass: joint transforms composed from the root outwards
+    // forward pass: joint transforms composed from the root outwards. The placement of body i − 1
+    // is kept in registers for its child i (the common case along a chain): reloading it right
+    // after storing it stalls store-to-load forwarding when the store is one wide vector write.
+    let mut last = data.o_m[0];
     for i in 1..model.n_bodies() {
         let j = &model.joints[i];
-        data.x_up[i] = j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]);
-        data.o_m[i] = data.o_m[model.parent[i]].compose(&data.x_up[i]);
+        let x_up = j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]);
+        let p = model.parent[i];
+        let o_p = if p == i - 1 { last } else { data.o_m[p] };
+        last = o_p.compose(&x_up);
+        data.x_up[i] = x_up;
+        data.o_m[i] = last;
     }
 }
 
