@@ -29,6 +29,42 @@ pub fn integrate(model: &Model, q: &[f64], v: &[f64], dt: f64, out: &mut [f64]) 
     Ok(())
 }
 
+/// The Jacobians of `q' = integrate(q, v, dt)` in the tangent spaces (each nv × nv, row-major,
+/// block diagonal by joint), the analogue of Pinocchio's `dIntegrate`:
+/// `d_q` with `integrate(q ⊕ δ, v, dt) ≈ q' ⊕ (d_q δ)` and `d_v` with
+/// `integrate(q, v + δ, dt) ≈ q' ⊕ (d_v δ)`, perturbations `δ ∈ ℝ^nv` applied by
+/// `integrate(·, δ, 1)`. For a free-flyer (SE(3)) or planar joint (SE(2)) with `u = v·dt`, the
+/// blocks are `Ad(exp(−u))` and `dt · Jr(u)` (right Jacobian of the exponential); for the other
+/// joints `1` and `dt`. They do not depend on q (checked only for its size and finiteness).
+pub fn integrate_jacobians(model: &Model, q: &[f64], v: &[f64], dt: f64, d_q: &mut [f64], d_v: &mut [f64]) -> Result<()> {
+    model.check_q(q)?;
+    model.check_v("v", v)?;
+    if !dt.is_finite() {
+        return Err(Error::NonFinite { argument: "dt".into(), index: 0 });
+    }
+    let nv = model.nv;
+    dim("d_q", d_q.len(), nv * nv)?;
+    dim("d_v", d_v.len(), nv * nv)?;
+    d_q.iter_mut().for_each(|x| *x = 0.0);
+    d_v.iter_mut().for_each(|x| *x = 0.0);
+    let (mut bq, mut bu) = ([[0.0; 6]; 6], [[0.0; 6]; 6]);
+    let mut u = [0.0; 6];
+    for j in &model.joints[1..] {
+        let (iv, n) = (j.idx_v, j.nv());
+        for k in 0..n {
+            u[k] = v[iv + k] * dt;
+        }
+        j.model.integrate_jacobians(&u[..n], &mut bq, &mut bu);
+        for r in 0..n {
+            for c in 0..n {
+                d_q[(iv + r) * nv + iv + c] = bq[r][c];
+                d_v[(iv + r) * nv + iv + c] = dt * bu[r][c];
+            }
+        }
+    }
+    Ok(())
+}
+
 /// `out = q1 ⊖ q0` (nv): the velocity that moves q0 to q1 in unit time, `integrate(q0, out, 1) = q1`.
 /// Angles are subtracted without wrapping.
 pub fn difference(model: &Model, q0: &[f64], q1: &[f64], out: &mut [f64]) -> Result<()> {

@@ -19,7 +19,7 @@ use crate::model::{Model, NO_PARENT};
 use crate::spatial::{Force, Inertia, Mat3, Mat6, Motion};
 
 /// `B = ½[X + Xᵀ + (I V)×̄*]` with `X = (V×*) I`, for a rigid inertia and a twist in one frame.
-fn coriolis_b(i: &Inertia, vw: &Motion) -> Mat6 {
+pub(crate) fn coriolis_b(i: &Inertia, vw: &Motion) -> Mat6 {
     let (w, v) = (vw.w, vw.v);
     let hx = i.h.skew(); // H = [h]×, I = [[I_o, H], [Hᵀ, m]]
     let cross_cols = |a: &crate::spatial::Vec3, m: &Mat3| -> Mat3 {
@@ -51,13 +51,13 @@ fn coriolis_b(i: &Inertia, vw: &Motion) -> Mat6 {
 
 /// `m · s` for a motion, as a force.
 #[inline]
-fn mat6_mul(m: &Mat6, s: &Motion) -> Force {
+pub(crate) fn mat6_mul(m: &Mat6, s: &Motion) -> Force {
     Force::from_slice(&m.mul_vec(&s.to_array()))
 }
 
 /// `mᵀ · s` for a motion, as a force.
 #[inline]
-fn mat6_tr_mul(m: &Mat6, s: &Motion) -> Force {
+pub(crate) fn mat6_tr_mul(m: &Mat6, s: &Motion) -> Force {
     let x = s.to_array();
     let mut y = [0.0; 6];
     for (c, yc) in y.iter_mut().enumerate() {

@@ -63,6 +63,25 @@ pub struct Data {
     pub chain: Vec<usize>,
     /// Scratch vector (nv).
     pub tmp_v: Vec<f64>,
+    /// `∂τ/∂q` of inverse dynamics (nv × nv, row-major; row: τ coordinate, column: tangent
+    /// coordinate of q), written by [`crate::rnea_derivatives()`].
+    pub dtau_dq: Vec<f64>,
+    /// `∂τ/∂v` of inverse dynamics (nv × nv, row-major), written by [`crate::rnea_derivatives()`].
+    pub dtau_dv: Vec<f64>,
+    /// `∂q̈/∂q` of forward dynamics (nv × nv, row-major), written by [`crate::aba_derivatives()`].
+    pub ddq_dq: Vec<f64>,
+    /// `∂q̈/∂v` of forward dynamics (nv × nv, row-major), written by [`crate::aba_derivatives()`].
+    pub ddq_dv: Vec<f64>,
+    /// `A = ∂x⁺/∂x` of one integrator step, x = (q, v) in the tangent space (2nv × 2nv, row-major),
+    /// written by [`crate::linearize_step()`] (allocated by its first call).
+    pub step_a: Vec<f64>,
+    /// `B = ∂x⁺/∂τ` of one integrator step (2nv × nv, row-major), written by
+    /// [`crate::linearize_step()`] (allocated with `step_a`).
+    pub step_b: Vec<f64>,
+    /// Scratch of the RNEA derivatives.
+    pub(crate) deriv: crate::rnea_derivatives::DerivativeWork,
+    /// Scratch of single steps and their linearisation (allocated by the first call).
+    pub(crate) step_work: Option<Box<crate::linearize::StepWork>>,
 }
 
 impl Data {
@@ -97,6 +116,14 @@ impl Data {
             fcols: vec![0.0; 6 * nv],
             chain: Vec::with_capacity(nb),
             tmp_v: vec![0.0; nv],
+            dtau_dq: vec![0.0; nv * nv],
+            dtau_dv: vec![0.0; nv * nv],
+            ddq_dq: vec![0.0; nv * nv],
+            ddq_dv: vec![0.0; nv * nv],
+            step_a: Vec::new(),
+            step_b: Vec::new(),
+            deriv: crate::rnea_derivatives::DerivativeWork::new(model),
+            step_work: None,
         }
     }
 }

@@ -11,7 +11,7 @@
 //! | `Planar` | 3 | 3 | (x, y, θ) of the child in the joint plane | `[vx, vy, ω]` in the child frame |
 //! | `Floating` | 7 | 6 | `[x, y, z, qw, qx, qy, qz]` | `[ω; v]` in the child frame |
 
-use crate::spatial::{exp6, log6, Force, Mat3, Motion, Transform, Vec3};
+use crate::spatial::{exp6, log6, se3_right_jacobian, Force, Mat3, Mat6, Motion, Transform, Vec3};
 
 /// The motion model of one joint.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -260,6 +260,84 @@ impl JointModel {
                 self.motion_coordinates(&r, out);
             }
             _ => out[..u.len()].copy_from_slice(u),
+        }
+    }
+
+    /// The Jacobians of the inverse exponential differential [`JointModel::dexp_inv`]
+    /// `r(ξ, u) = u + ½[ξ, u] + (1/12)[ξ, [ξ, u]]`: `d_xi = ∂r/∂ξ` and `d_u = ∂r/∂u`, each an
+    /// `nv() × nv()` block (row r, column c) in the top-left of the 6 × 6 arrays. Vector-space joints:
+    /// `d_xi = 0`, `d_u = 1`. `xi`, `u` have `nv()` entries.
+    pub fn dexp_inv_jacobians(&self, xi: &[f64], u: &[f64], d_xi: &mut [[f64; 6]; 6], d_u: &mut [[f64; 6]; 6]) {
+        let n = self.nv();
+        match self {
+            JointModel::Planar { .. } | JointModel::Floating => {
+                let x = self.motion(xi);
+                let um = self.motion(u);
+                let xu = x.cross(&um);
+                let mut col = [0.0; 6];
+                for c in 0..n {
+                    let e = self.s_column(c);
+                    // ∂r/∂u e = e + ½ ξ×e + (1/12) ξ×(ξ×e)
+                    let xe = x.cross(&e);
+                    self.motion_coordinates(&(e + xe * 0.5 + x.cross(&xe) * (1.0 / 12.0)), &mut col);
+                    for r in 0..n {
+                        d_u[r][c] = col[r];
+                    }
+                    // ∂r/∂ξ e = ½ e×u + (1/12)(e×(ξ×u) + ξ×(e×u))
+                    let eu = e.cross(&um);
+                    self.motion_coordinates(&(eu * 0.5 + (e.cross(&xu) + x.cross(&eu)) * (1.0 / 12.0)), &mut col);
+                    for r in 0..n {
+                        d_xi[r][c] = col[r];
+                    }
+                }
+            }
+            _ => {
+                for r in 0..n {
+                    for c in 0..n {
+                        d_u[r][c] = if r == c { 1.0 } else { 0.0 };
+                        d_xi[r][c] = 0.0;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The Jacobians of `q ⊕ u` ([`JointModel::integrate`] with `dt = 1`) in the tangent spaces,
+    /// each an `nv() × nv()` block (row r, column c) in the top-left of the 6 × 6 arrays:
+    /// `(q ⊕ δ) ⊕ u ≈ (q ⊕ u) ⊕ (d_q δ)` and `q ⊕ (u + δ) ≈ (q ⊕ u) ⊕ (d_u δ)`. For the Lie-group
+    /// joints (`q ⊕ u = q · exp(S u)` on SE(3); planar joints on the SE(2) subgroup) `d_q` is the
+    /// adjoint of `exp(−S u)` and `d_u` the right Jacobian of the exponential
+    /// ([`crate::spatial::se3_right_jacobian`]), both restricted to S; vector-space joints give 1.
+    /// The Jacobians do not depend on q. `u` has `nv()` entries.
+    pub fn integrate_jacobians(&self, u: &[f64], d_q: &mut [[f64; 6]; 6], d_u: &mut [[f64; 6]; 6]) {
+        let n = self.nv();
+        match self {
+            JointModel::Planar { .. } | JointModel::Floating => {
+                let x = self.motion(u);
+                let ad = exp6(&(-x));
+                let jr: Mat6 = se3_right_jacobian(&x);
+                let mut col = [0.0; 6];
+                for c in 0..n {
+                    let e = self.s_column(c);
+                    self.motion_coordinates(&ad.act_motion(&e), &mut col);
+                    for r in 0..n {
+                        d_q[r][c] = col[r];
+                    }
+                    self.motion_coordinates(&jr.mul_motion_motion(&e), &mut col);
+                    for r in 0..n {
+                        d_u[r][c] = col[r];
+                    }
+                }
+            }
+            _ => {
+                for r in 0..n {
+                    for c in 0..n {
+                        let d = if r == c { 1.0 } else { 0.0 };
+                        d_q[r][c] = d;
+                        d_u[r][c] = d;
+                    }
+                }
+            }
         }
     }
 

@@ -7,7 +7,9 @@
 //! - the analytical form `τ = M(q) q̈ + c̃(q, q̇)`: mass matrix by CRBA ([`crba()`]) and by RNEA columns
 //!   ([`mass_matrix_rnea`]), bias forces, gravity, Coriolis matrix, Jacobians,
 //! - forward dynamics by the Articulated-Body Algorithm ([`aba()`]) and by the sparse LTDL
-//!   factorisation of M ([`forward_dynamics_crba`]), and M⁻¹ ([`inverse_mass_matrix`]).
+//!   factorisation of M ([`forward_dynamics_crba`]), and M⁻¹ ([`inverse_mass_matrix`]),
+//! - analytical derivatives of inverse and forward dynamics ([`rnea_derivatives()`],
+//!   [`aba_derivatives()`]) and the linearisation of one integrator step ([`linearize_step()`]).
 //!
 //! An immutable [`Model`] (built from URDF by [`urdf`]) and a preallocated [`Data`] workspace;
 //! algorithms are free functions that write into `Data` and return a view of their result.
@@ -34,6 +36,7 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod aba;
+pub mod aba_derivatives;
 pub mod bundled;
 pub mod configuration;
 pub mod controller;
@@ -47,17 +50,20 @@ pub mod jacobian;
 pub mod joint;
 pub mod kinematics;
 pub mod lanes;
+pub mod linearize;
 pub mod minv;
 pub mod model;
 pub mod rnea;
+pub mod rnea_derivatives;
 pub mod simulate;
 pub mod spatial;
 pub mod trajectory;
 pub mod urdf;
 
 pub use aba::aba;
+pub use aba_derivatives::aba_derivatives;
 pub use controller::{ComputedTorque, ConstantTorque, Controller, GravityCompensation, Pd, ZeroTorque};
-pub use configuration::{difference, integrate, neutral, normalize, random_configuration, Rng};
+pub use configuration::{difference, integrate, integrate_jacobians, neutral, normalize, random_configuration, Rng};
 pub use coriolis::coriolis_matrix;
 pub use crba::crba;
 pub use data::Data;
@@ -68,8 +74,10 @@ pub use minv::inverse_mass_matrix;
 pub use jacobian::{body_jacobian, frame_jacobian, ReferenceFrame};
 pub use joint::JointModel;
 pub use kinematics::{forward_kinematics, frame_placement, update_frame_placements};
+pub use linearize::linearize_step;
 pub use model::{Frame, Joint, Model};
 pub use rnea::{bias_forces, gravity_forces, mass_matrix_rnea, rnea, rnea_ext};
-pub use simulate::{simulate, Integrator, SimFailure, SimOptions, Trajectory};
+pub use rnea_derivatives::rnea_derivatives;
+pub use simulate::{simulate, step, Integrator, SimFailure, SimOptions, StepOptions, Trajectory};
 pub use trajectory::{inverse_dynamics_trajectory, Reference};
 pub use spatial::{Force, Inertia, Mat3, Motion, Transform, Vec3};

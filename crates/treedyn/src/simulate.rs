@@ -170,21 +170,108 @@ impl Dynamics<'_> {
         if let Some(k) = self.tau.iter().position(|x| !x.is_finite()) {
             return Err(Error::Diverged { time: t, message: format!("the controller returned a non-finite τ[{k}]") });
         }
-        self.tau_total.copy_from_slice(&self.tau);
-        if self.joint_dynamics {
-            let m = self.model;
-            for k in 0..m.nv {
-                let s = if v[k] > 0.0 { 1.0 } else if v[k] < 0.0 { -1.0 } else { 0.0 };
-                self.tau_total[k] -= m.damping[k] * v[k] + m.friction[k] * s;
-            }
-        }
-        a.copy_from_slice(aba(self.model, &mut self.data, q, v, &self.tau_total, self.f_ext)?);
-        Ok(())
+        let opts = StepOptions { joint_dynamics: self.joint_dynamics, f_ext: self.f_ext };
+        accelerations(self.model, &mut self.data, q, v, &self.tau, &opts, &mut self.tau_total, a)
     }
 }
 
+/// What a single integrator step applies besides the joint forces τ (see [`step`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StepOptions<'a> {
+    /// Apply URDF damping and Coulomb friction as joint forces (as [`SimOptions::joint_dynamics`]).
+    pub joint_dynamics: bool,
+    /// Constant external wrenches per body (`n_bodies`, each `[n; f]` in the body frame), if any.
+    pub f_ext: Option<&'a [Force]>,
+}
+
+/// The right-hand side of the simulation: `q̈ = ABA(q, v, τ + τ_joint(v), f_ext)` into `a` (nv),
+/// with `τ_joint = −d v − μ sign(v)` when `opts.joint_dynamics`; `tau_total` (nv) is scratch.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn accelerations(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    opts: &StepOptions,
+    tau_total: &mut [f64],
+    a: &mut [f64],
+) -> Result<()> {
+    tau_total.copy_from_slice(tau);
+    if opts.joint_dynamics {
+        for k in 0..model.nv {
+            let s = if v[k] > 0.0 { 1.0 } else if v[k] < 0.0 { -1.0 } else { 0.0 };
+            tau_total[k] -= model.damping[k] * v[k] + model.friction[k] * s;
+        }
+    }
+    a.copy_from_slice(aba(model, data, q, v, tau_total, opts.f_ext)?);
+    Ok(())
+}
+
+/// One step of a fixed-step integrator (`Euler`, `SemiImplicitEuler`, `Rk4`) of length `dt` from
+/// (q (nq), v (nv)) under constant joint forces τ (nv), into `q_out` (nq) and `v_out` (nv): the
+/// step [`simulate`] takes with a [`crate::ConstantTorque`] controller, bit for bit (RK4 on the
+/// manifold with `dexp⁻¹`, joint damping and friction per `opts`). `Dopri5` is refused (its steps
+/// are adaptive). Uses `data` as ABA's workspace.
+#[allow(clippy::too_many_arguments)]
+pub fn step(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    dt: f64,
+    integrator: Integrator,
+    opts: &StepOptions,
+    q_out: &mut [f64],
+    v_out: &mut [f64],
+) -> Result<()> {
+    check_step(model, q, v, tau, dt, integrator, opts)?;
+    check_vec_len("q_out", q_out.len(), model.nq)?;
+    check_vec_len("v_out", v_out.len(), model.nv)?;
+    let mut sw = data.step_work.take().unwrap_or_else(|| Box::new(crate::linearize::StepWork::new(model)));
+    q_out.copy_from_slice(q);
+    v_out.copy_from_slice(v);
+    let r = {
+        let crate::linearize::StepWork { work, tau_total, a0, .. } = &mut *sw;
+        accelerations(model, data, q, v, tau, opts, tau_total, a0).and_then(|_| {
+            let mut eval = |_t: f64, qs: &[f64], vs: &[f64], a: &mut [f64]| accelerations(model, data, qs, vs, tau, opts, tau_total, a);
+            fixed_step(model, &mut eval, integrator, 0.0, dt, q_out, v_out, a0, work)
+        })
+    };
+    data.step_work = Some(sw);
+    r
+}
+
+/// The argument checks of [`step`] and [`crate::linearize_step()`].
+pub(crate) fn check_step(model: &Model, q: &[f64], v: &[f64], tau: &[f64], dt: f64, integrator: Integrator, opts: &StepOptions) -> Result<()> {
+    model.check_q(q)?;
+    model.check_v("v", v)?;
+    model.check_v("tau", tau)?;
+    if let Some(f) = opts.f_ext {
+        model.check_f_ext(f)?;
+    }
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(Error::InvalidArgument { argument: "dt".into(), message: format!("must be positive and finite, got {dt}") });
+    }
+    if let Integrator::Dopri5 { .. } = integrator {
+        return Err(Error::InvalidArgument {
+            argument: "integrator".into(),
+            message: "a single step needs a fixed-step integrator (euler, semi_implicit_euler, rk4), not dopri5".into(),
+        });
+    }
+    Ok(())
+}
+
+fn check_vec_len(argument: &str, got: usize, expected: usize) -> Result<()> {
+    if got != expected {
+        return Err(Error::Dimension { argument: argument.into(), expected, got });
+    }
+    Ok(())
+}
+
 /// `out = dexp⁻¹(ξ) u`, joint by joint.
-fn dexp_inv(model: &Model, xi: &[f64], u: &[f64], out: &mut [f64]) {
+pub(crate) fn dexp_inv(model: &Model, xi: &[f64], u: &[f64], out: &mut [f64]) {
     for j in &model.joints[1..] {
         let r = j.idx_v..j.idx_v + j.nv();
         j.model.dexp_inv(&xi[r.clone()], &u[r.clone()], &mut out[r]);
@@ -324,7 +411,8 @@ fn run(
             for k in 1..=n_out {
                 let (t, t_next) = (out_time(k - 1), out_time(k));
                 let h = t_next - t;
-                fixed_step(model, &mut dy, scheme, t, h, &mut q, &mut v, &a, &mut ws)?;
+                let mut eval = |t: f64, q: &[f64], v: &[f64], a: &mut [f64]| dy.eval(t, q, v, a);
+                fixed_step(model, &mut eval, scheme, t, h, &mut q, &mut v, &a, &mut ws)?;
                 rec.steps += 1;
                 check_state(model, t_next, &q, &v, opts.max_speed)?;
                 dy.eval(t_next, &q, &v, &mut a)?;
@@ -339,7 +427,8 @@ fn run(
 }
 
 /// Scratch vectors of the integrators, allocated once per run.
-struct Work {
+#[derive(Clone, Debug)]
+pub(crate) struct Work {
     xi: Vec<f64>,
     vs: Vec<f64>,
     qs: Vec<f64>,
@@ -354,7 +443,7 @@ struct Work {
 }
 
 impl Work {
-    fn new(nq: usize, nv: usize) -> Work {
+    pub(crate) fn new(nq: usize, nv: usize) -> Work {
         Work {
             xi: vec![0.0; nv],
             vs: vec![0.0; nv],
@@ -371,11 +460,14 @@ impl Work {
     }
 }
 
+/// The stage times of the classical RK4 (fractions of the step).
+pub(crate) const RK4_C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
+
 /// One step of a fixed-step scheme from (t, q, v) with `a0` = q̈ there; updates q, v in place.
 #[allow(clippy::too_many_arguments)]
-fn fixed_step(
+pub(crate) fn fixed_step(
     model: &Model,
-    dy: &mut Dynamics,
+    eval: &mut dyn FnMut(f64, &[f64], &[f64], &mut [f64]) -> Result<()>,
     scheme: Integrator,
     t: f64,
     h: f64,
@@ -402,7 +494,7 @@ fn fixed_step(
         }
         Integrator::Rk4 => {
             // stages in exponential coordinates at q: (ξ_i, v_i), slopes kξ_i = dexp⁻¹(ξ_i) v_i, kv_i = a_i
-            const C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
+            const C: [f64; 4] = RK4_C;
             ws.kxi[0].copy_from_slice(v);
             ws.kv[0].copy_from_slice(a0);
             for s in 1..4 {
@@ -411,7 +503,7 @@ fn fixed_step(
                     ws.vs[k] = v[k] + C[s] * h * ws.kv[s - 1][k];
                 }
                 integrate(model, q, &ws.xi, 1.0, &mut ws.qs)?;
-                dy.eval(t + C[s] * h, &ws.qs, &ws.vs, &mut ws.kv[s])?;
+                eval(t + C[s] * h, &ws.qs, &ws.vs, &mut ws.kv[s])?;
                 dexp_inv(model, &ws.xi, &ws.vs, &mut ws.kxi[s]);
             }
             for k in 0..nv {

@@ -699,6 +699,64 @@ pub fn exp6(m: &Motion) -> Transform {
     Transform { rot: exp3(&m.w), trans: se3_v(&m.w).mul_vec(&m.v) }
 }
 
+/// The coefficients of the SO(3) exponential's series at angle `th`: `a = (1 − cos θ)/θ²`,
+/// `b = (θ − sin θ)/θ³` and their derivatives divided by θ, `a'/θ`, `b'/θ` (Taylor series below
+/// θ = 0.1, where the closed forms cancel).
+fn so3_coefficients(th: f64) -> (f64, f64, f64, f64) {
+    if th < 0.1 {
+        let t2 = th * th;
+        (
+            0.5 - t2 / 24.0 + t2 * t2 / 720.0 - t2 * t2 * t2 / 40320.0,
+            1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0 - t2 * t2 * t2 / 362880.0,
+            -1.0 / 12.0 + t2 / 180.0 - t2 * t2 / 6720.0 + t2 * t2 * t2 / 453600.0,
+            -1.0 / 60.0 + t2 / 1260.0 - t2 * t2 / 60480.0 + t2 * t2 * t2 / 4989600.0,
+        )
+    } else {
+        let (s, c) = th.sin_cos();
+        let t2 = th * th;
+        (
+            (1.0 - c) / t2,
+            (th - s) / (t2 * th),
+            (th * s - 2.0 * (1.0 - c)) / (t2 * t2),
+            (th * (1.0 - c) - 3.0 * (th - s)) / (t2 * t2 * th),
+        )
+    }
+}
+
+/// The right Jacobian of the SO(3) exponential, `Jr(w) = I − a [w]× + b [w]×²`
+/// (a, b of [`exp3`]'s series): `exp3(w + δ) = exp3(w) · exp3(Jr(w) δ)` to first order in δ.
+pub fn so3_right_jacobian(w: &Vec3) -> Mat3 {
+    let (a, b, _, _) = so3_coefficients(w.norm());
+    let k = w.skew();
+    Mat3::IDENTITY - k * a + k.mul_mat(&k) * b
+}
+
+/// The right Jacobian of the SE(3) exponential of a twist `ξ = [w; v]` (6 × 6, rows and columns
+/// `[angular; linear]`): `exp6(ξ + δ) = exp6(ξ) · exp6(Jr(ξ) δ)` to first order in δ, the
+/// perturbation on the right expressed in the frame moved by `exp6(ξ)`.
+///
+/// `Jr = [[Jr₃(w), 0], [Rᵀ ∂(V(w) v)/∂w, Jr₃(w)]]` with `R = exp3(w)` and `V(w) v` the translation of
+/// `exp6(ξ)`: `∂(V v)/∂w = −a [v]× + b((w·v) I + w vᵀ − 2 v wᵀ) + (a'/θ)(w × v) wᵀ
+/// + (b'/θ)(w × (w × v)) wᵀ`.
+pub fn se3_right_jacobian(xi: &Motion) -> Mat6 {
+    let (w, v) = (xi.w, xi.v);
+    let th = w.norm();
+    let (a, b, da, db) = so3_coefficients(th);
+    let k = w.skew();
+    let jr = Mat3::IDENTITY - k * a + k.mul_mat(&k) * b;
+    let wv = w.dot(&v);
+    let wxv = w.cross(&v);
+    let wxwxv = w.cross(&wxv);
+    let mut d = v.skew() * (-a) + (Mat3::diag(wv) + w.outer(&v) - v.outer(&w) * 2.0) * b;
+    d = d + wxv.outer(&w) * da + wxwxv.outer(&w) * db;
+    let lower = exp3(&w).transpose().mul_mat(&d);
+    let mut j = Mat6::ZERO;
+    j.set_block(0, 0, &jr);
+    j.set_block(3, 3, &jr);
+    j.set_block(3, 0, &lower);
+    j
+}
+
 /// The SE(3) logarithm: the twist `[w; v]` with `exp6(log6(M)) = M`.
 pub fn log6(t: &Transform) -> Motion {
     let w = log3(&t.rot);
@@ -971,6 +1029,11 @@ impl Mat6 {
             *yi = (0..6).map(|j| self.0[i][j] * x[j]).sum();
         }
         y
+    }
+    /// Product with a motion, read as a 6-vector `[ω; v]`, giving a motion (for matrices mapping
+    /// motions to motions: adjoints, exponential Jacobians).
+    pub fn mul_motion_motion(&self, m: &Motion) -> Motion {
+        Motion::from_slice(&self.mul_vec(&m.to_array()))
     }
     /// Product with a motion, read as a 6-vector `[ω; v]`, giving a force.
     pub fn mul_motion(&self, m: &Motion) -> Force {

@@ -1,0 +1,60 @@
+//! Analytical derivatives of forward dynamics `q̈ = ABA(q, v, τ, f_ext)`.
+//!
+//! Differentiating `RNEA(q, v, ABA(q, v, τ)) = τ` gives `∂τ/∂q + M ∂q̈/∂q = 0`, hence
+//! `∂q̈/∂q = −M⁻¹ ∂τ/∂q`, `∂q̈/∂v = −M⁻¹ ∂τ/∂v` and `∂q̈/∂τ = M⁻¹`, with the RNEA derivatives
+//! ([`crate::rnea_derivatives()`]) evaluated at `a = q̈` and M⁻¹ from the articulated-body recursion
+//! ([`crate::inverse_mass_matrix`]). No finite differences. Steps: ABA for q̈, M⁻¹, the RNEA
+//! derivatives at q̈, two products with M⁻¹ (skipping the structural zeros of the rows of ∂τ).
+//! Joint damping and friction are not part of ABA (the simulator adds them to τ).
+
+use crate::aba::aba;
+use crate::data::Data;
+use crate::error::Result;
+use crate::minv::inverse_mass_matrix;
+use crate::model::Model;
+use crate::rnea_derivatives::rnea_derivatives_unchecked;
+use crate::spatial::Force;
+
+/// The derivatives of forward dynamics `q̈ = ABA(q, v, τ, f_ext)` at q (nq), v (nv), τ (nv), with
+/// optional external wrenches (`n_bodies` entries in body frames, as [`crate::aba()`]): returns
+/// `(∂q̈/∂q, ∂q̈/∂v, ∂q̈/∂τ)`, each nv × nv row-major (row: q̈ coordinate, column: the coordinate
+/// differentiated), written into `data.ddq_dq`, `data.ddq_dv` and `data.minv` (`∂q̈/∂τ = M⁻¹`).
+/// `∂/∂q` is taken along `q ⊕ δ = configuration::integrate(q, δ, 1)`. Also leaves q̈ in
+/// `data.ddq`, the RNEA derivatives at q̈ in `data.dtau_dq`, `data.dtau_dv`, and M in `data.m`.
+/// Errors with [`crate::Error::Singular`] as ABA does.
+pub fn aba_derivatives<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    f_ext: Option<&[Force]>,
+) -> Result<(&'d [f64], &'d [f64], &'d [f64])> {
+    aba(model, data, q, v, tau, f_ext)?;
+    inverse_mass_matrix(model, data, q)?;
+    let ddq = std::mem::take(&mut data.ddq);
+    rnea_derivatives_unchecked(model, data, q, v, &ddq, f_ext);
+    data.ddq = ddq;
+    minv_product(model, &data.minv, &data.dtau_dq, &mut data.ddq_dq);
+    minv_product(model, &data.minv, &data.dtau_dv, &mut data.ddq_dv);
+    Ok((&data.ddq_dq, &data.ddq_dv, &data.minv))
+}
+
+/// `out = −M⁻¹ d` (nv × nv, row-major) for a `d` shaped like the RNEA derivatives: row r of d is
+/// zero beyond column `r + subtree_size[r]` (its columns are r's ancestors, r's joint and r's
+/// subtree), so each row of `out` sums `M⁻¹[i, r] · d[r, 0..r + subtree_size[r]]`.
+pub(crate) fn minv_product(model: &Model, minv: &[f64], d: &[f64], out: &mut [f64]) {
+    let nv = model.nv;
+    out.iter_mut().for_each(|x| *x = 0.0);
+    for i in 0..nv {
+        let row = &mut out[i * nv..(i + 1) * nv];
+        for r in 0..nv {
+            let c = -minv[i * nv + r];
+            let end = r + model.subtree_size[r];
+            let dr = &d[r * nv..r * nv + end];
+            for (o, x) in row[..end].iter_mut().zip(dr) {
+                *o += c * x;
+            }
+        }
+    }
+}

@@ -1,0 +1,227 @@
+//! Analytical derivatives of the Recursive Newton-Euler Algorithm: `∂τ/∂q`, `∂τ/∂v` and
+//! `∂τ/∂a = M(q)` of `τ = RNEA(q, v, a, f_ext)` in one O(n²) recursion, after Carpentier & Mansard,
+//! "Analytical Derivatives of Rigid Body Dynamics Algorithms" (RSS 2018), derived here in our
+//! conventions.
+//!
+//! **Frame.** Every spatial quantity of the recursion is expressed in one inertial frame `R`: the
+//! frame that coincides with body 1 at the given q (frozen; for a floating base, the base frame).
+//! Any inertial frame gives the same joint-space result; this one keeps lever arms short wherever the
+//! robot stands in the world. Gravity enters as `a_0 = [0; −Rᵀg]`.
+//!
+//! **Tangent space.** Joint k's coordinates are perturbed by `q ⊕ δ` (`configuration::integrate`),
+//! which moves joint k's child frame by `exp(S_k δ)` on its right for every joint type (for the
+//! free-flyer: the base twist `[δθ; δp]` in the base frame). Expressed in `R`, the whole subtree of
+//! joint k then moves rigidly by the twist `S_k δ`.
+//!
+//! **Equations** (`×`, `×*` motion and force cross products; λ the parent body of k's joint; all
+//! in `R`). Forward: `v_i = v_λ + S_i q̇_i`, `a_i = a_λ + S_i q̈_i + v_i × S_i q̇_i`,
+//! `f_i = I_i a_i + v_i ×* I_i v_i − f_ext,i`, and per coordinate k
+//! `Ψ̇_k = v_λ × S_k`, `Ψ̈_k = a_λ × S_k + v_λ × Ψ̇_k`, `β_k = (v_λ + v_i) × S_k`, so that for i in
+//! the subtree `∂v_i/∂q_k = S_k × v_i + Ψ̇_k`, `∂a_i/∂q_k = S_k × a_i + Ψ̈_k + Ψ̇_k × v_i`,
+//! `∂v_i/∂q̇_k = S_k`, `∂a_i/∂q̇_k = S_k × v_i + β_k`. With the composite inertia `I^C_i`, the
+//! composite `B^C_i = Σ B_j` of the Coriolis matrix (`B = ½[(v×*) I + (I v)×̄* − I (v×)]`, see
+//! [`crate::coriolis`]) and the subtree wrench `F_i = Σ f_j`, the covariant terms cancel against
+//! `∂S_r/∂q_k = S_k × S_r` and
+//! - for a coordinate r of a body in the subtree of k's joint (k's own joint included):
+//!   `∂τ_r/∂q_k = S_rᵀ(I^C Ψ̈_k + 2B^C Ψ̇_k)`, `∂τ_r/∂q̇_k = S_rᵀ(I^C β_k + 2B^C S_k)`,
+//!   `M_rk = S_rᵀ I^C S_k`, with the composites of r's body;
+//! - for a coordinate r of a strict ancestor: `∂τ_r/∂q_k = S_rᵀ(S_k ×* F + I^C Ψ̈_k + 2B^C Ψ̇_k)`,
+//!   `∂τ_r/∂q̇_k = S_rᵀ(I^C β_k + 2B^C S_k)`, `M_rk = S_rᵀ I^C S_k`, with the composites of k's body;
+//! - zero elsewhere. The armature adds `armature_k` to `M_kk` (RNEA's `armature_k q̈_k`) and nothing
+//!   to the other two.
+//!
+//! External wrenches `f_ext` are attached to their bodies (constant in the body frame, as in
+//! [`crate::rnea_ext`]), so they turn with the subtree under a change of q.
+
+use crate::coriolis::{coriolis_b, mat6_mul, mat6_tr_mul};
+use crate::data::Data;
+use crate::error::Result;
+use crate::model::{Model, NO_PARENT};
+use crate::spatial::{Force, Inertia, Mat6, Motion, Transform, Vec3};
+
+/// Scratch of [`rnea_derivatives`], per body and per coordinate, in the frame `R` of the module
+/// documentation.
+#[derive(Clone, Debug)]
+pub(crate) struct DerivativeWork {
+    /// Placement of each body in `R`.
+    o_m: Vec<Transform>,
+    /// Velocities `v_i` per body.
+    v: Vec<Motion>,
+    /// Accelerations `a_i` per body (gravity included).
+    a: Vec<Motion>,
+    /// Body wrenches `f_i`, then subtree wrenches `F_i`, per body.
+    f: Vec<Force>,
+    /// Composite inertias `I^C_i` per body.
+    ic: Vec<Inertia>,
+    /// Composite Coriolis blocks `B^C_i` per body.
+    bc: Vec<Mat6>,
+    /// Motion subspace columns `S_k` per coordinate.
+    s: Vec<Motion>,
+    /// `Ψ̇_k` per coordinate.
+    psid: Vec<Motion>,
+    /// `Ψ̈_k` per coordinate.
+    psidd: Vec<Motion>,
+    /// `β_k` per coordinate.
+    beta: Vec<Motion>,
+    /// `I^C S_k` (composite of k's body) per coordinate.
+    ics: Vec<Force>,
+    /// `2 B^Cᵀ S_k` (composite of k's body) per coordinate.
+    bts: Vec<Force>,
+}
+
+impl DerivativeWork {
+    pub(crate) fn new(model: &Model) -> DerivativeWork {
+        let (nb, nv) = (model.n_bodies(), model.nv);
+        DerivativeWork {
+            o_m: vec![Transform::IDENTITY; nb],
+            v: vec![Motion::ZERO; nb],
+            a: vec![Motion::ZERO; nb],
+            f: vec![Force::ZERO; nb],
+            ic: vec![Inertia::ZERO; nb],
+            bc: vec![Mat6::ZERO; nb],
+            s: vec![Motion::ZERO; nv],
+            psid: vec![Motion::ZERO; nv],
+            psidd: vec![Motion::ZERO; nv],
+            beta: vec![Motion::ZERO; nv],
+            ics: vec![Force::ZERO; nv],
+            bts: vec![Force::ZERO; nv],
+        }
+    }
+}
+
+/// The derivatives of inverse dynamics `τ = RNEA(q, v, a, f_ext)` at q (nq), v (nv), a (nv), with
+/// optional external wrenches `f_ext` (`n_bodies` entries, each `[n; f]` acting on the body, in the
+/// body frame, as [`crate::rnea_ext`]): returns `(∂τ/∂q, ∂τ/∂v, ∂τ/∂a)`, each nv × nv row-major
+/// (row: τ coordinate, column: the coordinate differentiated), written into `data.dtau_dq`,
+/// `data.dtau_dv` and `data.m`. `∂τ/∂q` is taken along the tangent perturbations
+/// `q ⊕ δ = configuration::integrate(q, δ, 1)`, `δ ∈ ℝ^nv`. `∂τ/∂a` is the mass matrix M(q) with
+/// the armature, both triangles filled (what [`crate::crba()`] computes). τ itself goes into
+/// `data.tau`.
+pub fn rnea_derivatives<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+    f_ext: Option<&[Force]>,
+) -> Result<(&'d [f64], &'d [f64], &'d [f64])> {
+    model.check_q(q)?;
+    model.check_v("v", v)?;
+    model.check_v("a", a)?;
+    if let Some(f) = f_ext {
+        model.check_f_ext(f)?;
+    }
+    rnea_derivatives_unchecked(model, data, q, v, a, f_ext);
+    Ok((&data.dtau_dq, &data.dtau_dv, &data.m))
+}
+
+/// [`rnea_derivatives`] without the argument checks.
+pub(crate) fn rnea_derivatives_unchecked(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+    f_ext: Option<&[Force]>,
+) {
+    let nb = model.n_bodies();
+    let nv = model.nv;
+    let w = &mut data.deriv;
+    data.dtau_dq.iter_mut().for_each(|x| *x = 0.0);
+    data.dtau_dv.iter_mut().for_each(|x| *x = 0.0);
+    data.m.iter_mut().for_each(|x| *x = 0.0);
+    if nb < 2 {
+        return;
+    }
+    for i in 1..nb {
+        let j = &model.joints[i];
+        data.x_up[i] = j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]);
+    }
+    // the frame R: body 1's placement at q
+    let r_inv = data.x_up[1].inverse();
+    w.o_m[0] = r_inv;
+    w.v[0] = Motion::ZERO;
+    w.a[0] = Motion { w: Vec3::ZERO, v: -data.x_up[1].rot.tr_mul_vec(&model.gravity) };
+    // forward pass: placements in R, v_i, a_i, S_k, Ψ̇_k, Ψ̈_k, β_k, inertias I_i, wrenches f_i, B_i
+    for i in 1..nb {
+        let j = &model.joints[i];
+        let p = model.parent[i];
+        let (iv, nvj) = (j.idx_v, j.nv());
+        w.o_m[i] = if i == 1 { Transform::IDENTITY } else { w.o_m[p].compose(&data.x_up[i]) };
+        let o = w.o_m[i];
+        let (vp, ap) = (w.v[p], w.a[p]);
+        let mut vj = Motion::ZERO;
+        let mut aj = Motion::ZERO;
+        for k in iv..iv + nvj {
+            let s = o.act_motion(&j.model.s_column(k - iv));
+            w.s[k] = s;
+            let psid = vp.cross(&s);
+            w.psid[k] = psid;
+            w.psidd[k] = ap.cross(&s) + vp.cross(&psid);
+            vj += s * v[k];
+            aj += s * a[k];
+        }
+        let vi = vp + vj;
+        w.v[i] = vi;
+        w.a[i] = ap + aj + vi.cross(&vj);
+        let vsum = vp + vi;
+        for k in iv..iv + nvj {
+            w.beta[k] = vsum.cross(&w.s[k]);
+        }
+        let inertia = model.inertias[i].act(&o);
+        let mut f = inertia.mul_motion(&w.a[i]) + vi.cross_force(&inertia.mul_motion(&vi));
+        if let Some(fe) = f_ext {
+            f -= o.act_force(&fe[i]);
+        }
+        w.f[i] = f;
+        w.ic[i] = inertia;
+        w.bc[i] = coriolis_b(&inertia, &vi);
+    }
+    // backward pass: composites I^C, B^C, F over each subtree, then the rows of the subtree
+    // coordinates and of the ancestors
+    for i in (1..nb).rev() {
+        let j = &model.joints[i];
+        let (iv, nvj) = (j.idx_v, j.nv());
+        let end = iv + model.subtree_size[iv];
+        let (ic, bc, fi) = (w.ic[i], w.bc[i], w.f[i]);
+        for k in iv..iv + nvj {
+            w.ics[k] = ic.mul_motion(&w.s[k]);
+            w.bts[k] = mat6_tr_mul(&bc, &w.s[k]) * 2.0;
+            data.tau[k] = w.s[k].dot(&fi) + model.armature[k] * a[k];
+        }
+        for k in iv..iv + nvj {
+            let (s, psid, psidd, beta) = (w.s[k], w.psid[k], w.psidd[k], w.beta[k]);
+            // rows r of the subtree (k's own joint included): composites of r's body
+            for r in iv..end {
+                let (icr, btr) = (w.ics[r], w.bts[r]);
+                data.dtau_dq[r * nv + k] = psidd.dot(&icr) + psid.dot(&btr);
+                data.dtau_dv[r * nv + k] = beta.dot(&icr) + s.dot(&btr);
+                let m = s.dot(&icr);
+                data.m[r * nv + k] = m;
+                data.m[k * nv + r] = m;
+            }
+            // rows r of the strict ancestors: composites of k's body
+            let phi = s.cross_force(&fi) + ic.mul_motion(&psidd) + mat6_mul(&bc, &psid) * 2.0;
+            let chi = ic.mul_motion(&beta) + mat6_mul(&bc, &s) * 2.0;
+            let ick = w.ics[k];
+            let mut r = model.parent_dof[iv];
+            while r != NO_PARENT {
+                let sr = w.s[r];
+                data.dtau_dq[r * nv + k] = sr.dot(&phi);
+                data.dtau_dv[r * nv + k] = sr.dot(&chi);
+                let m = sr.dot(&ick);
+                data.m[r * nv + k] = m;
+                data.m[k * nv + r] = m;
+                r = model.parent_dof[r];
+            }
+            data.m[k * nv + k] += model.armature[k];
+        }
+        let p = model.parent[i];
+        if p > 0 {
+            w.ic[p] += ic;
+            let bp = w.bc[p] + bc;
+            w.bc[p] = bp;
+            w.f[p] += fi;
+        }
+    }
+}
