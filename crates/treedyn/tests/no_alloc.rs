@@ -31,6 +31,7 @@ fn algorithms_do_not_allocate() {
         let f_ext = vec![Force::ZERO; model.n_bodies()];
         let mut out_q = vec![0.0; model.nq];
         let mut out_v = vec![0.0; model.nv];
+        let (mut jac_q, mut jac_v) = (vec![0.0; model.nv * model.nv], vec![0.0; model.nv * model.nv]);
         let lanes_ok = treedyn::lanes::supports_aba(&model);
         let mut lane_ws = treedyn::lanes::AbaLaneData::new(&model);
         let mut lane_out = vec![vec![0.0; model.nv]; treedyn::lanes::LANES];
@@ -54,6 +55,14 @@ fn algorithms_do_not_allocate() {
             mechanical_energy(&model, data, &q, &v).unwrap();
             center_of_mass(&model, data, &q).unwrap();
             momentum(&model, data, &q, &v).unwrap();
+            rnea_derivatives(&model, data, &q, &v, &a, Some(&f_ext)).unwrap();
+            aba_derivatives(&model, data, &q, &v, &a, Some(&f_ext)).unwrap();
+            integrate_jacobians(&model, &q, &v, 0.01, &mut jac_q, &mut jac_v).unwrap();
+            for scheme in [Integrator::Euler, Integrator::SemiImplicitEuler, Integrator::Rk4] {
+                let so = StepOptions { joint_dynamics: true, f_ext: Some(&f_ext) };
+                step(&model, data, &q, &v, &a, 0.01, scheme, &so, &mut out_q, &mut out_v).unwrap();
+                linearize_step(&model, data, &q, &v, &a, 0.01, scheme, &so).unwrap();
+            }
             integrate(&model, &q, &v, 0.01, &mut out_q).unwrap();
             difference(&model, &q, &out_q, &mut out_v).unwrap();
             if lanes_ok {
