@@ -36,7 +36,7 @@ fn algorithms(c: &mut Criterion) {
 
 criterion_group! {
     name = benches;
-    // 56 groups: short defaults (override with --warm-up-time / --measurement-time)
+    // 77 groups (7 models × 11 algorithms): short defaults (override with --warm-up-time / --measurement-time)
     config = Criterion::default().warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
     targets = algorithms
 }

@@ -134,6 +134,64 @@ pub struct Bench {
     pub data: Data,
     pub states: States,
     pub frame: usize,
+    /// Scratch of the finite-difference baseline.
+    pub fd: FdScratch,
+}
+
+/// Scratch of [`aba_central_differences`].
+pub struct FdScratch {
+    /// Perturbed q (nq) and v (nv), the tangent step (nv), ABA at ±ε (nv each).
+    q: Vec<f64>,
+    v: Vec<f64>,
+    d: Vec<f64>,
+    plus: Vec<f64>,
+    /// `[∂q̈/∂q  ∂q̈/∂v]` (nv × 2nv, row-major).
+    pub jac: Vec<f64>,
+}
+
+impl FdScratch {
+    pub fn new(model: &Model) -> FdScratch {
+        let (nq, nv) = (model.nq, model.nv);
+        FdScratch { q: vec![0.0; nq], v: vec![0.0; nv], d: vec![0.0; nv], plus: vec![0.0; nv], jac: vec![0.0; 2 * nv * nv] }
+    }
+}
+
+/// The baseline of the analytical ABA derivatives: `∂q̈/∂q` and `∂q̈/∂v` by central differences of
+/// treedyn's own ABA (4·nv ABA calls, q perturbed on the manifold by `integrate`), into `fd.jac`.
+pub fn aba_central_differences(model: &Model, data: &mut Data, fd: &mut FdScratch, q: &[f64], v: &[f64], tau: &[f64]) {
+    const EPS: f64 = 1e-6;
+    let nv = model.nv;
+    fd.d.iter_mut().for_each(|x| *x = 0.0);
+    fd.v.copy_from_slice(v);
+    for k in 0..nv {
+        // ∂/∂q_k: ABA at q ⊕ (±ε e_k)
+        for (sign, first) in [(1.0, true), (-1.0, false)] {
+            fd.d[k] = sign * EPS;
+            treedyn::integrate(model, q, &fd.d, 1.0, &mut fd.q).unwrap();
+            let a = treedyn::aba(model, data, &fd.q, v, tau, None).unwrap();
+            if first {
+                fd.plus.copy_from_slice(a);
+            } else {
+                for r in 0..nv {
+                    fd.jac[r * 2 * nv + k] = (fd.plus[r] - a[r]) / (2.0 * EPS);
+                }
+            }
+        }
+        fd.d[k] = 0.0;
+        // ∂/∂v_k: ABA at v ± ε e_k
+        for (sign, first) in [(1.0, true), (-1.0, false)] {
+            fd.v[k] = v[k] + sign * EPS;
+            let a = treedyn::aba(model, data, q, &fd.v, tau, None).unwrap();
+            if first {
+                fd.plus.copy_from_slice(a);
+            } else {
+                for r in 0..nv {
+                    fd.jac[r * 2 * nv + nv + k] = (fd.plus[r] - a[r]) / (2.0 * EPS);
+                }
+            }
+        }
+        fd.v[k] = v[k];
+    }
 }
 
 impl Bench {
@@ -148,7 +206,8 @@ impl Bench {
         }
         let frame = model.frame_id(&states.frame).map_err(|e| e.to_string())?;
         let data = Data::new(&model);
-        Ok(Bench { model, data, states, frame })
+        let fd = FdScratch::new(&model);
+        Ok(Bench { model, data, states, frame, fd })
     }
 
     /// Sums of RNEA's τ and of ABA's q̈ over all states: independent of the coordinate order, so
@@ -165,7 +224,7 @@ impl Bench {
 }
 
 /// The timed algorithms: (key used in every result file, label).
-pub const ALGORITHMS: [(&str, &str); 8] = [
+pub const ALGORITHMS: [(&str, &str); 11] = [
     ("fk", "forward kinematics"),
     ("jacobian", "frame Jacobian (LOCAL)"),
     ("rnea", "RNEA"),
@@ -174,6 +233,9 @@ pub const ALGORITHMS: [(&str, &str); 8] = [
     ("bias", "bias forces / NLE"),
     ("coriolis", "Coriolis matrix"),
     ("minv", "inverse mass matrix"),
+    ("rnea_derivatives", "RNEA derivatives (∂τ/∂q, ∂τ/∂v, M)"),
+    ("aba_derivatives", "ABA derivatives (∂q̈/∂q, ∂q̈/∂v, M⁻¹)"),
+    ("aba_fd", "ABA derivatives by central differences of ABA (∂q̈/∂q, ∂q̈/∂v)"),
 ];
 
 pub const FK: usize = 0;
@@ -184,6 +246,9 @@ pub const ABA: usize = 4;
 pub const BIAS: usize = 5;
 pub const CORIOLIS: usize = 6;
 pub const MINV: usize = 7;
+pub const RNEA_DERIVATIVES: usize = 8;
+pub const ABA_DERIVATIVES: usize = 9;
+pub const ABA_FD: usize = 10;
 
 /// One call of algorithm `A` on state `k`; returns one entry of the result (to keep it observable).
 #[inline(always)]
@@ -201,6 +266,12 @@ pub fn call<const A: usize>(b: &mut Bench, k: usize) -> f64 {
         BIAS => treedyn::bias_forces(m, d, s.q(k), s.v(k), None).unwrap()[0],
         CORIOLIS => treedyn::coriolis_matrix(m, d, s.q(k), s.v(k)).unwrap()[0],
         MINV => treedyn::inverse_mass_matrix(m, d, s.q(k)).unwrap()[0],
+        RNEA_DERIVATIVES => treedyn::rnea_derivatives(m, d, s.q(k), s.v(k), s.a(k), None).unwrap().0[0],
+        ABA_DERIVATIVES => treedyn::aba_derivatives(m, d, s.q(k), s.v(k), s.tau(k), None).unwrap().0[0],
+        ABA_FD => {
+            aba_central_differences(m, d, &mut b.fd, s.q(k), s.v(k), s.tau(k));
+            b.fd.jac[0]
+        }
         _ => unreachable!(),
     }
 }
@@ -219,6 +290,9 @@ macro_rules! dispatch {
             $crate::BIAS => $f::<{ $crate::BIAS }>($($args),*),
             $crate::CORIOLIS => $f::<{ $crate::CORIOLIS }>($($args),*),
             $crate::MINV => $f::<{ $crate::MINV }>($($args),*),
+            $crate::RNEA_DERIVATIVES => $f::<{ $crate::RNEA_DERIVATIVES }>($($args),*),
+            $crate::ABA_DERIVATIVES => $f::<{ $crate::ABA_DERIVATIVES }>($($args),*),
+            $crate::ABA_FD => $f::<{ $crate::ABA_FD }>($($args),*),
             _ => unreachable!(),
         }
     };

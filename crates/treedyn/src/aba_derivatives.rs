@@ -4,7 +4,7 @@
 //! `∂q̈/∂q = −M⁻¹ ∂τ/∂q`, `∂q̈/∂v = −M⁻¹ ∂τ/∂v` and `∂q̈/∂τ = M⁻¹`, with the RNEA derivatives
 //! ([`crate::rnea_derivatives()`]) evaluated at `a = q̈` and M⁻¹ from the articulated-body recursion
 //! ([`crate::inverse_mass_matrix`]). No finite differences. Steps: ABA for q̈, M⁻¹, the RNEA
-//! derivatives at q̈, two products with M⁻¹ (skipping the structural zeros of the rows of ∂τ).
+//! derivatives at q̈, the products with M⁻¹ (skipping the structural zeros of the rows of ∂τ).
 //! Joint damping and friction are not part of ABA (the simulator adds them to τ).
 
 use crate::aba::aba;
@@ -35,25 +35,26 @@ pub fn aba_derivatives<'d>(
     let ddq = std::mem::take(&mut data.ddq);
     rnea_derivatives_unchecked(model, data, q, v, &ddq, f_ext);
     data.ddq = ddq;
-    minv_product(model, &data.minv, &data.dtau_dq, &mut data.ddq_dq);
-    minv_product(model, &data.minv, &data.dtau_dv, &mut data.ddq_dv);
+    minv_products(model, &data.minv, &data.dtau_dq, &data.dtau_dv, &mut data.ddq_dq, &mut data.ddq_dv);
     Ok((&data.ddq_dq, &data.ddq_dv, &data.minv))
 }
 
-/// `out = −M⁻¹ d` (nv × nv, row-major) for a `d` shaped like the RNEA derivatives: row r of d is
-/// zero beyond column `r + subtree_size[r]` (its columns are r's ancestors, r's joint and r's
-/// subtree), so each row of `out` sums `M⁻¹[i, r] · d[r, 0..r + subtree_size[r]]`.
-pub(crate) fn minv_product(model: &Model, minv: &[f64], d: &[f64], out: &mut [f64]) {
+/// `out_q = −M⁻¹ d_q` and `out_v = −M⁻¹ d_v` (nv × nv, row-major) for `d_q`, `d_v` shaped like the
+/// RNEA derivatives: row r is zero beyond column `r + subtree_size[r]` (its columns are r's
+/// ancestors, r's joint and r's subtree), so row i of each output sums
+/// `M⁻¹[i, r] · d[r, 0..r + subtree_size[r]]` over r.
+pub(crate) fn minv_products(model: &Model, minv: &[f64], d_q: &[f64], d_v: &[f64], out_q: &mut [f64], out_v: &mut [f64]) {
     let nv = model.nv;
-    out.iter_mut().for_each(|x| *x = 0.0);
-    for i in 0..nv {
-        let row = &mut out[i * nv..(i + 1) * nv];
+    out_q.iter_mut().for_each(|x| *x = 0.0);
+    out_v.iter_mut().for_each(|x| *x = 0.0);
+    for (i, (oq, ov)) in out_q.chunks_exact_mut(nv).zip(out_v.chunks_exact_mut(nv)).enumerate() {
         for r in 0..nv {
             let c = -minv[i * nv + r];
             let end = r + model.subtree_size[r];
-            let dr = &d[r * nv..r * nv + end];
-            for (o, x) in row[..end].iter_mut().zip(dr) {
-                *o += c * x;
+            let (dq, dv) = (&d_q[r * nv..r * nv + end], &d_v[r * nv..r * nv + end]);
+            for (((a, b), x), y) in oq[..end].iter_mut().zip(ov[..end].iter_mut()).zip(dq).zip(dv) {
+                *a += c * x;
+                *b += c * y;
             }
         }
     }
