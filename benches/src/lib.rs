@@ -172,8 +172,8 @@ pub fn aba_central_differences(model: &Model, data: &mut Data, fd: &mut FdScratc
             if first {
                 fd.plus.copy_from_slice(a);
             } else {
-                for r in 0..nv {
-                    fd.jac[r * 2 * nv + k] = (fd.plus[r] - a[r]) / (2.0 * EPS);
+                for (r, (p, m)) in fd.plus.iter().zip(a).enumerate() {
+                    fd.jac[r * 2 * nv + k] = (p - m) / (2.0 * EPS);
                 }
             }
         }
@@ -185,8 +185,8 @@ pub fn aba_central_differences(model: &Model, data: &mut Data, fd: &mut FdScratc
             if first {
                 fd.plus.copy_from_slice(a);
             } else {
-                for r in 0..nv {
-                    fd.jac[r * 2 * nv + nv + k] = (fd.plus[r] - a[r]) / (2.0 * EPS);
+                for (r, (p, m)) in fd.plus.iter().zip(a).enumerate() {
+                    fd.jac[r * 2 * nv + nv + k] = (p - m) / (2.0 * EPS);
                 }
             }
         }

@@ -4,14 +4,14 @@
 //! `∂q̈/∂q = −M⁻¹ ∂τ/∂q`, `∂q̈/∂v = −M⁻¹ ∂τ/∂v` and `∂q̈/∂τ = M⁻¹`, with the RNEA derivatives
 //! ([`crate::rnea_derivatives()`]) evaluated at `a = q̈` and M⁻¹ from the articulated-body recursion
 //! ([`crate::inverse_mass_matrix`]). No finite differences. Steps: ABA for q̈, M⁻¹, the RNEA
-//! derivatives at q̈, the products with M⁻¹ (skipping the structural zeros of the rows of ∂τ).
+//! derivatives at q̈, the products with M⁻¹ (over the structural non-zeros of ∂τ only).
 //! Joint damping and friction are not part of ABA (the simulator adds them to τ).
 
 use crate::aba::aba;
 use crate::data::Data;
 use crate::error::Result;
 use crate::minv::inverse_mass_matrix;
-use crate::model::Model;
+use crate::model::{Model, NO_PARENT};
 use crate::rnea_derivatives::rnea_derivatives_unchecked;
 use crate::spatial::Force;
 
@@ -39,23 +39,39 @@ pub fn aba_derivatives<'d>(
     Ok((&data.ddq_dq, &data.ddq_dv, &data.minv))
 }
 
-/// `out_q = −M⁻¹ d_q` and `out_v = −M⁻¹ d_v` (nv × nv, row-major) for `d_q`, `d_v` shaped like the
-/// RNEA derivatives: row r is zero beyond column `r + subtree_size[r]` (its columns are r's
-/// ancestors, r's joint and r's subtree), so row i of each output sums
-/// `M⁻¹[i, r] · d[r, 0..r + subtree_size[r]]` over r.
+/// `out_q = −M⁻¹ d_q` and `out_v = −M⁻¹ d_v` (nv × nv, row-major) for `d_q`, `d_v` with the
+/// sparsity of the RNEA derivatives: column k is non-zero only in the rows r of the subtree of k's
+/// joint (a contiguous range) and of its strict ancestors (the λ chain). With M⁻¹ symmetric, row k
+/// of the transposed product is `−Σ_r d[r, k] M⁻¹[r, :]` over those rows only (contiguous axpys of
+/// length nv); the results are transposed in place at the end.
 pub(crate) fn minv_products(model: &Model, minv: &[f64], d_q: &[f64], d_v: &[f64], out_q: &mut [f64], out_v: &mut [f64]) {
     let nv = model.nv;
-    out_q.iter_mut().for_each(|x| *x = 0.0);
-    out_v.iter_mut().for_each(|x| *x = 0.0);
-    for (i, (oq, ov)) in out_q.chunks_exact_mut(nv).zip(out_v.chunks_exact_mut(nv)).enumerate() {
-        for r in 0..nv {
-            let c = -minv[i * nv + r];
-            let end = r + model.subtree_size[r];
-            let (dq, dv) = (&d_q[r * nv..r * nv + end], &d_v[r * nv..r * nv + end]);
-            for (((a, b), x), y) in oq[..end].iter_mut().zip(ov[..end].iter_mut()).zip(dq).zip(dv) {
-                *a += c * x;
-                *b += c * y;
+    for k in 0..nv {
+        let iv = model.joints[model.v_body[k]].idx_v;
+        let end = iv + model.subtree_size[iv];
+        let (oq, ov) = (&mut out_q[k * nv..(k + 1) * nv], &mut out_v[k * nv..(k + 1) * nv]);
+        oq.iter_mut().for_each(|x| *x = 0.0);
+        ov.iter_mut().for_each(|x| *x = 0.0);
+        let mut axpy = |r: usize| {
+            let (cq, cv) = (-d_q[r * nv + k], -d_v[r * nv + k]);
+            for ((a, b), m) in oq.iter_mut().zip(ov.iter_mut()).zip(&minv[r * nv..(r + 1) * nv]) {
+                *a += cq * m;
+                *b += cv * m;
             }
+        };
+        for r in iv..end {
+            axpy(r);
+        }
+        let mut r = model.parent_dof[iv];
+        while r != NO_PARENT {
+            axpy(r);
+            r = model.parent_dof[r];
+        }
+    }
+    for r in 0..nv {
+        for c in r + 1..nv {
+            out_q.swap(r * nv + c, c * nv + r);
+            out_v.swap(r * nv + c, c * nv + r);
         }
     }
 }

@@ -460,6 +460,9 @@ impl Work {
     }
 }
 
+/// The right-hand side `(t, q, v, q̈ out)` evaluated by the integrators.
+type Rhs<'a> = dyn FnMut(f64, &[f64], &[f64], &mut [f64]) -> Result<()> + 'a;
+
 /// The stage times of the classical RK4 (fractions of the step).
 pub(crate) const RK4_C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
 
@@ -467,7 +470,7 @@ pub(crate) const RK4_C: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn fixed_step(
     model: &Model,
-    eval: &mut dyn FnMut(f64, &[f64], &[f64], &mut [f64]) -> Result<()>,
+    eval: &mut Rhs,
     scheme: Integrator,
     t: f64,
     h: f64,
