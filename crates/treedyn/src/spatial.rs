@@ -736,8 +736,8 @@ pub fn so3_right_jacobian(w: &Vec3) -> Mat3 {
 /// perturbation on the right expressed in the frame moved by `exp6(ξ)`.
 ///
 /// `Jr = [[Jr₃(w), 0], [Rᵀ ∂(V(w) v)/∂w, Jr₃(w)]]` with `R = exp3(w)` and `V(w) v` the translation of
-/// `exp6(ξ)`: `∂(V v)/∂w = −a [v]× + b((w·v) I + w vᵀ − 2 v wᵀ) + (a'/θ)(w × v) wᵀ
-/// + (b'/θ)(w × (w × v)) wᵀ`.
+/// `exp6(ξ)`, where
+/// `∂(V v)/∂w = −a [v]× + b((w·v) I + w vᵀ − 2 v wᵀ) + (a'/θ)(w × v) wᵀ + (b'/θ)(w × (w × v)) wᵀ`.
 pub fn se3_right_jacobian(xi: &Motion) -> Mat6 {
     let (w, v) = (xi.w, xi.v);
     let th = w.norm();
