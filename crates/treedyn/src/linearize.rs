@@ -86,8 +86,9 @@ impl StepWork {
 /// `(A, B)` with A (2nv × 2nv) and B (2nv × nv) row-major, written into `data.step_a` and
 /// `data.step_b`. Rows and columns are ordered `(δq, δv)`, δq the tangent coordinates of
 /// `integrate(·, δq, 1)` at the input q (columns) and at the output q⁺ (rows). `Dopri5` is refused.
-/// Uses `data` as the workspace of [`crate::aba_derivatives()`] (its results are those of the last
-/// stage).
+/// Uses `data` as the workspace of [`crate::aba_derivatives()`]: `data.ddq`, `data.ddq_dq`,
+/// `data.ddq_dv` and `data.minv` are left from the last stage, `data.ddq_dv` with the damping term
+/// `−M⁻¹ diag(d)` when `opts.joint_dynamics`.
 #[allow(clippy::too_many_arguments)]
 pub fn linearize_step<'d>(
     model: &Model,
