@@ -266,6 +266,54 @@ def test_rnea_external_wrench_body_array(robot):
         _check("rnea_fext_array", model.rnea(q, v, a, f_ext=W), ref)
 
 
+# --------------------------------------------------------------------------- derivative oracles
+
+
+def test_rnea_derivatives(robot):
+    """computeRNEADerivatives, with and without external wrenches (tangent-space ∂/∂q in both)."""
+    model, pm, pmap = robot
+    pd = pm.createData()
+    rng = np.random.default_rng(11)
+    names = list(model.joint_names)
+    for q, qp, v, a, _ in _states(model, pmap, 11):
+        dq, dv, M = model.rnea_derivatives(q, v, a)
+        ref = pin.computeRNEADerivatives(pm, pd, qp, pmap.v_to_pin(v), pmap.v_to_pin(a))
+        _check("rnea_derivatives_dq", dq, pmap.matrix_from_pin(ref[0]))
+        _check("rnea_derivatives_dv", dv, pmap.matrix_from_pin(ref[1]))
+        _check("rnea_derivatives_M", M, pmap.matrix_from_pin(_sym_upper(ref[2])))
+        W = rng.normal(size=(model.n_bodies, 6))
+        W[0] = 0.0
+        fext = [pin.Force.Zero() for _ in range(pm.njoints)]
+        for k in range(1, model.n_bodies):
+            fext[pm.getJointId(names[k - 1])] = pin.Force(motion_to_pin(W[k]))
+        dq, dv, _ = model.rnea_derivatives(q, v, a, f_ext=W)
+        ref = pin.computeRNEADerivatives(pm, pd, qp, pmap.v_to_pin(v), pmap.v_to_pin(a), fext)
+        _check("rnea_derivatives_fext_dq", dq, pmap.matrix_from_pin(ref[0]))
+        _check("rnea_derivatives_fext_dv", dv, pmap.matrix_from_pin(ref[1]))
+
+
+def test_aba_derivatives(robot):
+    """computeABADerivatives: ∂q̈/∂q, ∂q̈/∂v and M⁻¹. Past 1e-9, the tolerance follows the
+    conditioning as in test_aba, ten times wider: ∂q̈/∂q = −M⁻¹ ∂τ/∂q(q̈) solves with M twice, the
+    second time at a q̈ that already carries the first solve's error (icub: cond(M) ~ 1e9 and
+    entries ~ 1e7 from its light finger links)."""
+    model, pm, pmap = robot
+    pd = pm.createData()
+    for q, qp, v, _, tau in _states(model, pmap, 12):
+        M_pin = pmap.matrix_from_pin(_sym_upper(pin.crba(pm, pd, qp)))
+        cond = np.linalg.cond(M_pin)
+        if not np.isfinite(cond) or cond > 1e15:
+            with pytest.raises(td.SingularInertiaError):
+                model.aba_derivatives(q, v, tau)
+            continue
+        tol = max(RTOL, 1e-3 * model.nv * np.finfo(float).eps * cond)
+        dq, dv, Minv = model.aba_derivatives(q, v, tau)
+        ref = pin.computeABADerivatives(pm, pd, qp, pmap.v_to_pin(v), pmap.v_to_pin(tau))
+        _check("aba_derivatives_dq", dq, pmap.matrix_from_pin(ref[0]), tol)
+        _check("aba_derivatives_dv", dv, pmap.matrix_from_pin(ref[1]), tol)
+        _check("aba_derivatives_Minv", Minv, pmap.matrix_from_pin(_sym_upper(ref[2])), tol)
+
+
 # --------------------------------------------------------------------------- kinematics oracles
 
 

@@ -10,10 +10,12 @@
 // calls resolve to the precompiled code of libpinocchio_default.so that the Python bindings run)
 // and "native" (-O3 -march=native: the algorithms compiled from the headers).
 
+#include <pinocchio/algorithm/aba-derivatives.hpp>
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/rnea-derivatives.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/model.hpp>
@@ -252,7 +254,7 @@ int main(int argc, char ** argv)
     std::printf("      \"ns\": {");
     std::fflush(stdout);
 
-    double ns[8];
+    double ns[10];
     ns[0] = time_calls(
       [&](int k) {
         pinocchio::forwardKinematics(model, data, CRef(Q[k]));
@@ -286,8 +288,23 @@ int main(int argc, char ** argv)
       [&](int k) { g_sink = pinocchio::computeMinverse(model, data, CRef(Q[k]))(0, 0); }, n,
       repeats, min_ms);
 
-    const char * keys[8] = {"fk", "jacobian", "rnea", "crba", "aba", "bias", "coriolis", "minv"};
-    for (int i = 0; i < 8; ++i)
+    // the derivatives: dtau/dq, dtau/dv and M (upper triangle); dddq/dq, dddq/dv and M^-1
+    ns[8] = time_calls(
+      [&](int k) {
+        pinocchio::computeRNEADerivatives(model, data, CRef(Q[k]), CRef(V[k]), CRef(A[k]));
+        g_sink = data.dtau_dq(0, 0);
+      },
+      n, repeats, min_ms);
+    ns[9] = time_calls(
+      [&](int k) {
+        pinocchio::computeABADerivatives(model, data, CRef(Q[k]), CRef(V[k]), CRef(T[k]));
+        g_sink = data.ddq_dq(0, 0);
+      },
+      n, repeats, min_ms);
+
+    const char * keys[10] = {"fk",       "jacobian", "rnea",     "crba",             "aba",
+                             "bias",     "coriolis", "minv",     "rnea_derivatives", "aba_derivatives"};
+    for (int i = 0; i < 10; ++i)
       std::printf("%s\"%s\": %.2f", i ? ", " : "", keys[i], ns[i]);
     std::printf("}\n    }");
     std::fflush(stdout);

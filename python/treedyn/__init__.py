@@ -13,8 +13,9 @@ frames, free-flyer q = [x, y, z, qw, qx, qy, qz] and v = [ω; v] in the base fra
 (0, 0, -9.81) m/s² by default, SI units.
 """
 
-from . import controllers
+from . import control, controllers
 from ._core import Model, ModelError, SimulationError, SingularInertiaError, __version__, get_num_threads, set_num_threads
+from .control import dlqr, linearize_step
 from .models import bundled_model_names, bundled_model_xml, load
 from .simulation import Trajectory, inverse_dynamics_trajectory, simulate
 
@@ -24,7 +25,10 @@ __all__ = [
     "SingularInertiaError",
     "SimulationError",
     "Trajectory",
+    "control",
     "controllers",
+    "dlqr",
+    "linearize_step",
     "inverse_dynamics_trajectory",
     "simulate",
     "set_num_threads",

@@ -3,7 +3,7 @@
 
 use std::sync::Mutex;
 
-use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArray3, PyArrayLike1, PyArrayLike2, PyArrayMethods};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArray3, PyArrayLike1, PyArrayLike2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
@@ -129,6 +129,25 @@ fn out2<'py>(py: Python<'py>, x: &[f64], rows: usize, cols: usize) -> Bound<'py,
     // SAFETY: `a` was just created, is C-contiguous and not shared.
     unsafe { a.as_slice_mut().expect("fresh array").copy_from_slice(&x[..rows * cols]) };
     a
+}
+
+/// `arr[..., key]` as a view, for `key` an index (`Some(k)`, at axis `axis`) or a range of the last
+/// axis.
+fn view<'py>(arr: &Arr<'py>, axis: usize, key: Bound<'py, PyAny>) -> PyResult<Arr<'py>> {
+    let py = arr.py();
+    let keys: Vec<Bound<'py, PyAny>> = (0..axis).map(|_| pyo3::types::PySlice::full(py).into_any()).chain([key]).collect();
+    Ok(arr.get_item(pyo3::types::PyTuple::new(py, keys)?)?.cast_into::<numpy::PyArrayDyn<f64>>()?)
+}
+
+/// `arr[..., a:b]` (a view).
+fn last_axis<'py>(arr: &Arr<'py>, a: usize, b: usize) -> PyResult<Arr<'py>> {
+    view(arr, arr.ndim() - 1, pyo3::types::PySlice::new(arr.py(), a as isize, b as isize, 1).into_any())
+}
+
+/// The three (…, nv, nv) blocks of a (…, 3, nv, nv) array, as views.
+fn split3<'py>(arr: &Arr<'py>) -> PyResult<(Arr<'py>, Arr<'py>, Arr<'py>)> {
+    let part = |k: usize| view(arr, arr.ndim() - 3, k.into_pyobject(arr.py())?.into_any());
+    Ok((part(0)?, part(1)?, part(2)?))
 }
 
 fn homogeneous(t: &Transform) -> [f64; 16] {
@@ -729,6 +748,84 @@ impl PyModel {
             });
             Ok(())
         }, lane)
+    }
+    /// Analytical derivatives of inverse dynamics at (q, v, a): `(dtau_dq, dtau_dv, M)`, each
+    /// (nv, nv) (or (N, nv, nv) for a batch), rows τ and columns the coordinate differentiated.
+    /// ∂/∂q is along the tangent perturbation δ of `integrate(q, δ)` (a free-flyer's `[δθ; δp]` in
+    /// the base frame); `M = ∂τ/∂a`. External wrenches `f_ext` as for `rnea`. The three arrays are
+    /// views of one (3, nv, nv) block per state.
+    #[pyo3(signature = (q, v, a, f_ext=None))]
+    fn rnea_derivatives<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, a: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<(Arr<'py>, Arr<'py>, Arr<'py>)> {
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        let (q, v, a) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?, input(a, "a", nv, true)?);
+        let fe = self.f_ext(f_ext)?;
+        let arr = run(py, &self.model, &self.data, [&q, &v, &a], ["q", "v", "a"], None, &[3, nv, nv], |m, d, [q, v, a], o| {
+            let (dq, dv, mm) = treedyn::rnea_derivatives(m, d, q, v, a, fe.as_deref())?;
+            let n2 = dq.len();
+            o[..n2].copy_from_slice(dq);
+            o[n2..2 * n2].copy_from_slice(dv);
+            o[2 * n2..].copy_from_slice(mm);
+            Ok(())
+        })?;
+        split3(&arr)
+    }
+    /// Analytical derivatives of forward dynamics q̈ = ABA(q, v, τ): `(ddq_dq, ddq_dv, Minv)`, each
+    /// (nv, nv) (or (N, nv, nv)), with `Minv = ∂q̈/∂τ = M⁻¹`; ∂/∂q along `integrate(q, δ)` as for
+    /// `rnea_derivatives`. Computed from the RNEA derivatives at q̈ and M⁻¹, no finite differences.
+    #[pyo3(signature = (q, v, tau, f_ext=None))]
+    fn aba_derivatives<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<(Arr<'py>, Arr<'py>, Arr<'py>)> {
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        let (q, v, tau) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?, input(tau, "tau", nv, true)?);
+        let fe = self.f_ext(f_ext)?;
+        let arr = run(py, &self.model, &self.data, [&q, &v, &tau], ["q", "v", "tau"], None, &[3, nv, nv], |m, d, [q, v, t], o| {
+            let (dq, dv, minv) = treedyn::aba_derivatives(m, d, q, v, t, fe.as_deref())?;
+            let n2 = dq.len();
+            o[..n2].copy_from_slice(dq);
+            o[n2..2 * n2].copy_from_slice(dv);
+            o[2 * n2..].copy_from_slice(minv);
+            Ok(())
+        })?;
+        split3(&arr)
+    }
+    /// One step of a fixed-step integrator ('euler', 'semi_implicit_euler', 'rk4') of length `dt`
+    /// under constant τ: `(q_next (nq,), v_next (nv,))`, the step `simulate` takes (RK4 on the
+    /// manifold; URDF damping and friction when `joint_dynamics`); batched.
+    #[pyo3(signature = (q, v, tau, dt, integrator="rk4", joint_dynamics=false, f_ext=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn step<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, dt: f64, integrator: &str, joint_dynamics: bool, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<(Arr<'py>, Arr<'py>)> {
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        let (q, v, tau) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?, input(tau, "tau", nv, true)?);
+        let fe = self.f_ext(f_ext)?;
+        let scheme = treedyn::Integrator::from_name(integrator, 1e-6, 1e-9).map_err(to_py)?;
+        let arr = run(py, &self.model, &self.data, [&q, &v, &tau], ["q", "v", "tau"], None, &[nq + nv], |m, d, [q, v, t], o| {
+            let opts = treedyn::StepOptions { joint_dynamics, f_ext: fe.as_deref() };
+            let (qo, vo) = o.split_at_mut(nq);
+            treedyn::step(m, d, q, v, t, dt, scheme, &opts, qo, vo)
+        })?;
+        Ok((last_axis(&arr, 0, nq)?, last_axis(&arr, nq, nq + nv)?))
+    }
+    /// Linearisation of one `step`: `(A (2nv, 2nv), B (2nv, nv))` (batched: (N, 2nv, 2nv) and
+    /// (N, 2nv, nv)) with `(δq⁺; δv⁺) = A (δq; δv) + B δτ`, δq in the tangent space
+    /// (`integrate(q, δq)`) at the input and at the output q⁺; exact derivatives of the step
+    /// (Euler, semi-implicit Euler, RK4 through its stages), from the analytical ABA derivatives.
+    #[pyo3(signature = (q, v, tau, dt, integrator="rk4", joint_dynamics=false, f_ext=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn linearize_step<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, dt: f64, integrator: &str, joint_dynamics: bool, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<(Arr<'py>, Arr<'py>)> {
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        let (q, v, tau) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?, input(tau, "tau", nv, true)?);
+        let fe = self.f_ext(f_ext)?;
+        let scheme = treedyn::Integrator::from_name(integrator, 1e-6, 1e-9).map_err(to_py)?;
+        let arr = run(py, &self.model, &self.data, [&q, &v, &tau], ["q", "v", "tau"], None, &[2 * nv, 3 * nv], |m, d, [q, v, t], o| {
+            let opts = treedyn::StepOptions { joint_dynamics, f_ext: fe.as_deref() };
+            let (a, b) = treedyn::linearize_step(m, d, q, v, t, dt, scheme, &opts)?;
+            // rows of [A | B]
+            for r in 0..2 * nv {
+                o[r * 3 * nv..r * 3 * nv + 2 * nv].copy_from_slice(&a[r * 2 * nv..(r + 1) * 2 * nv]);
+                o[r * 3 * nv + 2 * nv..(r + 1) * 3 * nv].copy_from_slice(&b[r * nv..(r + 1) * nv]);
+            }
+            Ok(())
+        })?;
+        Ok((last_axis(&arr, 0, 2 * nv)?, last_axis(&arr, 2 * nv, 3 * nv)?))
     }
     /// Inverse mass matrix M⁻¹(q) (nv, nv); batched.
     #[pyo3(signature = (q, out=None))]
