@@ -30,7 +30,13 @@ ALGORITHMS = [
     ("bias", "bias forces / NLE"),
     ("coriolis", "Coriolis matrix"),
     ("minv", "inverse mass matrix"),
+    ("rnea_derivatives", "RNEA derivatives (∂τ/∂q, ∂τ/∂v, M)"),
+    ("aba_derivatives", "ABA derivatives (∂q̈/∂q, ∂q̈/∂v, M⁻¹)"),
 ]
+
+# treedyn only: the derivatives by central finite differences of treedyn's own ABA (4·nv calls),
+# the reference for the analytical ones' speed-up
+FD_KEY = "aba_fd"
 
 
 def cmeel_prefix() -> str:

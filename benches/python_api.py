@@ -150,6 +150,14 @@ def bench_model(h: dict, count: int, repeats: int, min_s: float) -> dict:
             td.inverse_mass_matrix, [(q,) for q in tq],
             lambda q: pin.computeMinverse(pm, pd, q), [(q,) for q in pq],
         ),
+        "rnea_derivatives": (
+            td.rnea_derivatives, list(zip(tq, tv, ta)),
+            lambda q, v, a: pin.computeRNEADerivatives(pm, pd, q, v, a), list(zip(pq, pv, pa)),
+        ),
+        "aba_derivatives": (
+            td.aba_derivatives, list(zip(tq, tv, tt)),
+            lambda q, v, t: pin.computeABADerivatives(pm, pd, q, v, t), list(zip(pq, pv, pt)),
+        ),
     }
     out = {"nq": h["nq"], "nv": h["nv"], "states": n, "frame": frame, "treedyn": {}, "pinocchio": {}}
     for key, _label in ALGORITHMS:

@@ -25,7 +25,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from models import ALGORITHMS, repo_root  # noqa: E402
+from models import ALGORITHMS, FD_KEY, repo_root  # noqa: E402
 
 ROOT = repo_root()
 BENCH = os.path.join(ROOT, "bench")
@@ -207,6 +207,19 @@ def tables(results: dict, py_api: dict) -> tuple[str, str, str]:
                 f"| {fmt_ratio(a, c)} | {fmt_ratio(b, d)} |"
             )
     native = "\n".join(lines)
+
+    lines = [
+        "| model | nv | analytical ABA derivatives | central differences of ABA | speed-up (default) "
+        "| analytical (native) | differences (native) | speed-up (native) |",
+        "|---|--:|--:|--:|--:|--:|--:|--:|",
+    ]
+    for m in models:
+        a, b = get(td_d, m, "aba_derivatives"), get(td_d, m, FD_KEY)
+        c, d = get(td_n, m, "aba_derivatives"), get(td_n, m, FD_KEY)
+        up = lambda x, y: f"{y / x:.1f}×" if x and y else "–"  # noqa: E731
+        lines.append(f"| {m} | {pin_s[m]['nv']} | {fmt_ns(a)} | {fmt_ns(b)} | {up(a, b)} | {fmt_ns(c)} | {fmt_ns(d)} | {up(c, d)} |")
+    fd = "\n".join(lines)
+    native += "\n\nAnalytical derivatives vs finite differences of treedyn's own ABA (ns per call):\n\n" + fd
 
     lines = [
         "| algorithm | model | treedyn (Python) | Pinocchio (Python) | treedyn / Pinocchio |",
