@@ -35,37 +35,62 @@ pub fn aba_derivatives<'d>(
     let ddq = std::mem::take(&mut data.ddq);
     rnea_derivatives_unchecked(model, data, q, v, &ddq, f_ext);
     data.ddq = ddq;
-    minv_products(model, &data.minv, &data.dtau_dq, &data.dtau_dv, &mut data.ddq_dq, &mut data.ddq_dv);
+    let mut rows = std::mem::take(&mut data.deriv_rows);
+    minv_products(model, &data.minv, &data.dtau_dq, &data.dtau_dv, &mut data.ddq_dq, &mut data.ddq_dv, &mut rows);
+    data.deriv_rows = rows;
     Ok((&data.ddq_dq, &data.ddq_dv, &data.minv))
 }
 
 /// `out_q = −M⁻¹ d_q` and `out_v = −M⁻¹ d_v` (nv × nv, row-major) for `d_q`, `d_v` with the
 /// sparsity of the RNEA derivatives: column k is non-zero only in the rows r of the subtree of k's
 /// joint (a contiguous range) and of its strict ancestors (the λ chain). With M⁻¹ symmetric, row k
-/// of the transposed product is `−Σ_r d[r, k] M⁻¹[r, :]` over those rows only (contiguous axpys of
-/// length nv); the results are transposed in place at the end.
-pub(crate) fn minv_products(model: &Model, minv: &[f64], d_q: &[f64], d_v: &[f64], out_q: &mut [f64], out_v: &mut [f64]) {
+/// of the transposed product is `−Σ_r d[r, k] M⁻¹[r, :]` over those rows only; it is accumulated
+/// eight columns at a time in registers (each M⁻¹ row segment loaded once for both products), and
+/// the results are transposed in place at the end. Columns of `d_q` and `d_v` that are zero on
+/// those rows (a free-flyer's translations: τ does not change when the robot is moved rigidly)
+/// are skipped.
+pub(crate) fn minv_products(model: &Model, minv: &[f64], d_q: &[f64], d_v: &[f64], out_q: &mut [f64], out_v: &mut [f64], rows: &mut Vec<(usize, f64, f64)>) {
+    const W: usize = 8;
     let nv = model.nv;
     for k in 0..nv {
         let iv = model.joints[model.v_body[k]].idx_v;
         let end = iv + model.subtree_size[iv];
-        let (oq, ov) = (&mut out_q[k * nv..(k + 1) * nv], &mut out_v[k * nv..(k + 1) * nv]);
-        oq.iter_mut().for_each(|x| *x = 0.0);
-        ov.iter_mut().for_each(|x| *x = 0.0);
-        let mut axpy = |r: usize| {
+        rows.clear();
+        let mut push = |r: usize| {
             let (cq, cv) = (-d_q[r * nv + k], -d_v[r * nv + k]);
-            for ((a, b), m) in oq.iter_mut().zip(ov.iter_mut()).zip(&minv[r * nv..(r + 1) * nv]) {
-                *a += cq * m;
-                *b += cv * m;
+            if cq != 0.0 || cv != 0.0 {
+                rows.push((r, cq, cv));
             }
         };
-        for r in iv..end {
-            axpy(r);
-        }
+        (iv..end).for_each(&mut push);
         let mut r = model.parent_dof[iv];
         while r != NO_PARENT {
-            axpy(r);
+            push(r);
             r = model.parent_dof[r];
+        }
+        let (oq, ov) = (&mut out_q[k * nv..(k + 1) * nv], &mut out_v[k * nv..(k + 1) * nv]);
+        let mut c0 = 0;
+        while c0 + W <= nv {
+            let (mut aq, mut av) = ([0.0f64; W], [0.0f64; W]);
+            for &(r, cq, cv) in rows.iter() {
+                let m: &[f64; W] = minv[r * nv + c0..r * nv + c0 + W].try_into().expect("W entries");
+                for c in 0..W {
+                    aq[c] += cq * m[c];
+                    av[c] += cv * m[c];
+                }
+            }
+            oq[c0..c0 + W].copy_from_slice(&aq);
+            ov[c0..c0 + W].copy_from_slice(&av);
+            c0 += W;
+        }
+        for c in c0..nv {
+            let (mut aq, mut av) = (0.0, 0.0);
+            for &(r, cq, cv) in rows.iter() {
+                aq += cq * minv[r * nv + c];
+                av += cv * minv[r * nv + c];
+            }
+            oq[c] = aq;
+            ov[c] = av;
         }
     }
     for r in 0..nv {

@@ -80,6 +80,8 @@ pub struct Data {
     pub step_b: Vec<f64>,
     /// Scratch of the RNEA derivatives.
     pub(crate) deriv: crate::rnea_derivatives::DerivativeWork,
+    /// Scratch of the products with M⁻¹ in `aba_derivatives`: (row, coefficients) of a column.
+    pub(crate) deriv_rows: Vec<(usize, f64, f64)>,
     /// Scratch of single steps and their linearisation (allocated by the first call).
     pub(crate) step_work: Option<Box<crate::linearize::StepWork>>,
 }
@@ -123,6 +125,7 @@ impl Data {
             step_a: Vec::new(),
             step_b: Vec::new(),
             deriv: crate::rnea_derivatives::DerivativeWork::new(model),
+            deriv_rows: Vec::with_capacity(model.nv),
             step_work: None,
         }
     }
