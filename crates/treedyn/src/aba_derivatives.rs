@@ -49,7 +49,30 @@ pub fn aba_derivatives<'d>(
 /// the results are transposed in place at the end. Columns of `d_q` and `d_v` that are zero on
 /// those rows (a free-flyer's translations: τ does not change when the robot is moved rigidly)
 /// are skipped.
+///
+/// On x86-64 processors with AVX2 the same code runs compiled for AVX2 (chosen at run time), four
+/// lanes per instruction instead of two; without FMA, so that every entry is computed by the same
+/// operations in the same order and the results are identical on every processor.
 pub(crate) fn minv_products(model: &Model, minv: &[f64], d_q: &[f64], d_v: &[f64], out_q: &mut [f64], out_v: &mut [f64], rows: &mut Vec<(usize, f64, f64)>) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2 (checked above).
+            unsafe { minv_products_avx2(model, minv, d_q, d_v, out_q, out_v, rows) };
+            return;
+        }
+    }
+    minv_products_body(model, minv, d_q, d_v, out_q, out_v, rows);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn minv_products_avx2(model: &Model, minv: &[f64], d_q: &[f64], d_v: &[f64], out_q: &mut [f64], out_v: &mut [f64], rows: &mut Vec<(usize, f64, f64)>) {
+    minv_products_body(model, minv, d_q, d_v, out_q, out_v, rows);
+}
+
+#[inline(always)]
+fn minv_products_body(model: &Model, minv: &[f64], d_q: &[f64], d_v: &[f64], out_q: &mut [f64], out_v: &mut [f64], rows: &mut Vec<(usize, f64, f64)>) {
     const W: usize = 8;
     let nv = model.nv;
     for k in 0..nv {
