@@ -3,13 +3,14 @@
 //! Differentiating `RNEA(q, v, ABA(q, v, τ)) = τ` gives `∂τ/∂q + M ∂q̈/∂q = 0`, hence
 //! `∂q̈/∂q = −M⁻¹ ∂τ/∂q`, `∂q̈/∂v = −M⁻¹ ∂τ/∂v` and `∂q̈/∂τ = M⁻¹`, with the RNEA derivatives
 //! ([`crate::rnea_derivatives()`]) evaluated at `a = q̈` and M⁻¹ from the articulated-body recursion
-//! ([`crate::inverse_mass_matrix`]). No finite differences. Steps: ABA for q̈, M⁻¹, the RNEA
-//! derivatives at q̈, the products with M⁻¹ (over the structural non-zeros of ∂τ only).
+//! ([`crate::inverse_mass_matrix`]). No finite differences. Steps: the bias forces c̃ and M⁻¹,
+//! `q̈ = M⁻¹ (τ − c̃)`, the RNEA derivatives at q̈, the products with M⁻¹ (over the structural
+//! non-zeros of ∂τ only).
 //! Joint damping and friction are not part of ABA (the simulator adds them to τ).
 
-use crate::aba::aba;
 use crate::data::Data;
-use crate::error::Result;
+use crate::error::{finite_result, Result};
+use crate::rnea::bias_forces;
 use crate::minv::inverse_mass_matrix;
 use crate::model::{Model, NO_PARENT};
 use crate::rnea_derivatives::rnea_derivatives_unchecked;
@@ -21,7 +22,8 @@ use crate::spatial::Force;
 /// differentiated), written into `data.ddq_dq`, `data.ddq_dv` and `data.minv` (`∂q̈/∂τ = M⁻¹`).
 /// `∂/∂q` is taken along `q ⊕ δ = configuration::integrate(q, δ, 1)`. Also leaves q̈ in
 /// `data.ddq`, the RNEA derivatives at q̈ in `data.dtau_dq`, `data.dtau_dv`, and M in `data.m`.
-/// Errors with [`crate::Error::Singular`] as ABA does.
+/// q̈ itself is `M⁻¹ (τ − c̃)` (the same as ABA's to rounding). Errors with
+/// [`crate::Error::Singular`] as ABA does.
 pub fn aba_derivatives<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -30,8 +32,16 @@ pub fn aba_derivatives<'d>(
     tau: &[f64],
     f_ext: Option<&[Force]>,
 ) -> Result<(&'d [f64], &'d [f64], &'d [f64])> {
-    aba(model, data, q, v, tau, f_ext)?;
+    // q̈ = M⁻¹ (τ − c̃): M⁻¹ is an output anyway, and the bias forces cost half an ABA
+    bias_forces(model, data, q, v, f_ext)?;
+    model.check_v("tau", tau)?;
     inverse_mass_matrix(model, data, q)?;
+    let nv = model.nv;
+    for (r, out) in data.ddq.iter_mut().enumerate() {
+        let row = &data.minv[r * nv..(r + 1) * nv];
+        *out = row.iter().zip(tau.iter().zip(&data.tau)).map(|(m, (t, c))| m * (t - c)).sum();
+    }
+    finite_result("ddq", &data.ddq)?;
     let ddq = std::mem::take(&mut data.ddq);
     rnea_derivatives_unchecked(model, data, q, v, &ddq, f_ext);
     data.ddq = ddq;

@@ -254,7 +254,8 @@ fn aba_derivatives_match_finite_differences() {
             let (dq, dv, dt) = (dq.to_vec(), dv.to_vec(), dt.to_vec());
             let mut d2 = Data::new(&model);
             let a0 = aba(&model, &mut d2, &q, &v, &tau, f_ext).unwrap().to_vec();
-            assert_eq!(data.ddq, a0, "{name}: q̈ left by aba_derivatives");
+            // q̈ = M⁻¹ (τ − c̃) there: ABA's to rounding
+            assert!(rel_err(&data.ddq, &a0) < 1e-12, "{name}: q̈ left by aba_derivatives");
             let minv = inverse_mass_matrix(&model, &mut d2, &q).unwrap().to_vec();
             assert_eq!(dt, minv, "{name}: ∂q̈/∂τ is not M⁻¹");
             let mut fd = |q: &[f64], v: &[f64], t: &[f64]| aba(&model, &mut d2, q, v, t, f_ext).unwrap().to_vec();
