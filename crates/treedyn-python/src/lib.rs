@@ -15,6 +15,8 @@ mod batch;
 use batch::{input, run, shape_of};
 
 type Arr<'py> = Bound<'py, numpy::PyArrayDyn<f64>>;
+/// `rnea_derivatives` / `aba_derivatives`: three nv × nv matrices from (q, v, a or τ, f_ext).
+type Derivatives = for<'d> fn(&Model, &'d mut Data, &[f64], &[f64], &[f64], Option<&[Force]>) -> treedyn::Result<(&'d [f64], &'d [f64], &'d [f64])>;
 
 fn write_transforms(ts: &[Transform], o: &mut [f64]) {
     for (k, t) in ts.iter().enumerate() {
@@ -205,6 +207,23 @@ impl PyModel {
         self.model.frame_id(name).map_err(|_| {
             PyValueError::new_err(format!("the model has no frame (link) named '{name}'; frames are: {}", self.model.frames.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")))
         })
+    }
+
+    /// Runs a derivative algorithm returning three nv × nv matrices on (q, v, x) (batched), as
+    /// views of one (…, 3, nv, nv) array.
+    fn derivatives<'py>(&self, py: Python<'py>, args: [&Bound<'py, PyAny>; 3], names: [&str; 3], f_ext: Option<&Bound<'py, PyAny>>, f: Derivatives) -> PyResult<(Arr<'py>, Arr<'py>, Arr<'py>)> {
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        let (q, v, x) = (input(args[0], names[0], nq, true)?, input(args[1], names[1], nv, true)?, input(args[2], names[2], nv, true)?);
+        let fe = self.f_ext(f_ext)?;
+        let arr = run(py, &self.model, &self.data, [&q, &v, &x], names, None, &[3, nv, nv], |m, d, [q, v, x], o| {
+            let (a, b, c) = f(m, d, q, v, x, fe.as_deref())?;
+            let n2 = a.len();
+            o[..n2].copy_from_slice(a);
+            o[n2..2 * n2].copy_from_slice(b);
+            o[2 * n2..].copy_from_slice(c);
+            Ok(())
+        })?;
+        split3(&arr)
     }
 
     /// Per-body external wrenches from None, a {link name: [n; f]} dict, or an (n_bodies, 6) array.
@@ -756,36 +775,14 @@ impl PyModel {
     /// views of one (3, nv, nv) block per state.
     #[pyo3(signature = (q, v, a, f_ext=None))]
     fn rnea_derivatives<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, a: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<(Arr<'py>, Arr<'py>, Arr<'py>)> {
-        let (nq, nv) = (self.model.nq, self.model.nv);
-        let (q, v, a) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?, input(a, "a", nv, true)?);
-        let fe = self.f_ext(f_ext)?;
-        let arr = run(py, &self.model, &self.data, [&q, &v, &a], ["q", "v", "a"], None, &[3, nv, nv], |m, d, [q, v, a], o| {
-            let (dq, dv, mm) = treedyn::rnea_derivatives(m, d, q, v, a, fe.as_deref())?;
-            let n2 = dq.len();
-            o[..n2].copy_from_slice(dq);
-            o[n2..2 * n2].copy_from_slice(dv);
-            o[2 * n2..].copy_from_slice(mm);
-            Ok(())
-        })?;
-        split3(&arr)
+        self.derivatives(py, [q, v, a], ["q", "v", "a"], f_ext, treedyn::rnea_derivatives)
     }
     /// Analytical derivatives of forward dynamics q̈ = ABA(q, v, τ): `(ddq_dq, ddq_dv, Minv)`, each
     /// (nv, nv) (or (N, nv, nv)), with `Minv = ∂q̈/∂τ = M⁻¹`; ∂/∂q along `integrate(q, δ)` as for
     /// `rnea_derivatives`. Computed from the RNEA derivatives at q̈ and M⁻¹, no finite differences.
     #[pyo3(signature = (q, v, tau, f_ext=None))]
     fn aba_derivatives<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<(Arr<'py>, Arr<'py>, Arr<'py>)> {
-        let (nq, nv) = (self.model.nq, self.model.nv);
-        let (q, v, tau) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?, input(tau, "tau", nv, true)?);
-        let fe = self.f_ext(f_ext)?;
-        let arr = run(py, &self.model, &self.data, [&q, &v, &tau], ["q", "v", "tau"], None, &[3, nv, nv], |m, d, [q, v, t], o| {
-            let (dq, dv, minv) = treedyn::aba_derivatives(m, d, q, v, t, fe.as_deref())?;
-            let n2 = dq.len();
-            o[..n2].copy_from_slice(dq);
-            o[n2..2 * n2].copy_from_slice(dv);
-            o[2 * n2..].copy_from_slice(minv);
-            Ok(())
-        })?;
-        split3(&arr)
+        self.derivatives(py, [q, v, tau], ["q", "v", "tau"], f_ext, treedyn::aba_derivatives)
     }
     /// One step of a fixed-step integrator ('euler', 'semi_implicit_euler', 'rk4') of length `dt`
     /// under constant τ: `(q_next (nq,), v_next (nv,))`, the step `simulate` takes (RK4 on the
