@@ -235,22 +235,36 @@ def test_bundled_models_load_by_name():
         td.load("nope")
 
 
-def test_threads_share_a_model(arm):
-    qs = [arm.random_configuration(seed=s) for s in range(50)]
-    v = np.ones(7)
-    serial = [arm.rnea(q, v, v) for q in qs]
-    out = {}
+def test_threads_share_a_model(floating_arm):
+    """8 Python threads × 1,000 calls on one Model (mixed algorithms, the shared workspace
+    contended) give exactly the serial results."""
+    m = floating_arm
+    rng = np.random.default_rng(0)
+    states = [(m.random_configuration(seed=s), rng.normal(size=m.nv), rng.normal(size=m.nv)) for s in range(250)]
+    calls = [
+        lambda q, v, a: m.rnea(q, v, a),
+        lambda q, v, a: m.aba(q, v, a),
+        lambda q, v, a: m.mass_matrix(q),
+        lambda q, v, a: m.jacobian(q, "link7", "world"),
+    ]
 
     def work(k):
-        out[k] = [arm.rnea(q, v, v) for q in qs]
+        return [calls[(i + k) % 4](*states[i % 250]) for i in range(1000)]
 
-    threads = [threading.Thread(target=work, args=(k,)) for k in range(8)]
+    serial = {k: work(k) for k in range(4)}  # thread k's sequence depends on k % 4 only
+    out = {}
+
+    def run(k):
+        out[k] = work(k)
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(8)]
     for t in threads:
         t.start()
     for t in threads:
         t.join()
     for k in range(8):
-        for a, b in zip(out[k], serial):
+        assert len(out[k]) == 1000
+        for a, b in zip(out[k], serial[k % 4]):
             np.testing.assert_array_equal(a, b)
 
 
