@@ -60,6 +60,20 @@ def test_aba_derivatives_match_finite_differences(model):
     np.testing.assert_allclose(dq, -Minv @ model.rnea_derivatives(q, v, a)[0], rtol=1e-9, atol=1e-9)
 
 
+@pytest.mark.parametrize("reference", ["local", "world", "local_world_aligned"])
+def test_frame_velocity_derivatives_match_finite_differences(model, reference):
+    q, v, _ = _state(model, 6)
+    name = model.frame_names[-1]
+    dq, dv = model.frame_velocity_derivatives(q, v, name, reference)
+    np.testing.assert_allclose(dv, model.jacobian(q, name, reference), rtol=0, atol=1e-14)
+    assert _rel(dq, _fd_q(model, lambda x: model.jacobian(x, name, reference) @ v, q)) < 1e-6
+
+
+def test_gravity_derivatives_match_finite_differences(model):
+    q = model.random_configuration(seed=9)
+    assert _rel(model.gravity_derivatives(q), _fd_q(model, model.gravity_forces, q)) < 1e-6
+
+
 def test_batched_derivatives_equal_single_calls(model):
     n = 40  # above the parallel threshold
     Q = np.stack([model.random_configuration(seed=s) for s in range(n)])

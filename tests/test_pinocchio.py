@@ -29,6 +29,8 @@ from treedyn.interop.pinocchio import PinocchioMap, motion_from_pin, motion_to_p
 
 RTOL = 1e-9
 N_STATES = 3
+# treedyn reference name -> pin.ReferenceFrame member
+REFERENCES = {"local": "LOCAL", "world": "WORLD", "local_world_aligned": "LOCAL_WORLD_ALIGNED"}
 
 
 # --------------------------------------------------------------------------- locating robots
@@ -314,6 +316,38 @@ def test_aba_derivatives(robot):
         _check("aba_derivatives_Minv", Minv, pmap.matrix_from_pin(_sym_upper(ref[2])), tol)
 
 
+@pytest.mark.parametrize("reference", list(REFERENCES))
+def test_frame_velocity_derivatives(robot, reference):
+    """getFrameVelocityDerivatives after computeForwardKinematicsDerivatives.
+
+    LOCAL_WORLD_ALIGNED differs by convention: Pinocchio's is the derivative of the world spatial
+    velocity re-expressed at the frame origin held fixed, without the term of the origin's own
+    motion; treedyn's is the derivative of the velocity it returns, [ω; ṗ] in world axes
+    (tests/test_derivatives.py checks it against finite differences). They differ by
+    `−(∂p/∂q_k) × ω` in the linear rows, ∂p/∂q_k being the linear rows of the LWA Jacobian."""
+    model, pm, pmap = robot
+    pd = pm.createData()
+    for q, qp, v, a, _ in _states(model, pmap, 13):
+        pin.computeForwardKinematicsDerivatives(pm, pd, qp, pmap.v_to_pin(v), pmap.v_to_pin(a))
+        for name in _some_frames(model):
+            dq, dv = model.frame_velocity_derivatives(q, v, name, reference)
+            ref = pin.getFrameVelocityDerivatives(pm, pd, pm.getFrameId(name, pin.BODY), getattr(pin.ReferenceFrame, REFERENCES[reference]))
+            ref_dq, ref_dv = pmap.jacobian_from_pin(ref[0]), pmap.jacobian_from_pin(ref[1])
+            if reference == "local_world_aligned":
+                omega = ref_dv[:3] @ v
+                ref_dq = ref_dq.copy()
+                ref_dq[3:] -= np.cross(ref_dv[3:].T, omega).T
+            _check(f"frame_velocity_derivatives_dq_{reference}", dq, ref_dq)
+            _check(f"frame_velocity_derivatives_dv_{reference}", dv, ref_dv)
+
+
+def test_gravity_derivatives(robot):
+    model, pm, pmap = robot
+    pd = pm.createData()
+    for q, qp, *_ in _states(model, pmap, 14):
+        _check("gravity_derivatives", model.gravity_derivatives(q), pmap.matrix_from_pin(pin.computeGeneralizedGravityDerivatives(pm, pd, qp)))
+
+
 # --------------------------------------------------------------------------- kinematics oracles
 
 
@@ -338,9 +372,6 @@ def test_body_placements(robot):
         pin.forwardKinematics(pm, pd, qp)
         ref = np.stack([np.eye(4)] + [pd.oMi[pm.getJointId(n)].homogeneous for n in names])
         _check("body_placements", model.forward_kinematics(q), ref)
-
-
-REFERENCES = {"local": "LOCAL", "world": "WORLD", "local_world_aligned": "LOCAL_WORLD_ALIGNED"}
 
 
 @pytest.mark.parametrize("reference", list(REFERENCES))

@@ -631,6 +631,35 @@ impl PyModel {
             Ok(())
         })
     }
+    /// Derivatives of the velocity V = J(q) v of frame `name` in `reference` ('local', 'world',
+    /// 'local_world_aligned'): `(dV_dq, dV_dv)`, each (6, nv) (batched: (N, 6, nv)), with
+    /// `dV_dv = J` and ∂/∂q along `integrate(q, δ)`.
+    #[pyo3(signature = (q, v, name, reference="local"))]
+    fn frame_velocity_derivatives<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, name: &str, reference: &str) -> PyResult<(Arr<'py>, Arr<'py>)> {
+        let (q, v) = (input(q, "q", self.model.nq, true)?, input(v, "v", self.model.nv, true)?);
+        let fid = self.frame_index(name)?;
+        let r = parse_reference(reference)?;
+        let nv = self.model.nv;
+        let arr = run(py, &self.model, &self.data, [&q, &v], ["q", "v"], None, &[6, 2 * nv], |m, d, [q, v], o| {
+            let (dq, dv) = treedyn::frame_velocity_derivatives(m, d, q, v, fid, r)?;
+            for row in 0..6 {
+                o[row * 2 * nv..row * 2 * nv + nv].copy_from_slice(&dq[row * nv..(row + 1) * nv]);
+                o[row * 2 * nv + nv..(row + 1) * 2 * nv].copy_from_slice(&dv[row * nv..(row + 1) * nv]);
+            }
+            Ok(())
+        })?;
+        Ok((last_axis(&arr, 0, nv)?, last_axis(&arr, nv, 2 * nv)?))
+    }
+    /// `∂g/∂q` (nv, nv) of the gravity torques g(q), along `integrate(q, δ)`; batched.
+    #[pyo3(signature = (q, out=None))]
+    fn gravity_derivatives<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        let q = input(q, "q", self.model.nq, true)?;
+        let nv = self.model.nv;
+        run(py, &self.model, &self.data, [&q], ["q"], out, &[nv, nv], |m, d, [q], o| {
+            o.copy_from_slice(treedyn::gravity_derivatives(m, d, q)?);
+            Ok(())
+        })
+    }
     /// The lecture's body Jacobian J_i (6, nv) of body `body` (name or index): V_i = J_i v in the
     /// body frame; batched over a leading axis.
     #[pyo3(signature = (q, body, out=None))]

@@ -36,6 +36,9 @@ pub struct Data {
     pub c: Vec<f64>,
     /// Jacobian buffer (6 × nv, row-major, rows [angular; linear]).
     pub j: Vec<f64>,
+    /// `∂V/∂q` of a frame velocity (6 × nv, row-major), written by
+    /// [`crate::frame_velocity_derivatives()`].
+    pub dv_dq: Vec<f64>,
     /// Articulated-body inertias `I^A`, per body.
     pub ia: Vec<SymSpatial>,
     /// Articulated bias forces `p^A`, per body.
@@ -106,6 +109,7 @@ impl Data {
             ltdl: vec![0.0; nv * nv],
             c: vec![0.0; nv * nv],
             j: vec![0.0; 6 * nv],
+            dv_dq: vec![0.0; 6 * nv],
             ia: vec![SymSpatial::ZERO; nb],
             pa: vec![Force::ZERO; nb],
             u_cols: vec![Force::ZERO; nv],

@@ -70,7 +70,7 @@ pub fn body_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], body: usi
 
 /// Jacobian in a frame f rigidly attached to `body`, with `f_m_body` the body's placement in f,
 /// into `data.j`; q unchecked. `data.x_up` and `data.o_m` are not touched.
-fn local_jacobian(model: &Model, data: &mut Data, q: &[f64], body: usize, f_m_body: Transform) {
+pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: &[f64], body: usize, f_m_body: Transform) {
     let nv = model.nv;
     data.j.iter_mut().for_each(|x| *x = 0.0);
     // backward pass (frame to root): f_M_i, and the columns f_X_i S_i of each supporting joint

@@ -115,6 +115,18 @@ pub fn rnea_derivatives<'d>(
     Ok((&data.dtau_dq, &data.dtau_dv, &data.m))
 }
 
+/// `∂g/∂q` (nv × nv, row-major) of the gravity torques `g(q) = RNEA(q, 0, 0)`, along
+/// `integrate(q, δ)`, into `data.dtau_dq` (the RNEA derivatives at zero velocity and acceleration;
+/// `data.m` gets M(q)). Singular along a free-flyer's translations (gravity is uniform).
+pub fn gravity_derivatives<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
+    model.check_q(q)?;
+    let mut zero = std::mem::take(&mut data.tmp_v);
+    zero.iter_mut().for_each(|x| *x = 0.0);
+    rnea_derivatives_unchecked(model, data, q, &zero, &zero, None);
+    data.tmp_v = zero;
+    Ok(&data.dtau_dq)
+}
+
 /// [`rnea_derivatives`] without the argument checks.
 pub(crate) fn rnea_derivatives_unchecked(
     model: &Model,

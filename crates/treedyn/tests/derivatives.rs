@@ -454,3 +454,47 @@ fn linearized_step_is_first_order_in_dt() {
     }
     eprintln!("linearize_step at dt = 1e-5: worst |(A − I)/dt − J_c|, |B/dt − [0; M⁻¹]| relative {worst:.2e}");
 }
+
+/// V = J(q) v of frame `fid` in `reference`.
+fn frame_velocity(model: &Model, data: &mut Data, q: &[f64], v: &[f64], fid: usize, reference: ReferenceFrame) -> Vec<f64> {
+    let nv = model.nv;
+    let j = frame_jacobian(model, data, q, fid, reference).unwrap();
+    (0..6).map(|r| (0..nv).map(|c| j[r * nv + c] * v[c]).sum()).collect()
+}
+
+#[test]
+fn frame_velocity_derivatives_match_finite_differences() {
+    for (name, model) in derivative_models() {
+        let mut data = Data::new(&model);
+        let mut d2 = Data::new(&model);
+        let mut rng = Rng::new(21);
+        let nv = model.nv;
+        let (q, v, _) = random_state(&model, &mut rng);
+        for fid in [model.frames.len() - 1, model.frames.len() / 2] {
+            for reference in [ReferenceFrame::Local, ReferenceFrame::World, ReferenceFrame::LocalWorldAligned] {
+                let (dq, dv) = frame_velocity_derivatives(&model, &mut data, &q, &v, fid, reference).unwrap();
+                let (dq, dv) = (dq.to_vec(), dv.to_vec());
+                let fq = fd_q(&model, &q, 6, &mut |qp| frame_velocity(&model, &mut d2, qp, &v, fid, reference));
+                let j = frame_jacobian(&model, &mut d2, &q, fid, reference).unwrap().to_vec();
+                let e = rel_err(&dq, &fq);
+                assert!(e < 1e-6, "{name} frame {fid} {reference:?}: dV/dq {e:e}");
+                assert!(rel_err(&dv, &j) < 1e-14, "{name} frame {fid} {reference:?}: dV/dv is not J");
+                assert_eq!(dq.len(), 6 * nv);
+            }
+        }
+    }
+}
+
+#[test]
+fn gravity_derivatives_match_finite_differences() {
+    for (name, model) in derivative_models() {
+        let mut data = Data::new(&model);
+        let mut d2 = Data::new(&model);
+        let mut rng = Rng::new(22);
+        let (q, _, _) = random_state(&model, &mut rng);
+        let dg = gravity_derivatives(&model, &mut data, &q).unwrap().to_vec();
+        let fg = fd_q(&model, &q, model.nv, &mut |qp| gravity_forces(&model, &mut d2, qp).unwrap().to_vec());
+        let e = rel_err(&dg, &fg);
+        assert!(e < 1e-6, "{name}: dg/dq {e:e}");
+    }
+}

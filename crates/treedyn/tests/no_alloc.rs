@@ -57,6 +57,8 @@ fn algorithms_do_not_allocate() {
             momentum(&model, data, &q, &v).unwrap();
             rnea_derivatives(&model, data, &q, &v, &a, Some(&f_ext)).unwrap();
             aba_derivatives(&model, data, &q, &v, &a, Some(&f_ext)).unwrap();
+            gravity_derivatives(&model, data, &q).unwrap();
+            frame_velocity_derivatives(&model, data, &q, &v, model.frames.len() - 1, ReferenceFrame::World).unwrap();
             integrate_jacobians(&model, &q, &v, 0.01, &mut jac_q, &mut jac_v).unwrap();
             for scheme in [Integrator::Euler, Integrator::SemiImplicitEuler, Integrator::Rk4] {
                 let so = StepOptions { joint_dynamics: true, f_ext: Some(&f_ext) };
