@@ -78,10 +78,14 @@ pub(crate) fn chain_placements(model: &Model, data: &mut Data, q: &[f64], body: 
         b = model.parent[b];
     }
     data.chain.reverse();
+    // each body's parent is the previous one of the chain: its placement stays in registers
+    let mut last = data.o_m[0];
     for c in 0..data.chain.len() {
         let i = data.chain[c];
         let j = &model.joints[i];
-        data.x_up[i] = j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]);
-        data.o_m[i] = data.o_m[model.parent[i]].compose(&data.x_up[i]);
+        let x_up = j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]);
+        last = last.compose(&x_up);
+        data.x_up[i] = x_up;
+        data.o_m[i] = last;
     }
 }
