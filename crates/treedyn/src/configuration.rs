@@ -30,10 +30,10 @@ pub fn integrate(model: &Model, q: &[f64], v: &[f64], dt: f64, out: &mut [f64]) 
 }
 
 /// `out = q1 ⊖ q0` (nv): the velocity that moves q0 to q1 in unit time, `integrate(q0, out, 1) = q1`.
-/// Angles are subtracted without wrapping.
+/// Angles are subtracted without wrapping. A zero free-flyer quaternion in either is an error.
 pub fn difference(model: &Model, q0: &[f64], q1: &[f64], out: &mut [f64]) -> Result<()> {
-    check_vec("q0", q0, model.nq)?;
-    check_vec("q1", q1, model.nq)?;
+    model.check_q(q0).map_err(|e| e.for_argument("q0"))?;
+    model.check_q(q1).map_err(|e| e.for_argument("q1"))?;
     dim("out", out.len(), model.nv)?;
     for j in &model.joints[1..] {
         let (iq, iv) = (j.idx_q, j.idx_v);

@@ -1,0 +1,7 @@
+//! Fuzz target: arbitrary text through the URDF reader (see the harness).
+#![no_main]
+
+#[path = "../../crates/treedyn/tests/fuzz_harness/urdf.rs"]
+mod harness;
+
+libfuzzer_sys::fuzz_target!(|bytes: &[u8]| harness::run(bytes));
