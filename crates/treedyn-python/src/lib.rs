@@ -333,8 +333,7 @@ impl PyModel {
         let (model, xml, path) = if text.trim_start().starts_with('<') {
             (model_from_urdf_str(&text, "<string>", &opts), text, None)
         } else {
-            let xml = std::fs::read_to_string(&text)
-                .map_err(|e| to_py(Error::Io { path: text.clone(), message: e.to_string() }))?;
+            let xml = treedyn::urdf::read_urdf_file(&text).map_err(to_py)?;
             (model_from_urdf_str(&xml, &text, &opts), xml, Some(text))
         };
         let model = model.map_err(to_py)?;

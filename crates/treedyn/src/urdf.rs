@@ -29,8 +29,24 @@ impl Default for UrdfOptions {
 
 /// Reads a URDF file into a [`Model`].
 pub fn model_from_urdf_file(path: &str, opts: &UrdfOptions) -> Result<Model> {
-    let xml = std::fs::read_to_string(path).map_err(|e| Error::Io { path: path.into(), message: e.to_string() })?;
-    model_from_urdf_str(&xml, path, opts)
+    model_from_urdf_str(&read_urdf_file(path)?, path, opts)
+}
+
+/// The text of the URDF file `path`. A file that is not UTF-8 (a Latin-1 comment, say) is an
+/// error naming the line and the first offending byte.
+pub fn read_urdf_file(path: &str) -> Result<String> {
+    let bytes = std::fs::read(path).map_err(|e| Error::Io { path: path.into(), message: e.to_string() })?;
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let line = 1 + bytes[..at].iter().filter(|&&b| b == b'\n').count();
+        Error::Urdf {
+            source: path.into(),
+            line: Some(u32::try_from(line).unwrap_or(u32::MAX)),
+            element: "file".into(),
+            message: format!("is not UTF-8 text (byte 0x{:02x}): save it as UTF-8", bytes.get(at).copied().unwrap_or(0)),
+        }
+    })
 }
 
 struct LinkData {
@@ -63,6 +79,8 @@ fn inertia_problem(i: &Mat3) -> Option<String> {
 
 struct JointData {
     name: String,
+    /// Line of the `<joint>` element (0 for the free-flyer added by `floating_base`).
+    line: u32,
     kind: String,
     parent: usize,
     child: usize,
@@ -100,7 +118,14 @@ impl<'a> Reader<'a> {
                 Ok(_) => {
                     return Err(self.err(node, element, format!("{tag} {attr} '{tok}' is not a finite number")))
                 }
-                Err(_) => return Err(self.err(node, element, format!("{tag} {attr} '{tok}' is not a number"))),
+                Err(_) => {
+                    let hint = if tok.contains("${") || tok.contains("$(") {
+                        " (an unexpanded xacro expression: run xacro on the file first)"
+                    } else {
+                        ""
+                    };
+                    return Err(self.err(node, element, format!("{tag} {attr} '{tok}' is not a number{hint}")));
+                }
             }
         }
         if out.len() != n {
@@ -122,7 +147,7 @@ impl<'a> Reader<'a> {
         Ok(Transform::from_xyz_rpy([xyz[0], xyz[1], xyz[2]], [rpy[0], rpy[1], rpy[2]]))
     }
 
-    fn link(&self, node: roxmltree::Node) -> Result<LinkData> {
+    fn link(&self, node: roxmltree::Node, warnings: &mut Vec<String>) -> Result<LinkData> {
         let name = node
             .attribute("name")
             .ok_or_else(|| self.err(node, "link", "has no 'name' attribute".into()))?
@@ -130,11 +155,18 @@ impl<'a> Reader<'a> {
         let el = format!("link '{name}'");
         let mut inertia = Inertia::ZERO;
         let mut problem = None;
+        let source = self.source;
         if let Some(inl) = child(node, "inertial") {
             let origin = self.origin(inl, &el)?;
             let mass = match child(inl, "mass") {
                 Some(m) => self.float(m, "value", &el)?.ok_or_else(|| self.err(m, &el, "mass has no 'value'".into()))?,
-                None => 0.0,
+                None => {
+                    warnings.push(format!(
+                        "{source}:{}: link '{name}' has an <inertial> without <mass>: loaded massless",
+                        self.line(inl)
+                    ));
+                    0.0
+                }
             };
             if mass < 0.0 {
                 return Err(self.err(inl, &el, format!("negative mass {mass}")));
@@ -150,9 +182,28 @@ impl<'a> Reader<'a> {
             }
             // inertia given about the COM in the inertial frame: rotate into the link frame
             inertia = Inertia::from_mass_com_inertia(mass, origin.trans, i.rotate(&origin.rot));
+            if !inertia_is_finite(&inertia) {
+                return Err(self.err(
+                    inl,
+                    &el,
+                    format!(
+                        "inertia overflows: mass {mass:e} at ({:e}, {:e}, {:e}) from the link origin gives a non-finite spatial inertia",
+                        origin.trans.0[0], origin.trans.0[1], origin.trans.0[2]
+                    ),
+                ));
+            }
+        } else if child(node, "collision").is_some() {
+            warnings.push(format!(
+                "{source}:{}: link '{name}' has <collision> geometry but no <inertial>: loaded massless",
+                self.line(node)
+            ));
         }
         Ok(LinkData { name, line: self.line(node), inertia, problem })
     }
+}
+
+fn inertia_is_finite(i: &Inertia) -> bool {
+    i.mass.is_finite() && i.h.is_finite() && i.i_o.is_finite()
 }
 
 fn child<'a, 'i>(node: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
@@ -180,7 +231,7 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
     let mut links: Vec<LinkData> = Vec::new();
     let mut link_index: HashMap<String, usize> = HashMap::new();
     for node in robot.children().filter(|n| n.is_element() && n.tag_name().name() == "link") {
-        let l = r.link(node)?;
+        let l = r.link(node, &mut warnings)?;
         if let Some(&prev) = link_index.get(&l.name) {
             return Err(r.err(node, &format!("link '{}'", l.name), format!("is defined twice (first on line {})", links[prev].line)));
         }
@@ -234,13 +285,16 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
         let mut axis = Vec3::new(1.0, 0.0, 0.0);
         if let Some(a) = child(node, "axis") {
             if let Some(v) = r.floats(a, "xyz", 3, &el)? {
-                let av = Vec3::new(v[0], v[1], v[2]);
-                let n = av.norm();
+                // the norm scaled by the largest component, so that it neither overflows (1e300)
+                // nor underflows (1e-170)
+                let big = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                let scaled = if big > 0.0 { Vec3::new(v[0] / big, v[1] / big, v[2] / big) } else { Vec3::ZERO };
+                let n = big * scaled.norm();
                 if n < 1e-12 && matches!(kind.as_str(), "revolute" | "continuous" | "prismatic" | "planar") {
                     return Err(r.err(a, &el, "axis is the zero vector".into()));
                 }
                 if n >= 1e-12 {
-                    axis = av * (1.0 / n);
+                    axis = scaled * (1.0 / scaled.norm());
                 }
             }
         }
@@ -248,11 +302,29 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
         let (mut effort, mut velocity) = (f64::INFINITY, f64::INFINITY);
         if let Some(l) = child(node, "limit") {
             if kind == "revolute" || kind == "prismatic" {
-                lower = r.float(l, "lower", &el)?.unwrap_or(0.0);
-                upper = r.float(l, "upper", &el)?.unwrap_or(0.0);
+                let lo = r.float(l, "lower", &el)?;
+                let up = r.float(l, "upper", &el)?;
+                let missing: Vec<&str> =
+                    [("lower", lo), ("upper", up)].iter().filter(|(_, x)| x.is_none()).map(|(n, _)| *n).collect();
+                (lower, upper) = (lo.unwrap_or(0.0), up.unwrap_or(0.0));
+                if !missing.is_empty() {
+                    warnings.push(format!(
+                        "{source}:{}: joint '{name}' ({kind}): <limit> has no '{}': taken as 0 (the URDF default), so the position range is [{lower}, {upper}]",
+                        r.line(l),
+                        missing.join("' or '"),
+                    ));
+                }
                 if lower > upper {
                     return Err(r.err(l, &el, format!("limit lower {lower} is above upper {upper}")));
                 }
+            }
+            if kind != "revolute" && kind != "prismatic" && kind != "fixed"
+                && (l.attribute("lower").is_some() || l.attribute("upper").is_some())
+            {
+                warnings.push(format!(
+                    "{source}:{}: joint '{name}' ({kind}): <limit> lower/upper ignored: a {kind} joint has no position limits",
+                    r.line(l)
+                ));
             }
             if let Some(e) = r.float(l, "effort", &el)? {
                 if e < 0.0 {
@@ -292,6 +364,7 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
         parent_joint[childl] = Some(joints.len());
         joints.push(JointData {
             name,
+            line: r.line(node),
             kind,
             parent,
             child: childl,
@@ -371,6 +444,7 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
         m.inertias.push(Inertia::ZERO);
         let jd = JointData {
             name: "root_joint".into(),
+            line: 0,
             kind: "floating".into(),
             parent: root,
             child: root,
@@ -411,7 +485,20 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
         for &ji in children[l].iter().rev() {
             let j = &joints[ji];
             let moving = if j.kind == "fixed" { None } else { Some(ji) };
-            stack.push((j.child, moving, body, bml.compose(&j.origin)));
+            let placement = bml.compose(&j.origin);
+            if !(placement.rot.is_finite() && placement.trans.is_finite()) {
+                // each origin is finite, but a chain of fixed joints can add up past f64
+                return Err(Error::Urdf {
+                    source: source.into(),
+                    line: Some(j.line),
+                    element: format!("joint '{}'", j.name),
+                    message: format!(
+                        "origin places link '{}' at a non-finite position in body '{}' (the chain of fixed-joint origins overflows)",
+                        links[j.child].name, m.body_names[body]
+                    ),
+                });
+            }
+            stack.push((j.child, moving, body, placement));
         }
     }
     if let Some(l) = (0..links.len()).find(|&l| !visited[l]) {
@@ -437,9 +524,24 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
 /// links whose own tensor is impossible but whose body's merged inertia is valid.
 fn check_body_inertias(m: &mut Model, links: &[LinkData], source: &str) -> Result<()> {
     let link_of_frame: HashMap<&str, &LinkData> = links.iter().map(|l| (l.name.as_str(), l)).collect();
-    for b in 0..m.n_bodies() {
-        let on_body: Vec<&LinkData> =
-            m.frames.iter().filter(|f| f.body == b).map(|f| link_of_frame[f.name.as_str()]).collect();
+    // the links on each body, in one pass (a body per link at most)
+    let mut on_bodies: Vec<Vec<&LinkData>> = vec![Vec::new(); m.n_bodies()];
+    for f in &m.frames {
+        if let Some(l) = link_of_frame.get(f.name.as_str()) {
+            on_bodies[f.body].push(l);
+        }
+    }
+    for (b, on_body) in on_bodies.iter().enumerate() {
+        let line = on_body.first().map(|l| l.line);
+        if !inertia_is_finite(&m.inertias[b]) {
+            return Err(Error::Urdf {
+                source: source.into(),
+                line,
+                element: format!("body '{}'", m.body_names[b]),
+                message: "merged inertia overflows: the masses and lever arms of its links give a non-finite spatial inertia"
+                    .into(),
+            });
+        }
         let body_problem = inertia_problem(&m.inertias[b].inertia_about_com());
         for l in on_body.iter().filter(|l| l.problem.is_some()) {
             let (line, msg) = l.problem.clone().unwrap_or_default();
@@ -461,7 +563,7 @@ fn check_body_inertias(m: &mut Model, links: &[LinkData], source: &str) -> Resul
         if let Some(msg) = body_problem {
             return Err(Error::Urdf {
                 source: source.into(),
-                line: None,
+                line,
                 element: format!("body '{}'", m.body_names[b]),
                 message: format!("merged {msg}"),
             });
