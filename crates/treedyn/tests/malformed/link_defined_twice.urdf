@@ -1,0 +1,5 @@
+<!-- error: link_defined_twice.urdf:4: link 'a': is defined twice (first on line 3) -->
+<robot name="r">
+  <link name="a"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="a"/>
+</robot>
