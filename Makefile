@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.deps-stamp
 export VIRTUAL_ENV := $(abspath $(VENV))
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 
-.PHONY: demo test build venv cargo-test pytest bench clean
+.PHONY: demo test build venv cargo-test pytest bench clean memcheck
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -38,6 +38,12 @@ pytest: build
 	$(PY) -m pytest -q
 
 test: cargo-test pytest
+
+# the malformed-URDF suite (crates/treedyn/tests/malformed) under valgrind: a leak, an invalid
+# read or write, or a wrong message fails the target
+memcheck:
+	cargo build --quiet --example malformed_suite
+	valgrind --quiet --leak-check=full --error-exitcode=1 target/debug/examples/malformed_suite crates/treedyn/tests/malformed
 
 # benchmarks (not part of make test): simulation throughput, then treedyn vs Pinocchio (Rust vs C++,
 # Python vs Python) on 7 example-robot-data models -> bench/results.md (~7 min on 2 cores from scratch)
