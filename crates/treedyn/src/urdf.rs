@@ -213,10 +213,14 @@ fn child<'a, 'i>(node: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::
 /// Reads a URDF document into a [`Model`]. `source` names it in error messages (a path, or
 /// `<string>`).
 pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Result<Model> {
-    let doc = roxmltree::Document::parse(xml).map_err(|e| Error::Xml {
-        source: source.into(),
-        line: e.pos().row,
-        message: e.to_string(),
+    let doc = roxmltree::Document::parse(xml).map_err(|e| match e {
+        // the parser refuses DTDs (entity expansion is a way to blow up memory); say so plainly
+        roxmltree::Error::DtdDetected => Error::Xml {
+            source: source.into(),
+            line: xml.find("<!DOCTYPE").map_or(1, |k| 1 + xml[..k].matches('\n').count() as u32),
+            message: "a DOCTYPE declaration (DTD) is not supported: remove it, a URDF needs none".into(),
+        },
+        e => Error::Xml { source: source.into(), line: e.pos().row, message: e.to_string() },
     })?;
     let line_starts = std::iter::once(0).chain(xml.match_indices('\n').map(|(i, _)| i + 1)).collect();
     let r = Reader { source, line_starts };
