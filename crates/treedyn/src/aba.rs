@@ -72,7 +72,7 @@ pub fn aba<'d>(
                 }
             };
             let dd = dd + model.armature[iv];
-            if !(dd > 1e-12 * scale) {
+            if !(dd > pivot_tolerance(scale)) {
                 return Err(Error::Singular { joint: j.name.clone(), pivot: dd });
             }
             let dinv = 1.0 / dd;
@@ -168,10 +168,18 @@ pub(crate) fn joint_block(
     Ok(())
 }
 
+/// The smallest articulated pivot `D` accepted for an articulated inertia of diagonal scale
+/// `scale`: `1e-12 · scale`, and never below the smallest normal f64, so that `1/D` stays finite
+/// (a subnormal pivot, from a body with a 1e-321 kg m² inertia say, made ABA return NaN).
+#[inline(always)]
+pub(crate) fn pivot_tolerance(scale: f64) -> f64 {
+    (1e-12 * scale).max(f64::MIN_POSITIVE)
+}
+
 /// Inverse of the symmetric positive definite `n × n` block `d` (n ≤ 6) by Cholesky; a pivot at or
-/// below `1e-12 · scale` (or not finite) is reported as `Err(pivot)`.
+/// below [`pivot_tolerance`] (or not finite) is reported as `Err(pivot)`.
 pub(crate) fn invert_spd(d: &[[f64; 6]; 6], n: usize, scale: f64) -> std::result::Result<[[f64; 6]; 6], f64> {
-    let tol = 1e-12 * scale;
+    let tol = pivot_tolerance(scale);
     if n == 1 {
         let p = d[0][0];
         if !(p > tol) {

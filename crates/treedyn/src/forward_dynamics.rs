@@ -42,7 +42,8 @@ pub fn forward_dynamics_crba<'d>(
 
 /// Factorises `M = Lᵀ D L` (M row-major nv × nv, symmetric) into `h`: D on the diagonal, L
 /// strictly below it (entries off the λ chains are not touched and not read). A pivot at or
-/// below `1e-14 · M_kk` (or not finite) is reported as singular at the joint owning that coordinate.
+/// below `1e-14 · M_kk` or the smallest normal f64 (or not finite) is reported as singular at the
+/// joint owning that coordinate.
 pub fn ltdl(model: &Model, m: &[f64], h: &mut [f64]) -> Result<()> {
     let nv = model.nv;
     let lambda = &model.parent_dof;
@@ -58,7 +59,8 @@ pub fn ltdl(model: &Model, m: &[f64], h: &mut [f64]) -> Result<()> {
     // from the leaves to the root
     for k in (0..nv).rev() {
         let d = h[k * nv + k];
-        if !(d > 1e-14 * m[k * nv + k].abs()) || !d.is_finite() {
+        // relative to M_kk, and never below the smallest normal f64 (so that 1/d is finite)
+        if !(d > (1e-14 * m[k * nv + k].abs()).max(f64::MIN_POSITIVE)) || !d.is_finite() {
             return Err(Error::Singular { joint: model.joints[model.v_body[k]].name.clone(), pivot: d });
         }
         let mut i = lambda[k];

@@ -678,7 +678,7 @@ fn aba_passes(model: &Model, ws: &mut AbaLaneData) -> std::result::Result<(), (u
         };
         let arm = model.armature[iv];
         let dd = lanes(|l| dd[l] + arm);
-        if let Some(l) = (0..LANES).find(|&l| !(dd[l] > 1e-12 * scale[l])) {
+        if let Some(l) = (0..LANES).find(|&l| !(dd[l] > crate::aba::pivot_tolerance(scale[l]))) {
             return Err((l, Error::Singular { joint: j.name.clone(), pivot: dd[l] }));
         }
         let dinv = lanes(|l| 1.0 / dd[l]);

@@ -57,7 +57,7 @@ pub fn inverse_mass_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> 
                 }
             };
             let dd = dd + model.armature[iv];
-            if !(dd > 1e-12 * scale) {
+            if !(dd > crate::aba::pivot_tolerance(scale)) {
                 return Err(Error::Singular { joint: j.name.clone(), pivot: dd });
             }
             let dinv = 1.0 / dd;

@@ -34,6 +34,14 @@ fn algorithms_crash_inputs_are_handled() {
 }
 
 #[test]
+fn urdf_tree_crash_inputs_are_handled() {
+    for (name, bytes) in inputs("urdf_tree") {
+        let r = std::panic::catch_unwind(|| urdf::run_tree(&bytes));
+        assert!(r.is_ok(), "fuzz regression input '{name}' fails again");
+    }
+}
+
+#[test]
 fn urdf_harness_passes_on_the_seeds_and_the_malformed_suite() {
     // the harness's own checks hold on the fuzzer's seed corpus and on every suite file
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));

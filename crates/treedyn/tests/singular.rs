@@ -132,3 +132,23 @@ fn light_links_that_do_not_make_m_singular_are_accepted() {
     assert!((a[1] - 100.0).abs() < 1e-9, "{a:?}"); // τ / armature, the tip has no inertia
     assert!(inverse_mass_matrix(&m, &mut d, &[0.3, 0.2]).unwrap().iter().all(|x| x.is_finite()));
 }
+
+#[test]
+fn a_subnormal_pivot_is_singular_not_nan() {
+    // found by the urdf_tree fuzzer: izz = 1.26e-321 passed the relative pivot test, 1/D = inf and
+    // ABA returned NaN
+    let m = load(
+        r#"<link name="speck"><inertial><inertia ixx="0" iyy="0" izz="1.26e-321" ixy="0" ixz="0" iyz="0"/></inertial></link>
+           <joint name="j1" type="revolute"><parent link="base"/><child link="speck"/><axis xyz="0 0 1"/>
+             <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>"#,
+        false,
+    );
+    assert_singular_everywhere(&m, "j1");
+    // the same through a free-flyer's 6×6 block
+    let m = load(
+        r#"<link name="speck"><inertial><mass value="1e-320"/><inertia ixx="1e-320" iyy="1e-320" izz="1e-320" ixy="0" ixz="0" iyz="0"/></inertial></link>
+           <joint name="w" type="fixed"><parent link="base"/><child link="speck"/></joint>"#,
+        true,
+    );
+    assert_singular_everywhere(&m, "root_joint");
+}
