@@ -104,8 +104,8 @@ fn axes_with_huge_components_are_normalised() {
         );
         let m = treedyn::urdf::model_from_urdf_str(&xml, "axis.urdf", &Default::default()).unwrap();
         let s = m.joints[1].model.s_column(0);
-        for k in 0..3 {
-            assert!((s.w[k] - expect[k]).abs() < 1e-15, "{xyz}: {:?}", s.w);
+        for (got, want) in s.w.0.iter().zip(expect) {
+            assert!((got - want).abs() < 1e-15, "{xyz}: {:?}", s.w);
         }
     }
 }

@@ -22,7 +22,7 @@ fn assert_singular_everywhere(m: &Model, joint: &str) {
     let named = |r: Result<Vec<f64>>, what: &str| match r {
         Err(Error::Singular { joint: j, pivot }) => {
             assert_eq!(j, joint, "{what}");
-            assert!(!(pivot > 1e-9), "{what}: pivot {pivot}");
+            assert!(pivot.is_nan() || pivot <= 1e-9, "{what}: pivot {pivot}");
         }
         other => panic!("{what}: expected Error::Singular at '{joint}', got {other:?}"),
     };

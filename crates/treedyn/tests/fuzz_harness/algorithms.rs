@@ -78,7 +78,7 @@ impl Input<'_> {
             7 => -0.0,
             _ => (self.byte() as i8) as f64 / 16.0,
         };
-        if !(x.abs() <= 1e3) {
+        if x.is_nan() || x.abs() > 1e3 {
             self.moderate = false;
         }
         x
