@@ -1,12 +1,8 @@
-//! Every URDF error names the file, the line and the element.
+//! URDF reading beyond single messages: merging of fixed joints, warnings that come with a
+//! loaded model, unreadable files. Each error and warning message has its own small file in
+//! `tests/malformed/` (checked by `malformed.rs`): every URDF error names the file, the line and
+//! the element.
 use treedyn::urdf::{model_from_urdf_file, model_from_urdf_str, UrdfOptions};
-
-fn err(xml: &str) -> String {
-    match model_from_urdf_str(xml, "bad.urdf", &UrdfOptions::default()) {
-        Ok(_) => panic!("accepted a bad URDF:\n{xml}"),
-        Err(e) => e.to_string(),
-    }
-}
 
 const INERTIA: &str = r#"<inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial>"#;
 
@@ -14,89 +10,6 @@ fn two_links(joint: &str) -> String {
     format!(
         "<robot name=\"r\">\n<link name=\"a\">{INERTIA}</link>\n<link name=\"b\">{INERTIA}</link>\n{joint}\n</robot>"
     )
-}
-
-fn assert_has(msg: &str, parts: &[&str]) {
-    for p in parts {
-        assert!(msg.contains(p), "message {msg:?} lacks {p:?}");
-    }
-}
-
-#[test]
-fn malformed_xml() {
-    let m = err("<robot name=\"r\">\n<link name=\"a\">\n</robot>");
-    assert_has(&m, &["bad.urdf:3", "malformed XML"]);
-}
-
-#[test]
-fn not_a_robot() {
-    assert_has(&err("<model/>"), &["root element is <model>, expected <robot>"]);
-}
-
-#[test]
-fn several_roots_and_cycles() {
-    let m = err(&two_links(""));
-    assert_has(&m, &["several root links ('a', 'b')"]);
-    let cyc = r#"<robot name="r"><link name="a"/><link name="b"/><link name="c"/>
-      <joint name="j1" type="fixed"><parent link="b"/><child link="c"/></joint>
-      <joint name="j2" type="fixed"><parent link="c"/><child link="b"/></joint></robot>"#;
-    assert_has(&err(cyc), &["link 'b'", "not reachable from the root link", "cycle"]);
-    let full = r#"<robot name="r"><link name="a"/><link name="b"/>
-      <joint name="j1" type="fixed"><parent link="a"/><child link="b"/></joint>
-      <joint name="j2" type="fixed"><parent link="b"/><child link="a"/></joint></robot>"#;
-    assert_has(&err(full), &["no root link", "cycle"]);
-}
-
-#[test]
-fn missing_links_and_two_parents() {
-    let m = err(&two_links(r#"<joint name="j" type="fixed"><parent link="a"/><child link="nope"/></joint>"#));
-    assert_has(&m, &["bad.urdf:4", "joint 'j'", "child link 'nope' does not exist"]);
-    let m = err(&two_links(r#"<joint name="j" type="fixed"><parent link="x"/><child link="b"/></joint>"#));
-    assert_has(&m, &["joint 'j'", "parent link 'x' does not exist"]);
-    let m = err(&two_links(
-        r#"<joint name="j1" type="fixed"><parent link="a"/><child link="b"/></joint>
-<joint name="j2" type="fixed"><parent link="a"/><child link="b"/></joint>"#,
-    ));
-    assert_has(&m, &["bad.urdf:5", "link 'b' has two parents: joints 'j1' and 'j2'"]);
-}
-
-#[test]
-fn bad_inertias() {
-    let neg = "<robot name=\"r\"><link name=\"a\"><inertial><mass value=\"-1\"/></inertial></link></robot>";
-    assert_has(&err(neg), &["link 'a'", "negative mass -1"]);
-    let npsd = r#"<robot name="r"><link name="a"><inertial><mass value="1"/>
-      <inertia ixx="1" iyy="1" izz="1" ixy="2" ixz="0" iyz="0"/></inertial></link></robot>"#;
-    assert_has(&err(npsd), &["bad.urdf:2", "link 'a'", "not positive semi-definite"]);
-    let tri = r#"<robot name="r"><link name="a"><inertial><mass value="1"/>
-      <inertia ixx="0.1" iyy="0.1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link></robot>"#;
-    assert_has(&err(tri), &["link 'a'", "violates the triangle inequality"]);
-}
-
-#[test]
-fn bad_numbers() {
-    let m = err(&two_links(
-        r#"<joint name="knee" type="revolute"><parent link="a"/><child link="b"/>
-<limit lower="-1.57." upper="1" effort="1" velocity="1"/></joint>"#,
-    ));
-    assert_has(&m, &["bad.urdf:5", "joint 'knee'", "limit lower '-1.57.' is not a number"]);
-    let m = err(&two_links(
-        r#"<joint name="j" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0 nan 0"/></joint>"#,
-    ));
-    assert_has(&m, &["joint 'j'", "origin xyz 'nan' is not a finite number"]);
-    let m = err(&two_links(
-        r#"<joint name="j" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0 0"/></joint>"#,
-    ));
-    assert_has(&m, &["origin xyz '0 0' has 2 numbers, expected 3"]);
-}
-
-#[test]
-fn bad_joint_types_and_axes() {
-    let m = err(&two_links(r#"<joint name="j" type="ball"><parent link="a"/><child link="b"/></joint>"#));
-    assert_has(&m, &["joint 'j'", "unknown joint type 'ball'"]);
-    let m = err(&two_links(
-        r#"<joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 0"/></joint>"#,
-    ));
-    assert_has(&m, &["joint 'j'", "axis is the zero vector"]);
 }
 
 #[test]

@@ -1,7 +1,7 @@
-<!-- error: not_finite.urdf:6: joint 'j': origin xyz 'inf' is not a finite number -->
+<!-- error: not_finite.urdf:6: joint 'j': origin xyz 'nan' is not a finite number -->
 <robot name="r">
   <link name="a"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
   <link name="b"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
   <joint name="j" type="continuous"><parent link="a"/><child link="b"/>
-    <origin xyz="0 inf 0"/></joint>
+    <origin xyz="0 nan 0"/></joint>
 </robot>
