@@ -109,3 +109,24 @@ fn axes_with_huge_components_are_normalised() {
         }
     }
 }
+
+#[test]
+fn a_long_chain_loads_in_linear_time() {
+    // 60 000 moving links: checking the merged inertias used to compare every body with every
+    // link (3.6·10⁹ steps, seconds); loading is now linear (about 0.5 s)
+    let n = 60_000;
+    let mut xml = String::from("<robot name=\"chain\"><link name=\"l0\"/>\n");
+    for i in 1..n {
+        xml += &format!(
+            "<link name=\"l{i}\"><inertial><mass value=\"1\"/><inertia ixx=\"1\" iyy=\"1\" izz=\"1\"/></inertial></link>\
+             <joint name=\"j{i}\" type=\"continuous\"><parent link=\"l{}\"/><child link=\"l{i}\"/><origin xyz=\"0 0 0.1\"/></joint>\n",
+            i - 1
+        );
+    }
+    xml += "</robot>";
+    let start = std::time::Instant::now();
+    let m = treedyn::urdf::model_from_urdf_str(&xml, "chain.urdf", &Default::default()).unwrap();
+    let took = start.elapsed();
+    assert_eq!(m.nv, n - 1);
+    assert!(took < Duration::from_secs(3), "took {took:?}");
+}
