@@ -66,7 +66,7 @@ pub fn integrate_jacobians(model: &Model, q: &[f64], v: &[f64], dt: f64, d_q: &m
 }
 
 /// `out = q1 ⊖ q0` (nv): the velocity that moves q0 to q1 in unit time, `integrate(q0, out, 1) = q1`.
-/// Angles are subtracted without wrapping.
+/// Angles are subtracted without wrapping. A zero free-flyer quaternion in either is an error.
 pub fn difference(model: &Model, q0: &[f64], q1: &[f64], out: &mut [f64]) -> Result<()> {
     model.check_configuration("q0", q0)?;
     model.check_configuration("q1", q1)?;
