@@ -1,7 +1,7 @@
 //! Configuration-space operations on the joint manifolds (nq ≠ nv for free-flyers and planar
 //! joints): neutral, integrate, difference, random, normalize. Never add `v·dt` to q by hand.
 
-use crate::error::{check_vec, Error, Result};
+use crate::error::{check_vec, finite_result, Error, Result};
 use crate::model::Model;
 
 /// The neutral configuration (zero angles and displacements, identity quaternions) into `q` (nq).
@@ -26,6 +26,7 @@ pub fn integrate(model: &Model, q: &[f64], v: &[f64], dt: f64, out: &mut [f64]) 
         let (iq, iv) = (j.idx_q, j.idx_v);
         j.model.integrate(&q[iq..iq + j.nq()], &v[iv..iv + j.nv()], dt, &mut out[iq..iq + j.nq()]);
     }
+    finite_result("integrate(q, v, dt)", out)?;
     Ok(())
 }
 
@@ -75,12 +76,23 @@ pub fn difference(model: &Model, q0: &[f64], q1: &[f64], out: &mut [f64]) -> Res
         let (iq, iv) = (j.idx_q, j.idx_v);
         j.model.difference(&q0[iq..iq + j.nq()], &q1[iq..iq + j.nq()], &mut out[iv..iv + j.nv()]);
     }
+    finite_result("difference(q0, q1)", out)?;
     Ok(())
 }
 
-/// Normalises every free-flyer quaternion of `q` in place.
+/// Normalises every free-flyer quaternion of `q` in place. A zero quaternion has no rotation to
+/// keep: an error naming the joint.
 pub fn normalize(model: &Model, q: &mut [f64]) -> Result<()> {
     check_vec("q", q, model.nq)?;
+    for &(b, iw) in &model.quaternions {
+        let s = &q[iw..iw + 4];
+        if s.iter().map(|x| x * x).sum::<f64>() < 1e-24 {
+            return Err(Error::InvalidArgument {
+                argument: "q".into(),
+                message: format!("the quaternion of joint '{}' (q[{iw}..{}]) is zero: it has no rotation to normalise", model.joints[b].name, iw + 4),
+            });
+        }
+    }
     for j in &model.joints[1..] {
         j.model.normalize(&mut q[j.idx_q..j.idx_q + j.nq()]);
     }

@@ -24,7 +24,7 @@
 use crate::aba_derivatives::aba_derivatives;
 use crate::configuration::integrate;
 use crate::data::Data;
-use crate::error::Result;
+use crate::error::{finite_result, Result};
 use crate::model::Model;
 use crate::simulate::{check_step, dexp_inv, Integrator, StepOptions, Work, RK4_C};
 
@@ -110,6 +110,8 @@ pub fn linearize_step<'d>(
     let r = linearize(model, data, &mut sw, q, v, tau, dt, integrator, opts);
     data.step_work = Some(sw);
     r?;
+    finite_result("A", &data.step_a)?;
+    finite_result("B", &data.step_b)?;
     Ok((&data.step_a, &data.step_b))
 }
 

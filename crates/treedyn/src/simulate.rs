@@ -20,7 +20,7 @@ use crate::configuration::integrate;
 use crate::controller::Controller;
 use crate::data::Data;
 use crate::energy::mechanical_energy;
-use crate::error::{check_vec, Error, Result};
+use crate::error::{check_vec, finite_result, Error, Result};
 use crate::joint::JointModel;
 use crate::model::Model;
 use crate::spatial::Force;
@@ -240,7 +240,10 @@ pub fn step(
         })
     };
     data.step_work = Some(sw);
-    r
+    r?;
+    finite_result("q_out", q_out)?;
+    finite_result("v_out", v_out)?;
+    Ok(())
 }
 
 /// The argument checks of [`step`] and [`crate::linearize_step()`].

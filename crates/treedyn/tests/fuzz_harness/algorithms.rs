@@ -100,10 +100,12 @@ impl Input<'_> {
     }
 }
 
-/// Fails when an `Ok` result is not finite although the inputs were finite and moderate.
-fn finite(name: &str, moderate: bool, x: Result<&[f64]>) {
+/// Fails when an `Ok` result is not finite: finite inputs that overflow must give
+/// `Error::Overflow`, non-finite ones an argument error. (`moderate` is kept for the call sites:
+/// with moderate inputs an error other than the expected kinds would show in the other checks.)
+fn finite(name: &str, _moderate: bool, x: Result<&[f64]>) {
     if let Ok(x) = x {
-        assert!(!moderate || x.iter().all(|v| v.is_finite()), "{name} returned non-finite values for moderate input: {x:?}");
+        assert!(x.iter().all(|v| v.is_finite()), "{name} returned non-finite values: {x:?}");
     }
 }
 
@@ -162,6 +164,27 @@ pub fn run(bytes: &[u8]) {
     finite("integrate", ok && dt.is_finite(), integrate(model, &q, &v, dt, &mut out).map(|_| out.as_slice()));
     let mut dq = vec![0.0; nv];
     finite("difference", ok, difference(model, &q, &out, &mut dq).map(|_| dq.as_slice()));
+    // the derivatives and the linearised steps
+    for (name, r) in [
+        ("rnea_derivatives", rnea_derivatives(model, &mut data, &q, &v, &a, fe).map(|(x, y, z)| [x, y, z].concat())),
+        ("aba_derivatives", aba_derivatives(model, &mut data, &q, &v, &tau, fe).map(|(x, y, z)| [x, y, z].concat())),
+        ("gravity_derivatives", gravity_derivatives(model, &mut data, &q).map(|x| x.to_vec())),
+    ] {
+        finite(name, ok, r.as_deref().map_err(Clone::clone));
+    }
+    for r in [ReferenceFrame::Local, ReferenceFrame::World, ReferenceFrame::LocalWorldAligned] {
+        let d = frame_velocity_derivatives(model, &mut data, &q, &v, frame, r).map(|(x, y)| [x, y].concat());
+        finite("frame_velocity_derivatives", ok, d.as_deref().map_err(Clone::clone));
+    }
+    for scheme in [Integrator::Euler, Integrator::SemiImplicitEuler, Integrator::Rk4] {
+        let opts = StepOptions { joint_dynamics: inp.byte() % 2 == 0, f_ext: fe };
+        let ab = linearize_step(model, &mut data, &q, &v, &tau, dt, scheme, &opts).map(|(x, y)| [x, y].concat());
+        finite("linearize_step", ok, ab.as_deref().map_err(Clone::clone));
+        let (mut qo, mut vo) = (vec![0.0; nq], vec![0.0; nv]);
+        if step(model, &mut data, &q, &v, &tau, dt, scheme, &opts, &mut qo, &mut vo).is_ok() {
+            assert!(qo.iter().chain(&vo).all(|x| x.is_finite()), "step returned a non-finite state");
+        }
+    }
     let mut qn = q.clone();
     let _ = normalize(model, &mut qn);
     let _ = neutral(model, &mut qn);

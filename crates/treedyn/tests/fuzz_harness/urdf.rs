@@ -46,19 +46,19 @@ pub fn check_model(m: &Model) {
     let mut q = vec![0.0; m.nq];
     neutral(m, &mut q).expect("neutral");
     let z = vec![0.0; m.nv];
-    let tau = rnea(m, &mut data, &q, &z, &z).expect("rnea at neutral").to_vec();
-    if moderate {
-        assert!(tau.iter().all(|x| x.is_finite()), "rnea at neutral: {tau:?}");
-    }
-    // τ overflows for absurd (accepted) masses such as 1.7e308 kg; ABA would then reject it
-    let tau = if tau.iter().all(|x| x.is_finite()) { tau } else { z.clone() };
-    match aba(m, &mut data, &q, &z, &tau, None) {
-        Ok(a) => {
-            if moderate {
-                assert!(a.iter().all(|x| x.is_finite()), "aba at neutral: {a:?}");
-            }
+    // τ overflows for absurd (accepted) masses such as 1.7e308 kg: an Overflow error, never inf
+    let tau = match rnea(m, &mut data, &q, &z, &z) {
+        Ok(t) => {
+            assert!(t.iter().all(|x| x.is_finite()), "rnea at neutral returned {t:?}");
+            t.to_vec()
         }
+        Err(Error::Overflow { .. }) if !moderate => z.clone(),
+        Err(e) => panic!("rnea at neutral: {e}"),
+    };
+    match aba(m, &mut data, &q, &z, &tau, None) {
+        Ok(a) => assert!(a.iter().all(|x| x.is_finite()), "aba at neutral returned {a:?}"),
         Err(Error::Singular { .. }) => {}
+        Err(Error::Overflow { .. }) if !moderate => {}
         Err(e) => panic!("aba at neutral: {e}"),
     }
 }
