@@ -48,6 +48,8 @@ pub fn aba_derivatives<'d>(
     let mut rows = std::mem::take(&mut data.deriv_rows);
     minv_products(model, &data.minv, &data.dtau_dq, &data.dtau_dv, &mut data.ddq_dq, &mut data.ddq_dv, &mut rows);
     data.deriv_rows = rows;
+    finite_result("ddq_dq", &data.ddq_dq)?;
+    finite_result("ddq_dv", &data.ddq_dv)?;
     Ok((&data.ddq_dq, &data.ddq_dv, &data.minv))
 }
 

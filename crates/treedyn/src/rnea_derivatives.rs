@@ -35,7 +35,7 @@
 
 use crate::coriolis::{coriolis_b, mat6_mul, mat6_tr_mul};
 use crate::data::Data;
-use crate::error::Result;
+use crate::error::{finite_result, Result};
 use crate::model::{Model, NO_PARENT};
 use crate::spatial::{Force, Inertia, Mat6, Motion, Transform, Vec3};
 
@@ -112,6 +112,9 @@ pub fn rnea_derivatives<'d>(
         model.check_f_ext(f)?;
     }
     rnea_derivatives_unchecked(model, data, q, v, a, f_ext);
+    finite_result("dtau_dq", &data.dtau_dq)?;
+    finite_result("dtau_dv", &data.dtau_dv)?;
+    finite_result("M", &data.m)?;
     Ok((&data.dtau_dq, &data.dtau_dv, &data.m))
 }
 
@@ -124,7 +127,7 @@ pub fn gravity_derivatives<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> 
     zero.iter_mut().for_each(|x| *x = 0.0);
     rnea_derivatives_unchecked(model, data, q, &zero, &zero, None);
     data.tmp_v = zero;
-    Ok(&data.dtau_dq)
+    finite_result("dg_dq", &data.dtau_dq)
 }
 
 /// [`rnea_derivatives`] without the argument checks.
