@@ -169,6 +169,7 @@ fn output<'py>(py: Python<'py>, out: Option<&Bound<'py, PyAny>>, shape: &[usize]
 /// Runs `f(model, data, [row i of each input], out_i)` for every state of the batch, in parallel
 /// without the GIL for large batches; returns the output array of shape `[n] + item_shape` (or
 /// `item_shape` when no input is batched). `data` is this model's workspace for a single state.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn run<'py, const K: usize, F>(
     py: Python<'py>,
     model: &Model,

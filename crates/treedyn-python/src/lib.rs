@@ -518,7 +518,7 @@ impl PyModel {
     #[getter]
     fn body_inertias<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
         let v: Vec<f64> = self.model.inertias.iter().flat_map(|i| i.inertia_about_com().0.concat()).collect();
-        Ok(PyArray1::from_vec(py, v).reshape([self.model.n_bodies(), 3, 3])?)
+        PyArray1::from_vec(py, v).reshape([self.model.n_bodies(), 3, 3])
     }
 
     /// First index in q of joint `name`.

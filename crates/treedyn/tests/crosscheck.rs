@@ -190,10 +190,10 @@ fn jacobians_match_finite_differences_of_kinematics() {
         // the lecture's body Jacobian: V_i = J_i v, with V_i from RNEA's forward pass
         rnea(&model, &mut data, &q, &v, &vec![0.0; nv]).unwrap();
         let vb = data.v.clone();
-        for b in 1..model.n_bodies() {
+        for (b, vel) in vb.iter().enumerate().skip(1) {
             let j = body_jacobian(&model, &mut data, &q, b).unwrap().to_vec();
             let jv: Vec<f64> = (0..6).map(|r| (0..nv).map(|c| j[r * nv + c] * v[c]).sum()).collect();
-            assert!(rel_err(&jv, &vb[b].to_array()) < 1e-12, "{name}: body Jacobian of body {b}");
+            assert!(rel_err(&jv, &vel.to_array()) < 1e-12, "{name}: body Jacobian of body {b}");
         }
     }
 }
@@ -240,8 +240,8 @@ fn configuration_ops_round_trip() {
         difference(&model, &qn, &qn, &mut z).unwrap();
         assert!(z.iter().all(|x| x.abs() < 1e-15));
         // random configurations respect finite limits
-        for k in 0..model.nq {
-            assert!(q0[k] >= model.lower_position_limit[k] && q0[k] <= model.upper_position_limit[k], "{name}");
+        for (k, x) in q0.iter().enumerate() {
+            assert!(*x >= model.lower_position_limit[k] && *x <= model.upper_position_limit[k], "{name}");
         }
     }
 }

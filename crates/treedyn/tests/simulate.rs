@@ -122,7 +122,7 @@ fn free_body_conserves_momentum_and_follows_eulers_equations() {
         let k2 = f(w + k1 * (h / 2.0));
         let k3 = f(w + k2 * (h / 2.0));
         let k4 = f(w + k3 * h);
-        w = w + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+        w += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
     }
     let wt = &tr.v[tr.v.len() - 6..tr.v.len() - 3];
     assert!(rel_err(wt, &w.0) < 1e-9, "{wt:?} vs {w:?}");
