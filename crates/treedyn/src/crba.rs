@@ -19,8 +19,10 @@ use crate::spatial::{RotationKind, Transform};
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
     model.check_q(q)?;
     joint_placements(model, data, q);
-    crba_unchecked(model, data);
-    finite_result("M", &data.m)
+    if crba_unchecked(model, data) != 0.0 {
+        finite_result("M", &data.m)?;
+    }
+    Ok(&data.m)
 }
 
 /// CRBA on the joint placements already in `data.x_up`.
@@ -29,7 +31,11 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64
 /// subtree are contiguous, so body i carries the columns `iv..iv + subtree_size` to its parent with
 /// one transform applied to a structure-of-arrays block (`data.fcols`, six component rows), a loop
 /// the compiler vectorises. The arithmetic per column is that of a column carried alone.
-pub(crate) fn crba_unchecked(model: &Model, data: &mut Data) {
+///
+/// Returns `Σ 0·M_kc` over the entries written: 0 when all are finite, NaN when one overflowed
+/// (a check on the fly, cheaper than a scan of all nv² entries).
+pub(crate) fn crba_unchecked(model: &Model, data: &mut Data) -> f64 {
+    let mut check = 0.0;
     let nb = model.n_bodies();
     let nv = model.nv;
     data.ycrb.copy_from_slice(&model.inertias);
@@ -66,6 +72,7 @@ pub(crate) fn crba_unchecked(model: &Model, data: &mut Data) {
                 };
                 data.m[k * nv + c] = x;
                 data.m[c * nv + k] = x;
+                check += x * 0.0;
             }
             data.m[k * nv + k] += model.armature[k];
         }
@@ -76,6 +83,7 @@ pub(crate) fn crba_unchecked(model: &Model, data: &mut Data) {
             data.ycrb[p] += yp;
         }
     }
+    check
 }
 
 /// `F_c ← X* F_c` (the arithmetic of `Transform::act_force_kind`) for the columns `a..b` of the

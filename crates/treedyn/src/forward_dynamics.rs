@@ -31,7 +31,7 @@ pub fn forward_dynamics_crba<'d>(
         model.check_f_ext(f)?;
     }
     rnea_pass(model, data, q, Some(v), None, f_ext, model.gravity);
-    crba_unchecked(model, data);
+    crba_unchecked(model, data); // (a non-finite M shows in the pivots or in q̈)
     ltdl(model, &data.m, &mut data.ltdl)?;
     for k in 0..model.nv {
         data.ddq[k] = tau[k] - data.tau[k];

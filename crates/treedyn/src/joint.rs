@@ -160,7 +160,7 @@ impl JointModel {
 
     /// `placement · X_J(q)`: the child frame in the parent body frame, with the product specialised
     /// for axis-aligned joints (a rotation about a coordinate axis mixes two columns).
-    #[inline(always)]
+    #[inline]
     pub fn child_placement(&self, placement: &Transform, q: &[f64]) -> Transform {
         let r = &placement.rot;
         match *self {
