@@ -52,3 +52,18 @@ fn overflowing_results_are_errors_naming_the_result() {
     let big = vec![1e100; m.nv];
     assert!(rnea(&m, &mut d, &q, &big, &z).unwrap().iter().all(|x| x.is_finite()));
 }
+
+#[test]
+fn an_overflowing_mass_matrix_is_an_error() {
+    // a slider pushed out to 1e300 m: the base block of M holds m·p² ~ 1e600
+    let m = bundled("tree.urdf", true);
+    let mut d = Data::new(&m);
+    let mut q = vec![0.0; m.nq];
+    neutral(&m, &mut q).unwrap();
+    let k = m.joints[m.joint_id("right_slide").unwrap()].idx_q;
+    q[k] = 1e300;
+    let e = crba(&m, &mut d, &q).unwrap_err();
+    assert!(matches!(&e, Error::Overflow { result, .. } if result == "M"), "{e}");
+    q[k] = 0.5;
+    assert!(crba(&m, &mut d, &q).unwrap().iter().all(|x| x.is_finite()));
+}
