@@ -89,6 +89,10 @@ def python_leaves(res: dict):
         for lib in ("treedyn", "pinocchio"):
             for a in r[lib]:
                 yield lambda x, m=m, lib=lib, a=a: (x["models"][m][lib], a)
+    for m, r in (res.get("batched") or {}).items():
+        for part in ("ms", "ns_per_state"):
+            for label in r.get(part, {}):
+                yield lambda x, m=m, part=part, label=label: (x["batched"][m][part], label)
 
 
 def run_all(py: str, repeats: int, min_ms: float, rounds: int) -> None:
@@ -110,8 +114,8 @@ def run_all(py: str, repeats: int, min_ms: float, rounds: int) -> None:
             runs[name].append(json.loads(out))
             with open(os.path.join(JSON_DIR, f"{name}.round{r + 1}.json"), "w") as f:
                 f.write(out)
-        # the batched benchmark (when treedyn has it) only in the first round
-        out = run(py_cmd + ([] if r == 0 else ["--batched", ""]), capture=True)
+        # the batched benchmark too: each of its cells keeps its minimum over the rounds
+        out = run(py_cmd, capture=True)
         runs["python_api"].append(json.loads(out))
         with open(os.path.join(JSON_DIR, f"python_api.round{r + 1}.json"), "w") as f:
             f.write(out)
