@@ -363,8 +363,26 @@ fn validate(model: &Model, q0: &[f64], v0: &[f64], opts: &SimOptions) -> Result<
     if !(opts.dt > 0.0 && opts.dt.is_finite()) {
         return bad("dt", format!("must be positive and finite, got {}", opts.dt));
     }
-    if !(opts.t0.is_finite() && opts.t1.is_finite() && opts.t1 >= opts.t0) {
+    if !(opts.t0.is_finite() && opts.t1.is_finite() && opts.t1 >= opts.t0 && (opts.t1 - opts.t0).is_finite()) {
         return bad("t_span", format!("must be finite with t1 ≥ t0, got ({}, {})", opts.t0, opts.t1));
+    }
+    // every output sample is recorded: refuse a run whose trajectory cannot fit in memory (it
+    // would abort on allocation, or run for days) instead of starting it
+    let samples = (opts.t1 - opts.t0) / opts.dt + 1.0;
+    let bytes = samples * ((model.nq + 3 * model.nv + 3) * std::mem::size_of::<f64>()) as f64;
+    if bytes > MAX_RECORD_BYTES {
+        return bad(
+            "t_span",
+            format!(
+                "({}, {}) with dt = {} asks for {samples:.3e} samples ({:.3e} GiB recorded, more than {} GiB): \
+                 lengthen dt (the output interval) or shorten the run",
+                opts.t0,
+                opts.t1,
+                opts.dt,
+                bytes / GIB,
+                MAX_RECORD_BYTES / GIB
+            ),
+        );
     }
     if let Some(f) = &opts.f_ext {
         model.check_f_ext(f)?;
@@ -374,6 +392,10 @@ fn validate(model: &Model, q0: &[f64], v0: &[f64], opts: &SimOptions) -> Result<
     }
     Ok(())
 }
+
+const GIB: f64 = (1u64 << 30) as f64;
+/// The largest trajectory [`simulate`] records (8 GiB).
+const MAX_RECORD_BYTES: f64 = 8.0 * GIB;
 
 fn run(
     model: &Model,

@@ -67,3 +67,20 @@ fn an_overflowing_mass_matrix_is_an_error() {
     q[k] = 0.5;
     assert!(crba(&m, &mut d, &q).unwrap().iter().all(|x| x.is_finite()));
 }
+
+#[test]
+fn a_simulation_too_long_to_record_is_refused_before_it_starts() {
+    use treedyn::{simulate, Integrator, SimOptions, ZeroTorque};
+    let m = bundled("pendulum.urdf", false);
+    let mut q = vec![0.0; m.nq];
+    neutral(&m, &mut q).unwrap();
+    let v = vec![0.0; m.nv];
+    // 1e18 samples; and a span whose length overflows
+    for (t0, t1, dt) in [(0.0, 1e15, 1e-3), (-f64::MAX, f64::MAX, 1.0)] {
+        let opts = SimOptions { t0, t1, dt, integrator: Integrator::Rk4, ..Default::default() };
+        let e = simulate(&m, &q, &v, &opts, &mut ZeroTorque, &mut |_| true).unwrap_err().error.to_string();
+        assert!(e.contains("argument 't_span'"), "{e}");
+    }
+    let opts = SimOptions { t0: 0.0, t1: 0.01, dt: 1e-3, integrator: Integrator::Rk4, ..Default::default() };
+    assert!(simulate(&m, &q, &v, &opts, &mut ZeroTorque, &mut |_| true).is_ok());
+}
