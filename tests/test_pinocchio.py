@@ -472,7 +472,8 @@ def _small_urdf(first_type: str, first_axis: str = "0 0 1") -> str:
     ]
     joints = [
         f'<joint name="j1" type="{first_type}"><parent link="base"/><child link="b"/>'
-        f'<origin xyz="0.5 0.1 0.2" rpy="0.4 0.1 -0.3"/><axis xyz="{first_axis}"/>{lim}</joint>',
+        f'<origin xyz="0.5 0.1 0.2" rpy="0.4 0.1 -0.3"/><axis xyz="{first_axis}"/>'
+        f'{lim if first_type in ("revolute", "prismatic") else ""}</joint>',
         f'<joint name="j2" type="revolute"><parent link="b"/><child link="c"/><origin xyz="0.3 0 0"/><axis xyz="0 1 0"/>{lim}</joint>',
         '<joint name="j3" type="continuous"><parent link="c"/><child link="d"/><origin xyz="0 0 0.4" rpy="0 0.2 0"/><axis xyz="1 0 0"/></joint>',
         '<joint name="jt" type="fixed"><parent link="d"/><child link="tool"/><origin xyz="0.1 0.2 0.3" rpy="0.1 0.2 0.3"/></joint>',
