@@ -12,7 +12,7 @@ use pyo3::types::{PyDict, PyString};
 use treedyn::urdf::{model_from_urdf_str, UrdfOptions};
 
 mod batch;
-use batch::{input, run, shape_of};
+use batch::{input, run, shape_of, Input};
 
 type Arr<'py> = Bound<'py, numpy::PyArrayDyn<f64>>;
 /// `rnea_derivatives` / `aba_derivatives`: three nv × nv matrices from (q, v, a or τ, f_ext).
@@ -133,6 +133,15 @@ fn out2<'py>(py: Python<'py>, x: &[f64], rows: usize, cols: usize) -> Bound<'py,
     a
 }
 
+/// Writes the row-major matrices `a` (rows × wa) and `b` (rows × wb) side by side into `o`
+/// (rows × (wa + wb)).
+fn side_by_side(o: &mut [f64], a: &[f64], wa: usize, b: &[f64], wb: usize) {
+    for ((row, ra), rb) in o.chunks_exact_mut(wa + wb).zip(a.chunks_exact(wa)).zip(b.chunks_exact(wb)) {
+        row[..wa].copy_from_slice(ra);
+        row[wa..].copy_from_slice(rb);
+    }
+}
+
 /// `arr[..., key]` as a view, for `key` an index (`Some(k)`, at axis `axis`) or a range of the last
 /// axis.
 fn view<'py>(arr: &Arr<'py>, axis: usize, key: Bound<'py, PyAny>) -> PyResult<Arr<'py>> {
@@ -207,6 +216,16 @@ impl PyModel {
         self.model.frame_id(name).map_err(|_| {
             PyValueError::new_err(format!("the model has no frame (link) named '{name}'; frames are: {}", self.model.frames.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")))
         })
+    }
+
+    /// The arguments of `step` / `linearize_step`: (q, v, τ) (batched), f_ext and the integrator.
+    #[allow(clippy::type_complexity)]
+    fn step_args<'py>(&self, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>, integrator: &str) -> PyResult<(Input<'py>, Input<'py>, Input<'py>, Option<Vec<Force>>, treedyn::Integrator)> {
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        let (q, v, tau) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?, input(tau, "tau", nv, true)?);
+        // (the tolerances only matter to dopri5, which a single step refuses)
+        let scheme = treedyn::Integrator::from_name(integrator, 1e-6, 1e-9).map_err(to_py)?;
+        Ok((q, v, tau, self.f_ext(f_ext)?, scheme))
     }
 
     /// Runs a derivative algorithm returning three nv × nv matrices on (q, v, x) (batched), as
@@ -641,10 +660,7 @@ impl PyModel {
         let nv = self.model.nv;
         let arr = run(py, &self.model, &self.data, [&q, &v], ["q", "v"], None, &[6, 2 * nv], |m, d, [q, v], o| {
             let (dq, dv) = treedyn::frame_velocity_derivatives(m, d, q, v, fid, r)?;
-            for row in 0..6 {
-                o[row * 2 * nv..row * 2 * nv + nv].copy_from_slice(&dq[row * nv..(row + 1) * nv]);
-                o[row * 2 * nv + nv..(row + 1) * 2 * nv].copy_from_slice(&dv[row * nv..(row + 1) * nv]);
-            }
+            side_by_side(o, dq, nv, dv, nv);
             Ok(())
         })?;
         Ok((last_axis(&arr, 0, nv)?, last_axis(&arr, nv, 2 * nv)?))
@@ -819,9 +835,7 @@ impl PyModel {
     #[allow(clippy::too_many_arguments)]
     fn step<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, dt: f64, integrator: &str, joint_dynamics: bool, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<(Arr<'py>, Arr<'py>)> {
         let (nq, nv) = (self.model.nq, self.model.nv);
-        let (q, v, tau) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?, input(tau, "tau", nv, true)?);
-        let fe = self.f_ext(f_ext)?;
-        let scheme = treedyn::Integrator::from_name(integrator, 1e-6, 1e-9).map_err(to_py)?;
+        let (q, v, tau, fe, scheme) = self.step_args(q, v, tau, f_ext, integrator)?;
         let arr = run(py, &self.model, &self.data, [&q, &v, &tau], ["q", "v", "tau"], None, &[nq + nv], |m, d, [q, v, t], o| {
             let opts = treedyn::StepOptions { joint_dynamics, f_ext: fe.as_deref() };
             let (qo, vo) = o.split_at_mut(nq);
@@ -836,18 +850,12 @@ impl PyModel {
     #[pyo3(signature = (q, v, tau, dt, integrator="rk4", joint_dynamics=false, f_ext=None))]
     #[allow(clippy::too_many_arguments)]
     fn linearize_step<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, dt: f64, integrator: &str, joint_dynamics: bool, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<(Arr<'py>, Arr<'py>)> {
-        let (nq, nv) = (self.model.nq, self.model.nv);
-        let (q, v, tau) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?, input(tau, "tau", nv, true)?);
-        let fe = self.f_ext(f_ext)?;
-        let scheme = treedyn::Integrator::from_name(integrator, 1e-6, 1e-9).map_err(to_py)?;
+        let nv = self.model.nv;
+        let (q, v, tau, fe, scheme) = self.step_args(q, v, tau, f_ext, integrator)?;
         let arr = run(py, &self.model, &self.data, [&q, &v, &tau], ["q", "v", "tau"], None, &[2 * nv, 3 * nv], |m, d, [q, v, t], o| {
             let opts = treedyn::StepOptions { joint_dynamics, f_ext: fe.as_deref() };
             let (a, b) = treedyn::linearize_step(m, d, q, v, t, dt, scheme, &opts)?;
-            // rows of [A | B]
-            for r in 0..2 * nv {
-                o[r * 3 * nv..r * 3 * nv + 2 * nv].copy_from_slice(&a[r * 2 * nv..(r + 1) * 2 * nv]);
-                o[r * 3 * nv + 2 * nv..(r + 1) * 3 * nv].copy_from_slice(&b[r * nv..(r + 1) * nv]);
-            }
+            side_by_side(o, a, 2 * nv, b, nv); // rows of [A | B]
             Ok(())
         })?;
         Ok((last_axis(&arr, 0, 2 * nv)?, last_axis(&arr, 2 * nv, 3 * nv)?))
