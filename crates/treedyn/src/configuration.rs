@@ -1,12 +1,12 @@
 //! Configuration-space operations on the joint manifolds (nq ≠ nv for free-flyers and planar
 //! joints): neutral, integrate, difference, random, normalize. Never add `v·dt` to q by hand.
 
-use crate::error::{check_vec, finite_result, Error, Result};
+use crate::error::{check_len, check_vec, finite_result, Error, Result};
 use crate::model::Model;
 
 /// The neutral configuration (zero angles and displacements, identity quaternions) into `q` (nq).
 pub fn neutral(model: &Model, q: &mut [f64]) -> Result<()> {
-    dim("q", q.len(), model.nq)?;
+    check_len("q", q.len(), model.nq)?;
     for j in &model.joints[1..] {
         j.model.neutral(&mut q[j.idx_q..j.idx_q + j.nq()]);
     }
@@ -21,7 +21,7 @@ pub fn integrate(model: &Model, q: &[f64], v: &[f64], dt: f64, out: &mut [f64]) 
     if !dt.is_finite() {
         return Err(Error::NonFinite { argument: "dt".into(), index: 0 });
     }
-    dim("out", out.len(), model.nq)?;
+    check_len("out", out.len(), model.nq)?;
     for j in &model.joints[1..] {
         let (iq, iv) = (j.idx_q, j.idx_v);
         j.model.integrate(&q[iq..iq + j.nq()], &v[iv..iv + j.nv()], dt, &mut out[iq..iq + j.nq()]);
@@ -44,8 +44,8 @@ pub fn integrate_jacobians(model: &Model, q: &[f64], v: &[f64], dt: f64, d_q: &m
         return Err(Error::NonFinite { argument: "dt".into(), index: 0 });
     }
     let nv = model.nv;
-    dim("d_q", d_q.len(), nv * nv)?;
-    dim("d_v", d_v.len(), nv * nv)?;
+    check_len("d_q", d_q.len(), nv * nv)?;
+    check_len("d_v", d_v.len(), nv * nv)?;
     d_q.iter_mut().for_each(|x| *x = 0.0);
     d_v.iter_mut().for_each(|x| *x = 0.0);
     let (mut bq, mut bu) = ([[0.0; 6]; 6], [[0.0; 6]; 6]);
@@ -71,7 +71,7 @@ pub fn integrate_jacobians(model: &Model, q: &[f64], v: &[f64], dt: f64, d_q: &m
 pub fn difference(model: &Model, q0: &[f64], q1: &[f64], out: &mut [f64]) -> Result<()> {
     model.check_configuration("q0", q0)?;
     model.check_configuration("q1", q1)?;
-    dim("out", out.len(), model.nv)?;
+    check_len("out", out.len(), model.nv)?;
     for j in &model.joints[1..] {
         let (iq, iv) = (j.idx_q, j.idx_v);
         j.model.difference(&q0[iq..iq + j.nq()], &q1[iq..iq + j.nq()], &mut out[iv..iv + j.nv()]);
@@ -84,15 +84,7 @@ pub fn difference(model: &Model, q0: &[f64], q1: &[f64], out: &mut [f64]) -> Res
 /// keep: an error naming the joint.
 pub fn normalize(model: &Model, q: &mut [f64]) -> Result<()> {
     check_vec("q", q, model.nq)?;
-    for &(b, iw) in &model.quaternions {
-        let s = &q[iw..iw + 4];
-        if s.iter().map(|x| x * x).sum::<f64>() < 1e-24 {
-            return Err(Error::InvalidArgument {
-                argument: "q".into(),
-                message: format!("the quaternion of joint '{}' (q[{iw}..{}]) is zero: it has no rotation to normalise", model.joints[b].name, iw + 4),
-            });
-        }
-    }
+    model.check_quaternions("q", q, false)?;
     for j in &model.joints[1..] {
         j.model.normalize(&mut q[j.idx_q..j.idx_q + j.nq()]);
     }
@@ -103,7 +95,7 @@ pub fn normalize(model: &Model, q: &mut [f64]) -> Result<()> {
 /// limits in [−π, π], displacements and free-flyer positions without limits in [−1, 1] m, uniformly
 /// random free-flyer orientations.
 pub fn random_configuration(model: &Model, rng: &mut Rng, q: &mut [f64]) -> Result<()> {
-    dim("q", q.len(), model.nq)?;
+    check_len("q", q.len(), model.nq)?;
     for j in &model.joints[1..] {
         let iq = j.idx_q;
         for k in 0..j.nq() {
@@ -128,12 +120,6 @@ pub fn random_configuration(model: &Model, rng: &mut Rng, q: &mut [f64]) -> Resu
     Ok(())
 }
 
-fn dim(argument: &str, got: usize, expected: usize) -> Result<()> {
-    if got != expected {
-        return Err(Error::Dimension { argument: argument.into(), expected, got });
-    }
-    Ok(())
-}
 
 /// A small seeded pseudo-random generator (xoshiro256**, seeded by SplitMix64): reproducible
 /// random states for tests and self-checks.

@@ -167,11 +167,17 @@ pub(crate) fn finite_result<'a>(result: &str, x: &'a [f64]) -> Result<&'a [f64]>
     Err(Error::Overflow { result: result.to_string(), index })
 }
 
+/// Checks the length of an argument (or output buffer).
+pub(crate) fn check_len(argument: &str, got: usize, expected: usize) -> Result<()> {
+    if got != expected {
+        return Err(Error::Dimension { argument: argument.into(), expected, got });
+    }
+    Ok(())
+}
+
 /// Checks the length of an argument and that it is finite.
 pub(crate) fn check_vec(argument: &str, x: &[f64], expected: usize) -> Result<()> {
-    if x.len() != expected {
-        return Err(Error::Dimension { argument: argument.to_string(), expected, got: x.len() });
-    }
+    check_len(argument, x.len(), expected)?;
     if let Some(index) = x.iter().position(|v| !v.is_finite()) {
         return Err(Error::NonFinite { argument: argument.to_string(), index });
     }

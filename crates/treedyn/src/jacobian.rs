@@ -50,7 +50,7 @@ pub fn frame_jacobian<'d>(
     } else {
         chain_kinematics(model, data, q, f.body);
         let o_mf = data.o_m[f.body].compose(&f.placement);
-        jacobian_from_axes(model, data, f.body, &o_mf, reference);
+        jacobian_from_axes(model, data, f.body, &o_mf, reference == ReferenceFrame::World);
     }
     finite_result("J", &data.j)
 }
@@ -111,13 +111,14 @@ fn chain_kinematics(model: &Model, data: &mut Data, q: &[f64], body: usize) {
     }
 }
 
-/// Fills `data.j` from `data.s_world` for a point/frame with world placement `o_mf` on `body`.
+/// Fills `data.j` from `data.s_world` for a frame with world placement `o_mf` on `body`: the world
+/// Jacobian (`world_origin`) or the local-world-aligned one (local frames take `local_jacobian`).
 pub(crate) fn jacobian_from_axes(
     model: &Model,
     data: &mut Data,
     body: usize,
     o_mf: &Transform,
-    reference: ReferenceFrame,
+    world_origin: bool,
 ) {
     let nv = model.nv;
     data.j.iter_mut().for_each(|x| *x = 0.0);
@@ -127,11 +128,8 @@ pub(crate) fn jacobian_from_axes(
         for k in 0..j.nv() {
             let col = j.idx_v + k;
             let s = data.s_world[col];
-            let m = match reference {
-                ReferenceFrame::World => s,
-                ReferenceFrame::Local => o_mf.inv_act_motion(&s),
-                ReferenceFrame::LocalWorldAligned => Motion { w: s.w, v: s.v - o_mf.trans.cross(&s.w) },
-            };
+            // world: the axis itself; local-world-aligned: its velocity moved to the frame origin
+            let m = if world_origin { s } else { Motion { w: s.w, v: s.v - o_mf.trans.cross(&s.w) } };
             let arr = m.to_array();
             for r in 0..6 {
                 data.j[r * nv + col] = arr[r];

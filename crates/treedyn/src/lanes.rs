@@ -9,7 +9,7 @@
 //! (sines and cosines do not vectorise) and packed. On x86-64 an AVX2 build of the passes is chosen
 //! at run time when the processor has it.
 
-use crate::error::{finite_result, Error, Result};
+use crate::error::{check_len, finite_result, Error, Result};
 use crate::joint::JointModel;
 use crate::model::Model;
 use crate::spatial::{Inertia, Mat3, RotationKind, Transform, Vec3};
@@ -226,7 +226,7 @@ pub fn rnea_lanes(
 ) -> std::result::Result<(), (usize, Error)> {
     for l in 0..LANES {
         check(model, q[l], v[l], ("a", a[l])).map_err(|e| (l, e))?;
-        check_out(model, "tau", tau[l].len()).map_err(|e| (l, e))?;
+        check_len("tau", tau[l].len(), model.nv).map_err(|e| (l, e))?;
     }
     // joint transforms per state (sines and cosines), packed per lane
     pack_placements(model, ws, &q);
@@ -240,14 +240,6 @@ pub fn rnea_lanes(
             t[k] = ws.tau[k][l];
         }
         finite_result("tau", t).map_err(|e| (l, e))?;
-    }
-    Ok(())
-}
-
-/// An output of nv entries.
-fn check_out(model: &Model, name: &str, len: usize) -> Result<()> {
-    if len != model.nv {
-        return Err(Error::Dimension { argument: name.into(), expected: model.nv, got: len });
     }
     Ok(())
 }
@@ -554,7 +546,7 @@ pub fn aba_lanes(
 ) -> std::result::Result<(), (usize, Error)> {
     for l in 0..LANES {
         check(model, q[l], v[l], ("tau", tau[l])).map_err(|e| (l, e))?;
-        check_out(model, "ddq", ddq[l].len()).map_err(|e| (l, e))?;
+        check_len("ddq", ddq[l].len(), model.nv).map_err(|e| (l, e))?;
     }
     pack_placements(model, &mut ws.rnea, &q);
     for k in 0..model.nv {

@@ -26,7 +26,7 @@ use crate::configuration::integrate;
 use crate::data::Data;
 use crate::error::{finite_result, Result};
 use crate::model::Model;
-use crate::simulate::{check_step, dexp_inv, Integrator, StepOptions, Work, RK4_C};
+use crate::simulate::{check_step, dexp_inv, total_joint_forces, Integrator, StepOptions, Work, RK4_C};
 
 /// Scratch of [`crate::simulate::step`] and [`linearize_step`], allocated by the first call.
 #[derive(Clone, Debug)]
@@ -297,14 +297,7 @@ fn stage_derivatives(
 ) -> Result<()> {
     let nv = model.nv;
     let w = 3 * nv;
-    // τ + τ_joint, the arithmetic of simulate::accelerations
-    sw.tau_total.copy_from_slice(tau);
-    if opts.joint_dynamics {
-        for k in 0..nv {
-            let sg = if vs[k] > 0.0 { 1.0 } else if vs[k] < 0.0 { -1.0 } else { 0.0 };
-            sw.tau_total[k] -= model.damping[k] * vs[k] + model.friction[k] * sg;
-        }
-    }
+    total_joint_forces(model, vs, tau, opts, &mut sw.tau_total);
     aba_derivatives(model, data, qs, vs, &sw.tau_total, opts.f_ext)?;
     sw.kv[s].copy_from_slice(&data.ddq);
     if opts.joint_dynamics {

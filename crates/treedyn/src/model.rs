@@ -207,21 +207,30 @@ impl Model {
     /// [`Model::check_q`] for an argument called `name` (`q0`, `q_target`, …).
     pub fn check_configuration(&self, name: &str, q: &[f64]) -> Result<()> {
         check_vec(name, q, self.nq)?;
+        self.check_quaternions(name, q, true)
+    }
+    /// The free-flyer quaternions of a q of length nq: none may be zero, and with `unit` each
+    /// must be unit within [`QUATERNION_TOLERANCE`]; the error names the joint and the slice.
+    pub(crate) fn check_quaternions(&self, name: &str, q: &[f64], unit: bool) -> Result<()> {
         for &(b, iw) in &self.quaternions {
             let s = &q[iw..iw + 4];
             let n2 = s[0] * s[0] + s[1] * s[1] + s[2] * s[2] + s[3] * s[3];
-            if (n2 - 1.0).abs() > QUATERNION_TOLERANCE {
-                let joint = &self.joints[b].name;
-                let what = if n2 < 1e-24 { "is zero".to_string() } else { format!("has norm {:.9}, not 1", n2.sqrt()) };
-                return Err(Error::InvalidArgument {
-                    argument: name.into(),
-                    message: format!(
-                        "the quaternion of joint '{joint}' ({name}[{iw}..{}]) {what} (|norm² − 1| must be at most \
-                         {QUATERNION_TOLERANCE:e}); normalise the configuration first (normalize(q))",
-                        iw + 4
-                    ),
-                });
-            }
+            let what = if n2 < 1e-24 {
+                "is zero: it has no rotation".to_string()
+            } else if unit && (n2 - 1.0).abs() > QUATERNION_TOLERANCE {
+                format!(
+                    "has norm {:.9}, not 1 (|norm² − 1| must be at most {QUATERNION_TOLERANCE:e}); normalise the \
+                     configuration first (normalize(q))",
+                    n2.sqrt()
+                )
+            } else {
+                continue;
+            };
+            let joint = &self.joints[b].name;
+            return Err(Error::InvalidArgument {
+                argument: name.into(),
+                message: format!("the quaternion of joint '{joint}' ({name}[{iw}..{}]) {what}", iw + 4),
+            });
         }
         Ok(())
     }

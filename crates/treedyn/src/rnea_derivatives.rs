@@ -35,6 +35,7 @@
 
 use crate::coriolis::{coriolis_b, mat6_mul, mat6_tr_mul};
 use crate::data::Data;
+use crate::kinematics::joint_placements;
 use crate::error::{finite_result, Result};
 use crate::model::{Model, NO_PARENT};
 use crate::spatial::{Force, Inertia, Mat6, Motion, Transform, Vec3};
@@ -141,17 +142,14 @@ pub(crate) fn rnea_derivatives_unchecked(
 ) {
     let nb = model.n_bodies();
     let nv = model.nv;
-    let w = &mut data.deriv;
     data.dtau_dq.iter_mut().for_each(|x| *x = 0.0);
     data.dtau_dv.iter_mut().for_each(|x| *x = 0.0);
     data.m.iter_mut().for_each(|x| *x = 0.0);
     if nb < 2 {
         return;
     }
-    for i in 1..nb {
-        let j = &model.joints[i];
-        data.x_up[i] = j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]);
-    }
+    joint_placements(model, data, q);
+    let w = &mut data.deriv;
     // the frame R: body 1's placement at q
     let r_inv = data.x_up[1].inverse();
     w.o_m[0] = r_inv;
@@ -234,8 +232,7 @@ pub(crate) fn rnea_derivatives_unchecked(
         let p = model.parent[i];
         if p > 0 {
             w.ic[p] += ic;
-            let bp = w.bc[p] + bc;
-            w.bc[p] = bp;
+            w.bc[p] += bc;
             w.f[p] += fi;
         }
     }

@@ -20,7 +20,7 @@ use crate::configuration::integrate;
 use crate::controller::Controller;
 use crate::data::Data;
 use crate::energy::mechanical_energy;
-use crate::error::{check_vec, finite_result, Error, Result};
+use crate::error::{check_len, check_vec, finite_result, Error, Result};
 use crate::joint::JointModel;
 use crate::model::Model;
 use crate::spatial::Force;
@@ -197,6 +197,14 @@ pub(crate) fn accelerations(
     tau_total: &mut [f64],
     a: &mut [f64],
 ) -> Result<()> {
+    total_joint_forces(model, v, tau, opts, tau_total);
+    a.copy_from_slice(aba(model, data, q, v, tau_total, opts.f_ext)?);
+    Ok(())
+}
+
+/// `τ_total = τ − d v − μ sign(v)` (nv): the joint forces plus URDF damping and Coulomb friction
+/// when `opts.joint_dynamics`, else τ. The one place the step and its linearisation take them from.
+pub(crate) fn total_joint_forces(model: &Model, v: &[f64], tau: &[f64], opts: &StepOptions, tau_total: &mut [f64]) {
     tau_total.copy_from_slice(tau);
     if opts.joint_dynamics {
         for k in 0..model.nv {
@@ -204,8 +212,6 @@ pub(crate) fn accelerations(
             tau_total[k] -= model.damping[k] * v[k] + model.friction[k] * s;
         }
     }
-    a.copy_from_slice(aba(model, data, q, v, tau_total, opts.f_ext)?);
-    Ok(())
 }
 
 /// One step of a fixed-step integrator (`Euler`, `SemiImplicitEuler`, `Rk4`) of length `dt` from
@@ -227,8 +233,8 @@ pub fn step(
     v_out: &mut [f64],
 ) -> Result<()> {
     check_step(model, q, v, tau, dt, integrator, opts)?;
-    check_vec_len("q_out", q_out.len(), model.nq)?;
-    check_vec_len("v_out", v_out.len(), model.nv)?;
+    check_len("q_out", q_out.len(), model.nq)?;
+    check_len("v_out", v_out.len(), model.nv)?;
     let mut sw = data.step_work.take().unwrap_or_else(|| Box::new(crate::linearize::StepWork::new(model)));
     q_out.copy_from_slice(q);
     v_out.copy_from_slice(v);
@@ -266,12 +272,6 @@ pub(crate) fn check_step(model: &Model, q: &[f64], v: &[f64], tau: &[f64], dt: f
     Ok(())
 }
 
-fn check_vec_len(argument: &str, got: usize, expected: usize) -> Result<()> {
-    if got != expected {
-        return Err(Error::Dimension { argument: argument.into(), expected, got });
-    }
-    Ok(())
-}
 
 /// `out = dexp⁻¹(ξ) u`, joint by joint.
 pub(crate) fn dexp_inv(model: &Model, xi: &[f64], u: &[f64], out: &mut [f64]) {
