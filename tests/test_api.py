@@ -158,6 +158,11 @@ def test_inexact_dtypes_are_refused(arm):
         with pytest.raises(ValueError, match=f"argument 'q' must hold real numbers .*{what}"):
             arm.rnea(bad, v, v)
     np.testing.assert_array_equal(arm.rnea(np.zeros(arm.nq, dtype=np.int32), v, v), arm.rnea(q, v, v))
+    # matrices and free-length vectors too
+    with pytest.raises(ValueError, match="argument 'f_ext' must hold real numbers .*complex"):
+        arm.rnea(q, v, v, f_ext=np.zeros((arm.n_bodies, 6), dtype=complex))
+    with pytest.raises(ValueError, match="argument 'gravity' must hold real numbers .*booleans"):
+        arm.with_gravity(np.array([True, False, True]))
 
 
 def test_overflow_is_an_error_not_garbage(floating_arm):

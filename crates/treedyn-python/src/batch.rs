@@ -58,15 +58,16 @@ pub(crate) fn shape_of(obj: &Bound<'_, PyAny>) -> String {
     }
 }
 
-/// Refuses arguments whose numbers do not convert to float64 without losing meaning: complex
-/// (the imaginary part would be dropped), booleans, strings and objects. Integers and float32 convert exactly.
-fn reject_inexact_dtype(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<()> {
+/// The argument as a numpy array (`numpy.asarray`), refusing numbers that do not convert to
+/// float64 without losing meaning: complex (the imaginary part would be dropped), booleans,
+/// strings and objects; integers and float32 convert exactly. What numpy cannot convert at all is
+/// returned as it is, for the caller's extraction to report with the shape.
+pub(crate) fn real_array<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, PyAny>> {
     let np = obj.py().import("numpy")?;
-    let Ok(kind) = np.call_method1("asarray", (obj,)).and_then(|a| a.getattr("dtype")?.getattr("kind")?.extract::<String>()) else {
-        return Ok(()); // not convertible at all: the extraction below reports it with the shape
-    };
+    let Ok(arr) = np.call_method1("asarray", (obj,)) else { return Ok(obj.clone()) };
+    let kind: String = arr.getattr("dtype")?.getattr("kind")?.extract()?;
     let what = match kind.as_str() {
-        "f" | "i" | "u" => return Ok(()),
+        "f" | "i" | "u" => return Ok(arr),
         "c" => "complex numbers (the imaginary part would be dropped)",
         "b" => "booleans",
         "U" | "S" => "strings",
@@ -82,8 +83,7 @@ pub(crate) fn input<'py>(obj: &Bound<'py, PyAny>, name: &str, width: usize, batc
     let (src, shape): (Src<'py>, Vec<usize>) = match obj.cast::<PyArrayDyn<f64>>() {
         Ok(a) if a.is_c_contiguous() => (Src::Direct(a.clone()), a.shape().to_vec()),
         _ => {
-            reject_inexact_dtype(obj, name)?;
-            let arr: PyArrayLikeDyn<'py, f64, AllowTypeChange> = obj.extract().map_err(|_| {
+            let arr: PyArrayLikeDyn<'py, f64, AllowTypeChange> = real_array(obj, name)?.extract().map_err(|_| {
                 PyValueError::new_err(format!(
                     "argument '{name}' must be a float array of shape {}, got shape {}",
                     expected(),
@@ -228,10 +228,7 @@ where
     let arr = output(py, out, &shape, &inputs)?;
     // SAFETY: `arr` is C-contiguous (checked or new) and overlaps no input (checked).
     let out_s = unsafe { arr.as_slice_mut().map_err(|_| PyValueError::new_err("argument 'out' must be C-contiguous"))? };
-    if item > 0 && out_s.len() / item < rows.map(|r| r.0).unwrap_or(1) {
-        return Err(PyValueError::new_err("argument 'out' is too small"));
-    }
-    let n = rows.map(|r| r.0).unwrap_or(1);
+    let n = rows.map(|r| r.0).unwrap_or(1); // (`output` checked the shape of `out`)
     let state = |i: usize| -> [&[f64]; K] { std::array::from_fn(|k| inputs[k].row(i)) };
     let result: Result<(), (usize, treedyn::Error)> = if n < PARALLEL_MIN {
         let mut guard = data.try_lock();

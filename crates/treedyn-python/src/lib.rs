@@ -24,8 +24,9 @@ fn write_transforms(ts: &[Transform], o: &mut [f64]) {
     }
 }
 
-fn scalar_or_array(py: Python<'_>, arr: Arr<'_>, batched: bool) -> PyResult<Py<PyAny>> {
-    if batched {
+/// A float for a single state (a 0-d result), the (N,) array for a batch.
+fn scalar_or_array(py: Python<'_>, arr: Arr<'_>) -> PyResult<Py<PyAny>> {
+    if arr.ndim() > 0 {
         Ok(arr.into_any().unbind())
     } else {
         let x: f64 = arr.readonly().as_slice().map_err(|e| PyValueError::new_err(e.to_string()))?[0];
@@ -67,7 +68,7 @@ fn in1<'py>(obj: &Bound<'py, PyAny>, name: &str, width: usize) -> PyResult<batch
 /// Reads argument `name` as a float64 matrix of shape (rows, cols), row-major; `what` says what
 /// the rows are, for the error message.
 fn in_rows(obj: &Bound<'_, PyAny>, name: &str, rows: usize, cols: usize, what: &str) -> PyResult<Vec<f64>> {
-    let arr: PyArrayLike2<'_, f64, AllowTypeChange> = obj.extract().map_err(|_| {
+    let arr: PyArrayLike2<'_, f64, AllowTypeChange> = batch::real_array(obj, name)?.extract().map_err(|_| {
         PyValueError::new_err(format!(
             "argument '{name}' must be a 2-D float array of shape ({rows}, {cols}) ({what}), got shape {}",
             shape_of(obj)
@@ -353,8 +354,9 @@ impl PyModel {
 
 /// Reads a 1-D float array of any length.
 fn in1_any(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
-    let arr: PyArrayLike1<'_, f64, AllowTypeChange> =
-        obj.extract().map_err(|_| PyValueError::new_err(format!("argument '{name}' must be a 1-D array, got shape {}", shape_of(obj))))?;
+    let arr: PyArrayLike1<'_, f64, AllowTypeChange> = batch::real_array(obj, name)?
+        .extract()
+        .map_err(|_| PyValueError::new_err(format!("argument '{name}' must be a 1-D array, got shape {}", shape_of(obj))))?;
     Ok(arr.as_array().to_vec())
 }
 
@@ -873,22 +875,20 @@ impl PyModel {
     /// Kinetic energy ½ vᵀ M v (J): a float, or (N,) for a batch.
     fn kinetic_energy<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
         let (q, v) = (input(q, "q", self.model.nq, true)?, input(v, "v", self.model.nv, true)?);
-        let batched = q.rows.is_some() || v.rows.is_some();
         let arr = run(py, &self.model, &self.data, [&q, &v], ["q", "v"], None, &[], |m, d, [q, v], o| {
             o[0] = treedyn::kinetic_energy(m, d, q, v)?;
             Ok(())
         })?;
-        scalar_or_array(py, arr, batched)
+        scalar_or_array(py, arr)
     }
     /// Potential energy in gravity (J), zero at the world origin: a float, or (N,) for a batch.
     fn potential_energy<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
         let q = input(q, "q", self.model.nq, true)?;
-        let batched = q.rows.is_some();
         let arr = run(py, &self.model, &self.data, [&q], ["q"], None, &[], |m, d, [q], o| {
             o[0] = treedyn::potential_energy(m, d, q)?;
             Ok(())
         })?;
-        scalar_or_array(py, arr, batched)
+        scalar_or_array(py, arr)
     }
     /// Centre of mass (3,) in the world frame; batched.
     #[pyo3(signature = (q, out=None))]
