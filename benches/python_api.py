@@ -15,10 +15,9 @@ model.bias_forces(q, v)                 pin.nonLinearEffects(m, d, q, v)
 model.coriolis_matrix(q, v)             pin.computeCoriolisMatrix(m, d, q, v)
 model.inverse_mass_matrix(q)            pin.computeMinverse(m, d, q) (upper triangle only)
 
-bench_batched() (--batched, by default panda and talos_full when treedyn has a batched API) times a
-10,000-state batch: Python loops over pin.rnea / pin.aba and over treedyn's model.rnea / model.aba,
-pin.rneaInParallel / pin.abaInParallel, and treedyn's batched form: Model.rnea_batch if it exists,
-else model.rnea itself with a leading batch axis (skipped when neither exists).
+bench_batched() (--batched, by default panda and talos_full) times a 10,000-state batch: Python
+loops over pin.rnea / pin.aba and over treedyn's model.rnea / model.aba, pin.rneaInParallel /
+pin.abaInParallel, and treedyn's model.rnea / model.aba with a leading batch axis.
 """
 
 from __future__ import annotations
@@ -177,8 +176,7 @@ def bench_batched(h: dict, batch: int = 10_000, num_threads: int | None = None, 
 
     Pinocchio: a Python loop over pin.rnea / pin.aba, and pin.rneaInParallel / pin.abaInParallel
     (column-major nq x N / nv x N arrays, a ModelPool of num_threads models). treedyn: a Python
-    loop, and its batched form (Model.rnea_batch / aba_batch if they exist, else model.rnea /
-    model.aba with N x nq / N x nv arrays), with num_threads threads; skipped when it has none.
+    loop, and model.rnea / model.aba with N x nq / N x nv arrays on num_threads threads.
     Pinocchio's parallel results and treedyn's batched results are checked against the loop.
     """
     import pinocchio as pin
@@ -196,7 +194,7 @@ def bench_batched(h: dict, batch: int = 10_000, num_threads: int | None = None, 
     from treedyn.interop.pinocchio import PinocchioMap
 
     pmap = PinocchioMap(td, pm)
-    out = {"batch": batch, "num_threads": num_threads, "ms": {}, "ns_per_state": {}, "skipped": []}
+    out = {"batch": batch, "num_threads": num_threads, "ms": {}, "ns_per_state": {}}
 
     def timed(label, fn):
         fn()  # warm-up, and the result to check
@@ -230,32 +228,13 @@ def bench_batched(h: dict, batch: int = 10_000, num_threads: int | None = None, 
         td_loop = getattr(td, alg)
         timed(f"{alg}: treedyn model.{alg} Python loop", loop(td_loop, T["q"], T["v"], T[third]))
 
-        # treedyn's batched form: Model.<alg>_batch(Q, V, X) if it exists, else Model.<alg> itself
-        # with a leading batch axis (N x nq / N x nv arrays) when treedyn has set_num_threads
-        name = f"{alg}_batch"
-        if hasattr(treedyn.Model, name):
-            f, label = getattr(td, name), f"{alg}: treedyn model.{name}"
-        elif hasattr(treedyn, "set_num_threads"):
-            f, label = td_loop, f"{alg}: treedyn model.{alg} batched"
-        else:
-            out["skipped"].append(f"treedyn Model.{name} (not available)")
-            continue
-        if hasattr(treedyn, "set_num_threads"):
-            treedyn.set_num_threads(num_threads)
-        try:
-            got = np.asarray(f(T["q"], T["v"], T[third]))
-        except (TypeError, ValueError) as e:  # an API in the making: report instead of failing the run
-            out["skipped"].append(f"{label}: {e}")
-            continue
-        if got.shape == (td.nv, batch):  # accept a column-major (nv x N) result too
-            got = got.T
-        if got.shape != (batch, td.nv):
-            out["skipped"].append(f"{label}: result of shape {got.shape}, expected ({batch}, {td.nv})")
-            continue
+        # treedyn's batched form: the same method with a leading batch axis (N x nq / N x nv)
+        treedyn.set_num_threads(num_threads)
+        got = td_loop(T["q"], T["v"], T[third])
         err = np.abs(pmap.v_to_pin(got) - expected).max() / (1 + np.abs(expected).max())
         if not err < 1e-8:
-            out["skipped"].append(f"{label}: DISAGREES with Pinocchio (relative error {err:.2e})")
-            continue
+            raise SystemExit(f"{h['name']}: batched treedyn {alg} disagrees with Pinocchio (relative error {err:.2e})")
+        label, f = f"{alg}: treedyn model.{alg} batched", td_loop
         timed(f"{label} ({num_threads} threads)", lambda: f(T["q"], T["v"], T[third]))
     return out
 
@@ -270,9 +249,7 @@ def main() -> None:
     ap.add_argument(
         "--batched",
         default="auto",
-        help="comma-separated models for bench_batched, '' for none; 'auto' (default): "
-        f"{','.join(BATCHED_MODELS)} when treedyn has a batched API (Model.rnea_batch, or set_num_threads "
-        "and a leading batch axis), else none",
+        help=f"comma-separated models for bench_batched, '' for none; 'auto' (default): {','.join(BATCHED_MODELS)}",
     )
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
@@ -297,10 +274,7 @@ def main() -> None:
         h = read_states(args.states, name)
         result["models"][name] = bench_model(h, args.count, args.repeats, args.min_ms / 1e3)
         print(f"python api: {name} done", file=sys.stderr)
-    batched = args.batched
-    if batched == "auto":
-        has_batch = hasattr(treedyn.Model, "rnea_batch") or hasattr(treedyn, "set_num_threads")
-        batched = ",".join(BATCHED_MODELS) if has_batch else ""
+    batched = ",".join(BATCHED_MODELS) if args.batched == "auto" else args.batched
     for name in [n for n in batched.split(",") if n]:
         states = read_states(args.states, name)
         result["batched"][name] = bench_batched(states)

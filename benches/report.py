@@ -238,14 +238,10 @@ def tables(results: dict, py_api: dict) -> tuple[str, str, str]:
     batched = ""
     if py_api.get("batched"):
         lines = ["| model | variant | ms per batch | ns per state |", "|---|---|--:|--:|"]
-        skipped = []
         for m, r in py_api["batched"].items():
             for label, ms in r["ms"].items():
                 lines.append(f"| {m} | {label} | {ms:.2f} | {fmt_ns(r['ns_per_state'][label])} |")
-            skipped += [f"{m}: {s}" for s in r.get("skipped", [])]
         batched = "\n".join(lines)
-        if skipped:
-            batched += "\n\nSkipped: " + "; ".join(skipped)
     return native, python, batched
 
 

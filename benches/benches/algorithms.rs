@@ -11,7 +11,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use treedyn_benches::{call, dispatch, read_all_states, states_dir, Bench, ALGORITHMS};
 
 fn bench_one<const A: usize>(c: &mut Criterion, b: &mut Bench) {
-    let mut group = c.benchmark_group(format!("{}/{}", ALGORITHMS[A].0, b.states.name));
+    let mut group = c.benchmark_group(format!("{}/{}", ALGORITHMS[A], b.states.name));
     let n = b.states.count;
     let mut k = 0;
     group.bench_function("treedyn", |bencher| {

@@ -223,19 +223,20 @@ impl Bench {
     }
 }
 
-/// The timed algorithms: (key used in every result file, label).
-pub const ALGORITHMS: [(&str, &str); 11] = [
-    ("fk", "forward kinematics"),
-    ("jacobian", "frame Jacobian (LOCAL)"),
-    ("rnea", "RNEA"),
-    ("crba", "CRBA"),
-    ("aba", "ABA"),
-    ("bias", "bias forces / NLE"),
-    ("coriolis", "Coriolis matrix"),
-    ("minv", "inverse mass matrix"),
-    ("rnea_derivatives", "RNEA derivatives (∂τ/∂q, ∂τ/∂v, M)"),
-    ("aba_derivatives", "ABA derivatives (∂q̈/∂q, ∂q̈/∂v, M⁻¹)"),
-    ("aba_fd", "ABA derivatives by central differences of ABA (∂q̈/∂q, ∂q̈/∂v)"),
+/// The timed algorithms, by the key used in every result file (the labels of the report are in
+/// benches/models.py; `aba_fd` is treedyn's own finite-difference baseline of the ABA derivatives).
+pub const ALGORITHMS: [&str; 11] = [
+    "fk",
+    "jacobian",
+    "rnea",
+    "crba",
+    "aba",
+    "bias",
+    "coriolis",
+    "minv",
+    "rnea_derivatives",
+    "aba_derivatives",
+    "aba_fd",
 ];
 
 pub const FK: usize = 0;

@@ -93,7 +93,7 @@ fn main() {
         let ns: Vec<String> = (0..ALGORITHMS.len())
             .map(|alg| {
                 let t = dispatch!(alg, time_algorithm(&mut b, repeats, min_ms));
-                format!("\"{}\": {t:.2}", ALGORITHMS[alg].0)
+                format!("\"{}\": {t:.2}", ALGORITHMS[alg])
             })
             .collect();
         print!("      \"ns\": {{{}}}\n    }}", ns.join(", "));
