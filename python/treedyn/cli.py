@@ -51,10 +51,8 @@ def cmd_simulate(args) -> int:
     model = _load(args)
     q0 = np.array(args.q0) if args.q0 is not None else model.neutral()
     v0 = np.array(args.v0) if args.v0 is not None else np.zeros(model.nv)
-    if args.controller == "zero":
-        ctrl = controllers.Zero()
-    elif args.controller == "gravity":
-        ctrl = controllers.GravityCompensation()
+    if args.controller in controllers.BY_NAME:
+        ctrl = controllers.BY_NAME[args.controller]()
     else:
         kp = args.kp[0] if len(args.kp) == 1 else np.array(args.kp)
         kd = args.kd[0] if len(args.kd) == 1 else np.array(args.kd)
@@ -92,8 +90,8 @@ def cmd_inverse_dynamics(args) -> int:
 
     model = _load(args)
     arr = read_arrays(args.trajectory)
-    v = arr.get("v") if args.use_velocities and arr.get("v") is not None and arr["v"].shape[1] == model.nv else None
-    a = arr.get("a") if args.use_velocities and arr.get("a") is not None and arr["a"].shape[1] == model.nv else None
+    # the file's v and a when asked (a wrong shape is reported by inverse_dynamics_trajectory)
+    v, a = (arr.get("v"), arr.get("a")) if args.use_velocities else (None, None)
     tau = model.inverse_dynamics_trajectory(arr["t"], arr["q"], v, a)
     out = args.out
     if out.endswith(".npz"):
