@@ -46,7 +46,7 @@ pub fn frame_jacobian<'d>(
     let f = model.frame(frame)?;
     model.check_q(q)?;
     if reference == ReferenceFrame::Local {
-        local_jacobian(model, data, q, f.body, f.placement.inverse());
+        local_jacobian(model, data, Some(q), f.body, f.placement.inverse());
     } else {
         chain_kinematics(model, data, q, f.body);
         let o_mf = data.o_m[f.body].compose(&f.placement);
@@ -64,13 +64,15 @@ pub fn body_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], body: usi
         });
     }
     model.check_q(q)?;
-    local_jacobian(model, data, q, body, Transform::IDENTITY);
+    local_jacobian(model, data, Some(q), body, Transform::IDENTITY);
     finite_result("J", &data.j)
 }
 
 /// Jacobian in a frame f rigidly attached to `body`, with `f_m_body` the body's placement in f,
-/// into `data.j`; q unchecked. `data.x_up` and `data.o_m` are not touched.
-pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: &[f64], body: usize, f_m_body: Transform) {
+/// into `data.j`. With `Some(q)` (unchecked) the joint placements are computed from q and
+/// `data.x_up`, `data.o_m` are not touched; with `None` they are read from `data.x_up`, which must
+/// hold the supporting chain's (e.g. after `chain_placements`).
+pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: Option<&[f64]>, body: usize, f_m_body: Transform) {
     let nv = model.nv;
     data.j.iter_mut().for_each(|x| *x = 0.0);
     // backward pass (frame to root): f_M_i, and the columns f_X_i S_i of each supporting joint
@@ -93,7 +95,10 @@ pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: &[f64], body: us
                 data.j[r * nv + col] = arr[r];
             }
         }
-        let x_up = j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]);
+        let x_up = match q {
+            Some(q) => j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]),
+            None => data.x_up[i],
+        };
         f_m_i = f_m_i.compose_inverse(&x_up); // f_M_parent = f_M_i · (parent_M_i)⁻¹
         i = model.parent[i];
     }

@@ -38,7 +38,7 @@ pub fn frame_velocity_derivatives<'d>(
     let nv = model.nv;
     chain_placements(model, data, q, f.body);
     let o_mf = data.o_m[f.body].compose(&f.placement);
-    local_jacobian(model, data, q, f.body, f.placement.inverse());
+    local_jacobian(model, data, None, f.body, f.placement.inverse()); // the chain's x_up from above
     let col = |j: &[f64], k: usize| Motion::from_slice(&[j[k], j[nv + k], j[2 * nv + k], j[3 * nv + k], j[4 * nv + k], j[5 * nv + k]]);
     // the frame's velocity (local), then per joint from the root: W_k and the columns
     let mut vel = Motion::ZERO;
