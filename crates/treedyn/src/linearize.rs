@@ -134,9 +134,7 @@ fn linearize(
     sw.kxi[0].copy_from_slice(v);
     let d = &mut sw.d_kxi[0];
     d.iter_mut().for_each(|x| *x = 0.0);
-    for r in 0..nv {
-        d[r * w + nv + r] = 1.0;
-    }
+    add_e_v(nv, d);
     match integrator {
         Integrator::Euler => {
             // q⁺ = q ⊕ h v: δξ = h E_v; v⁺ = v + h kv_0
@@ -174,9 +172,7 @@ fn linearize(
                     dxi[i] = c * dkxi[i];
                     dvs[i] = c * dkv[i];
                 }
-                for r in 0..nv {
-                    dvs[r * w + nv + r] += 1.0;
-                }
+                add_e_v(nv, dvs);
                 tangent_of_integrate(model, sw);
                 let qs = std::mem::take(&mut sw.qs);
                 let vs = std::mem::take(&mut sw.vs);
@@ -206,9 +202,7 @@ fn linearize(
                 sw.d_xi[i] = h6 * (sw.d_kxi[0][i] + 2.0 * sw.d_kxi[1][i] + 2.0 * sw.d_kxi[2][i] + sw.d_kxi[3][i]);
                 sw.d_vs[i] = h6 * (sw.d_kv[0][i] + 2.0 * sw.d_kv[1][i] + 2.0 * sw.d_kv[2][i] + sw.d_kv[3][i]);
             }
-            for r in 0..nv {
-                sw.d_vs[r * w + nv + r] += 1.0;
-            }
+            add_e_v(nv, &mut sw.d_vs);
         }
         Integrator::Dopri5 { .. } => unreachable!("refused by check_step"),
     }
@@ -230,12 +224,16 @@ fn linearize(
 
 /// `d_vs = E_v + h d_kv` (nv × 3nv): the derivative of `v + h kv`.
 fn velocity_update(nv: usize, h: f64, d_kv: &[f64], d_vs: &mut [f64]) {
-    let w = 3 * nv;
     for (x, e) in d_vs.iter_mut().zip(d_kv) {
         *x = h * e;
     }
+    add_e_v(nv, d_vs);
+}
+
+/// `d += E_v`: the identity in the δv columns of an nv × 3nv derivative (columns δq, δv, δτ).
+fn add_e_v(nv: usize, d: &mut [f64]) {
     for r in 0..nv {
-        d_vs[r * w + nv + r] += 1.0;
+        d[r * 3 * nv + nv + r] += 1.0;
     }
 }
 
