@@ -49,12 +49,6 @@ pub struct Data {
     pub d_inv: Vec<[f64; 6]>,
     /// `u = τ − Sᵀ p^A`, per coordinate of v.
     pub u: Vec<f64>,
-    /// Bias forces per (body, column) of the M⁻¹ recursion (n_bodies × nv; allocated by the first
-    /// call of `inverse_mass_matrix`, as it grows with n²).
-    pub minv_p: Vec<Force>,
-    /// Accelerations per (body, column) of the M⁻¹ recursion (n_bodies × nv; allocated with
-    /// `minv_p`).
-    pub minv_a: Vec<Motion>,
     /// Joint motion subspace columns in the world frame, per coordinate of v.
     pub s_world: Vec<Motion>,
     /// The Coriolis matrix's `B_i` (and their subtree sums), per body, world frame.
@@ -83,6 +77,9 @@ pub struct Data {
     pub step_b: Vec<f64>,
     /// Scratch of the RNEA derivatives.
     pub(crate) deriv: crate::rnea_derivatives::DerivativeWork,
+    /// The LTDL factors of M on the packed λ chains (written by `forward_dynamics_crba` and
+    /// `inverse_mass_matrix`; `ltdl` holds them in the dense layout).
+    pub(crate) factors: crate::forward_dynamics::LtdlFactors,
     /// Scratch of the products with M⁻¹ in `aba_derivatives`: (row, coefficients) of a column.
     pub(crate) deriv_rows: Vec<(usize, f64, f64)>,
     /// Scratch of single steps and their linearisation (allocated by the first call).
@@ -115,8 +112,6 @@ impl Data {
             u_cols: vec![Force::ZERO; nv],
             d_inv: vec![[0.0; 6]; nv],
             u: vec![0.0; nv],
-            minv_p: Vec::new(),
-            minv_a: Vec::new(),
             s_world: vec![Motion::ZERO; nv],
             coriolis_b: vec![Mat6::ZERO; nb],
             fcols: vec![0.0; 6 * nv],
@@ -130,6 +125,7 @@ impl Data {
             step_b: Vec::new(),
             deriv: crate::rnea_derivatives::DerivativeWork::new(model),
             deriv_rows: Vec::with_capacity(model.nv),
+            factors: crate::forward_dynamics::LtdlFactors::new(model),
             step_work: None,
         }
     }

@@ -32,50 +32,128 @@ pub fn forward_dynamics_crba<'d>(
     }
     rnea_pass(model, data, q, Some(v), None, f_ext, model.gravity);
     crba_unchecked(model, data); // (a non-finite M shows in the pivots or in q̈)
-    ltdl(model, &data.m, &mut data.ltdl)?;
+    data.factors.factor(model, &data.m)?;
+    data.factors.unpack(model.nv, &mut data.ltdl);
     for k in 0..model.nv {
         data.ddq[k] = tau[k] - data.tau[k];
     }
-    ltdl_solve(model, &data.ltdl, &mut data.ddq);
+    data.factors.solve(&mut data.ddq);
     finite_result("ddq", &data.ddq)
 }
 
 /// Factorises `M = Lᵀ D L` (M row-major nv × nv, symmetric) into `h`: D on the diagonal, L
 /// strictly below it (entries off the λ chains are not touched and not read). A pivot at or
 /// below `1e-14 · M_kk` or the smallest normal f64 (or not finite) is reported as singular at the
-/// joint owning that coordinate.
+/// joint owning that coordinate. Allocates its packed workspace ([`Data`] holds one for the
+/// algorithms).
 pub fn ltdl(model: &Model, m: &[f64], h: &mut [f64]) -> Result<()> {
-    let nv = model.nv;
-    let lambda = &model.parent_dof;
-    // copy the lower triangle's tree pattern
-    for k in 0..nv {
-        h[k * nv + k] = m[k * nv + k];
-        let mut i = lambda[k];
-        while i != NO_PARENT {
-            h[k * nv + i] = m[k * nv + i];
-            i = lambda[i];
-        }
-    }
-    // from the leaves to the root
-    for k in (0..nv).rev() {
-        let d = h[k * nv + k];
-        // relative to M_kk, and never below the smallest normal f64 (so that 1/d is finite)
-        if !(d > (1e-14 * m[k * nv + k].abs()).max(f64::MIN_POSITIVE)) || !d.is_finite() {
-            return Err(Error::Singular { joint: model.joints[model.v_body[k]].name.clone(), pivot: d });
-        }
-        let mut i = lambda[k];
-        while i != NO_PARENT {
-            let a = h[k * nv + i] / d;
-            let mut j = i;
-            while j != NO_PARENT {
-                h[i * nv + j] -= a * h[k * nv + j];
-                j = lambda[j];
-            }
-            h[k * nv + i] = a;
-            i = lambda[i];
-        }
-    }
+    let mut f = LtdlFactors::new(model);
+    f.factor(model, m)?;
+    f.unpack(model.nv, h);
     Ok(())
+}
+
+/// The λ chain of every coordinate packed row after row (nearest ancestor first), with the LTDL
+/// factors on it: row k of L restricted to its chain is `l[start[k]..start[k + 1]]` at the
+/// coordinates `chain[start[k]..start[k + 1]]`. The chain of an ancestor i of k is a suffix of k's,
+/// so every update of the factorisation is a contiguous row operation. Σ depth entries (at most
+/// nv²/2).
+#[derive(Clone, Debug)]
+pub(crate) struct LtdlFactors {
+    /// Offsets of the rows (nv + 1).
+    pub(crate) start: Vec<usize>,
+    /// Ancestor coordinates of each row.
+    pub(crate) chain: Vec<usize>,
+    /// L on the chains.
+    pub(crate) l: Vec<f64>,
+    /// D (nv).
+    pub(crate) d: Vec<f64>,
+}
+
+impl LtdlFactors {
+    pub(crate) fn new(model: &Model) -> LtdlFactors {
+        let mut start = Vec::with_capacity(model.nv + 1);
+        let mut chain = Vec::new();
+        start.push(0);
+        for k in 0..model.nv {
+            let mut i = model.parent_dof[k];
+            while i != NO_PARENT {
+                chain.push(i);
+                i = model.parent_dof[i];
+            }
+            start.push(chain.len());
+        }
+        let n = chain.len();
+        LtdlFactors { start, chain, l: vec![0.0; n], d: vec![0.0; model.nv] }
+    }
+
+    /// Factorises M (row-major nv × nv, symmetric; only the tree pattern of the lower triangle is
+    /// read); the pivot test of [`ltdl`].
+    pub(crate) fn factor(&mut self, model: &Model, m: &[f64]) -> Result<()> {
+        let nv = model.nv;
+        for k in 0..nv {
+            self.d[k] = m[k * nv + k];
+            for n in self.start[k]..self.start[k + 1] {
+                self.l[n] = m[k * nv + self.chain[n]];
+            }
+        }
+        // from the leaves to the root: for each ancestor i of k (the n-th), row i on its chain
+        // (k's chain after i) −= (L_ki / D_k) · row k
+        for k in (0..nv).rev() {
+            let dk = self.d[k];
+            // relative to M_kk, and never below the smallest normal f64 (so that 1/d is finite)
+            if !(dk > (1e-14 * m[k * nv + k].abs()).max(f64::MIN_POSITIVE)) || !dk.is_finite() {
+                return Err(Error::Singular { joint: model.joints[model.v_body[k]].name.clone(), pivot: dk });
+            }
+            let sk = self.start[k];
+            let (rows_above, from_k) = self.l.split_at_mut(sk);
+            let lk = &mut from_k[..self.start[k + 1] - sk];
+            for n in 0..lk.len() {
+                let i = self.chain[sk + n];
+                let a = lk[n] / dk;
+                self.d[i] -= a * lk[n];
+                let li = &mut rows_above[self.start[i]..self.start[i + 1]];
+                for (x, y) in li.iter_mut().zip(&lk[n + 1..]) {
+                    *x -= a * y;
+                }
+                lk[n] = a;
+            }
+        }
+        Ok(())
+    }
+
+    /// The factors in the dense layout of [`ltdl`] (D on the diagonal, L on the chains below it).
+    pub(crate) fn unpack(&self, nv: usize, h: &mut [f64]) {
+        for k in 0..nv {
+            h[k * nv + k] = self.d[k];
+            for n in self.start[k]..self.start[k + 1] {
+                h[k * nv + self.chain[n]] = self.l[n];
+            }
+        }
+    }
+
+    /// Solves `Lᵀ D L x = b` in place.
+    pub(crate) fn solve(&self, b: &mut [f64]) {
+        let nv = self.d.len();
+        // Lᵀ z = b, from the leaves
+        for i in (0..nv).rev() {
+            let bi = b[i];
+            for n in self.start[i]..self.start[i + 1] {
+                b[self.chain[n]] -= self.l[n] * bi;
+            }
+        }
+        for i in 0..nv {
+            b[i] /= self.d[i];
+        }
+        // L x = D⁻¹ z, from the root
+        for i in 0..nv {
+            let mut x = b[i];
+            for n in self.start[i]..self.start[i + 1] {
+                x -= self.l[n] * b[self.chain[n]];
+            }
+            b[i] = x;
+        }
+    }
 }
 
 /// Solves `Lᵀ D L x = b` in place (`b` becomes x) with the factors from [`ltdl`].
