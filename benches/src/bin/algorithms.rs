@@ -4,7 +4,7 @@
 //! result is the median over `--repeats` repeats.
 //!
 //! Usage: `cargo run --release -p treedyn-benches --bin algorithms -- [--states DIR]
-//! [--variant NAME] [--repeats R] [--min-ms MS] [--only MODEL,...]`
+//! [--variant NAME] [--repeats R] [--min-ms MS] [--only MODEL,...] [--algs KEY,...]`
 //! (states: `--states`, else `$TREEDYN_BENCH_STATES`, else `bench/states` of the repository).
 
 use std::hint::black_box;
@@ -43,6 +43,7 @@ fn main() {
     let mut repeats = 7usize;
     let mut min_ms = 20.0f64;
     let mut only: Option<Vec<String>> = None;
+    let mut algs: Option<Vec<String>> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut value = || args.next().unwrap_or_else(|| panic!("missing value after {a}"));
@@ -52,8 +53,9 @@ fn main() {
             "--repeats" => repeats = value().parse().expect("--repeats"),
             "--min-ms" => min_ms = value().parse().expect("--min-ms"),
             "--only" => only = Some(value().split(',').map(String::from).collect()),
+            "--algs" => algs = Some(value().split(',').map(String::from).collect()),
             _ => {
-                eprintln!("usage: algorithms [--states DIR] [--variant NAME] [--repeats R] [--min-ms MS] [--only MODEL,...]");
+                eprintln!("usage: algorithms [--states DIR] [--variant NAME] [--repeats R] [--min-ms MS] [--only MODEL,...] [--algs KEY,...]");
                 std::process::exit(2);
             }
         }
@@ -91,6 +93,7 @@ fn main() {
         first = false;
         println!("      \"check\": {{\"rnea_sum\": {rnea_sum:.12e}, \"aba_sum\": {aba_sum:.12e}}},");
         let ns: Vec<String> = (0..ALGORITHMS.len())
+            .filter(|&alg| algs.as_ref().is_none_or(|a| a.iter().any(|k| k == ALGORITHMS[alg])))
             .map(|alg| {
                 let t = dispatch!(alg, time_algorithm(&mut b, repeats, min_ms));
                 format!("\"{}\": {t:.2}", ALGORITHMS[alg])
