@@ -192,11 +192,42 @@ impl JointModel {
         }
     }
 
+    /// [`JointModel::child_placement`] written into `out` and returned, always inlined (for the
+    /// kinematics loops). The joints without a specialised product write `out` out of line and the
+    /// result is read back from it, so that the arms meet on plain values: a transform returned by
+    /// the out-of-line call would send every arm's result through a stack slot, and the wide loads
+    /// that read it back stall store-to-load forwarding on the arms' narrow stores.
+    #[inline(always)]
+    pub(crate) fn child_placement_into(&self, placement: &Transform, q: &[f64], out: &mut Transform) -> Transform {
+        // one arm per axis, so that the columns mixed are known at compile time (a run-time column
+        // index sends the matrix through memory too)
+        let x = match *self {
+            JointModel::RevoluteX => rotate_columns::<1, 2>(placement, q[0]),
+            JointModel::RevoluteY => rotate_columns::<2, 0>(placement, q[0]),
+            JointModel::RevoluteZ => rotate_columns::<0, 1>(placement, q[0]),
+            JointModel::PrismaticX => translate_along::<0>(placement, q[0]),
+            JointModel::PrismaticY => translate_along::<1>(placement, q[0]),
+            JointModel::PrismaticZ => translate_along::<2>(placement, q[0]),
+            _ => {
+                self.general_child_placement_into(placement, q, out);
+                return *out;
+            }
+        };
+        *out = x;
+        x
+    }
+
     /// [`JointModel::child_placement`] of the joints without a specialised product, kept out of
     /// line so that the axis-aligned cases inline into the algorithms' loops.
     #[inline(never)]
     fn general_child_placement(&self, placement: &Transform, q: &[f64]) -> Transform {
         placement.compose(&self.transform(q))
+    }
+
+    /// [`JointModel::general_child_placement`] into `out`.
+    #[inline(never)]
+    fn general_child_placement_into(&self, placement: &Transform, q: &[f64], out: &mut Transform) {
+        *out = placement.compose(&self.transform(q));
     }
 
     /// Column `k` of the motion subspace `S` (in the child frame).
@@ -453,6 +484,27 @@ impl JointModel {
             }
         }
     }
+}
+
+/// `placement · R(angle)` for a rotation about a coordinate axis: columns (a, b) = (IA, IB) of the
+/// plane of rotation become (c a + s b, −s a + c b).
+#[inline(always)]
+fn rotate_columns<const IA: usize, const IB: usize>(placement: &Transform, angle: f64) -> Transform {
+    let (s, c) = angle.sin_cos();
+    let mut m = placement.rot.0;
+    for row in m.iter_mut() {
+        let (a, b) = (row[IA], row[IB]);
+        row[IA] = c * a + s * b;
+        row[IB] = -s * a + c * b;
+    }
+    Transform { rot: Mat3(m), trans: placement.trans }
+}
+
+/// `placement · Trans(d e_K)`: the origin moves by `d` along column K of the rotation.
+#[inline(always)]
+fn translate_along<const K: usize>(placement: &Transform, d: f64) -> Transform {
+    let r = &placement.rot;
+    Transform { rot: *r, trans: placement.trans + r.col(K) * d }
 }
 
 /// Unit quaternion (w, x, y, z) of the rotation vector `w`.

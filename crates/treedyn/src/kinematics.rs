@@ -5,7 +5,7 @@
 use crate::data::Data;
 use crate::error::{finite_result, Result};
 use crate::model::Model;
-use crate::spatial::Transform;
+use crate::spatial::{Mat3, Transform, Vec3};
 
 /// Computes `data.x_up` and `data.o_m` (world placement of every body) for configuration `q` (nq).
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
@@ -29,15 +29,20 @@ pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[
     // forward pass: joint transforms composed from the root outwards. The placement of body i − 1
     // is kept in registers for its child i (the common case along a chain): reloading it right
     // after storing it stalls store-to-load forwarding when the store is one wide vector write.
-    let mut last = data.o_m[0];
+    // The root (body 0) is at the identity: its children's placements are their X_up. Products
+    // are taken on the 3 × 4 rows [R | p] (`Rows`): on whole 3 × 3 matrices the SLP vectoriser
+    // builds shuffle-bound code for AVX-512 (a native build was 15-20% slower than the default one).
+    let mut last = Rows::from(&Transform::IDENTITY);
     for i in 1..model.n_bodies() {
         let j = &model.joints[i];
-        let x_up = j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]);
         let p = model.parent[i];
-        let o_p = if p == i - 1 { last } else { data.o_m[p] };
-        last = o_p.compose(&x_up);
-        data.x_up[i] = x_up;
-        data.o_m[i] = last;
+        let x_up = j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], &mut data.x_up[i]);
+        last = match p {
+            0 => Rows::from(&x_up),
+            _ if p == i - 1 => last.compose(&x_up),
+            _ => Rows::from(&data.o_m[p]).compose(&x_up),
+        };
+        data.o_m[i] = last.to_transform();
     }
 }
 
@@ -78,14 +83,51 @@ pub(crate) fn chain_placements(model: &Model, data: &mut Data, q: &[f64], body: 
         b = model.parent[b];
     }
     data.chain.reverse();
-    // each body's parent is the previous one of the chain: its placement stays in registers
-    let mut last = data.o_m[0];
+    // each body's parent is the previous one of the chain (the root, at the identity, for the
+    // first): its placement stays in registers, as in the forward kinematics
+    let mut last = Rows::from(&Transform::IDENTITY);
     for c in 0..data.chain.len() {
         let i = data.chain[c];
         let j = &model.joints[i];
-        let x_up = j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]);
-        last = last.compose(&x_up);
-        data.x_up[i] = x_up;
-        data.o_m[i] = last;
+        let x_up = j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], &mut data.x_up[i]);
+        last = if c == 0 { Rows::from(&x_up) } else { last.compose(&x_up) };
+        data.o_m[i] = last.to_transform();
+    }
+}
+
+/// A placement `[R | p]` as its three rows of four (3 × 4), for products that vectorise row by row.
+#[derive(Clone, Copy)]
+struct Rows([[f64; 4]; 3]);
+
+impl Rows {
+    #[inline(always)]
+    fn from(t: &Transform) -> Rows {
+        let (r, p) = (&t.rot.0, &t.trans.0);
+        Rows([
+            [r[0][0], r[0][1], r[0][2], p[0]],
+            [r[1][0], r[1][1], r[1][2], p[1]],
+            [r[2][0], r[2][1], r[2][2], p[2]],
+        ])
+    }
+    #[inline(always)]
+    fn to_transform(self) -> Transform {
+        let a = &self.0;
+        Transform {
+            rot: Mat3([[a[0][0], a[0][1], a[0][2]], [a[1][0], a[1][1], a[1][2]], [a[2][0], a[2][1], a[2][2]]]),
+            trans: Vec3([a[0][3], a[1][3], a[2][3]]),
+        }
+    }
+    /// `self · o`, bit for bit [`Transform::compose`]: row i is `Σ_k a_ik row_k(o) + (0, 0, 0, p_i)`.
+    #[inline(always)]
+    fn compose(&self, o: &Transform) -> Rows {
+        let b = Rows::from(o).0;
+        let mut r = [[0.0; 4]; 3];
+        for (ri, a) in r.iter_mut().zip(&self.0) {
+            let c = [0.0, 0.0, 0.0, a[3]];
+            for j in 0..4 {
+                ri[j] = a[0] * b[0][j] + a[1] * b[1][j] + a[2] * b[2][j] + c[j];
+            }
+        }
+        Rows(r)
     }
 }
