@@ -69,9 +69,10 @@ pub fn body_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], body: usi
 }
 
 /// Jacobian in a frame f rigidly attached to `body`, with `f_m_body` the body's placement in f,
-/// into `data.j`. With `Some(q)` (unchecked) the joint placements are computed from q and
-/// `data.x_up`, `data.o_m` are not touched; with `None` they are read from `data.x_up`, which must
-/// hold the supporting chain's (e.g. after `chain_placements`).
+/// into `data.j`. With `Some(q)` (unchecked) the joint placements are computed from q into
+/// `data.x_up` of the supporting bodies but the child of the root (`data.o_m` is not touched); with
+/// `None` they are read from `data.x_up`, which must hold the supporting chain's (e.g. after
+/// `chain_placements`).
 pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: Option<&[f64]>, body: usize, f_m_body: Transform) {
     let nv = model.nv;
     data.j.iter_mut().for_each(|x| *x = 0.0);
@@ -81,8 +82,7 @@ pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: Option<&[f64]>, 
     while i > 0 {
         let j = &model.joints[i];
         for k in 0..j.nv() {
-            let col = j.idx_v + k;
-            let m = match j.model.unit_axis() {
+            let m = match j.model.unit_column(k) {
                 Some(c) if c < 3 => {
                     let w = f_m_i.rot.col(c);
                     Motion { w, v: f_m_i.trans.cross(&w) }
@@ -91,16 +91,21 @@ pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: Option<&[f64]>, 
                 None => f_m_i.act_motion(&j.model.s_column(k)),
             };
             let arr = m.to_array();
+            let col = j.idx_v + k;
             for r in 0..6 {
                 data.j[r * nv + col] = arr[r];
             }
         }
+        let p = model.parent[i];
+        if p == 0 {
+            break; // the root's placement in f is not needed
+        }
         let x_up = match q {
-            Some(q) => j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]),
+            Some(q) => j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], &mut data.x_up[i]),
             None => data.x_up[i],
         };
         f_m_i = f_m_i.compose_inverse(&x_up); // f_M_parent = f_M_i · (parent_M_i)⁻¹
-        i = model.parent[i];
+        i = p;
     }
 }
 

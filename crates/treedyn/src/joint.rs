@@ -121,6 +121,15 @@ impl JointModel {
             _ => None,
         }
     }
+    /// `Some(c)` when column `k` of S is the unit vector `e_c` of `[ω; v]`: [`JointModel::unit_axis`]
+    /// for the 1-DoF joints, `k` for the free-flyer (S = 1).
+    #[inline]
+    pub fn unit_column(&self, k: usize) -> Option<usize> {
+        match self {
+            JointModel::Floating => Some(k),
+            _ => self.unit_axis(),
+        }
+    }
     /// True for revolute variants.
     pub fn is_revolute(&self) -> bool {
         matches!(self, JointModel::RevoluteX | JointModel::RevoluteY | JointModel::RevoluteZ | JointModel::Revolute(_))
