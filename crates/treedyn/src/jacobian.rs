@@ -46,7 +46,10 @@ pub fn frame_jacobian<'d>(
     let f = model.frame(frame)?;
     model.check_q(q)?;
     if reference == ReferenceFrame::Local {
-        local_jacobian(model, data, Some(q), f.body, f.placement.inverse());
+        // only the supporting joints' columns can be non-finite: checked as they are written
+        if local_jacobian(model, data, Some(q), f.body, f.placement.inverse()) {
+            return Ok(&data.j);
+        }
     } else {
         chain_kinematics(model, data, q, f.body);
         let o_mf = data.o_m[f.body].compose(&f.placement);
@@ -64,7 +67,9 @@ pub fn body_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], body: usi
         });
     }
     model.check_q(q)?;
-    local_jacobian(model, data, Some(q), body, Transform::IDENTITY);
+    if local_jacobian(model, data, Some(q), body, Transform::IDENTITY) {
+        return Ok(&data.j);
+    }
     finite_result("J", &data.j)
 }
 
@@ -72,10 +77,11 @@ pub fn body_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], body: usi
 /// into `data.j`. With `Some(q)` (unchecked) the joint placements are computed from q into
 /// `data.x_up` of the supporting bodies but the child of the root (`data.o_m` is not touched); with
 /// `None` they are read from `data.x_up`, which must hold the supporting chain's (e.g. after
-/// `chain_placements`).
-pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: Option<&[f64]>, body: usize, f_m_body: Transform) {
+/// `chain_placements`). Returns whether every entry of J is finite.
+pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: Option<&[f64]>, body: usize, f_m_body: Transform) -> bool {
     let nv = model.nv;
     data.j.iter_mut().for_each(|x| *x = 0.0);
+    let mut nonfinite = 0.0; // x · 0 summed over the entries written: 0 unless one is inf or NaN
     // backward pass (frame to root): f_M_i, and the columns f_X_i S_i of each supporting joint
     let mut f_m_i = f_m_body;
     let mut i = body;
@@ -94,6 +100,7 @@ pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: Option<&[f64]>, 
             let col = j.idx_v + k;
             for r in 0..6 {
                 data.j[r * nv + col] = arr[r];
+                nonfinite += arr[r] * 0.0;
             }
         }
         let p = model.parent[i];
@@ -107,6 +114,7 @@ pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: Option<&[f64]>, 
         f_m_i = f_m_i.compose_inverse(&x_up); // f_M_parent = f_M_i · (parent_M_i)⁻¹
         i = p;
     }
+    nonfinite == 0.0
 }
 
 /// Placements and world axes of the bodies supporting `body` (root first) into `data.x_up`,

@@ -54,6 +54,42 @@ fn overflowing_results_are_errors_naming_the_result() {
 }
 
 #[test]
+fn an_overflowing_local_jacobian_is_an_error() {
+    // two sliders pushed out to 1e308 m each below a revolute joint: in the tip's frame the
+    // revolute axis passes 2e308 m away (the local Jacobian checks only the columns it writes)
+    use treedyn::urdf::{model_from_urdf_str, UrdfOptions};
+    use treedyn::{body_jacobian, frame_jacobian, ReferenceFrame};
+    let link = |n: &str| {
+        format!(r#"<link name="{n}"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>"#)
+    };
+    let joint = |n: &str, t: &str, p: &str, c: &str, axis: &str| {
+        format!(
+            r#"<joint name="{n}" type="{t}"><parent link="{p}"/><child link="{c}"/><origin xyz="0.1 0.2 0.3"/><axis xyz="{axis}"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>"#
+        )
+    };
+    let xml = format!(
+        "<robot name=\"sliders\">{}{}{}{}{}{}{}</robot>",
+        link("l0"),
+        link("l1"),
+        link("l2"),
+        link("l3"),
+        joint("turn", "revolute", "l0", "l1", "0 0 1"),
+        joint("slide1", "prismatic", "l1", "l2", "1 0 0"),
+        joint("slide2", "prismatic", "l2", "l3", "1 0 0"),
+    );
+    let m = model_from_urdf_str(&xml, "sliders.urdf", &UrdfOptions::default()).unwrap();
+    let mut d = Data::new(&m);
+    let tip = m.frames.iter().position(|f| f.name == "l3").unwrap();
+    let mut q = vec![0.3, 1e308, 1e308];
+    let e = frame_jacobian(&m, &mut d, &q, tip, ReferenceFrame::Local).unwrap_err();
+    assert!(matches!(&e, Error::Overflow { result, .. } if result == "J"), "{e}");
+    let e = body_jacobian(&m, &mut d, &q, m.n_bodies() - 1).unwrap_err();
+    assert!(matches!(&e, Error::Overflow { result, .. } if result == "J"), "{e}");
+    q[1] = 1.0;
+    assert!(frame_jacobian(&m, &mut d, &q, tip, ReferenceFrame::Local).unwrap().iter().all(|x| x.is_finite()));
+}
+
+#[test]
 fn an_overflowing_mass_matrix_is_an_error() {
     // a slider pushed out to 1e300 m: the base block of M holds m·p² ~ 1e600
     let m = bundled("tree.urdf", true);
