@@ -117,7 +117,8 @@ impl Rows {
             trans: Vec3([a[0][3], a[1][3], a[2][3]]),
         }
     }
-    /// `self · o`, bit for bit [`Transform::compose`]: row i is `Σ_k a_ik row_k(o) + (0, 0, 0, p_i)`.
+    /// `self · o`, bit for bit [`Transform::compose`] (up to the sign of zeros): row i is
+    /// `Σ_k a_ik row_k(o) + (0, 0, 0, p_i)`, summed in the same order.
     #[inline(always)]
     fn compose(&self, o: &Transform) -> Rows {
         let b = Rows::from(o).0;
@@ -129,5 +130,25 @@ impl Rows {
             }
         }
         Rows(r)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_compose_is_transform_compose_bit_for_bit() {
+        let mut rng = crate::Rng::new(7);
+        let mut t = || {
+            let xyz = [rng.range(-2.0, 2.0), rng.range(-2.0, 2.0), rng.range(-2.0, 2.0)];
+            Transform::from_xyz_rpy(xyz, [rng.range(-3.0, 3.0), rng.range(-1.5, 1.5), rng.range(-3.0, 3.0)])
+        };
+        for _ in 0..1000 {
+            let (a, b) = (t(), t());
+            let (want, got) = (a.compose(&b), Rows::from(&a).compose(&b).to_transform());
+            let bits = |m: &Transform| m.to_homogeneous().map(|row| row.map(|x| (x + 0.0).to_bits()));
+            assert_eq!(bits(&got), bits(&want));
+        }
     }
 }
