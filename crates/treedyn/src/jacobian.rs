@@ -46,7 +46,10 @@ pub fn frame_jacobian<'d>(
     let f = model.frame(frame)?;
     model.check_q(q)?;
     if reference == ReferenceFrame::Local {
-        local_jacobian(model, data, Some(q), f.body, f.placement.inverse());
+        // only the supporting joints' columns can be non-finite: checked as they are written
+        if local_jacobian(model, data, Some(q), f.body, f.placement.inverse()) {
+            return Ok(&data.j);
+        }
     } else {
         chain_kinematics(model, data, q, f.body);
         let o_mf = data.o_m[f.body].compose(&f.placement);
@@ -64,25 +67,28 @@ pub fn body_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], body: usi
         });
     }
     model.check_q(q)?;
-    local_jacobian(model, data, Some(q), body, Transform::IDENTITY);
+    if local_jacobian(model, data, Some(q), body, Transform::IDENTITY) {
+        return Ok(&data.j);
+    }
     finite_result("J", &data.j)
 }
 
 /// Jacobian in a frame f rigidly attached to `body`, with `f_m_body` the body's placement in f,
-/// into `data.j`. With `Some(q)` (unchecked) the joint placements are computed from q and
-/// `data.x_up`, `data.o_m` are not touched; with `None` they are read from `data.x_up`, which must
-/// hold the supporting chain's (e.g. after `chain_placements`).
-pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: Option<&[f64]>, body: usize, f_m_body: Transform) {
+/// into `data.j`. With `Some(q)` (unchecked) the joint placements are computed from q into
+/// `data.x_up` of the supporting bodies but the child of the root (`data.o_m` is not touched); with
+/// `None` they are read from `data.x_up`, which must hold the supporting chain's (e.g. after
+/// `chain_placements`). Returns whether every entry of J is finite.
+pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: Option<&[f64]>, body: usize, f_m_body: Transform) -> bool {
     let nv = model.nv;
     data.j.iter_mut().for_each(|x| *x = 0.0);
+    let mut nonfinite = 0.0; // x · 0 summed over the entries written: 0 unless one is inf or NaN
     // backward pass (frame to root): f_M_i, and the columns f_X_i S_i of each supporting joint
     let mut f_m_i = f_m_body;
     let mut i = body;
     while i > 0 {
         let j = &model.joints[i];
         for k in 0..j.nv() {
-            let col = j.idx_v + k;
-            let m = match j.model.unit_axis() {
+            let m = match j.model.unit_column(k) {
                 Some(c) if c < 3 => {
                     let w = f_m_i.rot.col(c);
                     Motion { w, v: f_m_i.trans.cross(&w) }
@@ -91,17 +97,24 @@ pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: Option<&[f64]>, 
                 None => f_m_i.act_motion(&j.model.s_column(k)),
             };
             let arr = m.to_array();
+            let col = j.idx_v + k;
             for r in 0..6 {
                 data.j[r * nv + col] = arr[r];
+                nonfinite += arr[r] * 0.0;
             }
         }
+        let p = model.parent[i];
+        if p == 0 {
+            break; // the root's placement in f is not needed
+        }
         let x_up = match q {
-            Some(q) => j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]),
+            Some(q) => j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], &mut data.x_up[i]),
             None => data.x_up[i],
         };
         f_m_i = f_m_i.compose_inverse(&x_up); // f_M_parent = f_M_i · (parent_M_i)⁻¹
-        i = model.parent[i];
+        i = p;
     }
+    nonfinite == 0.0
 }
 
 /// Placements and world axes of the bodies supporting `body` (root first) into `data.x_up`,
