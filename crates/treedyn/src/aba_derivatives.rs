@@ -2,18 +2,20 @@
 //!
 //! Differentiating `RNEA(q, v, ABA(q, v, τ)) = τ` gives `∂τ/∂q + M ∂q̈/∂q = 0`, hence
 //! `∂q̈/∂q = −M⁻¹ ∂τ/∂q`, `∂q̈/∂v = −M⁻¹ ∂τ/∂v` and `∂q̈/∂τ = M⁻¹`, with the RNEA derivatives
-//! ([`crate::rnea_derivatives()`]) evaluated at `a = q̈` and M⁻¹ from the articulated-body recursion
-//! ([`crate::inverse_mass_matrix`]). No finite differences. Steps: the bias forces c̃ and M⁻¹,
-//! `q̈ = M⁻¹ (τ − c̃)`, the RNEA derivatives at q̈, the products with M⁻¹ (over the structural
-//! non-zeros of ∂τ only).
+//! ([`crate::rnea_derivatives()`]) evaluated at `a = q̈` and M⁻¹ from the sparse factors of M
+//! ([`crate::inverse_mass_matrix`]). No finite differences. Steps, all on one set of joint
+//! placements: the bias forces `c̃ = RNEA(q, v, 0)`, M by CRBA and its factors `M = Lᵀ D L`,
+//! M⁻¹ and `q̈ = M⁻¹ (τ − c̃)` from the factors, the RNEA derivatives at q̈ (without M, known
+//! already), the products with M⁻¹ (over the structural non-zeros of ∂τ only).
 //! Joint damping and friction are not part of ABA (the simulator adds them to τ).
 
+use crate::crba::crba_unchecked;
 use crate::data::Data;
 use crate::error::{finite_result, Result};
-use crate::rnea::bias_forces;
-use crate::minv::inverse_mass_matrix;
+use crate::minv::minv_from_factors;
 use crate::model::{Model, NO_PARENT};
-use crate::rnea_derivatives::rnea_derivatives_unchecked;
+use crate::rnea::rnea_pass;
+use crate::rnea_derivatives::rnea_derivatives_pass;
 use crate::spatial::Force;
 
 /// The derivatives of forward dynamics `q̈ = ABA(q, v, τ, f_ext)` at q (nq), v (nv), τ (nv), with
@@ -21,9 +23,10 @@ use crate::spatial::Force;
 /// `(∂q̈/∂q, ∂q̈/∂v, ∂q̈/∂τ)`, each nv × nv row-major (row: q̈ coordinate, column: the coordinate
 /// differentiated), written into `data.ddq_dq`, `data.ddq_dv` and `data.minv` (`∂q̈/∂τ = M⁻¹`).
 /// `∂/∂q` is taken along `q ⊕ δ = configuration::integrate(q, δ, 1)`. Also leaves q̈ in
-/// `data.ddq`, the RNEA derivatives at q̈ in `data.dtau_dq`, `data.dtau_dv`, and M in `data.m`.
-/// q̈ itself is `M⁻¹ (τ − c̃)` (the same as ABA's to rounding). Errors with
-/// [`crate::Error::Singular`] as ABA does.
+/// `data.ddq`, the RNEA derivatives at q̈ in `data.dtau_dq`, `data.dtau_dv`, M in `data.m` and
+/// the joint placements in `data.x_up`. q̈ itself is `M⁻¹ (τ − c̃)` solved with the factors of M
+/// (the same as ABA's to rounding). Errors with [`crate::Error::Singular`] naming the joint of the
+/// first vanishing pivot, as [`crate::inverse_mass_matrix`] does.
 pub fn aba_derivatives<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -32,18 +35,31 @@ pub fn aba_derivatives<'d>(
     tau: &[f64],
     f_ext: Option<&[Force]>,
 ) -> Result<(&'d [f64], &'d [f64], &'d [f64])> {
-    // q̈ = M⁻¹ (τ − c̃): M⁻¹ is an output anyway, and the bias forces cost half an ABA
-    bias_forces(model, data, q, v, f_ext)?;
+    model.check_q(q)?;
+    model.check_v("v", v)?;
     model.check_v("tau", tau)?;
-    inverse_mass_matrix(model, data, q)?;
-    let nv = model.nv;
-    for (r, out) in data.ddq.iter_mut().enumerate() {
-        let row = &data.minv[r * nv..(r + 1) * nv];
-        *out = row.iter().zip(tau.iter().zip(&data.tau)).map(|(m, (t, c))| m * (t - c)).sum();
+    if let Some(f) = f_ext {
+        model.check_f_ext(f)?;
     }
+    // c̃ = RNEA(q, v, 0) into data.tau, and the joint placements every later step uses
+    rnea_pass(model, data, q, Some(v), None, f_ext, model.gravity);
+    finite_result("tau", &data.tau)?;
+    // M, its factors and M⁻¹
+    if crba_unchecked(model, data) != 0.0 {
+        finite_result("M", &data.m)?;
+    }
+    data.factors.factor(model, &data.m)?;
+    minv_from_factors(model, &data.factors, &mut data.minv);
+    finite_result("Minv", &data.minv)?;
+    // q̈ = M⁻¹ (τ − c̃)
+    for (k, out) in data.ddq.iter_mut().enumerate() {
+        *out = tau[k] - data.tau[k];
+    }
+    data.factors.solve(&mut data.ddq);
     finite_result("ddq", &data.ddq)?;
+    // the RNEA derivatives at q̈, then the products with M⁻¹
     let ddq = std::mem::take(&mut data.ddq);
-    rnea_derivatives_unchecked(model, data, q, v, &ddq, f_ext);
+    rnea_derivatives_pass(model, data, v, &ddq, f_ext, false);
     data.ddq = ddq;
     let mut rows = std::mem::take(&mut data.deriv_rows);
     minv_products(model, &data.minv, &data.dtau_dq, &data.dtau_dv, &mut data.ddq_dq, &mut data.ddq_dv, &mut rows);
@@ -57,8 +73,8 @@ pub fn aba_derivatives<'d>(
 /// sparsity of the RNEA derivatives: column k is non-zero only in the rows r of the subtree of k's
 /// joint (a contiguous range) and of its strict ancestors (the λ chain). With M⁻¹ symmetric, row k
 /// of the transposed product is `−Σ_r d[r, k] M⁻¹[r, :]` over those rows only; it is accumulated
-/// eight columns at a time in registers (each M⁻¹ row segment loaded once for both products), and
-/// the results are transposed in place at the end. Columns of `d_q` and `d_v` that are zero on
+/// eight (then four) columns at a time in registers (each M⁻¹ row segment loaded once for both
+/// products), and the results are transposed in place at the end. Columns of `d_q` and `d_v` that are zero on
 /// those rows (a free-flyer's translations: τ does not change when the robot is moved rigidly)
 /// are skipped.
 ///
@@ -117,6 +133,19 @@ fn minv_products_body(model: &Model, minv: &[f64], d_q: &[f64], d_v: &[f64], out
             oq[c0..c0 + W].copy_from_slice(&aq);
             ov[c0..c0 + W].copy_from_slice(&av);
             c0 += W;
+        }
+        if c0 + 4 <= nv {
+            let (mut aq, mut av) = ([0.0f64; 4], [0.0f64; 4]);
+            for &(r, cq, cv) in rows.iter() {
+                let m: &[f64; 4] = minv[r * nv + c0..r * nv + c0 + 4].try_into().expect("4 entries");
+                for c in 0..4 {
+                    aq[c] += cq * m[c];
+                    av[c] += cv * m[c];
+                }
+            }
+            oq[c0..c0 + 4].copy_from_slice(&aq);
+            ov[c0..c0 + 4].copy_from_slice(&av);
+            c0 += 4;
         }
         for c in c0..nv {
             let (mut aq, mut av) = (0.0, 0.0);

@@ -140,15 +140,23 @@ pub(crate) fn rnea_derivatives_unchecked(
     a: &[f64],
     f_ext: Option<&[Force]>,
 ) {
+    joint_placements(model, data, q);
+    rnea_derivatives_pass(model, data, v, a, f_ext, true);
+}
+
+/// The recursion of [`rnea_derivatives`] on the joint placements already in `data.x_up`; writes
+/// M into `data.m` only `with_m` (else `data.m` is left as it is).
+pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a: &[f64], f_ext: Option<&[Force]>, with_m: bool) {
     let nb = model.n_bodies();
     let nv = model.nv;
     data.dtau_dq.iter_mut().for_each(|x| *x = 0.0);
     data.dtau_dv.iter_mut().for_each(|x| *x = 0.0);
-    data.m.iter_mut().for_each(|x| *x = 0.0);
+    if with_m {
+        data.m.iter_mut().for_each(|x| *x = 0.0);
+    }
     if nb < 2 {
         return;
     }
-    joint_placements(model, data, q);
     let w = &mut data.deriv;
     // the frame R: body 1's placement at q
     let r_inv = data.x_up[1].inverse();
@@ -209,9 +217,11 @@ pub(crate) fn rnea_derivatives_unchecked(
                 let (icr, btr) = (w.ics[r], w.bts[r]);
                 data.dtau_dq[r * nv + k] = psidd.dot(&icr) + psid.dot(&btr);
                 data.dtau_dv[r * nv + k] = beta.dot(&icr) + s.dot(&btr);
-                let m = s.dot(&icr);
-                data.m[r * nv + k] = m;
-                data.m[k * nv + r] = m;
+                if with_m {
+                    let m = s.dot(&icr);
+                    data.m[r * nv + k] = m;
+                    data.m[k * nv + r] = m;
+                }
             }
             // rows r of the strict ancestors: composites of k's body
             let phi = s.cross_force(&fi) + ic.mul_motion(&psidd) + mat6_mul(&bc, &psid) * 2.0;
@@ -222,12 +232,16 @@ pub(crate) fn rnea_derivatives_unchecked(
                 let sr = w.s[r];
                 data.dtau_dq[r * nv + k] = sr.dot(&phi);
                 data.dtau_dv[r * nv + k] = sr.dot(&chi);
-                let m = sr.dot(&ick);
-                data.m[r * nv + k] = m;
-                data.m[k * nv + r] = m;
+                if with_m {
+                    let m = sr.dot(&ick);
+                    data.m[r * nv + k] = m;
+                    data.m[k * nv + r] = m;
+                }
                 r = model.parent_dof[r];
             }
-            data.m[k * nv + k] += model.armature[k];
+            if with_m {
+                data.m[k * nv + k] += model.armature[k];
+            }
         }
         let p = model.parent[i];
         if p > 0 {
