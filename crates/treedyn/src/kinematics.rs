@@ -46,11 +46,15 @@ pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[
     }
 }
 
-/// `data.x_up[i]` (placement of body i in its parent) for every body; q unchecked.
+/// `data.x_up[i]` (placement of body i in its parent) for every body; q unchecked. The placements
+/// are inlined with compile-time columns ([`JointModel::child_placement_into`]), as in the forward
+/// kinematics.
+///
+/// [`JointModel::child_placement_into`]: crate::joint::JointModel::child_placement_into
 pub(crate) fn joint_placements(model: &Model, data: &mut Data, q: &[f64]) {
     for i in 1..model.n_bodies() {
         let j = &model.joints[i];
-        data.x_up[i] = j.model.child_placement(&j.placement, &q[j.idx_q..j.idx_q + j.nq()]);
+        j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], &mut data.x_up[i]);
     }
 }
 
