@@ -79,7 +79,7 @@ pub(crate) fn crba_unchecked(model: &Model, data: &mut Data) -> f64 {
         let p = model.parent[i];
         if p > 0 {
             carry_block(&mut data.fcols, nv, iv, end, &data.x_up[i], ji.up_rotation);
-            let yp = data.ycrb[i].act_kind(&data.x_up[i], ji.up_rotation);
+            let yp = data.ycrb[i].act_kind_inlined(&data.x_up[i], ji.up_rotation);
             data.ycrb[p] += yp;
         }
     }

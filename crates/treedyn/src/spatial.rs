@@ -844,6 +844,13 @@ impl Inertia {
     /// [`Inertia::act`] for a rotation of known kind.
     #[inline]
     pub fn act_kind(&self, x: &Transform, kind: RotationKind) -> Inertia {
+        self.act_kind_inlined(x, kind)
+    }
+    /// [`Inertia::act_kind`], always inlined: the result stays in registers for the caller (one
+    /// returned through memory by an out-of-line call is stored as scalars and read back as
+    /// vectors, which stalls store-to-load forwarding).
+    #[inline(always)]
+    pub(crate) fn act_kind_inlined(&self, x: &Transform, kind: RotationKind) -> Inertia {
         let r = &x.rot;
         let p = x.trans;
         let h = kind.apply(r, &self.h);
