@@ -45,7 +45,7 @@ pub(crate) fn crba_unchecked(model: &Model, data: &mut Data) -> f64 {
         let end = iv + model.subtree_size[iv];
         // the joint's own columns F = I^c S
         for k in iv..iv + nvi {
-            let f = match ji.model.unit_axis() {
+            let f = match ji.model.unit_column(k - iv) {
                 Some(c) => data.ycrb[i].column(c),
                 None => data.ycrb[i].mul_motion(&ji.model.s_column(k - iv)),
             };
