@@ -97,41 +97,44 @@ fn carry_block(fc: &mut [f64], nv: usize, a: usize, b: usize, x: &Transform, kin
     let (n0, n1, n2, f0, f1, f2) = (&mut n0[a..b], &mut n1[a..b], &mut n2[a..b], &mut f0[a..b], &mut f1[a..b], &mut f2[a..b]);
     let m = &x.rot.0;
     let [p0, p1, p2] = x.trans.0;
-    // R v with R of the given kind, the order of Mat3::mul_vec / plane_apply
-    // (four columns at a time, lanes the compiler packs into vectors: blocks are short, and a
-    // loop vectorised over the whole block would leave most of them to its scalar remainder)
+    // R v with R of the given kind, the order of Mat3::mul_vec / plane_apply. Columns go four at a
+    // time, then two, then one, as lanes the compiler packs into vectors: blocks are short, and a
+    // loop vectorised over the whole block would leave most of them to its scalar remainder.
     macro_rules! carry {
         (|$x:ident, $y:ident, $z:ident| $rot:expr) => {{
             let len = n0.len();
             let mut c = 0;
+            // columns c..c + W
+            macro_rules! lanes {
+                ($w:literal) => {{
+                    let ld = |v: &[f64]| -> [f64; $w] { std::array::from_fn(|l| v[c + l]) };
+                    let (fx, fy, fz, nx, ny, nz) = (ld(f0), ld(f1), ld(f2), ld(n0), ld(n1), ld(n2));
+                    let mut out = [[0.0; $w]; 6];
+                    for l in 0..$w {
+                        let ($x, $y, $z) = (fx[l], fy[l], fz[l]);
+                        let (g0, g1, g2) = $rot;
+                        let ($x, $y, $z) = (nx[l], ny[l], nz[l]);
+                        let (r0, r1, r2) = $rot;
+                        out[0][l] = r0 + (p1 * g2 - p2 * g1);
+                        out[1][l] = r1 + (p2 * g0 - p0 * g2);
+                        out[2][l] = r2 + (p0 * g1 - p1 * g0);
+                        (out[3][l], out[4][l], out[5][l]) = (g0, g1, g2);
+                    }
+                    for (dst, o) in [&mut *n0, &mut *n1, &mut *n2, &mut *f0, &mut *f1, &mut *f2].into_iter().zip(&out) {
+                        dst[c..c + $w].copy_from_slice(o);
+                    }
+                }};
+            }
             while c + 4 <= len {
-                let ld = |v: &[f64]| -> [f64; 4] { [v[c], v[c + 1], v[c + 2], v[c + 3]] };
-                let (fx, fy, fz, nx, ny, nz) = (ld(f0), ld(f1), ld(f2), ld(n0), ld(n1), ld(n2));
-                let mut out = [[0.0; 4]; 6];
-                for l in 0..4 {
-                    let ($x, $y, $z) = (fx[l], fy[l], fz[l]);
-                    let (g0, g1, g2) = $rot;
-                    let ($x, $y, $z) = (nx[l], ny[l], nz[l]);
-                    let (r0, r1, r2) = $rot;
-                    out[0][l] = r0 + (p1 * g2 - p2 * g1);
-                    out[1][l] = r1 + (p2 * g0 - p0 * g2);
-                    out[2][l] = r2 + (p0 * g1 - p1 * g0);
-                    (out[3][l], out[4][l], out[5][l]) = (g0, g1, g2);
-                }
-                for (dst, o) in [&mut *n0, &mut *n1, &mut *n2, &mut *f0, &mut *f1, &mut *f2].into_iter().zip(&out) {
-                    dst[c..c + 4].copy_from_slice(o);
-                }
+                lanes!(4);
                 c += 4;
             }
-            for c in c..len {
-                let ($x, $y, $z) = (f0[c], f1[c], f2[c]);
-                let (g0, g1, g2) = $rot;
-                let ($x, $y, $z) = (n0[c], n1[c], n2[c]);
-                let (r0, r1, r2) = $rot;
-                n0[c] = r0 + (p1 * g2 - p2 * g1);
-                n1[c] = r1 + (p2 * g0 - p0 * g2);
-                n2[c] = r2 + (p0 * g1 - p1 * g0);
-                (f0[c], f1[c], f2[c]) = (g0, g1, g2);
+            if c + 2 <= len {
+                lanes!(2);
+                c += 2;
+            }
+            if c < len {
+                lanes!(1);
             }
         }};
     }
