@@ -45,7 +45,7 @@ pub(crate) fn crba_unchecked(model: &Model, data: &mut Data) -> f64 {
         let end = iv + model.subtree_size[iv];
         // the joint's own columns F = I^c S
         for k in iv..iv + nvi {
-            let f = match ji.model.unit_axis() {
+            let f = match ji.model.unit_column(k - iv) {
                 Some(c) => data.ycrb[i].column(c),
                 None => data.ycrb[i].mul_motion(&ji.model.s_column(k - iv)),
             };
@@ -79,7 +79,7 @@ pub(crate) fn crba_unchecked(model: &Model, data: &mut Data) -> f64 {
         let p = model.parent[i];
         if p > 0 {
             carry_block(&mut data.fcols, nv, iv, end, &data.x_up[i], ji.up_rotation);
-            let yp = data.ycrb[i].act_kind(&data.x_up[i], ji.up_rotation);
+            let yp = data.ycrb[i].act_kind_inlined(&data.x_up[i], ji.up_rotation);
             data.ycrb[p] += yp;
         }
     }
@@ -97,20 +97,46 @@ fn carry_block(fc: &mut [f64], nv: usize, a: usize, b: usize, x: &Transform, kin
     let (n0, n1, n2, f0, f1, f2) = (&mut n0[a..b], &mut n1[a..b], &mut n2[a..b], &mut f0[a..b], &mut f1[a..b], &mut f2[a..b]);
     let m = &x.rot.0;
     let [p0, p1, p2] = x.trans.0;
-    // R v with R of the given kind, the order of Mat3::mul_vec / plane_apply
+    // R v with R of the given kind, the order of Mat3::mul_vec / plane_apply. Columns go four at a
+    // time, then two, then one, as lanes the compiler packs into vectors: blocks are short, and a
+    // loop vectorised over the whole block would leave most of them to its scalar remainder.
     macro_rules! carry {
-        (|$x:ident, $y:ident, $z:ident| $rot:expr) => {
-            for c in 0..n0.len() {
-                let ($x, $y, $z) = (f0[c], f1[c], f2[c]);
-                let (g0, g1, g2) = $rot;
-                let ($x, $y, $z) = (n0[c], n1[c], n2[c]);
-                let (r0, r1, r2) = $rot;
-                n0[c] = r0 + (p1 * g2 - p2 * g1);
-                n1[c] = r1 + (p2 * g0 - p0 * g2);
-                n2[c] = r2 + (p0 * g1 - p1 * g0);
-                (f0[c], f1[c], f2[c]) = (g0, g1, g2);
+        (|$x:ident, $y:ident, $z:ident| $rot:expr) => {{
+            let len = n0.len();
+            let mut c = 0;
+            // columns c..c + W
+            macro_rules! lanes {
+                ($w:literal) => {{
+                    let ld = |v: &[f64]| -> [f64; $w] { std::array::from_fn(|l| v[c + l]) };
+                    let (fx, fy, fz, nx, ny, nz) = (ld(f0), ld(f1), ld(f2), ld(n0), ld(n1), ld(n2));
+                    let mut out = [[0.0; $w]; 6];
+                    for l in 0..$w {
+                        let ($x, $y, $z) = (fx[l], fy[l], fz[l]);
+                        let (g0, g1, g2) = $rot;
+                        let ($x, $y, $z) = (nx[l], ny[l], nz[l]);
+                        let (r0, r1, r2) = $rot;
+                        out[0][l] = r0 + (p1 * g2 - p2 * g1);
+                        out[1][l] = r1 + (p2 * g0 - p0 * g2);
+                        out[2][l] = r2 + (p0 * g1 - p1 * g0);
+                        (out[3][l], out[4][l], out[5][l]) = (g0, g1, g2);
+                    }
+                    for (dst, o) in [&mut *n0, &mut *n1, &mut *n2, &mut *f0, &mut *f1, &mut *f2].into_iter().zip(&out) {
+                        dst[c..c + $w].copy_from_slice(o);
+                    }
+                }};
             }
-        };
+            while c + 4 <= len {
+                lanes!(4);
+                c += 4;
+            }
+            if c + 2 <= len {
+                lanes!(2);
+                c += 2;
+            }
+            if c < len {
+                lanes!(1);
+            }
+        }};
     }
     match kind {
         RotationKind::General => carry!(|x, y, z| (
