@@ -309,6 +309,15 @@ def test_out_arrays_are_written_in_place(arm):
         arm.rnea(Q, np.zeros(7), np.zeros(7), out=single)
     with pytest.raises(ValueError, match="argument 'out' must be a float64"):
         arm.gravity_forces(Q[0], out=np.empty(7, dtype=np.float32))
+    frozen = np.zeros(7)
+    frozen.flags.writeable = False
+    with pytest.raises(ValueError, match="argument 'out' is not writeable"):
+        arm.gravity_forces(Q[0], out=frozen)
+    assert not frozen.any()
+    with pytest.raises(ValueError, match="argument 'out' overlaps an input"):
+        arm.gravity_forces(Q[0], out=Q[0])
+    with pytest.raises(ValueError, match="argument 'out' must be C-contiguous"):
+        arm.gravity_forces(Q[0], out=np.empty(14)[::2])
 
 
 def test_batch_errors_name_the_state(arm):

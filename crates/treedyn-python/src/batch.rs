@@ -147,7 +147,11 @@ fn output<'py>(py: Python<'py>, out: Option<&Bound<'py, PyAny>>, shape: &[usize]
             if !a.is_c_contiguous() {
                 return Err(PyValueError::new_err("argument 'out' must be C-contiguous"));
             }
-            if !a.getattr("flags")?.getattr("writeable")?.extract::<bool>()? {
+            // SAFETY: `a` is a numpy array; its flags field is read, not written.
+            let writeable = unsafe {
+                (*numpy::npyffi::_PyArray_GET_ITEM_DATA(a.as_array_ptr())).flags & numpy::npyffi::NPY_ARRAY_WRITEABLE != 0
+            };
+            if !writeable {
                 return Err(PyValueError::new_err("argument 'out' is not writeable"));
             }
             let start = a.data() as usize;
