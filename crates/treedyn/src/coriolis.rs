@@ -49,19 +49,27 @@ pub(crate) fn coriolis_b(i: &Inertia, vw: &Motion) -> Mat6 {
     b
 }
 
-/// `m · s` for a motion, as a force.
+/// `b · s` for a motion, as a force, where `b` is a `B` of [`coriolis_b`] or a sum of them: their
+/// linear-linear block is exactly zero (`m(ω× + ω×ᵀ) = 0`), so it is skipped.
 #[inline]
-pub(crate) fn mat6_mul(m: &Mat6, s: &Motion) -> Force {
-    Force::from_slice(&m.mul_vec(&s.to_array()))
+pub(crate) fn mat6_mul(b: &Mat6, s: &Motion) -> Force {
+    let x = s.to_array();
+    let mut y = [0.0; 6];
+    for (r, yr) in y.iter_mut().enumerate() {
+        let n = if r < 3 { 6 } else { 3 };
+        *yr = (0..n).map(|c| b.0[r][c] * x[c]).sum();
+    }
+    Force::from_slice(&y)
 }
 
-/// `mᵀ · s` for a motion, as a force.
+/// `bᵀ · s` for a motion, as a force, for `b` as in [`mat6_mul`] (the zero block skipped).
 #[inline]
-pub(crate) fn mat6_tr_mul(m: &Mat6, s: &Motion) -> Force {
+pub(crate) fn mat6_tr_mul(b: &Mat6, s: &Motion) -> Force {
     let x = s.to_array();
     let mut y = [0.0; 6];
     for (c, yc) in y.iter_mut().enumerate() {
-        *yc = (0..6).map(|r| m.0[r][c] * x[r]).sum();
+        let n = if c < 3 { 6 } else { 3 };
+        *yc = (0..n).map(|r| b.0[r][c] * x[r]).sum();
     }
     Force::from_slice(&y)
 }
