@@ -1,21 +1,32 @@
 //! The algorithms allocate nothing per call once `Data` exists (counting global allocator).
+//! Allocations are counted per thread, so that the test harness's own threads (which may allocate
+//! at any time) cannot make the count of the calls under test wrong.
 mod common;
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 use treedyn::*;
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // const-initialised: reading it never allocates (it is read inside the allocator)
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+fn count() {
+    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+}
+fn allocations() -> usize {
+    ALLOCS.with(|c| c.get())
+}
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         System.alloc(l)
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         System.dealloc(p, l)
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         System.realloc(p, l, n)
     }
 }
@@ -78,9 +89,9 @@ fn algorithms_do_not_allocate() {
             }
         };
         run(&mut data);
-        let before = ALLOCS.load(Ordering::SeqCst);
+        let before = allocations();
         run(&mut data);
-        let after = ALLOCS.load(Ordering::SeqCst);
+        let after = allocations();
         assert_eq!(after - before, 0, "{name}: {} allocations in one round of calls", after - before);
     }
 }
