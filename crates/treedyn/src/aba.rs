@@ -27,12 +27,7 @@ pub fn aba<'d>(
     tau: &[f64],
     f_ext: Option<&[Force]>,
 ) -> Result<&'d [f64]> {
-    model.check_q(q)?;
-    model.check_v("v", v)?;
-    model.check_v("tau", tau)?;
-    if let Some(f) = f_ext {
-        model.check_f_ext(f)?;
-    }
+    model.check_dynamics_args(q, v, "tau", tau, f_ext)?;
     let nb = model.n_bodies();
     // pass 1 (forward): velocities, bias accelerations c_i (kept in data.a), I^A and p^A
     data.v[0] = Motion::ZERO;

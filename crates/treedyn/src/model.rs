@@ -238,6 +238,18 @@ impl Model {
     pub fn check_v(&self, name: &str, v: &[f64]) -> Result<()> {
         check_vec(name, v, self.nv)
     }
+    /// The arguments of a dynamics algorithm: q (nq, [`Model::check_q`]), v (nv), a vector `x` of
+    /// nv entries called `name` (`a` or `tau`), and the optional external wrenches
+    /// ([`Model::check_f_ext`]).
+    pub fn check_dynamics_args(&self, q: &[f64], v: &[f64], name: &str, x: &[f64], f_ext: Option<&[Force]>) -> Result<()> {
+        self.check_q(q)?;
+        self.check_v("v", v)?;
+        self.check_v(name, x)?;
+        if let Some(f) = f_ext {
+            self.check_f_ext(f)?;
+        }
+        Ok(())
+    }
     /// Checks per-body external wrenches: `n_bodies` finite entries.
     pub fn check_f_ext(&self, f_ext: &[Force]) -> Result<()> {
         if f_ext.len() != self.n_bodies() {

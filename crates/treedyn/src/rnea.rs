@@ -18,9 +18,7 @@ use crate::spatial::{Force, Motion, Vec3};
 /// Also leaves body velocities, accelerations (gravity included) and wrenches in `data.v`, `data.a`,
 /// `data.f`.
 pub fn rnea<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], a: &[f64]) -> Result<&'d [f64]> {
-    model.check_q(q)?;
-    model.check_v("v", v)?;
-    model.check_v("a", a)?;
+    model.check_dynamics_args(q, v, "a", a, None)?;
     rnea_pass(model, data, q, Some(v), Some(a), None, model.gravity);
     finite_result("tau", &data.tau)
 }
@@ -35,10 +33,7 @@ pub fn rnea_ext<'d>(
     a: &[f64],
     f_ext: &[Force],
 ) -> Result<&'d [f64]> {
-    model.check_q(q)?;
-    model.check_v("v", v)?;
-    model.check_v("a", a)?;
-    model.check_f_ext(f_ext)?;
+    model.check_dynamics_args(q, v, "a", a, Some(f_ext))?;
     rnea_pass(model, data, q, Some(v), Some(a), Some(f_ext), model.gravity);
     finite_result("tau", &data.tau)
 }

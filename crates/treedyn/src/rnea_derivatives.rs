@@ -106,12 +106,7 @@ pub fn rnea_derivatives<'d>(
     a: &[f64],
     f_ext: Option<&[Force]>,
 ) -> Result<(&'d [f64], &'d [f64], &'d [f64])> {
-    model.check_q(q)?;
-    model.check_v("v", v)?;
-    model.check_v("a", a)?;
-    if let Some(f) = f_ext {
-        model.check_f_ext(f)?;
-    }
+    model.check_dynamics_args(q, v, "a", a, f_ext)?;
     rnea_derivatives_unchecked(model, data, q, v, a, f_ext);
     finite_result("dtau_dq", &data.dtau_dq)?;
     finite_result("dtau_dv", &data.dtau_dv)?;

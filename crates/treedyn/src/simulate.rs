@@ -254,12 +254,7 @@ pub fn step(
 
 /// The argument checks of [`step`] and [`crate::linearize_step()`].
 pub(crate) fn check_step(model: &Model, q: &[f64], v: &[f64], tau: &[f64], dt: f64, integrator: Integrator, opts: &StepOptions) -> Result<()> {
-    model.check_q(q)?;
-    model.check_v("v", v)?;
-    model.check_v("tau", tau)?;
-    if let Some(f) = opts.f_ext {
-        model.check_f_ext(f)?;
-    }
+    model.check_dynamics_args(q, v, "tau", tau, opts.f_ext)?;
     if !(dt > 0.0 && dt.is_finite()) {
         return Err(Error::InvalidArgument { argument: "dt".into(), message: format!("must be positive and finite, got {dt}") });
     }
