@@ -4,17 +4,17 @@
 //! `∂q̈/∂q = −M⁻¹ ∂τ/∂q`, `∂q̈/∂v = −M⁻¹ ∂τ/∂v` and `∂q̈/∂τ = M⁻¹`, with the RNEA derivatives
 //! ([`crate::rnea_derivatives()`]) evaluated at `a = q̈` and M⁻¹ from the sparse factors of M
 //! ([`crate::inverse_mass_matrix`]). No finite differences. Steps, all on one set of joint
-//! placements: the bias forces `c̃ = RNEA(q, v, 0)`, M by CRBA and its factors `M = Lᵀ D L`,
-//! M⁻¹ and `q̈ = M⁻¹ (τ − c̃)` from the factors, the RNEA derivatives at q̈ (without M, known
-//! already), the products with M⁻¹ (over the structural non-zeros of ∂τ only).
+//! placements: `q̈ = M⁻¹ (τ − c̃)` by the joint-space forward dynamics
+//! ([`crate::forward_dynamics_crba`]: c̃, M by CRBA, its factors `M = Lᵀ D L`), M⁻¹ from the
+//! factors, the RNEA derivatives at q̈ (without M, known already), the products with M⁻¹ (over
+//! the structural non-zeros of ∂τ only).
 //! Joint damping and friction are not part of ABA (the simulator adds them to τ).
 
-use crate::crba::crba_unchecked;
 use crate::data::Data;
 use crate::error::{finite_result, Result};
+use crate::forward_dynamics::forward_dynamics_crba;
 use crate::minv::minv_from_factors;
 use crate::model::{Model, NO_PARENT};
-use crate::rnea::rnea_pass;
 use crate::rnea_derivatives::rnea_derivatives_pass;
 use crate::spatial::Force;
 
@@ -35,28 +35,11 @@ pub fn aba_derivatives<'d>(
     tau: &[f64],
     f_ext: Option<&[Force]>,
 ) -> Result<(&'d [f64], &'d [f64], &'d [f64])> {
-    model.check_q(q)?;
-    model.check_v("v", v)?;
-    model.check_v("tau", tau)?;
-    if let Some(f) = f_ext {
-        model.check_f_ext(f)?;
-    }
-    // c̃ = RNEA(q, v, 0) into data.tau, and the joint placements every later step uses
-    rnea_pass(model, data, q, Some(v), None, f_ext, model.gravity);
-    finite_result("tau", &data.tau)?;
-    // M, its factors and M⁻¹
-    if crba_unchecked(model, data) != 0.0 {
-        finite_result("M", &data.m)?;
-    }
-    data.factors.factor(model, &data.m)?;
+    // q̈ = M⁻¹ (τ − c̃) by the factors of M (c̃, M and the joint placements every later step uses
+    // are left in data), then M⁻¹ from the same factors
+    forward_dynamics_crba(model, data, q, v, tau, f_ext)?;
     minv_from_factors(model, &data.factors, &mut data.minv);
     finite_result("Minv", &data.minv)?;
-    // q̈ = M⁻¹ (τ − c̃)
-    for (k, out) in data.ddq.iter_mut().enumerate() {
-        *out = tau[k] - data.tau[k];
-    }
-    data.factors.solve(&mut data.ddq);
-    finite_result("ddq", &data.ddq)?;
     // the RNEA derivatives at q̈, then the products with M⁻¹
     let ddq = std::mem::take(&mut data.ddq);
     rnea_derivatives_pass(model, data, v, &ddq, f_ext, false);

@@ -14,8 +14,9 @@ use crate::rnea::rnea_pass;
 use crate::spatial::Force;
 
 /// Joint accelerations q̈ (nv) into `data.ddq` by solving `M q̈ = τ − c̃` with the LTDL factors;
-/// also leaves M in `data.m` and its factors in `data.ltdl`. Errors with [`Error::Singular`]
-/// naming the joint of the first vanishing pivot.
+/// also leaves c̃ in `data.tau`, M in `data.m`, its factors in `data.ltdl` and the joint placements
+/// in `data.x_up`. Errors with [`Error::Singular`] naming the joint of the first vanishing pivot,
+/// and with [`Error::Overflow`] when c̃, M or q̈ overflow.
 pub fn forward_dynamics_crba<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -24,21 +25,26 @@ pub fn forward_dynamics_crba<'d>(
     tau: &[f64],
     f_ext: Option<&[Force]>,
 ) -> Result<&'d [f64]> {
-    model.check_q(q)?;
-    model.check_v("v", v)?;
-    model.check_v("tau", tau)?;
-    if let Some(f) = f_ext {
-        model.check_f_ext(f)?;
-    }
+    model.check_dynamics_args(q, v, "tau", tau, f_ext)?;
+    // c̃ = RNEA(q, v, 0) into data.tau, with the joint placements
     rnea_pass(model, data, q, Some(v), None, f_ext, model.gravity);
-    crba_unchecked(model, data); // (a non-finite M shows in the pivots or in q̈)
-    data.factors.factor(model, &data.m)?;
+    finite_result("tau", &data.tau)?;
+    factor_mass_matrix(model, data)?;
     data.factors.unpack(model.nv, &mut data.ltdl);
     for k in 0..model.nv {
         data.ddq[k] = tau[k] - data.tau[k];
     }
     data.factors.solve(&mut data.ddq);
     finite_result("ddq", &data.ddq)
+}
+
+/// M by CRBA on the joint placements in `data.x_up` (into `data.m`), factorised into
+/// `data.factors`: an overflowing M is [`Error::Overflow`], a vanishing pivot [`Error::Singular`].
+pub(crate) fn factor_mass_matrix(model: &Model, data: &mut Data) -> Result<()> {
+    if crba_unchecked(model, data) != 0.0 {
+        finite_result("M", &data.m)?;
+    }
+    data.factors.factor(model, &data.m)
 }
 
 /// Factorises `M = Lᵀ D L` (M row-major nv × nv, symmetric) into `h`: D on the diagonal, L
@@ -91,12 +97,7 @@ impl LtdlFactors {
     /// read); the pivot test of [`ltdl`].
     pub(crate) fn factor(&mut self, model: &Model, m: &[f64]) -> Result<()> {
         let nv = model.nv;
-        for k in 0..nv {
-            self.d[k] = m[k * nv + k];
-            for n in self.start[k]..self.start[k + 1] {
-                self.l[n] = m[k * nv + self.chain[n]];
-            }
-        }
+        self.load(nv, m);
         // from the leaves to the root: for each ancestor i of k (the n-th), row i on its chain
         // (k's chain after i) −= (L_ki / D_k) · row k
         for k in (0..nv).rev() {
@@ -120,6 +121,17 @@ impl LtdlFactors {
             }
         }
         Ok(())
+    }
+
+    /// Reads the diagonal and the chains' entries below it of a dense nv × nv matrix (M, or factors
+    /// in the layout of [`ltdl`]) into `d` and `l`.
+    pub(crate) fn load(&mut self, nv: usize, m: &[f64]) {
+        for k in 0..nv {
+            self.d[k] = m[k * nv + k];
+            for n in self.start[k]..self.start[k + 1] {
+                self.l[n] = m[k * nv + self.chain[n]];
+            }
+        }
     }
 
     /// The factors in the dense layout of [`ltdl`] (D on the diagonal, L on the chains below it).
@@ -156,27 +168,10 @@ impl LtdlFactors {
     }
 }
 
-/// Solves `Lᵀ D L x = b` in place (`b` becomes x) with the factors from [`ltdl`].
+/// Solves `Lᵀ D L x = b` in place (`b` becomes x) with the factors from [`ltdl`]. Allocates the
+/// packed form of the factors, as [`ltdl`] does.
 pub fn ltdl_solve(model: &Model, h: &[f64], b: &mut [f64]) {
-    let nv = model.nv;
-    let lambda = &model.parent_dof;
-    // Lᵀ z = b, from the leaves
-    for i in (0..nv).rev() {
-        let mut j = lambda[i];
-        while j != NO_PARENT {
-            b[j] -= h[i * nv + j] * b[i];
-            j = lambda[j];
-        }
-    }
-    for i in 0..nv {
-        b[i] /= h[i * nv + i];
-    }
-    // L x = D⁻¹ z, from the root
-    for i in 0..nv {
-        let mut j = lambda[i];
-        while j != NO_PARENT {
-            b[i] -= h[i * nv + j] * b[j];
-            j = lambda[j];
-        }
-    }
+    let mut f = LtdlFactors::new(model);
+    f.load(model.nv, h);
+    f.solve(b);
 }

@@ -7,14 +7,13 @@
 //! LTDL factorisation, then
 //! Pass 1 (from the leaves): `Y_j = e_j − Σ L_kj Y_k` over the coordinates k below j.
 //! Pass 2 (from the root): `X_r = D_r⁻¹ Y_r − Σ L_ri X_i` over the ancestors i of r (`L X = D⁻¹ Y`),
-//! on the columns c ≥ r only; then the lower triangle is mirrored.
+//! on the columns c ≥ r only, each entry mirrored into the lower triangle as it is written.
 //! Each pass is a few contiguous row updates per coordinate (O(Σ depth · nv) in all), which the
 //! compiler vectorises; no spatial quantity is transformed per column.
 
-use crate::crba::crba_unchecked;
 use crate::data::Data;
 use crate::error::{finite_result, Result};
-use crate::forward_dynamics::LtdlFactors;
+use crate::forward_dynamics::{factor_mass_matrix, LtdlFactors};
 use crate::kinematics::joint_placements;
 use crate::model::Model;
 
@@ -26,10 +25,7 @@ use crate::model::Model;
 pub fn inverse_mass_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
     model.check_q(q)?;
     joint_placements(model, data, q);
-    if crba_unchecked(model, data) != 0.0 {
-        finite_result("M", &data.m)?;
-    }
-    data.factors.factor(model, &data.m)?;
+    factor_mass_matrix(model, data)?;
     minv_from_factors(model, &data.factors, &mut data.minv);
     finite_result("Minv", &data.minv)
 }
