@@ -171,34 +171,26 @@ impl JointModel {
     /// for axis-aligned joints (a rotation about a coordinate axis mixes two columns).
     #[inline]
     pub fn child_placement(&self, placement: &Transform, q: &[f64]) -> Transform {
-        let r = &placement.rot;
-        match *self {
-            JointModel::RevoluteX | JointModel::RevoluteY | JointModel::RevoluteZ => {
-                let (s, c) = q[0].sin_cos();
-                // R · R_axis(q): columns (a, b) of the plane of rotation become (c a + s b, −s a + c b)
-                let (ia, ib) = match *self {
-                    JointModel::RevoluteX => (1, 2),
-                    JointModel::RevoluteY => (2, 0),
-                    _ => (0, 1),
-                };
-                let mut m = r.0;
-                for row in m.iter_mut() {
-                    let (a, b) = (row[ia], row[ib]);
-                    row[ia] = c * a + s * b;
-                    row[ib] = -s * a + c * b;
-                }
-                Transform { rot: Mat3(m), trans: placement.trans }
-            }
-            JointModel::PrismaticX | JointModel::PrismaticY | JointModel::PrismaticZ => {
-                let k = match *self {
-                    JointModel::PrismaticX => 0,
-                    JointModel::PrismaticY => 1,
-                    _ => 2,
-                };
-                Transform { rot: *r, trans: placement.trans + r.col(k) * q[0] }
-            }
-            _ => self.general_child_placement(placement, q),
+        match self.axis_aligned_child_placement(placement, q) {
+            Some(x) => x,
+            None => self.general_child_placement(placement, q),
         }
+    }
+
+    /// `placement · X_J(q)` for the axis-aligned revolute and prismatic joints (`None` for the
+    /// others), one arm per axis so that the columns mixed are known at compile time (a run-time
+    /// column index sends the matrix through memory).
+    #[inline(always)]
+    fn axis_aligned_child_placement(&self, placement: &Transform, q: &[f64]) -> Option<Transform> {
+        Some(match *self {
+            JointModel::RevoluteX => rotate_columns::<1, 2>(placement, q[0]),
+            JointModel::RevoluteY => rotate_columns::<2, 0>(placement, q[0]),
+            JointModel::RevoluteZ => rotate_columns::<0, 1>(placement, q[0]),
+            JointModel::PrismaticX => translate_along::<0>(placement, q[0]),
+            JointModel::PrismaticY => translate_along::<1>(placement, q[0]),
+            JointModel::PrismaticZ => translate_along::<2>(placement, q[0]),
+            _ => return None,
+        })
     }
 
     /// [`JointModel::child_placement`] written into `out` and returned, always inlined (for the
@@ -208,22 +200,16 @@ impl JointModel {
     /// that read it back stall store-to-load forwarding on the arms' narrow stores.
     #[inline(always)]
     pub(crate) fn child_placement_into(&self, placement: &Transform, q: &[f64], out: &mut Transform) -> Transform {
-        // one arm per axis, so that the columns mixed are known at compile time (a run-time column
-        // index sends the matrix through memory too)
-        let x = match *self {
-            JointModel::RevoluteX => rotate_columns::<1, 2>(placement, q[0]),
-            JointModel::RevoluteY => rotate_columns::<2, 0>(placement, q[0]),
-            JointModel::RevoluteZ => rotate_columns::<0, 1>(placement, q[0]),
-            JointModel::PrismaticX => translate_along::<0>(placement, q[0]),
-            JointModel::PrismaticY => translate_along::<1>(placement, q[0]),
-            JointModel::PrismaticZ => translate_along::<2>(placement, q[0]),
-            _ => {
-                self.general_child_placement_into(placement, q, out);
-                return *out;
+        match self.axis_aligned_child_placement(placement, q) {
+            Some(x) => {
+                *out = x;
+                x
             }
-        };
-        *out = x;
-        x
+            None => {
+                self.general_child_placement_into(placement, q, out);
+                *out
+            }
+        }
     }
 
     /// [`JointModel::child_placement`] of the joints without a specialised product, kept out of
