@@ -733,8 +733,12 @@ fn so3_coefficients(th: f64) -> (f64, f64, f64, f64) {
 /// (a, b of [`exp3`]'s series): `exp3(w + δ) = exp3(w) · exp3(Jr(w) δ)` to first order in δ.
 pub fn so3_right_jacobian(w: &Vec3) -> Mat3 {
     let (a, b, _, _) = so3_coefficients(w.norm());
-    let k = w.skew();
-    Mat3::IDENTITY - k * a + k.mul_mat(&k) * b
+    so3_right_jacobian_of(&w.skew(), a, b)
+}
+
+/// `I − a K + b K²` with `K = [w]×` and the series coefficients a, b of [`so3_coefficients`].
+fn so3_right_jacobian_of(k: &Mat3, a: f64, b: f64) -> Mat3 {
+    Mat3::IDENTITY - *k * a + k.mul_mat(k) * b
 }
 
 /// The right Jacobian of the SE(3) exponential of a twist `ξ = [w; v]` (6 × 6, rows and columns
@@ -748,8 +752,7 @@ pub fn se3_right_jacobian(xi: &Motion) -> Mat6 {
     let (w, v) = (xi.w, xi.v);
     let th = w.norm();
     let (a, b, da, db) = so3_coefficients(th);
-    let k = w.skew();
-    let jr = Mat3::IDENTITY - k * a + k.mul_mat(&k) * b;
+    let jr = so3_right_jacobian_of(&w.skew(), a, b);
     let wv = w.dot(&v);
     let wxv = w.cross(&v);
     let wxwxv = w.cross(&wxv);
