@@ -318,6 +318,34 @@ def test_out_arrays_are_written_in_place(arm):
         arm.gravity_forces(Q[0], out=Q[0])
     with pytest.raises(ValueError, match="argument 'out' must be C-contiguous"):
         arm.gravity_forces(Q[0], out=np.empty(14)[::2])
+    unaligned = np.frombuffer(bytearray(8 * 7 + 1), dtype=np.float64, offset=1)
+    with pytest.raises(ValueError, match="argument 'out' is not aligned"):
+        arm.gravity_forces(Q[0], out=unaligned)
+
+
+def test_any_float64_layout_reads_the_same(arm):
+    """Unaligned, byte-swapped, strided, float32, integer and list inputs give the same result as a
+    plain float64 array (copied where they cannot be read in place, never a panic)."""
+    q = arm.random_configuration(seed=3)
+    v = np.linspace(-1.0, 1.0, 7)
+    want = arm.rnea(q, v, v)
+
+    def unaligned(x):
+        buf = np.frombuffer(bytearray(x.nbytes + 1), dtype=np.uint8)
+        out = buf[1:].view(np.float64)
+        out[...] = x
+        assert not out.flags.aligned
+        return out
+
+    strided = np.empty((7, 2))
+    strided[:, 0] = q
+    for qq in (unaligned(q), q.astype(">f8"), strided[:, 0], list(q)):
+        np.testing.assert_array_equal(arm.rnea(qq, v, v), want)
+    np.testing.assert_array_equal(arm.rnea(q, unaligned(v), v), want)
+    Q = np.array([q, q])
+    np.testing.assert_array_equal(arm.rnea(unaligned(Q.ravel()).reshape(2, 7), v, v), [want, want])
+    z = np.zeros(7, dtype=np.int64)
+    np.testing.assert_array_equal(arm.rnea(z, z, z.astype(np.float32)), arm.rnea(np.zeros(7), np.zeros(7), np.zeros(7)))
 
 
 def test_batch_errors_name_the_state(arm):

@@ -4,7 +4,7 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
-use numpy::{AllowTypeChange, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rayon::prelude::*;
@@ -60,14 +60,16 @@ pub(crate) fn shape_of(obj: &Bound<'_, PyAny>) -> String {
 
 /// The argument as a numpy array (`numpy.asarray`), refusing numbers that do not convert to
 /// float64 without losing meaning: complex (the imaginary part would be dropped), booleans,
-/// strings and objects; integers and float32 convert exactly. What numpy cannot convert at all is
-/// returned as it is, for the caller's extraction to report with the shape.
+/// strings and objects; integers and float32 convert exactly; an unaligned array is copied. What
+/// numpy cannot convert at all is returned as it is, for the caller's extraction to report with
+/// the shape.
 pub(crate) fn real_array<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Bound<'py, PyAny>> {
     let np = obj.py().import("numpy")?;
     let Ok(arr) = np.call_method1("asarray", (obj,)) else { return Ok(obj.clone()) };
     let kind: String = arr.getattr("dtype")?.getattr("kind")?.extract()?;
     let what = match kind.as_str() {
-        "f" | "i" | "u" => return Ok(arr),
+        // aligned, for the extraction's views of it to be sound
+        "f" | "i" | "u" => return np.call_method1("require", (&arr, obj.py().None(), "A")),
         "c" => "complex numbers (the imaginary part would be dropped)",
         "b" => "booleans",
         "U" | "S" => "strings",
@@ -77,31 +79,68 @@ pub(crate) fn real_array<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<B
     Err(PyValueError::new_err(format!("argument '{name}' must hold real numbers (float or int), got {what}")))
 }
 
+/// `obj` itself when it is a C-contiguous, aligned, native-endian float64 numpy array, with its
+/// shape (`None` for more than two axes); read from the array's fields, without the type and
+/// dtype-equivalence calls of a general extraction, which cost as much as a small algorithm.
+fn direct_f64<'py>(obj: &Bound<'py, PyAny>) -> Option<(Bound<'py, PyArrayDyn<f64>>, Option<[usize; 2]>, usize)> {
+    use numpy::npyffi::{PyArray_Check, _PyArray_GET_ITEM_DATA, _PyDataType_GET_ITEM_DATA, NPY_ARRAY_ALIGNED, NPY_ARRAY_C_CONTIGUOUS, NPY_TYPES};
+    let p = obj.as_ptr();
+    // SAFETY: the fields are read only once `p` is known to be a numpy array; `dimensions` holds `nd`
+    // values.
+    unsafe {
+        if PyArray_Check(obj.py(), p) == 0 {
+            return None;
+        }
+        let f = &*_PyArray_GET_ITEM_DATA(p.cast());
+        let d = &*_PyDataType_GET_ITEM_DATA(f.descr);
+        let needed = NPY_ARRAY_C_CONTIGUOUS | NPY_ARRAY_ALIGNED;
+        if d.type_num != NPY_TYPES::NPY_DOUBLE as std::ffi::c_int || d.byteorder as u8 != b'=' || f.flags & needed != needed {
+            return None;
+        }
+        let nd = f.nd as usize;
+        let dims = std::slice::from_raw_parts(f.dimensions, nd);
+        let shape = match dims {
+            [w] => Some([*w as usize, 0]),
+            [n, w] => Some([*n as usize, *w as usize]),
+            _ => None,
+        };
+        Some((obj.clone().cast_into_unchecked(), shape, nd))
+    }
+}
+
 /// Reads argument `name`: `(width,)`, or `(n, width)` when `batch` is allowed.
 pub(crate) fn input<'py>(obj: &Bound<'py, PyAny>, name: &str, width: usize, batch: bool) -> PyResult<Input<'py>> {
     let expected = || if batch { format!("({width},) or (n, {width})") } else { format!("({width},)") };
-    let (src, shape): (Src<'py>, Vec<usize>) = match obj.cast::<PyArrayDyn<f64>>() {
-        Ok(a) if a.is_c_contiguous() => (Src::Direct(a.clone()), a.shape().to_vec()),
-        _ => {
-            let arr: PyArrayLikeDyn<'py, f64, AllowTypeChange> = real_array(obj, name)?.extract().map_err(|_| {
-                PyValueError::new_err(format!(
+    let (src, shape, nd): (Src<'py>, Option<[usize; 2]>, usize) = match direct_f64(obj) {
+        Some((a, shape, nd)) => (Src::Direct(a), shape, nd),
+        None => {
+            // anything else numpy converts exactly: a C-contiguous aligned float64 copy
+            let np = obj.py().import("numpy")?;
+            let arr = real_array(obj, name)?;
+            let conv = np.call_method1("require", (&arr, "float64", "CA")).ok();
+            let Some(a) = conv.as_ref().and_then(|c| c.cast::<PyArrayDyn<f64>>().ok()) else {
+                return Err(PyValueError::new_err(format!(
                     "argument '{name}' must be a float array of shape {}, got shape {}",
                     expected(),
                     shape_of(obj)
-                ))
-            })?;
-            (Src::Owned(arr.as_array().iter().copied().collect()), arr.shape().to_vec())
+                )));
+            };
+            let dims = a.shape();
+            let shape = match dims {
+                [w] => Some([*w, 0]),
+                [n, w] => Some([*n, *w]),
+                _ => None,
+            };
+            // SAFETY: `require` returned a C-contiguous aligned float64 array, read while the GIL is held.
+            let values = unsafe { a.as_slice() }.map_err(|e| PyValueError::new_err(format!("argument '{name}': {e}")))?.to_vec();
+            (Src::Owned(values), shape, dims.len())
         }
     };
-    let rows = match shape.as_slice() {
-        [w] if *w == width => None,
-        [n, w] if batch && *w == width => Some(*n),
+    let rows = match (nd, shape) {
+        (1, Some([w, _])) if w == width => None,
+        (2, Some([n, w])) if batch && w == width => Some(n),
         _ => {
-            let got = match shape.len() {
-                1 => format!("({},)", shape[0]),
-                _ => format!("({})", shape.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ")),
-            };
-            return Err(PyValueError::new_err(format!("argument '{name}' has shape {got}, expected {}", expected())));
+            return Err(PyValueError::new_err(format!("argument '{name}' has shape {}, expected {}", shape_of(obj), expected())));
         }
     };
     Ok(Input { src, rows, width })
@@ -148,11 +187,12 @@ fn output<'py>(py: Python<'py>, out: Option<&Bound<'py, PyAny>>, shape: &[usize]
                 return Err(PyValueError::new_err("argument 'out' must be C-contiguous"));
             }
             // SAFETY: `a` is a numpy array; its flags field is read, not written.
-            let writeable = unsafe {
-                (*numpy::npyffi::_PyArray_GET_ITEM_DATA(a.as_array_ptr())).flags & numpy::npyffi::NPY_ARRAY_WRITEABLE != 0
-            };
-            if !writeable {
+            let flags = unsafe { (*numpy::npyffi::_PyArray_GET_ITEM_DATA(a.as_array_ptr())).flags };
+            if flags & numpy::npyffi::NPY_ARRAY_WRITEABLE == 0 {
                 return Err(PyValueError::new_err("argument 'out' is not writeable"));
+            }
+            if flags & numpy::npyffi::NPY_ARRAY_ALIGNED == 0 {
+                return Err(PyValueError::new_err("argument 'out' is not aligned for float64"));
             }
             let start = a.data() as usize;
             let end = start + a.len() * std::mem::size_of::<f64>();
@@ -225,11 +265,13 @@ where
         }
     }
     let item: usize = item_shape.iter().product();
-    let shape: Vec<usize> = match rows {
-        Some((n, _)) => std::iter::once(n).chain(item_shape.iter().copied()).collect(),
-        None => item_shape.to_vec(),
-    };
-    let arr = output(py, out, &shape, &inputs)?;
+    // [n] + item_shape, or item_shape (on the stack: results have at most 3 axes per state)
+    let mut dims = [0usize; 4];
+    let lead = usize::from(rows.is_some());
+    dims[0] = rows.map_or(0, |r| r.0);
+    dims[lead..lead + item_shape.len()].copy_from_slice(item_shape);
+    let shape = &dims[..lead + item_shape.len()];
+    let arr = output(py, out, shape, &inputs)?;
     // SAFETY: `arr` is C-contiguous (checked or new) and overlaps no input (checked).
     let out_s = unsafe { arr.as_slice_mut().map_err(|_| PyValueError::new_err("argument 'out' must be C-contiguous"))? };
     let n = rows.map(|r| r.0).unwrap_or(1); // (`output` checked the shape of `out`)

@@ -143,22 +143,85 @@ fn side_by_side(o: &mut [f64], a: &[f64], wa: usize, b: &[f64], wb: usize) {
     }
 }
 
-/// `arr[..., key]` as a view, for `key` an index (`Some(k)`, at axis `axis`) or a range of the last
-/// axis.
-fn view<'py>(arr: &Arr<'py>, axis: usize, key: Bound<'py, PyAny>) -> PyResult<Arr<'py>> {
+/// The view of `arr` (C-contiguous) with `shape` and `strides` (in elements) from element `offset`,
+/// sharing its memory (`arr` is the numpy base object). Made with numpy's C API: indexing from
+/// Python, or through ndarray's dynamic-dimension views, costs more than the algorithm on small
+/// models.
+fn sub_view<'py>(arr: &Arr<'py>, offset: usize, shape: &[usize], strides: &[usize]) -> PyResult<Arr<'py>> {
+    use numpy::npyffi::{get_type_object, npy_intp, NpyTypes, NPY_ARRAY_WRITEABLE, PY_ARRAY_API};
+    use numpy::{Element, PyArrayDescrMethods};
     let py = arr.py();
-    let keys: Vec<Bound<'py, PyAny>> = (0..axis).map(|_| pyo3::types::PySlice::full(py).into_any()).chain([key]).collect();
-    Ok(arr.get_item(pyo3::types::PyTuple::new(py, keys)?)?.cast_into::<numpy::PyArrayDyn<f64>>()?)
+    let n = shape.len();
+    let last = offset + shape.iter().zip(strides).map(|(d, s)| d.saturating_sub(1) * s).sum::<usize>();
+    if n > 4 || n != strides.len() || (shape.iter().all(|&d| d > 0) && last >= arr.len()) {
+        return Err(PyValueError::new_err("internal error: view out of bounds")); // (not reachable from Python)
+    }
+    let mut dims = [0 as npy_intp; 4];
+    let mut steps = [0 as npy_intp; 4];
+    for k in 0..n {
+        dims[k] = shape[k] as npy_intp;
+        steps[k] = (strides[k] * std::mem::size_of::<f64>()) as npy_intp;
+    }
+    // SAFETY: the view lies inside `arr` (checked above), which becomes its base object (the reference
+    // passed to SetBaseObject is a new one, which it steals) and so outlives it; the descriptor
+    // reference is a new one too, which NewFromDescr steals.
+    unsafe {
+        let ptr = PY_ARRAY_API.PyArray_NewFromDescr(
+            py,
+            get_type_object(py, NpyTypes::PyArray_Type),
+            f64::get_dtype(py).into_dtype_ptr(),
+            n as std::ffi::c_int,
+            dims.as_mut_ptr(),
+            steps.as_mut_ptr(),
+            arr.data().add(offset).cast(),
+            NPY_ARRAY_WRITEABLE,
+            std::ptr::null_mut(),
+        );
+        if ptr.is_null() {
+            return Err(PyErr::fetch(py));
+        }
+        let view = Bound::from_owned_ptr(py, ptr);
+        if PY_ARRAY_API.PyArray_SetBaseObject(py, ptr.cast(), arr.clone().into_ptr()) != 0 {
+            return Err(PyErr::fetch(py));
+        }
+        Ok(view.cast_into_unchecked())
+    }
+}
+
+/// The shape and C-order strides (in elements) of `arr`.
+fn layout(arr: &Arr<'_>) -> ([usize; 4], [usize; 4], usize) {
+    let shape = arr.shape();
+    let n = shape.len().min(4);
+    let (mut d, mut s) = ([0; 4], [0; 4]);
+    let mut step = 1;
+    for k in (0..n).rev() {
+        d[k] = shape[k];
+        s[k] = step;
+        step *= shape[k];
+    }
+    (d, s, n)
 }
 
 /// `arr[..., a:b]` (a view).
 fn last_axis<'py>(arr: &Arr<'py>, a: usize, b: usize) -> PyResult<Arr<'py>> {
-    view(arr, arr.ndim() - 1, pyo3::types::PySlice::new(arr.py(), a as isize, b as isize, 1).into_any())
+    let (mut d, s, n) = layout(arr);
+    d[n - 1] = b - a;
+    sub_view(arr, a, &d[..n], &s[..n])
 }
 
 /// The three (…, nv, nv) blocks of a (…, 3, nv, nv) array, as views.
 fn split3<'py>(arr: &Arr<'py>) -> PyResult<(Arr<'py>, Arr<'py>, Arr<'py>)> {
-    let part = |k: usize| view(arr, arr.ndim() - 3, k.into_pyobject(arr.py())?.into_any());
+    let (d, s, n) = layout(arr);
+    // drop the axis of length 3
+    let (mut dd, mut ss) = ([0; 4], [0; 4]);
+    let mut m = 0;
+    for k in 0..n {
+        if k != n - 3 {
+            (dd[m], ss[m]) = (d[k], s[k]);
+            m += 1;
+        }
+    }
+    let part = |k: usize| sub_view(arr, k * s[n - 3], &dd[..m], &ss[..m]);
     Ok((part(0)?, part(1)?, part(2)?))
 }
 
