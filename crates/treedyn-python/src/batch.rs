@@ -79,10 +79,13 @@ pub(crate) fn real_array<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<B
     Err(PyValueError::new_err(format!("argument '{name}' must hold real numbers (float or int), got {what}")))
 }
 
+/// The shape of a 1-D (`[w, 0]`) or 2-D argument; `None` for other numbers of axes.
+type Shape2 = Option<[usize; 2]>;
+
 /// `obj` itself when it is a C-contiguous, aligned, native-endian float64 numpy array, with its
 /// shape (`None` for more than two axes); read from the array's fields, without the type and
 /// dtype-equivalence calls of a general extraction, which cost as much as a small algorithm.
-fn direct_f64<'py>(obj: &Bound<'py, PyAny>) -> Option<(Bound<'py, PyArrayDyn<f64>>, Option<[usize; 2]>, usize)> {
+fn direct_f64<'py>(obj: &Bound<'py, PyAny>) -> Option<(Bound<'py, PyArrayDyn<f64>>, Shape2, usize)> {
     use numpy::npyffi::{PyArray_Check, _PyArray_GET_ITEM_DATA, _PyDataType_GET_ITEM_DATA, NPY_ARRAY_ALIGNED, NPY_ARRAY_C_CONTIGUOUS, NPY_TYPES};
     let p = obj.as_ptr();
     // SAFETY: the fields are read only once `p` is known to be a numpy array; `dimensions` holds `nd`
@@ -111,7 +114,7 @@ fn direct_f64<'py>(obj: &Bound<'py, PyAny>) -> Option<(Bound<'py, PyArrayDyn<f64
 /// Reads argument `name`: `(width,)`, or `(n, width)` when `batch` is allowed.
 pub(crate) fn input<'py>(obj: &Bound<'py, PyAny>, name: &str, width: usize, batch: bool) -> PyResult<Input<'py>> {
     let expected = || if batch { format!("({width},) or (n, {width})") } else { format!("({width},)") };
-    let (src, shape, nd): (Src<'py>, Option<[usize; 2]>, usize) = match direct_f64(obj) {
+    let (src, shape, nd): (Src<'py>, Shape2, usize) = match direct_f64(obj) {
         Some((a, shape, nd)) => (Src::Direct(a), shape, nd),
         None => {
             // anything else numpy converts exactly: a C-contiguous aligned float64 copy
