@@ -1,6 +1,7 @@
 //! PyO3 binding of treedyn, built by maturin into `treedyn._core`: argument conversion and
 //! checks, numpy results, errors mapped to Python exceptions. No dynamics here.
 
+use std::collections::HashMap;
 use std::sync::Mutex;
 
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArray3, PyArrayLike1, PyArrayLike2, PyArrayMethods, PyUntypedArrayMethods};
@@ -260,12 +261,19 @@ struct PyModel {
     /// The URDF text the model was read from, and its path when read from a file.
     urdf_xml: Option<String>,
     urdf_path: Option<String>,
+    /// Frame index by name (the first frame of that name, as `Model::frame_id` finds): a call naming
+    /// a frame looks it up in O(1), not by comparing with every frame's name.
+    frame_ids: HashMap<String, usize>,
 }
 
 impl PyModel {
     fn new(model: Model, urdf_xml: Option<String>, urdf_path: Option<String>) -> Self {
         let data = Mutex::new(Data::new(&model));
-        PyModel { model, data, urdf_xml, urdf_path }
+        let mut frame_ids = HashMap::with_capacity(model.frames.len());
+        for (i, f) in model.frames.iter().enumerate() {
+            frame_ids.entry(f.name.clone()).or_insert(i);
+        }
+        PyModel { model, data, urdf_xml, urdf_path, frame_ids }
     }
 
     /// Runs `f` on this model's workspace (or on a fresh one if another thread holds it).
@@ -277,7 +285,7 @@ impl PyModel {
     }
 
     fn frame_index(&self, name: &str) -> PyResult<usize> {
-        self.model.frame_id(name).map_err(|_| {
+        self.frame_ids.get(name).copied().ok_or_else(|| {
             PyValueError::new_err(format!("the model has no frame (link) named '{name}'; frames are: {}", self.model.frames.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")))
         })
     }
