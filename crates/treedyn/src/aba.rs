@@ -29,13 +29,14 @@ pub fn aba<'d>(
 ) -> Result<&'d [f64]> {
     model.check_dynamics_args(q, v, "tau", tau, f_ext)?;
     let nb = model.n_bodies();
+    crate::trig::joint_sin_cos(model, q, &mut data.sin_q, &mut data.cos_q);
     // pass 1 (forward): velocities, bias accelerations c_i (kept in data.a), I^A and p^A
     data.v[0] = Motion::ZERO;
     for i in 1..nb {
         let j = &model.joints[i];
         let p = model.parent[i];
         let (iq, iv, nvj) = (j.idx_q, j.idx_v, j.nv());
-        data.x_up[i] = j.model.child_placement(&j.placement, &q[iq..iq + j.nq()]);
+        j.model.child_placement_into(&j.placement, &q[iq..iq + j.nq()], data.sc(iq), &mut data.x_up[i]);
         let vj = j.model.motion(&v[iv..iv + nvj]);
         data.v[i] = data.x_up[i].inv_act_motion_kind(&data.v[p], j.up_rotation) + vj;
         data.a[i] = data.v[i].cross(&vj);

@@ -11,6 +11,11 @@ pub struct Data {
     pub x_up: Vec<Transform>,
     /// Placement of each body in the world (`world_M_i`), per body.
     pub o_m: Vec<Transform>,
+    /// `sin q_i` (nq) of the revolute joints' coordinates i, taken in one pass before the joint
+    /// placements ([`crate::trig`]); other entries unspecified.
+    pub sin_q: Vec<f64>,
+    /// `cos q_i` (nq), as `sin_q`.
+    pub cos_q: Vec<f64>,
     /// Placement of each frame in the world, per frame.
     pub o_mf: Vec<Transform>,
     /// Body spatial velocities `V_i` in body frames.
@@ -87,6 +92,11 @@ pub struct Data {
 }
 
 impl Data {
+    /// `(sin, cos)` of coordinate `iq` from the last [`crate::trig`] pass (revolute joints).
+    #[inline(always)]
+    pub(crate) fn sc(&self, iq: usize) -> (f64, f64) {
+        (self.sin_q[iq], self.cos_q[iq])
+    }
     /// Allocates a workspace for `model`.
     pub fn new(model: &Model) -> Data {
         let nb = model.n_bodies();
@@ -94,6 +104,8 @@ impl Data {
         Data {
             x_up: vec![Transform::IDENTITY; nb],
             o_m: vec![Transform::IDENTITY; nb],
+            sin_q: vec![0.0; model.nq],
+            cos_q: vec![1.0; model.nq],
             o_mf: vec![Transform::IDENTITY; model.frames.len()],
             v: vec![Motion::ZERO; nb],
             a: vec![Motion::ZERO; nb],

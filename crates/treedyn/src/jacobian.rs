@@ -81,6 +81,9 @@ pub fn body_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], body: usi
 pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: Option<&[f64]>, body: usize, f_m_body: Transform) -> bool {
     let nv = model.nv;
     data.j.iter_mut().for_each(|x| *x = 0.0);
+    if let Some(q) = q {
+        crate::trig::chain_sin_cos(model, body, q, &mut data.sin_q, &mut data.cos_q);
+    }
     let mut nonfinite = 0.0; // x · 0 summed over the entries written: 0 unless one is inf or NaN
     // backward pass (frame to root): f_M_i, and the columns f_X_i S_i of each supporting joint
     let mut f_m_i = f_m_body;
@@ -108,7 +111,7 @@ pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: Option<&[f64]>, 
             break; // the root's placement in f is not needed
         }
         let x_up = match q {
-            Some(q) => j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], &mut data.x_up[i]),
+            Some(q) => j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], data.sc(j.idx_q), &mut data.x_up[i]),
             None => data.x_up[i],
         };
         f_m_i = f_m_i.compose_inverse(&x_up); // f_M_parent = f_M_i · (parent_M_i)⁻¹

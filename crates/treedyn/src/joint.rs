@@ -11,6 +11,7 @@
 //! | `Planar` | 3 | 3 | (x, y, θ) of the child in the joint plane | `[vx, vy, ω]` in the child frame |
 //! | `Floating` | 7 | 6 | `[x, y, z, qw, qx, qy, qz]` | `[ω; v]` in the child frame |
 
+use crate::trig;
 use crate::spatial::{exp6, log6, se3_right_jacobian, Force, Mat3, Mat6, Motion, Transform, Vec3};
 
 /// The motion model of one joint.
@@ -138,21 +139,29 @@ impl JointModel {
     /// Joint transform `X_J(q)`: placement of the child frame in the joint frame. `q` has `nq()` entries.
     #[inline]
     pub fn transform(&self, q: &[f64]) -> Transform {
+        self.transform_sc(q, self.angle_sin_cos(q))
+    }
+
+    /// `(sin, cos)` of a revolute joint's angle by [`trig::sin_cos`], the one definition every joint
+    /// placement uses (so that all algorithms see the same bits); `(0, 1)` for other joints.
+    #[inline(always)]
+    pub fn angle_sin_cos(&self, q: &[f64]) -> (f64, f64) {
+        if self.is_revolute() {
+            trig::sin_cos(q[0])
+        } else {
+            (0.0, 1.0)
+        }
+    }
+
+    /// [`JointModel::transform`] with a revolute joint's `(sin, cos)` given (ignored by the others).
+    #[inline]
+    fn transform_sc(&self, q: &[f64], (s, c): (f64, f64)) -> Transform {
         match *self {
             JointModel::Fixed => Transform::IDENTITY,
-            JointModel::RevoluteX => {
-                let (s, c) = q[0].sin_cos();
-                Transform::new(Mat3([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]), Vec3::ZERO)
-            }
-            JointModel::RevoluteY => {
-                let (s, c) = q[0].sin_cos();
-                Transform::new(Mat3([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]), Vec3::ZERO)
-            }
-            JointModel::RevoluteZ => {
-                let (s, c) = q[0].sin_cos();
-                Transform::new(Mat3([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), Vec3::ZERO)
-            }
-            JointModel::Revolute(a) => Transform::new(Mat3::from_axis_angle(&a, q[0]), Vec3::ZERO),
+            JointModel::RevoluteX => Transform::new(Mat3([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]), Vec3::ZERO),
+            JointModel::RevoluteY => Transform::new(Mat3([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]), Vec3::ZERO),
+            JointModel::RevoluteZ => Transform::new(Mat3([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), Vec3::ZERO),
+            JointModel::Revolute(a) => Transform::new(Mat3::from_axis_sin_cos(&a, s, c), Vec3::ZERO),
             JointModel::PrismaticX => Transform::from_translation(Vec3::new(q[0], 0.0, 0.0)),
             JointModel::PrismaticY => Transform::from_translation(Vec3::new(0.0, q[0], 0.0)),
             JointModel::PrismaticZ => Transform::from_translation(Vec3::new(0.0, 0.0, q[0])),
@@ -171,21 +180,22 @@ impl JointModel {
     /// for axis-aligned joints (a rotation about a coordinate axis mixes two columns).
     #[inline]
     pub fn child_placement(&self, placement: &Transform, q: &[f64]) -> Transform {
-        match self.axis_aligned_child_placement(placement, q) {
+        let sc = self.angle_sin_cos(q);
+        match self.axis_aligned_child_placement(placement, q, sc) {
             Some(x) => x,
-            None => self.general_child_placement(placement, q),
+            None => self.general_child_placement(placement, q, sc),
         }
     }
 
     /// `placement · X_J(q)` for the axis-aligned revolute and prismatic joints (`None` for the
     /// others), one arm per axis so that the columns mixed are known at compile time (a run-time
-    /// column index sends the matrix through memory).
+    /// column index sends the matrix through memory); `sc` is a revolute joint's `(sin, cos)`.
     #[inline(always)]
-    fn axis_aligned_child_placement(&self, placement: &Transform, q: &[f64]) -> Option<Transform> {
+    fn axis_aligned_child_placement(&self, placement: &Transform, q: &[f64], sc: (f64, f64)) -> Option<Transform> {
         Some(match *self {
-            JointModel::RevoluteX => rotate_columns::<1, 2>(placement, q[0]),
-            JointModel::RevoluteY => rotate_columns::<2, 0>(placement, q[0]),
-            JointModel::RevoluteZ => rotate_columns::<0, 1>(placement, q[0]),
+            JointModel::RevoluteX => rotate_columns::<1, 2>(placement, sc),
+            JointModel::RevoluteY => rotate_columns::<2, 0>(placement, sc),
+            JointModel::RevoluteZ => rotate_columns::<0, 1>(placement, sc),
             JointModel::PrismaticX => translate_along::<0>(placement, q[0]),
             JointModel::PrismaticY => translate_along::<1>(placement, q[0]),
             JointModel::PrismaticZ => translate_along::<2>(placement, q[0]),
@@ -194,19 +204,21 @@ impl JointModel {
     }
 
     /// [`JointModel::child_placement`] written into `out` and returned, always inlined (for the
-    /// kinematics loops). The joints without a specialised product write `out` out of line and the
-    /// result is read back from it, so that the arms meet on plain values: a transform returned by
-    /// the out-of-line call would send every arm's result through a stack slot, and the wide loads
-    /// that read it back stall store-to-load forwarding on the arms' narrow stores.
+    /// algorithms' loops), with a revolute joint's `(sin, cos)` given: the algorithms take them for
+    /// all joints at once beforehand ([`trig::joint_sin_cos`]), the same bits as
+    /// [`JointModel::angle_sin_cos`]. The joints without a specialised product write `out` out of
+    /// line and the result is read back from it, so that the arms meet on plain values: a transform
+    /// returned by the out-of-line call would send every arm's result through a stack slot, and the
+    /// wide loads that read it back stall store-to-load forwarding on the arms' narrow stores.
     #[inline(always)]
-    pub(crate) fn child_placement_into(&self, placement: &Transform, q: &[f64], out: &mut Transform) -> Transform {
-        match self.axis_aligned_child_placement(placement, q) {
+    pub(crate) fn child_placement_into(&self, placement: &Transform, q: &[f64], sc: (f64, f64), out: &mut Transform) -> Transform {
+        match self.axis_aligned_child_placement(placement, q, sc) {
             Some(x) => {
                 *out = x;
                 x
             }
             None => {
-                self.general_child_placement_into(placement, q, out);
+                self.general_child_placement_into(placement, q, sc, out);
                 *out
             }
         }
@@ -215,14 +227,14 @@ impl JointModel {
     /// [`JointModel::child_placement`] of the joints without a specialised product, kept out of
     /// line so that the axis-aligned cases inline into the algorithms' loops.
     #[inline(never)]
-    fn general_child_placement(&self, placement: &Transform, q: &[f64]) -> Transform {
-        placement.compose(&self.transform(q))
+    fn general_child_placement(&self, placement: &Transform, q: &[f64], sc: (f64, f64)) -> Transform {
+        placement.compose(&self.transform_sc(q, sc))
     }
 
     /// [`JointModel::general_child_placement`] into `out`.
     #[inline(never)]
-    fn general_child_placement_into(&self, placement: &Transform, q: &[f64], out: &mut Transform) {
-        *out = placement.compose(&self.transform(q));
+    fn general_child_placement_into(&self, placement: &Transform, q: &[f64], sc: (f64, f64), out: &mut Transform) {
+        *out = placement.compose(&self.transform_sc(q, sc));
     }
 
     /// Column `k` of the motion subspace `S` (in the child frame).
@@ -481,11 +493,10 @@ impl JointModel {
     }
 }
 
-/// `placement · R(angle)` for a rotation about a coordinate axis: columns (a, b) = (IA, IB) of the
-/// plane of rotation become (c a + s b, −s a + c b).
+/// `placement · R(angle)` for a rotation about a coordinate axis, `(s, c)` the angle's sine and
+/// cosine: columns (a, b) = (IA, IB) of the plane of rotation become (c a + s b, −s a + c b).
 #[inline(always)]
-fn rotate_columns<const IA: usize, const IB: usize>(placement: &Transform, angle: f64) -> Transform {
-    let (s, c) = angle.sin_cos();
+fn rotate_columns<const IA: usize, const IB: usize>(placement: &Transform, (s, c): (f64, f64)) -> Transform {
     let mut m = placement.rot.0;
     for row in m.iter_mut() {
         let (a, b) = (row[IA], row[IB]);

@@ -6,6 +6,7 @@ use crate::data::Data;
 use crate::error::{finite_result, Result};
 use crate::model::Model;
 use crate::spatial::{Mat3, Transform, Vec3};
+use crate::trig::{chain_sin_cos, joint_sin_cos};
 
 /// Computes `data.x_up` and `data.o_m` (world placement of every body) for configuration `q` (nq).
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
@@ -32,11 +33,12 @@ pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[
     // The root (body 0) is at the identity: its children's placements are their X_up. Products
     // are taken on the 3 × 4 rows [R | p] (`Rows`): on whole 3 × 3 matrices the SLP vectoriser
     // builds shuffle-bound code for AVX-512 (a native build was 15-20% slower than the default one).
+    joint_sin_cos(model, q, &mut data.sin_q, &mut data.cos_q);
     let mut last = Rows::from(&Transform::IDENTITY);
     for i in 1..model.n_bodies() {
         let j = &model.joints[i];
         let p = model.parent[i];
-        let x_up = j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], &mut data.x_up[i]);
+        let x_up = j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], data.sc(j.idx_q), &mut data.x_up[i]);
         last = match p {
             0 => Rows::from(&x_up),
             _ if p == i - 1 => last.compose(&x_up),
@@ -52,9 +54,10 @@ pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[
 ///
 /// [`JointModel::child_placement_into`]: crate::joint::JointModel::child_placement_into
 pub(crate) fn joint_placements(model: &Model, data: &mut Data, q: &[f64]) {
+    joint_sin_cos(model, q, &mut data.sin_q, &mut data.cos_q);
     for i in 1..model.n_bodies() {
         let j = &model.joints[i];
-        j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], &mut data.x_up[i]);
+        j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], data.sc(j.idx_q), &mut data.x_up[i]);
     }
 }
 
@@ -87,13 +90,14 @@ pub(crate) fn chain_placements(model: &Model, data: &mut Data, q: &[f64], body: 
         b = model.parent[b];
     }
     data.chain.reverse();
+    chain_sin_cos(model, body, q, &mut data.sin_q, &mut data.cos_q);
     // each body's parent is the previous one of the chain (the root, at the identity, for the
     // first): its placement stays in registers, as in the forward kinematics
     let mut last = Rows::from(&Transform::IDENTITY);
     for c in 0..data.chain.len() {
         let i = data.chain[c];
         let j = &model.joints[i];
-        let x_up = j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], &mut data.x_up[i]);
+        let x_up = j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], data.sc(j.idx_q), &mut data.x_up[i]);
         last = if c == 0 { Rows::from(&x_up) } else { last.compose(&x_up) };
         data.o_m[i] = last.to_transform();
     }

@@ -59,6 +59,7 @@ pub mod rnea_derivatives;
 pub mod simulate;
 pub mod spatial;
 pub mod trajectory;
+pub mod trig;
 pub mod urdf;
 
 pub use aba::aba;

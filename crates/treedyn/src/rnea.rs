@@ -94,6 +94,7 @@ pub(crate) fn rnea_pass(
     gravity: Vec3,
 ) {
     let nb = model.n_bodies();
+    crate::trig::joint_sin_cos(model, q, &mut data.sin_q, &mut data.cos_q);
     data.v[0] = Motion::ZERO;
     data.a[0] = Motion { w: Vec3::ZERO, v: -gravity };
     // forward pass: body velocities V_i and accelerations A_i, then the body wrench I A + V ×* I V
@@ -101,7 +102,7 @@ pub(crate) fn rnea_pass(
         let j = &model.joints[i];
         let p = model.parent[i];
         let (iq, iv, nv) = (j.idx_q, j.idx_v, j.nv());
-        data.x_up[i] = j.model.child_placement(&j.placement, &q[iq..iq + j.nq()]);
+        j.model.child_placement_into(&j.placement, &q[iq..iq + j.nq()], data.sc(iq), &mut data.x_up[i]);
         let x = data.x_up[i];
         let inertia = &model.inertias[i];
         match v {

@@ -216,6 +216,10 @@ impl Mat3 {
     /// Rotation of angle `angle` about the unit axis `axis` (Rodrigues).
     pub fn from_axis_angle(axis: &Vec3, angle: f64) -> Mat3 {
         let (s, c) = angle.sin_cos();
+        Mat3::from_axis_sin_cos(axis, s, c)
+    }
+    /// Rotation about the unit axis `axis` by the angle of sine `s` and cosine `c` (Rodrigues).
+    pub fn from_axis_sin_cos(axis: &Vec3, s: f64, c: f64) -> Mat3 {
         let t = 1.0 - c;
         let [x, y, z] = axis.0;
         Mat3([
