@@ -2,7 +2,7 @@
 //! one value per state in each component, so that each arithmetic step is one vector instruction
 //! across the states (SIMD across states, for batched calls).
 //!
-//! The passes are those of [`crate::rnea`] (forward: `V_i = X_up⁻¹ V_p + S q̇`,
+//! The passes are those of [`crate::rnea()`] (forward: `V_i = X_up⁻¹ V_p + S q̇`,
 //! `A_i = X_up⁻¹ A_p + S q̈ + V_i × S q̇`, `F_i = I A_i + V_i ×* I V_i`; backward: `τ_i = Sᵀ F_i`,
 //! `F_p += X_up* F_i`), with the same operations in the same order per state, so that each lane's
 //! result equals the single-state RNEA's bit for bit. The joint transforms are computed per state

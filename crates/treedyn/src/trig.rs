@@ -4,7 +4,7 @@
 //! Called joint by joint inside the recursions, libm's `sin_cos` took about half of the forward
 //! kinematics and a fifth of RNEA and CRBA on the example robots (timed against a stand-in of no
 //! cost). The algorithms therefore take the sines and cosines of all revolute joints in one pass
-//! before their recursion ([`joint_sin_cos`]), four lanes at a time (AVX2 when the CPU has it,
+//! before their recursion (`joint_sin_cos`), four lanes at a time (AVX2 when the CPU has it,
 //! chosen at run time; SSE2 otherwise). Every other place that needs the rotation of a revolute
 //! joint calls [`sin_cos`], the same arithmetic on one lane, so that all algorithms (and single or
 //! batched calls) see the same bits on every CPU: only IEEE additions and multiplications, no fused
