@@ -564,13 +564,21 @@ pub fn aba_lanes(
     Ok(())
 }
 
-/// The joint transforms `X_up` of every body for each lane's q, packed per lane.
+/// The joint transforms `X_up` of every body for each lane's q, packed per lane; a revolute
+/// joint's sin and cos taken for the four lanes at once (the bits of a single call's).
 fn pack_placements(model: &Model, ws: &mut LaneData, q: &[&[f64]; LANES]) {
     for i in 1..model.n_bodies() {
         let j = &model.joints[i];
         let x = &mut ws.x[i];
+        let sc: [(f64, f64); LANES] = if j.model.is_revolute() {
+            let (s, c) = crate::trig::sin_cos4(std::array::from_fn(|l| q[l][j.idx_q]));
+            std::array::from_fn(|l| (s[l], c[l]))
+        } else {
+            [(0.0, 1.0); LANES]
+        };
         for (l, ql) in q.iter().enumerate() {
-            let t: Transform = j.model.child_placement(&j.placement, &ql[j.idx_q..j.idx_q + j.nq()]);
+            let mut t = Transform::IDENTITY;
+            j.model.child_placement_into(&j.placement, &ql[j.idx_q..j.idx_q + j.nq()], sc[l], &mut t);
             for r in 0..3 {
                 for c in 0..3 {
                     x.rot[r][c][l] = t.rot.0[r][c];
