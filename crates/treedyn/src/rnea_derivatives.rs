@@ -199,10 +199,11 @@ pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a
         let j = &model.joints[i];
         let (iv, nvj) = (j.idx_v, j.nv());
         let end = iv + model.subtree_size[iv];
-        let (ic, bc, fi) = (w.ic[i], w.bc[i], w.f[i]);
+        let (ic, fi) = (w.ic[i], w.f[i]);
+        let bc = &w.bc[i];
         for k in iv..iv + nvj {
             w.ics[k] = ic.mul_motion(&w.s[k]);
-            w.bts[k] = mat6_tr_mul(&bc, &w.s[k]) * 2.0;
+            w.bts[k] = mat6_tr_mul(bc, &w.s[k]) * 2.0;
             data.tau[k] = w.s[k].dot(&fi) + model.armature[k] * a[k];
         }
         for k in iv..iv + nvj {
@@ -219,8 +220,8 @@ pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a
                 }
             }
             // rows r of the strict ancestors: composites of k's body
-            let phi = s.cross_force(&fi) + ic.mul_motion(&psidd) + mat6_mul(&bc, &psid) * 2.0;
-            let chi = ic.mul_motion(&beta) + mat6_mul(&bc, &s) * 2.0;
+            let phi = s.cross_force(&fi) + ic.mul_motion(&psidd) + mat6_mul(bc, &psid) * 2.0;
+            let chi = ic.mul_motion(&beta) + mat6_mul(bc, &s) * 2.0;
             let ick = w.ics[k];
             let mut r = model.parent_dof[iv];
             while r != NO_PARENT {
@@ -241,7 +242,8 @@ pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a
         let p = model.parent[i];
         if p > 0 {
             w.ic[p] += ic;
-            w.bc[p] += bc;
+            let (to, from) = w.bc.split_at_mut(i);
+            to[p] += from[0];
             w.f[p] += fi;
         }
     }
