@@ -16,8 +16,9 @@ mod batch;
 use batch::{input, run, shape_of, Input};
 
 type Arr<'py> = Bound<'py, numpy::PyArrayDyn<f64>>;
-/// `rnea_derivatives` / `aba_derivatives`: three nv × nv matrices from (q, v, a or τ, f_ext).
-type Derivatives = for<'d> fn(&Model, &'d mut Data, &[f64], &[f64], &[f64], Option<&[Force]>) -> treedyn::Result<(&'d [f64], &'d [f64], &'d [f64])>;
+/// `rnea_derivatives_into` / `aba_derivatives_into`: three nv × nv matrices from (q, v, a or τ,
+/// f_ext), written into the three slices.
+type Derivatives = fn(&Model, &mut Data, &[f64], &[f64], &[f64], Option<&[Force]>, &mut [f64], &mut [f64], &mut [f64]) -> treedyn::Result<()>;
 
 fn write_transforms(ts: &[Transform], o: &mut [f64]) {
     for (k, t) in ts.iter().enumerate() {
@@ -307,12 +308,10 @@ impl PyModel {
         let (q, v, x) = (input(args[0], names[0], nq, true)?, input(args[1], names[1], nv, true)?, input(args[2], names[2], nv, true)?);
         let fe = self.f_ext(f_ext)?;
         let arr = run(py, &self.model, &self.data, [&q, &v, &x], names, None, &[3, nv, nv], |m, d, [q, v, x], o| {
-            let (a, b, c) = f(m, d, q, v, x, fe.as_deref())?;
-            let n2 = a.len();
-            o[..n2].copy_from_slice(a);
-            o[n2..2 * n2].copy_from_slice(b);
-            o[2 * n2..].copy_from_slice(c);
-            Ok(())
+            // the three results straight into their blocks of the output (no copy)
+            let (a, bc) = o.split_at_mut(nv * nv);
+            let (b, c) = bc.split_at_mut(nv * nv);
+            f(m, d, q, v, x, fe.as_deref(), a, b, c)
         })?;
         split3(&arr)
     }
@@ -892,14 +891,14 @@ impl PyModel {
     /// views of one (3, nv, nv) block per state.
     #[pyo3(signature = (q, v, a, f_ext=None))]
     fn rnea_derivatives<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, a: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<(Arr<'py>, Arr<'py>, Arr<'py>)> {
-        self.derivatives(py, [q, v, a], ["q", "v", "a"], f_ext, treedyn::rnea_derivatives)
+        self.derivatives(py, [q, v, a], ["q", "v", "a"], f_ext, treedyn::rnea_derivatives_into)
     }
     /// Analytical derivatives of forward dynamics q̈ = ABA(q, v, τ): `(ddq_dq, ddq_dv, Minv)`, each
     /// (nv, nv) (or (N, nv, nv)), with `Minv = ∂q̈/∂τ = M⁻¹`; ∂/∂q along `integrate(q, δ)` as for
     /// `rnea_derivatives`. Computed from the RNEA derivatives at q̈ and M⁻¹, no finite differences.
     #[pyo3(signature = (q, v, tau, f_ext=None))]
     fn aba_derivatives<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<(Arr<'py>, Arr<'py>, Arr<'py>)> {
-        self.derivatives(py, [q, v, tau], ["q", "v", "tau"], f_ext, treedyn::aba_derivatives)
+        self.derivatives(py, [q, v, tau], ["q", "v", "tau"], f_ext, treedyn::aba_derivatives_into)
     }
     /// One step of a fixed-step integrator ('euler', 'semi_implicit_euler', 'rk4') of length `dt`
     /// under constant τ: `(q_next (nq,), v_next (nv,))`, the step `simulate` takes (RK4 on the

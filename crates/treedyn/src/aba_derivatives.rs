@@ -11,11 +11,12 @@
 //! Joint damping and friction are not part of ABA (the simulator adds them to τ).
 
 use crate::data::Data;
-use crate::error::{finite_result, Result};
+use crate::error::{check_len, finite_result, Result};
 use crate::forward_dynamics::forward_dynamics_crba;
 use crate::minv::minv_from_factors;
 use crate::model::{Model, NO_PARENT};
-use crate::rnea_derivatives::rnea_derivatives_pass;
+use crate::rnea_derivatives::{rnea_derivatives_pass, DerivOut};
+use std::mem::take;
 use crate::spatial::Force;
 
 /// The derivatives of forward dynamics `q̈ = ABA(q, v, τ, f_ext)` at q (nq), v (nv), τ (nv), with
@@ -35,21 +36,46 @@ pub fn aba_derivatives<'d>(
     tau: &[f64],
     f_ext: Option<&[Force]>,
 ) -> Result<(&'d [f64], &'d [f64], &'d [f64])> {
+    let (mut dq, mut dv, mut minv) = (take(&mut data.ddq_dq), take(&mut data.ddq_dv), take(&mut data.minv));
+    let r = aba_derivatives_into(model, data, q, v, tau, f_ext, &mut dq, &mut dv, &mut minv);
+    (data.ddq_dq, data.ddq_dv, data.minv) = (dq, dv, minv);
+    r?;
+    Ok((&data.ddq_dq, &data.ddq_dv, &data.minv))
+}
+
+/// [`aba_derivatives`] with the three results written into the caller's `ddq_dq`, `ddq_dv` and
+/// `minv` (each nv × nv, row-major) instead of `data`, which holds the workspace and the other
+/// results listed there. For results that go straight into preallocated arrays, without a copy.
+#[allow(clippy::too_many_arguments)]
+pub fn aba_derivatives_into(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    f_ext: Option<&[Force]>,
+    ddq_dq: &mut [f64],
+    ddq_dv: &mut [f64],
+    minv: &mut [f64],
+) -> Result<()> {
+    let n2 = model.nv * model.nv;
+    check_len("ddq_dq", ddq_dq.len(), n2)?;
+    check_len("ddq_dv", ddq_dv.len(), n2)?;
+    check_len("Minv", minv.len(), n2)?;
     // q̈ = M⁻¹ (τ − c̃) by the factors of M (c̃, M and the joint placements every later step uses
     // are left in data), then M⁻¹ from the same factors
     forward_dynamics_crba(model, data, q, v, tau, f_ext)?;
-    minv_from_factors(model, &data.factors, &mut data.minv);
-    finite_result("Minv", &data.minv)?;
+    minv_from_factors(model, &data.factors, minv);
+    finite_result("Minv", minv)?;
     // the RNEA derivatives at q̈, then the products with M⁻¹
-    let ddq = std::mem::take(&mut data.ddq);
-    rnea_derivatives_pass(model, data, v, &ddq, f_ext, false);
-    data.ddq = ddq;
-    let mut rows = std::mem::take(&mut data.deriv_rows);
-    minv_products(model, &data.minv, &data.dtau_dq, &data.dtau_dv, &mut data.ddq_dq, &mut data.ddq_dv, &mut rows);
-    data.deriv_rows = rows;
-    finite_result("ddq_dq", &data.ddq_dq)?;
-    finite_result("ddq_dv", &data.ddq_dv)?;
-    Ok((&data.ddq_dq, &data.ddq_dv, &data.minv))
+    let (ddq, mut dtau_dq, mut dtau_dv) = (take(&mut data.ddq), take(&mut data.dtau_dq), take(&mut data.dtau_dv));
+    rnea_derivatives_pass(model, data, v, &ddq, f_ext, DerivOut { dq: &mut dtau_dq, dv: &mut dtau_dv, m: None });
+    let mut rows = take(&mut data.deriv_rows);
+    minv_products(model, minv, &dtau_dq, &dtau_dv, ddq_dq, ddq_dv, &mut rows);
+    (data.ddq, data.dtau_dq, data.dtau_dv, data.deriv_rows) = (ddq, dtau_dq, dtau_dv, rows);
+    finite_result("ddq_dq", ddq_dq)?;
+    finite_result("ddq_dv", ddq_dv)?;
+    Ok(())
 }
 
 /// `out_q = −M⁻¹ d_q` and `out_v = −M⁻¹ d_v` (nv × nv, row-major) for `d_q`, `d_v` with the

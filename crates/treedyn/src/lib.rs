@@ -63,7 +63,7 @@ pub mod trig;
 pub mod urdf;
 
 pub use aba::aba;
-pub use aba_derivatives::aba_derivatives;
+pub use aba_derivatives::{aba_derivatives, aba_derivatives_into};
 pub use controller::{ComputedTorque, ConstantTorque, Controller, GravityCompensation, Pd, ZeroTorque};
 pub use configuration::{difference, integrate, integrate_jacobians, neutral, normalize, random_configuration, Rng};
 pub use coriolis::coriolis_matrix;
@@ -80,7 +80,7 @@ pub use kinematics_derivatives::frame_velocity_derivatives;
 pub use linearize::linearize_step;
 pub use model::{Frame, Joint, Model};
 pub use rnea::{bias_forces, gravity_forces, mass_matrix_rnea, rnea, rnea_ext};
-pub use rnea_derivatives::{gravity_derivatives, rnea_derivatives};
+pub use rnea_derivatives::{gravity_derivatives, rnea_derivatives, rnea_derivatives_into};
 pub use simulate::{simulate, step, Integrator, SimFailure, SimOptions, StepOptions, Trajectory};
 pub use trajectory::{inverse_dynamics_trajectory, Reference};
 pub use spatial::{Force, Inertia, Mat3, Motion, Transform, Vec3};

@@ -36,7 +36,8 @@
 use crate::coriolis::{coriolis_b, mat6_mul, mat6_tr_mul};
 use crate::data::Data;
 use crate::kinematics::joint_placements;
-use crate::error::{finite_result, Result};
+use crate::error::{check_len, finite_result, Result};
+use std::mem::take;
 use crate::model::{Model, NO_PARENT};
 use crate::spatial::{Force, Inertia, Mat6, Motion, Transform, Vec3};
 
@@ -106,12 +107,40 @@ pub fn rnea_derivatives<'d>(
     a: &[f64],
     f_ext: Option<&[Force]>,
 ) -> Result<(&'d [f64], &'d [f64], &'d [f64])> {
-    model.check_dynamics_args(q, v, "a", a, f_ext)?;
-    rnea_derivatives_unchecked(model, data, q, v, a, f_ext);
-    finite_result("dtau_dq", &data.dtau_dq)?;
-    finite_result("dtau_dv", &data.dtau_dv)?;
-    finite_result("M", &data.m)?;
+    let (mut dq, mut dv, mut m) = (take(&mut data.dtau_dq), take(&mut data.dtau_dv), take(&mut data.m));
+    let r = rnea_derivatives_into(model, data, q, v, a, f_ext, &mut dq, &mut dv, &mut m);
+    (data.dtau_dq, data.dtau_dv, data.m) = (dq, dv, m);
+    r?;
     Ok((&data.dtau_dq, &data.dtau_dv, &data.m))
+}
+
+/// [`rnea_derivatives`] with the three results written into the caller's `dtau_dq`, `dtau_dv` and
+/// `m` (each nv × nv, row-major) instead of `data`, which holds the workspace (and τ in
+/// `data.tau`). For results that go straight into preallocated arrays (an optimiser's, numpy's),
+/// without a copy.
+#[allow(clippy::too_many_arguments)]
+pub fn rnea_derivatives_into(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+    f_ext: Option<&[Force]>,
+    dtau_dq: &mut [f64],
+    dtau_dv: &mut [f64],
+    m: &mut [f64],
+) -> Result<()> {
+    model.check_dynamics_args(q, v, "a", a, f_ext)?;
+    let n2 = model.nv * model.nv;
+    check_len("dtau_dq", dtau_dq.len(), n2)?;
+    check_len("dtau_dv", dtau_dv.len(), n2)?;
+    check_len("M", m.len(), n2)?;
+    joint_placements(model, data, q);
+    rnea_derivatives_pass(model, data, v, a, f_ext, DerivOut { dq: dtau_dq, dv: dtau_dv, m: Some(m) });
+    finite_result("dtau_dq", dtau_dq)?;
+    finite_result("dtau_dv", dtau_dv)?;
+    finite_result("M", m)?;
+    Ok(())
 }
 
 /// `∂g/∂q` (nv × nv, row-major) of the gravity torques `g(q) = RNEA(q, 0, 0)`, along
@@ -119,35 +148,32 @@ pub fn rnea_derivatives<'d>(
 /// `data.m` gets M(q)). Singular along a free-flyer's translations (gravity is uniform).
 pub fn gravity_derivatives<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
     model.check_q(q)?;
-    let mut zero = std::mem::take(&mut data.tmp_v);
+    let mut zero = take(&mut data.tmp_v);
     zero.iter_mut().for_each(|x| *x = 0.0);
-    rnea_derivatives_unchecked(model, data, q, &zero, &zero, None);
-    data.tmp_v = zero;
+    let (mut dq, mut dv, mut m) = (take(&mut data.dtau_dq), take(&mut data.dtau_dv), take(&mut data.m));
+    joint_placements(model, data, q);
+    rnea_derivatives_pass(model, data, &zero, &zero, None, DerivOut { dq: &mut dq, dv: &mut dv, m: Some(&mut m) });
+    (data.dtau_dq, data.dtau_dv, data.m, data.tmp_v) = (dq, dv, m, zero);
     finite_result("dg_dq", &data.dtau_dq)
 }
 
-/// [`rnea_derivatives`] without the argument checks.
-pub(crate) fn rnea_derivatives_unchecked(
-    model: &Model,
-    data: &mut Data,
-    q: &[f64],
-    v: &[f64],
-    a: &[f64],
-    f_ext: Option<&[Force]>,
-) {
-    joint_placements(model, data, q);
-    rnea_derivatives_pass(model, data, v, a, f_ext, true);
+/// Where [`rnea_derivatives_pass`] writes: `∂τ/∂q`, `∂τ/∂v` and, when given, M (each nv × nv).
+pub(crate) struct DerivOut<'a> {
+    pub dq: &'a mut [f64],
+    pub dv: &'a mut [f64],
+    pub m: Option<&'a mut [f64]>,
 }
 
-/// The recursion of [`rnea_derivatives`] on the joint placements already in `data.x_up`; writes
-/// M into `data.m` only `with_m` (else `data.m` is left as it is).
-pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a: &[f64], f_ext: Option<&[Force]>, with_m: bool) {
+/// The recursion of [`rnea_derivatives`] on the joint placements already in `data.x_up`, into
+/// `out` (M only when `out.m` is given); τ goes into `data.tau`.
+pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a: &[f64], f_ext: Option<&[Force]>, out: DerivOut<'_>) {
     let nb = model.n_bodies();
     let nv = model.nv;
-    data.dtau_dq.iter_mut().for_each(|x| *x = 0.0);
-    data.dtau_dv.iter_mut().for_each(|x| *x = 0.0);
-    if with_m {
-        data.m.iter_mut().for_each(|x| *x = 0.0);
+    let DerivOut { dq: dtau_dq, dv: dtau_dv, m: mut m_out } = out;
+    dtau_dq.fill(0.0);
+    dtau_dv.fill(0.0);
+    if let Some(m) = m_out.as_deref_mut() {
+        m.fill(0.0);
     }
     if nb < 2 {
         return;
@@ -211,12 +237,12 @@ pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a
             // rows r of the subtree (k's own joint included): composites of r's body
             for r in iv..end {
                 let (icr, btr) = (w.ics[r], w.bts[r]);
-                data.dtau_dq[r * nv + k] = psidd.dot(&icr) + psid.dot(&btr);
-                data.dtau_dv[r * nv + k] = beta.dot(&icr) + s.dot(&btr);
-                if with_m {
+                dtau_dq[r * nv + k] = psidd.dot(&icr) + psid.dot(&btr);
+                dtau_dv[r * nv + k] = beta.dot(&icr) + s.dot(&btr);
+                if let Some(mo) = m_out.as_deref_mut() {
                     let m = s.dot(&icr);
-                    data.m[r * nv + k] = m;
-                    data.m[k * nv + r] = m;
+                    mo[r * nv + k] = m;
+                    mo[k * nv + r] = m;
                 }
             }
             // rows r of the strict ancestors: composites of k's body
@@ -226,17 +252,17 @@ pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a
             let mut r = model.parent_dof[iv];
             while r != NO_PARENT {
                 let sr = w.s[r];
-                data.dtau_dq[r * nv + k] = sr.dot(&phi);
-                data.dtau_dv[r * nv + k] = sr.dot(&chi);
-                if with_m {
+                dtau_dq[r * nv + k] = sr.dot(&phi);
+                dtau_dv[r * nv + k] = sr.dot(&chi);
+                if let Some(mo) = m_out.as_deref_mut() {
                     let m = sr.dot(&ick);
-                    data.m[r * nv + k] = m;
-                    data.m[k * nv + r] = m;
+                    mo[r * nv + k] = m;
+                    mo[k * nv + r] = m;
                 }
                 r = model.parent_dof[r];
             }
-            if with_m {
-                data.m[k * nv + k] += model.armature[k];
+            if let Some(mo) = m_out.as_deref_mut() {
+                mo[k * nv + k] += model.armature[k];
             }
         }
         let p = model.parent[i];

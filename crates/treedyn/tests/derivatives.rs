@@ -498,3 +498,30 @@ fn gravity_derivatives_match_finite_differences() {
         assert!(e < 1e-6, "{name}: dg/dq {e:e}");
     }
 }
+
+#[test]
+fn derivatives_into_caller_buffers_are_the_data_results_bit_for_bit() {
+    for (name, model) in derivative_models() {
+        let nv = model.nv;
+        let mut rng = Rng::new(21);
+        let (q, v, x) = random_state(&model, &mut rng);
+        let fe = random_f_ext(&model, &mut rng);
+        let mut data = Data::new(&model);
+        let mut work = Data::new(&model);
+        let (mut a, mut b, mut c) = (vec![f64::NAN; nv * nv], vec![f64::NAN; nv * nv], vec![f64::NAN; nv * nv]);
+        for f_ext in [None, Some(&fe[..])] {
+            let (dq, dv, m) = rnea_derivatives(&model, &mut data, &q, &v, &x, f_ext).unwrap();
+            rnea_derivatives_into(&model, &mut work, &q, &v, &x, f_ext, &mut a, &mut b, &mut c).unwrap();
+            assert!(a == dq && b == dv && c == m, "{name}: rnea_derivatives_into");
+            let (dq, dv, minv) = aba_derivatives(&model, &mut data, &q, &v, &x, f_ext).unwrap();
+            aba_derivatives_into(&model, &mut work, &q, &v, &x, f_ext, &mut a, &mut b, &mut c).unwrap();
+            assert!(a == dq && b == dv && c == minv, "{name}: aba_derivatives_into");
+        }
+        // buffers of the wrong size are refused, naming the argument
+        let mut short = vec![0.0; nv * nv - 1];
+        let e = rnea_derivatives_into(&model, &mut work, &q, &v, &x, None, &mut a, &mut short, &mut c).unwrap_err();
+        assert!(e.to_string().contains("dtau_dv"), "{name}: {e}");
+        let e = aba_derivatives_into(&model, &mut work, &q, &v, &x, None, &mut a, &mut b, &mut short).unwrap_err();
+        assert!(e.to_string().contains("Minv"), "{name}: {e}");
+    }
+}
