@@ -24,32 +24,32 @@ const W: usize = 4;
 const LIMIT: f64 = 1e5;
 const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
 /// π/2 = P1 + P2 + P3 (+ 1e-37): P1, P2 with 33 significant bits.
-const P1: f64 = f64::from_bits(0x3ff9_21fb_5440_0000);
-const P2: f64 = f64::from_bits(0x3dd0_b461_1a60_0000);
-const P3: f64 = f64::from_bits(0x3ba3_198a_2e03_7073);
+const P1: f64 = 1.5707963267341256; // 0x3ff921fb54400000
+const P2: f64 = 6.077100506303966e-11; // 0x3dd0b4611a600000
+const P3: f64 = 2.0222662487959506e-21; // 0x3ba3198a2e037073
 /// Adding and subtracting 1.5·2⁵² rounds to the nearest integer (ties to even) for |y| < 2⁵¹, and
 /// leaves that integer mod 4 in the low bits of the sum.
 const ROUNDER: f64 = 6_755_399_441_055_744.0;
 
 /// Taylor coefficients of sin (x³ … x¹⁷) and cos (x⁴ … x¹⁶).
 const S: [f64; 8] = [
-    -1.0 / 6.0,
-    1.0 / 120.0,
-    -1.0 / 5_040.0,
-    1.0 / 362_880.0,
-    -1.0 / 39_916_800.0,
-    1.0 / 6_227_020_800.0,
-    -1.0 / 1_307_674_368_000.0,
-    1.0 / 355_687_428_096_000.0,
+    -0.16666666666666666, // -1/3!
+    0.008333333333333333, // 1/5!
+    -0.0001984126984126984, // -1/7!
+    2.7557319223985893e-06, // 1/9!
+    -2.505210838544172e-08, // -1/11!
+    1.6059043836821613e-10, // 1/13!
+    -7.647163731819816e-13, // -1/15!
+    2.8114572543455206e-15, // 1/17!
 ];
 const C: [f64; 7] = [
-    1.0 / 24.0,
-    -1.0 / 720.0,
-    1.0 / 40_320.0,
-    -1.0 / 3_628_800.0,
-    1.0 / 479_001_600.0,
-    -1.0 / 87_178_291_200.0,
-    1.0 / 20_922_789_888_000.0,
+    0.041666666666666664, // 1/4!
+    -0.001388888888888889, // -1/6!
+    2.48015873015873e-05, // 1/8!
+    -2.755731922398589e-07, // -1/10!
+    2.08767569878681e-09, // 1/12!
+    -1.1470745597729725e-11, // -1/14!
+    4.779477332387385e-14, // 1/16!
 ];
 
 /// `(sin x, cos x)`: the arithmetic of [`sin_cos4`] on one lane.
@@ -217,6 +217,22 @@ mod tests {
             check(x);
         }
         assert!(worst <= 1.0, "worst {worst}");
+    }
+
+    #[test]
+    fn constants_are_the_intended_doubles() {
+        assert_eq!((P1.to_bits(), P2.to_bits(), P3.to_bits()), (0x3ff9_21fb_5440_0000, 0x3dd0_b461_1a60_0000, 0x3ba3_198a_2e03_7073));
+        // the parts of π/2: P1 + P2 rounds to π/2, and P1, P2 have 33 significant bits
+        assert_eq!(P1 + P2, std::f64::consts::FRAC_PI_2);
+        assert_eq!(P1.to_bits() & ((1 << 20) - 1), 0);
+        assert_eq!(P2.to_bits() & ((1 << 20) - 1), 0);
+        let fact = |n: u64| (1..=n).product::<u64>() as f64;
+        for (i, s) in S.iter().enumerate() {
+            assert_eq!(*s, if i % 2 == 0 { -1.0 } else { 1.0 } / fact(2 * i as u64 + 3));
+        }
+        for (i, c) in C.iter().enumerate() {
+            assert_eq!(*c, if i % 2 == 0 { 1.0 } else { -1.0 } / fact(2 * i as u64 + 4));
+        }
     }
 
     #[test]
