@@ -30,7 +30,11 @@ import time
 import timeit
 import warnings
 
-import numpy as np
+# numpy's OpenBLAS workers spin for a while after each BLAS call (there are a few in the set-up),
+# taking a core from the timed loop on a small machine; neither library's calls use BLAS
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from models import ALGORITHMS, default_states_dir  # noqa: E402
