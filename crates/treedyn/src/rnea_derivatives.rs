@@ -97,8 +97,15 @@ impl DerivativeWork {
 /// (row: τ coordinate, column: the coordinate differentiated), written into `data.dtau_dq`,
 /// `data.dtau_dv` and `data.m`. `∂τ/∂q` is taken along the tangent perturbations
 /// `q ⊕ δ = configuration::integrate(q, δ, 1)`, `δ ∈ ℝ^nv`. `∂τ/∂a` is the mass matrix M(q) with
-/// the armature, both triangles filled (what [`crate::crba()`] computes). τ itself goes into
-/// `data.tau`.
+/// the armature, both triangles filled (what [`crate::crba()`] computes, to rounding). τ itself
+/// goes into `data.tau`.
+///
+/// This M comes out of the derivative recursion, in the frame `R` of the module documentation. To
+/// invert M, prefer [`crate::crba()`]'s (body frames) or [`crate::inverse_mass_matrix`]: both
+/// agree with Pinocchio's M to ~1e-16, but on an ill-conditioned humanoid the inverse of this one
+/// lies further from the inverse of Pinocchio's (talos_full, 20 random states: up to 4.6e4 times
+/// the error of the inverse of CRBA's M), as the entries of light distal bodies are sums of terms
+/// with lever arms from `R`'s origin.
 pub fn rnea_derivatives<'d>(
     model: &Model,
     data: &'d mut Data,
