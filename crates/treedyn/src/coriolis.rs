@@ -4,7 +4,7 @@
 //! With world-frame Jacobians, `C = Σ_i J_iᵀ (I_i J̇_i + B_i J_i)` where
 //! `B_i = ½[(V_i×*) I_i + (I_i V_i)×̄* − I_i (V_i×)]` (Echeandia & Wensing, 2021) and
 //! `(f ×̄*) m = m ×* f`. Since `I (V×) = −((V×*) I)ᵀ`, `B = ½[X + Xᵀ + (I V)×̄*]` with
-//! `X = (V×*) I`, one structured 6×6 product per body.
+//! `X = (V×*) I`, whose only non-zero blocks are 3×3 ([`CoriolisBlock`]).
 //! Forward pass: world inertias `I_i`, `B_i`, axes `S_k` and `Ṡ_k = V_i × S_k`.
 //! Backward pass: composite sums `I^c`, `B^c` over subtrees. Then for coordinate k (joint of body
 //! i) and every ancestor-or-self coordinate l: `C_kl = (I^c_i S_k)·Ṡ_l + (B^cᵀ_i S_k)·S_l`, and
@@ -16,62 +16,75 @@ use crate::error::{finite_result, Result};
 use crate::jacobian::world_axes;
 use crate::kinematics::forward_kinematics_unchecked;
 use crate::model::{Model, NO_PARENT};
-use crate::spatial::{Force, Inertia, Mat3, Mat6, Motion};
+use crate::spatial::{Force, Inertia, Mat3, Mat6, Motion, Vec3};
 
-/// `B = ½[X + Xᵀ + (I V)×̄*]` with `X = (V×*) I`, for a rigid inertia and a twist in one frame.
-pub(crate) fn coriolis_b(i: &Inertia, vw: &Motion) -> Mat6 {
-    let (w, v) = (vw.w, vw.v);
-    let hx = i.h.skew(); // H = [h]×, I = [[I_o, H], [Hᵀ, m]]
-    let cross_cols = |a: &crate::spatial::Vec3, m: &Mat3| -> Mat3 {
-        // a × each column of m
-        let c = [a.cross(&m.col(0)), a.cross(&m.col(1)), a.cross(&m.col(2))];
-        Mat3([[c[0][0], c[1][0], c[2][0]], [c[0][1], c[1][1], c[2][1]], [c[0][2], c[1][2], c[2][2]]])
-    };
-    let ht = hx.transpose();
-    let wx = w.skew();
-    // X = [[ω×I_o + v×Hᵀ, ω×H + m v×], [ω×Hᵀ, m ω×]]
-    let x00 = cross_cols(&w, &i.i_o) + cross_cols(&v, &ht);
-    let x01 = cross_cols(&w, &hx) + v.skew() * i.mass;
-    let x10 = cross_cols(&w, &ht);
-    let x11 = wx * i.mass;
-    let f = i.mul_motion(vw);
-    let (nn, ff) = (f.n.skew(), f.f.skew());
-    let mut b = Mat6::ZERO;
-    for r in 0..3 {
-        for c in 0..3 {
-            // X + Xᵀ + F̄, F̄ = [[−[n]×, −[f]×], [−[f]×, 0]]
-            b.0[r][c] = 0.5 * (x00.0[r][c] + x00.0[c][r] - nn.0[r][c]);
-            b.0[r][c + 3] = 0.5 * (x01.0[r][c] + x10.0[c][r] - ff.0[r][c]);
-            b.0[r + 3][c] = 0.5 * (x10.0[r][c] + x01.0[c][r] - ff.0[r][c]);
-            b.0[r + 3][c + 3] = 0.5 * (x11.0[r][c] + x11.0[c][r]);
+/// The block `B = ½[(V×*) I + (I V)×̄* − I (V×)]` of a rigid body of inertia I moving with twist
+/// V (both in one frame), or a sum of such blocks, stored in its exact structure
+/// `B = [[A, 0], [−[f]×, 0]]`: with `I V = [n; f]`, `I = [[I_o, [h]×], [[h]×ᵀ, m]]`, `V = [ω; v]`,
+/// the angular-linear block `½[ω × h + m v − f]×` and the linear-linear block `½ m(ω× + ω×ᵀ)`
+/// vanish identically, and the linear-angular block is `−½[ω × h + m v + f]× = −[f]×`, so that
+/// `A = ½([ω]× I_o − I_o [ω]× − h vᵀ − v hᵀ − [n]×) + (v·h) 1` and `f` are all there is (12
+/// numbers instead of 36; the structure holds in every frame and is kept by sums).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CoriolisBlock {
+    /// The angular-angular block A.
+    pub a: Mat3,
+    /// The linear part f of `I V`: the linear-angular block is `−[f]×`.
+    pub f: Vec3,
+}
+
+impl CoriolisBlock {
+    /// The zero block.
+    pub const ZERO: CoriolisBlock = CoriolisBlock { a: Mat3::ZERO, f: Vec3::ZERO };
+
+    /// B of inertia `i` moving with twist `vw` (one frame).
+    #[inline]
+    pub fn new(i: &Inertia, vw: &Motion) -> CoriolisBlock {
+        let (w, v, h) = (vw.w, vw.v, i.h);
+        let iv = i.mul_motion(vw);
+        // P = [ω]× I_o, column by column; [ω]× I_o − I_o [ω]× = P + Pᵀ (I_o symmetric)
+        let pc = [w.cross(&i.i_o.col(0)), w.cross(&i.i_o.col(1)), w.cross(&i.i_o.col(2))];
+        let p = |r: usize, c: usize| pc[c][r];
+        let vh = v.dot(&h);
+        let n = iv.n;
+        let nx = [[0.0, -n[2], n[1]], [n[2], 0.0, -n[0]], [-n[1], n[0], 0.0]];
+        let mut a = [[0.0; 3]; 3];
+        for r in 0..3 {
+            for c in 0..3 {
+                let diag = if r == c { vh } else { 0.0 };
+                a[r][c] = 0.5 * ((p(r, c) + p(c, r)) - (h[r] * v[c] + v[r] * h[c]) - nx[r][c]) + diag;
+            }
         }
+        CoriolisBlock { a: Mat3(a), f: iv.f }
     }
-    b
+
+    /// `B s` for a motion s, as a force: `[A ω_s; ω_s × f]`.
+    #[inline]
+    pub fn mul_motion(&self, s: &Motion) -> Force {
+        Force { n: self.a.mul_vec(&s.w), f: s.w.cross(&self.f) }
+    }
+
+    /// `Bᵀ s` for a motion s, as a force: `[Aᵀ ω_s + f × v_s; 0]`.
+    #[inline]
+    pub fn tr_mul_motion(&self, s: &Motion) -> Force {
+        Force { n: self.a.tr_mul_vec(&s.w) + self.f.cross(&s.v), f: Vec3::ZERO }
+    }
+
+    /// The dense 6×6 matrix.
+    pub fn matrix(&self) -> Mat6 {
+        let mut m = Mat6::ZERO;
+        m.set_block(0, 0, &self.a);
+        m.set_block(3, 0, &(self.f.skew() * -1.0));
+        m
+    }
 }
 
-/// `b · s` for a motion, as a force, where `b` is a `B` of [`coriolis_b`] or a sum of them: their
-/// linear-linear block is exactly zero (`m(ω× + ω×ᵀ) = 0`), so it is skipped.
-#[inline]
-pub(crate) fn mat6_mul(b: &Mat6, s: &Motion) -> Force {
-    let x = s.to_array();
-    let mut y = [0.0; 6];
-    for (r, yr) in y.iter_mut().enumerate() {
-        let n = if r < 3 { 6 } else { 3 };
-        *yr = (0..n).map(|c| b.0[r][c] * x[c]).sum();
+impl std::ops::AddAssign for CoriolisBlock {
+    #[inline]
+    fn add_assign(&mut self, o: CoriolisBlock) {
+        self.a = self.a + o.a;
+        self.f = self.f + o.f;
     }
-    Force::from_slice(&y)
-}
-
-/// `bᵀ · s` for a motion, as a force, for `b` as in [`mat6_mul`] (the zero block skipped).
-#[inline]
-pub(crate) fn mat6_tr_mul(b: &Mat6, s: &Motion) -> Force {
-    let x = s.to_array();
-    let mut y = [0.0; 6];
-    for (c, yc) in y.iter_mut().enumerate() {
-        let n = if c < 3 { 6 } else { 3 };
-        *yc = (0..n).map(|r| b.0[r][c] * x[r]).sum();
-    }
-    Force::from_slice(&y)
 }
 
 /// The Coriolis matrix C(q, v) (nv × nv, row-major) into `data.c`.
@@ -92,7 +105,7 @@ pub fn coriolis_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f6
         }
         data.v[i] = vw;
         data.ycrb[i] = model.inertias[i].act(&data.o_m[i]);
-        data.coriolis_b[i] = coriolis_b(&data.ycrb[i], &vw);
+        data.coriolis_b[i] = CoriolisBlock::new(&data.ycrb[i], &vw);
     }
     // backward pass: composite I^c and B^c over each subtree
     for i in (1..nb).rev() {
@@ -110,8 +123,8 @@ pub fn coriolis_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f6
         let sdk = data.v[bk].cross(&sk);
         let (ic, bc) = (&data.ycrb[bk], &data.coriolis_b[bk]);
         let fk = ic.mul_motion(&sk);
-        let gk = mat6_tr_mul(bc, &sk);
-        let hk = ic.mul_motion(&sdk) + mat6_mul(bc, &sk);
+        let gk = bc.tr_mul_motion(&sk);
+        let hk = ic.mul_motion(&sdk) + bc.mul_motion(&sk);
         // the diagonal, then every ancestor coordinate (λ chain)
         data.c[k * nv + k] = sdk.dot(&fk) + sk.dot(&gk);
         let mut l = model.parent_dof[k];
@@ -124,4 +137,47 @@ pub fn coriolis_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f6
         }
     }
     finite_result("C", &data.c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spatial::Vec3;
+    use crate::Rng;
+
+    fn random_inertia(rng: &mut Rng) -> Inertia {
+        let mass = rng.range(0.1, 5.0);
+        let com = Vec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
+        let (a, b, c) = (rng.range(0.01, 0.5), rng.range(0.01, 0.5), rng.range(0.01, 0.5));
+        let rot = Mat3::from_rpy(rng.range(-3.0, 3.0), rng.range(-1.5, 1.5), rng.range(-3.0, 3.0));
+        let ic = Mat3([[a + b, 0.0, 0.0], [0.0, b + c, 0.0], [0.0, 0.0, a + c]]).rotate(&rot);
+        Inertia::from_mass_com_inertia(mass, com, ic)
+    }
+
+    #[test]
+    fn coriolis_block_is_the_dense_formula() {
+        let mut rng = Rng::new(3);
+        let mut worst: f64 = 0.0;
+        for _ in 0..200 {
+            let i = random_inertia(&mut rng);
+            let v = Motion::from_slice(&std::array::from_fn::<f64, 6, _>(|_| rng.range(-3.0, 3.0)));
+            // B = ½[(V×*) I + (I V)×̄* − I (V×)], densely
+            let im = i.matrix();
+            let iv = i.mul_motion(&v);
+            let (x, y, z) = (Mat6::force_cross(&v).mul_mat(&im), Mat6::force_cross_bar(&iv), im.mul_mat(&Mat6::motion_cross(&v)));
+            let b = CoriolisBlock::new(&i, &v);
+            let got = b.matrix();
+            let s = Motion::from_slice(&std::array::from_fn::<f64, 6, _>(|_| rng.range(-1.0, 1.0)));
+            let (bs, bts) = (b.mul_motion(&s).to_array(), b.tr_mul_motion(&s).to_array());
+            let dense = |m: &Mat6| m.mul_vec(&s.to_array());
+            for r in 0..6 {
+                for c in 0..6 {
+                    let want = 0.5 * (x.0[r][c] + y.0[r][c] - z.0[r][c]);
+                    worst = worst.max((got.0[r][c] - want).abs());
+                }
+                worst = worst.max((bs[r] - dense(&got)[r]).abs()).max((bts[r] - dense(&got.transpose())[r]).abs());
+            }
+        }
+        assert!(worst < 1e-12, "worst {worst}");
+    }
 }

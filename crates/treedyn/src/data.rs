@@ -1,7 +1,7 @@
 //! The preallocated workspace of the algorithms. One `Data` per thread; no algorithm allocates.
 
 use crate::model::Model;
-use crate::spatial::{Force, Inertia, Mat6, Motion, SymSpatial, Transform};
+use crate::spatial::{Force, Inertia, Motion, SymSpatial, Transform};
 
 /// Workspace and results of the algorithms, sized for one [`Model`]. Each algorithm documents which
 /// fields it writes; results stay there until the next call that writes them.
@@ -57,7 +57,7 @@ pub struct Data {
     /// Joint motion subspace columns in the world frame, per coordinate of v.
     pub s_world: Vec<Motion>,
     /// The Coriolis matrix's `B_i` (and their subtree sums), per body, world frame.
-    pub coriolis_b: Vec<Mat6>,
+    pub coriolis_b: Vec<crate::coriolis::CoriolisBlock>,
     /// CRBA's columns `F = I^c S` in structure-of-arrays form (6 × nv: rows n₀ n₁ n₂ f₀ f₁ f₂).
     pub fcols: Vec<f64>,
     /// Bodies supporting a frame, root first (scratch of frame placements and Jacobians, capacity
@@ -125,7 +125,7 @@ impl Data {
             d_inv: vec![[0.0; 6]; nv],
             u: vec![0.0; nv],
             s_world: vec![Motion::ZERO; nv],
-            coriolis_b: vec![Mat6::ZERO; nb],
+            coriolis_b: vec![crate::coriolis::CoriolisBlock::ZERO; nb],
             fcols: vec![0.0; 6 * nv],
             chain: Vec::with_capacity(nb),
             tmp_v: vec![0.0; nv],

@@ -33,13 +33,13 @@
 //! External wrenches `f_ext` are attached to their bodies (constant in the body frame, as in
 //! [`crate::rnea_ext`]), so they turn with the subtree under a change of q.
 
-use crate::coriolis::{coriolis_b, mat6_mul, mat6_tr_mul};
+use crate::coriolis::CoriolisBlock;
 use crate::data::Data;
 use crate::kinematics::joint_placements;
 use crate::error::{check_len, finite_result, Result};
 use std::mem::take;
 use crate::model::{Model, NO_PARENT};
-use crate::spatial::{Force, Inertia, Mat6, Motion, Transform, Vec3};
+use crate::spatial::{Force, Inertia, Motion, Transform, Vec3};
 
 /// Scratch of [`rnea_derivatives`], per body and per coordinate, in the frame `R` of the module
 /// documentation.
@@ -56,7 +56,7 @@ pub(crate) struct DerivativeWork {
     /// Composite inertias `I^C_i` per body.
     ic: Vec<Inertia>,
     /// Composite Coriolis blocks `B^C_i` per body.
-    bc: Vec<Mat6>,
+    bc: Vec<CoriolisBlock>,
     /// Motion subspace columns `S_k` per coordinate.
     s: Vec<Motion>,
     /// `Ψ̇_k` per coordinate.
@@ -67,8 +67,9 @@ pub(crate) struct DerivativeWork {
     beta: Vec<Motion>,
     /// `I^C S_k` (composite of k's body) per coordinate.
     ics: Vec<Force>,
-    /// `2 B^Cᵀ S_k` (composite of k's body) per coordinate.
-    bts: Vec<Force>,
+    /// The moment of `2 B^Cᵀ S_k` (composite of k's body) per coordinate (its force is zero, see
+    /// [`CoriolisBlock`]).
+    bts: Vec<Vec3>,
 }
 
 impl DerivativeWork {
@@ -80,13 +81,13 @@ impl DerivativeWork {
             a: vec![Motion::ZERO; nb],
             f: vec![Force::ZERO; nb],
             ic: vec![Inertia::ZERO; nb],
-            bc: vec![Mat6::ZERO; nb],
+            bc: vec![CoriolisBlock::ZERO; nb],
             s: vec![Motion::ZERO; nv],
             psid: vec![Motion::ZERO; nv],
             psidd: vec![Motion::ZERO; nv],
             beta: vec![Motion::ZERO; nv],
             ics: vec![Force::ZERO; nv],
-            bts: vec![Force::ZERO; nv],
+            bts: vec![Vec3::ZERO; nv],
         }
     }
 }
@@ -224,7 +225,7 @@ pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a
         }
         w.f[i] = f;
         w.ic[i] = inertia;
-        w.bc[i] = coriolis_b(&inertia, &vi);
+        w.bc[i] = CoriolisBlock::new(&inertia, &vi);
     }
     // backward pass: composites I^C, B^C, F over each subtree, then the rows of the subtree
     // coordinates and of the ancestors
@@ -236,7 +237,7 @@ pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a
         let bc = &w.bc[i];
         for k in iv..iv + nvj {
             w.ics[k] = ic.mul_motion(&w.s[k]);
-            w.bts[k] = mat6_tr_mul(bc, &w.s[k]) * 2.0;
+            w.bts[k] = bc.tr_mul_motion(&w.s[k]).n * 2.0; // (its linear part is zero)
             data.tau[k] = w.s[k].dot(&fi) + model.armature[k] * a[k];
         }
         for k in iv..iv + nvj {
@@ -244,8 +245,8 @@ pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a
             // rows r of the subtree (k's own joint included): composites of r's body
             for r in iv..end {
                 let (icr, btr) = (w.ics[r], w.bts[r]);
-                dtau_dq[r * nv + k] = psidd.dot(&icr) + psid.dot(&btr);
-                dtau_dv[r * nv + k] = beta.dot(&icr) + s.dot(&btr);
+                dtau_dq[r * nv + k] = psidd.dot(&icr) + psid.w.dot(&btr);
+                dtau_dv[r * nv + k] = beta.dot(&icr) + s.w.dot(&btr);
                 if let Some(mo) = m_out.as_deref_mut() {
                     let m = s.dot(&icr);
                     mo[r * nv + k] = m;
@@ -253,8 +254,8 @@ pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a
                 }
             }
             // rows r of the strict ancestors: composites of k's body
-            let phi = s.cross_force(&fi) + ic.mul_motion(&psidd) + mat6_mul(bc, &psid) * 2.0;
-            let chi = ic.mul_motion(&beta) + mat6_mul(bc, &s) * 2.0;
+            let phi = s.cross_force(&fi) + ic.mul_motion(&psidd) + bc.mul_motion(&psid) * 2.0;
+            let chi = ic.mul_motion(&beta) + bc.mul_motion(&s) * 2.0;
             let ick = w.ics[k];
             let mut r = model.parent_dof[iv];
             while r != NO_PARENT {
