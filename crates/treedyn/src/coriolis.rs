@@ -40,8 +40,13 @@ impl CoriolisBlock {
     /// B of inertia `i` moving with twist `vw` (one frame).
     #[inline]
     pub fn new(i: &Inertia, vw: &Motion) -> CoriolisBlock {
+        CoriolisBlock::with_momentum(i, vw, &i.mul_motion(vw))
+    }
+
+    /// [`CoriolisBlock::new`] given the momentum `iv = I V` already computed.
+    #[inline]
+    pub fn with_momentum(i: &Inertia, vw: &Motion, iv: &Force) -> CoriolisBlock {
         let (w, v, h) = (vw.w, vw.v, i.h);
-        let iv = i.mul_motion(vw);
         // P = [ω]× I_o, column by column; [ω]× I_o − I_o [ω]× = P + Pᵀ (I_o symmetric)
         let pc = [w.cross(&i.i_o.col(0)), w.cross(&i.i_o.col(1)), w.cross(&i.i_o.col(2))];
         let p = |r: usize, c: usize| pc[c][r];

@@ -203,7 +203,15 @@ pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a
         let mut vj = Motion::ZERO;
         let mut aj = Motion::ZERO;
         for k in iv..iv + nvj {
-            let s = o.act_motion(&j.model.s_column(k - iv));
+            // S_k in R: a unit column of a revolute (prismatic) axis is a column of R's rotation
+            let s = match j.model.unit_column(k - iv) {
+                Some(c) if c < 3 => {
+                    let col = o.rot.col(c);
+                    Motion { w: col, v: o.trans.cross(&col) }
+                }
+                Some(c) => Motion { w: Vec3::ZERO, v: o.rot.col(c - 3) },
+                None => o.act_motion(&j.model.s_column(k - iv)),
+            };
             w.s[k] = s;
             let psid = vp.cross(&s);
             w.psid[k] = psid;
@@ -219,13 +227,14 @@ pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a
             w.beta[k] = vsum.cross(&w.s[k]);
         }
         let inertia = model.inertias[i].act(&o);
-        let mut f = inertia.mul_motion(&w.a[i]) + vi.cross_force(&inertia.mul_motion(&vi));
+        let momentum = inertia.mul_motion(&vi);
+        let mut f = inertia.mul_motion(&w.a[i]) + vi.cross_force(&momentum);
         if let Some(fe) = f_ext {
             f -= o.act_force(&fe[i]);
         }
         w.f[i] = f;
         w.ic[i] = inertia;
-        w.bc[i] = CoriolisBlock::new(&inertia, &vi);
+        w.bc[i] = CoriolisBlock::with_momentum(&inertia, &vi, &momentum);
     }
     // backward pass: composites I^C, B^C, F over each subtree, then the rows of the subtree
     // coordinates and of the ancestors
