@@ -123,20 +123,21 @@ pub fn coriolis_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f6
     }
     data.c.iter_mut().for_each(|x| *x = 0.0);
     for k in 0..nv {
+        data.s_dot[k] = data.v[model.v_body[k]].cross(&data.s_world[k]);
+    }
+    for k in 0..nv {
         let bk = model.v_body[k];
-        let sk = data.s_world[k];
-        let sdk = data.v[bk].cross(&sk);
+        let (sk, sdk) = (data.s_world[k], data.s_dot[k]);
         let (ic, bc) = (&data.ycrb[bk], &data.coriolis_b[bk]);
         let fk = ic.mul_motion(&sk);
-        let gk = bc.tr_mul_motion(&sk);
+        let gk = bc.tr_mul_motion(&sk).n; // (Bᵀ S has no force part)
         let hk = ic.mul_motion(&sdk) + bc.mul_motion(&sk);
         // the diagonal, then every ancestor coordinate (λ chain)
-        data.c[k * nv + k] = sdk.dot(&fk) + sk.dot(&gk);
+        data.c[k * nv + k] = sdk.dot(&fk) + sk.w.dot(&gk);
         let mut l = model.parent_dof[k];
         while l != NO_PARENT {
-            let sl = data.s_world[l];
-            let sdl = data.v[model.v_body[l]].cross(&sl);
-            data.c[k * nv + l] = sdl.dot(&fk) + sl.dot(&gk);
+            let (sl, sdl) = (data.s_world[l], data.s_dot[l]);
+            data.c[k * nv + l] = sdl.dot(&fk) + sl.w.dot(&gk);
             data.c[l * nv + k] = sl.dot(&hk);
             l = model.parent_dof[l];
         }

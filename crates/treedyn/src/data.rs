@@ -56,6 +56,8 @@ pub struct Data {
     pub u: Vec<f64>,
     /// Joint motion subspace columns in the world frame, per coordinate of v.
     pub s_world: Vec<Motion>,
+    /// `Ṡ_k = V_i × S_k` (world frame) per coordinate, for the Coriolis matrix.
+    pub(crate) s_dot: Vec<Motion>,
     /// The Coriolis matrix's `B_i` (and their subtree sums), per body, world frame.
     pub coriolis_b: Vec<crate::coriolis::CoriolisBlock>,
     /// CRBA's columns `F = I^c S` in structure-of-arrays form (6 × nv: rows n₀ n₁ n₂ f₀ f₁ f₂).
@@ -125,6 +127,7 @@ impl Data {
             d_inv: vec![[0.0; 6]; nv],
             u: vec![0.0; nv],
             s_world: vec![Motion::ZERO; nv],
+            s_dot: vec![Motion::ZERO; nv],
             coriolis_b: vec![crate::coriolis::CoriolisBlock::ZERO; nb],
             fcols: vec![0.0; 6 * nv],
             chain: Vec::with_capacity(nb),
