@@ -221,10 +221,16 @@ pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a
         }
         let vi = vp + vj;
         w.v[i] = vi;
-        w.a[i] = ap + aj + vi.cross(&vj);
-        let vsum = vp + vi;
-        for k in iv..iv + nvj {
-            w.beta[k] = vsum.cross(&w.s[k]);
+        if nvj == 1 {
+            // one axis S: v_i × S q̇ = v_λ × S q̇ = Ψ̇ q̇ and β = (v_λ + v_i) × S = 2 Ψ̇ (S × S = 0)
+            w.a[i] = ap + aj + w.psid[iv] * v[iv];
+            w.beta[iv] = w.psid[iv] * 2.0;
+        } else {
+            w.a[i] = ap + aj + vi.cross(&vj);
+            let vsum = vp + vi;
+            for k in iv..iv + nvj {
+                w.beta[k] = vsum.cross(&w.s[k]);
+            }
         }
         let inertia = model.inertias[i].act(&o);
         let momentum = inertia.mul_motion(&vi);
