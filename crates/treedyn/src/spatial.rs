@@ -660,14 +660,18 @@ pub fn exp3(w: &Vec3) -> Mat3 {
 pub fn log3(r: &Mat3) -> Vec3 {
     let m = &r.0;
     let cos_t = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
-    let t = cos_t.acos();
     let vee = Vec3([m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1]]);
+    // the angle from both its sine (the skew part) and cosine (the trace): exact to rounding at
+    // every angle, where acos of the trace alone loses half the digits near 0 and π
+    let sin_t = 0.5 * vee.norm();
+    let t = sin_t.atan2(cos_t);
     if t < 1e-6 {
         // sin t / t ≈ 1 - t²/6
         return vee * (0.5 / (1.0 - t * t / 6.0));
     }
-    if t > std::f64::consts::PI - 1e-6 {
-        // near π: axis from the symmetric part, sign from the skew part
+    if t > std::f64::consts::PI - 0.1 {
+        // near π: axis from the symmetric part, sign from the skew part (the skew part's direction
+        // loses ~eps/(π − θ) as it vanishes; the symmetric part is exact to rounding above π/2)
         let mut best = 0;
         for i in 1..3 {
             if m[i][i] > m[best][best] {
@@ -688,19 +692,16 @@ pub fn log3(r: &Mat3) -> Vec3 {
         let n = axis.norm();
         return axis * (t / n);
     }
-    vee * (t / (2.0 * t.sin()))
+    vee * (t / (2.0 * sin_t))
 }
 
 /// Left Jacobian-like matrix `V(w)` of SE(3): `exp6([w; v]).trans = V(w) v`.
 fn se3_v(w: &Vec3) -> Mat3 {
-    let t = w.norm();
     let k = w.skew();
     let k2 = k.mul_mat(&k);
-    let (a, b) = if t < 1e-6 {
-        (0.5 - t * t / 24.0, 1.0 / 6.0 - t * t / 120.0)
-    } else {
-        ((1.0 - t.cos()) / (t * t), (t - t.sin()) / (t * t * t))
-    };
+    // (the series below θ = 0.1: the closed form of b = (θ − sin θ)/θ³ loses ~6 eps/θ² relative,
+    // 1e-7 at θ = 1e-4)
+    let (a, b, _, _) = so3_coefficients(w.norm());
     Mat3::IDENTITY + k * a + k2 * b
 }
 

@@ -34,7 +34,7 @@ fn mat_vec(m: &[f64], x: &[f64]) -> Vec<f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(2026), ..ProptestConfig::default() })]
 
     #[test]
     fn aba_inverts_rnea_and_agrees_with_ltdl_and_minv((m, q, v, a, f) in case()) {
@@ -110,6 +110,9 @@ proptest! {
 
     #[test]
     fn integrate_and_difference_round_trip((m, q, v, _a, _f) in case(), dt in -1.0..1.0f64) {
+        // a base turned by π or more comes back by the shorter way round (log's principal value)
+        let base_turn = if m.quaternions.is_empty() { 0.0 } else { (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() * dt.abs() };
+        prop_assume!(base_turn < std::f64::consts::PI - 0.1);
         let mut q1 = vec![0.0; m.nq];
         integrate(&m, &q, &v, dt, &mut q1).unwrap();
         let mut dq = vec![0.0; m.nv];

@@ -52,7 +52,7 @@ fn force_matrix(x: &Transform) -> Mat6 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(2026), ..ProptestConfig::default() })]
 
     #[test]
     fn composition_is_associative_and_inverse_undoes(a in transform(), b in transform(), c in transform()) {

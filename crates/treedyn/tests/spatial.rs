@@ -111,3 +111,35 @@ fn exponentials_and_logarithms_round_trip() {
         close(&Mat3::from_quaternion(qu[0], qu[1], qu[2], qu[3]).0.concat(), &r.0.concat(), 1e-12);
     }
 }
+
+#[test]
+fn logarithm_is_accurate_near_zero_and_pi_and_exponential_near_zero() {
+    let mut rng = Rng::new(17);
+    let mut worst_log: f64 = 0.0;
+    let mut worst_exp: f64 = 0.0;
+    for _ in 0..200 {
+        let axis = rv(&mut rng);
+        let axis = axis * (1.0 / axis.norm());
+        // angles approaching 0 and π, where the angle from the trace alone (acos) loses digits
+        for k in 1..=9 {
+            let d = 10f64.powi(-k);
+            for theta in [d, std::f64::consts::PI - d] {
+                let r = exp3(&(axis * theta));
+                let back = exp3(&log3(&r));
+                let e = (0..3).flat_map(|i| (0..3).map(move |j| (i, j))).map(|(i, j)| (back.0[i][j] - r.0[i][j]).abs()).fold(0.0, f64::max);
+                worst_log = worst_log.max(e);
+                if theta < 1.0 {
+                    let w = log3(&r);
+                    worst_log = worst_log.max((w - axis * theta).norm() / theta);
+                }
+            }
+            // exp of a small twist: the translation's second-order term (θ − sin θ)/θ³
+            let t = Motion { w: axis * d, v: rv(&mut rng) };
+            let half = Motion { w: t.w * 0.5, v: t.v * 0.5 };
+            let (a, b) = (exp6(&t), exp6(&half).compose(&exp6(&half)));
+            worst_exp = worst_exp.max((a.trans - b.trans).norm());
+        }
+    }
+    assert!(worst_log < 1e-13, "log3: {worst_log:e}");
+    assert!(worst_exp < 1e-14, "exp6: {worst_exp:e}");
+}
