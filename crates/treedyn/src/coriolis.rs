@@ -51,13 +51,12 @@ impl CoriolisBlock {
         let pc = [w.cross(&i.i_o.col(0)), w.cross(&i.i_o.col(1)), w.cross(&i.i_o.col(2))];
         let p = |r: usize, c: usize| pc[c][r];
         let vh = v.dot(&h);
-        let n = iv.n;
-        let nx = [[0.0, -n[2], n[1]], [n[2], 0.0, -n[0]], [-n[1], n[0], 0.0]];
+        let nx = iv.n.skew();
         let mut a = [[0.0; 3]; 3];
         for r in 0..3 {
             for c in 0..3 {
                 let diag = if r == c { vh } else { 0.0 };
-                a[r][c] = 0.5 * ((p(r, c) + p(c, r)) - (h[r] * v[c] + v[r] * h[c]) - nx[r][c]) + diag;
+                a[r][c] = 0.5 * ((p(r, c) + p(c, r)) - (h[r] * v[c] + v[r] * h[c]) - nx.0[r][c]) + diag;
             }
         }
         CoriolisBlock { a: Mat3(a), f: iv.f }
@@ -148,7 +147,6 @@ pub fn coriolis_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f6
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::spatial::Vec3;
     use crate::Rng;
 
     fn random_inertia(rng: &mut Rng) -> Inertia {

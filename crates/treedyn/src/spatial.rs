@@ -695,14 +695,11 @@ pub fn log3(r: &Mat3) -> Vec3 {
     vee * (t / (2.0 * sin_t))
 }
 
-/// Left Jacobian-like matrix `V(w)` of SE(3): `exp6([w; v]).trans = V(w) v`.
+/// Left Jacobian-like matrix `V(w) = I + a [w]× + b [w]×²` of SE(3): `exp6([w; v]).trans = V(w) v`;
+/// the right Jacobian of SO(3) at −w (with its series below θ = 0.1, where the closed form of
+/// b = (θ − sin θ)/θ³ loses ~6 eps/θ² relative).
 fn se3_v(w: &Vec3) -> Mat3 {
-    let k = w.skew();
-    let k2 = k.mul_mat(&k);
-    // (the series below θ = 0.1: the closed form of b = (θ − sin θ)/θ³ loses ~6 eps/θ² relative,
-    // 1e-7 at θ = 1e-4)
-    let (a, b, _, _) = so3_coefficients(w.norm());
-    Mat3::IDENTITY + k * a + k2 * b
+    so3_right_jacobian(&-*w)
 }
 
 /// The SE(3) exponential of a twist `[w; v]` (expressed in the moving frame).
