@@ -16,7 +16,6 @@ use crate::forward_dynamics::forward_dynamics_crba;
 use crate::minv::minv_from_factors;
 use crate::model::{Model, NO_PARENT};
 use crate::rnea_derivatives::{rnea_derivatives_pass, DerivOut};
-use std::mem::take;
 use crate::spatial::Force;
 
 /// The derivatives of forward dynamics `q̈ = ABA(q, v, τ, f_ext)` at q (nq), v (nv), τ (nv), with
@@ -36,10 +35,7 @@ pub fn aba_derivatives<'d>(
     tau: &[f64],
     f_ext: Option<&[Force]>,
 ) -> Result<(&'d [f64], &'d [f64], &'d [f64])> {
-    let (mut dq, mut dv, mut minv) = (take(&mut data.ddq_dq), take(&mut data.ddq_dv), take(&mut data.minv));
-    let r = aba_derivatives_into(model, data, q, v, tau, f_ext, &mut dq, &mut dv, &mut minv);
-    (data.ddq_dq, data.ddq_dv, data.minv) = (dq, dv, minv);
-    r?;
+    data.with_buffers(|d| [&mut d.ddq_dq, &mut d.ddq_dv, &mut d.minv], |d, [dq, dv, minv]| aba_derivatives_into(model, d, q, v, tau, f_ext, dq, dv, minv))?;
     Ok((&data.ddq_dq, &data.ddq_dv, &data.minv))
 }
 
@@ -68,11 +64,10 @@ pub fn aba_derivatives_into(
     minv_from_factors(model, &data.factors, minv);
     finite_result("Minv", minv)?;
     // the RNEA derivatives at q̈, then the products with M⁻¹
-    let (ddq, mut dtau_dq, mut dtau_dv) = (take(&mut data.ddq), take(&mut data.dtau_dq), take(&mut data.dtau_dv));
-    rnea_derivatives_pass(model, data, v, &ddq, f_ext, DerivOut { dq: &mut dtau_dq, dv: &mut dtau_dv, m: None });
-    let mut rows = take(&mut data.deriv_rows);
-    minv_products(model, minv, &dtau_dq, &dtau_dv, ddq_dq, ddq_dv, &mut rows);
-    (data.ddq, data.dtau_dq, data.dtau_dv, data.deriv_rows) = (ddq, dtau_dq, dtau_dv, rows);
+    data.with_buffers(|d| [&mut d.ddq, &mut d.dtau_dq, &mut d.dtau_dv], |d, [ddq, dq, dv]| {
+        rnea_derivatives_pass(model, d, v, ddq, f_ext, DerivOut { dq, dv, m: None });
+        minv_products(model, minv, dq, dv, ddq_dq, ddq_dv, &mut d.deriv_rows);
+    });
     finite_result("ddq_dq", ddq_dq)?;
     finite_result("ddq_dv", ddq_dv)?;
     Ok(())

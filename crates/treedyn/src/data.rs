@@ -94,6 +94,16 @@ pub struct Data {
 }
 
 impl Data {
+    /// Runs `f` with the buffers that `pick` names taken out of `self` (so that `f` may use the
+    /// rest of the workspace while writing into them), then puts them back, whatever `f` returns.
+    pub(crate) fn with_buffers<const K: usize, R>(&mut self, pick: fn(&mut Data) -> [&mut Vec<f64>; K], f: impl FnOnce(&mut Data, &mut [Vec<f64>; K]) -> R) -> R {
+        let mut bufs = pick(self).map(std::mem::take);
+        let r = f(self, &mut bufs);
+        for (slot, b) in pick(self).into_iter().zip(bufs) {
+            *slot = b;
+        }
+        r
+    }
     /// `(sin, cos)` of coordinate `iq` from the last [`crate::trig`] pass (revolute joints).
     #[inline(always)]
     pub(crate) fn sc(&self, iq: usize) -> (f64, f64) {

@@ -37,7 +37,6 @@ use crate::coriolis::CoriolisBlock;
 use crate::data::Data;
 use crate::kinematics::joint_placements;
 use crate::error::{check_len, finite_result, Result};
-use std::mem::take;
 use crate::model::{Model, NO_PARENT};
 use crate::spatial::{Force, Inertia, Motion, Transform, Vec3};
 
@@ -115,10 +114,7 @@ pub fn rnea_derivatives<'d>(
     a: &[f64],
     f_ext: Option<&[Force]>,
 ) -> Result<(&'d [f64], &'d [f64], &'d [f64])> {
-    let (mut dq, mut dv, mut m) = (take(&mut data.dtau_dq), take(&mut data.dtau_dv), take(&mut data.m));
-    let r = rnea_derivatives_into(model, data, q, v, a, f_ext, &mut dq, &mut dv, &mut m);
-    (data.dtau_dq, data.dtau_dv, data.m) = (dq, dv, m);
-    r?;
+    data.with_buffers(|d| [&mut d.dtau_dq, &mut d.dtau_dv, &mut d.m], |d, [dq, dv, m]| rnea_derivatives_into(model, d, q, v, a, f_ext, dq, dv, m))?;
     Ok((&data.dtau_dq, &data.dtau_dv, &data.m))
 }
 
@@ -156,12 +152,11 @@ pub fn rnea_derivatives_into(
 /// `data.m` gets M(q)). Singular along a free-flyer's translations (gravity is uniform).
 pub fn gravity_derivatives<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
     model.check_q(q)?;
-    let mut zero = take(&mut data.tmp_v);
-    zero.iter_mut().for_each(|x| *x = 0.0);
-    let (mut dq, mut dv, mut m) = (take(&mut data.dtau_dq), take(&mut data.dtau_dv), take(&mut data.m));
     joint_placements(model, data, q);
-    rnea_derivatives_pass(model, data, &zero, &zero, None, DerivOut { dq: &mut dq, dv: &mut dv, m: Some(&mut m) });
-    (data.dtau_dq, data.dtau_dv, data.m, data.tmp_v) = (dq, dv, m, zero);
+    data.with_buffers(|d| [&mut d.dtau_dq, &mut d.dtau_dv, &mut d.m, &mut d.tmp_v], |d, [dq, dv, m, zero]| {
+        zero.fill(0.0);
+        rnea_derivatives_pass(model, d, zero, zero, None, DerivOut { dq, dv, m: Some(m) });
+    });
     finite_result("dg_dq", &data.dtau_dq)
 }
 
