@@ -35,8 +35,8 @@ pub fn aba<'d>(
     for i in 1..nb {
         let j = &model.joints[i];
         let p = model.parent[i];
-        let (iq, iv, nvj) = (j.idx_q, j.idx_v, j.nv());
-        j.model.child_placement_into(&j.placement, &q[iq..iq + j.nq()], data.sc(iq), &mut data.x_up[i]);
+        let (iv, nvj) = (j.idx_v, j.nv());
+        data.set_x_up(model, i, q);
         let vj = j.model.motion(&v[iv..iv + nvj]);
         data.v[i] = data.x_up[i].inv_act_motion_kind(&data.v[p], j.up_rotation) + vj;
         data.a[i] = data.v[i].cross(&vj);

@@ -104,10 +104,14 @@ impl Data {
         }
         r
     }
-    /// `(sin, cos)` of coordinate `iq` from the last [`crate::trig`] pass (revolute joints).
+    /// `X_up[i]`, body i's placement in its parent at q (nq, unchecked), into `self.x_up[i]` and
+    /// returned; a revolute joint's sin and cos come from the last [`crate::trig`] pass over the
+    /// same q (`sin_q`, `cos_q`). Always inlined, for the recursions' loops.
     #[inline(always)]
-    pub(crate) fn sc(&self, iq: usize) -> (f64, f64) {
-        (self.sin_q[iq], self.cos_q[iq])
+    pub(crate) fn set_x_up(&mut self, model: &Model, i: usize, q: &[f64]) -> Transform {
+        let j = &model.joints[i];
+        let sc = (self.sin_q[j.idx_q], self.cos_q[j.idx_q]);
+        j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], sc, &mut self.x_up[i])
     }
     /// Allocates a workspace for `model`.
     pub fn new(model: &Model) -> Data {

@@ -111,7 +111,7 @@ pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: Option<&[f64]>, 
             break; // the root's placement in f is not needed
         }
         let x_up = match q {
-            Some(q) => j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], data.sc(j.idx_q), &mut data.x_up[i]),
+            Some(q) => data.set_x_up(model, i, q),
             None => data.x_up[i],
         };
         f_m_i = f_m_i.compose_inverse(&x_up); // f_M_parent = f_M_i · (parent_M_i)⁻¹

@@ -36,9 +36,8 @@ pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[
     joint_sin_cos(model, q, &mut data.sin_q, &mut data.cos_q);
     let mut last = Rows::from(&Transform::IDENTITY);
     for i in 1..model.n_bodies() {
-        let j = &model.joints[i];
         let p = model.parent[i];
-        let x_up = j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], data.sc(j.idx_q), &mut data.x_up[i]);
+        let x_up = data.set_x_up(model, i, q);
         last = match p {
             0 => Rows::from(&x_up),
             _ if p == i - 1 => last.compose(&x_up),
@@ -56,8 +55,7 @@ pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[
 pub(crate) fn joint_placements(model: &Model, data: &mut Data, q: &[f64]) {
     joint_sin_cos(model, q, &mut data.sin_q, &mut data.cos_q);
     for i in 1..model.n_bodies() {
-        let j = &model.joints[i];
-        j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], data.sc(j.idx_q), &mut data.x_up[i]);
+        data.set_x_up(model, i, q);
     }
 }
 
@@ -96,8 +94,7 @@ pub(crate) fn chain_placements(model: &Model, data: &mut Data, q: &[f64], body: 
     let mut last = Rows::from(&Transform::IDENTITY);
     for c in 0..data.chain.len() {
         let i = data.chain[c];
-        let j = &model.joints[i];
-        let x_up = j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], data.sc(j.idx_q), &mut data.x_up[i]);
+        let x_up = data.set_x_up(model, i, q);
         last = if c == 0 { Rows::from(&x_up) } else { last.compose(&x_up) };
         data.o_m[i] = last.to_transform();
     }

@@ -101,8 +101,8 @@ pub(crate) fn rnea_pass(
     for i in 1..nb {
         let j = &model.joints[i];
         let p = model.parent[i];
-        let (iq, iv, nv) = (j.idx_q, j.idx_v, j.nv());
-        j.model.child_placement_into(&j.placement, &q[iq..iq + j.nq()], data.sc(iq), &mut data.x_up[i]);
+        let (iv, nv) = (j.idx_v, j.nv());
+        data.set_x_up(model, i, q);
         let x = data.x_up[i];
         let inertia = &model.inertias[i];
         match v {
