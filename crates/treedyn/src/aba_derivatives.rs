@@ -105,7 +105,6 @@ unsafe fn minv_products_avx2(model: &Model, minv: &[f64], d_q: &[f64], d_v: &[f6
 
 #[inline(always)]
 fn minv_products_body(model: &Model, minv: &[f64], d_q: &[f64], d_v: &[f64], out_q: &mut [f64], out_v: &mut [f64], rows: &mut Vec<(usize, f64, f64)>) {
-    const W: usize = 8;
     let nv = model.nv;
     for k in 0..nv {
         let iv = model.joints[model.v_body[k]].idx_v;
@@ -124,41 +123,18 @@ fn minv_products_body(model: &Model, minv: &[f64], d_q: &[f64], d_v: &[f64], out
             r = model.parent_dof[r];
         }
         let (oq, ov) = (&mut out_q[k * nv..(k + 1) * nv], &mut out_v[k * nv..(k + 1) * nv]);
+        // eight columns at a time, then four, then one
         let mut c0 = 0;
-        while c0 + W <= nv {
-            let (mut aq, mut av) = ([0.0f64; W], [0.0f64; W]);
-            for &(r, cq, cv) in rows.iter() {
-                let m: &[f64; W] = minv[r * nv + c0..r * nv + c0 + W].try_into().expect("W entries");
-                for c in 0..W {
-                    aq[c] += cq * m[c];
-                    av[c] += cv * m[c];
-                }
-            }
-            oq[c0..c0 + W].copy_from_slice(&aq);
-            ov[c0..c0 + W].copy_from_slice(&av);
-            c0 += W;
+        while c0 + 8 <= nv {
+            product_block::<8>(rows, minv, nv, c0, oq, ov);
+            c0 += 8;
         }
         if c0 + 4 <= nv {
-            let (mut aq, mut av) = ([0.0f64; 4], [0.0f64; 4]);
-            for &(r, cq, cv) in rows.iter() {
-                let m: &[f64; 4] = minv[r * nv + c0..r * nv + c0 + 4].try_into().expect("4 entries");
-                for c in 0..4 {
-                    aq[c] += cq * m[c];
-                    av[c] += cv * m[c];
-                }
-            }
-            oq[c0..c0 + 4].copy_from_slice(&aq);
-            ov[c0..c0 + 4].copy_from_slice(&av);
+            product_block::<4>(rows, minv, nv, c0, oq, ov);
             c0 += 4;
         }
         for c in c0..nv {
-            let (mut aq, mut av) = (0.0, 0.0);
-            for &(r, cq, cv) in rows.iter() {
-                aq += cq * minv[r * nv + c];
-                av += cv * minv[r * nv + c];
-            }
-            oq[c] = aq;
-            ov[c] = av;
+            product_block::<1>(rows, minv, nv, c, oq, ov);
         }
     }
     for r in 0..nv {
@@ -167,4 +143,21 @@ fn minv_products_body(model: &Model, minv: &[f64], d_q: &[f64], d_v: &[f64], out
             out_v.swap(r * nv + c, c * nv + r);
         }
     }
+}
+
+/// Columns `c0..c0 + W` of one row of the transposed products, accumulated in registers over
+/// `rows` ((r, −∂τ_r/∂q_k, −∂τ_r/∂v_k)), each M⁻¹ row segment loaded once for both, into
+/// `oq[c0..]`, `ov[c0..]`.
+#[inline(always)]
+fn product_block<const W: usize>(rows: &[(usize, f64, f64)], minv: &[f64], nv: usize, c0: usize, oq: &mut [f64], ov: &mut [f64]) {
+    let (mut aq, mut av) = ([0.0f64; W], [0.0f64; W]);
+    for &(r, cq, cv) in rows {
+        let m: &[f64; W] = minv[r * nv + c0..r * nv + c0 + W].try_into().expect("W entries");
+        for c in 0..W {
+            aq[c] += cq * m[c];
+            av[c] += cv * m[c];
+        }
+    }
+    oq[c0..c0 + W].copy_from_slice(&aq);
+    ov[c0..c0 + W].copy_from_slice(&av);
 }
