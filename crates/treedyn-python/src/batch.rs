@@ -79,17 +79,13 @@ pub(crate) fn real_array<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<B
     Err(PyValueError::new_err(format!("argument '{name}' must hold real numbers (float or int), got {what}")))
 }
 
-/// The shape of a 1-D (`[w, 0]`) or 2-D argument; `None` for other numbers of axes.
-type Shape2 = Option<[usize; 2]>;
-
-/// `obj` itself when it is a C-contiguous, aligned, native-endian float64 numpy array, with its
-/// shape (`None` for more than two axes); read from the array's fields, without the type and
-/// dtype-equivalence calls of a general extraction, which cost as much as a small algorithm.
-fn direct_f64<'py>(obj: &Bound<'py, PyAny>) -> Option<(Bound<'py, PyArrayDyn<f64>>, Shape2, usize)> {
+/// `obj` itself when it is a C-contiguous, aligned, native-endian float64 numpy array; read from
+/// the array's fields, without the type and dtype-equivalence calls of a general extraction, which
+/// cost as much as a small algorithm.
+fn direct_f64<'py>(obj: &Bound<'py, PyAny>) -> Option<Bound<'py, PyArrayDyn<f64>>> {
     use numpy::npyffi::{PyArray_Check, _PyArray_GET_ITEM_DATA, _PyDataType_GET_ITEM_DATA, NPY_ARRAY_ALIGNED, NPY_ARRAY_C_CONTIGUOUS, NPY_TYPES};
     let p = obj.as_ptr();
-    // SAFETY: the fields are read only once `p` is known to be a numpy array; `dimensions` holds `nd`
-    // values.
+    // SAFETY: the fields are read only once `p` is known to be a numpy array.
     unsafe {
         if PyArray_Check(obj.py(), p) == 0 {
             return None;
@@ -100,53 +96,38 @@ fn direct_f64<'py>(obj: &Bound<'py, PyAny>) -> Option<(Bound<'py, PyArrayDyn<f64
         if d.type_num != NPY_TYPES::NPY_DOUBLE as std::ffi::c_int || d.byteorder as u8 != b'=' || f.flags & needed != needed {
             return None;
         }
-        let nd = f.nd as usize;
-        let dims = std::slice::from_raw_parts(f.dimensions, nd);
-        let shape = match dims {
-            [w] => Some([*w as usize, 0]),
-            [n, w] => Some([*n as usize, *w as usize]),
-            _ => None,
-        };
-        Some((obj.clone().cast_into_unchecked(), shape, nd))
+        Some(obj.clone().cast_into_unchecked())
     }
 }
 
 /// Reads argument `name`: `(width,)`, or `(n, width)` when `batch` is allowed.
 pub(crate) fn input<'py>(obj: &Bound<'py, PyAny>, name: &str, width: usize, batch: bool) -> PyResult<Input<'py>> {
     let expected = || if batch { format!("({width},) or (n, {width})") } else { format!("({width},)") };
-    let (src, shape, nd): (Src<'py>, Shape2, usize) = match direct_f64(obj) {
-        Some((a, shape, nd)) => (Src::Direct(a), shape, nd),
-        None => {
-            // anything else numpy converts exactly: a C-contiguous aligned float64 copy
-            let np = obj.py().import("numpy")?;
-            let arr = real_array(obj, name)?;
-            let conv = np.call_method1("require", (&arr, "float64", "CA")).ok();
-            let Some(a) = conv.as_ref().and_then(|c| c.cast::<PyArrayDyn<f64>>().ok()) else {
-                return Err(PyValueError::new_err(format!(
-                    "argument '{name}' must be a float array of shape {}, got shape {}",
-                    expected(),
-                    shape_of(obj)
-                )));
-            };
-            let dims = a.shape();
-            let shape = match dims {
-                [w] => Some([*w, 0]),
-                [n, w] => Some([*n, *w]),
-                _ => None,
-            };
-            // SAFETY: `require` returned a C-contiguous aligned float64 array, read while the GIL is held.
-            let values = unsafe { a.as_slice() }.map_err(|e| PyValueError::new_err(format!("argument '{name}': {e}")))?.to_vec();
-            (Src::Owned(values), shape, dims.len())
-        }
+    // the number of rows when batched, from the array's shape
+    let rows_of = |dims: &[usize]| match dims {
+        [w] if *w == width => Ok(None),
+        [n, w] if batch && *w == width => Ok(Some(*n)),
+        _ => Err(PyValueError::new_err(format!("argument '{name}' has shape {}, expected {}", shape_of(obj), expected()))),
     };
-    let rows = match (nd, shape) {
-        (1, Some([w, _])) if w == width => None,
-        (2, Some([n, w])) if batch && w == width => Some(n),
-        _ => {
-            return Err(PyValueError::new_err(format!("argument '{name}' has shape {}, expected {}", shape_of(obj), expected())));
-        }
+    if let Some(a) = direct_f64(obj) {
+        let rows = rows_of(a.shape())?;
+        return Ok(Input { src: Src::Direct(a), rows, width });
+    }
+    // anything else numpy converts exactly: a C-contiguous aligned float64 copy
+    let np = obj.py().import("numpy")?;
+    let arr = real_array(obj, name)?;
+    let conv = np.call_method1("require", (&arr, "float64", "CA")).ok();
+    let Some(a) = conv.as_ref().and_then(|c| c.cast::<PyArrayDyn<f64>>().ok()) else {
+        return Err(PyValueError::new_err(format!(
+            "argument '{name}' must be a float array of shape {}, got shape {}",
+            expected(),
+            shape_of(obj)
+        )));
     };
-    Ok(Input { src, rows, width })
+    let rows = rows_of(a.shape())?;
+    // SAFETY: `require` returned a C-contiguous aligned float64 array, read while the GIL is held.
+    let values = unsafe { a.as_slice() }.map_err(|e| PyValueError::new_err(format!("argument '{name}': {e}")))?.to_vec();
+    Ok(Input { src: Src::Owned(values), rows, width })
 }
 
 /// The thread pool of batched calls (all cores unless `set_num_threads` said otherwise).
