@@ -148,29 +148,34 @@ unsafe fn sin_cos_avx2(model: &Model, bodies: impl Iterator<Item = usize>, q: &[
 fn sin_cos_body(model: &Model, bodies: impl Iterator<Item = usize>, q: &[f64], sin: &mut [f64], cos: &mut [f64]) {
     // the coordinates first, then the angles read from q four at a time (not through a buffer of
     // angles: four narrow stores read back by one wide load stall store-to-load forwarding)
-    let mut at = [0usize; W];
-    let mut n = 0;
-    let run = |at: &[usize; W], n: usize, sin: &mut [f64], cos: &mut [f64]| {
-        let x: [f64; W] = std::array::from_fn(|l| if l < n { q[at[l]] } else { 0.0 });
+    // a function, not a closure: a closure is compiled on its own, without the caller's AVX2
+    #[inline(always)]
+    fn run(q: &[f64], at: &[usize; W], n: usize, sin: &mut [f64], cos: &mut [f64]) {
+        let mut x = [0.0; W];
+        for l in 0..n {
+            x[l] = q[at[l]];
+        }
         let (s, c) = sin_cos4(x);
         for l in 0..n {
             sin[at[l]] = s[l];
             cos[at[l]] = c[l];
         }
-    };
+    }
+    let mut at = [0usize; W];
+    let mut n = 0;
     for b in bodies {
         let j = &model.joints[b];
         if j.model.is_revolute() {
             at[n] = j.idx_q;
             n += 1;
             if n == W {
-                run(&at, W, sin, cos);
+                run(q, &at, W, sin, cos);
                 n = 0;
             }
         }
     }
     if n > 0 {
-        run(&at, n, sin, cos);
+        run(q, &at, n, sin, cos);
     }
 }
 
