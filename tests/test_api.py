@@ -376,3 +376,52 @@ def test_log6_inverts_the_exponential_of_a_twist():
     np.testing.assert_allclose(V @ w[3:], T[:3, 3], atol=1e-12)
     with pytest.raises(ValueError, match=r"argument 'placement' has shape \(3, 3\)"):
         _core.log6(np.eye(3))
+
+
+def test_results_are_never_shared(arm):
+    """A result is reused for a later call only once nothing refers to it: a result, a view of it, a
+    buffer export or a weak reference kept by the caller never changes under a later call."""
+    import weakref
+
+    q1, q2, q3 = (arm.random_configuration(seed=s) for s in (1, 2, 3))
+    want1, want2 = arm.crba(q1).copy(), arm.crba(q2).copy()
+    # results kept in variables, across more calls than there are kept arrays
+    kept = [arm.crba(q1) for _ in range(20)]
+    arm.crba(q2)
+    for k in kept:
+        np.testing.assert_array_equal(k, want1)
+    assert len({id(k) for k in kept}) == len(kept)
+    # a view, a memoryview, a weak reference: each keeps its array's values
+    view = arm.crba(q1)[2:4]
+    mem = memoryview(arm.crba(q1))
+    ref = weakref.ref(arm.crba(q1))
+    for _ in range(20):
+        np.testing.assert_array_equal(arm.crba(q2), want2)
+    np.testing.assert_array_equal(view, want1[2:4])
+    np.testing.assert_array_equal(np.asarray(mem), want1)
+    np.testing.assert_array_equal(ref(), want1)
+    # a dropped result reshaped, made read-only or resized by the caller is not handed out again as
+    # it is
+    a = arm.crba(q1)
+    a.shape = (-1,)
+    b = arm.crba(q1)
+    b.flags.writeable = False
+    del a, b
+    for _ in range(20):
+        m = arm.crba(q3)
+        assert m.shape == (7, 7) and m.flags.writeable and m.flags.c_contiguous
+    # the loop `x = f(q)` (each result kept until the next call) still gives each call its values
+    prev = None
+    for q in (q1, q2, q1, q2, q3):
+        m = arm.crba(q)
+        if prev is not None:
+            assert m is not prev
+            np.testing.assert_array_equal(prev_want, prev)
+        prev, prev_want = m, m.copy()
+    # the derivatives' three results are views of one array
+    dq, dv, M = arm.rnea_derivatives(q1, q1, q1)
+    w = (dq.copy(), dv.copy(), M.copy())
+    for _ in range(20):
+        arm.rnea_derivatives(q2, q2, q2)
+    for x, y in zip((dq, dv, M), w):
+        np.testing.assert_array_equal(x, y)

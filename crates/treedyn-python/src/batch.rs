@@ -158,7 +158,7 @@ const PARALLEL_MIN: usize = 32;
 
 /// The output array: `out` (checked: float64, C-contiguous, writeable, shape, not overlapping an
 /// input) or a new one.
-fn output<'py>(py: Python<'py>, out: Option<&Bound<'py, PyAny>>, shape: &[usize], inputs: &[&Input<'py>]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+fn output<'py>(py: Python<'py>, out: Option<&Bound<'py, PyAny>>, shape: &[usize], inputs: &[&Input<'py>], spare: Option<&mut Spare>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     match out {
         Some(o) if !o.is_none() => {
             let a = o.cast::<PyArrayDyn<f64>>().map_err(|_| {
@@ -188,10 +188,72 @@ fn output<'py>(py: Python<'py>, out: Option<&Bound<'py, PyAny>>, shape: &[usize]
             }
             Ok(a.clone())
         }
-        // SAFETY: every element is written by the algorithm before the array is returned (or the
-        // array is dropped on error).
-        _ => Ok(unsafe { PyArrayDyn::<f64>::new(py, shape, false) }),
+        _ => {
+            if let Some(a) = spare.as_ref().and_then(|s| s.find(py, shape)) {
+                return Ok(a);
+            }
+            // SAFETY: every element is written by the algorithm before the array is returned (or the
+            // array is dropped on error).
+            let a = unsafe { PyArrayDyn::<f64>::new(py, shape, false) };
+            if let Some(s) = spare {
+                s.keep(&a);
+            }
+            Ok(a)
+        }
     }
+}
+
+/// Results of at most this many elements are kept for reuse.
+const SPARE_MAX_LEN: usize = 1 << 14;
+
+/// The arrays last returned to Python (a few, each at most [`SPARE_MAX_LEN`] elements), reused
+/// for a new result of the same shape once nothing else refers to them: the reference held here
+/// is the array's only one (no variable, view, buffer export or weak reference reaches it), so
+/// nobody can see it written again, and the new result costs no allocation. A loop that keeps each
+/// result until the next call (`M = model.crba(q)`) alternates between two of them.
+pub(crate) struct Spare {
+    arrays: [Option<Py<PyArrayDyn<f64>>>; 8],
+    next: usize,
+}
+
+impl Spare {
+    pub(crate) fn new() -> Spare {
+        Spare { arrays: Default::default(), next: 0 }
+    }
+
+    /// A kept array of `shape` that only this cache refers to, as it was made: its own
+    /// C-contiguous, aligned, writeable float64 data.
+    fn find<'py>(&self, py: Python<'py>, shape: &[usize]) -> Option<Bound<'py, PyArrayDyn<f64>>> {
+        use numpy::npyffi::{NPY_ARRAY_ALIGNED, NPY_ARRAY_C_CONTIGUOUS, NPY_ARRAY_OWNDATA, NPY_ARRAY_WRITEABLE};
+        let needed = NPY_ARRAY_C_CONTIGUOUS | NPY_ARRAY_ALIGNED | NPY_ARRAY_WRITEABLE | NPY_ARRAY_OWNDATA;
+        self.arrays.iter().flatten().find_map(|a| {
+            let a = a.bind(py);
+            // SAFETY: `a` is a live object (this reference), and a numpy array (made by `keep`'s
+            // caller); its fields are read, not written.
+            if unsafe { pyo3::ffi::Py_REFCNT(a.as_ptr()) } != 1 {
+                return None;
+            }
+            // SAFETY: as above.
+            let f = unsafe { &*numpy::npyffi::_PyArray_GET_ITEM_DATA(a.as_array_ptr()) };
+            let usable = f.flags & needed == needed && f.weakreflist.is_null() && f.base.is_null() && a.shape() == shape;
+            usable.then(|| a.clone())
+        })
+    }
+
+    /// Keeps `a` (a new result) in place of the oldest kept array.
+    fn keep(&mut self, a: &Bound<'_, PyArrayDyn<f64>>) {
+        if a.len() <= SPARE_MAX_LEN {
+            self.arrays[self.next] = Some(a.clone().unbind());
+            self.next = (self.next + 1) % self.arrays.len();
+        }
+    }
+}
+
+/// A model's workspace for calls on one state: the algorithms' [`Data`] and the [`Spare`]
+/// result arrays.
+pub(crate) struct Work {
+    pub data: Data,
+    pub spare: Spare,
 }
 
 /// Runs `f(model, data, [row i of each input], out_i)` for every state of the batch, in parallel
@@ -201,7 +263,7 @@ fn output<'py>(py: Python<'py>, out: Option<&Bound<'py, PyAny>>, shape: &[usize]
 pub(crate) fn run<'py, const K: usize, F>(
     py: Python<'py>,
     model: &Model,
-    data: &Mutex<Data>,
+    work: &Mutex<Work>,
     inputs: [&Input<'py>; K],
     names: [&str; K],
     out: Option<&Bound<'py, PyAny>>,
@@ -211,7 +273,7 @@ pub(crate) fn run<'py, const K: usize, F>(
 where
     F: Fn(&Model, &mut Data, [&[f64]; K], &mut [f64]) -> treedyn::Result<()> + Sync,
 {
-    run_with_lanes(py, model, data, inputs, names, out, item_shape, f, None::<&NoLanes<K>>)
+    run_with_lanes(py, model, work, inputs, names, out, item_shape, f, None::<&NoLanes<K>>)
 }
 
 /// A kernel computing [`LANES`] states at once (SIMD across states).
@@ -224,7 +286,7 @@ type NoLanes<const K: usize> = LaneKernel<'static, K>;
 pub(crate) fn run_with_lanes<'py, const K: usize, F>(
     py: Python<'py>,
     model: &Model,
-    data: &Mutex<Data>,
+    work: &Mutex<Work>,
     inputs: [&Input<'py>; K],
     names: [&str; K],
     out: Option<&Bound<'py, PyAny>>,
@@ -255,17 +317,19 @@ where
     dims[0] = rows.map_or(0, |r| r.0);
     dims[lead..lead + item_shape.len()].copy_from_slice(item_shape);
     let shape = &dims[..lead + item_shape.len()];
-    let arr = output(py, out, shape, &inputs)?;
+    // (another call on this model holds the workspace: one from a controller called back during a
+    // simulation, or from another thread while this one released the GIL)
+    let n = rows.map(|r| r.0).unwrap_or(1);
+    let mut guard = if n < PARALLEL_MIN { work.try_lock().ok() } else { None };
+    let arr = output(py, out, shape, &inputs, guard.as_mut().filter(|_| rows.is_none()).map(|w| &mut w.spare))?;
     // SAFETY: `arr` is C-contiguous (checked or new) and overlaps no input (checked).
     let out_s = unsafe { arr.as_slice_mut().map_err(|_| PyValueError::new_err("argument 'out' must be C-contiguous"))? };
-    let n = rows.map(|r| r.0).unwrap_or(1); // (`output` checked the shape of `out`)
     let state = |i: usize| -> [&[f64]; K] { std::array::from_fn(|k| inputs[k].row(i)) };
     let result: Result<(), (usize, treedyn::Error)> = if n < PARALLEL_MIN {
-        let mut guard = data.try_lock();
         let mut local;
         let d: &mut Data = match guard.as_mut() {
-            Ok(g) => g,
-            Err(_) => {
+            Some(w) => &mut w.data,
+            None => {
                 local = Data::new(model);
                 &mut local
             }

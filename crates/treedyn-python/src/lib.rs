@@ -13,7 +13,7 @@ use pyo3::types::{PyDict, PyString};
 use treedyn::urdf::{model_from_urdf_str, UrdfOptions};
 
 mod batch;
-use batch::{input, run, shape_of, Input};
+use batch::{input, run, shape_of, Input, Spare, Work};
 
 type Arr<'py> = Bound<'py, numpy::PyArrayDyn<f64>>;
 /// `rnea_derivatives_into` / `aba_derivatives_into`: three nv × nv matrices from (q, v, a or τ,
@@ -258,7 +258,8 @@ fn seed_from_clock() -> u64 {
 #[pyclass(frozen, name = "Model", module = "treedyn")]
 struct PyModel {
     model: Model,
-    data: Mutex<Data>,
+    /// The workspace of calls on one state.
+    work: Mutex<Work>,
     /// The URDF text the model was read from, and its path when read from a file.
     urdf_xml: Option<String>,
     urdf_path: Option<String>,
@@ -269,18 +270,18 @@ struct PyModel {
 
 impl PyModel {
     fn new(model: Model, urdf_xml: Option<String>, urdf_path: Option<String>) -> Self {
-        let data = Mutex::new(Data::new(&model));
+        let work = Mutex::new(Work { data: Data::new(&model), spare: Spare::new() });
         let mut frame_ids = HashMap::with_capacity(model.frames.len());
         for (i, f) in model.frames.iter().enumerate() {
             frame_ids.entry(f.name.clone()).or_insert(i);
         }
-        PyModel { model, data, urdf_xml, urdf_path, frame_ids }
+        PyModel { model, work, urdf_xml, urdf_path, frame_ids }
     }
 
     /// Runs `f` on this model's workspace (or on a fresh one if another thread holds it).
     fn with_data<R>(&self, f: impl FnOnce(&Model, &mut Data) -> R) -> R {
-        match self.data.try_lock() {
-            Ok(mut d) => f(&self.model, &mut d),
+        match self.work.try_lock() {
+            Ok(mut w) => f(&self.model, &mut w.data),
             Err(_) => f(&self.model, &mut Data::new(&self.model)),
         }
     }
@@ -307,7 +308,7 @@ impl PyModel {
         let (nq, nv) = (self.model.nq, self.model.nv);
         let (q, v, x) = (input(args[0], names[0], nq, true)?, input(args[1], names[1], nv, true)?, input(args[2], names[2], nv, true)?);
         let fe = self.f_ext(f_ext)?;
-        let arr = run(py, &self.model, &self.data, [&q, &v, &x], names, None, &[3, nv, nv], |m, d, [q, v, x], o| {
+        let arr = run(py, &self.model, &self.work, [&q, &v, &x], names, None, &[3, nv, nv], |m, d, [q, v, x], o| {
             // the three results straight into their blocks of the output (no copy)
             let (a, bc) = o.split_at_mut(nv * nv);
             let (b, c) = bc.split_at_mut(nv * nv);
@@ -645,21 +646,21 @@ impl PyModel {
     fn integrate<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, dt: f64, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
         let (nq, nv) = (self.model.nq, self.model.nv);
         let (q, v) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?);
-        run(py, &self.model, &self.data, [&q, &v], ["q", "v"], out, &[nq], |m, _, [q, v], o| treedyn::integrate(m, q, v, dt, o))
+        run(py, &self.model, &self.work, [&q, &v], ["q", "v"], out, &[nq], |m, _, [q, v], o| treedyn::integrate(m, q, v, dt, o))
     }
     /// q1 ⊖ q0 (nv,): the velocity taking q0 to q1 in unit time; batched over a leading axis.
     #[pyo3(signature = (q0, q1, out=None))]
     fn difference<'py>(&self, py: Python<'py>, q0: &Bound<'py, PyAny>, q1: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
         let (nq, nv) = (self.model.nq, self.model.nv);
         let (q0, q1) = (input(q0, "q0", nq, true)?, input(q1, "q1", nq, true)?);
-        run(py, &self.model, &self.data, [&q0, &q1], ["q0", "q1"], out, &[nv], |m, _, [a, b], o| treedyn::difference(m, a, b, o))
+        run(py, &self.model, &self.work, [&q0, &q1], ["q0", "q1"], out, &[nv], |m, _, [a, b], o| treedyn::difference(m, a, b, o))
     }
     /// A copy of q (nq,) with unit free-flyer quaternions; batched over a leading axis.
     #[pyo3(signature = (q, out=None))]
     fn normalize<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
         let nq = self.model.nq;
         let q = input(q, "q", nq, true)?;
-        run(py, &self.model, &self.data, [&q], ["q"], out, &[nq], |m, _, [q], o| {
+        run(py, &self.model, &self.work, [&q], ["q"], out, &[nq], |m, _, [q], o| {
             o.copy_from_slice(q);
             treedyn::normalize(m, o)
         })
@@ -671,7 +672,7 @@ impl PyModel {
     fn forward_kinematics<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, as_dict: bool, out: Option<&Bound<'py, PyAny>>) -> PyResult<Py<PyAny>> {
         let nb = self.model.n_bodies();
         let q = input(q, "q", self.model.nq, !as_dict)?;
-        let arr = run(py, &self.model, &self.data, [&q], ["q"], out, &[nb, 4, 4], |m, d, [q], o| {
+        let arr = run(py, &self.model, &self.work, [&q], ["q"], out, &[nb, 4, 4], |m, d, [q], o| {
             treedyn::forward_kinematics(m, d, q)?;
             write_transforms(&d.o_m, o);
             Ok(())
@@ -691,7 +692,7 @@ impl PyModel {
     fn frame_placements<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
         let nf = self.model.frames.len();
         let q = input(q, "q", self.model.nq, true)?;
-        run(py, &self.model, &self.data, [&q], ["q"], out, &[nf, 4, 4], |m, d, [q], o| {
+        run(py, &self.model, &self.work, [&q], ["q"], out, &[nf, 4, 4], |m, d, [q], o| {
             treedyn::forward_kinematics(m, d, q)?;
             treedyn::update_frame_placements(m, d);
             write_transforms(&d.o_mf, o);
@@ -703,7 +704,7 @@ impl PyModel {
     fn frame_placement<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, name: &str, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
         let q = input(q, "q", self.model.nq, true)?;
         let fid = self.frame_index(name)?;
-        run(py, &self.model, &self.data, [&q], ["q"], out, &[4, 4], |m, d, [q], o| {
+        run(py, &self.model, &self.work, [&q], ["q"], out, &[4, 4], |m, d, [q], o| {
             let t = treedyn::frame_placement(m, d, q, fid)?;
             write_transforms(&[t], o);
             Ok(())
@@ -716,7 +717,7 @@ impl PyModel {
         let q = input(q, "q", self.model.nq, true)?;
         let fid = self.frame_index(name)?;
         let r = parse_reference(reference)?;
-        run(py, &self.model, &self.data, [&q], ["q"], out, &[6, self.model.nv], |m, d, [q], o| {
+        run(py, &self.model, &self.work, [&q], ["q"], out, &[6, self.model.nv], |m, d, [q], o| {
             o.copy_from_slice(treedyn::frame_jacobian(m, d, q, fid, r)?);
             Ok(())
         })
@@ -730,7 +731,7 @@ impl PyModel {
         let fid = self.frame_index(name)?;
         let r = parse_reference(reference)?;
         let nv = self.model.nv;
-        let arr = run(py, &self.model, &self.data, [&q, &v], ["q", "v"], None, &[6, 2 * nv], |m, d, [q, v], o| {
+        let arr = run(py, &self.model, &self.work, [&q, &v], ["q", "v"], None, &[6, 2 * nv], |m, d, [q, v], o| {
             let (dq, dv) = treedyn::frame_velocity_derivatives(m, d, q, v, fid, r)?;
             side_by_side(o, dq, nv, dv, nv);
             Ok(())
@@ -742,7 +743,7 @@ impl PyModel {
     fn gravity_derivatives<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
         let q = input(q, "q", self.model.nq, true)?;
         let nv = self.model.nv;
-        run(py, &self.model, &self.data, [&q], ["q"], out, &[nv, nv], |m, d, [q], o| {
+        run(py, &self.model, &self.work, [&q], ["q"], out, &[nv, nv], |m, d, [q], o| {
             o.copy_from_slice(treedyn::gravity_derivatives(m, d, q)?);
             Ok(())
         })
@@ -759,7 +760,7 @@ impl PyModel {
                 self.model.body_id(&name).map_err(to_py)?
             }
         };
-        run(py, &self.model, &self.data, [&q], ["q"], out, &[6, self.model.nv], |m, d, [q], o| {
+        run(py, &self.model, &self.work, [&q], ["q"], out, &[6, self.model.nv], |m, d, [q], o| {
             o.copy_from_slice(treedyn::body_jacobian(m, d, q, b)?);
             Ok(())
         })
@@ -778,7 +779,7 @@ impl PyModel {
             treedyn::lanes::rnea_lanes(m, ws.rnea_data(), q, v, a, o)
         };
         let lane: Option<&batch::LaneKernel<'_, 3>> = if fe.is_none() && treedyn::lanes::supports(&self.model) { Some(&kernel) } else { None };
-        batch::run_with_lanes(py, &self.model, &self.data, [&q, &v, &a], ["q", "v", "a"], out, &[nv], |m, d, [q, v, a], o| {
+        batch::run_with_lanes(py, &self.model, &self.work, [&q, &v, &a], ["q", "v", "a"], out, &[nv], |m, d, [q, v, a], o| {
             o.copy_from_slice(match &fe {
                 None => treedyn::rnea(m, d, q, v, a)?,
                 Some(f) => treedyn::rnea_ext(m, d, q, v, a, f)?,
@@ -802,7 +803,7 @@ impl PyModel {
             treedyn::lanes::rnea_lanes(m, ws.rnea_data(), q, v, [zeros.as_slice(); treedyn::lanes::LANES], o)
         };
         let lane: Option<&batch::LaneKernel<'_, 2>> = if fe.is_none() && treedyn::lanes::supports(&self.model) { Some(&kernel) } else { None };
-        batch::run_with_lanes(py, &self.model, &self.data, [&q, &v], ["q", "v"], out, &[nv], |m, d, [q, v], o| {
+        batch::run_with_lanes(py, &self.model, &self.work, [&q, &v], ["q", "v"], out, &[nv], |m, d, [q, v], o| {
             o.copy_from_slice(treedyn::bias_forces(m, d, q, v, fe.as_deref())?);
             Ok(())
         }, lane)
@@ -817,7 +818,7 @@ impl PyModel {
             treedyn::lanes::rnea_lanes(m, ws.rnea_data(), q, z, z, o)
         };
         let lane: Option<&batch::LaneKernel<'_, 1>> = if treedyn::lanes::supports(&self.model) { Some(&kernel) } else { None };
-        batch::run_with_lanes(py, &self.model, &self.data, [&q], ["q"], out, &[self.model.nv], |m, d, [q], o| {
+        batch::run_with_lanes(py, &self.model, &self.work, [&q], ["q"], out, &[self.model.nv], |m, d, [q], o| {
             o.copy_from_slice(treedyn::gravity_forces(m, d, q)?);
             Ok(())
         }, lane)
@@ -832,7 +833,7 @@ impl PyModel {
             "rnea" => true,
             _ => return Err(PyValueError::new_err(format!("argument 'method' is '{method}', expected 'crba' or 'rnea'"))),
         };
-        run(py, &self.model, &self.data, [&q], ["q"], out, &[nv, nv], |m, d, [q], o| {
+        run(py, &self.model, &self.work, [&q], ["q"], out, &[nv, nv], |m, d, [q], o| {
             o.copy_from_slice(if by_rnea { treedyn::mass_matrix_rnea(m, d, q)? } else { treedyn::crba(m, d, q)? });
             Ok(())
         })
@@ -847,7 +848,7 @@ impl PyModel {
     fn coriolis_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
         let (nq, nv) = (self.model.nq, self.model.nv);
         let (q, v) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?);
-        run(py, &self.model, &self.data, [&q, &v], ["q", "v"], out, &[nv, nv], |m, d, [q, v], o| {
+        run(py, &self.model, &self.work, [&q, &v], ["q", "v"], out, &[nv, nv], |m, d, [q, v], o| {
             o.copy_from_slice(treedyn::coriolis_matrix(m, d, q, v)?);
             Ok(())
         })
@@ -875,7 +876,7 @@ impl PyModel {
         };
         let lane: Option<&batch::LaneKernel<'_, 3>> =
             if by_aba && fe.is_none() && treedyn::lanes::supports_aba(&self.model) { Some(&kernel) } else { None };
-        batch::run_with_lanes(py, &self.model, &self.data, [&q, &v, &tau], ["q", "v", "tau"], out, &[nv], |m, d, [q, v, t], o| {
+        batch::run_with_lanes(py, &self.model, &self.work, [&q, &v, &tau], ["q", "v", "tau"], out, &[nv], |m, d, [q, v, t], o| {
             o.copy_from_slice(if by_aba {
                 treedyn::aba(m, d, q, v, t, fe.as_deref())?
             } else {
@@ -908,7 +909,7 @@ impl PyModel {
     fn step<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, dt: f64, integrator: &str, joint_dynamics: bool, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<(Arr<'py>, Arr<'py>)> {
         let (nq, nv) = (self.model.nq, self.model.nv);
         let (q, v, tau, fe, scheme) = self.step_args(q, v, tau, f_ext, integrator)?;
-        let arr = run(py, &self.model, &self.data, [&q, &v, &tau], ["q", "v", "tau"], None, &[nq + nv], |m, d, [q, v, t], o| {
+        let arr = run(py, &self.model, &self.work, [&q, &v, &tau], ["q", "v", "tau"], None, &[nq + nv], |m, d, [q, v, t], o| {
             let opts = treedyn::StepOptions { joint_dynamics, f_ext: fe.as_deref() };
             let (qo, vo) = o.split_at_mut(nq);
             treedyn::step(m, d, q, v, t, dt, scheme, &opts, qo, vo)
@@ -924,7 +925,7 @@ impl PyModel {
     fn linearize_step<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, dt: f64, integrator: &str, joint_dynamics: bool, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<(Arr<'py>, Arr<'py>)> {
         let nv = self.model.nv;
         let (q, v, tau, fe, scheme) = self.step_args(q, v, tau, f_ext, integrator)?;
-        let arr = run(py, &self.model, &self.data, [&q, &v, &tau], ["q", "v", "tau"], None, &[2 * nv, 3 * nv], |m, d, [q, v, t], o| {
+        let arr = run(py, &self.model, &self.work, [&q, &v, &tau], ["q", "v", "tau"], None, &[2 * nv, 3 * nv], |m, d, [q, v, t], o| {
             let opts = treedyn::StepOptions { joint_dynamics, f_ext: fe.as_deref() };
             let (a, b) = treedyn::linearize_step(m, d, q, v, t, dt, scheme, &opts)?;
             side_by_side(o, a, 2 * nv, b, nv); // rows of [A | B]
@@ -937,7 +938,7 @@ impl PyModel {
     fn inverse_mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
         let q = input(q, "q", self.model.nq, true)?;
         let nv = self.model.nv;
-        run(py, &self.model, &self.data, [&q], ["q"], out, &[nv, nv], |m, d, [q], o| {
+        run(py, &self.model, &self.work, [&q], ["q"], out, &[nv, nv], |m, d, [q], o| {
             o.copy_from_slice(treedyn::inverse_mass_matrix(m, d, q)?);
             Ok(())
         })
@@ -945,7 +946,7 @@ impl PyModel {
     /// Kinetic energy ½ vᵀ M v (J): a float, or (N,) for a batch.
     fn kinetic_energy<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
         let (q, v) = (input(q, "q", self.model.nq, true)?, input(v, "v", self.model.nv, true)?);
-        let arr = run(py, &self.model, &self.data, [&q, &v], ["q", "v"], None, &[], |m, d, [q, v], o| {
+        let arr = run(py, &self.model, &self.work, [&q, &v], ["q", "v"], None, &[], |m, d, [q, v], o| {
             o[0] = treedyn::kinetic_energy(m, d, q, v)?;
             Ok(())
         })?;
@@ -954,7 +955,7 @@ impl PyModel {
     /// Potential energy in gravity (J), zero at the world origin: a float, or (N,) for a batch.
     fn potential_energy<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
         let q = input(q, "q", self.model.nq, true)?;
-        let arr = run(py, &self.model, &self.data, [&q], ["q"], None, &[], |m, d, [q], o| {
+        let arr = run(py, &self.model, &self.work, [&q], ["q"], None, &[], |m, d, [q], o| {
             o[0] = treedyn::potential_energy(m, d, q)?;
             Ok(())
         })?;
@@ -964,7 +965,7 @@ impl PyModel {
     #[pyo3(signature = (q, out=None))]
     fn center_of_mass<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
         let q = input(q, "q", self.model.nq, true)?;
-        run(py, &self.model, &self.data, [&q], ["q"], out, &[3], |m, d, [q], o| {
+        run(py, &self.model, &self.work, [&q], ["q"], out, &[3], |m, d, [q], o| {
             o.copy_from_slice(&treedyn::center_of_mass(m, d, q)?.0);
             Ok(())
         })
@@ -974,7 +975,7 @@ impl PyModel {
     #[pyo3(signature = (q, v, out=None))]
     fn momentum<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
         let (q, v) = (input(q, "q", self.model.nq, true)?, input(v, "v", self.model.nv, true)?);
-        run(py, &self.model, &self.data, [&q, &v], ["q", "v"], out, &[6], |m, d, [q, v], o| {
+        run(py, &self.model, &self.work, [&q, &v], ["q", "v"], out, &[6], |m, d, [q, v], o| {
             o.copy_from_slice(&treedyn::momentum(m, d, q, v)?.to_array());
             Ok(())
         })
