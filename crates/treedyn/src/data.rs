@@ -87,6 +87,8 @@ pub struct Data {
     /// The LTDL factors of M on the packed λ chains (written by `forward_dynamics_crba` and
     /// `inverse_mass_matrix`; `ltdl` holds them in the dense layout).
     pub(crate) factors: crate::forward_dynamics::LtdlFactors,
+    /// Scratch of M⁻¹ from the factors.
+    pub(crate) minv_work: crate::minv::MinvWork,
     /// Scratch of the products with M⁻¹ in `aba_derivatives`: (row, coefficients) of a column.
     pub(crate) deriv_rows: Vec<(usize, f64, f64)>,
     /// Scratch of single steps and their linearisation (allocated by the first call).
@@ -153,6 +155,7 @@ impl Data {
             step_a: Vec::new(),
             step_b: Vec::new(),
             deriv: crate::rnea_derivatives::DerivativeWork::new(model),
+            minv_work: crate::minv::MinvWork::new(model),
             deriv_rows: Vec::with_capacity(model.nv),
             factors: crate::forward_dynamics::LtdlFactors::new(model),
             step_work: None,

@@ -57,6 +57,7 @@ pub mod model;
 pub mod rnea;
 pub mod rnea_derivatives;
 pub mod simulate;
+mod simd4;
 pub mod spatial;
 pub mod trajectory;
 pub mod trig;

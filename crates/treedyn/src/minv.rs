@@ -1,21 +1,22 @@
 //! The inverse of the joint-space inertia matrix, `M⁻¹(q)`, from Featherstone's sparse
-//! factorisation `M = Lᵀ D L` (Table 6.3): `M⁻¹ = L⁻¹ D⁻¹ L⁻ᵀ`.
+//! factorisation `M = Lᵀ D L` (Table 6.3): `M⁻¹ = L⁻¹ D⁻¹ L⁻ᵀ = Yᵀ D⁻¹ Y` with `Y = L⁻ᵀ`.
 //!
 //! L is unit lower triangular with the sparsity of the tree (row k holds only the ancestor
-//! coordinates of k, `model.parent_dof`), and so is L⁻¹: row j of `Y = L⁻ᵀ` is non-zero only on
-//! the columns of j's subtree, a contiguous range in depth-first order. Steps: CRBA for M, the
+//! coordinates of k, `model.parent_dof`), and so is L⁻¹: row k of `Y = L⁻ᵀ` is non-zero only on
+//! the columns of k's subtree, a contiguous range in depth-first order. Steps: CRBA for M, the
 //! LTDL factorisation, then
 //! Pass 1 (from the leaves): `Y_j = e_j − Σ L_kj Y_k` over the coordinates k below j.
-//! Pass 2 (from the root): `X_r = D_r⁻¹ Y_r − Σ L_ri X_i` over the ancestors i of r (`L X = D⁻¹ Y`),
-//! on the columns c ≥ r only, each entry mirrored into the lower triangle as it is written.
-//! Each pass is a few contiguous row updates per coordinate (O(Σ depth · nv) in all), which the
-//! compiler vectorises; no spatial quantity is transformed per column.
+//! Pass 2: `M⁻¹ = Σ_k Y_kᵀ Y_k / D_k`, one outer product per coordinate on the square block of
+//! its subtree (O(Σ subtree²) in all), for the upper triangle, then mirrored.
+//! Both passes are contiguous row updates on whole blocks of four columns (AVX2 when the processor
+//! has it); no spatial quantity is transformed per column.
 
 use crate::data::Data;
 use crate::error::{finite_result, Result};
 use crate::forward_dynamics::{factor_mass_matrix, LtdlFactors};
 use crate::kinematics::joint_placements;
 use crate::model::Model;
+use crate::simd4::{add_products, sub_scaled, W};
 
 /// The inverse mass matrix M⁻¹(q) (nv × nv, row-major, symmetric, both triangles) into
 /// `data.minv`. Errors with [`crate::Error::Singular`] naming the joint of the first vanishing
@@ -26,90 +27,138 @@ pub fn inverse_mass_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> 
     model.check_q(q)?;
     joint_placements(model, data, q);
     factor_mass_matrix(model, data)?;
-    minv_from_factors(model, &data.factors, &mut data.minv);
+    minv_from_factors(model, &data.factors, &mut data.minv_work, &mut data.minv);
     finite_result("Minv", &data.minv)
 }
 
 /// `x = M⁻¹` (nv × nv, row-major, both triangles) from the LTDL factors. On x86-64 processors
 /// with AVX2 the same code runs compiled for AVX2 (chosen at run time), without FMA, so that the
 /// results are identical on every processor.
-pub(crate) fn minv_from_factors(model: &Model, f: &LtdlFactors, x: &mut [f64]) {
+pub(crate) fn minv_from_factors(model: &Model, f: &LtdlFactors, w: &mut MinvWork, x: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor has AVX2 (checked above).
-            unsafe { minv_from_factors_avx2(model, f, x) };
+            unsafe { minv_from_factors_avx2(model, f, w, x) };
             return;
         }
     }
-    minv_from_factors_body(model, f, x);
+    // SAFETY: without AVX2 instructions.
+    unsafe { minv_from_factors_body::<false>(model, f, w, x) };
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn minv_from_factors_avx2(model: &Model, f: &LtdlFactors, x: &mut [f64]) {
-    minv_from_factors_body(model, f, x);
+unsafe fn minv_from_factors_avx2(model: &Model, f: &LtdlFactors, w: &mut MinvWork, x: &mut [f64]) {
+    // SAFETY: the processor has AVX2 (the caller's check).
+    unsafe { minv_from_factors_body::<true>(model, f, w, x) };
 }
 
+/// The largest group of coordinates of one pass-2 update.
+const G: usize = 6;
+
+/// Scratch of [`minv_from_factors`] (in [`Data`]): `Y = L⁻ᵀ` and the upper triangle of M⁻¹,
+/// `nv` rows of `stride` columns (nv rounded up to a multiple of [`W`]). The passes work on whole
+/// blocks of W columns, so on the blocks that hold a row's range, not on the range alone: row k
+/// of Y is zero on the columns of its blocks outside k's subtree (set at every call; the updates
+/// keep it, see pass 1) and on the columns of every other block (never written).
+#[derive(Clone, Debug)]
+pub(crate) struct MinvWork {
+    stride: usize,
+    y: Vec<f64>,
+    x: Vec<f64>,
+}
+
+impl MinvWork {
+    pub(crate) fn new(model: &Model) -> MinvWork {
+        let stride = model.nv.div_ceil(W) * W;
+        MinvWork { stride, y: vec![0.0; model.nv * stride], x: vec![0.0; model.nv * stride] }
+    }
+}
+
+/// The blocks of columns `a..b`: from the block holding a to the end of the block holding b − 1.
 #[inline(always)]
-fn minv_from_factors_body(model: &Model, f: &LtdlFactors, x: &mut [f64]) {
-    const W: usize = 4;
+fn blocks(a: usize, b: usize) -> (usize, usize) {
+    (a / W * W, b.div_ceil(W) * W)
+}
+
+/// # Safety
+/// With `AVX`, the processor must have AVX2.
+#[inline(always)]
+unsafe fn minv_from_factors_body<const AVX: bool>(model: &Model, f: &LtdlFactors, w: &mut MinvWork, out: &mut [f64]) {
     let nv = model.nv;
+    let s = w.stride;
     let sub = &model.subtree_size;
-    for j in 0..nv {
-        let row = &mut x[j * nv + j..j * nv + j + sub[j]];
-        row.fill(0.0);
-        row[0] = 1.0;
+    let (y, x) = (&mut w.y, &mut w.x);
+    // pass 1 (from the leaves): Y = L⁻ᵀ, `Y_j −= L_kj Y_k` for every ancestor j of k, on the
+    // blocks of k's subtree (inside j's: j's subtree holds k's); outside k's subtree Y_k is zero
+    // and the update leaves Y_j as it was (`0 − L_kj · 0 = 0`)
+    for k in 0..nv {
+        let (c0, c1) = blocks(k, k + sub[k]);
+        let yk = &mut y[k * s + c0..k * s + c1];
+        yk.fill(0.0);
+        yk[k - c0] = 1.0;
     }
-    // pass 1 (from the leaves): Y = L⁻ᵀ in the upper triangle, row k on the columns k..k + sub[k]
     for k in (0..nv).rev() {
-        let (a, b) = (k, k + sub[k]);
-        let (above, from_k) = x.split_at_mut(k * nv);
-        let yk = &from_k[a..b];
+        let (c0, c1) = blocks(k, k + sub[k]);
+        let (above, from_k) = y.split_at_mut(k * s);
+        let yk = &from_k[c0..c1];
         for n in f.start[k]..f.start[k + 1] {
-            let (j, l) = (f.chain[n], f.l[n]);
-            for (y, z) in above[j * nv + a..j * nv + b].iter_mut().zip(yk) {
-                *y -= l * z;
-            }
+            let j = f.chain[n];
+            // SAFETY: AVX2 when AVX (the caller's contract).
+            unsafe { sub_scaled::<AVX>(&mut above[j * s + c0..j * s + c1], yk, f.l[n]) };
         }
     }
-    // pass 2 (from the root): X_r = D_r⁻¹ Y_r − Σ L_ri X_i on the columns r..nv, W columns at a
-    // time in registers over all the ancestors i; each entry is mirrored into column r as it is
-    // written (pass 2 never reads below the diagonal)
+    // pass 2: the upper triangle of X = Yᵀ D⁻¹ Y = Σ_k Y_kᵀ Y_k / D_k, one outer product per
+    // coordinate k on the block of its subtree, a group at a time: consecutive coordinates with
+    // the same subtree end (a chain: a multi-DoF joint, joints without branches) update each row
+    // of X once, in registers, for all of the group
     for r in 0..nv {
-        let (chain, l) = (&f.chain[f.start[r]..f.start[r + 1]], &f.l[f.start[r]..f.start[r + 1]]);
-        let end = r + sub[r];
-        let dinv = 1.0 / f.d[r];
-        let (above, from_r) = x.split_at_mut(r * nv);
-        let (xr, below) = from_r.split_at_mut(nv);
-        let mut c0 = r;
-        while c0 + W <= nv {
-            let mut acc = [0.0f64; W];
-            for c in 0..W {
-                acc[c] = if c0 + c < end { xr[c0 + c] * dinv } else { 0.0 };
-            }
-            for (&i, &lri) in chain.iter().zip(l) {
-                debug_assert!(i < r && c0 + W <= nv);
-                // SAFETY: i < r (an ancestor) and c0 + W ≤ nv, so the W entries from i·nv + c0 end
-                // at most at r·nv = above.len().
-                let xi = unsafe { &*(above.as_ptr().add(i * nv + c0) as *const [f64; W]) };
-                for c in 0..W {
-                    acc[c] -= lri * xi[c];
-                }
-            }
-            xr[c0..c0 + W].copy_from_slice(&acc);
-            c0 += W;
+        x[r * s + r / W * W..(r + 1) * s].fill(0.0);
+    }
+    let mut k0 = 0;
+    while k0 < nv {
+        let end = k0 + sub[k0];
+        let mut g = 1;
+        while g < G && k0 + g < nv && k0 + g + sub[k0 + g] == end {
+            g += 1;
         }
-        for c in c0..nv {
-            let mut y = if c < end { xr[c] * dinv } else { 0.0 };
-            for (&i, &lri) in chain.iter().zip(l) {
-                y -= lri * above[i * nv + c];
-            }
-            xr[c] = y;
+        // SAFETY (of each call): AVX2 when AVX (the caller's contract).
+        unsafe { match g {
+            1 => outer_group::<1, AVX>(f, y, x, s, k0, end),
+            2 => outer_group::<2, AVX>(f, y, x, s, k0, end),
+            3 => outer_group::<3, AVX>(f, y, x, s, k0, end),
+            4 => outer_group::<4, AVX>(f, y, x, s, k0, end),
+            5 => outer_group::<5, AVX>(f, y, x, s, k0, end),
+            _ => outer_group::<G, AVX>(f, y, x, s, k0, end),
+        } };
+        k0 += g;
+    }
+    // the upper triangle into `out`, and mirrored into its lower triangle
+    for r in 0..nv {
+        let xr = &x[r * s..r * s + nv];
+        out[r * nv + r..(r + 1) * nv].copy_from_slice(&xr[r..]);
+        for c in r + 1..nv {
+            out[c * nv + r] = xr[c];
         }
-        // mirror row r into column r (the rows below r)
-        for (c, row) in below.chunks_exact_mut(nv).enumerate() {
-            row[r] = xr[r + 1 + c];
-        }
+    }
+}
+
+/// Pass 2 for the `N` coordinates `k0..k0 + N` whose subtrees end at `end`: for the rows r of
+/// the block, `X[r, c] += Σ_t (Y[k0 + t, r] / D_(k0 + t)) Y[k0 + t, c]` over the blocks of the
+/// columns `r..end` (the columns of those blocks below r are left with values never read; beyond
+/// `end` the terms are zero). A coordinate below row r (k0 + t > r) has no term.
+///
+/// # Safety
+/// With `AVX`, the processor must have AVX2.
+#[inline(always)]
+unsafe fn outer_group<const N: usize, const AVX: bool>(f: &LtdlFactors, y: &[f64], x: &mut [f64], s: usize, k0: usize, end: usize) {
+    let dinv: [f64; N] = std::array::from_fn(|t| 1.0 / f.d[k0 + t]);
+    let rows: [&[f64]; N] = std::array::from_fn(|t| &y[(k0 + t) * s..(k0 + t + 1) * s]);
+    for r in k0..end {
+        let coef: [f64; N] = std::array::from_fn(|t| if k0 + t <= r { rows[t][r] * dinv[t] } else { 0.0 });
+        let (c0, c1) = blocks(r, end);
+        // SAFETY: AVX2 when AVX (the caller's contract).
+        unsafe { add_products::<N, AVX>(&mut x[r * s + c0..r * s + c1], std::array::from_fn(|t| &rows[t][c0..c1]), coef) };
     }
 }
