@@ -11,6 +11,7 @@ use crate::data::Data;
 use crate::error::{finite_result, Error, Result};
 use crate::model::{Model, NO_PARENT};
 use crate::rnea::rnea_pass;
+use crate::simd4::{sub_scaled, W};
 use crate::spatial::Force;
 
 /// Joint accelerations q̈ (nv) into `data.ddq` by solving `M q̈ = τ − c̃` with the LTDL factors;
@@ -60,15 +61,18 @@ pub fn ltdl(model: &Model, m: &[f64], h: &mut [f64]) -> Result<()> {
 }
 
 /// The λ chain of every coordinate packed row after row (nearest ancestor first), with the LTDL
-/// factors on it: row k of L restricted to its chain is `l[start[k]..start[k + 1]]` at the
-/// coordinates `chain[start[k]..start[k + 1]]`. The chain of an ancestor i of k is a suffix of k's,
-/// so every update of the factorisation is a contiguous row operation. Σ depth entries (at most
-/// nv²/2).
+/// factors on it: row k of L restricted to its chain is `l[row(k)]` at the coordinates
+/// `chain[row(k)]`. The chain of an ancestor i of k is a suffix of k's, so every update of the
+/// factorisation is a contiguous row operation. Each row is stored at the end of whole blocks of
+/// [`W`] entries (`start[k]..start[k + 1]`, a multiple of W long; the entries before `row(k)` are
+/// padding), so that the suffixes line up block for block and the updates run on whole blocks.
 #[derive(Clone, Debug)]
 pub(crate) struct LtdlFactors {
-    /// Offsets of the rows (nv + 1).
+    /// Offsets of the padded rows (nv + 1).
     pub(crate) start: Vec<usize>,
-    /// Ancestor coordinates of each row.
+    /// Offset of the first entry of each row (nv).
+    first: Vec<usize>,
+    /// Ancestor coordinates of each row (0 on the padding).
     pub(crate) chain: Vec<usize>,
     /// L on the chains.
     pub(crate) l: Vec<f64>,
@@ -79,45 +83,85 @@ pub(crate) struct LtdlFactors {
 impl LtdlFactors {
     pub(crate) fn new(model: &Model) -> LtdlFactors {
         let mut start = Vec::with_capacity(model.nv + 1);
+        let mut first = Vec::with_capacity(model.nv);
         let mut chain = Vec::new();
+        let mut anc = Vec::new();
         start.push(0);
         for k in 0..model.nv {
+            anc.clear();
             let mut i = model.parent_dof[k];
             while i != NO_PARENT {
-                chain.push(i);
+                anc.push(i);
                 i = model.parent_dof[i];
             }
+            chain.resize(chain.len() + anc.len().div_ceil(W) * W - anc.len(), 0);
+            first.push(chain.len());
+            chain.extend_from_slice(&anc);
             start.push(chain.len());
         }
         let n = chain.len();
-        LtdlFactors { start, chain, l: vec![0.0; n], d: vec![0.0; model.nv] }
+        LtdlFactors { start, first, chain, l: vec![0.0; n], d: vec![0.0; model.nv] }
+    }
+
+    /// The entries of row k (in `chain` and `l`).
+    pub(crate) fn row(&self, k: usize) -> std::ops::Range<usize> {
+        self.first[k]..self.start[k + 1]
     }
 
     /// Factorises M (row-major nv × nv, symmetric; only the tree pattern of the lower triangle is
-    /// read); the pivot test of [`ltdl`].
+    /// read); the pivot test of [`ltdl`]. On x86-64 processors with AVX2 the row updates run on
+    /// four lanes per instruction (chosen at run time), with the same operations as without.
     pub(crate) fn factor(&mut self, model: &Model, m: &[f64]) -> Result<()> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the processor has AVX2 (checked above).
+                return unsafe { self.factor_avx2(model, m) };
+            }
+        }
+        // SAFETY: without AVX2 instructions.
+        unsafe { self.factor_body::<false>(model, m) }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn factor_avx2(&mut self, model: &Model, m: &[f64]) -> Result<()> {
+        // SAFETY: the processor has AVX2 (the caller's check).
+        unsafe { self.factor_body::<true>(model, m) }
+    }
+
+    /// # Safety
+    /// With `AVX`, the processor must have AVX2.
+    #[inline(always)]
+    unsafe fn factor_body<const AVX: bool>(&mut self, model: &Model, m: &[f64]) -> Result<()> {
         let nv = model.nv;
         self.load(nv, m);
         // from the leaves to the root: for each ancestor i of k (the n-th), row i on its chain
-        // (k's chain after i) −= (L_ki / D_k) · row k
+        // (k's chain after i) −= (L_ki / D_k) · row k; on whole blocks of the padded rows, which
+        // end together: the entries of row i come from those of row k after i, its padding from
+        // the entries before (never read as factors)
         for k in (0..nv).rev() {
             let dk = self.d[k];
             // relative to M_kk, and never below the smallest normal f64 (so that 1/d is finite)
             if !(dk > (1e-14 * m[k * nv + k].abs()).max(f64::MIN_POSITIVE)) || !dk.is_finite() {
                 return Err(Error::Singular { joint: model.joints[model.v_body[k]].name.clone(), pivot: dk });
             }
-            let sk = self.start[k];
+            let (sk, fk) = (self.start[k], self.first[k]);
             let (rows_above, from_k) = self.l.split_at_mut(sk);
             let lk = &mut from_k[..self.start[k + 1] - sk];
-            for n in 0..lk.len() {
+            for n in fk - sk..lk.len() {
                 let i = self.chain[sk + n];
                 let a = lk[n] / dk;
                 self.d[i] -= a * lk[n];
                 let li = &mut rows_above[self.start[i]..self.start[i + 1]];
-                for (x, y) in li.iter_mut().zip(&lk[n + 1..]) {
-                    *x -= a * y;
-                }
-                lk[n] = a;
+                let src = &lk[lk.len() - li.len()..];
+                // SAFETY: AVX2 when AVX (the caller's contract).
+                unsafe { sub_scaled::<AVX>(li, src, a) };
+            }
+            // L_ki = M'_ki / D_k, once row k has been used (storing each as it is taken would
+            // make the next update's wide load of row k wait for that narrow store)
+            for x in &mut lk[fk - sk..] {
+                *x /= dk;
             }
         }
         Ok(())
@@ -128,7 +172,8 @@ impl LtdlFactors {
     pub(crate) fn load(&mut self, nv: usize, m: &[f64]) {
         for k in 0..nv {
             self.d[k] = m[k * nv + k];
-            for n in self.start[k]..self.start[k + 1] {
+            self.l[self.start[k]..self.first[k]].fill(0.0);
+            for n in self.row(k) {
                 self.l[n] = m[k * nv + self.chain[n]];
             }
         }
@@ -138,7 +183,7 @@ impl LtdlFactors {
     pub(crate) fn unpack(&self, nv: usize, h: &mut [f64]) {
         for k in 0..nv {
             h[k * nv + k] = self.d[k];
-            for n in self.start[k]..self.start[k + 1] {
+            for n in self.row(k) {
                 h[k * nv + self.chain[n]] = self.l[n];
             }
         }
@@ -150,7 +195,7 @@ impl LtdlFactors {
         // Lᵀ z = b, from the leaves
         for i in (0..nv).rev() {
             let bi = b[i];
-            for n in self.start[i]..self.start[i + 1] {
+            for n in self.row(i) {
                 b[self.chain[n]] -= self.l[n] * bi;
             }
         }
@@ -160,7 +205,7 @@ impl LtdlFactors {
         // L x = D⁻¹ z, from the root
         for i in 0..nv {
             let mut x = b[i];
-            for n in self.start[i]..self.start[i + 1] {
+            for n in self.row(i) {
                 x -= self.l[n] * b[self.chain[n]];
             }
             b[i] = x;

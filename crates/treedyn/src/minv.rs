@@ -103,7 +103,7 @@ unsafe fn minv_from_factors_body<const AVX: bool>(model: &Model, f: &LtdlFactors
         let (c0, c1) = blocks(k, k + sub[k]);
         let (above, from_k) = y.split_at_mut(k * s);
         let yk = &from_k[c0..c1];
-        for n in f.start[k]..f.start[k + 1] {
+        for n in f.row(k) {
             let j = f.chain[n];
             // SAFETY: AVX2 when AVX (the caller's contract).
             unsafe { sub_scaled::<AVX>(&mut above[j * s + c0..j * s + c1], yk, f.l[n]) };
