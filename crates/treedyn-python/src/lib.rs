@@ -939,8 +939,7 @@ impl PyModel {
         let q = input(q, "q", self.model.nq, true)?;
         let nv = self.model.nv;
         run(py, &self.model, &self.work, [&q], ["q"], out, &[nv, nv], |m, d, [q], o| {
-            o.copy_from_slice(treedyn::inverse_mass_matrix(m, d, q)?);
-            Ok(())
+            treedyn::inverse_mass_matrix_into(m, d, q, o)
         })
     }
     /// Kinetic energy ½ vᵀ M v (J): a float, or (N,) for a batch.

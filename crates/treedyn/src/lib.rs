@@ -73,7 +73,7 @@ pub use data::Data;
 pub use energy::{center_of_mass, kinetic_energy, mechanical_energy, momentum, potential_energy};
 pub use error::{Error, Result};
 pub use forward_dynamics::forward_dynamics_crba;
-pub use minv::inverse_mass_matrix;
+pub use minv::{inverse_mass_matrix, inverse_mass_matrix_into};
 pub use jacobian::{body_jacobian, frame_jacobian, ReferenceFrame};
 pub use joint::JointModel;
 pub use kinematics::{forward_kinematics, frame_placement, update_frame_placements};

@@ -12,7 +12,7 @@
 //! has it); no spatial quantity is transformed per column.
 
 use crate::data::Data;
-use crate::error::{finite_result, Result};
+use crate::error::{check_len, finite_result, Result};
 use crate::forward_dynamics::{factor_mass_matrix, LtdlFactors};
 use crate::kinematics::joint_placements;
 use crate::model::Model;
@@ -24,11 +24,20 @@ use crate::simd4::{add_products, sub_scaled, W};
 /// M in `data.m`, the composite inertias in `data.ycrb` and the joint
 /// placements in `data.x_up`.
 pub fn inverse_mass_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
+    data.with_buffers(|d| [&mut d.minv], |d, [minv]| inverse_mass_matrix_into(model, d, q, minv))?;
+    Ok(&data.minv)
+}
+
+/// [`inverse_mass_matrix`] written into the caller's `minv` (nv × nv, row-major) instead of
+/// `data.minv`, without a copy; `data` holds the workspace and the other results listed there.
+pub fn inverse_mass_matrix_into(model: &Model, data: &mut Data, q: &[f64], minv: &mut [f64]) -> Result<()> {
     model.check_q(q)?;
+    check_len("Minv", minv.len(), model.nv * model.nv)?;
     joint_placements(model, data, q);
     factor_mass_matrix(model, data)?;
-    minv_from_factors(model, &data.factors, &mut data.minv_work, &mut data.minv);
-    finite_result("Minv", &data.minv)
+    minv_from_factors(model, &data.factors, &mut data.minv_work, minv);
+    finite_result("Minv", minv)?;
+    Ok(())
 }
 
 /// `x = M⁻¹` (nv × nv, row-major, both triangles) from the LTDL factors. On x86-64 processors

@@ -516,12 +516,18 @@ fn derivatives_into_caller_buffers_are_the_data_results_bit_for_bit() {
             let (dq, dv, minv) = aba_derivatives(&model, &mut data, &q, &v, &x, f_ext).unwrap();
             aba_derivatives_into(&model, &mut work, &q, &v, &x, f_ext, &mut a, &mut b, &mut c).unwrap();
             assert!(a == dq && b == dv && c == minv, "{name}: aba_derivatives_into");
+            let minv = inverse_mass_matrix(&model, &mut data, &q).unwrap();
+            c.fill(f64::NAN);
+            inverse_mass_matrix_into(&model, &mut work, &q, &mut c).unwrap();
+            assert!(c == minv, "{name}: inverse_mass_matrix_into");
         }
         // buffers of the wrong size are refused, naming the argument
         let mut short = vec![0.0; nv * nv - 1];
         let e = rnea_derivatives_into(&model, &mut work, &q, &v, &x, None, &mut a, &mut short, &mut c).unwrap_err();
         assert!(e.to_string().contains("dtau_dv"), "{name}: {e}");
         let e = aba_derivatives_into(&model, &mut work, &q, &v, &x, None, &mut a, &mut b, &mut short).unwrap_err();
+        assert!(e.to_string().contains("Minv"), "{name}: {e}");
+        let e = inverse_mass_matrix_into(&model, &mut work, &q, &mut short).unwrap_err();
         assert!(e.to_string().contains("Minv"), "{name}: {e}");
     }
 }
