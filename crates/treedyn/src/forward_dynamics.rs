@@ -220,3 +220,50 @@ pub fn ltdl_solve(model: &Model, h: &[f64], b: &mut [f64]) {
     f.load(model.nv, h);
     f.solve(b);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simd4::tests::{avx2, trees};
+
+    /// The portable factorisation and the AVX2 one give the same factors to the bit, and
+    /// `Lᵀ D L` rebuilds M.
+    #[test]
+    fn portable_and_avx2_factors_agree_bit_for_bit() {
+        for model in trees() {
+            let nv = model.nv;
+            let mut data = Data::new(&model);
+            let mut rng = crate::Rng::new(4);
+            let mut q = vec![0.0; model.nq];
+            crate::random_configuration(&model, &mut rng, &mut q).unwrap();
+            let m = crate::crba(&model, &mut data, &q).unwrap().to_vec();
+            let mut a = LtdlFactors::new(&model);
+            // SAFETY: no AVX2 instructions.
+            unsafe { a.factor_body::<false>(&model, &m) }.unwrap();
+            if avx2() {
+                let mut b = LtdlFactors::new(&model);
+                b.factor(&model, &m).unwrap();
+                for k in 0..nv {
+                    assert_eq!(a.d[k].to_bits(), b.d[k].to_bits(), "nv {nv}: D_{k}");
+                    for n in a.row(k) {
+                        assert_eq!(a.l[n].to_bits(), b.l[n].to_bits(), "nv {nv}: L_{k},{}", a.chain[n]);
+                    }
+                }
+            }
+            // M = Lᵀ D L with L unit lower triangular on the chains
+            let mut l = vec![0.0; nv * nv];
+            for k in 0..nv {
+                l[k * nv + k] = 1.0;
+                for n in a.row(k) {
+                    l[k * nv + a.chain[n]] = a.l[n];
+                }
+            }
+            for r in 0..nv {
+                for c in 0..nv {
+                    let x: f64 = (0..nv).map(|k| l[k * nv + r] * a.d[k] * l[k * nv + c]).sum();
+                    assert!((x - m[r * nv + c]).abs() <= 1e-12 * (1.0 + m[r * nv + c].abs()), "nv {nv}: (LᵀDL)[{r}, {c}] = {x} vs {}", m[r * nv + c]);
+                }
+            }
+        }
+    }
+}

@@ -171,3 +171,36 @@ unsafe fn outer_group<const N: usize, const AVX: bool>(f: &LtdlFactors, y: &[f64
         unsafe { add_products::<N, AVX>(&mut x[r * s + c0..r * s + c1], std::array::from_fn(|t| &rows[t][c0..c1]), coef) };
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simd4::tests::{avx2, trees};
+
+    /// The portable passes and the AVX2 ones give M⁻¹ to the bit, and M⁻¹ inverts M.
+    #[test]
+    fn portable_and_avx2_paths_agree_bit_for_bit() {
+        for model in trees() {
+            let nv = model.nv;
+            let mut data = Data::new(&model);
+            let mut rng = crate::Rng::new(3);
+            let mut q = vec![0.0; model.nq];
+            crate::random_configuration(&model, &mut rng, &mut q).unwrap();
+            let minv = inverse_mass_matrix(&model, &mut data, &q).unwrap().to_vec();
+            let mut w = MinvWork::new(&model);
+            let mut portable = vec![f64::NAN; nv * nv];
+            // SAFETY: no AVX2 instructions.
+            unsafe { minv_from_factors_body::<false>(&model, &data.factors, &mut w, &mut portable) };
+            if avx2() {
+                assert!(minv.iter().zip(&portable).all(|(a, b)| a.to_bits() == b.to_bits()), "nv {nv}");
+            }
+            for r in 0..nv {
+                for c in 0..nv {
+                    let mx: f64 = (0..nv).map(|k| data.m[r * nv + k] * portable[k * nv + c]).sum();
+                    let want = if r == c { 1.0 } else { 0.0 };
+                    assert!((mx - want).abs() < 1e-9, "nv {nv}: (M M⁻¹)[{r}, {c}] = {mx}");
+                }
+            }
+        }
+    }
+}

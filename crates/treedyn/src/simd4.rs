@@ -99,3 +99,76 @@ mod avx2 {
         }
     }
 }
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::{Model, Rng};
+
+    /// Whether this processor runs the AVX2 paths (else the tests comparing them are vacuous and
+    /// say so).
+    pub(crate) fn avx2() -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return true;
+            }
+        }
+        eprintln!("no AVX2 on this processor: the AVX2 path is not compared");
+        false
+    }
+
+    /// Branching trees of revolute links under a free-flyer (seeded), for the dense passes: every
+    /// shape of group and block the passes meet (chains of 1..7, branches, nv from 7 to 46).
+    pub(crate) fn trees() -> Vec<Model> {
+        let mut rng = Rng::new(5);
+        [1usize, 2, 5, 12, 23, 40]
+            .iter()
+            .map(|&n| {
+                let mut s = String::from(r#"<robot name="t"><link name="l0"><inertial><mass value="3"/><inertia ixx="0.1" iyy="0.2" izz="0.3" ixy="0" ixz="0" iyz="0"/></inertial></link>"#);
+                for i in 1..=n {
+                    let parent = if rng.uniform() < 0.7 { i - 1 } else { (rng.uniform() * i as f64) as usize };
+                    let axis = ["1 0 0", "0 1 0", "0 0 1", "0.6 0 0.8"][(rng.uniform() * 4.0) as usize];
+                    s += &format!(
+                        r#"<link name="l{i}"><inertial><origin xyz="{} 0 0.1"/><mass value="{}"/><inertia ixx="0.01" iyy="0.02" izz="0.015" ixy="0" ixz="0" iyz="0"/></inertial></link>
+                        <joint name="j{i}" type="revolute"><parent link="l{parent}"/><child link="l{i}"/><origin xyz="0.1 0.2 0.3" rpy="{} 0.2 0.1"/><axis xyz="{axis}"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>"#,
+                        rng.range(-0.2, 0.2),
+                        rng.range(0.1, 2.0),
+                        rng.range(-3.0, 3.0)
+                    );
+                }
+                s += "</robot>";
+                let opts = crate::urdf::UrdfOptions { floating_base: true, ..Default::default() };
+                crate::urdf::model_from_urdf_str(&s, "<test tree>", &opts).expect("valid test tree")
+            })
+            .collect()
+    }
+
+    #[test]
+    fn portable_and_avx2_blocks_agree_bit_for_bit() {
+        if !avx2() {
+            return;
+        }
+        let mut rng = Rng::new(9);
+        for blocks in 1..6 {
+            let n = blocks * W;
+            let v = |rng: &mut Rng| (0..n).map(|_| rng.range(-3.0, 3.0)).collect::<Vec<f64>>();
+            let (d0, s0, y0, y1, y2) = (v(&mut rng), v(&mut rng), v(&mut rng), v(&mut rng), v(&mut rng));
+            let k = rng.range(-2.0, 2.0);
+            let c = [rng.range(-2.0, 2.0), rng.range(-2.0, 2.0), rng.range(-2.0, 2.0)];
+            let (mut a, mut b) = (d0.clone(), d0.clone());
+            // SAFETY: AVX2 is present (checked above) for the `true` calls.
+            unsafe {
+                sub_scaled::<false>(&mut a, &s0, k);
+                sub_scaled::<true>(&mut b, &s0, k);
+                assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "sub_scaled");
+                add_products::<3, false>(&mut a, [&y0, &y1, &y2], c);
+                add_products::<3, true>(&mut b, [&y0, &y1, &y2], c);
+            }
+            assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "add_products");
+            // and the arithmetic is the stated one
+            let want: Vec<f64> = (0..n).map(|i| (((d0[i] - k * s0[i]) + c[0] * y0[i]) + c[1] * y1[i]) + c[2] * y2[i]).collect();
+            assert!(a.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits()), "the formula");
+        }
+    }
+}
