@@ -30,7 +30,10 @@ pub struct Data {
     pub ddq: Vec<f64>,
     /// Composite rigid-body inertias (CRBA), per body, in body frames.
     pub ycrb: Vec<Inertia>,
-    /// Joint-space inertia matrix M (nv × nv, row-major), full (both triangles).
+    /// Joint-space inertia matrix M (nv × nv, row-major), full (both triangles). The entries
+    /// between coordinates of different branches (neither joint an ancestor of the other) are
+    /// structurally zero: set by [`Data::new`] and not written again by [`crate::crba()`], so a
+    /// caller that writes into this buffer must put those zeros back (or use a copy).
     pub m: Vec<f64>,
     /// Inverse of M (nv × nv, row-major).
     pub minv: Vec<f64>,
