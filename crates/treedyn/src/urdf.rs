@@ -15,7 +15,8 @@ use crate::spatial::{Inertia, Mat3, Transform, Vec3};
 /// Options for loading a URDF.
 #[derive(Clone, Debug)]
 pub struct UrdfOptions {
-    /// Attach the URDF root link to the world by a free-flyer joint named `root_joint`.
+    /// Attach the URDF root link to the world by a free-flyer joint named `root_joint` (a URDF
+    /// joint of that name is then refused, with its line).
     pub floating_base: bool,
     /// Gravity in the world frame (m/s²).
     pub gravity: Vec3,
@@ -258,6 +259,9 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
         let el = format!("joint '{name}'");
         if let Some(l) = joint_names.get(&name) {
             return Err(r.err(node, &el, format!("is defined twice (first on line {l})")));
+        }
+        if opts.floating_base && name == "root_joint" {
+            return Err(r.err(node, &el, "has the name of the free-flyer joint that floating_base adds at the root: rename it".into()));
         }
         joint_names.insert(name.clone(), r.line(node));
         let kind = node.attribute("type").ok_or_else(|| r.err(node, &el, "has no 'type' attribute".into()))?.to_string();

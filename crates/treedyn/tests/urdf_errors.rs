@@ -74,3 +74,16 @@ fn impossible_inertia_on_a_welded_link_warns_when_the_body_is_valid() {
     let e = model_from_urdf_str(alone, "dummy.urdf", &UrdfOptions::default()).unwrap_err().to_string();
     assert!(e.contains("dummy.urdf:2: link 'base': inertia tensor"), "{e}");
 }
+
+#[test]
+fn a_urdf_joint_named_root_joint_clashes_with_the_free_flyer() {
+    // the free-flyer added by floating_base is `root_joint`: a URDF joint of that name would make
+    // two joints answer to it
+    let xml = two_links(r#"<joint name="root_joint" type="fixed"><parent link="a"/><child link="b"/></joint>"#);
+    let fb = UrdfOptions { floating_base: true, ..Default::default() };
+    let e = model_from_urdf_str(&xml, "clash.urdf", &fb).unwrap_err().to_string();
+    assert!(e.contains("clash.urdf:4") && e.contains("joint 'root_joint'") && e.contains("free-flyer"), "{e}");
+    // without floating_base the name is free
+    let m = model_from_urdf_str(&xml, "clash.urdf", &UrdfOptions::default()).unwrap();
+    assert!(m.frames.iter().any(|f| f.name == "b"));
+}
