@@ -198,6 +198,16 @@ def test_urdf_errors_are_model_errors(tmp_path):
     assert issubclass(td.ModelError, ValueError)
 
 
+def test_urdf_text_with_a_byte_order_mark_is_read_as_text(tmp_path):
+    """A URDF string that starts with a byte-order mark is XML, not a path (as a file with one is)."""
+    xml = td.bundled_model_xml("pendulum")
+    for text in ("\ufeff" + xml, "\ufeff  \n" + xml.split("?>", 1)[1]):
+        assert td.Model.from_urdf(text).nv == 1
+    f = tmp_path / "bom.urdf"
+    f.write_bytes(b"\xef\xbb\xbf" + xml.encode())
+    assert td.Model.from_urdf(f).nv == 1
+
+
 def test_mimic_joint_warns():
     xml = """<robot name="m"><link name="a"/><link name="b"><inertial><mass value="1"/>
       <inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>

@@ -460,7 +460,8 @@ impl PyModel {
             let os = py.import("os")?;
             os.call_method1("fspath", (path_or_xml,))?.extract()?
         };
-        let (model, xml, path) = if text.trim_start().starts_with('<') {
+        // XML text (a byte-order mark before it included), else a path
+        let (model, xml, path) = if text.trim_start_matches('\u{feff}').trim_start().starts_with('<') {
             (model_from_urdf_str(&text, "<string>", &opts), text, None)
         } else {
             let xml = treedyn::urdf::read_urdf_file(&text).map_err(to_py)?;
