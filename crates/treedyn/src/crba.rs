@@ -107,7 +107,7 @@ fn carry_block(fc: &mut [f64], nv: usize, a: usize, b: usize, x: &Transform, kin
             // columns c..c + W
             macro_rules! lanes {
                 ($w:literal) => {{
-                    let ld = |v: &[f64]| -> [f64; $w] { std::array::from_fn(|l| v[c + l]) };
+                    let ld = |v: &[f64]| -> [f64; $w] { v[c..c + $w].try_into().expect("$w columns") };
                     let (fx, fy, fz, nx, ny, nz) = (ld(f0), ld(f1), ld(f2), ld(n0), ld(n1), ld(n2));
                     let mut out = [[0.0; $w]; 6];
                     for l in 0..$w {
