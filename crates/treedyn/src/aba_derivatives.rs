@@ -65,7 +65,7 @@ pub fn aba_derivatives_into(
     finite_result("Minv", minv)?;
     // the RNEA derivatives at q̈, then the products with M⁻¹
     data.with_buffers(|d| [&mut d.ddq, &mut d.dtau_dq, &mut d.dtau_dv], |d, [ddq, dq, dv]| {
-        rnea_derivatives_pass(model, d, v, ddq, f_ext, DerivOut { dq, dv, m: None });
+        rnea_derivatives_pass(model, d, v, ddq, f_ext, DerivOut { dq, dv, m: None, tau: false });
         minv_products(model, minv, dq, dv, ddq_dq, ddq_dv, &mut d.deriv_rows);
     });
     finite_result("ddq_dq", ddq_dq)?;

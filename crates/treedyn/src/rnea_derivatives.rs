@@ -140,7 +140,7 @@ pub fn rnea_derivatives_into(
     check_len("dtau_dv", dtau_dv.len(), n2)?;
     check_len("M", m.len(), n2)?;
     joint_placements(model, data, q);
-    rnea_derivatives_pass(model, data, v, a, f_ext, DerivOut { dq: dtau_dq, dv: dtau_dv, m: Some(m) });
+    rnea_derivatives_pass(model, data, v, a, f_ext, DerivOut { dq: dtau_dq, dv: dtau_dv, m: Some(m), tau: true });
     finite_result("dtau_dq", dtau_dq)?;
     finite_result("dtau_dv", dtau_dv)?;
     finite_result("M", m)?;
@@ -155,24 +155,26 @@ pub fn gravity_derivatives<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> 
     joint_placements(model, data, q);
     data.with_buffers(|d| [&mut d.dtau_dq, &mut d.dtau_dv, &mut d.m, &mut d.tmp_v], |d, [dq, dv, m, zero]| {
         zero.fill(0.0);
-        rnea_derivatives_pass(model, d, zero, zero, None, DerivOut { dq, dv, m: Some(m) });
+        rnea_derivatives_pass(model, d, zero, zero, None, DerivOut { dq, dv, m: Some(m), tau: true });
     });
     finite_result("dg_dq", &data.dtau_dq)
 }
 
-/// Where [`rnea_derivatives_pass`] writes: `∂τ/∂q`, `∂τ/∂v` and, when given, M (each nv × nv).
+/// Where [`rnea_derivatives_pass`] writes: `∂τ/∂q`, `∂τ/∂v`, when given M (each nv × nv), and
+/// when `tau` τ (into `data.tau`).
 pub(crate) struct DerivOut<'a> {
     pub dq: &'a mut [f64],
     pub dv: &'a mut [f64],
     pub m: Option<&'a mut [f64]>,
+    pub tau: bool,
 }
 
 /// The recursion of [`rnea_derivatives`] on the joint placements already in `data.x_up`, into
-/// `out` (M only when `out.m` is given); τ goes into `data.tau`.
+/// `out` (M only when `out.m` is given, τ into `data.tau` only when `out.tau`).
 pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a: &[f64], f_ext: Option<&[Force]>, out: DerivOut<'_>) {
     let nb = model.n_bodies();
     let nv = model.nv;
-    let DerivOut { dq: dtau_dq, dv: dtau_dv, m: mut m_out } = out;
+    let DerivOut { dq: dtau_dq, dv: dtau_dv, m: mut m_out, tau } = out;
     dtau_dq.fill(0.0);
     dtau_dv.fill(0.0);
     if let Some(m) = m_out.as_deref_mut() {
@@ -248,7 +250,9 @@ pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a
         for k in iv..iv + nvj {
             w.ics[k] = ic.mul_motion(&w.s[k]);
             w.bts[k] = bc.tr_mul_motion(&w.s[k]).n * 2.0; // (its linear part is zero)
-            data.tau[k] = w.s[k].dot(&fi) + model.armature[k] * a[k];
+            if tau {
+                data.tau[k] = w.s[k].dot(&fi) + model.armature[k] * a[k];
+            }
         }
         for k in iv..iv + nvj {
             let (s, psid, psidd, beta) = (w.s[k], w.psid[k], w.psidd[k], w.beta[k]);
