@@ -23,8 +23,8 @@ use crate::spatial::Force;
 /// `(∂q̈/∂q, ∂q̈/∂v, ∂q̈/∂τ)`, each nv × nv row-major (row: q̈ coordinate, column: the coordinate
 /// differentiated), written into `data.ddq_dq`, `data.ddq_dv` and `data.minv` (`∂q̈/∂τ = M⁻¹`).
 /// `∂/∂q` is taken along `q ⊕ δ = configuration::integrate(q, δ, 1)`. Also leaves q̈ in
-/// `data.ddq`, the RNEA derivatives at q̈ in `data.dtau_dq`, `data.dtau_dv`, M in `data.m` and
-/// the joint placements in `data.x_up`. q̈ itself is `M⁻¹ (τ − c̃)` solved with the factors of M
+/// `data.ddq`, c̃ in `data.tau`, the RNEA derivatives at q̈ in `data.dtau_dq`, `data.dtau_dv`,
+/// M in `data.m` and the joint placements in `data.x_up`. q̈ itself is `M⁻¹ (τ − c̃)` solved with the factors of M
 /// (the same as ABA's to rounding). Errors with [`crate::Error::Singular`] naming the joint of the
 /// first vanishing pivot, as [`crate::inverse_mass_matrix`] does.
 pub fn aba_derivatives<'d>(
