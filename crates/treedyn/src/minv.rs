@@ -9,7 +9,8 @@
 //! Pass 2: `M⁻¹ = Σ_k Y_kᵀ Y_k / D_k`, one outer product per coordinate on the square block of
 //! its subtree (O(Σ subtree²) in all), for the upper triangle, then mirrored.
 //! Both passes are contiguous row updates on whole blocks of four columns (AVX2 when the processor
-//! has it); no spatial quantity is transformed per column.
+//! has it); no spatial quantity is transformed per column. Up to 12 coordinates they run on
+//! small arrays on the stack instead, whole rows at a time.
 
 use crate::data::Data;
 use crate::error::{check_len, finite_result, Result};
@@ -95,6 +96,22 @@ fn blocks(a: usize, b: usize) -> (usize, usize) {
 /// With `AVX`, the processor must have AVX2.
 #[inline(always)]
 unsafe fn minv_from_factors_body<const AVX: bool>(model: &Model, f: &LtdlFactors, w: &mut MinvWork, out: &mut [f64]) {
+    if model.nv <= 2 * W {
+        minv_small::<{ 2 * W }>(model, f, out);
+    } else if model.nv <= SMALL {
+        minv_small::<SMALL>(model, f, out);
+    } else {
+        // SAFETY: AVX2 when AVX (the caller's contract).
+        unsafe { minv_general::<AVX>(model, f, w, out) };
+    }
+}
+
+/// The passes of [`minv_from_factors`] on whole blocks (any nv).
+///
+/// # Safety
+/// With `AVX`, the processor must have AVX2.
+#[inline(always)]
+unsafe fn minv_general<const AVX: bool>(model: &Model, f: &LtdlFactors, w: &mut MinvWork, out: &mut [f64]) {
     let nv = model.nv;
     let s = w.stride;
     let sub = &model.subtree_size;
@@ -153,6 +170,50 @@ unsafe fn minv_from_factors_body<const AVX: bool>(model: &Model, f: &LtdlFactors
     }
 }
 
+/// Up to this many coordinates, [`minv_small`].
+const SMALL: usize = 3 * W;
+
+/// [`minv_from_factors`] for nv ≤ `S` ≤ [`SMALL`]: the same two passes on `S × S` arrays on the
+/// stack, whole rows at a time, without the block bookkeeping that costs more than the arithmetic
+/// on matrices this small. The same terms in the same order as the general passes (it leaves out
+/// only their zero terms: the values are the same, a zero's sign aside).
+#[inline(always)]
+fn minv_small<const S: usize>(model: &Model, f: &LtdlFactors, out: &mut [f64]) {
+    let nv = model.nv;
+    let sub = &model.subtree_size;
+    let mut y = [[0.0f64; S]; S];
+    for (k, row) in y.iter_mut().enumerate().take(nv) {
+        row[k] = 1.0;
+    }
+    // pass 1: Y_j −= L_kj Y_k (Y_k is zero outside k's subtree)
+    for k in (0..nv).rev() {
+        let yk = y[k];
+        for n in f.row(k) {
+            let (yj, l) = (&mut y[f.chain[n]], f.l[n]);
+            for c in 0..S {
+                yj[c] -= l * yk[c];
+            }
+        }
+    }
+    // pass 2: X += Y_kᵀ Y_k / D_k on k's subtree rows, k ascending
+    let mut x = [[0.0f64; S]; S];
+    for k in 0..nv {
+        let dinv = 1.0 / f.d[k];
+        for r in k..k + sub[k] {
+            let coef = y[k][r] * dinv;
+            for c in 0..S {
+                x[r][c] += coef * y[k][c];
+            }
+        }
+    }
+    for r in 0..nv {
+        for c in r..nv {
+            out[r * nv + c] = x[r][c];
+            out[c * nv + r] = x[r][c];
+        }
+    }
+}
+
 /// Pass 2 for the `N` coordinates `k0..k0 + N` whose subtrees end at `end`: for the rows r of
 /// the block, `X[r, c] += Σ_t (Y[k0 + t, r] / D_(k0 + t)) Y[k0 + t, c]` over the blocks of the
 /// columns `r..end` (the columns of those blocks below r are left with values never read; beyond
@@ -177,7 +238,8 @@ mod tests {
     use super::*;
     use crate::simd4::tests::{avx2, trees};
 
-    /// The portable passes and the AVX2 ones give M⁻¹ to the bit, and M⁻¹ inverts M.
+    /// The portable passes and the AVX2 ones give M⁻¹ to the bit, the small path the values of the
+    /// general passes, and M⁻¹ inverts M.
     #[test]
     fn portable_and_avx2_paths_agree_bit_for_bit() {
         for model in trees() {
@@ -192,8 +254,17 @@ mod tests {
             // SAFETY: no AVX2 instructions.
             unsafe { minv_from_factors_body::<false>(&model, &data.factors, &mut w, &mut portable) };
             if avx2() {
-                assert!(minv.iter().zip(&portable).all(|(a, b)| a.to_bits() == b.to_bits()), "nv {nv}");
+                let mut simd = vec![f64::NAN; nv * nv];
+                // SAFETY: the processor has AVX2 (checked).
+                unsafe { minv_from_factors_body::<true>(&model, &data.factors, &mut w, &mut simd) };
+                assert!(simd.iter().zip(&portable).all(|(a, b)| a.to_bits() == b.to_bits()), "nv {nv}");
             }
+            assert!(minv == portable, "nv {nv}: the call and the passes");
+            // the general passes, on every size: the same values as the small path where it runs
+            let mut general = vec![f64::NAN; nv * nv];
+            // SAFETY: no AVX2 instructions.
+            unsafe { minv_general::<false>(&model, &data.factors, &mut w, &mut general) };
+            assert!(general == portable, "nv {nv}: the general passes");
             for r in 0..nv {
                 for c in 0..nv {
                     let mx: f64 = (0..nv).map(|k| data.m[r * nv + k] * portable[k * nv + c]).sum();
