@@ -135,6 +135,23 @@ impl LtdlFactors {
     #[inline(always)]
     unsafe fn factor_body<const AVX: bool>(&mut self, model: &Model, m: &[f64]) -> Result<()> {
         let nv = model.nv;
+        if nv <= 2 * W {
+            self.factor_small::<{ 2 * W }>(model, m)
+        } else if nv <= 3 * W {
+            self.factor_small::<{ 3 * W }>(model, m)
+        } else {
+            // SAFETY: AVX2 when AVX (the caller's contract).
+            unsafe { self.factor_general::<AVX>(model, m) }
+        }
+    }
+
+    /// [`Self::factor`] on the packed rows (any nv).
+    ///
+    /// # Safety
+    /// With `AVX`, the processor must have AVX2.
+    #[inline(always)]
+    unsafe fn factor_general<const AVX: bool>(&mut self, model: &Model, m: &[f64]) -> Result<()> {
+        let nv = model.nv;
         self.load(nv, m);
         // from the leaves to the root: for each ancestor i of k (the n-th), row i on its chain
         // (k's chain after i) −= (L_ki / D_k) · row k; on whole blocks of the padded rows, which
@@ -162,6 +179,44 @@ impl LtdlFactors {
             // make the next update's wide load of row k wait for that narrow store)
             for x in &mut lk[fk - sk..] {
                 *x /= dk;
+            }
+        }
+        Ok(())
+    }
+
+    /// [`Self::factor`] for nv ≤ `S`: the same updates on the lower triangle of M in an `S × S`
+    /// array on the stack, whole rows at a time (row i −= (L_ki / D_k) · row k, the entries of row
+    /// i on its chain and its diagonal from row k's; the rest of row i, never read, takes the rest of
+    /// row k), without the packed rows' bookkeeping, which costs more than the arithmetic on
+    /// matrices this small. The same operations on the factors: the same bits.
+    #[inline(always)]
+    fn factor_small<const S: usize>(&mut self, model: &Model, m: &[f64]) -> Result<()> {
+        let nv = model.nv;
+        let mut a = [[0.0f64; S]; S];
+        for (k, row) in a.iter_mut().enumerate().take(nv) {
+            row[k] = m[k * nv + k];
+            for n in self.row(k) {
+                row[self.chain[n]] = m[k * nv + self.chain[n]];
+            }
+        }
+        for k in (0..nv).rev() {
+            let dk = a[k][k];
+            // relative to M_kk, and never below the smallest normal f64 (so that 1/d is finite)
+            if !(dk > (1e-14 * m[k * nv + k].abs()).max(f64::MIN_POSITIVE)) || !dk.is_finite() {
+                return Err(Error::Singular { joint: model.joints[model.v_body[k]].name.clone(), pivot: dk });
+            }
+            let (above, from_k) = a.split_at_mut(k);
+            let rk = &from_k[0];
+            for n in self.row(k) {
+                let i = self.chain[n];
+                let c = rk[i] / dk;
+                for (x, y) in above[i].iter_mut().zip(rk) {
+                    *x -= c * y;
+                }
+            }
+            self.d[k] = dk;
+            for n in self.row(k) {
+                self.l[n] = rk[self.chain[n]] / dk;
             }
         }
         Ok(())
@@ -226,8 +281,8 @@ mod tests {
     use super::*;
     use crate::simd4::tests::{avx2, trees};
 
-    /// The portable factorisation and the AVX2 one give the same factors to the bit, and
-    /// `Lᵀ D L` rebuilds M.
+    /// The portable factorisation and the AVX2 one give the same factors to the bit, and so does
+    /// the small path, and `Lᵀ D L` rebuilds M.
     #[test]
     fn portable_and_avx2_factors_agree_bit_for_bit() {
         for model in trees() {
@@ -240,9 +295,20 @@ mod tests {
             let mut a = LtdlFactors::new(&model);
             // SAFETY: no AVX2 instructions.
             unsafe { a.factor_body::<false>(&model, &m) }.unwrap();
+            // the general updates on every size: the same factors as the small path's where it runs
+            let mut g = LtdlFactors::new(&model);
+            // SAFETY: no AVX2 instructions.
+            unsafe { g.factor_general::<false>(&model, &m) }.unwrap();
+            for k in 0..nv {
+                assert_eq!(a.d[k].to_bits(), g.d[k].to_bits(), "nv {nv}: D_{k} (general)");
+                for n in a.row(k) {
+                    assert_eq!(a.l[n].to_bits(), g.l[n].to_bits(), "nv {nv}: L_{k},{} (general)", a.chain[n]);
+                }
+            }
             if avx2() {
                 let mut b = LtdlFactors::new(&model);
-                b.factor(&model, &m).unwrap();
+                // SAFETY: the processor has AVX2 (checked).
+                unsafe { b.factor_general::<true>(&model, &m) }.unwrap();
                 for k in 0..nv {
                     assert_eq!(a.d[k].to_bits(), b.d[k].to_bits(), "nv {nv}: D_{k}");
                     for n in a.row(k) {
