@@ -12,6 +12,10 @@ use crate::error::{finite_result, Error, Result};
 use crate::model::{Model, NO_PARENT};
 use crate::rnea::rnea_pass;
 use crate::simd4::{sub_scaled, W};
+
+/// Up to this many coordinates the factorisation (and M⁻¹, [`crate::minv`]) work on small arrays on
+/// the stack.
+pub(crate) const SMALL: usize = 3 * W;
 use crate::spatial::Force;
 
 /// Joint accelerations q̈ (nv) into `data.ddq` by solving `M q̈ = τ − c̃` with the LTDL factors;
@@ -112,36 +116,42 @@ impl LtdlFactors {
     /// read); the pivot test of [`ltdl`]. On x86-64 processors with AVX2 the row updates run on
     /// four lanes per instruction (chosen at run time), with the same operations as without.
     pub(crate) fn factor(&mut self, model: &Model, m: &[f64]) -> Result<()> {
+        let small = model.nv <= SMALL;
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: the processor has AVX2 (checked above).
-                return unsafe { self.factor_avx2(model, m) };
+                return unsafe { if small { self.factor_small_avx2(model, m) } else { self.factor_avx2(model, m) } };
             }
         }
-        // SAFETY: without AVX2 instructions.
-        unsafe { self.factor_body::<false>(model, m) }
+        if small {
+            self.factor_small_any(model, m)
+        } else {
+            // SAFETY: without AVX2 instructions.
+            unsafe { self.factor_general::<false>(model, m) }
+        }
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn factor_avx2(&mut self, model: &Model, m: &[f64]) -> Result<()> {
         // SAFETY: the processor has AVX2 (the caller's check).
-        unsafe { self.factor_body::<true>(model, m) }
+        unsafe { self.factor_general::<true>(model, m) }
     }
 
-    /// # Safety
-    /// With `AVX`, the processor must have AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn factor_small_avx2(&mut self, model: &Model, m: &[f64]) -> Result<()> {
+        self.factor_small_any(model, m)
+    }
+
+    /// [`Self::factor_small`] on the smallest array that holds nv ≤ [`SMALL`] coordinates.
     #[inline(always)]
-    unsafe fn factor_body<const AVX: bool>(&mut self, model: &Model, m: &[f64]) -> Result<()> {
-        let nv = model.nv;
-        if nv <= 2 * W {
+    fn factor_small_any(&mut self, model: &Model, m: &[f64]) -> Result<()> {
+        if model.nv <= 2 * W {
             self.factor_small::<{ 2 * W }>(model, m)
-        } else if nv <= 3 * W {
-            self.factor_small::<{ 3 * W }>(model, m)
         } else {
-            // SAFETY: AVX2 when AVX (the caller's contract).
-            unsafe { self.factor_general::<AVX>(model, m) }
+            self.factor_small::<SMALL>(model, m)
         }
     }
 
@@ -293,8 +303,12 @@ mod tests {
             crate::random_configuration(&model, &mut rng, &mut q).unwrap();
             let m = crate::crba(&model, &mut data, &q).unwrap().to_vec();
             let mut a = LtdlFactors::new(&model);
-            // SAFETY: no AVX2 instructions.
-            unsafe { a.factor_body::<false>(&model, &m) }.unwrap();
+            if nv <= SMALL {
+                a.factor_small_any(&model, &m).unwrap();
+            } else {
+                // SAFETY: no AVX2 instructions.
+                unsafe { a.factor_general::<false>(&model, &m) }.unwrap();
+            }
             // the general updates on every size: the same factors as the small path's where it runs
             let mut g = LtdlFactors::new(&model);
             // SAFETY: no AVX2 instructions.

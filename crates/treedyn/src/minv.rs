@@ -14,7 +14,7 @@
 
 use crate::data::Data;
 use crate::error::{check_len, finite_result, Result};
-use crate::forward_dynamics::{factor_mass_matrix, LtdlFactors};
+use crate::forward_dynamics::{factor_mass_matrix, LtdlFactors, SMALL};
 use crate::kinematics::joint_placements;
 use crate::model::Model;
 use crate::simd4::{add_products, sub_scaled, W};
@@ -45,23 +45,50 @@ pub fn inverse_mass_matrix_into(model: &Model, data: &mut Data, q: &[f64], minv:
 /// with AVX2 the same code runs compiled for AVX2 (chosen at run time), without FMA, so that the
 /// results are identical on every processor.
 pub(crate) fn minv_from_factors(model: &Model, f: &LtdlFactors, w: &mut MinvWork, x: &mut [f64]) {
+    let small = model.nv <= SMALL;
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor has AVX2 (checked above).
-            unsafe { minv_from_factors_avx2(model, f, w, x) };
+            unsafe {
+                if small {
+                    minv_small_avx2(model, f, x);
+                } else {
+                    minv_from_factors_avx2(model, f, w, x);
+                }
+            }
             return;
         }
     }
-    // SAFETY: without AVX2 instructions.
-    unsafe { minv_from_factors_body::<false>(model, f, w, x) };
+    if small {
+        minv_small_any(model, f, x);
+    } else {
+        // SAFETY: without AVX2 instructions.
+        unsafe { minv_general::<false>(model, f, w, x) };
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn minv_from_factors_avx2(model: &Model, f: &LtdlFactors, w: &mut MinvWork, x: &mut [f64]) {
     // SAFETY: the processor has AVX2 (the caller's check).
-    unsafe { minv_from_factors_body::<true>(model, f, w, x) };
+    unsafe { minv_general::<true>(model, f, w, x) };
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn minv_small_avx2(model: &Model, f: &LtdlFactors, x: &mut [f64]) {
+    minv_small_any(model, f, x);
+}
+
+/// [`minv_small`] on the smallest array that holds nv ≤ [`SMALL`] coordinates.
+#[inline(always)]
+fn minv_small_any(model: &Model, f: &LtdlFactors, x: &mut [f64]) {
+    if model.nv <= 2 * W {
+        minv_small::<{ 2 * W }>(model, f, x);
+    } else {
+        minv_small::<SMALL>(model, f, x);
+    }
 }
 
 /// The largest group of coordinates of one pass-2 update.
@@ -90,20 +117,6 @@ impl MinvWork {
 #[inline(always)]
 fn blocks(a: usize, b: usize) -> (usize, usize) {
     (a / W * W, b.div_ceil(W) * W)
-}
-
-/// # Safety
-/// With `AVX`, the processor must have AVX2.
-#[inline(always)]
-unsafe fn minv_from_factors_body<const AVX: bool>(model: &Model, f: &LtdlFactors, w: &mut MinvWork, out: &mut [f64]) {
-    if model.nv <= 2 * W {
-        minv_small::<{ 2 * W }>(model, f, out);
-    } else if model.nv <= SMALL {
-        minv_small::<SMALL>(model, f, out);
-    } else {
-        // SAFETY: AVX2 when AVX (the caller's contract).
-        unsafe { minv_general::<AVX>(model, f, w, out) };
-    }
 }
 
 /// The passes of [`minv_from_factors`] on whole blocks (any nv).
@@ -170,10 +183,7 @@ unsafe fn minv_general<const AVX: bool>(model: &Model, f: &LtdlFactors, w: &mut 
     }
 }
 
-/// Up to this many coordinates, [`minv_small`].
-const SMALL: usize = 3 * W;
-
-/// [`minv_from_factors`] for nv ≤ `S` ≤ [`SMALL`]: the same two passes on `S × S` arrays on the
+/// [`minv_from_factors`] for nv ≤ `S` ≤ [`SMALL`] (12): the same two passes on `S × S` arrays on the
 /// stack, whole rows at a time, without the block bookkeeping that costs more than the arithmetic
 /// on matrices this small. The same terms in the same order as the general passes (it leaves out
 /// only their zero terms: the values are the same, a zero's sign aside).
@@ -251,15 +261,19 @@ mod tests {
             let minv = inverse_mass_matrix(&model, &mut data, &q).unwrap().to_vec();
             let mut w = MinvWork::new(&model);
             let mut portable = vec![f64::NAN; nv * nv];
-            // SAFETY: no AVX2 instructions.
-            unsafe { minv_from_factors_body::<false>(&model, &data.factors, &mut w, &mut portable) };
-            if avx2() {
-                let mut simd = vec![f64::NAN; nv * nv];
-                // SAFETY: the processor has AVX2 (checked).
-                unsafe { minv_from_factors_body::<true>(&model, &data.factors, &mut w, &mut simd) };
-                assert!(simd.iter().zip(&portable).all(|(a, b)| a.to_bits() == b.to_bits()), "nv {nv}");
+            if nv <= SMALL {
+                minv_small_any(&model, &data.factors, &mut portable);
+            } else {
+                // SAFETY: no AVX2 instructions.
+                unsafe { minv_general::<false>(&model, &data.factors, &mut w, &mut portable) };
+                if avx2() {
+                    let mut simd = vec![f64::NAN; nv * nv];
+                    // SAFETY: the processor has AVX2 (checked).
+                    unsafe { minv_general::<true>(&model, &data.factors, &mut w, &mut simd) };
+                    assert!(simd.iter().zip(&portable).all(|(a, b)| a.to_bits() == b.to_bits()), "nv {nv}");
+                }
             }
-            assert!(minv == portable, "nv {nv}: the call and the passes");
+            assert!(minv.iter().zip(&portable).all(|(a, b)| a.to_bits() == b.to_bits()), "nv {nv}: the call and the passes");
             // the general passes, on every size: the same values as the small path where it runs
             let mut general = vec![f64::NAN; nv * nv];
             // SAFETY: no AVX2 instructions.
