@@ -61,8 +61,7 @@ pub fn aba_derivatives_into(
     // q̈ = M⁻¹ (τ − c̃) by the factors of M (c̃, M and the joint placements every later step uses
     // are left in data), then M⁻¹ from the same factors
     forward_dynamics_crba(model, data, q, v, tau, f_ext)?;
-    minv_from_factors(model, &data.factors, &mut data.minv_work, minv);
-    finite_result("Minv", minv)?;
+    minv_from_factors(model, &data.factors, &mut data.minv_work, minv)?;
     // the RNEA derivatives at q̈, then the products with M⁻¹
     data.with_buffers(|d| [&mut d.ddq, &mut d.dtau_dq, &mut d.dtau_dv], |d, [ddq, dq, dv]| {
         rnea_derivatives_pass(model, d, v, ddq, f_ext, DerivOut { dq, dv, m: None, tau: false });

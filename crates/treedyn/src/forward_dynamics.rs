@@ -12,11 +12,11 @@ use crate::error::{finite_result, Error, Result};
 use crate::model::{Model, NO_PARENT};
 use crate::rnea::rnea_pass;
 use crate::simd4::{sub_scaled, W};
+use crate::spatial::Force;
 
 /// Up to this many coordinates the factorisation (and M⁻¹, [`crate::minv`]) work on small arrays on
 /// the stack.
 pub(crate) const SMALL: usize = 3 * W;
-use crate::spatial::Force;
 
 /// Joint accelerations q̈ (nv) into `data.ddq` by solving `M q̈ = τ − c̃` with the LTDL factors;
 /// also leaves c̃ in `data.tau`, M in `data.m`, its factors in `data.ltdl` and the joint placements
@@ -169,10 +169,7 @@ impl LtdlFactors {
         // the entries before (never read as factors)
         for k in (0..nv).rev() {
             let dk = self.d[k];
-            // relative to M_kk, and never below the smallest normal f64 (so that 1/d is finite)
-            if !(dk > (1e-14 * m[k * nv + k].abs()).max(f64::MIN_POSITIVE)) || !dk.is_finite() {
-                return Err(Error::Singular { joint: model.joints[model.v_body[k]].name.clone(), pivot: dk });
-            }
+            check_pivot(model, m, k, dk)?;
             let (sk, fk) = (self.start[k], self.first[k]);
             let (rows_above, from_k) = self.l.split_at_mut(sk);
             let lk = &mut from_k[..self.start[k + 1] - sk];
@@ -211,10 +208,7 @@ impl LtdlFactors {
         }
         for k in (0..nv).rev() {
             let dk = a[k][k];
-            // relative to M_kk, and never below the smallest normal f64 (so that 1/d is finite)
-            if !(dk > (1e-14 * m[k * nv + k].abs()).max(f64::MIN_POSITIVE)) || !dk.is_finite() {
-                return Err(Error::Singular { joint: model.joints[model.v_body[k]].name.clone(), pivot: dk });
-            }
+            check_pivot(model, m, k, dk)?;
             let (above, from_k) = a.split_at_mut(k);
             let rk = &from_k[0];
             for n in self.row(k) {
@@ -276,6 +270,16 @@ impl LtdlFactors {
             b[i] = x;
         }
     }
+}
+
+/// The pivot test of [`ltdl`] for coordinate k: `D_k` above `1e-14 · M_kk` and never below the
+/// smallest normal f64 (so that 1/D_k is finite), else [`Error::Singular`] naming k's joint.
+fn check_pivot(model: &Model, m: &[f64], k: usize, dk: f64) -> Result<()> {
+    let nv = model.nv;
+    if !(dk > (1e-14 * m[k * nv + k].abs()).max(f64::MIN_POSITIVE)) || !dk.is_finite() {
+        return Err(Error::Singular { joint: model.joints[model.v_body[k]].name.clone(), pivot: dk });
+    }
+    Ok(())
 }
 
 /// Solves `Lᵀ D L x = b` in place (`b` becomes x) with the factors from [`ltdl`]. Allocates the

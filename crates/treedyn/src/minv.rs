@@ -36,15 +36,21 @@ pub fn inverse_mass_matrix_into(model: &Model, data: &mut Data, q: &[f64], minv:
     check_len("Minv", minv.len(), model.nv * model.nv)?;
     joint_placements(model, data, q);
     factor_mass_matrix(model, data)?;
-    minv_from_factors(model, &data.factors, &mut data.minv_work, minv);
-    finite_result("Minv", minv)?;
+    minv_from_factors(model, &data.factors, &mut data.minv_work, minv)
+}
+
+/// `x = M⁻¹` (nv × nv, row-major, both triangles) from the LTDL factors; an entry that
+/// overflowed is [`crate::Error::Overflow`]. On x86-64 processors with AVX2 the same code runs
+/// compiled for AVX2 (chosen at run time), without FMA, so that the results are identical on every
+/// processor.
+pub(crate) fn minv_from_factors(model: &Model, f: &LtdlFactors, w: &mut MinvWork, x: &mut [f64]) -> Result<()> {
+    minv_unchecked(model, f, w, x);
+    finite_result("Minv", x)?;
     Ok(())
 }
 
-/// `x = M⁻¹` (nv × nv, row-major, both triangles) from the LTDL factors. On x86-64 processors
-/// with AVX2 the same code runs compiled for AVX2 (chosen at run time), without FMA, so that the
-/// results are identical on every processor.
-pub(crate) fn minv_from_factors(model: &Model, f: &LtdlFactors, w: &mut MinvWork, x: &mut [f64]) {
+/// [`minv_from_factors`] without the finiteness check.
+fn minv_unchecked(model: &Model, f: &LtdlFactors, w: &mut MinvWork, x: &mut [f64]) {
     let small = model.nv <= SMALL;
     #[cfg(target_arch = "x86_64")]
     {
