@@ -269,6 +269,7 @@ fn product_block<const W: usize>(rows: &[(usize, f64, f64)], minv: &[f64], nv: u
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::simd4::tests::same_bits;
 
     /// The dense products: the portable loop and the AVX2 one give the same bits for every size
     /// they take (the last block masked), and they are −M⁻¹ d.
@@ -293,7 +294,7 @@ mod tests {
                     let (mut aq, mut av) = (vec![f64::NAN; n2], vec![f64::NAN; n2]);
                     // SAFETY: the processor has AVX2 (checked above); nv ≤ DENSE_MAX, nv × nv.
                     unsafe { dense_products_avx2::dispatch(nv, &minv, &dq, &dv, &mut aq, &mut av) };
-                    assert!(aq.iter().zip(&pq).chain(av.iter().zip(&pv)).all(|(a, b)| a.to_bits() == b.to_bits()), "nv {nv}");
+                    assert!(same_bits(&aq, &pq) && same_bits(&av, &pv), "nv {nv}");
                 }
             }
         }

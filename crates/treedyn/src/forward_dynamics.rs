@@ -293,7 +293,7 @@ pub fn ltdl_solve(model: &Model, h: &[f64], b: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::simd4::tests::{avx2, trees};
+    use crate::simd4::tests::{avx2, random_q, same_bits, trees};
 
     /// The portable factorisation and the AVX2 one give the same factors to the bit, and so does
     /// the small path, and `Lᵀ D L` rebuilds M.
@@ -302,9 +302,7 @@ mod tests {
         for model in trees() {
             let nv = model.nv;
             let mut data = Data::new(&model);
-            let mut rng = crate::Rng::new(4);
-            let mut q = vec![0.0; model.nq];
-            crate::random_configuration(&model, &mut rng, &mut q).unwrap();
+            let q = random_q(&model, 4);
             let m = crate::crba(&model, &mut data, &q).unwrap().to_vec();
             let mut a = LtdlFactors::new(&model);
             if nv <= SMALL {
@@ -317,22 +315,14 @@ mod tests {
             let mut g = LtdlFactors::new(&model);
             // SAFETY: no AVX2 instructions.
             unsafe { g.factor_general::<false>(&model, &m) }.unwrap();
-            for k in 0..nv {
-                assert_eq!(a.d[k].to_bits(), g.d[k].to_bits(), "nv {nv}: D_{k} (general)");
-                for n in a.row(k) {
-                    assert_eq!(a.l[n].to_bits(), g.l[n].to_bits(), "nv {nv}: L_{k},{} (general)", a.chain[n]);
-                }
-            }
+            // D and L on the chains (the padding is not part of the factors)
+            let factors = |f: &LtdlFactors| -> Vec<f64> { f.d.iter().copied().chain((0..nv).flat_map(|k| f.row(k).map(|n| f.l[n]))).collect() };
+            assert!(same_bits(&factors(&a), &factors(&g)), "nv {nv}: the general factors");
             if avx2() {
                 let mut b = LtdlFactors::new(&model);
                 // SAFETY: the processor has AVX2 (checked).
                 unsafe { b.factor_general::<true>(&model, &m) }.unwrap();
-                for k in 0..nv {
-                    assert_eq!(a.d[k].to_bits(), b.d[k].to_bits(), "nv {nv}: D_{k}");
-                    for n in a.row(k) {
-                        assert_eq!(a.l[n].to_bits(), b.l[n].to_bits(), "nv {nv}: L_{k},{}", a.chain[n]);
-                    }
-                }
+                assert!(same_bits(&factors(&a), &factors(&b)), "nv {nv}: the AVX2 factors");
             }
             // M = Lᵀ D L with L unit lower triangular on the chains
             let mut l = vec![0.0; nv * nv];

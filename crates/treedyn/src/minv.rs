@@ -252,7 +252,7 @@ unsafe fn outer_group<const N: usize, const AVX: bool>(f: &LtdlFactors, y: &[f64
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::simd4::tests::{avx2, trees};
+    use crate::simd4::tests::{avx2, random_q, same_bits, trees};
 
     /// The portable passes and the AVX2 ones give M⁻¹ to the bit, the small path the values of the
     /// general passes, and M⁻¹ inverts M.
@@ -261,9 +261,7 @@ mod tests {
         for model in trees() {
             let nv = model.nv;
             let mut data = Data::new(&model);
-            let mut rng = crate::Rng::new(3);
-            let mut q = vec![0.0; model.nq];
-            crate::random_configuration(&model, &mut rng, &mut q).unwrap();
+            let q = random_q(&model, 3);
             let minv = inverse_mass_matrix(&model, &mut data, &q).unwrap().to_vec();
             let mut w = MinvWork::new(&model);
             let mut portable = vec![f64::NAN; nv * nv];
@@ -276,10 +274,10 @@ mod tests {
                     let mut simd = vec![f64::NAN; nv * nv];
                     // SAFETY: the processor has AVX2 (checked).
                     unsafe { minv_general::<true>(&model, &data.factors, &mut w, &mut simd) };
-                    assert!(simd.iter().zip(&portable).all(|(a, b)| a.to_bits() == b.to_bits()), "nv {nv}");
+                    assert!(same_bits(&simd, &portable), "nv {nv}");
                 }
             }
-            assert!(minv.iter().zip(&portable).all(|(a, b)| a.to_bits() == b.to_bits()), "nv {nv}: the call and the passes");
+            assert!(same_bits(&minv, &portable), "nv {nv}: the call and the passes");
             // the general passes, on every size: the same values as the small path where it runs
             let mut general = vec![f64::NAN; nv * nv];
             // SAFETY: no AVX2 instructions.

@@ -118,6 +118,18 @@ pub(crate) mod tests {
         false
     }
 
+    /// Whether `a` and `b` hold the same bits, entry by entry.
+    pub(crate) fn same_bits(a: &[f64], b: &[f64]) -> bool {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+    }
+
+    /// A seeded random configuration of `model`.
+    pub(crate) fn random_q(model: &Model, seed: u64) -> Vec<f64> {
+        let mut q = vec![0.0; model.nq];
+        crate::random_configuration(model, &mut Rng::new(seed), &mut q).expect("a configuration");
+        q
+    }
+
     /// Branching trees of revolute links under a free-flyer (seeded), for the dense passes: every
     /// shape of group and block the passes meet (chains of 1..7, branches, nv from 7 to 46).
     pub(crate) fn trees() -> Vec<Model> {
@@ -161,14 +173,14 @@ pub(crate) mod tests {
             unsafe {
                 sub_scaled::<false>(&mut a, &s0, k);
                 sub_scaled::<true>(&mut b, &s0, k);
-                assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "sub_scaled");
+                assert!(same_bits(&a, &b), "sub_scaled");
                 add_products::<3, false>(&mut a, [&y0, &y1, &y2], c);
                 add_products::<3, true>(&mut b, [&y0, &y1, &y2], c);
             }
-            assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "add_products");
+            assert!(same_bits(&a, &b), "add_products");
             // and the arithmetic is the stated one
             let want: Vec<f64> = (0..n).map(|i| (((d0[i] - k * s0[i]) + c[0] * y0[i]) + c[1] * y1[i]) + c[2] * y2[i]).collect();
-            assert!(a.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits()), "the formula");
+            assert!(same_bits(&a, &want), "the formula");
         }
     }
 }
