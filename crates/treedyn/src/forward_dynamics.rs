@@ -274,12 +274,19 @@ impl LtdlFactors {
 
 /// The pivot test of [`ltdl`] for coordinate k: `D_k` above `1e-14 · M_kk` and never below the
 /// smallest normal f64 (so that 1/D_k is finite), else [`Error::Singular`] naming k's joint.
+#[inline(always)]
 fn check_pivot(model: &Model, m: &[f64], k: usize, dk: f64) -> Result<()> {
     let nv = model.nv;
     if !(dk > (1e-14 * m[k * nv + k].abs()).max(f64::MIN_POSITIVE)) || !dk.is_finite() {
-        return Err(Error::Singular { joint: model.joints[model.v_body[k]].name.clone(), pivot: dk });
+        return Err(singular(model, k, dk));
     }
     Ok(())
+}
+
+#[cold]
+#[inline(never)]
+fn singular(model: &Model, k: usize, dk: f64) -> Error {
+    Error::Singular { joint: model.joints[model.v_body[k]].name.clone(), pivot: dk }
 }
 
 /// Solves `Lᵀ D L x = b` in place (`b` becomes x) with the factors from [`ltdl`]. Allocates the
