@@ -378,6 +378,30 @@ fn rotate(m: &M3, r: &M3, symmetric: bool) -> M3 {
     }
 }
 
+/// `R M Rᵀ` for a rotation in the plane (I, J) and M symmetric (as
+/// `spatial::plane_conjugate_symmetric`).
+#[inline(always)]
+fn plane_conjugate_symmetric<const I: usize, const J: usize>(r: &M3, m: &M3) -> M3 {
+    let (c, s) = (r.0[I][I], r.0[J][I]);
+    let k = 3 - I - J;
+    let m = &m.0;
+    let (a, b, d) = (m[I][I], m[I][J], m[J][J]);
+    let u = lanes(|l| c[l] * a[l] - s[l] * b[l]);
+    let w = lanes(|l| c[l] * b[l] - s[l] * d[l]);
+    let x = lanes(|l| s[l] * a[l] + c[l] * b[l]);
+    let y = lanes(|l| s[l] * b[l] + c[l] * d[l]);
+    let mut t = *m;
+    t[I][I] = lanes(|l| c[l] * u[l] - s[l] * w[l]);
+    t[I][J] = lanes(|l| s[l] * u[l] + c[l] * w[l]);
+    t[J][I] = t[I][J];
+    t[J][J] = lanes(|l| s[l] * x[l] + c[l] * y[l]);
+    t[I][k] = lanes(|l| c[l] * m[I][k][l] - s[l] * m[J][k][l]);
+    t[J][k] = lanes(|l| s[l] * m[I][k][l] + c[l] * m[J][k][l]);
+    t[k][I] = t[I][k];
+    t[k][J] = t[J][k];
+    M3(t)
+}
+
 /// `R M Rᵀ` for a rotation in the plane (I, J) (as `spatial::plane_conjugate`).
 #[inline(always)]
 fn plane_conjugate<const I: usize, const J: usize>(r: &M3, m: &M3) -> M3 {
@@ -402,6 +426,9 @@ fn conjugate(kind: RotationKind, r: &M3, m: &M3, symmetric: bool) -> M3 {
     match kind {
         RotationKind::General => rotate(m, r, symmetric),
         RotationKind::Identity => *m,
+        RotationKind::AboutX if symmetric => plane_conjugate_symmetric::<1, 2>(r, m),
+        RotationKind::AboutY if symmetric => plane_conjugate_symmetric::<2, 0>(r, m),
+        RotationKind::AboutZ if symmetric => plane_conjugate_symmetric::<0, 1>(r, m),
         RotationKind::AboutX => plane_conjugate::<1, 2>(r, m),
         RotationKind::AboutY => plane_conjugate::<2, 0>(r, m),
         RotationKind::AboutZ => plane_conjugate::<0, 1>(r, m),

@@ -355,6 +355,29 @@ pub(crate) fn plane_apply<const I: usize, const J: usize, const T: bool>(r: &Mat
     o
 }
 
+/// `R M Rᵀ` for R a rotation in the coordinate plane (I, J) and M symmetric: the entries of
+/// [`plane_conjugate`] on and above the diagonal (the same operations), mirrored below it.
+#[inline(always)]
+fn plane_conjugate_symmetric<const I: usize, const J: usize>(r: &Mat3, m: &Mat3) -> Mat3 {
+    let (c, s) = (r.0[I][I], r.0[J][I]);
+    let k = 3 - I - J;
+    let m = &m.0;
+    let (a, b, d) = (m[I][I], m[I][J], m[J][J]);
+    // the plane's entries of the rows of R M, then R M Rᵀ from them
+    let (u, w) = (c * a - s * b, c * b - s * d);
+    let (x, y) = (s * a + c * b, s * b + c * d);
+    let mut t = *m;
+    t[I][I] = c * u - s * w;
+    t[I][J] = s * u + c * w;
+    t[J][I] = t[I][J];
+    t[J][J] = s * x + c * y;
+    t[I][k] = c * m[I][k] - s * m[J][k];
+    t[J][k] = s * m[I][k] + c * m[J][k];
+    t[k][I] = t[I][k];
+    t[k][J] = t[J][k];
+    Mat3(t)
+}
+
 /// `R M Rᵀ` for R a rotation in the coordinate plane (I, J).
 #[inline(always)]
 fn plane_conjugate<const I: usize, const J: usize>(r: &Mat3, m: &Mat3) -> Mat3 {
@@ -396,13 +419,16 @@ impl RotationKind {
             RotationKind::AboutZ => plane_apply::<0, 1, true>(r, v),
         }
     }
-    /// `R M Rᵀ` with R of this kind (`symmetric`: M is, which the general case exploits).
+    /// `R M Rᵀ` with R of this kind (`symmetric`: M is, which all but the identity exploit).
     #[inline(always)]
     pub fn conjugate(self, r: &Mat3, m: &Mat3, symmetric: bool) -> Mat3 {
         match self {
             RotationKind::General if symmetric => m.rotate_symmetric(r),
             RotationKind::General => m.rotate(r),
             RotationKind::Identity => *m,
+            RotationKind::AboutX if symmetric => plane_conjugate_symmetric::<1, 2>(r, m),
+            RotationKind::AboutY if symmetric => plane_conjugate_symmetric::<2, 0>(r, m),
+            RotationKind::AboutZ if symmetric => plane_conjugate_symmetric::<0, 1>(r, m),
             RotationKind::AboutX => plane_conjugate::<1, 2>(r, m),
             RotationKind::AboutY => plane_conjugate::<2, 0>(r, m),
             RotationKind::AboutZ => plane_conjugate::<0, 1>(r, m),

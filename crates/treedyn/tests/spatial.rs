@@ -1,5 +1,5 @@
 //! Identities of the spatial algebra, checked against the dense 6×6 forms.
-use treedyn::spatial::{exp3, exp6, log3, log6, Inertia, Mat3, Mat6, SymSpatial};
+use treedyn::spatial::{exp3, exp6, log3, log6, Inertia, Mat3, Mat6, RotationKind, SymSpatial};
 use treedyn::{Force, Motion, Rng, Transform, Vec3};
 
 fn rv(rng: &mut Rng) -> Vec3 {
@@ -85,6 +85,33 @@ fn inertia_products_transforms_and_definiteness() {
         close(&back.i_o.0.concat(), &i.i_o.0.concat(), 1e-12);
         let e = i.inertia_about_com().symmetric_eigenvalues();
         assert!(e[0] > 0.0 && e[0] + e[1] >= e[2] - 1e-12);
+    }
+}
+
+/// The special cases of `RotationKind` (rotations about one axis, the identity) give the products
+/// of the general 3×3 ones, and the conjugate of a symmetric matrix is exactly symmetric.
+#[test]
+fn rotation_kinds_match_the_general_products() {
+    let mut rng = Rng::new(4);
+    let axes = [(RotationKind::AboutX, 0), (RotationKind::AboutY, 1), (RotationKind::AboutZ, 2)];
+    for _ in 0..50 {
+        let angle = rng.range(-3.0, 3.0);
+        let (v, g) = (rv(&mut rng), Mat3(std::array::from_fn(|_| rv(&mut rng).0)));
+        let sym = g + g.transpose();
+        let mut kinds: Vec<(RotationKind, Mat3)> = vec![(RotationKind::Identity, Mat3::IDENTITY)];
+        kinds.extend(axes.iter().map(|&(k, a)| {
+            let mut e = Vec3::ZERO;
+            e.0[a] = 1.0;
+            (k, Mat3::from_axis_angle(&e, angle))
+        }));
+        for (kind, r) in kinds {
+            close(&kind.apply(&r, &v).0, &r.mul_vec(&v).0, 1e-14);
+            close(&kind.apply_transpose(&r, &v).0, &r.tr_mul_vec(&v).0, 1e-14);
+            close(&kind.conjugate(&r, &g, false).0.concat(), &g.rotate(&r).0.concat(), 1e-13);
+            let c = kind.conjugate(&r, &sym, true);
+            close(&c.0.concat(), &sym.rotate_symmetric(&r).0.concat(), 1e-13);
+            assert_eq!(c, c.transpose(), "{kind:?}");
+        }
     }
 }
 
