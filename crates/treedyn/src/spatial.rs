@@ -190,6 +190,21 @@ impl Mat3 {
         let (a00, a01, a02, a11, a12, a22) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
         Mat3([[a00, a01, a02], [a01, a11, a12], [a02, a12, a22]])
     }
+    /// The coordinate axis a (0, 1, 2 for x, y, z) of a rotation about it, written exactly in the
+    /// form that [`RotationKind`]'s rotations about an axis read: row and column a are the unit
+    /// vector `e_a` and, in the plane (I, J) of a, `R[I][I] = R[J][J]` and `R[J][I] = −R[I][J]`.
+    /// `None` for any other matrix, and for the identity.
+    pub fn coordinate_axis(&self) -> Option<usize> {
+        if *self == Mat3::IDENTITY {
+            return None;
+        }
+        let r = &self.0;
+        (0..3).find(|&a| {
+            let (i, j) = ((a + 1) % 3, (a + 2) % 3);
+            let unit = |k: usize| if k == a { 1.0 } else { 0.0 };
+            (0..3).all(|k| r[a][k] == unit(k) && r[k][a] == unit(k)) && r[i][i] == r[j][j] && r[j][i] == -r[i][j]
+        })
+    }
     /// Trace.
     pub fn trace(&self) -> f64 {
         self.0[0][0] + self.0[1][1] + self.0[2][2]

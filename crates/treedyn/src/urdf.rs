@@ -581,18 +581,32 @@ fn check_body_inertias(m: &mut Model, links: &[LinkData], source: &str) -> Resul
 }
 
 /// The structure of `X_up`'s rotation for a joint with this placement.
+/// The structure of `X_up`'s rotation for a joint with this placement: the joint's rotation
+/// (none for a prismatic joint) after the placement's (none, or about one coordinate axis, exactly
+/// as [`Mat3::coordinate_axis`] reads it). A rotation about one axis when both turn about the
+/// same axis or only one of them turns.
 fn up_rotation(model: &JointModel, placement: &Transform) -> crate::spatial::RotationKind {
     use crate::spatial::RotationKind;
-    if placement.rot != Mat3::IDENTITY {
-        return RotationKind::General;
-    }
-    match model {
-        JointModel::RevoluteX => RotationKind::AboutX,
-        JointModel::RevoluteY => RotationKind::AboutY,
-        JointModel::RevoluteZ => RotationKind::AboutZ,
-        JointModel::PrismaticX | JointModel::PrismaticY | JointModel::PrismaticZ | JointModel::Prismatic(_) => {
-            RotationKind::Identity
+    const ABOUT: [RotationKind; 3] = [RotationKind::AboutX, RotationKind::AboutY, RotationKind::AboutZ];
+    let joint_axis = match model {
+        JointModel::RevoluteX => Some(0),
+        JointModel::RevoluteY => Some(1),
+        JointModel::RevoluteZ => Some(2),
+        JointModel::PrismaticX | JointModel::PrismaticY | JointModel::PrismaticZ | JointModel::Prismatic(_) => None,
+        _ => return RotationKind::General,
+    };
+    let placement_axis = if placement.rot == Mat3::IDENTITY {
+        None
+    } else {
+        match placement.rot.coordinate_axis() {
+            Some(a) => Some(a),
+            None => return RotationKind::General,
         }
+    };
+    match (placement_axis, joint_axis) {
+        (None, None) => RotationKind::Identity,
+        (Some(a), None) | (None, Some(a)) => ABOUT[a],
+        (Some(a), Some(b)) if a == b => ABOUT[a],
         _ => RotationKind::General,
     }
 }

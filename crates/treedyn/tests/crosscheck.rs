@@ -43,6 +43,39 @@ fn crba_equals_rnea_columns_and_is_spd() {
     }
 }
 
+/// The cheap rotation kinds chosen for the joints' `X_up` (identity, rotations about one axis,
+/// placements about the joint's axis or rotating a prismatic joint) give the results of the general
+/// 3×3 products; the random trees have every kind.
+#[test]
+fn rotation_kinds_give_the_results_of_general_rotations() {
+    let mut kinds = std::collections::BTreeSet::new();
+    for (name, model) in test_models() {
+        let mut general = model.clone();
+        for j in &mut general.joints {
+            kinds.insert(format!("{:?}", j.up_rotation));
+            j.up_rotation = spatial::RotationKind::General;
+        }
+        let (mut d1, mut d2) = (Data::new(&model), Data::new(&general));
+        let mut rng = Rng::new(12);
+        for _ in 0..STATES {
+            let (q, v, a) = random_state(&model, &mut rng);
+            let pairs = [
+                (rnea(&model, &mut d1, &q, &v, &a).unwrap().to_vec(), rnea(&general, &mut d2, &q, &v, &a).unwrap().to_vec()),
+                (crba(&model, &mut d1, &q).unwrap().to_vec(), crba(&general, &mut d2, &q).unwrap().to_vec()),
+                (aba(&model, &mut d1, &q, &v, &a, None).unwrap().to_vec(), aba(&general, &mut d2, &q, &v, &a, None).unwrap().to_vec()),
+            ];
+            for (what, (x, y)) in ["RNEA", "CRBA", "ABA"].iter().zip(&pairs) {
+                assert!(rel_err(x, y) < 1e-12, "{name}: {what} {}", rel_err(x, y));
+            }
+        }
+    }
+    assert_eq!(kinds.len(), 5, "kinds seen: {kinds:?}");
+    // the chain of one-axis placements keeps a cheap kind on every joint but the 3rd (a placement
+    // about x for a joint about z)
+    let kinds: Vec<String> = one_axis_placements().joints[1..].iter().map(|j| format!("{:?}", j.up_rotation)).collect();
+    assert_eq!(kinds, ["AboutZ", "AboutY", "General", "AboutX", "AboutX", "AboutZ", "AboutY"]);
+}
+
 #[test]
 fn aba_equals_cholesky_and_inverts_rnea() {
     for (name, model) in test_models() {

@@ -61,9 +61,15 @@ pub fn random_tree_urdf(seed: u64, n: usize, planar: bool) -> String {
             _ => format!("{} {} {}", rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(0.1, 1.0)),
         };
         s += &format!("<link name=\"l{i}\">{}</link>\n", inertial(&mut rng));
-        // many real joints have no rotation in their origin (the cheap transforms' case)
-        let rpy = if rng.uniform() < 0.4 {
+        // many real joints have no rotation in their origin, or one about a single axis (the
+        // cheap transforms' cases)
+        let u = rng.uniform();
+        let rpy = if u < 0.4 {
             "0 0 0".to_string()
+        } else if u < 0.6 {
+            let mut rpy = [0.0; 3];
+            rpy[(rng.uniform() * 3.0) as usize % 3] = rng.range(-3.0, 3.0);
+            format!("{} {} {}", rpy[0], rpy[1], rpy[2])
         } else {
             format!("{} {} {}", rng.range(-3.0, 3.0), rng.range(-1.5, 1.5), rng.range(-3.0, 3.0))
         };
@@ -103,9 +109,40 @@ pub fn test_models() -> Vec<(String, Model)> {
     for name in ["arm7.urdf", "tree.urdf", "two_link_planar.urdf", "pendulum.urdf", "planar_base.urdf"] {
         v.push((name.to_string(), bundled(name, false)));
     }
+    v.push(("one-axis placements".into(), one_axis_placements()));
     v.push(("arm7.urdf floating".into(), bundled("arm7.urdf", true)));
     v.push(("floating_body.urdf".into(), bundled("floating_body.urdf", true)));
     v
+}
+
+/// A chain whose joint placements rotate about one coordinate axis: about the joint's own axis
+/// (revolute and continuous), about another (revolute), and rotating prismatic joints; these are
+/// the placements that keep cheap rotation kinds (`Model::joints[i].up_rotation`).
+pub fn one_axis_placements() -> Model {
+    let mut rng = Rng::new(21);
+    let joints = [
+        ("prismatic", "0 0 1", "0 0 0.7"),
+        ("revolute", "0 1 0", "0 0.4 0"),
+        ("revolute", "0 0 1", "1.5708 0 0"),
+        ("continuous", "1 0 0", "-0.9 0 0"),
+        ("prismatic", "0 1 0", "2.1 0 0"),
+        ("revolute", "0 0 1", "0 0 -2.5"),
+        ("prismatic", "1 0 0", "0 -1.2 0"),
+    ];
+    let mut s = format!("<robot name=\"one_axis\">\n<link name=\"l0\">{}</link>\n", inertial(&mut rng));
+    for (i, (kind, axis, rpy)) in joints.iter().enumerate() {
+        let (c, p) = (i + 1, i);
+        s += &format!(
+            r#"<link name="l{c}">{}</link>
+            <joint name="j{c}" type="{kind}"><parent link="l{p}"/><child link="l{c}"/>
+            <origin xyz="0.1 -0.2 0.3" rpy="{rpy}"/><axis xyz="{axis}"/>
+            <limit lower="-2" upper="2" effort="100" velocity="5"/></joint>
+"#,
+            inertial(&mut rng)
+        );
+    }
+    s += "</robot>\n";
+    model_from_urdf_str(&s, "<one axis>", &UrdfOptions::default()).unwrap()
 }
 
 /// A random state (q, v, a) of `model`.
