@@ -28,8 +28,10 @@ pub struct Joint {
     pub idx_q: usize,
     /// First index of this joint's coordinates in `v`.
     pub idx_v: usize,
-    /// The structure of the rotation of `X_up = placement · X_J(q)` (identity placement rotation and
-    /// an axis-aligned joint make it a plane rotation or the identity), for cheap transforms.
+    /// The structure of the rotation of `X_up = placement · X_J(q)`, for cheap transforms: the
+    /// identity or a rotation about one coordinate axis when the placement's rotation is the
+    /// identity or about one axis, the axis of an axis-aligned revolute joint or that of any
+    /// prismatic joint; else general.
     pub up_rotation: crate::spatial::RotationKind,
 }
 
