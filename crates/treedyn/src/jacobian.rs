@@ -30,7 +30,7 @@ pub(crate) fn world_axes(model: &Model, data: &mut Data) {
     for i in 1..model.n_bodies() {
         let j = &model.joints[i];
         for k in 0..j.nv() {
-            data.s_world[j.idx_v + k] = data.o_m[i].act_motion(&j.model.s_column(k));
+            data.s_world[j.idx_v + k] = j.model.s_column_in(k, &data.o_m[i]);
         }
     }
 }
@@ -91,14 +91,7 @@ pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: Option<&[f64]>, 
     while i > 0 {
         let j = &model.joints[i];
         for k in 0..j.nv() {
-            let m = match j.model.unit_column(k) {
-                Some(c) if c < 3 => {
-                    let w = f_m_i.rot.col(c);
-                    Motion { w, v: f_m_i.trans.cross(&w) }
-                }
-                Some(c) => Motion { w: crate::spatial::Vec3::ZERO, v: f_m_i.rot.col(c - 3) },
-                None => f_m_i.act_motion(&j.model.s_column(k)),
-            };
+            let m = j.model.s_column_in(k, &f_m_i);
             let arr = m.to_array();
             let col = j.idx_v + k;
             for r in 0..6 {
@@ -127,7 +120,7 @@ fn chain_kinematics(model: &Model, data: &mut Data, q: &[f64], body: usize) {
     for &i in &data.chain {
         let j = &model.joints[i];
         for k in 0..j.nv() {
-            data.s_world[j.idx_v + k] = data.o_m[i].act_motion(&j.model.s_column(k));
+            data.s_world[j.idx_v + k] = j.model.s_column_in(k, &data.o_m[i]);
         }
     }
 }

@@ -237,6 +237,21 @@ impl JointModel {
         *out = placement.compose(&self.transform_sc(q, sc));
     }
 
+    /// Column `k` of the motion subspace `S` expressed by `x` (`x · S_k`, x a transform from the
+    /// child frame): for a unit column of an axis-aligned joint or the free-flyer, a column of x's
+    /// rotation (and its moment about x's origin), without the general product.
+    #[inline(always)]
+    pub(crate) fn s_column_in(&self, k: usize, x: &Transform) -> Motion {
+        match self.unit_column(k) {
+            Some(c) if c < 3 => {
+                let w = x.rot.col(c);
+                Motion { w, v: x.trans.cross(&w) }
+            }
+            Some(c) => Motion { w: Vec3::ZERO, v: x.rot.col(c - 3) },
+            None => x.act_motion(&self.s_column(k)),
+        }
+    }
+
     /// Column `k` of the motion subspace `S` (in the child frame).
     #[inline]
     pub fn s_column(&self, k: usize) -> Motion {

@@ -200,15 +200,8 @@ pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a
         let mut vj = Motion::ZERO;
         let mut aj = Motion::ZERO;
         for k in iv..iv + nvj {
-            // S_k in R: a unit column of a revolute (prismatic) axis is a column of R's rotation
-            let s = match j.model.unit_column(k - iv) {
-                Some(c) if c < 3 => {
-                    let col = o.rot.col(c);
-                    Motion { w: col, v: o.trans.cross(&col) }
-                }
-                Some(c) => Motion { w: Vec3::ZERO, v: o.rot.col(c - 3) },
-                None => o.act_motion(&j.model.s_column(k - iv)),
-            };
+            // S_k in R
+            let s = j.model.s_column_in(k - iv, &o);
             w.s[k] = s;
             let psid = vp.cross(&s);
             w.psid[k] = psid;
@@ -246,7 +239,7 @@ pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a
         let (iv, nvj) = (j.idx_v, j.nv());
         let end = iv + model.subtree_size[iv];
         let (ic, fi) = (w.ic[i], w.f[i]);
-        let bc = &w.bc[i];
+        let bc = w.bc[i];
         for k in iv..iv + nvj {
             w.ics[k] = ic.mul_motion(&w.s[k]);
             w.bts[k] = bc.tr_mul_motion(&w.s[k]).n * 2.0; // (its linear part is zero)
@@ -290,8 +283,7 @@ pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a
         let p = model.parent[i];
         if p > 0 {
             w.ic[p] += ic;
-            let (to, from) = w.bc.split_at_mut(i);
-            to[p] += from[0];
+            w.bc[p] += bc;
             w.f[p] += fi;
         }
     }

@@ -580,7 +580,6 @@ fn check_body_inertias(m: &mut Model, links: &[LinkData], source: &str) -> Resul
     Ok(())
 }
 
-/// The structure of `X_up`'s rotation for a joint with this placement.
 /// The structure of `X_up`'s rotation for a joint with this placement: the joint's rotation
 /// (none for a prismatic joint) after the placement's (none, or about one coordinate axis, exactly
 /// as [`Mat3::coordinate_axis`] reads it). A rotation about one axis when both turn about the
@@ -595,13 +594,10 @@ fn up_rotation(model: &JointModel, placement: &Transform) -> crate::spatial::Rot
         JointModel::PrismaticX | JointModel::PrismaticY | JointModel::PrismaticZ | JointModel::Prismatic(_) => None,
         _ => return RotationKind::General,
     };
-    let placement_axis = if placement.rot == Mat3::IDENTITY {
-        None
-    } else {
-        match placement.rot.coordinate_axis() {
-            Some(a) => Some(a),
-            None => return RotationKind::General,
-        }
+    let placement_axis = match placement.rot.coordinate_axis() {
+        Some(a) => Some(a),
+        None if placement.rot == Mat3::IDENTITY => None,
+        None => return RotationKind::General,
     };
     match (placement_axis, joint_axis) {
         (None, None) => RotationKind::Identity,
