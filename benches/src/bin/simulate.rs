@@ -69,7 +69,7 @@ fn main() {
     println!("RK4 at 1 kHz, zero torque, 2 s per run (median of 5); ABA median of 7 x 20000 calls on 256 random states");
     println!("| model                  |  nv |    ABA ns | ns / step  | steps / s     | overhead | of step |");
     println!("|---|---|---|---|---|---|---|");
-    let arm = model_from_urdf_str(treedyn::bundled::bundled_urdf("arm7").unwrap(), "arm7", &UrdfOptions::default()).unwrap();
+    let arm = model_from_urdf_str(treedyn::io::bundled::bundled_urdf("arm7").unwrap(), "arm7", &UrdfOptions::default()).unwrap();
     bench("arm7 (bundled)", &arm);
     for arg in std::env::args().skip(1) {
         let (path, floating) = match arg.strip_suffix(":floating") {

@@ -9,7 +9,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rayon::prelude::*;
 
-use treedyn::lanes::{AbaLaneData, LANES};
+use treedyn::simd::lanes::{AbaLaneData, LANES};
 use treedyn::{Data, Model};
 
 /// A float64 argument of shape `(width,)` or `(n, width)`: the caller's array itself when it is
@@ -408,4 +408,18 @@ where
             }
         }
     }
+}
+
+/// Sets the number of worker threads used by batched calls (0: all cores).
+#[pyfunction]
+#[pyo3(name = "set_num_threads")]
+pub(crate) fn py_set_num_threads(n: usize) -> PyResult<()> {
+    set_num_threads(n)
+}
+
+/// The number of worker threads used by batched calls.
+#[pyfunction]
+#[pyo3(name = "get_num_threads")]
+pub(crate) fn py_get_num_threads() -> usize {
+    num_threads()
 }

@@ -11,7 +11,7 @@
 //! - analytical derivatives of inverse and forward dynamics ([`rnea_derivatives()`],
 //!   [`aba_derivatives()`]) and the linearisation of one integrator step ([`linearize_step()`]).
 //!
-//! An immutable [`Model`] (built from URDF by [`urdf`]) and a preallocated [`Data`] workspace;
+//! An immutable [`Model`] (built from URDF by [`io::urdf`]) and a preallocated [`Data`] workspace;
 //! algorithms are free functions that write into `Data` and return a view of their result.
 //! Conventions: spatial vectors `[angular; linear]`, body quantities in body frames, free-flyer
 //! `q = [x, y, z, qw, qx, qy, qz]`, `v = [ω; v]` in the base frame (see `docs/conventions.md`).
@@ -35,53 +35,37 @@
 // negated comparisons `!(x > tol)` are deliberate: they also reject NaN.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
-pub mod aba;
-pub mod aba_derivatives;
-pub mod bundled;
-pub mod configuration;
-pub mod controller;
-pub mod coriolis;
-pub mod crba;
-pub mod data;
-pub mod energy;
+pub mod algorithms;
+pub mod derivatives;
 pub mod error;
-pub mod forward_dynamics;
-pub mod jacobian;
-pub mod joint;
-pub mod kinematics;
-pub mod kinematics_derivatives;
-pub mod lanes;
-pub mod linearize;
-pub mod minv;
+pub mod io;
+pub mod joints;
 pub mod model;
-pub mod rnea;
-pub mod rnea_derivatives;
-pub mod simulate;
-mod simd4;
+pub mod simd;
+pub mod simulation;
 pub mod spatial;
-pub mod trajectory;
-pub mod trig;
-pub mod urdf;
 
-pub use aba::aba;
-pub use aba_derivatives::{aba_derivatives, aba_derivatives_into};
-pub use controller::{ComputedTorque, ConstantTorque, Controller, GravityCompensation, Pd, ZeroTorque};
-pub use configuration::{difference, integrate, integrate_jacobians, neutral, normalize, random_configuration, Rng};
-pub use coriolis::coriolis_matrix;
-pub use crba::crba;
-pub use data::Data;
-pub use energy::{center_of_mass, kinetic_energy, mechanical_energy, momentum, potential_energy};
+pub use io::urdf;
+
+pub use algorithms::aba::aba;
+pub use algorithms::coriolis::coriolis_matrix;
+pub use algorithms::crba::crba;
+pub use algorithms::energy::{center_of_mass, kinetic_energy, mechanical_energy, momentum, potential_energy};
+pub use algorithms::forward_dynamics::forward_dynamics_crba;
+pub use algorithms::jacobian::{body_jacobian, frame_jacobian, ReferenceFrame};
+pub use algorithms::kinematics::{forward_kinematics, frame_placement, update_frame_placements};
+pub use algorithms::minv::{inverse_mass_matrix, inverse_mass_matrix_into};
+pub use algorithms::rnea::{bias_forces, gravity_forces, mass_matrix_rnea, rnea, rnea_ext};
+pub use derivatives::aba_derivatives::{aba_derivatives, aba_derivatives_into};
+pub use derivatives::kinematics_derivatives::frame_velocity_derivatives;
+pub use derivatives::linearize::linearize_step;
+pub use derivatives::rnea_derivatives::{gravity_derivatives, rnea_derivatives, rnea_derivatives_into};
 pub use error::{Error, Result};
-pub use forward_dynamics::forward_dynamics_crba;
-pub use minv::{inverse_mass_matrix, inverse_mass_matrix_into};
-pub use jacobian::{body_jacobian, frame_jacobian, ReferenceFrame};
-pub use joint::JointModel;
-pub use kinematics::{forward_kinematics, frame_placement, update_frame_placements};
-pub use kinematics_derivatives::frame_velocity_derivatives;
-pub use linearize::linearize_step;
+pub use joints::JointModel;
+pub use model::configuration::{difference, integrate, integrate_jacobians, neutral, normalize, random_configuration, Rng};
+pub use model::data::Data;
 pub use model::{Frame, Joint, Model};
-pub use rnea::{bias_forces, gravity_forces, mass_matrix_rnea, rnea, rnea_ext};
-pub use rnea_derivatives::{gravity_derivatives, rnea_derivatives, rnea_derivatives_into};
-pub use simulate::{simulate, step, Integrator, SimFailure, SimOptions, StepOptions, Trajectory};
-pub use trajectory::{inverse_dynamics_trajectory, Reference};
+pub use simulation::controller::{ComputedTorque, ConstantTorque, Controller, GravityCompensation, Pd, ZeroTorque};
+pub use simulation::simulate::{simulate, step, Integrator, SimFailure, SimOptions, StepOptions, Trajectory};
+pub use simulation::trajectory::{inverse_dynamics_trajectory, Reference};
 pub use spatial::{Force, Inertia, Mat3, Motion, Transform, Vec3};

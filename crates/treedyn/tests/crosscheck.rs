@@ -29,7 +29,7 @@ fn crba_equals_rnea_columns_and_is_spd() {
             }
             // positive definite: every LTDL pivot is positive (a dense Cholesky agrees)
             let mut h = vec![0.0; n * n];
-            treedyn::forward_dynamics::ltdl(&model, &m1, &mut h).expect("M positive definite");
+            treedyn::algorithms::forward_dynamics::ltdl(&model, &m1, &mut h).expect("M positive definite");
             assert!((0..n).all(|k| h[k * n + k] > 0.0));
             // L and D reproduce M: M = Lᵀ D L
             let l = |i: usize, j: usize| if i == j { 1.0 } else if model.is_ancestor_dof(j, i) { h[i * n + j] } else { 0.0 };

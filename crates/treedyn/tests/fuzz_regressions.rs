@@ -56,7 +56,7 @@ fn urdf_harness_passes_on_the_seeds_and_the_malformed_suite() {
 #[test]
 fn difference_rejects_a_zero_quaternion() {
     // the first finding of the algorithms fuzzer: difference(q0, q1) with q1 = 0 gave NaN
-    let xml = treedyn::bundled::bundled_urdf("floating_body").unwrap();
+    let xml = treedyn::io::bundled::bundled_urdf("floating_body").unwrap();
     let opts = treedyn::urdf::UrdfOptions { floating_base: true, ..Default::default() };
     let m = treedyn::urdf::model_from_urdf_str(xml, "floating_body.urdf", &opts).unwrap();
     let mut q0 = vec![0.0; 7];

@@ -1,7 +1,7 @@
 //! RNEA and ABA over LANES states at once equal the single-state algorithms, bit for bit.
 mod common;
 use common::*;
-use treedyn::lanes::{aba_lanes, rnea_lanes, supports, supports_aba, AbaLaneData, LANES};
+use treedyn::simd::lanes::{aba_lanes, rnea_lanes, supports, supports_aba, AbaLaneData, LANES};
 use treedyn::*;
 
 type Lanes<'a> = [&'a [f64]; LANES];

@@ -26,10 +26,10 @@ fn every_malformed_file_gives_its_message_within_a_second() {
     assert!(failures.is_empty(), "{}", failures.join("\n\n"));
 }
 
-/// The literal text of every `warnings.push(format!("…"` in `src/urdf.rs`, split at its `{…}`
+/// The literal text of every `warnings.push(format!("…"` in `src/io/urdf.rs`, split at its `{…}`
 /// placeholders; the longest piece identifies the warning.
 fn warning_templates() -> Vec<String> {
-    let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/src/urdf.rs")).unwrap();
+    let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/src/io/urdf.rs")).unwrap();
     let mut out = Vec::new();
     let mut rest = src.as_str();
     while let Some(k) = rest.find("warnings.push(format!(") {

@@ -43,9 +43,9 @@ fn algorithms_do_not_allocate() {
         let mut out_q = vec![0.0; model.nq];
         let mut out_v = vec![0.0; model.nv];
         let (mut jac_q, mut jac_v) = (vec![0.0; model.nv * model.nv], vec![0.0; model.nv * model.nv]);
-        let lanes_ok = treedyn::lanes::supports_aba(&model);
-        let mut lane_ws = treedyn::lanes::AbaLaneData::new(&model);
-        let mut lane_out = vec![vec![0.0; model.nv]; treedyn::lanes::LANES];
+        let lanes_ok = treedyn::simd::lanes::supports_aba(&model);
+        let mut lane_ws = treedyn::simd::lanes::AbaLaneData::new(&model);
+        let mut lane_out = vec![vec![0.0; model.nv]; treedyn::simd::lanes::LANES];
         let mut run = |data: &mut Data| {
             rnea(&model, data, &q, &v, &a).unwrap();
             rnea_ext(&model, data, &q, &v, &a, &f_ext).unwrap();
@@ -79,7 +79,7 @@ fn algorithms_do_not_allocate() {
             integrate(&model, &q, &v, 0.01, &mut out_q).unwrap();
             difference(&model, &q, &out_q, &mut out_v).unwrap();
             if lanes_ok {
-                use treedyn::lanes::{aba_lanes, rnea_lanes, LANES};
+                use treedyn::simd::lanes::{aba_lanes, rnea_lanes, LANES};
                 let mut it = lane_out.iter_mut();
                 let outs: [&mut [f64]; LANES] = std::array::from_fn(|_| it.next().unwrap().as_mut_slice());
                 rnea_lanes(&model, lane_ws.rnea_data(), [&q; LANES], [&v; LANES], [&a; LANES], outs).unwrap();

@@ -5,7 +5,7 @@
 mod common;
 use common::{random_state, random_tree, rel_err};
 use proptest::prelude::*;
-use treedyn::lanes::{aba_lanes, rnea_lanes, supports_aba, AbaLaneData, LANES};
+use treedyn::simd::lanes::{aba_lanes, rnea_lanes, supports_aba, AbaLaneData, LANES};
 use treedyn::*;
 
 /// (model, q, v, a, f_ext): a random tree of 2–12 links, fixed or floating base, with or without

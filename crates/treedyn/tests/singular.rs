@@ -2,7 +2,7 @@
 //! forward-dynamics path (ABA, the LTDL factorisation, M⁻¹, the four-state lanes, simulation),
 //! never a NaN or inf result; and bodies that only look light (a massless link carrying a heavy
 //! one, a massless leaf with rotor inertia) are not rejected.
-use treedyn::lanes::{aba_lanes, AbaLaneData, LANES};
+use treedyn::simd::lanes::{aba_lanes, AbaLaneData, LANES};
 use treedyn::urdf::{model_from_urdf_str, UrdfOptions};
 use treedyn::*;
 
@@ -31,7 +31,7 @@ fn assert_singular_everywhere(m: &Model, joint: &str) {
     named(aba(m, &mut d, &q, &v, &tau, Some(&f)).map(|x| x.to_vec()), "aba f_ext");
     named(forward_dynamics_crba(m, &mut d, &q, &v, &tau, None).map(|x| x.to_vec()), "forward_dynamics_crba");
     named(inverse_mass_matrix(m, &mut d, &q).map(|x| x.to_vec()), "inverse_mass_matrix");
-    if treedyn::lanes::supports_aba(m) {
+    if treedyn::simd::lanes::supports_aba(m) {
         let mut ws = AbaLaneData::new(m);
         let mut out = vec![vec![0.0; m.nv]; LANES];
         let [o0, o1, o2, o3] = &mut out[..] else { unreachable!() };

@@ -10,8 +10,9 @@
 //! moderate (|x| ≤ 1e3): bad input must give an error, and a singular inertia `Error::Singular`.
 use std::sync::OnceLock;
 
-use treedyn::lanes::{aba_lanes, rnea_lanes, supports, supports_aba, AbaLaneData, LANES};
+use treedyn::simd::lanes::{aba_lanes, rnea_lanes, supports, supports_aba, AbaLaneData, LANES};
 use treedyn::urdf::{model_from_urdf_str, UrdfOptions};
+use treedyn::io::bundled;
 use treedyn::*;
 
 /// A revolute joint carrying a body without mass: M is singular.

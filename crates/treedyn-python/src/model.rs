@@ -1,0 +1,296 @@
+//! The `Model` class: the model, its workspace, and what it tells about itself (names, sizes,
+//! limits, inertias); copies with another gravity or armature.
+
+use std::collections::HashMap;
+use std::sync::Mutex;
+
+use crate::derivatives::Derivatives;
+use crate::prelude::*;
+
+/// A robot model (kinematic tree, joint models, inertias, limits) with its own workspace.
+#[pyclass(frozen, name = "Model", module = "treedyn")]
+pub(crate) struct PyModel {
+    pub(crate) model: Model,
+    /// The workspace of calls on one state.
+    pub(crate) work: Mutex<Work>,
+    /// The URDF text the model was read from, and its path when read from a file.
+    pub(crate) urdf_xml: Option<String>,
+    pub(crate) urdf_path: Option<String>,
+    /// Frame index by name (the first frame of that name, as `Model::frame_id` finds): a call naming
+    /// a frame looks it up in O(1), not by comparing with every frame's name.
+    pub(crate) frame_ids: HashMap<String, usize>,
+}
+
+impl PyModel {
+    pub(crate) fn new(model: Model, urdf_xml: Option<String>, urdf_path: Option<String>) -> Self {
+        let work = Mutex::new(Work { data: Data::new(&model), spare: Spare::new() });
+        let mut frame_ids = HashMap::with_capacity(model.frames.len());
+        for (i, f) in model.frames.iter().enumerate() {
+            frame_ids.entry(f.name.clone()).or_insert(i);
+        }
+        PyModel { model, work, urdf_xml, urdf_path, frame_ids }
+    }
+
+    /// Runs `f` on this model's workspace (or on a fresh one if another thread holds it).
+    pub(crate) fn with_data<R>(&self, f: impl FnOnce(&Model, &mut Data) -> R) -> R {
+        match self.work.try_lock() {
+            Ok(mut w) => f(&self.model, &mut w.data),
+            Err(_) => f(&self.model, &mut Data::new(&self.model)),
+        }
+    }
+
+    pub(crate) fn frame_index(&self, name: &str) -> PyResult<usize> {
+        self.frame_ids.get(name).copied().ok_or_else(|| {
+            PyValueError::new_err(format!("the model has no frame (link) named '{name}'; frames are: {}", self.model.frames.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")))
+        })
+    }
+
+    /// The arguments of `step` / `linearize_step`: (q, v, τ) (batched), f_ext and the integrator.
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn step_args<'py>(&self, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, f_ext: Option<&Bound<'py, PyAny>>, integrator: &str) -> PyResult<(Input<'py>, Input<'py>, Input<'py>, Option<Vec<Force>>, treedyn::Integrator)> {
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        let (q, v, tau) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?, input(tau, "tau", nv, true)?);
+        // (the tolerances only matter to dopri5, which a single step refuses)
+        let scheme = treedyn::Integrator::from_name(integrator, 1e-6, 1e-9).map_err(to_py)?;
+        Ok((q, v, tau, self.f_ext(f_ext)?, scheme))
+    }
+
+    /// Runs a derivative algorithm returning three nv × nv matrices on (q, v, x) (batched), as
+    /// views of one (…, 3, nv, nv) array.
+    pub(crate) fn derivatives<'py>(&self, py: Python<'py>, args: [&Bound<'py, PyAny>; 3], names: [&str; 3], f_ext: Option<&Bound<'py, PyAny>>, f: Derivatives) -> PyResult<(Arr<'py>, Arr<'py>, Arr<'py>)> {
+        let (nq, nv) = (self.model.nq, self.model.nv);
+        let (q, v, x) = (input(args[0], names[0], nq, true)?, input(args[1], names[1], nv, true)?, input(args[2], names[2], nv, true)?);
+        let fe = self.f_ext(f_ext)?;
+        let arr = run(py, &self.model, &self.work, [&q, &v, &x], names, None, &[3, nv, nv], |m, d, [q, v, x], o| {
+            // the three results straight into their blocks of the output (no copy)
+            let (a, bc) = o.split_at_mut(nv * nv);
+            let (b, c) = bc.split_at_mut(nv * nv);
+            f(m, d, q, v, x, fe.as_deref(), a, b, c)
+        })?;
+        split3(&arr)
+    }
+
+    /// Per-body external wrenches from None, a {link name: [n; f]} dict, or an (n_bodies, 6) array.
+    pub(crate) fn f_ext(&self, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<Force>>> {
+        let Some(obj) = obj else { return Ok(None) };
+        if obj.is_none() {
+            return Ok(None);
+        }
+        let nb = self.model.n_bodies();
+        let mut out = vec![Force::ZERO; nb];
+        if let Ok(d) = obj.cast::<PyDict>() {
+            let mut list = Vec::with_capacity(d.len());
+            for (k, v) in d.iter() {
+                let name: String = k.extract().map_err(|_| PyValueError::new_err("f_ext keys must be link names (str)"))?;
+                let fid = self.frame_index(&name)?;
+                let w = in1(&v, &format!("f_ext['{name}']"), 6)?;
+                list.push((fid, Force::from_slice(w.values())));
+            }
+            self.model.frame_wrenches_to_bodies(&list, &mut out).map_err(to_py)?;
+            return Ok(Some(out));
+        }
+        let w = in_rows(obj, "f_ext", nb, 6, "one wrench [n; f] per body, in body frames; or a dict {link name: wrench (6,)}")?;
+        for (i, f) in out.iter_mut().enumerate() {
+            *f = Force::from_slice(&w[i * 6..i * 6 + 6]);
+        }
+        Ok(Some(out))
+    }
+}
+
+#[pymethods]
+impl PyModel {
+    /// A copy of this model with another gravity vector (world frame, m/s²).
+    fn with_gravity(&self, gravity: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let g = in1(gravity, "gravity", 3)?;
+        let s = g.values();
+        if !s.iter().all(|x| x.is_finite()) {
+            return Err(PyValueError::new_err("argument 'gravity' holds a non-finite value"));
+        }
+        let mut m = self.model.clone();
+        m.set_gravity(Vec3::new(s[0], s[1], s[2]));
+        Ok(PyModel::new(m, self.urdf_xml.clone(), self.urdf_path.clone()))
+    }
+
+    /// The robot's name.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.model.name
+    }
+
+    /// Number of configuration coordinates.
+    #[getter]
+    fn nq(&self) -> usize {
+        self.model.nq
+    }
+
+    /// Number of velocity coordinates.
+    #[getter]
+    fn nv(&self) -> usize {
+        self.model.nv
+    }
+
+    /// Number of bodies (the fixed root, body 0, included).
+    #[getter]
+    fn n_bodies(&self) -> usize {
+        self.model.n_bodies()
+    }
+
+    /// Names of the moving joints, in body order (bodies 1..n_bodies).
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.model.joint_names().iter().map(|s| s.to_string()).collect()
+    }
+
+    /// URDF types of the moving joints (revolute, continuous, prismatic, planar, floating).
+    #[getter]
+    fn joint_types(&self) -> Vec<String> {
+        self.model.joints[1..].iter().map(|j| j.kind.clone()).collect()
+    }
+
+    /// Body names (n_bodies): the child link of each body's joint.
+    #[getter]
+    fn body_names(&self) -> Vec<String> {
+        self.model.body_names.clone()
+    }
+
+    /// Frame names: every URDF link.
+    #[getter]
+    fn frame_names(&self) -> Vec<String> {
+        self.model.frames.iter().map(|f| f.name.clone()).collect()
+    }
+
+    /// Parent body of each body (parents[0] = 0).
+    #[getter]
+    fn parents(&self) -> Vec<usize> {
+        self.model.parent.clone()
+    }
+
+    /// Body carrying each frame.
+    #[getter]
+    fn frame_bodies(&self) -> Vec<usize> {
+        self.model.frames.iter().map(|f| f.body).collect()
+    }
+
+    /// Gravity (3,), world frame.
+    #[getter]
+    fn gravity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.gravity.0)
+    }
+
+    /// Total mass (kg).
+    #[getter]
+    fn total_mass(&self) -> f64 {
+        self.model.total_mass()
+    }
+
+    /// Lower position limits (nq,), -inf where unbounded.
+    #[getter]
+    fn lower_position_limit<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.lower_position_limit)
+    }
+
+    /// Upper position limits (nq,), +inf where unbounded.
+    #[getter]
+    fn upper_position_limit<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.upper_position_limit)
+    }
+
+    /// Velocity limits (nv,).
+    #[getter]
+    fn velocity_limit<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.velocity_limit)
+    }
+
+    /// Effort limits (nv,).
+    #[getter]
+    fn effort_limit<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.effort_limit)
+    }
+
+    /// Viscous damping (nv,) from URDF <dynamics>.
+    #[getter]
+    fn damping<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.damping)
+    }
+
+    /// Coulomb friction (nv,) from URDF <dynamics>.
+    #[getter]
+    fn friction<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.friction)
+    }
+
+    /// Warnings raised while loading.
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.model.warnings.clone()
+    }
+
+    /// Mass of each body (n_bodies,), merged links included.
+    #[getter]
+    fn body_masses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let m: Vec<f64> = self.model.inertias.iter().map(|i| i.mass).collect();
+        out1(py, &m)
+    }
+
+    /// Centre of mass of each body (n_bodies, 3), in the body frame (m), merged links included.
+    #[getter]
+    fn body_coms<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let c: Vec<f64> = self.model.inertias.iter().flat_map(|i| i.com().0).collect();
+        out2(py, &c, self.model.n_bodies(), 3)
+    }
+
+    /// Rotational inertia of each body about its centre of mass (n_bodies, 3, 3), in body-frame
+    /// axes (kg·m²), merged links included.
+    #[getter]
+    fn body_inertias<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let v: Vec<f64> = self.model.inertias.iter().flat_map(|i| i.inertia_about_com().0.concat()).collect();
+        PyArray1::from_vec(py, v).reshape([self.model.n_bodies(), 3, 3])
+    }
+
+    /// First index in q of joint `name`.
+    fn q_index(&self, name: &str) -> PyResult<usize> {
+        Ok(self.model.joints[self.model.joint_id(name).map_err(to_py)?].idx_q)
+    }
+
+    /// First index in v of joint `name`.
+    fn v_index(&self, name: &str) -> PyResult<usize> {
+        Ok(self.model.joints[self.model.joint_id(name).map_err(to_py)?].idx_v)
+    }
+
+    /// (nq, nv) of joint `name`.
+    fn joint_dims(&self, name: &str) -> PyResult<(usize, usize)> {
+        let j = &self.model.joints[self.model.joint_id(name).map_err(to_py)?];
+        Ok((j.nq(), j.nv()))
+    }
+
+    /// The armature (rotor inertia) per coordinate of v (nv,).
+    #[getter]
+    fn armature<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.armature)
+    }
+
+    /// A copy of this model with armature (nv,) or one value for every coordinate (kg·m² / kg),
+    /// used by rnea, mass_matrix, aba and the energies.
+    fn with_armature(&self, armature: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let nv = self.model.nv;
+        let values = match armature.extract::<f64>() {
+            Ok(x) => vec![x; nv],
+            Err(_) => in1(armature, "armature", nv)?.values().to_vec(),
+        };
+        let mut m = self.model.clone();
+        m.set_armature(&values).map_err(to_py)?;
+        Ok(PyModel::new(m, self.urdf_xml.clone(), self.urdf_path.clone()))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Model('{}', nq={}, nv={}, bodies={}, frames={}, mass={:.3} kg)",
+            self.model.name,
+            self.model.nq,
+            self.model.nv,
+            self.model.n_bodies(),
+            self.model.frames.len(),
+            self.model.total_mass()
+        )
+    }
+}

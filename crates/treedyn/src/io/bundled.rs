@@ -1,0 +1,18 @@
+//! The URDF models bundled with treedyn (`models/` in the repository), compiled in so that every
+//! build — a wheel, a Rust binary — carries them.
+
+/// `(name, URDF text)` of every bundled model; the name is the file name without `.urdf`.
+pub const BUNDLED_MODELS: &[(&str, &str)] = &[
+    ("arm7", include_str!("../../../../models/arm7.urdf")),
+    ("floating_body", include_str!("../../../../models/floating_body.urdf")),
+    ("pendulum", include_str!("../../../../models/pendulum.urdf")),
+    ("planar_base", include_str!("../../../../models/planar_base.urdf")),
+    ("tree", include_str!("../../../../models/tree.urdf")),
+    ("two_link_planar", include_str!("../../../../models/two_link_planar.urdf")),
+];
+
+/// The URDF text of the bundled model `name` (with or without `.urdf`).
+pub fn bundled_urdf(name: &str) -> Option<&'static str> {
+    let stem = name.strip_suffix(".urdf").unwrap_or(name);
+    BUNDLED_MODELS.iter().find(|(n, _)| *n == stem).map(|(_, xml)| *xml)
+}

@@ -1,0 +1,659 @@
+//! URDF reader: builds a [`Model`] from a URDF file or string.
+//!
+//! Our own reader on `roxmltree`, so that every error names the file, the line and the element.
+//! Fixed joints are merged: the child link's inertia is added to the moving body that carries it
+//! (parallel-axis theorem) and the link stays addressable as a [`Frame`]. Tags other than `<link>`
+//! and `<joint>` (materials, `<gazebo>`, `<transmission>`, …) are ignored.
+
+use std::collections::HashMap;
+
+use crate::error::{Error, Result};
+use crate::joints::JointModel;
+use crate::model::{Frame, Joint, Model};
+use crate::spatial::{Inertia, Mat3, Transform, Vec3};
+
+/// Options for loading a URDF.
+#[derive(Clone, Debug)]
+pub struct UrdfOptions {
+    /// Attach the URDF root link to the world by a free-flyer joint named `root_joint` (a URDF
+    /// joint of that name is then refused, with its line).
+    pub floating_base: bool,
+    /// Gravity in the world frame (m/s²).
+    pub gravity: Vec3,
+}
+
+impl Default for UrdfOptions {
+    fn default() -> Self {
+        UrdfOptions { floating_base: false, gravity: Vec3::new(0.0, 0.0, -9.81) }
+    }
+}
+
+/// Reads a URDF file into a [`Model`].
+pub fn model_from_urdf_file(path: &str, opts: &UrdfOptions) -> Result<Model> {
+    model_from_urdf_str(&read_urdf_file(path)?, path, opts)
+}
+
+/// The text of the URDF file `path`. A file that is not UTF-8 (a Latin-1 comment, say) is an
+/// error naming the line and the first offending byte.
+pub fn read_urdf_file(path: &str) -> Result<String> {
+    let bytes = std::fs::read(path).map_err(|e| Error::Io { path: path.into(), message: e.to_string() })?;
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let line = 1 + bytes[..at].iter().filter(|&&b| b == b'\n').count();
+        Error::Urdf {
+            source: path.into(),
+            line: Some(u32::try_from(line).unwrap_or(u32::MAX)),
+            element: "file".into(),
+            message: format!("is not UTF-8 text (byte 0x{:02x}): save it as UTF-8", bytes.get(at).copied().unwrap_or(0)),
+        }
+    })
+}
+
+struct LinkData {
+    name: String,
+    line: u32,
+    inertia: Inertia,
+    /// Line and message when the link's own inertia tensor is not physically consistent.
+    problem: Option<(u32, String)>,
+}
+
+/// Why a rotational inertia about the centre of mass is impossible, if it is: not positive
+/// semi-definite, or principal moments violating the triangle inequality.
+fn inertia_problem(i: &Mat3) -> Option<String> {
+    let e = i.symmetric_eigenvalues();
+    let scale = e[2].abs().max(1e-12);
+    if e[0] < -1e-9 * scale - 1e-12 {
+        return Some(format!(
+            "inertia tensor is not positive semi-definite (principal moments {:e}, {:e}, {:e})",
+            e[0], e[1], e[2]
+        ));
+    }
+    if e[0] + e[1] < e[2] - 1e-6 * scale - 1e-12 {
+        return Some(format!(
+            "inertia tensor violates the triangle inequality: principal moments {:e} + {:e} < {:e}",
+            e[0], e[1], e[2]
+        ));
+    }
+    None
+}
+
+struct JointData {
+    name: String,
+    /// Line of the `<joint>` element (0 for the free-flyer added by `floating_base`).
+    line: u32,
+    kind: String,
+    parent: usize,
+    child: usize,
+    origin: Transform,
+    axis: Vec3,
+    lower: f64,
+    upper: f64,
+    effort: f64,
+    velocity: f64,
+    damping: f64,
+    friction: f64,
+}
+
+struct Reader<'a> {
+    source: &'a str,
+    /// Byte offset of the start of every line.
+    line_starts: Vec<usize>,
+}
+
+impl<'a> Reader<'a> {
+    fn line(&self, node: roxmltree::Node) -> u32 {
+        self.line_starts.partition_point(|&s| s <= node.range().start) as u32
+    }
+    fn err(&self, node: roxmltree::Node, element: &str, message: String) -> Error {
+        Error::Urdf { source: self.source.into(), line: Some(self.line(node)), element: element.into(), message }
+    }
+    /// Parses `n` whitespace-separated finite numbers from attribute `attr` of `node`.
+    fn floats(&self, node: roxmltree::Node, attr: &str, n: usize, element: &str) -> Result<Option<Vec<f64>>> {
+        let Some(text) = node.attribute(attr) else { return Ok(None) };
+        let tag = node.tag_name().name();
+        let mut out = Vec::with_capacity(n);
+        for tok in text.split_whitespace() {
+            match tok.parse::<f64>() {
+                Ok(x) if x.is_finite() => out.push(x),
+                Ok(_) => {
+                    return Err(self.err(node, element, format!("{tag} {attr} '{tok}' is not a finite number")))
+                }
+                Err(_) => {
+                    let hint = if tok.contains("${") || tok.contains("$(") {
+                        " (an unexpanded xacro expression: run xacro on the file first)"
+                    } else {
+                        ""
+                    };
+                    return Err(self.err(node, element, format!("{tag} {attr} '{tok}' is not a number{hint}")));
+                }
+            }
+        }
+        if out.len() != n {
+            return Err(self.err(
+                node,
+                element,
+                format!("{tag} {attr} '{text}' has {} numbers, expected {n}", out.len()),
+            ));
+        }
+        Ok(Some(out))
+    }
+    fn float(&self, node: roxmltree::Node, attr: &str, element: &str) -> Result<Option<f64>> {
+        Ok(self.floats(node, attr, 1, element)?.map(|v| v[0]))
+    }
+    fn origin(&self, parent: roxmltree::Node, element: &str) -> Result<Transform> {
+        let Some(o) = child(parent, "origin") else { return Ok(Transform::IDENTITY) };
+        let xyz = self.floats(o, "xyz", 3, element)?.unwrap_or(vec![0.0; 3]);
+        let rpy = self.floats(o, "rpy", 3, element)?.unwrap_or(vec![0.0; 3]);
+        Ok(Transform::from_xyz_rpy([xyz[0], xyz[1], xyz[2]], [rpy[0], rpy[1], rpy[2]]))
+    }
+
+    fn link(&self, node: roxmltree::Node, warnings: &mut Vec<String>) -> Result<LinkData> {
+        let name = node
+            .attribute("name")
+            .ok_or_else(|| self.err(node, "link", "has no 'name' attribute".into()))?
+            .to_string();
+        let el = format!("link '{name}'");
+        let mut inertia = Inertia::ZERO;
+        let mut problem = None;
+        let source = self.source;
+        if let Some(inl) = child(node, "inertial") {
+            let origin = self.origin(inl, &el)?;
+            let mass = match child(inl, "mass") {
+                Some(m) => self.float(m, "value", &el)?.ok_or_else(|| self.err(m, &el, "mass has no 'value'".into()))?,
+                None => {
+                    warnings.push(format!(
+                        "{source}:{}: link '{name}' has an <inertial> without <mass>: loaded massless",
+                        self.line(inl)
+                    ));
+                    0.0
+                }
+            };
+            if mass < 0.0 {
+                return Err(self.err(inl, &el, format!("negative mass {mass}")));
+            }
+            let mut i = Mat3::ZERO;
+            if let Some(t) = child(inl, "inertia") {
+                let get = |a: &str| -> Result<f64> { Ok(self.float(t, a, &el)?.unwrap_or(0.0)) };
+                let (ixx, ixy, ixz, iyy, iyz, izz) =
+                    (get("ixx")?, get("ixy")?, get("ixz")?, get("iyy")?, get("iyz")?, get("izz")?);
+                i = Mat3([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]);
+                // judged after merging: a bad tensor on a link welded to a real body is harmless
+                problem = inertia_problem(&i).map(|m| (self.line(t), m));
+            }
+            // inertia given about the COM in the inertial frame: rotate into the link frame
+            inertia = Inertia::from_mass_com_inertia(mass, origin.trans, i.rotate(&origin.rot));
+            if !inertia_is_finite(&inertia) {
+                return Err(self.err(
+                    inl,
+                    &el,
+                    format!(
+                        "inertia overflows: mass {mass:e} at ({:e}, {:e}, {:e}) from the link origin gives a non-finite spatial inertia",
+                        origin.trans.0[0], origin.trans.0[1], origin.trans.0[2]
+                    ),
+                ));
+            }
+        } else if child(node, "collision").is_some() {
+            warnings.push(format!(
+                "{source}:{}: link '{name}' has <collision> geometry but no <inertial>: loaded massless",
+                self.line(node)
+            ));
+        }
+        Ok(LinkData { name, line: self.line(node), inertia, problem })
+    }
+}
+
+fn inertia_is_finite(i: &Inertia) -> bool {
+    i.mass.is_finite() && i.h.is_finite() && i.i_o.is_finite()
+}
+
+fn child<'a, 'i>(node: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
+    node.children().find(|c| c.is_element() && c.tag_name().name() == tag)
+}
+
+/// Reads a URDF document into a [`Model`]. `source` names it in error messages (a path, or
+/// `<string>`).
+pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Result<Model> {
+    let doc = roxmltree::Document::parse(xml).map_err(|e| match e {
+        // the parser refuses DTDs (entity expansion is a way to blow up memory); say so plainly
+        roxmltree::Error::DtdDetected => Error::Xml {
+            source: source.into(),
+            line: xml.find("<!DOCTYPE").map_or(1, |k| 1 + xml[..k].matches('\n').count() as u32),
+            message: "a DOCTYPE declaration (DTD) is not supported: remove it, a URDF needs none".into(),
+        },
+        e => Error::Xml { source: source.into(), line: e.pos().row, message: e.to_string() },
+    })?;
+    let line_starts = std::iter::once(0).chain(xml.match_indices('\n').map(|(i, _)| i + 1)).collect();
+    let r = Reader { source, line_starts };
+    let robot = doc.root_element();
+    if robot.tag_name().name() != "robot" {
+        return Err(r.err(robot, "document", format!("root element is <{}>, expected <robot>", robot.tag_name().name())));
+    }
+    let robot_name = robot.attribute("name").unwrap_or("robot").to_string();
+    let mut warnings = Vec::new();
+
+    // links
+    let mut links: Vec<LinkData> = Vec::new();
+    let mut link_index: HashMap<String, usize> = HashMap::new();
+    for node in robot.children().filter(|n| n.is_element() && n.tag_name().name() == "link") {
+        let l = r.link(node, &mut warnings)?;
+        if let Some(&prev) = link_index.get(&l.name) {
+            return Err(r.err(node, &format!("link '{}'", l.name), format!("is defined twice (first on line {})", links[prev].line)));
+        }
+        link_index.insert(l.name.clone(), links.len());
+        links.push(l);
+    }
+    if links.is_empty() {
+        return Err(Error::Urdf { source: source.into(), line: None, element: format!("robot '{robot_name}'"), message: "has no links".into() });
+    }
+
+    // joints
+    let mut joints: Vec<JointData> = Vec::new();
+    let mut joint_names: HashMap<String, u32> = HashMap::new();
+    let mut parent_joint: Vec<Option<usize>> = vec![None; links.len()];
+    for node in robot.children().filter(|n| n.is_element() && n.tag_name().name() == "joint") {
+        let name = node
+            .attribute("name")
+            .ok_or_else(|| r.err(node, "joint", "has no 'name' attribute".into()))?
+            .to_string();
+        let el = format!("joint '{name}'");
+        if let Some(l) = joint_names.get(&name) {
+            return Err(r.err(node, &el, format!("is defined twice (first on line {l})")));
+        }
+        if opts.floating_base && name == "root_joint" {
+            return Err(r.err(node, &el, "has the name of the free-flyer joint that floating_base adds at the root: rename it".into()));
+        }
+        joint_names.insert(name.clone(), r.line(node));
+        let kind = node.attribute("type").ok_or_else(|| r.err(node, &el, "has no 'type' attribute".into()))?.to_string();
+        if !["revolute", "continuous", "prismatic", "fixed", "floating", "planar"].contains(&kind.as_str()) {
+            return Err(r.err(
+                node,
+                &el,
+                format!("unknown joint type '{kind}' (expected revolute, continuous, prismatic, fixed, floating or planar)"),
+            ));
+        }
+        let link_of = |tag: &str| -> Result<usize> {
+            let n = child(node, tag).ok_or_else(|| r.err(node, &el, format!("has no <{tag}> element")))?;
+            let ln = n.attribute("link").ok_or_else(|| r.err(n, &el, format!("<{tag}> has no 'link' attribute")))?;
+            link_index.get(ln).copied().ok_or_else(|| r.err(n, &el, format!("{tag} link '{ln}' does not exist")))
+        };
+        let parent = link_of("parent")?;
+        let childl = link_of("child")?;
+        if parent == childl {
+            return Err(r.err(node, &el, format!("link '{}' is its own parent", links[parent].name)));
+        }
+        if let Some(prev) = parent_joint[childl] {
+            return Err(r.err(
+                node,
+                &el,
+                format!("link '{}' has two parents: joints '{}' and '{}'", links[childl].name, joints[prev].name, name),
+            ));
+        }
+        let origin = r.origin(node, &el)?;
+        let mut axis = Vec3::new(1.0, 0.0, 0.0);
+        if let Some(a) = child(node, "axis") {
+            if let Some(v) = r.floats(a, "xyz", 3, &el)? {
+                // the norm scaled by the largest component, so that it neither overflows (1e300)
+                // nor underflows (1e-170)
+                let big = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                let scaled = if big > 0.0 { Vec3::new(v[0] / big, v[1] / big, v[2] / big) } else { Vec3::ZERO };
+                let n = big * scaled.norm();
+                if n < 1e-12 && matches!(kind.as_str(), "revolute" | "continuous" | "prismatic" | "planar") {
+                    return Err(r.err(a, &el, "axis is the zero vector".into()));
+                }
+                if n >= 1e-12 {
+                    axis = scaled * (1.0 / scaled.norm());
+                }
+            }
+        }
+        let (mut lower, mut upper) = (f64::NEG_INFINITY, f64::INFINITY);
+        let (mut effort, mut velocity) = (f64::INFINITY, f64::INFINITY);
+        if let Some(l) = child(node, "limit") {
+            if kind == "revolute" || kind == "prismatic" {
+                let lo = r.float(l, "lower", &el)?;
+                let up = r.float(l, "upper", &el)?;
+                let missing: Vec<&str> =
+                    [("lower", lo), ("upper", up)].iter().filter(|(_, x)| x.is_none()).map(|(n, _)| *n).collect();
+                (lower, upper) = (lo.unwrap_or(0.0), up.unwrap_or(0.0));
+                if !missing.is_empty() {
+                    warnings.push(format!(
+                        "{source}:{}: joint '{name}' ({kind}): <limit> has no '{}': taken as 0 (the URDF default), so the position range is [{lower}, {upper}]",
+                        r.line(l),
+                        missing.join("' or '"),
+                    ));
+                }
+                if lower > upper {
+                    return Err(r.err(l, &el, format!("limit lower {lower} is above upper {upper}")));
+                }
+            }
+            if kind != "revolute" && kind != "prismatic" && kind != "fixed"
+                && (l.attribute("lower").is_some() || l.attribute("upper").is_some())
+            {
+                warnings.push(format!(
+                    "{source}:{}: joint '{name}' ({kind}): <limit> lower/upper ignored: a {kind} joint has no position limits",
+                    r.line(l)
+                ));
+            }
+            if let Some(e) = r.float(l, "effort", &el)? {
+                if e < 0.0 {
+                    return Err(r.err(l, &el, format!("limit effort {e} is negative")));
+                }
+                effort = e;
+            }
+            if let Some(v) = r.float(l, "velocity", &el)? {
+                if v < 0.0 {
+                    return Err(r.err(l, &el, format!("limit velocity {v} is negative")));
+                }
+                velocity = v;
+            }
+        } else if kind == "revolute" || kind == "prismatic" {
+            warnings.push(format!(
+                "{source}:{}: joint '{name}' ({kind}) has no <limit>: loaded without position, velocity or effort limits",
+                r.line(node)
+            ));
+        }
+        let (mut damping, mut friction) = (0.0, 0.0);
+        if let Some(d) = child(node, "dynamics") {
+            damping = r.float(d, "damping", &el)?.unwrap_or(0.0);
+            friction = r.float(d, "friction", &el)?.unwrap_or(0.0);
+            if damping < 0.0 || friction < 0.0 {
+                return Err(r.err(d, &el, format!("dynamics damping {damping} / friction {friction} must not be negative")));
+            }
+        }
+        if let Some(m) = child(node, "mimic") {
+            warnings.push(format!(
+                "{source}:{}: joint '{name}' mimics joint '{}' (multiplier {}, offset {}): loaded as an independent joint, the coupling is ignored",
+                r.line(node),
+                m.attribute("joint").unwrap_or("?"),
+                m.attribute("multiplier").unwrap_or("1"),
+                m.attribute("offset").unwrap_or("0"),
+            ));
+        }
+        parent_joint[childl] = Some(joints.len());
+        joints.push(JointData {
+            name,
+            line: r.line(node),
+            kind,
+            parent,
+            child: childl,
+            origin,
+            axis,
+            lower,
+            upper,
+            effort,
+            velocity,
+            damping,
+            friction,
+        });
+    }
+
+    // the tree: exactly one root, everything reachable from it
+    let roots: Vec<usize> = (0..links.len()).filter(|&l| parent_joint[l].is_none()).collect();
+    if roots.is_empty() {
+        return Err(Error::Urdf {
+            source: source.into(),
+            line: None,
+            element: format!("robot '{robot_name}'"),
+            message: "has no root link: every link has a parent, so the joints form a cycle".into(),
+        });
+    }
+    if roots.len() > 1 {
+        let names: Vec<String> = roots.iter().map(|&l| format!("'{}'", links[l].name)).collect();
+        return Err(Error::Urdf {
+            source: source.into(),
+            line: Some(links[roots[1]].line),
+            element: format!("robot '{robot_name}'"),
+            message: format!("has several root links ({}): a URDF tree has exactly one", names.join(", ")),
+        });
+    }
+    let root = roots[0];
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); links.len()];
+    for (ji, j) in joints.iter().enumerate() {
+        children[j.parent].push(ji);
+    }
+
+    // build bodies in depth-first order (parent before child)
+    let mut m = Model {
+        name: robot_name,
+        nq: 0,
+        nv: 0,
+        body_names: Vec::new(),
+        parent: Vec::new(),
+        joints: Vec::new(),
+        inertias: Vec::new(),
+        frames: Vec::new(),
+        gravity: opts.gravity,
+        lower_position_limit: Vec::new(),
+        upper_position_limit: Vec::new(),
+        velocity_limit: Vec::new(),
+        effort_limit: Vec::new(),
+        damping: Vec::new(),
+        friction: Vec::new(),
+        armature: Vec::new(),
+        v_body: Vec::new(),
+        quaternions: Vec::new(),
+        parent_dof: Vec::new(),
+        subtree_size: Vec::new(),
+        warnings,
+    };
+    let placeholder = |name: &str| Joint {
+        name: name.into(),
+        kind: "fixed".into(),
+        model: JointModel::Fixed,
+        placement: Transform::IDENTITY,
+        idx_q: 0,
+        idx_v: 0,
+        up_rotation: crate::spatial::RotationKind::Identity,
+    };
+    let root_body = if opts.floating_base {
+        m.body_names.push("universe".into());
+        m.parent.push(0);
+        m.joints.push(placeholder("universe"));
+        m.inertias.push(Inertia::ZERO);
+        let jd = JointData {
+            name: "root_joint".into(),
+            line: 0,
+            kind: "floating".into(),
+            parent: root,
+            child: root,
+            origin: Transform::IDENTITY,
+            axis: Vec3::new(1.0, 0.0, 0.0),
+            lower: f64::NEG_INFINITY,
+            upper: f64::INFINITY,
+            effort: f64::INFINITY,
+            velocity: f64::INFINITY,
+            damping: 0.0,
+            friction: 0.0,
+        };
+        add_body(&mut m, 0, &links[root].name, &jd, Transform::IDENTITY);
+        1
+    } else {
+        m.body_names.push(links[root].name.clone());
+        m.parent.push(0);
+        m.joints.push(placeholder(&links[root].name));
+        m.inertias.push(Inertia::ZERO);
+        0
+    };
+    let mut visited = vec![false; links.len()];
+    // depth-first, bodies numbered when first visited (pre-order, children in document order), so
+    // that every subtree is a contiguous range of bodies and of coordinates.
+    // Stack entries: (link, the moving joint reaching it if any, body it hangs from, placement of
+    // the link — or of the moving joint's frame — in that body)
+    let mut stack: Vec<(usize, Option<usize>, usize, Transform)> = vec![(root, None, root_body, Transform::IDENTITY)];
+    while let Some((l, joint, hang, placement)) = stack.pop() {
+        visited[l] = true;
+        let (body, bml) = match joint {
+            Some(ji) => (add_body(&mut m, hang, &links[l].name, &joints[ji], placement), Transform::IDENTITY),
+            None => (hang, placement),
+        };
+        let link = &links[l];
+        m.inertias[body] += link.inertia.act(&bml);
+        m.frames.push(Frame { name: link.name.clone(), body, placement: bml, inertia: link.inertia });
+        // children pushed in reverse so that they pop (and are numbered) in document order
+        for &ji in children[l].iter().rev() {
+            let j = &joints[ji];
+            let moving = if j.kind == "fixed" { None } else { Some(ji) };
+            let placement = bml.compose(&j.origin);
+            if !(placement.rot.is_finite() && placement.trans.is_finite()) {
+                // each origin is finite, but a chain of fixed joints can add up past f64
+                return Err(Error::Urdf {
+                    source: source.into(),
+                    line: Some(j.line),
+                    element: format!("joint '{}'", j.name),
+                    message: format!(
+                        "origin places link '{}' at a non-finite position in body '{}' (the chain of fixed-joint origins overflows)",
+                        links[j.child].name, m.body_names[body]
+                    ),
+                });
+            }
+            stack.push((j.child, moving, body, placement));
+        }
+    }
+    if let Some(l) = (0..links.len()).find(|&l| !visited[l]) {
+        return Err(Error::Urdf {
+            source: source.into(),
+            line: Some(links[l].line),
+            element: format!("link '{}'", links[l].name),
+            message: "is not reachable from the root link: the joints form a cycle".into(),
+        });
+    }
+    check_body_inertias(&mut m, &links, source)?;
+    m.subtree_size = vec![1; m.nv];
+    for k in (0..m.nv).rev() {
+        let p = m.parent_dof[k];
+        if p != crate::model::NO_PARENT {
+            m.subtree_size[p] += m.subtree_size[k];
+        }
+    }
+    Ok(m)
+}
+
+/// Rejects bodies whose merged inertia is impossible (naming the offending link), and warns about
+/// links whose own tensor is impossible but whose body's merged inertia is valid.
+fn check_body_inertias(m: &mut Model, links: &[LinkData], source: &str) -> Result<()> {
+    let link_of_frame: HashMap<&str, &LinkData> = links.iter().map(|l| (l.name.as_str(), l)).collect();
+    // the links on each body, in one pass (a body per link at most)
+    let mut on_bodies: Vec<Vec<&LinkData>> = vec![Vec::new(); m.n_bodies()];
+    for f in &m.frames {
+        if let Some(l) = link_of_frame.get(f.name.as_str()) {
+            on_bodies[f.body].push(l);
+        }
+    }
+    for (b, on_body) in on_bodies.iter().enumerate() {
+        let line = on_body.first().map(|l| l.line);
+        if !inertia_is_finite(&m.inertias[b]) {
+            return Err(Error::Urdf {
+                source: source.into(),
+                line,
+                element: format!("body '{}'", m.body_names[b]),
+                message: "merged inertia overflows: the masses and lever arms of its links give a non-finite spatial inertia"
+                    .into(),
+            });
+        }
+        let body_problem = inertia_problem(&m.inertias[b].inertia_about_com());
+        for l in on_body.iter().filter(|l| l.problem.is_some()) {
+            let (line, msg) = l.problem.clone().unwrap_or_default();
+            match &body_problem {
+                Some(_) => {
+                    return Err(Error::Urdf {
+                        source: source.into(),
+                        line: Some(line),
+                        element: format!("link '{}'", l.name),
+                        message: msg,
+                    })
+                }
+                None => m.warnings.push(format!(
+                    "{source}:{line}: link '{}': {msg}; accepted because body '{}', which it is part of, has a physically valid inertia",
+                    l.name, m.body_names[b]
+                )),
+            }
+        }
+        if let Some(msg) = body_problem {
+            return Err(Error::Urdf {
+                source: source.into(),
+                line,
+                element: format!("body '{}'", m.body_names[b]),
+                message: format!("merged {msg}"),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The structure of `X_up`'s rotation for a joint with this placement: the joint's rotation
+/// (none for a prismatic joint) after the placement's (none, or about one coordinate axis, exactly
+/// as [`Mat3::coordinate_axis`] reads it). A rotation about one axis when both turn about the
+/// same axis or only one of them turns.
+fn up_rotation(model: &JointModel, placement: &Transform) -> crate::spatial::RotationKind {
+    use crate::spatial::RotationKind;
+    const ABOUT: [RotationKind; 3] = [RotationKind::AboutX, RotationKind::AboutY, RotationKind::AboutZ];
+    let joint_axis = match model {
+        JointModel::RevoluteX => Some(0),
+        JointModel::RevoluteY => Some(1),
+        JointModel::RevoluteZ => Some(2),
+        JointModel::PrismaticX | JointModel::PrismaticY | JointModel::PrismaticZ | JointModel::Prismatic(_) => None,
+        _ => return RotationKind::General,
+    };
+    let placement_axis = match placement.rot.coordinate_axis() {
+        Some(a) => Some(a),
+        None if placement.rot == Mat3::IDENTITY => None,
+        None => return RotationKind::General,
+    };
+    match (placement_axis, joint_axis) {
+        (None, None) => RotationKind::Identity,
+        (Some(a), None) | (None, Some(a)) => ABOUT[a],
+        (Some(a), Some(b)) if a == b => ABOUT[a],
+        _ => RotationKind::General,
+    }
+}
+
+/// Appends a body moved by joint `j` (placement already expressed in the parent body frame).
+fn add_body(m: &mut Model, parent: usize, name: &str, j: &JointData, placement: Transform) -> usize {
+    let model = match j.kind.as_str() {
+        "revolute" | "continuous" => JointModel::revolute(j.axis),
+        "prismatic" => JointModel::prismatic(j.axis),
+        "planar" => JointModel::planar(j.axis),
+        _ => JointModel::Floating,
+    };
+    let b = m.body_names.len();
+    m.body_names.push(name.into());
+    m.parent.push(parent);
+    m.inertias.push(Inertia::ZERO);
+    m.joints.push(Joint {
+        name: j.name.clone(),
+        kind: j.kind.clone(),
+        model,
+        placement,
+        idx_q: m.nq,
+        idx_v: m.nv,
+        up_rotation: up_rotation(&model, &placement),
+    });
+    let (nq, nv) = (model.nq(), model.nv());
+    if let JointModel::Floating = model {
+        m.quaternions.push((b, m.nq + 3));
+    }
+    let one_dof = nq == 1;
+    for _ in 0..nq {
+        m.lower_position_limit.push(if one_dof { j.lower } else { f64::NEG_INFINITY });
+        m.upper_position_limit.push(if one_dof { j.upper } else { f64::INFINITY });
+    }
+    // λ: the coordinate before this joint's first is the parent body's last (bodies are numbered
+    // parent first, so that is the parent joint's idx_v + nv − 1)
+    let pj = &m.joints[parent];
+    let mut prev = if parent == 0 { crate::model::NO_PARENT } else { pj.idx_v + pj.nv() - 1 };
+    for k in 0..nv {
+        m.parent_dof.push(prev);
+        prev = m.nv + k;
+    }
+    for _ in 0..nv {
+        m.velocity_limit.push(j.velocity);
+        m.effort_limit.push(j.effort);
+        m.damping.push(j.damping);
+        m.friction.push(j.friction);
+        m.armature.push(0.0);
+        m.v_body.push(b);
+    }
+    m.nq += nq;
+    m.nv += nv;
+    b
+}

@@ -1,0 +1,278 @@
+//! The immutable robot model: topology, joint models, placements and inertias.
+//!
+//! Bodies are numbered `0..n_bodies`; body 0 is the fixed root (the world, or the URDF root link of a
+//! fixed-base robot) and `parent[i] < i` for every other body. Body `i ≥ 1` is moved by joint `i`,
+//! which connects `parent[i]` to `i`. Links merged by fixed joints are not bodies but stay
+//! addressable as [`Frame`]s.
+//!
+//! [`data`] holds the preallocated workspace of the algorithms, [`configuration`] the operations on
+//! the configuration manifold (integrate, difference, …).
+
+pub mod configuration;
+pub mod data;
+
+use crate::error::{check_vec, Error, Result};
+use crate::joints::JointModel;
+use crate::spatial::{Force, Inertia, Transform, Vec3};
+
+/// `parent_dof` of a coordinate whose joint hangs from the fixed root.
+pub const NO_PARENT: usize = usize::MAX;
+
+/// One moving joint (or the placeholder of the root body).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    /// The joint's name (from the URDF; `root_joint` for a free-flyer added at load time).
+    pub name: String,
+    /// The URDF type as written: `revolute`, `continuous`, `prismatic`, `planar`, `floating`
+    /// (`fixed` only for body 0's placeholder).
+    pub kind: String,
+    /// Motion model.
+    pub model: JointModel,
+    /// Placement of the joint frame in the parent body's frame (`parent_M_joint`, constant).
+    pub placement: Transform,
+    /// First index of this joint's coordinates in `q`.
+    pub idx_q: usize,
+    /// First index of this joint's coordinates in `v`.
+    pub idx_v: usize,
+    /// The structure of the rotation of `X_up = placement · X_J(q)`, for cheap transforms: the
+    /// identity or a rotation about one coordinate axis when the placement's rotation is the
+    /// identity or about one axis, the axis of an axis-aligned revolute joint or that of any
+    /// prismatic joint; else general.
+    pub up_rotation: crate::spatial::RotationKind,
+}
+
+impl Joint {
+    /// Number of configuration coordinates.
+    pub fn nq(&self) -> usize {
+        self.model.nq()
+    }
+    /// Number of velocity coordinates.
+    pub fn nv(&self) -> usize {
+        self.model.nv()
+    }
+}
+
+/// A named frame: one per URDF link, attached to the body that carries it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    /// The URDF link name.
+    pub name: String,
+    /// The body the frame is rigidly attached to.
+    pub body: usize,
+    /// Placement of the frame in the body frame (`body_M_frame`).
+    pub placement: Transform,
+    /// The link's own inertia, in the frame (zero when the link has no `<inertial>`).
+    pub inertia: Inertia,
+}
+
+/// A kinematic tree with its inertial parameters and joint limits. Build it from URDF with
+/// [`crate::io::urdf::model_from_urdf_str`] or [`crate::io::urdf::model_from_urdf_file`].
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// The robot's name.
+    pub name: String,
+    /// Number of configuration coordinates (length of q).
+    pub nq: usize,
+    /// Number of velocity coordinates (length of v, a, τ).
+    pub nv: usize,
+    /// Body names, `n_bodies` of them: the child link of each body's joint (body 0: the root link,
+    /// or `universe` for a free-flyer added at load time).
+    pub body_names: Vec<String>,
+    /// Parent body of each body (`parent[0] = 0`, `parent[i] < i`).
+    pub parent: Vec<usize>,
+    /// Joint of each body (`joints[0]` is a fixed placeholder).
+    pub joints: Vec<Joint>,
+    /// Spatial inertia of each body in its own frame, fixed-joint children merged in.
+    pub inertias: Vec<Inertia>,
+    /// Every URDF link as a frame.
+    pub frames: Vec<Frame>,
+    /// Gravity in the world frame (m/s²).
+    pub gravity: Vec3,
+    /// Lower position limit per coordinate of q (−inf where unbounded).
+    pub lower_position_limit: Vec<f64>,
+    /// Upper position limit per coordinate of q (+inf where unbounded).
+    pub upper_position_limit: Vec<f64>,
+    /// Velocity limit per coordinate of v (+inf where none).
+    pub velocity_limit: Vec<f64>,
+    /// Effort limit per coordinate of v (+inf where none).
+    pub effort_limit: Vec<f64>,
+    /// Viscous damping per coordinate of v (N·m·s/rad or N·s/m), from URDF `<dynamics>`.
+    pub damping: Vec<f64>,
+    /// Coulomb friction per coordinate of v (N·m or N), from URDF `<dynamics>`.
+    pub friction: Vec<f64>,
+    /// Armature (rotor inertia reflected through the gearbox) per coordinate of v (kg·m² or kg),
+    /// added to the diagonal of M by RNEA, CRBA and ABA alike; zero unless set.
+    pub armature: Vec<f64>,
+    /// Joint (body) owning each coordinate of v.
+    pub v_body: Vec<usize>,
+    /// Featherstone's λ: the parent coordinate of each coordinate of v (the previous coordinate
+    /// of the same joint, else the last coordinate of the nearest moving ancestor), or
+    /// [`NO_PARENT`]. `parent_dof[k] < k`: the sparsity pattern of M and of its LTDL factor.
+    pub parent_dof: Vec<usize>,
+    /// Number of coordinates in the subtree of each coordinate (itself included); in depth-first
+    /// order the subtree of k is the range `k..k + subtree_size[k]`.
+    pub subtree_size: Vec<usize>,
+    /// (body, index in q of the quaternion's w) of every free-flyer joint.
+    pub quaternions: Vec<(usize, usize)>,
+    /// Warnings raised while building the model (mimic joints dropped, …).
+    pub warnings: Vec<String>,
+}
+
+impl Model {
+    /// Number of bodies, the fixed root included.
+    pub fn n_bodies(&self) -> usize {
+        self.body_names.len()
+    }
+    /// Names of the moving joints, in body order (bodies 1..n_bodies).
+    pub fn joint_names(&self) -> Vec<&str> {
+        self.joints[1..].iter().map(|j| j.name.as_str()).collect()
+    }
+    /// Body index of the moving joint named `name`.
+    pub fn joint_id(&self, name: &str) -> Result<usize> {
+        self.joints
+            .iter()
+            .skip(1)
+            .position(|j| j.name == name)
+            .map(|i| i + 1)
+            .ok_or_else(|| Error::UnknownName { kind: "joint".into(), name: name.into() })
+    }
+    /// Index of the frame (URDF link) named `name`.
+    pub fn frame_id(&self, name: &str) -> Result<usize> {
+        self.frames
+            .iter()
+            .position(|f| f.name == name)
+            .ok_or_else(|| Error::UnknownName { kind: "frame".into(), name: name.into() })
+    }
+    /// Index of the body named `name`.
+    pub fn body_id(&self, name: &str) -> Result<usize> {
+        self.body_names
+            .iter()
+            .position(|b| b == name)
+            .ok_or_else(|| Error::UnknownName { kind: "body".into(), name: name.into() })
+    }
+    /// Total mass (kg).
+    pub fn total_mass(&self) -> f64 {
+        self.inertias.iter().map(|i| i.mass).sum()
+    }
+    /// True when coordinate `anc` is a strict ancestor of coordinate `k` on the λ chain.
+    pub fn is_ancestor_dof(&self, anc: usize, k: usize) -> bool {
+        let mut j = self.parent_dof[k];
+        while j != NO_PARENT {
+            if j == anc {
+                return true;
+            }
+            j = self.parent_dof[j];
+        }
+        false
+    }
+    /// Converts wrenches given per frame (each `[n; f]` in that frame) into per-body wrenches in
+    /// body frames, written into `out` (`n_bodies` entries, added to what is there).
+    pub fn frame_wrenches_to_bodies(&self, wrenches: &[(usize, Force)], out: &mut [Force]) -> Result<()> {
+        if out.len() != self.n_bodies() {
+            return Err(Error::Dimension { argument: "f_ext".into(), expected: self.n_bodies(), got: out.len() });
+        }
+        for (fid, w) in wrenches {
+            let frame = self.frames.get(*fid).ok_or_else(|| Error::InvalidArgument {
+                argument: "f_ext".into(),
+                message: format!("frame index {fid} out of range (the model has {} frames)", self.frames.len()),
+            })?;
+            if !w.is_finite() {
+                return Err(Error::NonFinite { argument: format!("f_ext['{}']", frame.name), index: 0 });
+            }
+            out[frame.body] += frame.placement.act_force(w);
+        }
+        Ok(())
+    }
+    /// Sets the armature (nv entries, finite and ≥ 0).
+    pub fn set_armature(&mut self, armature: &[f64]) -> Result<()> {
+        check_vec("armature", armature, self.nv)?;
+        if let Some(k) = armature.iter().position(|&x| x < 0.0) {
+            return Err(Error::InvalidArgument {
+                argument: "armature".into(),
+                message: format!("entry {k} is negative ({})", armature[k]),
+            });
+        }
+        self.armature.copy_from_slice(armature);
+        Ok(())
+    }
+    /// Changes gravity (world frame, m/s²).
+    pub fn set_gravity(&mut self, g: Vec3) {
+        self.gravity = g;
+    }
+}
+
+/// How far from unit a free-flyer quaternion in q may be: `|‖quat‖² − 1|` at most this (rounding
+/// of stored or single-precision states passes, a forgotten normalisation does not).
+pub const QUATERNION_TOLERANCE: f64 = 1e-6;
+
+impl Model {
+    /// Checks that `q` has nq finite entries and that every free-flyer quaternion is unit to within
+    /// [`QUATERNION_TOLERANCE`] (`|‖quat‖² − 1| ≤ 1e-6`); a quaternion further off (zero, or one a
+    /// caller forgot to normalise) is an error naming the joint, never silently reinterpreted.
+    pub fn check_q(&self, q: &[f64]) -> Result<()> {
+        self.check_configuration("q", q)
+    }
+    /// [`Model::check_q`] for an argument called `name` (`q0`, `q_target`, …).
+    pub fn check_configuration(&self, name: &str, q: &[f64]) -> Result<()> {
+        check_vec(name, q, self.nq)?;
+        self.check_quaternions(name, q, true)
+    }
+    /// The free-flyer quaternions of a q of length nq: none may be zero, and with `unit` each
+    /// must be unit within [`QUATERNION_TOLERANCE`]; the error names the joint and the slice.
+    pub(crate) fn check_quaternions(&self, name: &str, q: &[f64], unit: bool) -> Result<()> {
+        for &(b, iw) in &self.quaternions {
+            let s = &q[iw..iw + 4];
+            let n2 = s[0] * s[0] + s[1] * s[1] + s[2] * s[2] + s[3] * s[3];
+            let what = if n2 < 1e-24 {
+                "is zero: it has no rotation".to_string()
+            } else if unit && (n2 - 1.0).abs() > QUATERNION_TOLERANCE {
+                format!(
+                    "has norm {:.9}, not 1 (|norm² − 1| must be at most {QUATERNION_TOLERANCE:e}); normalise the \
+                     configuration first (normalize(q))",
+                    n2.sqrt()
+                )
+            } else {
+                continue;
+            };
+            let joint = &self.joints[b].name;
+            return Err(Error::InvalidArgument {
+                argument: name.into(),
+                message: format!("the quaternion of joint '{joint}' ({name}[{iw}..{}]) {what}", iw + 4),
+            });
+        }
+        Ok(())
+    }
+    /// Checks that a velocity-like argument has nv finite entries.
+    pub fn check_v(&self, name: &str, v: &[f64]) -> Result<()> {
+        check_vec(name, v, self.nv)
+    }
+    /// The arguments of a dynamics algorithm: q (nq, [`Model::check_q`]), v (nv), a vector `x` of
+    /// nv entries called `name` (`a` or `tau`), and the optional external wrenches
+    /// ([`Model::check_f_ext`]).
+    pub fn check_dynamics_args(&self, q: &[f64], v: &[f64], name: &str, x: &[f64], f_ext: Option<&[Force]>) -> Result<()> {
+        self.check_q(q)?;
+        self.check_v("v", v)?;
+        self.check_v(name, x)?;
+        if let Some(f) = f_ext {
+            self.check_f_ext(f)?;
+        }
+        Ok(())
+    }
+    /// Checks per-body external wrenches: `n_bodies` finite entries.
+    pub fn check_f_ext(&self, f_ext: &[Force]) -> Result<()> {
+        if f_ext.len() != self.n_bodies() {
+            return Err(Error::Dimension { argument: "f_ext".into(), expected: self.n_bodies(), got: f_ext.len() });
+        }
+        if let Some(index) = f_ext.iter().position(|f| !f.is_finite()) {
+            return Err(Error::NonFinite { argument: "f_ext".into(), index });
+        }
+        Ok(())
+    }
+    /// The frame with index `frame`, or an error naming the bad index.
+    pub fn frame(&self, frame: usize) -> Result<&Frame> {
+        self.frames.get(frame).ok_or_else(|| Error::InvalidArgument {
+            argument: "frame".into(),
+            message: format!("index {frame} out of range (the model has {} frames)", self.frames.len()),
+        })
+    }
+}
