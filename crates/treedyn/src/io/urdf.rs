@@ -9,7 +9,8 @@ use std::collections::HashMap;
 
 use crate::error::{Error, Result};
 use crate::joints::JointModel;
-use crate::model::{Frame, Joint, Model};
+use crate::model::builder::JointSpec;
+use crate::model::{Frame, Model};
 use crate::spatial::{Inertia, Mat3, Transform, Vec3};
 
 /// Options for loading a URDF.
@@ -80,7 +81,7 @@ fn inertia_problem(i: &Mat3) -> Option<String> {
 
 struct JointData {
     name: String,
-    /// Line of the `<joint>` element (0 for the free-flyer added by `floating_base`).
+    /// Line of the `<joint>` element.
     line: u32,
     kind: String,
     parent: usize,
@@ -413,67 +414,15 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
     }
 
     // build bodies in depth-first order (parent before child)
-    let mut m = Model {
-        name: robot_name,
-        nq: 0,
-        nv: 0,
-        body_names: Vec::new(),
-        parent: Vec::new(),
-        joints: Vec::new(),
-        inertias: Vec::new(),
-        frames: Vec::new(),
-        gravity: opts.gravity,
-        lower_position_limit: Vec::new(),
-        upper_position_limit: Vec::new(),
-        velocity_limit: Vec::new(),
-        effort_limit: Vec::new(),
-        damping: Vec::new(),
-        friction: Vec::new(),
-        armature: Vec::new(),
-        v_body: Vec::new(),
-        quaternions: Vec::new(),
-        parent_dof: Vec::new(),
-        subtree_size: Vec::new(),
-        warnings,
-    };
-    let placeholder = |name: &str| Joint {
-        name: name.into(),
-        kind: "fixed".into(),
-        model: JointModel::Fixed,
-        placement: Transform::IDENTITY,
-        idx_q: 0,
-        idx_v: 0,
-        up_rotation: crate::spatial::RotationKind::Identity,
-    };
-    let root_body = if opts.floating_base {
-        m.body_names.push("universe".into());
-        m.parent.push(0);
-        m.joints.push(placeholder("universe"));
-        m.inertias.push(Inertia::ZERO);
-        let jd = JointData {
-            name: "root_joint".into(),
-            line: 0,
-            kind: "floating".into(),
-            parent: root,
-            child: root,
-            origin: Transform::IDENTITY,
-            axis: Vec3::new(1.0, 0.0, 0.0),
-            lower: f64::NEG_INFINITY,
-            upper: f64::INFINITY,
-            effort: f64::INFINITY,
-            velocity: f64::INFINITY,
-            damping: 0.0,
-            friction: 0.0,
-        };
-        add_body(&mut m, 0, &links[root].name, &jd, Transform::IDENTITY);
-        1
+    let mut m = if opts.floating_base {
+        let mut m = Model::with_root(&robot_name, "universe", opts.gravity, warnings);
+        let root_joint = JointSpec::free("root_joint", "floating", JointModel::Floating, Transform::IDENTITY);
+        m.add_body(0, &links[root].name, &root_joint);
+        m
     } else {
-        m.body_names.push(links[root].name.clone());
-        m.parent.push(0);
-        m.joints.push(placeholder(&links[root].name));
-        m.inertias.push(Inertia::ZERO);
-        0
+        Model::with_root(&robot_name, &links[root].name, opts.gravity, warnings)
     };
+    let root_body = if opts.floating_base { 1 } else { 0 };
     let mut visited = vec![false; links.len()];
     // depth-first, bodies numbered when first visited (pre-order, children in document order), so
     // that every subtree is a contiguous range of bodies and of coordinates.
@@ -483,7 +432,7 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
     while let Some((l, joint, hang, placement)) = stack.pop() {
         visited[l] = true;
         let (body, bml) = match joint {
-            Some(ji) => (add_body(&mut m, hang, &links[l].name, &joints[ji], placement), Transform::IDENTITY),
+            Some(ji) => (m.add_body(hang, &links[l].name, &joints[ji].spec(placement)), Transform::IDENTITY),
             None => (hang, placement),
         };
         let link = &links[l];
@@ -518,13 +467,7 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
         });
     }
     check_body_inertias(&mut m, &links, source)?;
-    m.subtree_size = vec![1; m.nv];
-    for k in (0..m.nv).rev() {
-        let p = m.parent_dof[k];
-        if p != crate::model::NO_PARENT {
-            m.subtree_size[p] += m.subtree_size[k];
-        }
-    }
+    m.finish_topology();
     Ok(m)
 }
 
@@ -580,80 +523,28 @@ fn check_body_inertias(m: &mut Model, links: &[LinkData], source: &str) -> Resul
     Ok(())
 }
 
-/// The structure of `X_up`'s rotation for a joint with this placement: the joint's rotation
-/// (none for a prismatic joint) after the placement's (none, or about one coordinate axis, exactly
-/// as [`Mat3::coordinate_axis`] reads it). A rotation about one axis when both turn about the
-/// same axis or only one of them turns.
-fn up_rotation(model: &JointModel, placement: &Transform) -> crate::spatial::RotationKind {
-    use crate::spatial::RotationKind;
-    const ABOUT: [RotationKind; 3] = [RotationKind::AboutX, RotationKind::AboutY, RotationKind::AboutZ];
-    let joint_axis = match model {
-        JointModel::RevoluteX => Some(0),
-        JointModel::RevoluteY => Some(1),
-        JointModel::RevoluteZ => Some(2),
-        JointModel::PrismaticX | JointModel::PrismaticY | JointModel::PrismaticZ | JointModel::Prismatic(_) => None,
-        _ => return RotationKind::General,
-    };
-    let placement_axis = match placement.rot.coordinate_axis() {
-        Some(a) => Some(a),
-        None if placement.rot == Mat3::IDENTITY => None,
-        None => return RotationKind::General,
-    };
-    match (placement_axis, joint_axis) {
-        (None, None) => RotationKind::Identity,
-        (Some(a), None) | (None, Some(a)) => ABOUT[a],
-        (Some(a), Some(b)) if a == b => ABOUT[a],
-        _ => RotationKind::General,
+impl JointData {
+    /// The joint as the model builder takes it, with its placement already expressed in the
+    /// parent body frame.
+    fn spec(&self, placement: Transform) -> JointSpec {
+        let model = match self.kind.as_str() {
+            "revolute" | "continuous" => JointModel::revolute(self.axis),
+            "prismatic" => JointModel::prismatic(self.axis),
+            "planar" => JointModel::planar(self.axis),
+            _ => JointModel::Floating,
+        };
+        JointSpec {
+            name: self.name.clone(),
+            kind: self.kind.clone(),
+            model,
+            placement,
+            lower: self.lower,
+            upper: self.upper,
+            effort: self.effort,
+            velocity: self.velocity,
+            damping: self.damping,
+            friction: self.friction,
+            armature: 0.0,
+        }
     }
-}
-
-/// Appends a body moved by joint `j` (placement already expressed in the parent body frame).
-fn add_body(m: &mut Model, parent: usize, name: &str, j: &JointData, placement: Transform) -> usize {
-    let model = match j.kind.as_str() {
-        "revolute" | "continuous" => JointModel::revolute(j.axis),
-        "prismatic" => JointModel::prismatic(j.axis),
-        "planar" => JointModel::planar(j.axis),
-        _ => JointModel::Floating,
-    };
-    let b = m.body_names.len();
-    m.body_names.push(name.into());
-    m.parent.push(parent);
-    m.inertias.push(Inertia::ZERO);
-    m.joints.push(Joint {
-        name: j.name.clone(),
-        kind: j.kind.clone(),
-        model,
-        placement,
-        idx_q: m.nq,
-        idx_v: m.nv,
-        up_rotation: up_rotation(&model, &placement),
-    });
-    let (nq, nv) = (model.nq(), model.nv());
-    if let JointModel::Floating = model {
-        m.quaternions.push((b, m.nq + 3));
-    }
-    let one_dof = nq == 1;
-    for _ in 0..nq {
-        m.lower_position_limit.push(if one_dof { j.lower } else { f64::NEG_INFINITY });
-        m.upper_position_limit.push(if one_dof { j.upper } else { f64::INFINITY });
-    }
-    // λ: the coordinate before this joint's first is the parent body's last (bodies are numbered
-    // parent first, so that is the parent joint's idx_v + nv − 1)
-    let pj = &m.joints[parent];
-    let mut prev = if parent == 0 { crate::model::NO_PARENT } else { pj.idx_v + pj.nv() - 1 };
-    for k in 0..nv {
-        m.parent_dof.push(prev);
-        prev = m.nv + k;
-    }
-    for _ in 0..nv {
-        m.velocity_limit.push(j.velocity);
-        m.effort_limit.push(j.effort);
-        m.damping.push(j.damping);
-        m.friction.push(j.friction);
-        m.armature.push(0.0);
-        m.v_body.push(b);
-    }
-    m.nq += nq;
-    m.nv += nv;
-    b
 }

@@ -8,6 +8,7 @@
 //! [`data`] holds the preallocated workspace of the algorithms, [`configuration`] the operations on
 //! the configuration manifold (integrate, difference, …).
 
+pub(crate) mod builder;
 pub mod configuration;
 pub mod data;
 
