@@ -135,3 +135,12 @@ def test_check_reports_tiny_masses_and_inertias(tmp_path, capsys):
     # a light but sound tip is only nearly singular
     assert main(["check", _two_link(tmp_path, 1e-9, 1e-16, tip_axis="1 0 0", tip_type="continuous"), "--states", "2"]) == 0
     assert "joint 'wrist': M is nearly singular along it" in capsys.readouterr().out
+
+
+def test_strict_refuses_what_the_default_fixes_up(capsys):
+    suite = MODELS.parent / "crates" / "treedyn" / "tests" / "malformed"
+    path = str(suite / "warn_triangle_inequality.urdf")
+    assert main(["info", path]) == 0
+    assert "warning: " in capsys.readouterr().err
+    assert main(["info", path, "--strict"]) == 2
+    assert "violates the triangle inequality" in capsys.readouterr().err

@@ -18,13 +18,14 @@ EXPECT = re.compile(r"^<!--\s*(error|warning|loads|options):\s*(.*?)\s*-->$")
 
 
 def expectations(path):
-    """(kind, fragments) from the file's first lines, as crates/treedyn/tests/malformed_check reads them:
-    kind is 'error' (fragments of the message), 'warning' (one list of fragments per warning) or 'loads'."""
-    errors, warns, loads, floating = [], [], False, False
+    """(kind, fragments, options) from the file's first lines, as crates/treedyn/tests/malformed_check
+    reads them: kind is 'error' (fragments of the message), 'warning' (one list of fragments per
+    warning) or 'loads'; options are the keyword arguments of from_urdf (floating_base, strict)."""
+    errors, warns, loads, options = [], [], False, {}
     text = path.read_bytes().decode("utf-8", errors="replace").lstrip("\ufeff")
     for line in text.splitlines():
         line = line.strip()
-        if line.startswith("<?xml"):
+        if not line or line.startswith("<?xml"):
             continue
         m = EXPECT.match(line)
         if not m:
@@ -38,11 +39,11 @@ def expectations(path):
             warns.append([value])
         elif key == "loads":
             loads = True
-        elif key == "options" and value == "floating_base":
-            floating = True
+        elif key == "options" and value in ("floating_base", "strict"):
+            options[value] = True
     kinds = [k for k, present in (("error", errors), ("warning", warns), ("loads", loads)) if present]
     assert len(kinds) == 1, f"{path.name}: needs exactly one kind of expectation"
-    return kinds[0], (errors or warns), floating
+    return kinds[0], (errors or warns), options
 
 
 CASES = sorted(SUITE.glob("*.urdf"))
@@ -54,18 +55,18 @@ def test_the_suite_is_there():
 
 @pytest.mark.parametrize("path", CASES, ids=lambda p: p.name)
 def test_malformed_file(path):
-    kind, fragments, floating = expectations(path)
+    kind, fragments, options = expectations(path)
     start = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         if kind == "error":
             with pytest.raises(td.ModelError) as exc:
-                td.Model.from_urdf(str(path), floating_base=floating)
+                td.Model.from_urdf(str(path), **options)
             for f in fragments:
                 assert f in str(exc.value), f"{str(exc.value)!r} lacks {f!r}"
             assert isinstance(exc.value, ValueError)
         else:
-            model = td.Model.from_urdf(path, floating_base=floating)  # os.PathLike accepted too
+            model = td.Model.from_urdf(path, **options)  # os.PathLike accepted too
             messages = [str(w.message) for w in caught if issubclass(w.category, UserWarning)]
             assert messages == model.warnings
             assert len(messages) == (len(fragments) if kind == "warning" else 0), messages
@@ -79,7 +80,7 @@ def test_malformed_file(path):
 
 def test_errors_from_a_string_name_the_string():
     xml = (SUITE / "limit_not_a_number.urdf").read_text()
-    with pytest.raises(td.ModelError, match=re.escape("<string>:6: joint 'knee': limit lower '-1.57.' is not a number")):
+    with pytest.raises(td.ModelError, match=re.escape("<string>:6: joint 'knee': limit lower '-90deg' is not a number")):
         td.Model.from_urdf(xml)
 
 

@@ -31,7 +31,8 @@ class Model:
 
     @staticmethod
     def from_urdf(
-        path_or_xml: str | os.PathLike[str], floating_base: bool = False, gravity: ArrayLike | None = None
+        path_or_xml: str | os.PathLike[str], floating_base: bool = False, gravity: ArrayLike | None = None,
+        *, strict: bool = False
     ) -> Model: ...
     def with_gravity(self, gravity: ArrayLike) -> Model: ...
     def with_armature(self, armature: float | ArrayLike) -> Model: ...

@@ -17,7 +17,7 @@ from .models import bundled_model_names, load
 def _load(args) -> Model:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        model = load(args.model, floating_base=args.floating_base)
+        model = load(args.model, floating_base=args.floating_base, strict=args.strict)
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)
     armature = getattr(args, "armature", None)
@@ -183,6 +183,8 @@ def main(argv: list[str] | None = None) -> int:
     def add_model_args(p):
         p.add_argument("model", help="a URDF file or the name of a bundled model")
         p.add_argument("--floating-base", action="store_true", help="attach the root link by a free-flyer joint")
+        p.add_argument("--strict", action="store_true",
+                       help="refuse link inertias that break the triangle inequality (loaded with a warning by default)")
 
     p = sub.add_parser("info", help="print the model's joints, bodies and mass", description="Print a model summary.")
     add_model_args(p)

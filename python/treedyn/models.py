@@ -22,13 +22,14 @@ def bundled_model_xml(name: str) -> str:
     return models[stem]
 
 
-def load(model: str | os.PathLike, floating_base: bool = False, gravity=None) -> Model:
-    """Loads ``model``: a URDF file path, a URDF XML string, or the name of a bundled model."""
+def load(model: str | os.PathLike, floating_base: bool = False, gravity=None, *, strict: bool = False) -> Model:
+    """Loads ``model``: a URDF file path, a URDF XML string, or the name of a bundled model;
+    ``strict`` as in :meth:`Model.from_urdf`."""
     text = os.fspath(model)
     if text.lstrip().startswith("<") or os.path.exists(text):
-        return Model.from_urdf(text, floating_base=floating_base, gravity=gravity)
+        return Model.from_urdf(text, floating_base=floating_base, gravity=gravity, strict=strict)
     if os.sep in text or text.endswith(".urdf"):
         raise ValueError(
             f"no URDF file '{text}' (bundled models, loadable by name: {', '.join(bundled_model_names())})"
         )
-    return Model.from_urdf(bundled_model_xml(text), floating_base=floating_base, gravity=gravity)
+    return Model.from_urdf(bundled_model_xml(text), floating_base=floating_base, gravity=gravity, strict=strict)

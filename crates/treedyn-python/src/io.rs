@@ -5,16 +5,20 @@ use treedyn::urdf::{model_from_urdf_str, UrdfOptions};
 
 #[pymethods]
 impl PyModel {
-    /// Loads a URDF from a file path or an XML string.
+    /// Loads a URDF from a file path or an XML string. What other tools read is read too, with
+    /// a warning saying what was fixed up (an inertia that breaks the triangle inequality but is
+    /// positive definite, an XML declaration after blank lines, NUL bytes at the end); `strict`
+    /// refuses the inertia.
     #[staticmethod]
-    #[pyo3(signature = (path_or_xml, floating_base=false, gravity=None))]
+    #[pyo3(signature = (path_or_xml, floating_base=false, gravity=None, *, strict=false))]
     fn from_urdf(
         py: Python<'_>,
         path_or_xml: &Bound<'_, PyAny>,
         floating_base: bool,
         gravity: Option<&Bound<'_, PyAny>>,
+        strict: bool,
     ) -> PyResult<Self> {
-        let mut opts = UrdfOptions { floating_base, ..Default::default() };
+        let mut opts = UrdfOptions { floating_base, strict, ..Default::default() };
         if let Some(g) = gravity {
             if !g.is_none() {
                 let g = in1(g, "gravity", 3)?;

@@ -21,11 +21,16 @@ pub struct UrdfOptions {
     pub floating_base: bool,
     /// Gravity in the world frame (m/s²).
     pub gravity: Vec3,
+    /// Refuse what is otherwise loaded with a warning because other tools load it too: a link
+    /// inertia that is positive definite but breaks the triangle inequality of its principal
+    /// moments (Pinocchio and urdfdom accept it), a lower limit above the upper one (pybullet's
+    /// "no limit"), a number with a stray `.` at its end (pybullet reads it).
+    pub strict: bool,
 }
 
 impl Default for UrdfOptions {
     fn default() -> Self {
-        UrdfOptions { floating_base: false, gravity: Vec3::new(0.0, 0.0, -9.81) }
+        UrdfOptions { floating_base: false, gravity: Vec3::new(0.0, 0.0, -9.81), strict: false }
     }
 }
 
@@ -55,26 +60,52 @@ struct LinkData {
     name: String,
     line: u32,
     inertia: Inertia,
-    /// Line and message when the link's own inertia tensor is not physically consistent.
-    problem: Option<(u32, String)>,
+    /// Line and problem when the link's own inertia tensor is not physically consistent.
+    problem: Option<(u32, InertiaProblem)>,
+}
+
+/// Why a rotational inertia about the centre of mass is impossible.
+#[derive(Clone, Debug)]
+enum InertiaProblem {
+    /// Not positive semi-definite, or singular and breaking the triangle inequality: refused
+    /// (unless the link is welded to a body whose merged inertia is valid).
+    Refused(String),
+    /// Positive definite, but the principal moments break the triangle inequality `I₁ + I₂ ≥ I₃`
+    /// that every mass distribution satisfies. The dynamics stay well defined (M stays positive
+    /// definite), which is why Pinocchio and urdfdom load such files: rounded or hand-tuned
+    /// tensors in real URDFs break it by a few percent. Loaded with a warning unless strict.
+    Triangle(String),
+}
+
+impl InertiaProblem {
+    fn message(&self) -> &str {
+        match self {
+            InertiaProblem::Refused(m) | InertiaProblem::Triangle(m) => m,
+        }
+    }
 }
 
 /// Why a rotational inertia about the centre of mass is impossible, if it is: not positive
 /// semi-definite, or principal moments violating the triangle inequality.
-fn inertia_problem(i: &Mat3) -> Option<String> {
+fn inertia_problem(i: &Mat3) -> Option<InertiaProblem> {
     let e = i.symmetric_eigenvalues();
     let scale = e[2].abs().max(1e-12);
     if e[0] < -1e-9 * scale - 1e-12 {
-        return Some(format!(
+        return Some(InertiaProblem::Refused(format!(
             "inertia tensor is not positive semi-definite (principal moments {:e}, {:e}, {:e})",
             e[0], e[1], e[2]
-        ));
+        )));
     }
     if e[0] + e[1] < e[2] - 1e-6 * scale - 1e-12 {
-        return Some(format!(
-            "inertia tensor violates the triangle inequality: principal moments {:e} + {:e} < {:e}",
-            e[0], e[1], e[2]
-        ));
+        let msg = format!(
+            "inertia tensor violates the triangle inequality: principal moments {:e} + {:e} < {:e} (by {:.2} %)",
+            e[0],
+            e[1],
+            e[2],
+            100.0 * (e[2] - e[0] - e[1]) / e[2]
+        );
+        let definite = e[0] > 1e-9 * scale;
+        return Some(if definite { InertiaProblem::Triangle(msg) } else { InertiaProblem::Refused(msg) });
     }
     None
 }
@@ -100,6 +131,10 @@ struct Reader<'a> {
     source: &'a str,
     /// Byte offset of the start of every line.
     line_starts: Vec<usize>,
+    /// Refuse what is otherwise fixed up with a warning.
+    strict: bool,
+    /// Warnings about numbers read leniently (see [`Reader::floats`]).
+    fixups: std::cell::RefCell<Vec<String>>,
 }
 
 impl<'a> Reader<'a> {
@@ -109,14 +144,27 @@ impl<'a> Reader<'a> {
     fn err(&self, node: roxmltree::Node, element: &str, message: String) -> Error {
         Error::Urdf { source: self.source.into(), line: Some(self.line(node)), element: element.into(), message }
     }
-    /// Parses `n` whitespace-separated finite numbers from attribute `attr` of `node`.
+    /// Parses `n` whitespace-separated finite numbers from attribute `attr` of `node`. A number
+    /// with a stray `.` at its end (`-1.57.`, in pybullet's biped2d_pybullet.urdf, which pybullet
+    /// reads as C's `atof` does) is read without it, with a warning; `strict` refuses it.
     fn floats(&self, node: roxmltree::Node, attr: &str, n: usize, element: &str) -> Result<Option<Vec<f64>>> {
         let Some(text) = node.attribute(attr) else { return Ok(None) };
         let tag = node.tag_name().name();
         let mut out = Vec::with_capacity(n);
         for tok in text.split_whitespace() {
+            let stray_dot = tok.strip_suffix('.').filter(|t| t.contains('.') && !self.strict).and_then(|t| t.parse::<f64>().ok());
             match tok.parse::<f64>() {
                 Ok(x) if x.is_finite() => out.push(x),
+                Err(_) if stray_dot.is_some_and(f64::is_finite) => {
+                    let x = stray_dot.unwrap_or_default();
+                    let mut warnings = self.fixups.borrow_mut();
+                    warnings.push(format!(
+                        "{}:{}: {element}: {tag} {attr} '{tok}' read as {x} (a stray '.' at its end); strict refuses it",
+                        self.source,
+                        self.line(node)
+                    ));
+                    out.push(x);
+                }
                 Ok(_) => {
                     return Err(self.err(node, element, format!("{tag} {attr} '{tok}' is not a finite number")))
                 }
@@ -212,9 +260,41 @@ fn child<'a, 'i>(node: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::
     node.children().find(|c| c.is_element() && c.tag_name().name() == tag)
 }
 
+/// The quirks of real files that urdfdom reads past and so does treedyn, each with a warning:
+/// an XML declaration after blank lines (or after a byte-order mark and blank lines), which XML
+/// forbids, is blanked out in place (so that every line keeps its number); NUL bytes at the end of
+/// the file (a C string written out whole) are dropped. Anything else is left to the XML parser.
+fn fix_up_text<'a>(xml: &'a str, source: &str, warnings: &mut Vec<String>) -> std::borrow::Cow<'a, str> {
+    let mut text = std::borrow::Cow::Borrowed(xml);
+    let body = xml.trim_end_matches(|c: char| c == '\0' || c.is_ascii_whitespace());
+    let nuls = xml[body.len()..].matches('\0').count();
+    if nuls > 0 {
+        warnings.push(format!("{source}: {nuls} NUL byte(s) at the end of the file ignored"));
+        text = std::borrow::Cow::Owned(body.to_string());
+    }
+    let lead = text.len() - text.trim_start_matches('\u{feff}').trim_start().len();
+    let has_space = text[..lead].trim_start_matches('\u{feff}').chars().next().is_some();
+    if has_space && text[lead..].starts_with("<?xml") {
+        if let Some(end) = text[lead..].find("?>") {
+            let line = 1 + text[..lead].matches('\n').count();
+            warnings.push(format!(
+                "{source}:{line}: the XML declaration comes after blank lines, which XML does not allow; read as if it came first"
+            ));
+            let mut s = text.into_owned();
+            let blank: String = s[lead..lead + end + 2].chars().map(|c| if c == '\n' { '\n' } else { ' ' }).collect();
+            s.replace_range(lead..lead + end + 2, &blank);
+            text = std::borrow::Cow::Owned(s);
+        }
+    }
+    text
+}
+
 /// Reads a URDF document into a [`Model`]. `source` names it in error messages (a path, or
 /// `<string>`).
 pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Result<Model> {
+    let mut warnings = Vec::new();
+    let fixed = fix_up_text(xml, source, &mut warnings);
+    let xml: &str = &fixed;
     let doc = roxmltree::Document::parse(xml).map_err(|e| match e {
         // the parser refuses DTDs (entity expansion is a way to blow up memory); say so plainly
         roxmltree::Error::DtdDetected => Error::Xml {
@@ -225,13 +305,12 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
         e => Error::Xml { source: source.into(), line: e.pos().row, message: e.to_string() },
     })?;
     let line_starts = std::iter::once(0).chain(xml.match_indices('\n').map(|(i, _)| i + 1)).collect();
-    let r = Reader { source, line_starts };
+    let r = Reader { source, line_starts, strict: opts.strict, fixups: Default::default() };
     let robot = doc.root_element();
     if robot.tag_name().name() != "robot" {
         return Err(r.err(robot, "document", format!("root element is <{}>, expected <robot>", robot.tag_name().name())));
     }
     let robot_name = robot.attribute("name").unwrap_or("robot").to_string();
-    let mut warnings = Vec::new();
 
     // links
     let mut links: Vec<LinkData> = Vec::new();
@@ -323,8 +402,15 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
                         missing.join("' or '"),
                     ));
                 }
-                if lower > upper {
+                if lower > upper && r.strict {
                     return Err(r.err(l, &el, format!("limit lower {lower} is above upper {upper}")));
+                }
+                if lower > upper {
+                    warnings.push(format!(
+                        "{source}:{}: joint '{name}' ({kind}): limit lower {lower} is above upper {upper}: read as no position limit, as pybullet does (its convention for an unlimited joint); strict refuses it",
+                        r.line(l)
+                    ));
+                    (lower, upper) = (f64::NEG_INFINITY, f64::INFINITY);
                 }
             }
             if kind != "revolute" && kind != "prismatic" && kind != "fixed"
@@ -387,6 +473,8 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
             friction,
         });
     }
+
+    warnings.extend(r.fixups.take());
 
     // the tree: exactly one root, everything reachable from it
     let roots: Vec<usize> = (0..links.len()).filter(|&l| parent_joint[l].is_none()).collect();
@@ -466,14 +554,15 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
             message: "is not reachable from the root link: the joints form a cycle".into(),
         });
     }
-    check_body_inertias(&mut m, &links, source)?;
+    check_body_inertias(&mut m, &links, source, opts.strict)?;
     m.finish_topology();
     Ok(m)
 }
 
 /// Rejects bodies whose merged inertia is impossible (naming the offending link), and warns about
-/// links whose own tensor is impossible but whose body's merged inertia is valid.
-fn check_body_inertias(m: &mut Model, links: &[LinkData], source: &str) -> Result<()> {
+/// links whose own tensor is impossible but whose body's merged inertia is valid, and (unless
+/// `strict`) about bodies whose inertia only breaks the triangle inequality.
+fn check_body_inertias(m: &mut Model, links: &[LinkData], source: &str, strict: bool) -> Result<()> {
     let link_of_frame: HashMap<&str, &LinkData> = links.iter().map(|l| (l.name.as_str(), l)).collect();
     // the links on each body, in one pass (a body per link at most)
     let mut on_bodies: Vec<Vec<&LinkData>> = vec![Vec::new(); m.n_bodies()];
@@ -494,30 +583,40 @@ fn check_body_inertias(m: &mut Model, links: &[LinkData], source: &str) -> Resul
             });
         }
         let body_problem = inertia_problem(&m.inertias[b].inertia_about_com());
-        for l in on_body.iter().filter(|l| l.problem.is_some()) {
-            let (line, msg) = l.problem.clone().unwrap_or_default();
-            match &body_problem {
-                Some(_) => {
-                    return Err(Error::Urdf {
-                        source: source.into(),
-                        line: Some(line),
-                        element: format!("link '{}'", l.name),
-                        message: msg,
-                    })
-                }
-                None => m.warnings.push(format!(
+        // a body that only breaks the triangle inequality, through links that do, loads unless
+        // strict, with a warning per such link; anything else impossible about it is refused,
+        // naming the first link at fault
+        let tolerated = matches!(body_problem, Some(InertiaProblem::Triangle(_)))
+            && !strict
+            && on_body.iter().all(|l| !matches!(l.problem, Some((_, InertiaProblem::Refused(_)))))
+            && on_body.iter().any(|l| l.problem.is_some());
+        for l in on_body.iter() {
+            let Some((line, problem)) = &l.problem else { continue };
+            let msg = problem.message();
+            if body_problem.is_none() {
+                m.warnings.push(format!(
                     "{source}:{line}: link '{}': {msg}; accepted because body '{}', which it is part of, has a physically valid inertia",
                     l.name, m.body_names[b]
-                )),
+                ));
+            } else if tolerated {
+                m.warnings.push(format!(
+                    "{source}:{line}: link '{}': {msg}; loaded as it is, as Pinocchio and urdfdom do (the tensor is positive definite, so M stays positive definite); strict refuses it",
+                    l.name
+                ));
+            } else {
+                return Err(Error::Urdf { source: source.into(), line: Some(*line), element: format!("link '{}'", l.name), message: msg.into() });
             }
         }
-        if let Some(msg) = body_problem {
-            return Err(Error::Urdf {
-                source: source.into(),
-                line,
-                element: format!("body '{}'", m.body_names[b]),
-                message: format!("merged {msg}"),
-            });
+        match body_problem {
+            Some(p) if !tolerated => {
+                return Err(Error::Urdf {
+                    source: source.into(),
+                    line,
+                    element: format!("body '{}'", m.body_names[b]),
+                    message: format!("merged {}", p.message()),
+                })
+            }
+            _ => {}
         }
     }
     Ok(())

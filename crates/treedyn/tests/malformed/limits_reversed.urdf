@@ -1,4 +1,5 @@
-<!-- error: limits_reversed.urdf:6: joint 'j': limit lower 1.5 is above upper -1.5 -->
+<!-- error: limits_reversed.urdf:7: joint 'j': limit lower 1.5 is above upper -1.5 -->
+<!-- options: strict -->
 <robot name="r">
   <link name="a"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
   <link name="b"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>

@@ -1,4 +1,5 @@
-<!-- error: triangle_inequality.urdf:5: link 'b': inertia tensor violates the triangle inequality -->
+<!-- error: triangle_inequality.urdf:6: link 'b': inertia tensor violates the triangle inequality -->
+<!-- options: strict -->
 <robot name="r">
   <link name="a"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
   <link name="b"><inertial><mass value="1"/>

@@ -8,7 +8,9 @@
 //!   each line matching its own warning (a line starting with `accepted because` is a further
 //!   fragment of the previous line's warning);
 //! - `<!-- loads: WHAT -->`: the model loads without warnings;
-//! - `<!-- options: floating_base -->`: load with a free-flyer.
+//! - `<!-- options: floating_base -->`: load with a free-flyer; `<!-- options: strict -->`: strictly.
+//!
+//! Blank lines before the expectations (and before the declaration) are skipped.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
@@ -27,6 +29,8 @@ pub struct Case {
     pub warnings: Vec<Vec<String>>,
     /// Load with a floating base.
     pub floating_base: bool,
+    /// Load with `strict`.
+    pub strict: bool,
 }
 
 /// What loading a case gave.
@@ -51,11 +55,11 @@ pub fn cases(dir: &Path) -> Result<Vec<Case>, String> {
 fn parse_case(path: PathBuf) -> Result<Case, String> {
     let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let text = String::from_utf8_lossy(&bytes);
-    let mut case = Case { path, errors: Vec::new(), warnings: Vec::new(), floating_base: false };
+    let mut case = Case { path, errors: Vec::new(), warnings: Vec::new(), floating_base: false, strict: false };
     let mut loads = false;
     for line in text.trim_start_matches('\u{feff}').lines() {
         let line = line.trim();
-        if line.starts_with("<?xml") {
+        if line.is_empty() || line.starts_with("<?xml") {
             continue;
         }
         let Some(body) = line.strip_prefix("<!--").and_then(|l| l.strip_suffix("-->")) else { break };
@@ -70,6 +74,7 @@ fn parse_case(path: PathBuf) -> Result<Case, String> {
             "warning" => case.warnings.push(vec![value]),
             "loads" => loads = true,
             "options" if value == "floating_base" => case.floating_base = true,
+            "options" if value == "strict" => case.strict = true,
             _ => break,
         }
     }
@@ -83,7 +88,7 @@ fn parse_case(path: PathBuf) -> Result<Case, String> {
 /// Loads the case and checks its expectation; `Err` describes the mismatch.
 pub fn check(case: &Case) -> Result<Outcome, String> {
     let name = case.path.display().to_string();
-    let opts = UrdfOptions { floating_base: case.floating_base, ..Default::default() };
+    let opts = UrdfOptions { floating_base: case.floating_base, strict: case.strict, ..Default::default() };
     let start = Instant::now();
     let result = model_from_urdf_file(&name, &opts);
     let elapsed = start.elapsed();
