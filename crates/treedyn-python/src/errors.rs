@@ -4,7 +4,7 @@ use pyo3::create_exception;
 
 use crate::prelude::*;
 
-create_exception!(_core, ModelError, PyValueError, "A URDF or model that is not a valid kinematic tree.");
+create_exception!(_core, ModelError, PyValueError, "A URDF or MJCF file, or a model, that is not a valid kinematic tree.");
 create_exception!(
     _core,
     SimulationError,
@@ -20,7 +20,7 @@ create_exception!(
 
 pub(crate) fn to_py(e: Error) -> PyErr {
     match e {
-        Error::Io { .. } | Error::Xml { .. } | Error::Urdf { .. } => ModelError::new_err(e.to_string()),
+        Error::Io { .. } | Error::Xml { .. } | Error::Urdf { .. } | Error::Mjcf { .. } => ModelError::new_err(e.to_string()),
         Error::Singular { .. } => SingularInertiaError::new_err(e.to_string()),
         Error::Dimension { argument, expected, got } => {
             PyValueError::new_err(format!("argument '{argument}' has shape ({got},), expected ({expected},)"))

@@ -1,7 +1,34 @@
-//! Loading models: `Model.from_urdf`, the source it was read from, and the bundled models.
+//! Loading models: `Model.from_urdf`, `Model.from_mjcf`, the source a model was read from, and
+//! the bundled models.
 
+use crate::model::Source;
 use crate::prelude::*;
+use treedyn::io::mjcf::{model_from_mjcf_file, model_from_mjcf_str, MjcfOptions};
 use treedyn::urdf::{model_from_urdf_str, UrdfOptions};
+
+/// The text of a `str` or `os.PathLike` argument.
+fn text_of(py: Python<'_>, path_or_xml: &Bound<'_, PyAny>) -> PyResult<String> {
+    if path_or_xml.is_instance_of::<PyString>() {
+        path_or_xml.extract()
+    } else {
+        // os.PathLike
+        let os = py.import("os")?;
+        os.call_method1("fspath", (path_or_xml,))?.extract()
+    }
+}
+
+/// Whether a `str` argument is XML text (a byte-order mark before it included), not a path.
+fn is_xml(text: &str) -> bool {
+    text.trim_start_matches('\u{feff}').trim_start().starts_with('<')
+}
+
+/// Raises each of the model's warnings as a Python `UserWarning`.
+fn warn_all(py: Python<'_>, model: &Model) -> PyResult<()> {
+    for w in &model.warnings {
+        PyErr::warn(py, &py.get_type::<PyUserWarning>(), &std::ffi::CString::new(w.as_str()).unwrap_or_default(), 1)?;
+    }
+    Ok(())
+}
 
 #[pymethods]
 impl PyModel {
@@ -25,41 +52,72 @@ impl PyModel {
                 opts.gravity = Vec3::new(s[0], s[1], s[2]);
             }
         }
-        let text: String = if path_or_xml.is_instance_of::<PyString>() {
-            path_or_xml.extract()?
-        } else {
-            // os.PathLike
-            let os = py.import("os")?;
-            os.call_method1("fspath", (path_or_xml,))?.extract()?
-        };
-        // XML text (a byte-order mark before it included), else a path
-        let (model, xml, path) = if text.trim_start_matches('\u{feff}').trim_start().starts_with('<') {
+        let text = text_of(py, path_or_xml)?;
+        // XML text, else a path
+        let (model, xml, path) = if is_xml(&text) {
             (model_from_urdf_str(&text, "<string>", &opts), text, None)
         } else {
             let xml = treedyn::urdf::read_urdf_file(&text).map_err(to_py)?;
             (model_from_urdf_str(&xml, &text, &opts), xml, Some(text))
         };
         let model = model.map_err(to_py)?;
-        for w in &model.warnings {
-            PyErr::warn(py, &py.get_type::<PyUserWarning>(), &std::ffi::CString::new(w.as_str()).unwrap_or_default(), 1)?;
-        }
-        Ok(PyModel::new(model, Some(xml), path))
+        warn_all(py, &model)?;
+        Ok(PyModel::new(model, Source { xml: Some(xml), path, format: Some("urdf") }))
     }
 
-    /// The URDF text the model was read from.
+    /// Loads an MJCF (MuJoCo XML) from a file path or an XML string (whose `<include>` files are
+    /// found relative to the working directory). q is MuJoCo's qpos; v is its qvel but for free
+    /// joints, whose v is the body twist [ω; v] in the body frame (`treedyn.interop.mujoco`
+    /// converts). Warnings (what is not loaded) are raised as `UserWarning`; with `strict=True`
+    /// each is a `ModelError` instead.
+    #[staticmethod]
+    #[pyo3(signature = (path_or_xml, *, strict=false))]
+    fn from_mjcf(py: Python<'_>, path_or_xml: &Bound<'_, PyAny>, strict: bool) -> PyResult<Self> {
+        let opts = MjcfOptions { strict };
+        let text = text_of(py, path_or_xml)?;
+        let (model, xml, path) = if is_xml(&text) {
+            (model_from_mjcf_str(&text, "<string>", &opts), text, None)
+        } else {
+            let xml = std::fs::read_to_string(&text).ok();
+            (model_from_mjcf_file(&text, &opts), xml.unwrap_or_default(), Some(text))
+        };
+        let model = model.map_err(to_py)?;
+        warn_all(py, &model)?;
+        Ok(PyModel::new(model, Source { xml: Some(xml), path, format: Some("mjcf") }))
+    }
+
+    /// The text the model was read from (URDF or MJCF; None for a model not read from a file).
+    #[getter]
+    fn source_xml(&self) -> Option<&str> {
+        self.source.xml.as_deref()
+    }
+
+    /// The file the model was read from (None when read from a string).
+    #[getter]
+    fn source_path(&self) -> Option<&str> {
+        self.source.path.as_deref()
+    }
+
+    /// The format of the source: `urdf` or `mjcf`.
+    #[getter]
+    fn source_format(&self) -> Option<&str> {
+        self.source.format
+    }
+
+    /// The URDF text the model was read from (None for a model read from MJCF).
     #[getter]
     fn urdf_xml(&self) -> Option<&str> {
-        self.urdf_xml.as_deref()
+        self.source.xml.as_deref().filter(|_| self.source.format == Some("urdf"))
     }
 
-    /// The URDF file the model was read from (None when read from a string).
+    /// The URDF file the model was read from (None when read from a string or from MJCF).
     #[getter]
     fn urdf_path(&self) -> Option<&str> {
-        self.urdf_path.as_deref()
+        self.source.path.as_deref().filter(|_| self.source.format == Some("urdf"))
     }
 }
 
-/// `{name: URDF text}` of the models bundled with treedyn.
+/// `{name: text}` of the models bundled with treedyn (URDF, or MJCF for the `.xml` ones).
 #[pyfunction]
 pub(crate) fn bundled_models() -> std::collections::BTreeMap<&'static str, &'static str> {
     treedyn::io::bundled::BUNDLED_MODELS.iter().copied().collect()

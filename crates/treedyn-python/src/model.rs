@@ -7,28 +7,36 @@ use std::sync::Mutex;
 use crate::derivatives::Derivatives;
 use crate::prelude::*;
 
+/// Where a model was read from: the text, the file (None for a string) and the format
+/// (`urdf`, `mjcf`).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Source {
+    pub(crate) xml: Option<String>,
+    pub(crate) path: Option<String>,
+    pub(crate) format: Option<&'static str>,
+}
+
 /// A robot model (kinematic tree, joint models, inertias, limits) with its own workspace.
 #[pyclass(frozen, name = "Model", module = "treedyn")]
 pub(crate) struct PyModel {
     pub(crate) model: Model,
     /// The workspace of calls on one state.
     pub(crate) work: Mutex<Work>,
-    /// The URDF text the model was read from, and its path when read from a file.
-    pub(crate) urdf_xml: Option<String>,
-    pub(crate) urdf_path: Option<String>,
+    /// The text the model was read from, its path when read from a file, and its format.
+    pub(crate) source: Source,
     /// Frame index by name (the first frame of that name, as `Model::frame_id` finds): a call naming
     /// a frame looks it up in O(1), not by comparing with every frame's name.
     pub(crate) frame_ids: HashMap<String, usize>,
 }
 
 impl PyModel {
-    pub(crate) fn new(model: Model, urdf_xml: Option<String>, urdf_path: Option<String>) -> Self {
+    pub(crate) fn new(model: Model, source: Source) -> Self {
         let work = Mutex::new(Work { data: Data::new(&model), spare: Spare::new() });
         let mut frame_ids = HashMap::with_capacity(model.frames.len());
         for (i, f) in model.frames.iter().enumerate() {
             frame_ids.entry(f.name.clone()).or_insert(i);
         }
-        PyModel { model, work, urdf_xml, urdf_path, frame_ids }
+        PyModel { model, work, source, frame_ids }
     }
 
     /// Runs `f` on this model's workspace (or on a fresh one if another thread holds it).
@@ -108,7 +116,7 @@ impl PyModel {
         }
         let mut m = self.model.clone();
         m.set_gravity(Vec3::new(s[0], s[1], s[2]));
-        Ok(PyModel::new(m, self.urdf_xml.clone(), self.urdf_path.clone()))
+        Ok(PyModel::new(m, self.source.clone()))
     }
 
     /// The robot's name.
@@ -141,7 +149,8 @@ impl PyModel {
         self.model.joint_names().iter().map(|s| s.to_string()).collect()
     }
 
-    /// URDF types of the moving joints (revolute, continuous, prismatic, planar, floating).
+    /// Types of the moving joints as the file writes them (URDF revolute, continuous, prismatic,
+    /// planar, floating; MJCF hinge, slide, ball, free).
     #[getter]
     fn joint_types(&self) -> Vec<String> {
         self.model.joints[1..].iter().map(|j| j.kind.clone()).collect()
@@ -153,7 +162,7 @@ impl PyModel {
         self.model.body_names.clone()
     }
 
-    /// Frame names: every URDF link.
+    /// Frame names: every URDF link; every MJCF body and site.
     #[getter]
     fn frame_names(&self) -> Vec<String> {
         self.model.frames.iter().map(|f| f.name.clone()).collect()
@@ -207,13 +216,26 @@ impl PyModel {
         out1(py, &self.model.effort_limit)
     }
 
-    /// Viscous damping (nv,) from URDF <dynamics>.
+    /// Spring stiffness per coordinate of v (nv,), from MJCF `stiffness` (zero for URDF).
+    #[getter]
+    fn stiffness<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.stiffness)
+    }
+
+    /// Where the joint springs are relaxed (nq,): a configuration (MJCF `springref`, a free
+    /// joint's written pose; neutral unless set).
+    #[getter]
+    fn spring_reference<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.spring_reference)
+    }
+
+    /// Viscous damping (nv,) from URDF <dynamics> or MJCF `damping`.
     #[getter]
     fn damping<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         out1(py, &self.model.damping)
     }
 
-    /// Coulomb friction (nv,) from URDF <dynamics>.
+    /// Coulomb friction (nv,) from URDF <dynamics> or MJCF `frictionloss`.
     #[getter]
     fn friction<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         out1(py, &self.model.friction)
@@ -279,7 +301,7 @@ impl PyModel {
         };
         let mut m = self.model.clone();
         m.set_armature(&values).map_err(to_py)?;
-        Ok(PyModel::new(m, self.urdf_xml.clone(), self.urdf_path.clone()))
+        Ok(PyModel::new(m, self.source.clone()))
     }
 
     fn __repr__(&self) -> String {

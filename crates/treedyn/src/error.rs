@@ -12,7 +12,7 @@ pub enum Error {
         /// The operating system's message.
         message: String,
     },
-    /// The URDF is not well-formed XML.
+    /// The model file (URDF or MJCF) is not well-formed XML.
     Xml {
         /// The file name, or `<string>`.
         source: String,
@@ -28,6 +28,18 @@ pub enum Error {
         /// The line of the offending element (1-based), when known.
         line: Option<u32>,
         /// The offending element, e.g. `joint 'knee'`.
+        element: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The MJCF (MuJoCo XML) is well-formed XML but not a model treedyn can build: the file (the
+    /// main file or the included one the element is in), line and element, as for [`Error::Urdf`].
+    Mjcf {
+        /// The file name, or `<string>`.
+        source: String,
+        /// The line of the offending element (1-based), when known.
+        line: Option<u32>,
+        /// The offending element, e.g. `joint 'knee'` or `<geom>`.
         element: String,
         /// What is wrong.
         message: String,
@@ -98,7 +110,7 @@ impl fmt::Display for Error {
             Error::Xml { source, line, message } => {
                 write!(f, "{source}:{line}: malformed XML: {message}")
             }
-            Error::Urdf { source, line, element, message } => match line {
+            Error::Urdf { source, line, element, message } | Error::Mjcf { source, line, element, message } => match line {
                 Some(l) => write!(f, "{source}:{l}: {element}: {message}"),
                 None => write!(f, "{source}: {element}: {message}"),
             },

@@ -1,4 +1,5 @@
-//! Reading robot models: the URDF importer and the models bundled with treedyn.
+//! Reading robot models: the URDF and MJCF importers and the models bundled with treedyn.
 
 pub mod bundled;
+pub mod mjcf;
 pub mod urdf;

@@ -82,6 +82,8 @@ impl Model {
             damping: Vec::new(),
             friction: Vec::new(),
             armature: Vec::new(),
+            stiffness: Vec::new(),
+            spring_reference: Vec::new(),
             v_body: Vec::new(),
             quaternions: Vec::new(),
             parent_dof: Vec::new(),
@@ -114,6 +116,9 @@ impl Model {
             self.quaternions.push((b, self.nq + 3));
         }
         let one_dof = nq == 1;
+        let mut relaxed = [0.0; 7];
+        model.neutral(&mut relaxed[..nq]);
+        self.spring_reference.extend_from_slice(&relaxed[..nq]);
         for _ in 0..nq {
             self.lower_position_limit.push(if one_dof { j.lower } else { f64::NEG_INFINITY });
             self.upper_position_limit.push(if one_dof { j.upper } else { f64::INFINITY });
@@ -132,6 +137,7 @@ impl Model {
             self.damping.push(j.damping);
             self.friction.push(j.friction);
             self.armature.push(j.armature);
+            self.stiffness.push(0.0);
             self.v_body.push(b);
         }
         self.nq += nq;

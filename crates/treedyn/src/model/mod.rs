@@ -22,10 +22,10 @@ pub const NO_PARENT: usize = usize::MAX;
 /// One moving joint (or the placeholder of the root body).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Joint {
-    /// The joint's name (from the URDF; `root_joint` for a free-flyer added at load time).
+    /// The joint's name (from the file; `root_joint` for a free-flyer added at load time).
     pub name: String,
-    /// The URDF type as written: `revolute`, `continuous`, `prismatic`, `planar`, `floating`
-    /// (`fixed` only for body 0's placeholder).
+    /// The type as the file writes it: URDF `revolute`, `continuous`, `prismatic`, `planar`,
+    /// `floating`; MJCF `hinge`, `slide`, `ball`, `free` (`fixed` only for body 0's placeholder).
     pub kind: String,
     /// Motion model.
     pub model: JointModel,
@@ -53,21 +53,23 @@ impl Joint {
     }
 }
 
-/// A named frame: one per URDF link, attached to the body that carries it.
+/// A named frame: one per URDF link, or per MJCF body and site, attached to the body that
+/// carries it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Frame {
-    /// The URDF link name.
+    /// The URDF link name, or the MJCF body or site name.
     pub name: String,
     /// The body the frame is rigidly attached to.
     pub body: usize,
     /// Placement of the frame in the body frame (`body_M_frame`).
     pub placement: Transform,
-    /// The link's own inertia, in the frame (zero when the link has no `<inertial>`).
+    /// The link's (MJCF body's) own inertia, in the frame (zero when it has none, and for sites).
     pub inertia: Inertia,
 }
 
 /// A kinematic tree with its inertial parameters and joint limits. Build it from URDF with
-/// [`crate::io::urdf::model_from_urdf_str`] or [`crate::io::urdf::model_from_urdf_file`].
+/// [`crate::io::urdf::model_from_urdf_str`] or [`crate::io::urdf::model_from_urdf_file`], from
+/// MJCF with [`crate::io::mjcf::model_from_mjcf_str`] or [`crate::io::mjcf::model_from_mjcf_file`].
 #[derive(Clone, Debug)]
 pub struct Model {
     /// The robot's name.
@@ -77,7 +79,8 @@ pub struct Model {
     /// Number of velocity coordinates (length of v, a, τ).
     pub nv: usize,
     /// Body names, `n_bodies` of them: the child link of each body's joint (body 0: the root link,
-    /// or `universe` for a free-flyer added at load time).
+    /// or `universe` for a free-flyer added at load time; MJCF: `world`, and each body's name, an
+    /// MJCF body with several joints being one body per joint, see [`crate::io::mjcf`]).
     pub body_names: Vec<String>,
     /// Parent body of each body (`parent[0] = 0`, `parent[i] < i`).
     pub parent: Vec<usize>,
@@ -85,7 +88,7 @@ pub struct Model {
     pub joints: Vec<Joint>,
     /// Spatial inertia of each body in its own frame, fixed-joint children merged in.
     pub inertias: Vec<Inertia>,
-    /// Every URDF link as a frame.
+    /// Every URDF link as a frame; for MJCF, every body (the world included) and every site.
     pub frames: Vec<Frame>,
     /// Gravity in the world frame (m/s²).
     pub gravity: Vec3,
@@ -102,8 +105,17 @@ pub struct Model {
     /// Coulomb friction per coordinate of v (N·m or N), from URDF `<dynamics>`.
     pub friction: Vec<f64>,
     /// Armature (rotor inertia reflected through the gearbox) per coordinate of v (kg·m² or kg),
-    /// added to the diagonal of M by RNEA, CRBA and ABA alike; zero unless set.
+    /// added to the diagonal of M by RNEA, CRBA and ABA alike; zero unless set (MJCF: the
+    /// joint's `armature` plus each joint actuator's `armature × gear²`).
     pub armature: Vec<f64>,
+    /// Joint spring stiffness per coordinate of v (N·m/rad or N/m; zero unless set, from MJCF
+    /// `stiffness`), applied with [`Model::spring_reference`] by the simulator's joint dynamics
+    /// ([`crate::simulation::simulate::spring_forces`]).
+    pub stiffness: Vec<f64>,
+    /// The spring reference per coordinate of q (nq; a configuration): where each joint's spring
+    /// is relaxed (MJCF `springref` of a hinge or slide; a free joint's initial pose). The neutral
+    /// configuration unless set.
+    pub spring_reference: Vec<f64>,
     /// Joint (body) owning each coordinate of v.
     pub v_body: Vec<usize>,
     /// Featherstone's λ: the parent coordinate of each coordinate of v (the previous coordinate

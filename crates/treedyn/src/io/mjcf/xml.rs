@@ -1,0 +1,205 @@
+//! The MJCF document as a tree of elements that remember their file and line, with every
+//! `<include>` replaced by the children of the included file's root element (as MuJoCo does:
+//! a path is tried relative to the main file's folder first, then relative to the including
+//! file's folder; a file included twice is an error). Numbers are read here, each error naming
+//! the file, the line and the element.
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
+
+use crate::error::{Error, Result};
+
+/// One XML element of the (include-expanded) document.
+#[derive(Clone, Debug)]
+pub(crate) struct Elem {
+    /// The tag, e.g. `body`.
+    pub tag: String,
+    /// The attributes in document order.
+    pub attrs: Vec<(String, String)>,
+    /// The child elements in document order (text and comments dropped).
+    pub children: Vec<Elem>,
+    /// The file the element is written in (the main file's name, or `<string>`).
+    pub file: Rc<str>,
+    /// Its line in that file (1-based).
+    pub line: u32,
+}
+
+impl Elem {
+    /// The value of attribute `name`.
+    pub fn attr(&self, name: &str) -> Option<&str> {
+        self.attrs.iter().find(|(k, _)| k == name).map(|(_, v)| v.as_str())
+    }
+    /// The children with tag `tag`.
+    pub fn children_named<'s>(&'s self, tag: &'s str) -> impl Iterator<Item = &'s Elem> + 's {
+        self.children.iter().filter(move |c| c.tag == tag)
+    }
+    /// How errors name the element: `joint 'knee'`, or `<joint>` when it has no name.
+    pub fn describe(&self) -> String {
+        match self.attr("name") {
+            Some(n) => format!("{} '{n}'", self.tag),
+            None => format!("<{}>", self.tag),
+        }
+    }
+    /// An [`Error::Mjcf`] at this element.
+    pub fn err(&self, message: impl Into<String>) -> Error {
+        Error::Mjcf { source: self.file.to_string(), line: Some(self.line), element: self.describe(), message: message.into() }
+    }
+    /// Refuses attributes outside `known` (a misspelt attribute would otherwise be silently ignored).
+    pub fn check_attrs(&self, known: &[&str]) -> Result<()> {
+        for (k, _) in &self.attrs {
+            if !known.contains(&k.as_str()) {
+                return Err(self.err(format!("unknown attribute '{k}' of <{}> (known: {})", self.tag, known.join(", "))));
+            }
+        }
+        Ok(())
+    }
+    /// The numbers of attribute `attr`: at least `min` and at most `max` of them, each finite.
+    pub fn nums(&self, attr: &str, min: usize, max: usize) -> Result<Option<Vec<f64>>> {
+        let Some(text) = self.attr(attr) else { return Ok(None) };
+        Ok(Some(self.parse_nums(attr, text, min, max)?))
+    }
+    /// [`Elem::nums`] of a text that is not (or no longer) in this element's attributes, e.g. one
+    /// inherited from a default class.
+    pub fn parse_nums(&self, attr: &str, text: &str, min: usize, max: usize) -> Result<Vec<f64>> {
+        let mut out = Vec::new();
+        for tok in text.split_whitespace() {
+            match tok.parse::<f64>() {
+                Ok(x) if x.is_finite() => out.push(x),
+                Ok(_) => return Err(self.err(format!("{attr} '{tok}' is not a finite number"))),
+                Err(_) => return Err(self.err(format!("{attr} '{tok}' is not a number"))),
+            }
+        }
+        if out.len() < min || out.len() > max {
+            let want = if min == max { format!("{min}") } else { format!("{min} to {max}") };
+            return Err(self.err(format!("{attr} '{text}' has {} numbers, expected {want}", out.len())));
+        }
+        Ok(out)
+    }
+    /// The `N` numbers of attribute `attr`, exactly `N`.
+    pub fn array<const N: usize>(&self, attr: &str) -> Result<Option<[f64; N]>> {
+        Ok(self.nums(attr, N, N)?.map(|v| {
+            let mut a = [0.0; N];
+            a.copy_from_slice(&v);
+            a
+        }))
+    }
+    /// The one number of attribute `attr`.
+    pub fn num(&self, attr: &str) -> Result<Option<f64>> {
+        Ok(self.nums(attr, 1, 1)?.map(|v| v[0]))
+    }
+    /// An integer attribute.
+    pub fn int(&self, attr: &str) -> Result<Option<i64>> {
+        let Some(text) = self.attr(attr) else { return Ok(None) };
+        text.trim().parse::<i64>().map(Some).map_err(|_| self.err(format!("{attr} '{text}' is not an integer")))
+    }
+    /// A keyword attribute, one of `choices`.
+    pub fn keyword(&self, attr: &str, choices: &[&str]) -> Result<Option<String>> {
+        let Some(text) = self.attr(attr) else { return Ok(None) };
+        let t = text.trim();
+        if choices.contains(&t) {
+            Ok(Some(t.to_string()))
+        } else {
+            Err(self.err(format!("{attr} '{text}' is not one of {}", choices.join(", "))))
+        }
+    }
+    /// A boolean attribute (`true` / `false`).
+    pub fn boolean(&self, attr: &str) -> Result<Option<bool>> {
+        Ok(self.keyword(attr, &["true", "false"])?.map(|t| t == "true"))
+    }
+}
+
+/// Reads an MJCF document: parses `xml` (named `source` in messages) and expands its includes,
+/// relative to `dir` (the main file's folder, or the working directory for a string).
+pub(crate) fn load(xml: &str, source: &str, dir: &Path) -> Result<Elem> {
+    let mut loader = Loader { main_dir: dir.to_path_buf(), included: HashSet::new() };
+    let mut root = parse(xml, source)?;
+    loader.expand(&mut root, dir)?;
+    Ok(root)
+}
+
+/// The text of the file `path`; a file that is not UTF-8 is an error naming the line and byte.
+pub(crate) fn read_text(path: &str) -> Result<String> {
+    let bytes = std::fs::read(path).map_err(|e| Error::Io { path: path.into(), message: e.to_string() })?;
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let line = 1 + bytes[..at].iter().filter(|&&b| b == b'\n').count();
+        Error::Mjcf {
+            source: path.into(),
+            line: Some(u32::try_from(line).unwrap_or(u32::MAX)),
+            element: "file".into(),
+            message: format!("is not UTF-8 text (byte 0x{:02x}): save it as UTF-8", bytes.get(at).copied().unwrap_or(0)),
+        }
+    })
+}
+
+/// Parses one XML text into an [`Elem`] tree.
+fn parse(xml: &str, source: &str) -> Result<Elem> {
+    let doc = roxmltree::Document::parse(xml).map_err(|e| match e {
+        roxmltree::Error::DtdDetected => Error::Xml {
+            source: source.into(),
+            line: xml.find("<!DOCTYPE").map_or(1, |k| 1 + xml[..k].matches('\n').count() as u32),
+            message: "a DOCTYPE declaration (DTD) is not supported: remove it, an MJCF file needs none".into(),
+        },
+        e => Error::Xml { source: source.into(), line: e.pos().row, message: e.to_string() },
+    })?;
+    let file: Rc<str> = Rc::from(source);
+    fn convert(doc: &roxmltree::Document, n: roxmltree::Node, file: &Rc<str>) -> Elem {
+        Elem {
+            tag: n.tag_name().name().to_string(),
+            attrs: n.attributes().map(|a| (a.name().to_string(), a.value().to_string())).collect(),
+            children: n.children().filter(|c| c.is_element()).map(|c| convert(doc, c, file)).collect(),
+            file: file.clone(),
+            line: doc.text_pos_at(n.range().start).row,
+        }
+    }
+    Ok(convert(&doc, doc.root_element(), &file))
+}
+
+struct Loader {
+    main_dir: PathBuf,
+    /// Every file included so far (as resolved), to refuse a second inclusion (and cycles).
+    included: HashSet<PathBuf>,
+}
+
+impl Loader {
+    /// Replaces the `<include>` elements below `e` (written in a file of folder `dir`).
+    fn expand(&mut self, e: &mut Elem, dir: &Path) -> Result<()> {
+        let mut out = Vec::with_capacity(e.children.len());
+        for mut c in std::mem::take(&mut e.children) {
+            if !c.tag.eq_ignore_ascii_case("include") {
+                self.expand(&mut c, dir)?;
+                out.push(c);
+                continue;
+            }
+            if !c.children.is_empty() {
+                return Err(c.err("an <include> cannot have children"));
+            }
+            c.check_attrs(&["file"])?;
+            let file = c.attr("file").ok_or_else(|| c.err("has no 'file' attribute"))?;
+            let given = Path::new(file);
+            let candidates: Vec<PathBuf> =
+                if given.is_absolute() { vec![given.to_path_buf()] } else { vec![self.main_dir.join(given), dir.join(given)] };
+            let Some(path) = candidates.iter().find(|p| p.is_file()).cloned() else {
+                let tried: Vec<String> = candidates.iter().map(|p| format!("'{}'", p.display())).collect();
+                return Err(c.err(format!("included file '{file}' not found (tried {})", tried.join(" and "))));
+            };
+            let key = std::fs::canonicalize(&path).unwrap_or_else(|_| path.clone());
+            if !self.included.insert(key) {
+                return Err(c.err(format!("file '{}' is already included (a file can be included once)", path.display())));
+            }
+            let name = path.to_string_lossy().into_owned();
+            let text = read_text(&name)?;
+            let mut root = parse(&text, &name)?;
+            if root.children.is_empty() {
+                return Err(c.err(format!("included file '{name}' is empty (its root element has no children)")));
+            }
+            let next_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+            self.expand(&mut root, &next_dir)?;
+            out.extend(root.children);
+        }
+        e.children = out;
+        Ok(())
+    }
+}
