@@ -14,6 +14,11 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet "maturin>=1.5,<2" "numpy>=1.22" "matplotlib>=3.5" "pytest>=7" "pin>=3,<5" "example-robot-data>=4" "selenium>=4.10"
+	# the MuJoCo oracle of tests/test_mjcf.py (mujoco-core: the engine, numpy only) and the MJCF
+	# files it reads (gymnasium's and dm_control's XML only: their dependencies are not needed);
+	# exact versions, as the test lists every file of these packages
+	$(PY) -m pip install --quiet "mujoco-core==4.1.0"
+	$(PY) -m pip install --quiet --no-deps "mujoco==4.1.0" "gymnasium==1.4.0" "dm_control==1.0.53"
 	touch $@
 
 venv: $(STAMP)

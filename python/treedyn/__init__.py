@@ -1,10 +1,10 @@
 """treedyn: rigid-body dynamics for robots whose links form a kinematic tree.
 
-Load a URDF and compute inverse dynamics (RNEA), the mass matrix (CRBA), bias forces, gravity,
+Load a URDF or MJCF (MuJoCo XML) and compute inverse dynamics (RNEA), the mass matrix (CRBA), bias forces, gravity,
 the Coriolis matrix, Jacobians and forward dynamics (ABA), with numpy arrays in and out::
 
     import treedyn as td
-    model = td.Model.from_urdf("robot.urdf")
+    model = td.Model.from_urdf("robot.urdf")       # or td.Model.from_mjcf("robot.xml"), td.load(...)
     q = model.neutral()
     tau = model.rnea(q, v, a)
 
@@ -16,7 +16,7 @@ frames, free-flyer q = [x, y, z, qw, qx, qy, qz] and v = [ω; v] in the base fra
 from . import control, controllers
 from ._core import Model, ModelError, SimulationError, SingularInertiaError, __version__, get_num_threads, set_num_threads
 from .control import dlqr, linearize_step
-from .models import bundled_model_names, bundled_model_xml, load
+from .models import bundled_model_names, bundled_model_xml, load, xml_format
 from .simulation import Trajectory, inverse_dynamics_trajectory, simulate
 
 __all__ = [
@@ -37,4 +37,5 @@ __all__ = [
     "bundled_model_xml",
     "bundled_model_names",
     "load",
+    "xml_format",
 ]

@@ -1,4 +1,5 @@
-"""The ``treedyn`` command line: ``info``, ``check``, ``simulate`` and ``inverse-dynamics``."""
+"""The ``treedyn`` command line: ``info``, ``check``, ``simulate`` and ``inverse-dynamics``, on a URDF
+or MJCF file or a bundled model."""
 
 from __future__ import annotations
 
@@ -111,7 +112,8 @@ def cmd_info(args) -> int:
     print(f"model      {model.name}  ({args.model})")
     print(f"nq, nv     {model.nq}, {model.nv}")
     print(f"bodies     {model.n_bodies} (body 0 '{model.body_names[0]}' fixed)")
-    print(f"frames     {len(model.frame_names)} (one per URDF link)")
+    per = "MJCF body and site" if model.source_format == "mjcf" else "URDF link"
+    print(f"frames     {len(model.frame_names)} (one per {per})")
     print(f"total mass {model.total_mass:.6g} kg")
     g = model.gravity
     print(f"gravity    ({g[0]:g}, {g[1]:g}, {g[2]:g}) m/s^2")
@@ -174,15 +176,16 @@ def cmd_check(args) -> int:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="treedyn",
-        description="Rigid-body dynamics of kinematic trees from URDF.",
+        description="Rigid-body dynamics of kinematic trees from URDF or MJCF (MuJoCo XML).",
         epilog=f"bundled models: {', '.join(bundled_model_names())}",
     )
     parser.add_argument("--version", action="version", version=f"treedyn {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     def add_model_args(p):
-        p.add_argument("model", help="a URDF file or the name of a bundled model")
-        p.add_argument("--floating-base", action="store_true", help="attach the root link by a free-flyer joint")
+        p.add_argument("model", help="a URDF or MJCF (.xml) file, or the name of a bundled model")
+        p.add_argument("--floating-base", action="store_true",
+                       help="attach the root link by a free-flyer joint (URDF only: MJCF declares its free joints)")
 
     p = sub.add_parser("info", help="print the model's joints, bodies and mass", description="Print a model summary.")
     add_model_args(p)
@@ -218,7 +221,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--q0", type=_numbers, help="initial configuration, nq comma-separated numbers (default neutral)")
     p.add_argument("--v0", type=_numbers, help="initial velocity, nv comma-separated numbers (default zero)")
     p.add_argument("--armature", type=_numbers, help="rotor inertia per joint: one value or nv comma-separated")
-    p.add_argument("--joint-dynamics", action="store_true", help="apply URDF <dynamics> damping and Coulomb friction")
+    p.add_argument("--joint-dynamics", action="store_true",
+                   help="apply the joints' damping, Coulomb friction and springs (URDF <dynamics>; MJCF damping, "
+                        "frictionloss, stiffness and springref)")
     p.add_argument("--out", action="append", help="write the trajectory (.npz or .csv); repeatable")
     p.add_argument("--plot", help="write a PNG of positions, velocities, torques and energy")
     p.add_argument("--html", help="write a self-contained HTML 3D replay")

@@ -1041,6 +1041,8 @@ def write_html(model, traj, path, *, title: str | None = None, max_fps: float = 
     if xml is not None:
         visuals = parse_visuals(xml, warnings)
         joints = _urdf_joints(xml)
+    elif getattr(model, "source_format", None) == "mjcf":
+        warnings.append("the model was read from MJCF, whose geoms the replay does not draw: only the stick figure is drawn")
     else:
         warnings.append("the model carries no URDF text: only the stick figure is drawn")
 

@@ -1,1 +1,2 @@
-"""Interoperability with other rigid-body libraries (see :mod:`treedyn.interop.pinocchio`)."""
+"""Interoperability with other rigid-body libraries (see :mod:`treedyn.interop.pinocchio` and
+:mod:`treedyn.interop.mujoco`)."""

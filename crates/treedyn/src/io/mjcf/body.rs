@@ -75,6 +75,8 @@ pub(crate) struct MjJoint<'a> {
 pub(crate) struct MjSite {
     /// Its name (`site{id}` when it has none).
     pub name: String,
+    /// Whether the file names it.
+    pub named: bool,
     /// Its pose in the body frame.
     pub pose: Pose,
 }
@@ -144,8 +146,6 @@ pub(crate) struct Reader<'c, 'a> {
     pub warnings: &'c mut Warnings,
     pub bodies: Vec<MjBody<'a>>,
     work: Vec<BodyWork<'a>>,
-    joint_count: usize,
-    site_count: usize,
     elements: usize,
     collision_geoms: usize,
 }
@@ -170,8 +170,6 @@ impl<'c, 'a> Reader<'c, 'a> {
             warnings,
             bodies: vec![world],
             work: vec![work],
-            joint_count: 0,
-            site_count: 0,
             elements: 0,
             collision_geoms: 0,
         }
@@ -202,6 +200,22 @@ impl<'c, 'a> Reader<'c, 'a> {
         }
         for b in 1..self.bodies.len() {
             self.align_free(b);
+        }
+        // unnamed joints and sites take MuJoCo's ids, which count them body by body
+        let (mut nj, mut ns) = (0, 0);
+        for body in &mut self.bodies {
+            for j in &mut body.joints {
+                if j.e.attr("name").is_none() {
+                    j.name = format!("joint{nj}");
+                }
+                nj += 1;
+            }
+            for s in &mut body.sites {
+                if !s.named {
+                    s.name = format!("site{ns}");
+                }
+                ns += 1;
+            }
         }
         Ok(Tree { bodies: self.bodies, collision_geoms: self.collision_geoms })
     }
@@ -357,12 +371,8 @@ impl<'c, 'a> Reader<'c, 'a> {
 
     /// A `<joint>` or `<freejoint>`.
     fn joint(&mut self, c: &'a Elem, body: usize, frame: Pose, class: ClassId, suffix: &str) -> Result<MjJoint<'a>> {
-        let id = self.joint_count;
-        self.joint_count += 1;
-        let name = match c.attr("name") {
-            Some(n) => format!("{n}{suffix}"),
-            None => format!("joint{id}"),
-        };
+        // unnamed: numbered by `finish`
+        let name = c.attr("name").map(|n| format!("{n}{suffix}")).unwrap_or_default();
         let free = |name: String, e: &'a Elem| MjJoint {
             e,
             name,
@@ -608,12 +618,7 @@ impl<'c, 'a> Reader<'c, 'a> {
         c.check_attrs(SITE_ATTRS)?;
         let class = self.classes.class_of(c, "class", class)?;
         let r = Resolved { e: c, kind: "site", class, classes: self.classes };
-        let id = self.site_count;
-        self.site_count += 1;
-        let name = match c.attr("name") {
-            Some(n) => format!("{n}{suffix}"),
-            None => format!("site{id}"),
-        };
+        let name = c.attr("name").map(|n| format!("{n}{suffix}")).unwrap_or_default();
         let ty = r.keyword("type", &["sphere", "capsule", "ellipsoid", "cylinder", "box", "plane", "hfield", "mesh", "sdf"])?.unwrap_or("sphere");
         if matches!(ty, "plane" | "hfield" | "mesh") {
             return Err(c.err(format!("a site cannot be a {ty}")));
@@ -631,7 +636,7 @@ impl<'c, 'a> Reader<'c, 'a> {
             }
             None => Pose { pos: r.array::<3>("pos")?.unwrap_or([0.0; 3]), quat: r.orientation()?.resolve(self.compiler)? },
         };
-        Ok(MjSite { name, pose: frame.then(&pose_) })
+        Ok(MjSite { name, named: c.attr("name").is_some(), pose: frame.then(&pose_) })
     }
 
     /// Body `b`'s inertia as MuJoCo's compiler sets it: from its geoms (`inertiafromgeom` true, or
