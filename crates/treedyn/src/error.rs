@@ -32,6 +32,15 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// A mesh file (STL, OBJ, MSH) that cannot be read, or a mesh whose volume or inertia cannot
+    /// be computed (too few vertices, zero volume, inconsistent face orientation, …).
+    Mesh {
+        /// The file name, or the name the mesh was given.
+        source: String,
+        /// What is wrong, with the line (text formats) or the triangle, face or byte count (binary
+        /// formats) when known.
+        message: String,
+    },
     /// An argument has the wrong length.
     Dimension {
         /// The argument's name, e.g. `q`.
@@ -102,6 +111,7 @@ impl fmt::Display for Error {
                 Some(l) => write!(f, "{source}:{l}: {element}: {message}"),
                 None => write!(f, "{source}: {element}: {message}"),
             },
+            Error::Mesh { source, message } => write!(f, "{source}: {message}"),
             Error::Dimension { argument, expected, got } => {
                 write!(f, "argument '{argument}' has length {got}, expected {expected}")
             }
