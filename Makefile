@@ -13,7 +13,9 @@ export PATH := $(abspath $(VENV))/bin:$(PATH)
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet "maturin>=1.5,<2" "numpy>=1.22" "matplotlib>=3.5" "pytest>=7" "pin>=3,<5" "example-robot-data>=4" "selenium>=4.10"
+	$(PY) -m pip install --quiet "maturin>=1.5,<2" "numpy>=1.22" "matplotlib>=3.5" "pytest>=7" "pin>=3,<5" "example-robot-data>=4" "selenium>=4.10" "mujoco>=4.1,<5"
+	# dm_control only for its model files (the dog meshes of tests/test_mesh_inertia.py)
+	$(PY) -m pip install --quiet --no-deps "dm_control>=1.0"
 	touch $@
 
 venv: $(STAMP)

@@ -14,7 +14,7 @@ frames, free-flyer q = [x, y, z, qw, qx, qy, qz] and v = [ω; v] in the base fra
 """
 
 from . import control, controllers
-from ._core import Model, ModelError, SimulationError, SingularInertiaError, __version__, get_num_threads, set_num_threads
+from ._core import Model, ModelError, SimulationError, SingularInertiaError, __version__, get_num_threads, mesh_inertia, set_num_threads
 from .control import dlqr, linearize_step
 from .models import bundled_model_names, bundled_model_xml, load
 from .simulation import Trajectory, inverse_dynamics_trajectory, simulate
@@ -37,4 +37,5 @@ __all__ = [
     "bundled_model_xml",
     "bundled_model_names",
     "load",
+    "mesh_inertia",
 ]

@@ -158,3 +158,10 @@ def get_num_threads() -> int:
 
 def log6(placement: ArrayLike) -> NDArray[np.float64]:
     """The SE(3) logarithm [ω; v] (6,) of a (4, 4) placement."""
+
+def mesh_inertia(
+    path: str | os.PathLike[str], scale: ArrayLike | None = None, density: float = 1000.0, inertia: str = "legacy"
+) -> tuple[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Mass properties of a mesh file (STL, OBJ, MSH) as MuJoCo computes them for a mesh geom:
+    (mass, com (3,), rotation (3, 3) with the principal axes as columns, principal moments (3,),
+    decreasing, about the centre of mass); inertia is "legacy", "exact", "convex" or "shell"."""

@@ -20,7 +20,7 @@ create_exception!(
 
 pub(crate) fn to_py(e: Error) -> PyErr {
     match e {
-        Error::Io { .. } | Error::Xml { .. } | Error::Urdf { .. } => ModelError::new_err(e.to_string()),
+        Error::Io { .. } | Error::Xml { .. } | Error::Urdf { .. } | Error::Mesh { .. } => ModelError::new_err(e.to_string()),
         Error::Singular { .. } => SingularInertiaError::new_err(e.to_string()),
         Error::Dimension { argument, expected, got } => {
             PyValueError::new_err(format!("argument '{argument}' has shape ({got},), expected ({expected},)"))

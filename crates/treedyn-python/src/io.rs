@@ -64,3 +64,37 @@ impl PyModel {
 pub(crate) fn bundled_models() -> std::collections::BTreeMap<&'static str, &'static str> {
     treedyn::io::bundled::BUNDLED_MODELS.iter().copied().collect()
 }
+
+/// Mass properties of a mesh file (STL, OBJ, MSH) as MuJoCo computes them for a mesh geom:
+/// returns `(mass, com (3,), rotation (3, 3), principal (3,))`: the mass (kg) for `density`
+/// (kg/m³, kg/m² for `inertia="shell"`), the centre of mass (m) in the scaled mesh's
+/// coordinates, the principal axes as the columns of `rotation` (MuJoCo's `body_iquat` for a body
+/// holding only this geom at the identity pose), and the principal moments (kg·m², about the
+/// centre of mass, decreasing: MuJoCo's `body_inertia`). `scale` (3,) multiplies the vertices
+/// (read as float32) and `inertia` is MuJoCo's mesh inertia mode: "legacy" (its default),
+/// "exact", "convex" or "shell".
+#[pyfunction]
+#[pyo3(signature = (path, scale=None, density=1000.0, inertia="legacy"))]
+pub(crate) fn mesh_inertia<'py>(
+    py: Python<'py>,
+    path: &Bound<'py, PyAny>,
+    scale: Option<&Bound<'py, PyAny>>,
+    density: f64,
+    inertia: &str,
+) -> PyResult<(f64, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+    let os = py.import("os")?;
+    let path: String = os.call_method1("fspath", (path,))?.extract()?;
+    let mut s = [1.0; 3];
+    if let Some(scale) = scale.filter(|x| !x.is_none()) {
+        let v = in1_any(scale, "scale")?;
+        if v.len() != 3 {
+            return Err(PyValueError::new_err(format!("argument 'scale' has shape ({},), expected (3,)", v.len())));
+        }
+        s.copy_from_slice(&v);
+    }
+    let mode: treedyn::io::mesh::InertiaMode = inertia.parse().map_err(to_py)?;
+    let (mass, com, rot, principal) =
+        treedyn::io::mesh::mesh_inertia(std::path::Path::new(&path), s, density, mode).map_err(to_py)?;
+    let r: Vec<f64> = rot.0.iter().flatten().copied().collect();
+    Ok((mass, out1(py, &com.0), out2(py, &r, 3, 3), out1(py, &principal.0)))
+}

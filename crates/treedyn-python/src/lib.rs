@@ -27,6 +27,7 @@ use prelude::*;
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyModel>()?;
     m.add_function(wrap_pyfunction!(io::bundled_models, m)?)?;
+    m.add_function(wrap_pyfunction!(io::mesh_inertia, m)?)?;
     m.add_function(wrap_pyfunction!(spatial::log6, m)?)?;
     m.add("ModelError", m.py().get_type::<ModelError>())?;
     m.add("SingularInertiaError", m.py().get_type::<SingularInertiaError>())?;
