@@ -32,7 +32,7 @@ CORPUS: dict[str, object] = {
     "dm_control/suite/ball_in_cup.xml": "oracle",
     "dm_control/suite/cartpole.xml": "oracle",
     "dm_control/suite/cheetah.xml": "oracle",
-    "dm_control/suite/dog.xml": ("error", "mesh geoms in a body's inertia are not supported yet"),
+    "dm_control/suite/dog.xml": "oracle (meshes)",
     "dm_control/suite/finger.xml": "oracle",
     "dm_control/suite/fish.xml": "oracle",
     "dm_control/suite/hopper.xml": "oracle",
@@ -62,8 +62,9 @@ CORPUS: dict[str, object] = {
     "gymnasium/envs/mujoco/assets/walker2d.xml": "oracle",
     "gymnasium/envs/mujoco/assets/walker2d_v5.xml": "oracle",
 }
-ORACLE = [f for f, x in CORPUS.items() if x == "oracle"]
+ORACLE = [f for f, x in CORPUS.items() if str(x).startswith("oracle")]
 RTOL = 1e-9
+RTOL_MESH = 1e-6  # inertia from meshes
 N_STATES = 4
 
 
@@ -139,14 +140,15 @@ def test_dynamics_agree_with_mujoco(rel):
         mujoco.mj_forward(m, d)
         a_td = model.aba(q, v, mmap.tau_from_mujoco(q, qfrc))
         worst["qacc"] = max(worst.get("qacc", 0), _rel(mmap.a_to_mujoco(q, v, a_td), d.qacc))
-    assert all(e <= RTOL for e in worst.values()), f"{rel}: {worst}"
+    rtol = RTOL_MESH if CORPUS[rel] == "oracle (meshes)" else RTOL
+    assert all(e <= rtol for e in worst.values()), f"{rel}: {worst}"
 
 
-@pytest.mark.parametrize("rel", [f for f, x in CORPUS.items() if x != "oracle"])
-def test_files_treedyn_refuses_say_why(rel):
-    _, fragment = CORPUS[rel]
-    with pytest.raises(td.ModelError, match=fragment):
-        _load(str(SITE / rel))
+def test_files_treedyn_refuses_say_why():
+    for rel in (f for f in CORPUS if f not in ORACLE):
+        _, fragment = CORPUS[rel]
+        with pytest.raises(td.ModelError, match=fragment):
+            _load(str(SITE / rel))
 
 
 def test_frames_and_jacobians_agree_with_mujoco():
@@ -210,6 +212,7 @@ def test_the_mujoco_map_refuses_models_that_do_not_line_up():
 # of treedyn's, so of MuJoCo's), or what it does instead (checked, so that a change is noticed).
 PINOCCHIO = {
     "dm_control/suite/acrobot.xml": "differs",  # masses of the default class' geoms
+    "dm_control/suite/dog.xml": "other sizes",
     "dm_control/suite/ball_in_cup.xml": "other sizes",  # one composite joint for the two trees
     "dm_control/suite/cartpole.xml": "differs",
     "dm_control/suite/cheetah.xml": "differs",  # settotalmass ignored

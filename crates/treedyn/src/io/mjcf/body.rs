@@ -141,6 +141,7 @@ pub(crate) const SITE_ATTRS: &[&str] =
 
 /// Reads `<worldbody>` elements into the body tree.
 pub(crate) struct Reader<'c, 'a> {
+    pub meshes: &'c mut super::assets::Meshes<'c, 'a>,
     pub compiler: &'c Compiler,
     pub classes: &'c Classes<'a>,
     pub warnings: &'c mut Warnings,
@@ -152,7 +153,7 @@ pub(crate) struct Reader<'c, 'a> {
 
 impl<'c, 'a> Reader<'c, 'a> {
     /// A reader with the world body only.
-    pub fn new(compiler: &'c Compiler, classes: &'c Classes<'a>, warnings: &'c mut Warnings) -> Self {
+    pub fn new(compiler: &'c Compiler, classes: &'c Classes<'a>, meshes: &'c mut super::assets::Meshes<'c, 'a>, warnings: &'c mut Warnings) -> Self {
         let world = MjBody {
             e: None,
             name: "world".into(),
@@ -165,6 +166,7 @@ impl<'c, 'a> Reader<'c, 'a> {
         };
         let work = BodyWork { inertial: None, geoms: Vec::new(), own_pose: Pose::IDENTITY, align: None };
         Reader {
+            meshes,
             compiler,
             classes,
             warnings,
@@ -582,13 +584,32 @@ impl<'c, 'a> Reader<'c, 'a> {
         if mass == Some(0.0) || (mass.is_none() && density == 0.0) {
             return Ok(());
         }
+        if let (Some(name), "mesh") = (mesh, ty) {
+            if shell {
+                return Err(c.err("shellinertia on a mesh geom: give the mesh asset inertia=\"shell\" instead"));
+            }
+            let mi = self.meshes.get(c, name)?;
+            let m = match mass {
+                Some(m) if mi.measure > EPS => m,
+                Some(_) => return Ok(()),
+                None => density * mi.measure,
+            };
+            if !(m > EPS) {
+                return Ok(());
+            }
+            // MuJoCo moves a mesh geom to the mesh's centre of mass and principal axes
+            let centre = Pose { pos: mi.com.0, quat: mi.quat };
+            let p = frame.then(&pose_.then(&centre));
+            self.work[body].geoms.push(MassProps { mass: m, pos: p.pos, quat: p.quat, diag: mi.principal_inertia(m).0 });
+            return Ok(());
+        }
         let Some(shape) = shape.filter(|_| mesh.is_none()) else {
             if ty == "plane" {
                 return Ok(()); // no volume: no mass
             }
             return Err(c.err(format!(
-                "{} geoms in a body's inertia are not supported yet (body '{}'): give the body an <inertial>, or put the geom in a group outside inertiagrouprange, or give it mass=\"0\"",
-                if mesh.is_some() { "mesh" } else { ty },
+                "{} geoms in a body's inertia are not supported (body '{}'): give the body an <inertial>, or put the geom in a group outside inertiagrouprange, or give it mass=\"0\"",
+                if mesh.is_some() { format!("{ty} geoms fitted to a mesh") } else { format!("{ty}") },
                 self.bodies[body].name
             )));
         };

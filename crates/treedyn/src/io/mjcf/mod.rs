@@ -13,8 +13,9 @@
 //! - Poses: `pos` with `quat` (w, x, y, z), `axisangle`, `euler`, `xyaxes` or `zaxis`.
 //! - Inertia: `<inertial>` (`diaginertia` or `fullinertia`) or the geoms (sphere, capsule,
 //!   cylinder, box, ellipsoid, `fromto`, `mass` or `density`, `shellinertia`), per
-//!   `inertiafromgeom`; MuJoCo's checks (a moving body needs mass and inertia ≥ 1e-15, the
-//!   triangle inequality). Mesh geoms in an inertia are refused for now.
+//!   `inertiafromgeom`; mesh geoms ([`crate::io::mesh`]: STL, OBJ, MSH with `scale`, `refpos`,
+//!   `refquat` and the mesh `inertia` mode, files in `meshdir`); MuJoCo's checks (a moving body
+//!   needs mass and inertia ≥ 1e-15, the triangle inequality).
 //! - Joints: `hinge`, `slide`, `free` (`<freejoint>` too; only on children of the world); several
 //!   joints in one body; `ref`, `range` with `limited` / `autolimits`, `armature` (plus each joint
 //!   actuator's `armature × gear²`), `damping` (plus actuators' `damping × gear²`),
@@ -40,6 +41,7 @@
 //! `joint` constraint gets a warning of its own (the joints are loaded independent). With
 //! [`MjcfOptions::strict`] every warning is an error instead.
 
+mod assets;
 mod body;
 mod defaults;
 mod geom;
@@ -162,7 +164,8 @@ fn build(text: &str, source: &str, dir: &Path, opts: &MjcfOptions) -> Result<Mod
             return Err(s.children[0].err(format!("<{}> is not supported by treedyn's MJCF reader", s.tag)));
         }
     }
-    let mut reader = Reader::new(&compiler, &classes, &mut warnings);
+    let mut meshes = assets::Meshes::read(&root, &classes, &compiler, dir)?;
+    let mut reader = Reader::new(&compiler, &classes, &mut meshes, &mut warnings);
     for w in root.children_named("worldbody") {
         reader.worldbody(w)?;
     }

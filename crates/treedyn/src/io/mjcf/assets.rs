@@ -1,0 +1,106 @@
+//! `<asset><mesh>`: the meshes that mesh geoms name, read only when a geom's inertia needs them
+//! (through [`crate::io::mesh`]: STL, OBJ, MSH, vertices rounded to float32, MuJoCo's mass
+//! properties), each once. A mesh's file is found in the compiler's `meshdir` (else `assetdir`),
+//! itself relative to the model file's folder; its `name` defaults to the file name without
+//! folder and extension, as in MuJoCo.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use super::defaults::{Classes, Compiler, Resolved};
+use super::xml::Elem;
+use crate::error::Result;
+use crate::io::mesh::{mass_properties, read_mesh_file, InertiaMode, Mesh, MeshInertia};
+use crate::spatial::Vec3;
+
+const MESH_ATTRS: &[&str] = &[
+    "name", "class", "content_type", "file", "vertex", "normal", "texcoord", "face", "refpos", "refquat", "scale",
+    "smoothnormal", "maxhullvert", "inertia", "builtin", "params", "material",
+];
+
+/// The mesh assets of a model.
+pub(crate) struct Meshes<'c, 'a> {
+    classes: &'c Classes<'a>,
+    meshdir: PathBuf,
+    assets: HashMap<String, &'a Elem>,
+    cache: HashMap<String, MeshInertia>,
+}
+
+impl<'c, 'a> Meshes<'c, 'a> {
+    /// The `<mesh>` elements of every `<asset>`; `dir` is the model file's folder.
+    pub fn read(root: &'a Elem, classes: &'c Classes<'a>, compiler: &Compiler, dir: &Path) -> Result<Self> {
+        let meshdir = match &compiler.meshdir {
+            Some(d) if Path::new(d).is_absolute() => PathBuf::from(d),
+            Some(d) => dir.join(d),
+            None => dir.to_path_buf(),
+        };
+        let mut assets = HashMap::new();
+        for a in root.children_named("asset") {
+            for e in a.children_named("mesh") {
+                e.check_attrs(MESH_ATTRS)?;
+                let name = match (e.attr("name"), e.attr("file")) {
+                    (Some(n), _) => n.to_string(),
+                    (None, Some(f)) => {
+                        let base = f.rsplit(['/', '\\']).next().unwrap_or(f);
+                        base.rsplit_once('.').map_or(base, |(stem, _)| stem).to_string()
+                    }
+                    (None, None) => return Err(e.err("a mesh needs a 'name' or a 'file'")),
+                };
+                if let Some(prev) = assets.insert(name.clone(), e) {
+                    return Err(e.err(format!("mesh name '{name}' is used twice (first on line {})", prev.line)));
+                }
+            }
+        }
+        Ok(Meshes { classes, meshdir, assets, cache: HashMap::new() })
+    }
+
+    /// The mass properties per unit density of mesh `name`, which geom `g` names.
+    pub fn get(&mut self, g: &Elem, name: &str) -> Result<MeshInertia> {
+        if let Some(mi) = self.cache.get(name) {
+            return Ok(*mi);
+        }
+        let e = *self.assets.get(name).ok_or_else(|| g.err(format!("mesh '{name}' is not a mesh asset")))?;
+        let class = self.classes.class_of(e, "class", 0)?;
+        let r = Resolved { e, kind: "mesh", class, classes: self.classes };
+        if e.attr("builtin").is_some() {
+            return Err(e.err("builtin meshes are not supported in an inertia"));
+        }
+        let mut mesh = match (e.attr("file"), e.attr("vertex")) {
+            (Some(f), _) => {
+                let p = Path::new(f);
+                let path = if p.is_absolute() { p.to_path_buf() } else { self.meshdir.join(p) };
+                read_mesh_file(&path).map_err(|err| e.err(format!("mesh file '{}': {err}", path.display())))?
+            }
+            (None, Some(_)) => inline_mesh(e)?,
+            (None, None) => return Err(e.err("a mesh needs a 'file' or 'vertex'")),
+        };
+        let refpos = e.array::<3>("refpos")?.unwrap_or([0.0; 3]);
+        let refquat = e.array::<4>("refquat")?.unwrap_or([1.0, 0.0, 0.0, 0.0]);
+        let scale = r.array::<3>("scale")?.unwrap_or([1.0; 3]);
+        let mode = match r.keyword("inertia", &["legacy", "exact", "convex", "shell"])?.unwrap_or("legacy") {
+            "exact" => InertiaMode::Exact,
+            "convex" => InertiaMode::Convex,
+            "shell" => InertiaMode::Shell,
+            _ => InertiaMode::Legacy,
+        };
+        mesh.transform(refpos, refquat, scale).map_err(|err| e.err(err.to_string()))?;
+        let mi = mass_properties(&mesh, mode).map_err(|err| e.err(err.to_string()))?;
+        self.cache.insert(name.to_string(), mi);
+        Ok(mi)
+    }
+}
+
+/// A mesh written in the file: `vertex` (float32, as MuJoCo stores them) and `face`.
+fn inline_mesh(e: &Elem) -> Result<Mesh> {
+    let v = e.nums("vertex", 0, usize::MAX)?.unwrap_or_default();
+    if v.len() % 3 != 0 {
+        return Err(e.err(format!("vertex has {} numbers, not a multiple of 3", v.len())));
+    }
+    let vertices = v.chunks(3).map(|c| Vec3::new(c[0] as f32 as f64, c[1] as f32 as f64, c[2] as f32 as f64)).collect::<Vec<_>>();
+    let f = e.nums("face", 0, usize::MAX)?.unwrap_or_default();
+    if f.len() % 3 != 0 || f.iter().any(|&x| x < 0.0 || x.fract() != 0.0 || x as usize >= vertices.len()) {
+        return Err(e.err("face must be triples of vertex indices"));
+    }
+    let faces = f.chunks(3).map(|c| [c[0] as usize, c[1] as usize, c[2] as usize]).collect();
+    Ok(Mesh { source: e.describe(), vertices, faces })
+}
