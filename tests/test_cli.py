@@ -135,3 +135,22 @@ def test_check_reports_tiny_masses_and_inertias(tmp_path, capsys):
     # a light but sound tip is only nearly singular
     assert main(["check", _two_link(tmp_path, 1e-9, 1e-16, tip_axis="1 0 0", tip_type="continuous"), "--states", "2"]) == 0
     assert "joint 'wrist': M is nearly singular along it" in capsys.readouterr().out
+
+
+def test_info_check_and_simulate_on_the_bundled_mjcf_humanoid(tmp_path, capsys):
+    models_xml = str(MODELS / "humanoid.xml")
+    assert main(["info", "humanoid"]) == 0
+    out = capsys.readouterr().out
+    for text in ["treedyn_humanoid", "nq, nv     21, 20", "one per MJCF body and site", "free", "left_thigh/left_hip_x"]:
+        assert text in out, text
+    assert main(["check", models_xml, "--states", "2"]) == 0
+    assert "0 failed" in capsys.readouterr().out
+    npz = tmp_path / "run.npz"
+    assert main(["simulate", models_xml, "--duration", "0.1", "--joint-dynamics", "--out", str(npz), "--no-progress"]) == 0
+    assert "samples 101" in capsys.readouterr().out
+    import numpy as np
+
+    with np.load(npz) as z:
+        assert z["q"].shape == (101, 21) and np.allclose(np.linalg.norm(z["q"][:, 3:7], axis=1), 1.0)
+    assert main(["info", models_xml, "--floating-base"]) == 2
+    assert "floating_base applies to URDF only" in capsys.readouterr().err

@@ -340,3 +340,26 @@ def test_errors_name_the_file_line_and_element(tmp_path):
         td.Model.from_mjcf(str(bad))
     with pytest.raises(td.ModelError, match="expected <mujoco>"):
         td.Model.from_mjcf('<robot name="r"><link name="a"/></robot>')
+
+
+def test_the_bundled_humanoid_agrees_with_mujoco():
+    # our own MJCF (multi-joint hips and shoulders, ref, childclass, actuator armature)
+    path = str(MODELS / "humanoid.xml")
+    model, m = _load(path), _oracle_model(path)
+    mmap = MujocoMap(model, m)
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(5)
+    for _ in range(N_STATES):
+        q = _random_q(model, m, rng)
+        qvel, qacc = rng.normal(size=(2, m.nv))
+        d.qpos[:], d.qvel[:] = q, qvel
+        mujoco.mj_forward(m, d)
+        M = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, M)
+        assert _rel(mmap.matrix_to_mujoco(q, model.mass_matrix(q)), M) < RTOL
+        d.qacc[:] = qacc
+        mujoco.mj_inverse(m, d)
+        tau = model.rnea(q, mmap.v_from_mujoco(q, qvel), mmap.a_from_mujoco(q, qvel, qacc))
+        assert _rel(mmap.tau_to_mujoco(q, tau), d.qfrc_inverse) < RTOL
+    assert np.allclose(model.stiffness[model.v_index("left_knee")], 2.0)
+    assert np.isclose(model.armature[model.v_index("left_knee")], 0.01 + 1e-4 * 40**2)

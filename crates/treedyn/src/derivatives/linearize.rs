@@ -6,8 +6,9 @@
 //! input and on the output side: `Φ(q ⊕ δq, v + δv, τ + δτ) ≈ (q⁺ ⊕ δq⁺, v⁺ + δv⁺)` with
 //! `(δq⁺; δv⁺) = A (δq; δv) + B δτ`.
 //!
-//! **Chain rule.** With `F(q, v) = q̈ = ABA(q, v, τ − d v − μ sign v)` and its derivatives
-//! `F_q = ∂q̈/∂q`, `F_v = ∂q̈/∂v − M⁻¹ diag(d)` (damping only when the step applies joint dynamics;
+//! **Chain rule.** With `F(q, v) = q̈ = ABA(q, v, τ − d v − μ sign v − k (q − q_ref))` and its
+//! derivatives `F_q = ∂q̈/∂q − M⁻¹ diag(k)`, `F_v = ∂q̈/∂v − M⁻¹ diag(d)` (damping and springs only
+//! when the step applies joint dynamics;
 //! the Coulomb term is piecewise constant and adds nothing off v = 0), `F_τ = M⁻¹`
 //! ([`crate::aba_derivatives()`]), and the Jacobians of `q ⊕ u`, `∂/∂q = Ad(exp(−u))` and
 //! `∂/∂u = Jr(u)` ([`crate::JointModel::integrate_jacobians`]):
@@ -295,14 +296,17 @@ fn stage_derivatives(
 ) -> Result<()> {
     let nv = model.nv;
     let w = 3 * nv;
-    total_joint_forces(model, vs, tau, opts, &mut sw.tau_total);
+    total_joint_forces(model, qs, vs, tau, opts, &mut sw.tau_total);
     aba_derivatives(model, data, qs, vs, &sw.tau_total, opts.f_ext)?;
     sw.kv[s].copy_from_slice(&data.ddq);
     if opts.joint_dynamics {
-        // F_v = ∂q̈/∂v − M⁻¹ diag(d)
+        // F_v = ∂q̈/∂v − M⁻¹ diag(d), F_q = ∂q̈/∂q − M⁻¹ diag(k) (springs of one-coordinate joints)
         for i in 0..nv {
             for k in 0..nv {
                 data.ddq_dv[i * nv + k] -= data.minv[i * nv + k] * model.damping[k];
+                if model.stiffness[k] != 0.0 && crate::simulation::simulate::spring_coordinate(model, k).is_some() {
+                    data.ddq_dq[i * nv + k] -= data.minv[i * nv + k] * model.stiffness[k];
+                }
             }
         }
     }

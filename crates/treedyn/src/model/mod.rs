@@ -109,8 +109,9 @@ pub struct Model {
     /// joint's `armature` plus each joint actuator's `armature × gear²`).
     pub armature: Vec<f64>,
     /// Joint spring stiffness per coordinate of v (N·m/rad or N/m; zero unless set, from MJCF
-    /// `stiffness`), applied with [`Model::spring_reference`] by the simulator's joint dynamics
-    /// ([`crate::simulation::simulate::spring_forces`]).
+    /// `stiffness`): the simulator's joint dynamics apply `−k (q − q_ref)` on one-coordinate joints
+    /// ([`crate::simulation::simulate::StepOptions::joint_dynamics`]), with `q_ref` from
+    /// [`Model::spring_reference`].
     pub stiffness: Vec<f64>,
     /// The spring reference per coordinate of q (nq; a configuration): where each joint's spring
     /// is relaxed (MJCF `springref` of a hinge or slide; a free joint's initial pose). The neutral

@@ -10,8 +10,10 @@
 //! - `Dopri5`: Dormand–Prince 5(4), adaptive steps under `rtol`/`atol`, samples at the requested
 //!   output times by cubic Hermite interpolation of (ξ, v).
 //!
-//! The joint dynamics (`joint_dynamics`) are the URDF `<dynamics>`: viscous damping `−d v` and
-//! Coulomb friction `−μ sign(v)` (sign(0) = 0; explicit integrators chatter around v = 0).
+//! The joint dynamics (`joint_dynamics`) are the URDF `<dynamics>` (MJCF `damping`,
+//! `frictionloss`, `stiffness`, `springref`): viscous damping `−d v`, Coulomb friction
+//! `−μ sign(v)` (sign(0) = 0; explicit integrators chatter around v = 0) and, on one-coordinate
+//! joints, springs `−k (q − q_ref)` ([`Model::stiffness`], [`Model::spring_reference`]).
 //! A non-finite state, or a speed above `max_speed`, stops the run with [`Error::Diverged`] at that
 //! step; the trajectory up to there is kept.
 
@@ -184,8 +186,9 @@ pub struct StepOptions<'a> {
     pub f_ext: Option<&'a [Force]>,
 }
 
-/// The right-hand side of the simulation: `q̈ = ABA(q, v, τ + τ_joint(v), f_ext)` into `a` (nv),
-/// with `τ_joint = −d v − μ sign(v)` when `opts.joint_dynamics`; `tau_total` (nv) is scratch.
+/// The right-hand side of the simulation: `q̈ = ABA(q, v, τ + τ_joint(q, v), f_ext)` into `a` (nv),
+/// with `τ_joint = −d v − μ sign(v) − k (q − q_ref)` when `opts.joint_dynamics`; `tau_total` (nv)
+/// is scratch.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn accelerations(
     model: &Model,
@@ -197,21 +200,37 @@ pub(crate) fn accelerations(
     tau_total: &mut [f64],
     a: &mut [f64],
 ) -> Result<()> {
-    total_joint_forces(model, v, tau, opts, tau_total);
+    total_joint_forces(model, q, v, tau, opts, tau_total);
     a.copy_from_slice(aba(model, data, q, v, tau_total, opts.f_ext)?);
     Ok(())
 }
 
-/// `τ_total = τ − d v − μ sign(v)` (nv): the joint forces plus URDF damping and Coulomb friction
-/// when `opts.joint_dynamics`, else τ. The one place the step and its linearisation take them from.
-pub(crate) fn total_joint_forces(model: &Model, v: &[f64], tau: &[f64], opts: &StepOptions, tau_total: &mut [f64]) {
+/// `τ_total = τ − d v − μ sign(v) − k (q − q_ref)` (nv): the joint forces plus damping, Coulomb
+/// friction and the springs of one-coordinate joints when `opts.joint_dynamics`, else τ. The one
+/// place the step and its linearisation take them from.
+pub(crate) fn total_joint_forces(model: &Model, q: &[f64], v: &[f64], tau: &[f64], opts: &StepOptions, tau_total: &mut [f64]) {
     tau_total.copy_from_slice(tau);
     if opts.joint_dynamics {
         for k in 0..model.nv {
             let s = if v[k] > 0.0 { 1.0 } else if v[k] < 0.0 { -1.0 } else { 0.0 };
             tau_total[k] -= model.damping[k] * v[k] + model.friction[k] * s;
         }
+        for k in 0..model.nv {
+            if model.stiffness[k] != 0.0 {
+                if let Some(iq) = spring_coordinate(model, k) {
+                    tau_total[k] -= model.stiffness[k] * (q[iq] - model.spring_reference[iq]);
+                }
+            }
+        }
     }
+}
+
+/// The q index of velocity coordinate `k` when its joint has one coordinate (the only joints
+/// whose springs the joint dynamics apply), else None.
+#[inline]
+pub(crate) fn spring_coordinate(model: &Model, k: usize) -> Option<usize> {
+    let j = &model.joints[model.v_body[k]];
+    (j.nq() == 1).then_some(j.idx_q)
 }
 
 /// One step of a fixed-step integrator (`Euler`, `SemiImplicitEuler`, `Rk4`) of length `dt` from

@@ -424,6 +424,9 @@ impl<'c, 'a> Reader<'c, 'a> {
             j.frictionloss = self.nonnegative(&r, "frictionloss")?;
             j.damping = self.polynomial(&r, "damping")?;
             j.stiffness = self.polynomial(&r, "stiffness")?;
+            if j.stiffness != 0.0 {
+                self.warnings.push(c, "stiffness of a free joint not applied: the joint dynamics apply springs on hinges and slides only");
+            }
             return Ok(j);
         }
         let has_range = range.is_some_and(|g| !(g[0] == 0.0 && g[1] == 0.0));
