@@ -342,9 +342,15 @@ def test_errors_name_the_file_line_and_element(tmp_path):
         td.Model.from_mjcf('<robot name="r"><link name="a"/></robot>')
 
 
-def test_the_bundled_humanoid_agrees_with_mujoco():
-    # our own MJCF (multi-joint hips and shoulders, ref, childclass, actuator armature)
-    path = str(MODELS / "humanoid.xml")
+OUR_FILES = [MODELS / "humanoid.xml", MODELS.parent / "fuzz/seeds/mjcf/classes_replicate.xml"]
+
+
+@pytest.mark.parametrize("path", OUR_FILES, ids=lambda p: p.name)
+def test_our_mjcf_files_agree_with_mujoco(path):
+    # the bundled humanoid (multi-joint hips and shoulders, ref, childclass, actuator armature) and
+    # the fuzz seed (radian, zyx, frame, replicate, xyaxes, zaxis, axisangle, fullinertia, shell
+    # box, boundmass, balanceinertia, inertiafromgeom true, slide ref, a loose free body)
+    path = str(path)
     model, m = _load(path), _oracle_model(path)
     mmap = MujocoMap(model, m)
     d = mujoco.MjData(m)
@@ -361,5 +367,6 @@ def test_the_bundled_humanoid_agrees_with_mujoco():
         mujoco.mj_inverse(m, d)
         tau = model.rnea(q, mmap.v_from_mujoco(q, qvel), mmap.a_from_mujoco(q, qvel, qacc))
         assert _rel(mmap.tau_to_mujoco(q, tau), d.qfrc_inverse) < RTOL
-    assert np.allclose(model.stiffness[model.v_index("left_knee")], 2.0)
-    assert np.isclose(model.armature[model.v_index("left_knee")], 0.01 + 1e-4 * 40**2)
+    if path.endswith("humanoid.xml"):
+        assert np.allclose(model.stiffness[model.v_index("left_knee")], 2.0)
+        assert np.isclose(model.armature[model.v_index("left_knee")], 0.01 + 1e-4 * 40**2)

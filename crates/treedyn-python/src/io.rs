@@ -133,6 +133,7 @@ pub(crate) fn bundled_models() -> std::collections::BTreeMap<&'static str, &'sta
 /// "exact", "convex" or "shell".
 #[pyfunction]
 #[pyo3(signature = (path, scale=None, density=1000.0, inertia="legacy"))]
+#[allow(clippy::type_complexity)]
 pub(crate) fn mesh_inertia<'py>(
     py: Python<'py>,
     path: &Bound<'py, PyAny>,

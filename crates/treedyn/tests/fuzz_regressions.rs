@@ -4,6 +4,8 @@
 
 #[path = "fuzz_harness/algorithms.rs"]
 mod algorithms;
+#[path = "fuzz_harness/mjcf.rs"]
+mod mjcf;
 #[path = "fuzz_harness/urdf.rs"]
 mod urdf;
 
@@ -49,6 +51,18 @@ fn urdf_harness_passes_on_the_seeds_and_the_malformed_suite() {
         for (name, bytes) in files(&dir) {
             let r = std::panic::catch_unwind(|| urdf::run(&bytes));
             assert!(r.is_ok(), "the urdf fuzz harness fails on '{name}'");
+        }
+    }
+}
+
+#[test]
+fn mjcf_harness_passes_on_the_seeds_and_the_malformed_suite() {
+    // the mjcf fuzz target's checks hold on its seed corpus and on every malformed-MJCF file
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    for dir in [root.join("../../fuzz/seeds/mjcf"), root.join("tests/malformed_mjcf")] {
+        for (name, bytes) in files(&dir) {
+            let r = std::panic::catch_unwind(|| mjcf::run(&bytes));
+            assert!(r.is_ok(), "the mjcf fuzz harness fails on '{name}'");
         }
     }
 }

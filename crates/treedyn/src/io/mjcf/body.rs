@@ -612,7 +612,7 @@ impl<'c, 'a> Reader<'c, 'a> {
             }
             return Err(c.err(format!(
                 "{} geoms in a body's inertia are not supported (body '{}'): give the body an <inertial>, or put the geom in a group outside inertiagrouprange, or give it mass=\"0\"",
-                if mesh.is_some() { format!("{ty} geoms fitted to a mesh") } else { format!("{ty}") },
+                if mesh.is_some() { format!("{ty} geoms fitted to a mesh") } else { ty.to_string() },
                 self.bodies[body].name
             )));
         };

@@ -1,0 +1,4 @@
+<!-- error: malformed XML -->
+<!-- line: 4 -->
+<mujoco><worldbody>
+<body></worldbody></mujoco>

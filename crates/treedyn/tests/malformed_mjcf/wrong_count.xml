@@ -1,0 +1,5 @@
+<!-- error: has 2 numbers, expected 3 -->
+<!-- line: 4 -->
+<mujoco><worldbody>
+<body><joint axis="0 1"/><geom size="0.1"/></body>
+</worldbody></mujoco>
