@@ -7,7 +7,7 @@
 //!   auto), `inertiagrouprange`, `boundmass`, `boundinertia`, `balanceinertia`, `settotalmass`,
 //!   `autolimits`, `alignfree`, `meshdir` / `assetdir`; `<option gravity>` and
 //!   `<flag gravity="disable">` (zero gravity).
-//! - `<default>` classes, nested, with `class` and `childclass` ([`defaults`]); `<include>`
+//! - `<default>` classes, nested, with `class` and `childclass` (an element's own class, else the nearest enclosing childclass, else `main`); `<include>`
 //!   anywhere (paths relative to the main file, then to the including file); `<frame>` and
 //!   `<replicate>` folded into their children's poses (replicated names get MuJoCo's suffixes).
 //! - Poses: `pos` with `quat` (w, x, y, z), `axisangle`, `euler`, `xyaxes` or `zaxis`.
