@@ -13,7 +13,7 @@ from numpy.typing import ArrayLike, NDArray
 __version__: str
 
 class ModelError(ValueError):
-    """A URDF or model that is not a valid kinematic tree (names file, line and element)."""
+    """A URDF or MJCF file, or a model, that is not a valid kinematic tree (names file, line and element)."""
 
 class SingularInertiaError(ValueError):
     """The joint-space inertia is singular or indefinite; names the joint."""
@@ -34,10 +34,22 @@ class Model:
         path_or_xml: str | os.PathLike[str], floating_base: bool = False, gravity: ArrayLike | None = None,
         *, strict: bool = False
     ) -> Model: ...
+    @staticmethod
+    def from_mjcf(path_or_xml: str | os.PathLike[str], *, strict: bool = False) -> Model: ...
     def with_gravity(self, gravity: ArrayLike) -> Model: ...
     def with_armature(self, armature: float | ArrayLike) -> Model: ...
     @property
     def armature(self) -> NDArray[np.float64]: ...
+    @property
+    def source_xml(self) -> str | None: ...
+    @property
+    def source_path(self) -> str | None: ...
+    @property
+    def source_format(self) -> Literal["urdf", "mjcf"] | None: ...
+    @property
+    def stiffness(self) -> NDArray[np.float64]: ...
+    @property
+    def spring_reference(self) -> NDArray[np.float64]: ...
     @property
     def urdf_xml(self) -> str | None: ...
     @property
@@ -159,3 +171,10 @@ def get_num_threads() -> int:
 
 def log6(placement: ArrayLike) -> NDArray[np.float64]:
     """The SE(3) logarithm [ω; v] (6,) of a (4, 4) placement."""
+
+def mesh_inertia(
+    path: str | os.PathLike[str], scale: ArrayLike | None = None, density: float = 1000.0, inertia: str = "legacy"
+) -> tuple[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Mass properties of a mesh file (STL, OBJ, MSH) as MuJoCo computes them for a mesh geom:
+    (mass, com (3,), rotation (3, 3) with the principal axes as columns, principal moments (3,),
+    decreasing, about the centre of mass); inertia is "legacy", "exact", "convex" or "shell"."""

@@ -12,7 +12,7 @@ pub enum Error {
         /// The operating system's message.
         message: String,
     },
-    /// The URDF is not well-formed XML.
+    /// The model file (URDF or MJCF) is not well-formed XML.
     Xml {
         /// The file name, or `<string>`.
         source: String,
@@ -30,6 +30,27 @@ pub enum Error {
         /// The offending element, e.g. `joint 'knee'`.
         element: String,
         /// What is wrong.
+        message: String,
+    },
+    /// The MJCF (MuJoCo XML) is well-formed XML but not a model treedyn can build: the file (the
+    /// main file or the included one the element is in), line and element, as for [`Error::Urdf`].
+    Mjcf {
+        /// The file name, or `<string>`.
+        source: String,
+        /// The line of the offending element (1-based), when known.
+        line: Option<u32>,
+        /// The offending element, e.g. `joint 'knee'` or `<geom>`.
+        element: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A mesh file (STL, OBJ, MSH) that cannot be read, or a mesh whose volume or inertia cannot
+    /// be computed (too few vertices, zero volume, inconsistent face orientation, …).
+    Mesh {
+        /// The file name, or the name the mesh was given.
+        source: String,
+        /// What is wrong, with the line (text formats) or the triangle, face or byte count (binary
+        /// formats) when known.
         message: String,
     },
     /// An argument has the wrong length.
@@ -98,10 +119,11 @@ impl fmt::Display for Error {
             Error::Xml { source, line, message } => {
                 write!(f, "{source}:{line}: malformed XML: {message}")
             }
-            Error::Urdf { source, line, element, message } => match line {
+            Error::Urdf { source, line, element, message } | Error::Mjcf { source, line, element, message } => match line {
                 Some(l) => write!(f, "{source}:{l}: {element}: {message}"),
                 None => write!(f, "{source}: {element}: {message}"),
             },
+            Error::Mesh { source, message } => write!(f, "{source}: {message}"),
             Error::Dimension { argument, expected, got } => {
                 write!(f, "argument '{argument}' has length {got}, expected {expected}")
             }
