@@ -3,6 +3,8 @@
 import pathlib
 import threading
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -244,8 +246,14 @@ def test_configuration_ops_on_the_manifold(floating_arm):
 
 def test_bundled_models_load_by_name():
     for name in td.bundled_model_names():
-        m = td.load(name)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            m = td.load(name)
         assert m.nq >= 0
+        # only the MJCF humanoid warns: its actuators (a motor adds only armature × gear² to M)
+        messages = [str(w.message) for w in caught]
+        assert len(messages) == (1 if name == "humanoid" else 0), (name, messages)
+        assert all("2 actuators (their armature and damping loaded on their joints)" in w for w in messages), messages
     with pytest.raises(ValueError, match="no bundled model named 'nope'"):
         td.load("nope")
 
