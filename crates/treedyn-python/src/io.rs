@@ -65,6 +65,9 @@ pub(crate) fn bundled_models() -> std::collections::BTreeMap<&'static str, &'sta
     treedyn::io::bundled::BUNDLED_MODELS.iter().copied().collect()
 }
 
+/// `(mass, com (3,), rotation (3, 3), principal (3,))` of [`mesh_inertia`].
+type MeshInertiaResult<'py> = (f64, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
+
 /// Mass properties of a mesh file (STL, OBJ, MSH) as MuJoCo computes them for a mesh geom:
 /// returns `(mass, com (3,), rotation (3, 3), principal (3,))`: the mass (kg) for `density`
 /// (kg/m³, kg/m² for `inertia="shell"`), the centre of mass (m) in the scaled mesh's
@@ -81,7 +84,7 @@ pub(crate) fn mesh_inertia<'py>(
     scale: Option<&Bound<'py, PyAny>>,
     density: f64,
     inertia: &str,
-) -> PyResult<(f64, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<MeshInertiaResult<'py>> {
     let os = py.import("os")?;
     let path: String = os.call_method1("fspath", (path,))?.extract()?;
     let mut s = [1.0; 3];

@@ -497,11 +497,7 @@ fn parse_obj(bytes: &[u8], source: &str) -> Result<Mesh> {
                     }
                 }
             }
-            "g" | "o" => {
-                if !faces.is_empty() {
-                    closed = true;
-                }
-            }
+            "g" | "o" if !faces.is_empty() => closed = true,
             _ => {}
         }
     }
