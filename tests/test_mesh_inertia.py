@@ -216,6 +216,8 @@ def test_tetrahedron_msh_and_negative_scale(d):
     f = [(0, 2, 1), (0, 1, 3), (1, 2, 3), (0, 3, 2)]
     write_msh(d / "tet.msh", v, f)
     compare(d, "tet.msh", scale=(0.5, 0.7, 1.3))
+    for mode in ["legacy", "exact", "convex", "shell"]:
+        compare(d, "tet.msh", scale=(-1.0, 1.0, 1.0), inertia=mode)
     write_stl(d / "tet.stl", v, f)
     # a mirror: MuJoCo reverses the faces' winding
     for mode in ["legacy", "exact"]:
