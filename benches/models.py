@@ -1,4 +1,5 @@
-"""The benchmark's robot models: names, URDF paths (in the `example-robot-data` wheel) and base type.
+"""The benchmark's robot models: names, file paths (URDFs in the `example-robot-data` wheel, MJCF
+files in other wheels' packages) and base type.
 
 Shared by states.py, python_api.py and report.py. Paths are resolved with the running Python's
 site-packages, so run these scripts with the venv that has `example-robot-data` and `pin`.
@@ -9,7 +10,8 @@ from __future__ import annotations
 import os
 import sysconfig
 
-# (name, URDF path under .../example-robot-data/robots, floating base)
+# (name, URDF path under .../example-robot-data/robots or .xml (MJCF) path under site-packages,
+# floating base: URDF only, an MJCF file declares its free joints)
 MODELS = [
     ("panda", "panda_description/urdf/panda.urdf", False),
     ("ur5", "ur_description/urdf/ur5_robot.urdf", False),
@@ -18,6 +20,9 @@ MODELS = [
     ("anymal", "anymal_b_simple_description/robots/anymal.urdf", True),
     ("talos_full", "talos_data/robots/talos_full_v2.urdf", True),
     ("g1", "g1_description/urdf/g1_29dof_with_hand_rev_1_0.urdf", True),
+    # dm_control's humanoid: a free torso, 21 hinges, several in one body (Pinocchio's MJCF
+    # parser makes those composite joints)
+    ("humanoid_mjcf", "dm_control/suite/humanoid.xml", False),
 ]
 
 # (key, label) in table order; the keys are the names used in every JSON result
@@ -48,8 +53,58 @@ def robots_dir() -> str:
     return os.path.join(cmeel_prefix(), "share", "example-robot-data", "robots")
 
 
-def urdf_path(rel: str) -> str:
+def model_format(rel: str) -> str:
+    """'mjcf' for an .xml file, else 'urdf'."""
+    return "mjcf" if rel.endswith(".xml") else "urdf"
+
+
+def model_path(rel: str) -> str:
+    if model_format(rel) == "mjcf":
+        return os.path.join(sysconfig.get_paths()["purelib"], rel)
     return os.path.join(robots_dir(), rel)
+
+
+def load_pair(path: str, fmt: str, floating: bool):
+    """(treedyn model, Pinocchio model) of one file."""
+    import warnings
+
+    import pinocchio as pin
+    import treedyn
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # mimic joints, tiny inertias, MJCF actuators: reported by treedyn
+        if fmt == "mjcf":
+            return treedyn.Model.from_mjcf(path), pin.buildModelFromMJCF(path)
+        td = treedyn.Model.from_urdf(path, floating_base=floating)
+    return td, (pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer()) if floating else pin.buildModelFromUrdf(path))
+
+
+class PositionalMap:
+    """treedyn ↔ Pinocchio for models whose coordinates are in the same order (MJCF files read by
+    both: Pinocchio's composite joints keep the order), with Pinocchio's free-flyer layout: q
+    [x y z qx qy qz qw], v [v; ω]. The same methods as treedyn.interop.pinocchio.PinocchioMap."""
+
+    def __init__(self, td, pm):
+        import numpy as np
+
+        if (td.nq, td.nv) != (pm.nq, pm.nv):
+            raise SystemExit(f"{td.name}: treedyn has (nq, nv) = ({td.nq}, {td.nv}), Pinocchio ({pm.nq}, {pm.nv})")
+        self.qp, self.vp = np.arange(td.nq), np.arange(td.nv)
+        for name, kind in zip(td.joint_names, td.joint_types):
+            if kind == "free":
+                iq, iv = td.q_index(name), td.v_index(name)
+                self.qp[iq + 3: iq + 7] = [iq + 4, iq + 5, iq + 6, iq + 3]
+                self.vp[iv: iv + 6] = [iv + 3, iv + 4, iv + 5, iv, iv + 1, iv + 2]
+        self.vinv = np.argsort(self.vp)
+
+    def q_to_pin(self, q):
+        return q[..., self.qp]
+
+    def v_to_pin(self, v):
+        return v[..., self.vp]
+
+    def v_from_pin(self, v):
+        return v[..., self.vinv]
 
 
 def repo_root() -> str:

@@ -28,7 +28,6 @@ import os
 import sys
 import time
 import timeit
-import warnings
 
 # numpy's OpenBLAS workers spin for a while after each BLAS call (there are a few in the set-up),
 # taking a core from the timed loop on a small machine; neither library's calls use BLAS
@@ -37,7 +36,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from models import ALGORITHMS, default_states_dir  # noqa: E402
+from models import ALGORITHMS, default_states_dir, load_pair  # noqa: E402
 from states import import_treedyn  # noqa: E402
 
 
@@ -76,13 +75,8 @@ def list_models(states_dir: str) -> list[str]:
 
 def load(h: dict):
     """(treedyn model, pinocchio model, pinocchio data) for the header h."""
-    import pinocchio as pin
-
-    treedyn = import_treedyn()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        td = treedyn.Model.from_urdf(h["urdf"], floating_base=h["floating"])
-    pm = pin.buildModelFromUrdf(h["urdf"], pin.JointModelFreeFlyer()) if h["floating"] else pin.buildModelFromUrdf(h["urdf"])
+    import_treedyn()
+    td, pm = load_pair(h["path"], h["format"], h["floating"])
     if (td.nq, td.nv, pm.nq, pm.nv) != (h["nq"], h["nv"], h["pin_nq"], h["nv"]):
         raise SystemExit(f"{h['name']}: the models do not match the states' dimensions")
     return td, pm, pm.createData()

@@ -19,12 +19,11 @@ import json
 import os
 import sys
 import time
-import warnings
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from models import MODELS, default_states_dir, urdf_path  # noqa: E402
+from models import MODELS, PositionalMap, default_states_dir, load_pair, model_format, model_path  # noqa: E402
 
 
 def import_treedyn():
@@ -42,20 +41,15 @@ def import_treedyn():
 
 
 def load_models(name: str, rel: str, floating: bool):
-    """(treedyn model, pinocchio model, PinocchioMap) of one benchmark model."""
-    import pinocchio as pin
-
-    treedyn = import_treedyn()
+    """(treedyn model, pinocchio model, map between their conventions) of one benchmark model."""
+    import_treedyn()
     from treedyn.interop.pinocchio import PinocchioMap
 
-    path = urdf_path(rel)
+    path = model_path(rel)
     if not os.path.exists(path):
-        raise SystemExit(f"{name}: URDF not found: {path} (is example-robot-data installed in this Python?)")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # mimic joints and tiny inertias are reported by treedyn
-        td = treedyn.Model.from_urdf(path, floating_base=floating)
-    pm = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer()) if floating else pin.buildModelFromUrdf(path)
-    return td, pm, PinocchioMap(td, pm)
+        raise SystemExit(f"{name}: model file not found: {path} (is its wheel installed in this Python?)")
+    td, pm = load_pair(path, model_format(rel), floating)
+    return td, pm, (PositionalMap(td, pm) if model_format(rel) == "mjcf" else PinocchioMap(td, pm))
 
 
 def jacobian_frame(td, pm) -> str:
@@ -101,7 +95,8 @@ def generate(name: str, rel: str, floating: bool, order: int, count: int, seed: 
     header = {
         "order": order,
         "name": name,
-        "urdf": urdf_path(rel),
+        "path": model_path(rel),
+        "format": model_format(rel),
         "floating": floating,
         "nq": nq,
         "nv": nv,

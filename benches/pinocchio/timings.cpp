@@ -20,6 +20,7 @@
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/model.hpp>
 #include <pinocchio/parsers/urdf.hpp>
+#include <pinocchio/parsers/mjcf.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -71,7 +72,7 @@ static std::string json_value(const std::string & text, const std::string & key)
 
 struct States
 {
-  std::string name, urdf, frame;
+  std::string name, path, format, frame;
   bool floating = false;
   int order = 0, nq = 0, nv = 0, count = 0;
   std::vector<VectorXd> q, v, a, tau;
@@ -85,7 +86,8 @@ static States read_states(const fs::path & header_path)
   const std::string h = ss.str();
   States s;
   s.name = json_value(h, "name");
-  s.urdf = json_value(h, "urdf");
+  s.path = json_value(h, "path");
+  s.format = json_value(h, "format");
   s.frame = json_value(h, "frame");
   s.floating = json_value(h, "floating") == "true";
   s.order = std::stoi(json_value(h, "order"));
@@ -214,10 +216,12 @@ int main(int argc, char ** argv)
     if (!only.empty() && only.find("," + s.name + ",") == std::string::npos)
       continue;
     pinocchio::Model model;
-    if (s.floating)
-      pinocchio::urdf::buildModel(s.urdf, pinocchio::JointModelFreeFlyer(), model);
+    if (s.format == "mjcf")
+      pinocchio::mjcf::buildModel(s.path, model);
+    else if (s.floating)
+      pinocchio::urdf::buildModel(s.path, pinocchio::JointModelFreeFlyer(), model);
     else
-      pinocchio::urdf::buildModel(s.urdf, model);
+      pinocchio::urdf::buildModel(s.path, model);
     if (model.nq != s.nq || model.nv != s.nv)
     {
       std::cerr << s.name << ": the states have (nq, nv) = (" << s.nq << ", " << s.nv

@@ -5,13 +5,16 @@
 
 use std::path::{Path, PathBuf};
 
+use treedyn::io::mjcf::{model_from_mjcf_file, MjcfOptions};
 use treedyn::urdf::{model_from_urdf_file, UrdfOptions};
 use treedyn::{Data, Model, ReferenceFrame};
 
 /// One model's benchmark states in treedyn's conventions (row-major, `count` rows each).
 pub struct States {
     pub name: String,
-    pub urdf: String,
+    /// The model file, and its format (`urdf` or `mjcf`).
+    pub path: String,
+    pub format: String,
     pub floating: bool,
     pub order: i64,
     pub nq: usize,
@@ -96,7 +99,8 @@ pub fn read_states(header: &Path) -> Result<States, String> {
     let mut off = 0;
     Ok(States {
         name: get("name")?,
-        urdf: get("urdf")?,
+        path: get("path")?,
+        format: get("format")?,
         floating: get("floating")? == "true",
         order: get("order")?.parse().map_err(|e| err(format!("order: {e}")))?,
         nq,
@@ -196,8 +200,11 @@ pub fn aba_central_differences(model: &Model, data: &mut Data, fd: &mut FdScratc
 
 impl Bench {
     pub fn new(states: States) -> Result<Bench, String> {
-        let opts = UrdfOptions { floating_base: states.floating, ..Default::default() };
-        let model = model_from_urdf_file(&states.urdf, &opts).map_err(|e| e.to_string())?;
+        let model = match states.format.as_str() {
+            "mjcf" => model_from_mjcf_file(&states.path, &MjcfOptions::default()),
+            _ => model_from_urdf_file(&states.path, &UrdfOptions { floating_base: states.floating, ..Default::default() }),
+        }
+        .map_err(|e| e.to_string())?;
         if model.nq != states.nq || model.nv != states.nv {
             return Err(format!(
                 "{}: the states have (nq, nv) = ({}, {}) but the model ({}, {})",
