@@ -56,7 +56,7 @@ pub(crate) fn crba_unchecked(model: &Model, data: &mut Data) -> f64 {
         // rows of M: M_kc = S_kᵀ F_c for the joint's coordinates k and the subtree's columns c ≥ k
         for k in iv..iv + nvi {
             let s = ji.model.s_column(k - iv).to_array();
-            let axis = ji.model.unit_axis().or(if nvi == 6 { Some(k - iv) } else { None });
+            let axis = ji.model.unit_column(k - iv);
             for c in k..end {
                 let x = match axis {
                     Some(a) => data.fcols[a * nv + c],

@@ -10,8 +10,9 @@
 //!
 //! **Tangent space.** Joint k's coordinates are perturbed by `q ⊕ δ` (`configuration::integrate`),
 //! which moves joint k's child frame by `exp(S_k δ)` on its right for every joint type (for the
-//! free-flyer: the base twist `[δθ; δp]` in the base frame). Expressed in `R`, the whole subtree of
-//! joint k then moves rigidly by the twist `S_k δ`.
+//! free-flyer: the base twist `[δθ; δp]` in the base frame; for a ball joint: the rotation vector
+//! `δθ` in the child frame). Expressed in `R`, the whole subtree of joint k then moves rigidly by
+//! the twist `S_k δ`.
 //!
 //! **Equations** (`×`, `×*` motion and force cross products; λ the parent body of k's joint; all
 //! in `R`). Forward: `v_i = v_λ + S_i q̇_i`, `a_i = a_λ + S_i q̈_i + v_i × S_i q̇_i`,

@@ -10,6 +10,15 @@
 //! | `PrismaticX/Y/Z`, `Prismatic` | 1 | 1 | displacement (m) | rate |
 //! | `Planar` | 3 | 3 | (x, y, θ) of the child in the joint plane | `[vx, vy, ω]` in the child frame |
 //! | `Floating` | 7 | 6 | `[x, y, z, qw, qx, qy, qz]` | `[ω; v]` in the child frame |
+//! | `Spherical` | 4 | 3 | `[qw, qx, qy, qz]`, unit quaternion of the child in the joint frame | `ω` in the child frame |
+//!
+//! The ball joint's own operations are in [`spherical`], the quaternion arithmetic it shares with
+//! the free-flyer in [`quaternion`].
+
+pub mod quaternion;
+pub(crate) mod spherical;
+
+pub use quaternion::{quaternion_exp, quaternion_mul};
 
 use crate::simd::trig;
 use crate::spatial::{exp6, log6, se3_right_jacobian, Force, Mat3, Mat6, Motion, Transform, Vec3};
@@ -46,6 +55,9 @@ pub enum JointModel {
     },
     /// Free-flyer (6 DoF), unit quaternion w first.
     Floating,
+    /// Ball (spherical) joint (3 rotational DoF about the joint origin): `q = [qw, qx, qy, qz]`,
+    /// `v = ω` in the child frame, `S = [I₃; 0]` (see [`spherical`]).
+    Spherical,
 }
 
 impl JointModel {
@@ -85,6 +97,7 @@ impl JointModel {
             JointModel::Fixed => 0,
             JointModel::Planar { .. } => 3,
             JointModel::Floating => 7,
+            JointModel::Spherical => 4,
             _ => 1,
         }
     }
@@ -93,7 +106,7 @@ impl JointModel {
     pub fn nv(&self) -> usize {
         match self {
             JointModel::Fixed => 0,
-            JointModel::Planar { .. } => 3,
+            JointModel::Planar { .. } | JointModel::Spherical => 3,
             JointModel::Floating => 6,
             _ => 1,
         }
@@ -123,11 +136,11 @@ impl JointModel {
         }
     }
     /// `Some(c)` when column `k` of S is the unit vector `e_c` of `[ω; v]`: [`JointModel::unit_axis`]
-    /// for the 1-DoF joints, `k` for the free-flyer (S = 1).
+    /// for the 1-DoF joints, `k` for the free-flyer (S = 1) and the ball joint (S = [I₃; 0]).
     #[inline]
     pub fn unit_column(&self, k: usize) -> Option<usize> {
         match self {
-            JointModel::Floating => Some(k),
+            JointModel::Floating | JointModel::Spherical => Some(k),
             _ => self.unit_axis(),
         }
     }
@@ -173,6 +186,7 @@ impl JointModel {
                 Mat3::from_quaternion(q[3], q[4], q[5], q[6]),
                 Vec3::new(q[0], q[1], q[2]),
             ),
+            JointModel::Spherical => spherical::transform(q),
         }
     }
 
@@ -238,8 +252,8 @@ impl JointModel {
     }
 
     /// Column `k` of the motion subspace `S` expressed by `x` (`x · S_k`, x a transform from the
-    /// child frame): for a unit column of an axis-aligned joint or the free-flyer, a column of x's
-    /// rotation (and its moment about x's origin), without the general product.
+    /// child frame): for a unit column of an axis-aligned joint, the free-flyer or a ball joint, a
+    /// column of x's rotation (and its moment about x's origin), without the general product.
     #[inline(always)]
     pub(crate) fn s_column_in(&self, k: usize, x: &Transform) -> Motion {
         match self.unit_column(k) {
@@ -271,7 +285,7 @@ impl JointModel {
                 1 => Motion { w: z, v: e2 },
                 _ => Motion { w: normal, v: z },
             },
-            JointModel::Floating => {
+            JointModel::Floating | JointModel::Spherical => {
                 let mut m = [0.0; 6];
                 m[k] = 1.0;
                 Motion::from_slice(&m)
@@ -295,6 +309,7 @@ impl JointModel {
             JointModel::Prismatic(a) => Motion { w: z, v: a * v[0] },
             JointModel::Planar { normal, e1, e2 } => Motion { w: normal * v[2], v: e1 * v[0] + e2 * v[1] },
             JointModel::Floating => Motion::from_slice(v),
+            JointModel::Spherical => Motion { w: Vec3::new(v[0], v[1], v[2]), v: z },
         }
     }
 
@@ -312,6 +327,7 @@ impl JointModel {
     /// Vector-space joints return `u`. `xi`, `u`, `out` have `nv()` entries.
     pub fn dexp_inv(&self, xi: &[f64], u: &[f64], out: &mut [f64]) {
         match self {
+            JointModel::Spherical => spherical::dexp_inv(xi, u, out),
             JointModel::Planar { .. } | JointModel::Floating => {
                 let x = self.motion(xi);
                 let um = self.motion(u);
@@ -330,6 +346,7 @@ impl JointModel {
     pub fn dexp_inv_jacobians(&self, xi: &[f64], u: &[f64], d_xi: &mut [[f64; 6]; 6], d_u: &mut [[f64; 6]; 6]) {
         let n = self.nv();
         match self {
+            JointModel::Spherical => spherical::dexp_inv_jacobians(xi, u, d_xi, d_u),
             JointModel::Planar { .. } | JointModel::Floating => {
                 let x = self.motion(xi);
                 let um = self.motion(u);
@@ -365,13 +382,14 @@ impl JointModel {
     /// The Jacobians of `q ⊕ u` ([`JointModel::integrate`] with `dt = 1`) in the tangent spaces,
     /// each an `nv() × nv()` block (row r, column c) in the top-left of the 6 × 6 arrays:
     /// `(q ⊕ δ) ⊕ u ≈ (q ⊕ u) ⊕ (d_q δ)` and `q ⊕ (u + δ) ≈ (q ⊕ u) ⊕ (d_u δ)`. For the Lie-group
-    /// joints (`q ⊕ u = q · exp(S u)` on SE(3); planar joints on the SE(2) subgroup) `d_q` is the
-    /// adjoint of `exp(−S u)` and `d_u` the right Jacobian of the exponential
-    /// ([`crate::spatial::se3_right_jacobian`]), both restricted to S; vector-space joints give 1.
-    /// The Jacobians do not depend on q. `u` has `nv()` entries.
+    /// joints (`q ⊕ u = q · exp(S u)` on SE(3); planar joints on the SE(2) subgroup, ball joints
+    /// on SO(3)) `d_q` is the adjoint of `exp(−S u)` and `d_u` the right Jacobian of the
+    /// exponential ([`crate::spatial::se3_right_jacobian`]), both restricted to S; vector-space
+    /// joints give 1. The Jacobians do not depend on q. `u` has `nv()` entries.
     pub fn integrate_jacobians(&self, u: &[f64], d_q: &mut [[f64; 6]; 6], d_u: &mut [[f64; 6]; 6]) {
         let n = self.nv();
         match self {
+            JointModel::Spherical => spherical::integrate_jacobians(u, d_q, d_u),
             JointModel::Planar { .. } | JointModel::Floating => {
                 let x = self.motion(u);
                 let ad = exp6(&(-x));
@@ -420,14 +438,29 @@ impl JointModel {
                 out[2] = normal.dot(&f.n);
             }
             JointModel::Floating => out[..6].copy_from_slice(&f.to_array()),
+            JointModel::Spherical => out[..3].copy_from_slice(&f.n.0),
         }
     }
 
     /// The neutral configuration (zero, identity quaternion) into `q` (`nq()` entries).
     pub fn neutral(&self, q: &mut [f64]) {
         q.iter_mut().for_each(|x| *x = 0.0);
-        if let JointModel::Floating = self {
-            q[3] = 1.0;
+        match self {
+            JointModel::Floating => q[3] = 1.0,
+            JointModel::Spherical => q[0] = 1.0,
+            _ => {}
+        }
+    }
+
+    /// Index within the joint's `nq()` coordinates of its quaternion's w (the quaternion is the
+    /// four coordinates from there): 3 for the free-flyer, 0 for a ball joint, `None` for the
+    /// joints without one.
+    #[inline]
+    pub fn quaternion_index(&self) -> Option<usize> {
+        match self {
+            JointModel::Floating => Some(3),
+            JointModel::Spherical => Some(0),
+            _ => None,
         }
     }
 
@@ -454,13 +487,9 @@ impl JointModel {
                 let m1 = m0.compose(&dm);
                 out[..3].copy_from_slice(&m1.trans.0);
                 // quaternion product keeps the sign continuous with q (no Shepperd re-extraction)
-                let dq = quaternion_exp(&(Vec3::new(v[0], v[1], v[2]) * dt));
-                let p = quaternion_mul(&[q[3], q[4], q[5], q[6]], &dq);
-                let n = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2] + p[3] * p[3]).sqrt();
-                for k in 0..4 {
-                    out[3 + k] = p[k] / n;
-                }
+                quaternion::quaternion_integrate(&q[3..7], &(Vec3::new(v[0], v[1], v[2]) * dt), &mut out[3..7]);
             }
+            JointModel::Spherical => spherical::integrate(q, v, dt, out),
             _ => out[0] = q[0] + v[0] * dt,
         }
     }
@@ -489,21 +518,16 @@ impl JointModel {
                 let d = log6(&m0.inv_compose(&m1));
                 out[..6].copy_from_slice(&d.to_array());
             }
+            JointModel::Spherical => spherical::difference(q0, q1, out),
             _ => out[0] = q1[0] - q0[0],
         }
     }
 
-    /// Normalises the quaternion of a floating joint in place; other joints are left unchanged.
+    /// Normalises the quaternion of a free-flyer or ball joint in place (a zero one becomes the
+    /// identity); other joints are left unchanged. `q` has `nq()` entries.
     pub fn normalize(&self, q: &mut [f64]) {
-        if let JointModel::Floating = self {
-            let n = (q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6]).sqrt();
-            if n > 0.0 {
-                for x in &mut q[3..7] {
-                    *x /= n;
-                }
-            } else {
-                q[3] = 1.0;
-            }
+        if let Some(iw) = self.quaternion_index() {
+            quaternion::quaternion_normalize(&mut q[iw..iw + 4]);
         }
     }
 }
@@ -526,22 +550,4 @@ fn rotate_columns<const IA: usize, const IB: usize>(placement: &Transform, (s, c
 fn translate_along<const K: usize>(placement: &Transform, d: f64) -> Transform {
     let r = &placement.rot;
     Transform { rot: *r, trans: placement.trans + r.col(K) * d }
-}
-
-/// Unit quaternion (w, x, y, z) of the rotation vector `w`.
-pub fn quaternion_exp(w: &Vec3) -> [f64; 4] {
-    let th = w.norm();
-    let half = 0.5 * th;
-    let s = if th < 1e-8 { 0.5 - th * th / 48.0 } else { half.sin() / th };
-    [half.cos(), w[0] * s, w[1] * s, w[2] * s]
-}
-
-/// Hamilton product of quaternions (w, x, y, z).
-pub fn quaternion_mul(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
-    [
-        a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
-        a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
-        a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
-        a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
-    ]
 }

@@ -110,8 +110,9 @@ impl Model {
             up_rotation: up_rotation(&model, &j.placement),
         });
         let (nq, nv) = (model.nq(), model.nv());
-        if let JointModel::Floating = model {
-            self.quaternions.push((b, self.nq + 3));
+        // the free-flyer's and ball joints' quaternions, for check_q and normalize
+        if let Some(iw) = model.quaternion_index() {
+            self.quaternions.push((b, self.nq + iw));
         }
         let one_dof = nq == 1;
         for _ in 0..nq {

@@ -1,4 +1,4 @@
-//! Configuration-space operations on the joint manifolds (nq ≠ nv for free-flyers and planar
+//! Configuration-space operations on the joint manifolds (nq ≠ nv for free-flyers, planar and ball
 //! joints): neutral, integrate, difference, random, normalize. Never add `v·dt` to q by hand.
 
 use crate::error::{check_len, check_vec, finite_result, Error, Result};
@@ -14,7 +14,8 @@ pub fn neutral(model: &Model, q: &mut [f64]) -> Result<()> {
 }
 
 /// `out = q ⊕ v·dt` (nq): moves each joint along its manifold for time `dt` at constant velocity
-/// `v` (free-flyer: SE(3) exponential of the body twist; planar: SE(2)).
+/// `v` (free-flyer: SE(3) exponential of the body twist; planar: SE(2); ball joint:
+/// `quat ⊗ exp(ω dt)`, ω in the child frame).
 pub fn integrate(model: &Model, q: &[f64], v: &[f64], dt: f64, out: &mut [f64]) -> Result<()> {
     model.check_q(q)?;
     model.check_v("v", v)?;
@@ -34,9 +35,9 @@ pub fn integrate(model: &Model, q: &[f64], v: &[f64], dt: f64, out: &mut [f64]) 
 /// block diagonal by joint), the analogue of Pinocchio's `dIntegrate`:
 /// `d_q` with `integrate(q ⊕ δ, v, dt) ≈ q' ⊕ (d_q δ)` and `d_v` with
 /// `integrate(q, v + δ, dt) ≈ q' ⊕ (d_v δ)`, perturbations `δ ∈ ℝ^nv` applied by
-/// `integrate(·, δ, 1)`. For a free-flyer (SE(3)) or planar joint (SE(2)) with `u = v·dt`, the
-/// blocks are `Ad(exp(−u))` and `dt · Jr(u)` (right Jacobian of the exponential); for the other
-/// joints `1` and `dt`. They do not depend on q (checked only for its size and finiteness).
+/// `integrate(·, δ, 1)`. For a free-flyer (SE(3)), planar joint (SE(2)) or ball joint (SO(3)) with
+/// `u = v·dt`, the blocks are `Ad(exp(−u))` and `dt · Jr(u)` (right Jacobian of the exponential);
+/// for the other joints `1` and `dt`. They do not depend on q (checked only for its size and finiteness).
 pub fn integrate_jacobians(model: &Model, q: &[f64], v: &[f64], dt: f64, d_q: &mut [f64], d_v: &mut [f64]) -> Result<()> {
     model.check_q(q)?;
     model.check_v("v", v)?;
@@ -67,7 +68,9 @@ pub fn integrate_jacobians(model: &Model, q: &[f64], v: &[f64], dt: f64, d_q: &m
 }
 
 /// `out = q1 ⊖ q0` (nv): the velocity that moves q0 to q1 in unit time, `integrate(q0, out, 1) = q1`.
-/// Angles are subtracted without wrapping. A zero free-flyer quaternion in either is an error.
+/// Angles are subtracted without wrapping; a free-flyer's or ball joint's rotation is the shortest
+/// one (angle in [0, π]), so `integrate(q0, out, 1)` is q1 up to the quaternion's sign. A zero
+/// quaternion in either is an error.
 pub fn difference(model: &Model, q0: &[f64], q1: &[f64], out: &mut [f64]) -> Result<()> {
     model.check_configuration("q0", q0)?;
     model.check_configuration("q1", q1)?;
@@ -80,8 +83,8 @@ pub fn difference(model: &Model, q0: &[f64], q1: &[f64], out: &mut [f64]) -> Res
     Ok(())
 }
 
-/// Normalises every free-flyer quaternion of `q` in place. A zero quaternion has no rotation to
-/// keep: an error naming the joint.
+/// Normalises every quaternion (free-flyer, ball joint) of `q` in place. A zero quaternion has no
+/// rotation to keep: an error naming the joint.
 pub fn normalize(model: &Model, q: &mut [f64]) -> Result<()> {
     check_vec("q", q, model.nq)?;
     model.check_quaternions("q", q, false)?;
@@ -93,11 +96,15 @@ pub fn normalize(model: &Model, q: &mut [f64]) -> Result<()> {
 
 /// A random configuration into `q` (nq): uniform within finite position limits; angles without
 /// limits in [−π, π], displacements and free-flyer positions without limits in [−1, 1] m, uniformly
-/// random free-flyer orientations.
+/// random orientations (Shoemake) for free-flyers and ball joints.
 pub fn random_configuration(model: &Model, rng: &mut Rng, q: &mut [f64]) -> Result<()> {
     check_len("q", q.len(), model.nq)?;
     for j in &model.joints[1..] {
         let iq = j.idx_q;
+        if let crate::JointModel::Spherical = j.model {
+            uniform_rotation(rng, &mut q[iq..iq + 4]);
+            continue;
+        }
         for k in 0..j.nq() {
             let (lo, hi) = (model.lower_position_limit[iq + k], model.upper_position_limit[iq + k]);
             let angular = j.model.is_revolute() || (matches!(j.model, crate::JointModel::Planar { .. }) && k == 2);
@@ -107,17 +114,21 @@ pub fn random_configuration(model: &Model, rng: &mut Rng, q: &mut [f64]) -> Resu
             q[iq + k] = lo + (hi - lo) * rng.uniform();
         }
         if let crate::JointModel::Floating = j.model {
-            // Shoemake's uniform random rotation
-            let (u1, u2, u3) = (rng.uniform(), rng.uniform(), rng.uniform());
-            let tau = 2.0 * std::f64::consts::PI;
-            let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
-            q[iq + 3] = b * (tau * u3).cos();
-            q[iq + 4] = a * (tau * u2).sin();
-            q[iq + 5] = a * (tau * u2).cos();
-            q[iq + 6] = b * (tau * u3).sin();
+            uniform_rotation(rng, &mut q[iq + 3..iq + 7]);
         }
     }
     Ok(())
+}
+
+/// Shoemake's uniform random rotation: a unit quaternion (w, x, y, z) into `quat` (4 entries).
+fn uniform_rotation(rng: &mut Rng, quat: &mut [f64]) {
+    let (u1, u2, u3) = (rng.uniform(), rng.uniform(), rng.uniform());
+    let tau = 2.0 * std::f64::consts::PI;
+    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+    quat[0] = b * (tau * u3).cos();
+    quat[1] = a * (tau * u2).sin();
+    quat[2] = a * (tau * u2).cos();
+    quat[3] = b * (tau * u3).sin();
 }
 
 

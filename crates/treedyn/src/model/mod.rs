@@ -24,8 +24,8 @@ pub const NO_PARENT: usize = usize::MAX;
 pub struct Joint {
     /// The joint's name (from the URDF; `root_joint` for a free-flyer added at load time).
     pub name: String,
-    /// The URDF type as written: `revolute`, `continuous`, `prismatic`, `planar`, `floating`
-    /// (`fixed` only for body 0's placeholder).
+    /// The type as the file writes it: in URDF `revolute`, `continuous`, `prismatic`, `planar`,
+    /// `floating`, `spherical` (`fixed` only for body 0's placeholder).
     pub kind: String,
     /// Motion model.
     pub model: JointModel,
@@ -113,7 +113,7 @@ pub struct Model {
     /// Number of coordinates in the subtree of each coordinate (itself included); in depth-first
     /// order the subtree of k is the range `k..k + subtree_size[k]`.
     pub subtree_size: Vec<usize>,
-    /// (body, index in q of the quaternion's w) of every free-flyer joint.
+    /// (body, index in q of the quaternion's w) of every free-flyer and ball joint, in body order.
     pub quaternions: Vec<(usize, usize)>,
     /// Warnings raised while building the model (mimic joints dropped, …).
     pub warnings: Vec<String>,
@@ -202,14 +202,15 @@ impl Model {
     }
 }
 
-/// How far from unit a free-flyer quaternion in q may be: `|‖quat‖² − 1|` at most this (rounding
-/// of stored or single-precision states passes, a forgotten normalisation does not).
+/// How far from unit a quaternion in q (free-flyer or ball joint) may be: `|‖quat‖² − 1|` at most
+/// this (rounding of stored or single-precision states passes, a forgotten normalisation does not).
 pub const QUATERNION_TOLERANCE: f64 = 1e-6;
 
 impl Model {
-    /// Checks that `q` has nq finite entries and that every free-flyer quaternion is unit to within
-    /// [`QUATERNION_TOLERANCE`] (`|‖quat‖² − 1| ≤ 1e-6`); a quaternion further off (zero, or one a
-    /// caller forgot to normalise) is an error naming the joint, never silently reinterpreted.
+    /// Checks that `q` has nq finite entries and that every quaternion (free-flyer, ball joint) is
+    /// unit to within [`QUATERNION_TOLERANCE`] (`|‖quat‖² − 1| ≤ 1e-6`); a quaternion further off
+    /// (zero, or one a caller forgot to normalise) is an error naming the joint, never silently
+    /// reinterpreted.
     pub fn check_q(&self, q: &[f64]) -> Result<()> {
         self.check_configuration("q", q)
     }
@@ -218,8 +219,9 @@ impl Model {
         check_vec(name, q, self.nq)?;
         self.check_quaternions(name, q, true)
     }
-    /// The free-flyer quaternions of a q of length nq: none may be zero, and with `unit` each
-    /// must be unit within [`QUATERNION_TOLERANCE`]; the error names the joint and the slice.
+    /// The quaternions (free-flyer, ball joints) of a q of length nq: none may be zero, and with
+    /// `unit` each must be unit within [`QUATERNION_TOLERANCE`]; the error names the joint and the
+    /// slice.
     pub(crate) fn check_quaternions(&self, name: &str, q: &[f64], unit: bool) -> Result<()> {
         for &(b, iw) in &self.quaternions {
             let s = &q[iw..iw + 4];

@@ -135,8 +135,8 @@ fn inertia_mul(i: &Inertia, m: &MotionL) -> ForceL {
     }
 }
 
-/// `S x` for the 1-DoF and free-flyer joints (as `JointModel::motion`), x holding the joint's
-/// coordinates per lane.
+/// `S x` for the 1-DoF, free-flyer and ball joints (as `JointModel::motion`), x holding the
+/// joint's coordinates per lane.
 #[inline(always)]
 fn joint_motion(j: &JointModel, x: &[Lane]) -> MotionL {
     let z = V3::default();
@@ -155,6 +155,7 @@ fn joint_motion(j: &JointModel, x: &[Lane]) -> MotionL {
         JointModel::PrismaticZ => MotionL { w: z, v: unit(2) },
         JointModel::Prismatic(a) => MotionL { w: z, v: V3(std::array::from_fn(|k| lanes(|l| a[k] * x[0][l]))) },
         JointModel::Floating => MotionL { w: V3([x[0], x[1], x[2]]), v: V3([x[3], x[4], x[5]]) },
+        JointModel::Spherical => MotionL { w: V3([x[0], x[1], x[2]]), v: z },
         JointModel::Fixed | JointModel::Planar { .. } => MotionL::default(),
     }
 }
@@ -176,6 +177,7 @@ fn joint_s_transpose(j: &JointModel, f: &ForceL, out: &mut [Lane]) {
             out[..3].copy_from_slice(&f.n.0);
             out[3..6].copy_from_slice(&f.f.0);
         }
+        JointModel::Spherical => out[..3].copy_from_slice(&f.n.0),
         JointModel::Fixed | JointModel::Planar { .. } => {}
     }
 }
@@ -318,8 +320,9 @@ fn passes(model: &Model, ws: &mut LaneData) {
 
 // ------------------------------------------------------------------------------------------------
 // ABA over LANES states: the articulated-body algorithm of `crate::algorithms::aba`, with the same operations
-// in the same order per state (bit-identical results). Multi-DoF joints (the free-flyer) are only
-// supported at the root, where their small dense block is solved per state.
+// in the same order per state (bit-identical results). Multi-DoF joints (the free-flyer, ball
+// joints) have their small dense block solved, and their articulated inertia and bias formed, per
+// state.
 
 #[derive(Clone, Copy, Debug, Default)]
 struct M3([[Lane; 3]; 3]);
@@ -496,6 +499,16 @@ impl SL {
         let m = |x: &M3| Mat3(std::array::from_fn(|i| std::array::from_fn(|j| x.0[i][j][l])));
         crate::spatial::SymSpatial { a: m(&self.a), b: m(&self.b), c: m(&self.c) }
     }
+    /// Lane `l` set to `s`.
+    fn set_lane(&mut self, l: usize, s: &crate::spatial::SymSpatial) {
+        for (x, m) in [(&mut self.a, &s.a), (&mut self.b, &s.b), (&mut self.c, &s.c)] {
+            for i in 0..3 {
+                for j in 0..3 {
+                    x.0[i][j][l] = m.0[i][j];
+                }
+            }
+        }
+    }
 }
 
 #[inline(always)]
@@ -519,6 +532,14 @@ fn mdot(m: &MotionL, f: &ForceL) -> Lane {
 
 fn force_lane(f: &ForceL, l: usize) -> crate::spatial::Force {
     crate::spatial::Force { n: Vec3(std::array::from_fn(|k| f.n.0[k][l])), f: Vec3(std::array::from_fn(|k| f.f.0[k][l])) }
+}
+
+/// Lane `l` of `f` set to `x`.
+fn set_force_lane(f: &mut ForceL, l: usize, x: &crate::spatial::Force) {
+    for c in 0..3 {
+        f.n.0[c][l] = x.n[c];
+        f.f.0[c][l] = x.f[c];
+    }
 }
 
 fn motion_lane(m: &MotionL, l: usize) -> crate::spatial::Motion {
@@ -556,9 +577,9 @@ impl AbaLaneData {
     }
 }
 
-/// True when [`aba_lanes`] handles `model`: no planar joint, multi-DoF joints only at the root.
+/// True when [`aba_lanes`] handles `model`: no planar joint (as [`supports`]).
 pub fn supports_aba(model: &Model) -> bool {
-    supports(model) && (1..model.n_bodies()).all(|i| model.joints[i].nv() == 1 || model.parent[i] == 0)
+    supports(model)
 }
 
 /// ABA for [`LANES`] states without external forces: `q[l]` (nq), `v[l]`, `tau[l]` (nv); q̈ of
@@ -659,7 +680,10 @@ fn aba_passes(model: &Model, ws: &mut AbaLaneData) -> std::result::Result<(), (u
         let iai = ia[i];
         let p = model.parent[i];
         if nvj != 1 {
-            // a multi-DoF root joint: its dense block per state (as crate::algorithms::aba's general case)
+            // a multi-DoF joint: its dense block, and what it hands to its parent, per state (as
+            // crate::algorithms::aba's general case)
+            let mut art = SL::default();
+            let mut pa_art = ForceL::default();
             for l in 0..LANES {
                 let s = iai.lane(l);
                 let scale = s.diagonal_scale();
@@ -685,6 +709,30 @@ fn aba_passes(model: &Model, ws: &mut AbaLaneData) -> std::result::Result<(), (u
                 for k in 0..nvj {
                     d_inv[iv + k][l] = dinv[k];
                 }
+                if p > 0 {
+                    // I^a = I^A − U D⁻¹ Uᵀ,  p^a = p^A + I^a c + U D⁻¹ u
+                    let mut ia_art = s;
+                    let mut pa_l = force_lane(&pa[i], l);
+                    for k in 0..nvj {
+                        let mut g = crate::spatial::Force::ZERO;
+                        let mut du = 0.0;
+                        for m in 0..nvj {
+                            g += force_lane(&u_cols[iv + m], l) * dinv[k][m];
+                            du += dinv[k][m] * u[iv + m][l];
+                        }
+                        let uk = force_lane(&u_cols[iv + k], l);
+                        ia_art.sub_outer(&uk, &g);
+                        pa_l += uk * du;
+                    }
+                    pa_l += ia_art.mul_motion(&motion_lane(&r.a[i], l));
+                    art.set_lane(l, &ia_art);
+                    set_force_lane(&mut pa_art, l, &pa_l);
+                }
+            }
+            if p > 0 {
+                let x = r.x[i];
+                ia[p] = ia[p].add(&art.act_kind(&x, j.up_rotation));
+                pa[p] = fadd(&pa[p], &act_force(&x, &pa_art));
             }
             continue;
         }

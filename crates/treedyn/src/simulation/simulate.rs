@@ -2,8 +2,9 @@
 //! span, on the configuration manifold.
 //!
 //! Every integrator advances exponential coordinates ξ in the tangent space at the step's start,
-//! `q(t) = q_k ⊕ ξ(t)`, with `ξ̇ = dexp⁻¹(ξ) v` (Runge–Kutta–Munthe-Kaas), so free-flyer
-//! quaternions stay unit and the order of accuracy holds on SE(3) as on ℝⁿ:
+//! `q(t) = q_k ⊕ ξ(t)`, with `ξ̇ = dexp⁻¹(ξ) v` (Runge–Kutta–Munthe-Kaas), so the quaternions of
+//! free-flyers and ball joints stay unit and the order of accuracy holds on SE(3) and SO(3) as on
+//! ℝⁿ:
 //! - `Euler`: `q ⊕ h v`, `v + h a` (order 1);
 //! - `SemiImplicitEuler`: `v + h a`, then `q ⊕ h v_{k+1}` (order 1, symplectic);
 //! - `Rk4`: classical 4th order;
@@ -292,6 +293,8 @@ fn coordinate_magnitudes(model: &Model, q: &[f64], out: &mut [f64]) {
                 out[iv + 1] = q[iq + 1].abs();
                 out[iv + 2] = 1.0;
             }
+            // rotation vectors: angles, scale 1 as the free-flyer's
+            JointModel::Spherical => out[iv..iv + 3].iter_mut().for_each(|x| *x = 1.0),
             JointModel::Fixed => {}
             _ => out[iv] = q[iq].abs(),
         }
