@@ -266,11 +266,11 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
         }
         joint_names.insert(name.clone(), r.line(node));
         let kind = node.attribute("type").ok_or_else(|| r.err(node, &el, "has no 'type' attribute".into()))?.to_string();
-        if !["revolute", "continuous", "prismatic", "fixed", "floating", "planar"].contains(&kind.as_str()) {
+        if !["revolute", "continuous", "prismatic", "fixed", "floating", "planar", "spherical"].contains(&kind.as_str()) {
             return Err(r.err(
                 node,
                 &el,
-                format!("unknown joint type '{kind}' (expected revolute, continuous, prismatic, fixed, floating or planar)"),
+                format!("unknown joint type '{kind}' (expected revolute, continuous, prismatic, fixed, floating, planar or spherical)"),
             ));
         }
         let link_of = |tag: &str| -> Result<usize> {
@@ -327,7 +327,7 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
                     return Err(r.err(l, &el, format!("limit lower {lower} is above upper {upper}")));
                 }
             }
-            if kind != "revolute" && kind != "prismatic" && kind != "fixed"
+            if kind != "revolute" && kind != "prismatic" && kind != "fixed" && kind != "spherical"
                 && (l.attribute("lower").is_some() || l.attribute("upper").is_some())
             {
                 warnings.push(format!(
@@ -359,6 +359,20 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
             friction = r.float(d, "friction", &el)?.unwrap_or(0.0);
             if damping < 0.0 || friction < 0.0 {
                 return Err(r.err(d, &el, format!("dynamics damping {damping} / friction {friction} must not be negative")));
+            }
+        }
+        if kind == "spherical" {
+            // pybullet's extension: a ball joint, which turns about every axis and has no position
+            // limits (pybullet reads lower/upper/twist as cone limits)
+            let bounds = child(node, "limit").is_some_and(|l| ["lower", "upper", "twist"].iter().any(|a| l.attribute(*a).is_some()));
+            let ignored: Vec<&str> =
+                [("<axis>", child(node, "axis").is_some()), ("<limit> lower/upper/twist", bounds)].iter().filter(|x| x.1).map(|x| x.0).collect();
+            if !ignored.is_empty() {
+                warnings.push(format!(
+                    "{source}:{}: joint '{name}' (spherical): {} ignored: a ball joint turns about every axis and has no position limits",
+                    r.line(node),
+                    ignored.join(" and "),
+                ));
             }
         }
         if let Some(m) = child(node, "mimic") {
@@ -531,6 +545,7 @@ impl JointData {
             "revolute" | "continuous" => JointModel::revolute(self.axis),
             "prismatic" => JointModel::prismatic(self.axis),
             "planar" => JointModel::planar(self.axis),
+            "spherical" => JointModel::Spherical,
             _ => JointModel::Floating,
         };
         JointSpec {
