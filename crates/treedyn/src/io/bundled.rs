@@ -4,6 +4,7 @@
 /// `(name, URDF text)` of every bundled model; the name is the file name without `.urdf`.
 pub const BUNDLED_MODELS: &[(&str, &str)] = &[
     ("arm7", include_str!("../../../../models/arm7.urdf")),
+    ("ball_humanoid", include_str!("../../../../models/ball_humanoid.urdf")),
     ("floating_body", include_str!("../../../../models/floating_body.urdf")),
     ("pendulum", include_str!("../../../../models/pendulum.urdf")),
     ("planar_base", include_str!("../../../../models/planar_base.urdf")),

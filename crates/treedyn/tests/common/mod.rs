@@ -33,7 +33,8 @@ fn inertial(rng: &mut Rng) -> String {
 }
 
 /// A random kinematic tree with `n` links as URDF: revolute (axis-aligned and arbitrary axes),
-/// continuous, prismatic, fixed and (when `planar`) planar joints, random placements and inertias.
+/// continuous, prismatic, fixed, spherical (ball) and (when `planar`) planar joints, random
+/// placements and inertias.
 pub fn random_tree_urdf(seed: u64, n: usize, planar: bool) -> String {
     let mut rng = Rng::new(seed);
     let mut s = String::from("<robot name=\"random\">\n<link name=\"l0\">");
@@ -50,6 +51,8 @@ pub fn random_tree_urdf(seed: u64, n: usize, planar: bool) -> String {
             "continuous"
         } else if planar && r < 0.42 {
             "planar"
+        } else if (0.42..0.56).contains(&r) {
+            "spherical"
         } else {
             "revolute"
         };
@@ -112,6 +115,8 @@ pub fn test_models() -> Vec<(String, Model)> {
     v.push(("one-axis placements".into(), one_axis_placements()));
     v.push(("arm7.urdf floating".into(), bundled("arm7.urdf", true)));
     v.push(("floating_body.urdf".into(), bundled("floating_body.urdf", true)));
+    v.push(("ball_humanoid.urdf".into(), bundled("ball_humanoid.urdf", false)));
+    v.push(("ball_humanoid.urdf floating".into(), bundled("ball_humanoid.urdf", true)));
     v
 }
 
