@@ -172,7 +172,7 @@ fn integrate_jacobians_match_finite_differences() {
 #[test]
 fn dexp_inv_jacobians_match_finite_differences() {
     let mut rng = Rng::new(13);
-    for jm in [JointModel::Floating, JointModel::planar(Vec3::new(0.0, 0.0, 1.0)), JointModel::planar(Vec3::new(0.6, 0.0, 0.8)), JointModel::RevoluteX] {
+    for jm in [JointModel::Floating, JointModel::Spherical, JointModel::planar(Vec3::new(0.0, 0.0, 1.0)), JointModel::planar(Vec3::new(0.6, 0.0, 0.8)), JointModel::RevoluteX] {
         let n = jm.nv();
         let xi: Vec<f64> = (0..n).map(|_| rng.range(-1.0, 1.0)).collect();
         let u: Vec<f64> = (0..n).map(|_| rng.range(-2.0, 2.0)).collect();
