@@ -1,6 +1,10 @@
-"""Oracle tests: treedyn against Pinocchio on robots from example-robot-data.
+"""Oracle tests: treedyn against Pinocchio on robots from example-robot-data, and on models with
+ball joints (pybullet's URDF ``spherical``, which Pinocchio's URDF parser refuses: their Pinocchio
+models are built by ``treedyn.interop.pinocchio.pinocchio_model_from_urdf``, itself checked
+against Pinocchio's parser on the URDFs both read).
 
-Every quantity is compared to a relative tolerance of 1e-9:
+Every quantity is compared to a relative tolerance of 1e-9 (1e-10 for the ball-joint models in
+``test_ball_joint_models_within_1e_10``):
 ``max |treedyn - pinocchio| / max(1, max |pinocchio|)``.
 
 Needs the ``pin`` (Pinocchio) and ``example-robot-data`` packages; skipped if Pinocchio is missing.
@@ -25,7 +29,8 @@ import pytest
 pin = pytest.importorskip("pinocchio")
 
 import treedyn as td  # noqa: E402
-from treedyn.interop.pinocchio import PinocchioMap, motion_from_pin, motion_to_pin  # noqa: E402
+from treedyn.interop.pinocchio import PinocchioMap, motion_from_pin, motion_to_pin, pinocchio_model_from_urdf  # noqa: E402
+from treedyn.models import bundled_model_xml  # noqa: E402
 
 RTOL = 1e-9
 N_STATES = 3
@@ -84,12 +89,52 @@ ROBOTS = {
     "a1": ("a1_description/urdf/a1.urdf", True),
     "double_pendulum_continuous": ("double_pendulum_description/urdf/double_pendulum_continuous.urdf", False),
 }
-ROBOT_IDS = list(ROBOTS)
+
+
+def _random_ball_tree(seed: int, n: int) -> str:
+    """A seeded random tree of ``n`` links as URDF: spherical, revolute (aligned and unaligned
+    axes), continuous, prismatic and fixed joints, rotated placements, full inertia tensors."""
+    rng = np.random.default_rng(seed)
+    kinds = ["spherical", "spherical", "revolute", "continuous", "prismatic", "fixed"]
+    axes = ["1 0 0", "0 1 0", "0 0 1", None]
+
+    def inertial() -> str:
+        m = rng.uniform(0.3, 3.0)
+        a, b, c = rng.uniform(0.05, 0.4, 3)
+        xyz, rpy = " ".join(map(str, rng.uniform(-0.2, 0.2, 3))), " ".join(map(str, rng.uniform(-1.5, 1.5, 3)))
+        return (f'<inertial><origin xyz="{xyz}" rpy="{rpy}"/><mass value="{m}"/><inertia ixx="{m * (b * b + c * c) / 12}" '
+                f'iyy="{m * (a * a + c * c) / 12}" izz="{m * (a * a + b * b) / 12}" ixy="0" ixz="0" iyz="0"/></inertial>')
+
+    parts = [f'<robot name="ball_tree_{seed}"><link name="l0">{inertial()}</link>']
+    for i in range(1, n):
+        kind = kinds[rng.integers(len(kinds))]
+        axis = axes[rng.integers(len(axes))] or " ".join(map(str, rng.uniform(-1.0, 1.0, 3)))
+        xyz, rpy = " ".join(map(str, rng.uniform(-0.4, 0.4, 3))), " ".join(map(str, rng.uniform(-2.0, 2.0, 3)))
+        limit = '<limit lower="-2" upper="2" effort="50" velocity="5"/>' if kind in ("revolute", "prismatic") else ""
+        extra = f'<axis xyz="{axis}"/>{limit}' if kind != "spherical" else ""
+        parts.append(f'<link name="l{i}">{inertial()}</link><joint name="j{i}" type="{kind}"><parent link="l{rng.integers(i)}"/>'
+                     f'<child link="l{i}"/><origin xyz="{xyz}" rpy="{rpy}"/>{extra}</joint>')
+    return "".join(parts) + "</robot>"
+
+
+# id -> (URDF text, floating base): models with ball joints, their Pinocchio models built by
+# pinocchio_model_from_urdf
+BALL_ROBOTS = {
+    "ball_humanoid": (lambda: bundled_model_xml("ball_humanoid"), False),
+    "ball_humanoid_floating": (lambda: bundled_model_xml("ball_humanoid"), True),
+    "ball_random_tree": (lambda: _random_ball_tree(3, 14), True),
+}
+ROBOT_IDS = list(ROBOTS) + list(BALL_ROBOTS)
 
 
 @functools.lru_cache(maxsize=None)
 def _load(robot: str):
     """(treedyn model, pinocchio model, PinocchioMap) for a robot id; skips if unavailable."""
+    if robot in BALL_ROBOTS:
+        xml, floating = BALL_ROBOTS[robot][0](), BALL_ROBOTS[robot][1]
+        model = td.Model.from_urdf(xml, floating_base=floating)
+        pin_model = pinocchio_model_from_urdf(xml, floating_base=floating)
+        return model, pin_model, PinocchioMap(model, pin_model)
     if ROBOTS_DIR is None:
         pytest.skip("example-robot-data not found next to pinocchio")
     rel, floating = ROBOTS[robot]
@@ -561,3 +606,101 @@ def test_mismatched_models_raise():
 def test_module_does_not_import_pinocchio():
     code = "import sys, treedyn, treedyn.interop.pinocchio; assert 'pinocchio' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+# --------------------------------------------------------------------------- ball joints
+
+
+def test_ball_joint_conventions():
+    """Pinocchio's JointModelSpherical: q = (qx, qy, qz, qw), v = ω in the child frame, as
+    treedyn's (qw, qx, qy, qz) and ω: the same rotation, the velocity unpermuted."""
+    model, pm, pmap = _load("ball_humanoid")
+    neck = next(j for j in pmap.joints if j.name == "neck")
+    assert (neck.kind, neck.td_nq, neck.pin_nq, neck.nv) == ("spherical", 4, 4, 3)
+    assert pm.joints[neck.pin_id].shortname() == "JointModelSpherical"
+    q = np.asarray(model.neutral(), dtype=float)
+    q[neck.td_iq : neck.td_iq + 4] = [0.5, 0.5, -0.5, 0.5]
+    qp = pmap.q_to_pin(q)
+    np.testing.assert_array_equal(qp[neck.pin_iq : neck.pin_iq + 4], [0.5, -0.5, 0.5, 0.5])
+    pd = pm.createData()
+    pin.forwardKinematics(pm, pd, qp)
+    body = list(model.joint_names).index("neck") + 1
+    np.testing.assert_allclose(model.forward_kinematics(q)[body], pd.oMi[pm.getJointId("neck")].homogeneous, atol=1e-15)
+    v = np.arange(1.0, model.nv + 1)
+    np.testing.assert_array_equal(pmap.v_to_pin(v)[neck.pin_iv : neck.pin_iv + 3], v[neck.td_iv : neck.td_iv + 3])
+
+
+def test_ball_joint_models_within_1e_10():
+    """RNEA, CRBA, ABA, Jacobians, RNEA/ABA derivatives, integrate and difference on the ball-joint
+    models against Pinocchio to 1e-10 relative."""
+    tol = 1e-10
+    for robot in BALL_ROBOTS:
+        model, pm, pmap = _load(robot)
+        pd = pm.createData()
+        frame = model.frame_names[-1]
+        fid = pm.getFrameId(frame, pin.BODY)
+        for q, qp, v, a, tau in _states(model, pmap, 21):
+            vp, ap, tp = pmap.v_to_pin(v), pmap.v_to_pin(a), pmap.v_to_pin(tau)
+            _check(f"{robot} rnea", model.rnea(q, v, a), pmap.v_from_pin(pin.rnea(pm, pd, qp, vp, ap)), tol)
+            _check(f"{robot} crba", model.mass_matrix(q), pmap.matrix_from_pin(_sym_upper(pin.crba(pm, pd, qp))), tol)
+            _check(f"{robot} aba", model.aba(q, v, tau), pmap.v_from_pin(pin.aba(pm, pd, qp, vp, tp)), tol)
+            for ref in REFERENCES:
+                J = pin.computeFrameJacobian(pm, pd, qp, fid, getattr(pin.ReferenceFrame, REFERENCES[ref]))
+                _check(f"{robot} jacobian {ref}", model.jacobian(q, frame, reference=ref), pmap.jacobian_from_pin(J), tol)
+            dq, dv, _ = model.rnea_derivatives(q, v, a)
+            ref = pin.computeRNEADerivatives(pm, pd, qp, vp, ap)
+            _check(f"{robot} rnea_derivatives dq", dq, pmap.matrix_from_pin(ref[0]), tol)
+            _check(f"{robot} rnea_derivatives dv", dv, pmap.matrix_from_pin(ref[1]), tol)
+            dq, dv, _ = model.aba_derivatives(q, v, tau)
+            ref = pin.computeABADerivatives(pm, pd, qp, vp, tp)
+            _check(f"{robot} aba_derivatives dq", dq, pmap.matrix_from_pin(ref[0]), tol)
+            _check(f"{robot} aba_derivatives dv", dv, pmap.matrix_from_pin(ref[1]), tol)
+            # q ⊕ v dt on the same manifold: Pinocchio's integrate lands on treedyn's (as a rotation)
+            q1 = model.integrate(q, v, 0.3)
+            _check(f"{robot} integrate", pin.difference(pm, pmap.q_to_pin(q1), pin.integrate(pm, qp, 0.3 * vp)), np.zeros(model.nv), tol)
+            q2 = model.random_configuration(seed=int(1000 * abs(v[0])))
+            _check(f"{robot} difference", model.difference(q, q2), pmap.v_from_pin(pin.difference(pm, qp, pmap.q_to_pin(q2))), tol)
+
+
+@pytest.mark.parametrize("name", ["arm7", "tree", "planar_base", "panda", "talos_full"])
+def test_pinocchio_model_from_urdf_is_pinocchios_parser(name):
+    """On URDFs Pinocchio's own parser reads, the model built joint by joint has its dynamics and
+    frames (the builder the ball-joint oracles rest on)."""
+    if name in ROBOTS:
+        if ROBOTS_DIR is None or not glob.glob(os.path.join(ROBOTS_DIR, ROBOTS[name][0])):
+            pytest.skip(f"{name} is not in this example-robot-data")
+        with open(glob.glob(os.path.join(ROBOTS_DIR, ROBOTS[name][0]))[0]) as f:
+            xml, floating = f.read(), ROBOTS[name][1]
+    else:
+        xml, floating = bundled_model_xml(name), name == "tree"
+    built = pinocchio_model_from_urdf(xml, floating_base=floating)
+    parsed = pin.buildModelFromXML(xml, pin.JointModelFreeFlyer()) if floating else pin.buildModelFromXML(xml)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = td.Model.from_urdf(xml, floating_base=floating)
+    bmap, pmap = PinocchioMap(model, built), PinocchioMap(model, parsed)
+    bd, pd = built.createData(), parsed.createData()
+    frames = _some_frames(model)
+    for q, _, v, a, _ in _states(model, pmap, 22):
+        qb, qp = bmap.q_to_pin(q), pmap.q_to_pin(q)
+        _check("builder rnea", bmap.v_from_pin(pin.rnea(built, bd, qb, bmap.v_to_pin(v), bmap.v_to_pin(a))),
+               pmap.v_from_pin(pin.rnea(parsed, pd, qp, pmap.v_to_pin(v), pmap.v_to_pin(a))), 1e-12)
+        _check("builder crba", bmap.matrix_from_pin(_sym_upper(pin.crba(built, bd, qb))),
+               pmap.matrix_from_pin(_sym_upper(pin.crba(parsed, pd, qp))), 1e-12)
+        pin.framesForwardKinematics(built, bd, qb)
+        pin.framesForwardKinematics(parsed, pd, qp)
+        for f in frames:
+            _check("builder frames", bd.oMf[built.getFrameId(f, pin.BODY)].homogeneous,
+                   pd.oMf[parsed.getFrameId(f, pin.BODY)].homogeneous, 1e-12)
+    assert built.njoints == parsed.njoints and built.nq == parsed.nq
+
+
+def test_pinocchio_model_from_urdf_refuses_what_it_cannot_read():
+    with pytest.raises(ValueError, match="unknown type 'ball'"):
+        pinocchio_model_from_urdf('<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="ball">'
+                                  '<parent link="a"/><child link="b"/></joint></robot>')
+    with pytest.raises(ValueError, match="one root link"):
+        pinocchio_model_from_urdf('<robot name="r"><link name="a"/><link name="b"/></robot>')
+    with pytest.raises(ValueError, match="not <robot>"):
+        pinocchio_model_from_urdf("<sdf/>")
+
