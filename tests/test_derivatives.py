@@ -27,10 +27,12 @@ def _fd_x(f, x):
     return np.column_stack([(f(x + e * H) - f(x - e * H)) / (2 * H) for e in np.eye(len(x))])
 
 
-@pytest.fixture(params=["arm7", "arm7_floating", "planar_base", "tree"])
+@pytest.fixture(params=["arm7", "arm7_floating", "planar_base", "tree", "ball_humanoid_floating"])
 def model(request):
     if request.param == "arm7_floating":
         return td.load("arm7", floating_base=True).with_armature(0.05)
+    if request.param == "ball_humanoid_floating":
+        return td.load("ball_humanoid", floating_base=True)
     return td.load(request.param)
 
 

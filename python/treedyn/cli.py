@@ -119,7 +119,7 @@ def cmd_info(args) -> int:
     lo, hi = model.lower_position_limit, model.upper_position_limit
     eff, vel = model.effort_limit, model.velocity_limit
     masses = model.body_masses
-    header = f"{'#':>3}  {'joint':<24} {'type':<10} {'parent -> body':<36} {'q':>4} {'v':>4} {'mass kg':>9}  limits"
+    header = f"{'#':>3}  {'joint':<24} {'type':<10} {'parent -> body':<36} {'q':>5} {'v':>5} {'mass kg':>9}  limits"
     print(header)
     print("-" * len(header))
     for i, name in enumerate(model.joint_names, start=1):
@@ -132,12 +132,14 @@ def cmd_info(args) -> int:
         elif nq == 1:
             lim = "unbounded"
         else:
-            lim = "-"
-        if nv == 1 and np.isfinite(eff[iv]):
-            lim += f" effort {eff[iv]:g} vel {vel[iv]:g}"
+            lim = ""
+        # effort and velocity limits, when every coordinate of the joint has the same (a ball joint's)
+        if np.isfinite(eff[iv]) and len({(eff[k], vel[k]) for k in range(iv, iv + nv)}) == 1:
+            lim += f" effort {eff[iv]:g} vel {vel[iv]:g}" + (" (each)" if nv > 1 else "")
+        lim = lim.strip() or "-"
         qs = f"{iq}" if nq == 1 else f"{iq}:{iq + nq}"
         vs = f"{iv}" if nv == 1 else f"{iv}:{iv + nv}"
-        print(f"{i:>3}  {name:<24} {model.joint_types[i - 1]:<10} {link:<36} {qs:>4} {vs:>4} {masses[i]:>9.4g}  {lim}")
+        print(f"{i:>3}  {name:<24} {model.joint_types[i - 1]:<10} {link:<36} {qs:>5} {vs:>5} {masses[i]:>9.4g}  {lim}")
     return 0
 
 

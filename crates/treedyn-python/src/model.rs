@@ -141,7 +141,8 @@ impl PyModel {
         self.model.joint_names().iter().map(|s| s.to_string()).collect()
     }
 
-    /// URDF types of the moving joints (revolute, continuous, prismatic, planar, floating).
+    /// Types of the moving joints as the file writes them (URDF: revolute, continuous, prismatic,
+    /// planar, floating, spherical).
     #[getter]
     fn joint_types(&self) -> Vec<String> {
         self.model.joints[1..].iter().map(|j| j.kind.clone()).collect()
