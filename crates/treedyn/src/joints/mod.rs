@@ -16,7 +16,7 @@
 //! the free-flyer in [`quaternion`].
 
 pub mod quaternion;
-pub(crate) mod spherical;
+pub mod spherical;
 
 pub use quaternion::{quaternion_exp, quaternion_mul};
 

@@ -20,6 +20,10 @@ pub fn check_model(m: &Model) {
     assert!(nb >= 1 && m.parent.len() == nb && m.joints.len() == nb && m.inertias.len() == nb);
     assert_eq!(m.joints[1..].iter().map(|j| j.nq()).sum::<usize>(), m.nq);
     assert_eq!(m.joints[1..].iter().map(|j| j.nv()).sum::<usize>(), m.nv);
+    // every free-flyer and ball joint has its quaternion registered (check_q, normalize)
+    let with_quaternion: Vec<(usize, usize)> =
+        (1..nb).filter_map(|i| m.joints[i].model.quaternion_index().map(|k| (i, m.joints[i].idx_q + k))).collect();
+    assert_eq!(m.quaternions, with_quaternion);
     for i in 1..nb {
         assert!(m.parent[i] < i, "body {i} has parent {}", m.parent[i]);
         let p = &m.joints[i].placement;
@@ -169,7 +173,7 @@ pub fn generate_tree(bytes: &[u8]) -> (String, bool) {
         l += "</link>";
         links.push(l);
     }
-    const TYPES: [&str; 8] = ["revolute", "continuous", "prismatic", "fixed", "floating", "planar", "revolute", "ball"];
+    const TYPES: [&str; 8] = ["revolute", "continuous", "prismatic", "fixed", "floating", "planar", "revolute", "spherical"];
     let mut joints = Vec::new();
     for i in 1..n {
         let parent = if b.chance(250) { b.byte() as usize % i } else { b.byte() as usize % n }; // now and then a cycle
