@@ -150,7 +150,7 @@ pub(crate) fn joint_block(
     let (iv, nvj) = (j.idx_v, j.nv());
     let mut d = [[0.0; 6]; 6];
     for k in 0..nvj {
-        let uk = ia.mul_motion(&j.model.s_column(k));
+        let uk = u_column(&j.model, ia, k);
         u_cols[k] = uk;
         let mut col = [0.0; 6];
         j.model.s_transpose_force(&uk, &mut col);
@@ -162,6 +162,16 @@ pub(crate) fn joint_block(
     let dinv = invert_spd(&d, nvj, ia.diagonal_scale()).map_err(|pivot| Error::Singular { joint: j.name.clone(), pivot })?;
     d_inv[..nvj].copy_from_slice(&dinv[..nvj]);
     Ok(())
+}
+
+/// Column `k` of `U = I^A S` for a multi-DoF joint: a column of `I^A` where S's column is a unit
+/// vector (free-flyer, ball joint), else the product.
+#[inline(always)]
+pub(crate) fn u_column(joint: &crate::joints::JointModel, ia: &SymSpatial, k: usize) -> Force {
+    match joint.unit_column(k) {
+        Some(c) => ia.column(c),
+        None => ia.mul_motion(&joint.s_column(k)),
+    }
 }
 
 /// The smallest articulated pivot `D` accepted for an articulated inertia of diagonal scale

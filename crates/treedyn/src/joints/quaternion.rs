@@ -42,9 +42,9 @@ pub fn quaternion_log(q: &[f64; 4]) -> Vec3 {
     u * (2.0 * s.atan2(w) / s)
 }
 
-/// `q ⊗ exp(ω)` normalised, into `out` (4 entries): the rotation `q` (w, x, y, z) turned by the
-/// rotation vector `ω` in its own (moving) frame. The product keeps the sign continuous with q (no
-/// re-extraction from a rotation matrix, whose quaternion would flip to w ≥ 0).
+/// `q ⊗ exp(ω)` normalised, into `out` (4 entries): the rotation `q` (4 entries, w first) turned
+/// by the rotation vector `ω` in its own (moving) frame. The product keeps the sign continuous
+/// with q (no re-extraction from a rotation matrix, whose quaternion would flip to w ≥ 0).
 pub fn quaternion_integrate(q: &[f64], w: &Vec3, out: &mut [f64]) {
     let dq = quaternion_exp(w);
     let p = quaternion_mul(&[q[0], q[1], q[2], q[3]], &dq);

@@ -691,7 +691,7 @@ fn aba_passes(model: &Model, ws: &mut AbaLaneData) -> std::result::Result<(), (u
                 j.model.s_transpose_force(&force_lane(&pa[i], l), &mut sf);
                 let mut d = [[0.0; 6]; 6];
                 for k in 0..nvj {
-                    let uk = s.mul_motion(&j.model.s_column(k));
+                    let uk = crate::algorithms::aba::u_column(&j.model, &s, k);
                     for c in 0..3 {
                         u_cols[iv + k].n.0[c][l] = uk.n[c];
                         u_cols[iv + k].f.0[c][l] = uk.f[c];
