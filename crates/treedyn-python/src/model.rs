@@ -149,8 +149,8 @@ impl PyModel {
         self.model.joint_names().iter().map(|s| s.to_string()).collect()
     }
 
-    /// Types of the moving joints as the file writes them (URDF revolute, continuous, prismatic,
-    /// planar, floating; MJCF hinge, slide, ball, free).
+    /// Types of the moving joints as the file writes them (URDF: revolute, continuous, prismatic,
+    /// planar, floating, spherical; MJCF: hinge, slide, ball, free).
     #[getter]
     fn joint_types(&self) -> Vec<String> {
         self.model.joints[1..].iter().map(|j| j.kind.clone()).collect()

@@ -5,6 +5,7 @@
 /// the name is the file name without `.urdf` or `.xml`.
 pub const BUNDLED_MODELS: &[(&str, &str)] = &[
     ("arm7", include_str!("../../../../models/arm7.urdf")),
+    ("ball_humanoid", include_str!("../../../../models/ball_humanoid.urdf")),
     ("floating_body", include_str!("../../../../models/floating_body.urdf")),
     ("humanoid", include_str!("../../../../models/humanoid.xml")),
     ("pendulum", include_str!("../../../../models/pendulum.urdf")),
