@@ -335,14 +335,15 @@ def test_strict_refuses_what_the_default_warns_about():
 
 def test_errors_name_the_file_line_and_element(tmp_path):
     bad = tmp_path / "bad.xml"
-    bad.write_text('<mujoco>\n<worldbody>\n<body>\n<joint type="ball"/>\n<geom size="1"/>\n</body>\n</worldbody>\n</mujoco>\n')
-    with pytest.raises(td.ModelError, match=r"bad.xml:4: <joint>: joint 'joint0': ball joints are not supported yet"):
+    bad.write_text('<mujoco>\n<worldbody>\n<body>\n<joint type="ball" range="10 20" limited="true"/>\n<geom size="1"/>\n</body>\n</worldbody>\n</mujoco>\n')
+    with pytest.raises(td.ModelError, match=r"bad.xml:4: <joint>: range\[0\] of a ball joint must be 0"):
         td.Model.from_mjcf(str(bad))
     with pytest.raises(td.ModelError, match="expected <mujoco>"):
         td.Model.from_mjcf('<robot name="r"><link name="a"/></robot>')
 
 
-OUR_FILES = [MODELS / "humanoid.xml", MODELS.parent / "fuzz/seeds/mjcf/classes_replicate.xml"]
+OUR_FILES = [MODELS / "humanoid.xml", MODELS.parent / "fuzz/seeds/mjcf/classes_replicate.xml",
+             MODELS.parent / "fuzz/seeds/mjcf/ball_joints.xml"]
 
 
 @pytest.mark.parametrize("path", OUR_FILES, ids=lambda p: p.name)

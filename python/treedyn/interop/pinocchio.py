@@ -3,8 +3,12 @@
 This module is meant for users migrating from Pinocchio and for cross-checking the two
 libraries. It never imports :mod:`pinocchio` at import time: :class:`PinocchioMap` only reads
 attributes of the Pinocchio model object it is given (``names``, ``joints``, ``nq``, ``nv``,
-``frames``), and only :meth:`PinocchioMap.fext_to_pin` imports ``pinocchio`` (lazily) to build
-``pinocchio.Force`` objects.
+``frames``), and only :meth:`PinocchioMap.fext_to_pin` and :func:`pinocchio_model_from_urdf`
+import ``pinocchio`` (lazily) to build Pinocchio objects.
+
+Pinocchio's URDF parser (urdfdom) refuses pybullet's ``type="spherical"`` joints;
+:func:`pinocchio_model_from_urdf` builds the Pinocchio model of such a URDF through Pinocchio's
+model-building API, a ball joint as ``JointModelSpherical``.
 
 Convention differences handled here:
 
@@ -18,6 +22,8 @@ free-flyer ``v``/``τ`` (6,) ``[ω; v]`` / ``[n; f]`` (base frame) ``[v; ω]`` /
 continuous joint ``q``      1 coordinate: the angle θ            2 coordinates: ``(cos θ, sin θ)``
 planar joint ``q``          ``(x, y, θ)``                        ``(x, y, cos θ, sin θ)``
 planar joint ``v``          ``(vx, vy, ω)``, child frame         same
+ball joint ``q`` (4,)       ``[qw, qx, qy, qz]``                 ``[qx, qy, qz, qw]``
+ball joint ``v``/``τ`` (3,) ``ω`` / ``n``, child frame            same
 joint order                 treedyn's                            Pinocchio's (matched by name)
 ==========================  ==================================  ==================================
 
@@ -49,12 +55,13 @@ Example::
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
 
-__all__ = ["PinocchioMap", "JointMap", "motion_to_pin", "motion_from_pin"]
+__all__ = ["PinocchioMap", "JointMap", "motion_to_pin", "motion_from_pin", "pinocchio_model_from_urdf"]
 
 
 def motion_to_pin(x: Any) -> np.ndarray:
@@ -95,7 +102,8 @@ class JointMap:
 
     Attributes:
         name: joint name (shared by both models).
-        kind: ``"revolute"``, ``"prismatic"``, ``"continuous"``, ``"floating"`` or ``"planar"``.
+        kind: ``"revolute"``, ``"prismatic"``, ``"continuous"``, ``"floating"``, ``"planar"`` or
+            ``"spherical"``.
         td_iq, td_iv: first index of the joint in treedyn's ``q`` (nq,) and ``v`` (nv,).
         pin_iq, pin_iv: first index of the joint in Pinocchio's ``q`` and ``v``.
         td_nq, pin_nq, nv: the joint's number of coordinates in each library and of velocities.
@@ -121,7 +129,12 @@ _DIMS = {
     "continuous": (1, 2, 1),
     "floating": (7, 7, 6),
     "planar": (3, 4, 3),
+    "spherical": (4, 4, 3),
 }
+
+
+# MJCF joint types as the URDF kinds of the same motion
+_MJCF_KINDS = {"hinge": "revolute", "slide": "prismatic", "ball": "spherical", "free": "floating"}
 
 
 def _pin_kind(shortname: str) -> str | None:
@@ -131,6 +144,8 @@ def _pin_kind(shortname: str) -> str | None:
         return "floating"
     if s == "Planar":
         return "planar"
+    if s == "Spherical":
+        return "spherical"
     if s.startswith("RUB") or s.startswith("RevoluteUnbounded"):
         return "continuous"
     if s in ("RX", "RY", "RZ") or s == "RevoluteUnaligned":
@@ -154,8 +169,8 @@ class PinocchioMap:
     Raises:
         ValueError: a joint exists in one model but not the other, a joint has a different type or
             dimension in the two models, or the total ``nq``/``nv`` disagree.
-        NotImplementedError: a joint type this map cannot convert (e.g. a Pinocchio spherical or
-            composite joint, or a treedyn planar joint whose plane normal is not the joint
+        NotImplementedError: a joint type this map cannot convert (e.g. a Pinocchio ZYX spherical
+            or composite joint, or a treedyn planar joint whose plane normal is not the joint
             frame's z axis, which Pinocchio cannot represent: its URDF parser ignores the axis).
 
     Attributes:
@@ -189,6 +204,7 @@ class PinocchioMap:
 
         joints = []
         for name, kind in zip(td_names, td_types):
+            kind = _MJCF_KINDS.get(kind, kind)
             pid = pin_index[name]
             pj = pin_model.joints[pid]
             shortname = pj.shortname()
@@ -274,8 +290,9 @@ class PinocchioMap:
     def q_to_pin(self, q: Any) -> np.ndarray:
         """treedyn configuration ``(..., nq)`` -> Pinocchio configuration ``(..., pin_nq)``.
 
-        Free-flyer quaternions go from ``(w, x, y, z)`` to ``(x, y, z, w)``; continuous joint angles
-        θ become ``(cos θ, sin θ)``; planar ``(x, y, θ)`` becomes ``(x, y, cos θ, sin θ)``.
+        Free-flyer and ball-joint quaternions go from ``(w, x, y, z)`` to ``(x, y, z, w)``;
+        continuous joint angles θ become ``(cos θ, sin θ)``; planar ``(x, y, θ)`` becomes
+        ``(x, y, cos θ, sin θ)``.
         """
         q = self._check_last(q, self.nq, "q")
         out = np.empty(q.shape[:-1] + (self.pin_nq,))
@@ -286,6 +303,9 @@ class PinocchioMap:
                 d[..., :3] = s[..., :3]
                 d[..., 3:6] = s[..., 4:7]
                 d[..., 6] = s[..., 3]
+            elif j.kind == "spherical":
+                d[..., :3] = s[..., 1:4]
+                d[..., 3] = s[..., 0]
             elif j.kind == "continuous":
                 d[..., 0] = np.cos(s[..., 0])
                 d[..., 1] = np.sin(s[..., 0])
@@ -312,6 +332,9 @@ class PinocchioMap:
                 d[..., :3] = s[..., :3]
                 d[..., 3] = s[..., 6]
                 d[..., 4:7] = s[..., 3:6]
+            elif j.kind == "spherical":
+                d[..., 0] = s[..., 3]
+                d[..., 1:4] = s[..., :3]
             elif j.kind == "continuous":
                 d[..., 0] = np.arctan2(s[..., 1], s[..., 0])
             elif j.kind == "planar":
@@ -412,3 +435,145 @@ class PinocchioMap:
             # frame.placement is the link frame in its joint's frame: jXf* maps the link wrench there
             fext[jid] = fext[jid] + frame.placement.act(pin.Force(motion_to_pin(w)))
         return fext
+
+
+# ------------------------------------------------------------- building a Pinocchio model
+
+
+def _numbers(el: Any, attr: str, n: int, default: float) -> np.ndarray:
+    """``n`` floats of attribute ``attr`` of element ``el`` (``default`` each when absent)."""
+    text = el.get(attr) if el is not None else None
+    if text is None:
+        return np.full(n, default)
+    x = np.array([float(t) for t in text.split()])
+    if x.shape != (n,):
+        raise ValueError(f"URDF: attribute {attr}=\"{text}\" must hold {n} numbers")
+    return x
+
+
+def _rpy_matrix(rpy: np.ndarray) -> np.ndarray:
+    """URDF's fixed-axis roll-pitch-yaw: ``Rz(yaw) Ry(pitch) Rx(roll)``."""
+    (cr, cp, cy), (sr, sp, sy) = np.cos(rpy), np.sin(rpy)
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    return rz @ ry @ rx
+
+
+def pinocchio_model_from_urdf(path_or_xml: str | os.PathLike, floating_base: bool = False) -> Any:
+    """The ``pinocchio.Model`` of a URDF, built joint by joint with Pinocchio's model API.
+
+    For URDFs that ``pinocchio.buildModelFromUrdf`` refuses: its parser (urdfdom) does not know
+    pybullet's ``type="spherical"``, which becomes a ``JointModelSpherical`` here (the URDF's axis
+    and limits of a ball joint are ignored, as :meth:`treedyn.Model.from_urdf` ignores them). The
+    other joint types map as Pinocchio's parser maps them: revolute to ``JointModelRX/RY/RZ`` (or
+    ``RevoluteUnaligned``), continuous to ``JointModelRUBX/RUBY/RUBZ`` (or
+    ``RevoluteUnboundedUnaligned``), prismatic to ``JointModelPX/PY/PZ`` (or
+    ``PrismaticUnaligned``), planar to ``JointModelPlanar`` and floating to
+    ``JointModelFreeFlyer``; a fixed joint welds its child link to the parent joint's body. Every
+    link's inertia is appended to its joint; every link gets a ``BODY`` frame, every moving joint a
+    ``JOINT`` frame and every fixed joint a ``FIXED_JOINT`` frame. Joint limits, dynamics and mimic
+    couplings are not copied (mimic joints stay independent, as in treedyn).
+
+    Args:
+        path_or_xml: a URDF file path or the URDF text.
+        floating_base: attach the root link by a ``JointModelFreeFlyer`` named ``root_joint`` (as
+            ``treedyn.Model.from_urdf(..., floating_base=True)`` does).
+
+    Returns:
+        A ``pinocchio.Model`` with the default gravity (0, 0, -9.81); :class:`PinocchioMap` maps it
+        to the treedyn model of the same URDF.
+
+    Raises:
+        ValueError: the text is not a URDF robot with exactly one root link, or a joint's type is
+            unknown.
+    """
+    import xml.etree.ElementTree as ET
+
+    import pinocchio as pin  # lazy: only this function and fext_to_pin need it
+
+    text = os.fspath(path_or_xml)
+    if not text.lstrip("\ufeff \t\r\n").startswith("<"):
+        with open(text, encoding="utf-8") as f:
+            text = f.read()
+    robot = ET.fromstring(text.lstrip("\ufeff"))
+    if robot.tag != "robot":
+        raise ValueError(f"URDF: the root element is <{robot.tag}>, not <robot>")
+    links = {link.get("name"): link for link in robot.findall("link")}
+    joints = robot.findall("joint")
+    children: dict[str, list] = {name: [] for name in links}
+    has_parent = set()
+    for j in joints:
+        children[j.find("parent").get("link")].append(j)
+        has_parent.add(j.find("child").get("link"))
+    roots = [name for name in links if name not in has_parent]
+    if len(roots) != 1:
+        raise ValueError(f"URDF: expected one root link, found {roots}")
+
+    def se3(origin: Any) -> Any:
+        return pin.SE3(_rpy_matrix(_numbers(origin, "rpy", 3, 0.0)), _numbers(origin, "xyz", 3, 0.0))
+
+    def inertia(link: Any) -> Any:
+        el = link.find("inertial")
+        if el is None:
+            return None
+        mass = float(el.find("mass").get("value", "0")) if el.find("mass") is not None else 0.0
+        t = el.find("inertia")
+        ((xx, xy, xz), (yy, yz, zz)) = (
+            [float(t.get(k, "0")) if t is not None else 0.0 for k in keys] for keys in (("ixx", "ixy", "ixz"), ("iyy", "iyz", "izz"))
+        )
+        frame = se3(el.find("origin"))
+        i_c = frame.rotation @ np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]) @ frame.rotation.T
+        return pin.Inertia(mass, frame.translation, i_c)
+
+    def joint_model(kind: str, axis: np.ndarray, name: str) -> Any:
+        if kind == "spherical":
+            return pin.JointModelSpherical()
+        if kind == "floating":
+            return pin.JointModelFreeFlyer()
+        if kind == "planar":
+            return pin.JointModelPlanar()
+        unit = [k for k in range(3) if np.array_equal(axis, np.eye(3)[k])]
+        prefix = {"revolute": "R", "continuous": "RUB", "prismatic": "P"}.get(kind)
+        if prefix is None:
+            raise ValueError(f"URDF: joint '{name}' has the unknown type '{kind}'")
+        if unit:
+            return getattr(pin, f"JointModel{prefix}{'XYZ'[unit[0]]}")()
+        unaligned = {"R": "RevoluteUnaligned", "RUB": "RevoluteUnboundedUnaligned", "P": "PrismaticUnaligned"}[prefix]
+        return getattr(pin, f"JointModel{unaligned}")(axis)
+
+    model = pin.Model()
+    model.name = robot.get("name", "")
+    joint, frame = 0, 0
+    if floating_base:
+        joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root_joint")
+        frame = model.addJointFrame(joint, 0)
+    # depth first from the root, children in document order, joints numbered when reached (so that
+    # every subtree is a contiguous range of joints and of v, as Pinocchio's algorithms assume).
+    # Stack entries: (the URDF joint reaching a link, or None for the root; the Pinocchio joint the
+    # link hangs from; the placement of that URDF joint's parent link in it; the parent's frame)
+    stack: list = [(None, joint, pin.SE3.Identity(), frame)]
+    while stack:
+        j, joint, placement, parent_frame = stack.pop()
+        if j is None:
+            name = roots[0]
+        else:
+            kind, jname, name = j.get("type"), j.get("name"), j.find("child").get("link")
+            placement = placement * se3(j.find("origin"))  # the URDF joint frame, the child link's
+            if kind == "fixed":
+                parent_frame = model.addFrame(pin.Frame(jname, joint, parent_frame, placement, pin.FrameType.FIXED_JOINT), False)
+            else:
+                axis = _numbers(j.find("axis"), "xyz", 3, 0.0) if j.find("axis") is not None else np.array([1.0, 0.0, 0.0])
+                norm = np.linalg.norm(axis)
+                axis = axis / norm if norm > 0 else np.array([1.0, 0.0, 0.0])
+                joint = model.addJoint(joint, joint_model(kind, axis, jname), placement, jname)
+                parent_frame = model.addJointFrame(joint, parent_frame)
+                placement = pin.SE3.Identity()
+        body_inertia = inertia(links[name])
+        if body_inertia is not None:
+            model.appendBodyToJoint(joint, body_inertia, placement)
+        frame = model.addBodyFrame(name, joint, placement, parent_frame)
+        for child in reversed(children[name]):
+            stack.append((child, joint, placement, frame))
+    return model
+

@@ -465,6 +465,12 @@ impl<'c, 'a> Reader<'c, 'a> {
             }
         }
         let (stiffness, damping) = (self.polynomial(&r, "stiffness")?, self.polynomial(&r, "damping")?);
+        if kind == JointKind::Ball && range.is_some() {
+            self.warnings.push(c, "range of a ball joint (a cone limit) not loaded: treedyn keeps no position limits on ball joints");
+        }
+        if kind == JointKind::Ball && stiffness != 0.0 {
+            self.warnings.push(c, "stiffness of a ball joint not applied: the joint dynamics apply springs on hinges and slides only");
+        }
         Ok(MjJoint {
             e: c,
             name,

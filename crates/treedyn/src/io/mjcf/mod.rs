@@ -19,7 +19,8 @@
 //! - Joints: `hinge`, `slide`, `free` (`<freejoint>` too; only on children of the world); several
 //!   joints in one body; `ref`, `range` with `limited` / `autolimits`, `armature` (plus each joint
 //!   actuator's `armature × gear²`), `damping` (plus actuators' `damping × gear²`),
-//!   `frictionloss`, `stiffness`, `springref`. `ball` joints are refused for now.
+//!   `frictionloss`, `stiffness`, `springref`; `ball` joints (q = qpos = `[qw, qx, qy, qz]`, v = ω in
+//!   the child frame, as MuJoCo; their cone `range` and `stiffness` are not loaded, with a warning).
 //!
 //! **Coordinates.** q is MuJoCo's qpos, joint by joint in document order: a hinge's q is its
 //! qpos (its `ref` is folded into the joint placement, so that q = ref is the pose written in
@@ -435,9 +436,11 @@ fn joint_spec(j: &MjJoint, at: Transform, parent: usize, n_joints: usize) -> Res
         JointKind::Hinge => JointModel::revolute(axis),
         JointKind::Slide => JointModel::prismatic(axis),
         JointKind::Free => JointModel::Floating,
-        JointKind::Ball => return Err(j.e.err(format!("joint '{}': ball joints are not supported yet", j.name))),
+        JointKind::Ball => JointModel::Spherical,
     };
     let placement = match j.kind {
+        // a ball joint's qpos is the child's rotation about pos (qpos0 = identity, no ref)
+        JointKind::Ball => at.compose(&Transform::from_translation(Vec3(j.pos))),
         JointKind::Free => {
             if parent != 0 || n_joints != 1 {
                 return Err(j.e.err(format!(
