@@ -138,3 +138,17 @@ def test_trailing_nul_bytes_are_dropped_with_a_warning(tmp_path):
     p.write_bytes(b'<robot name="r">\n\0<link name="a"/></robot>')
     with pytest.raises(td.ModelError, match=re.escape(f"{p}:2")):
         td.Model.from_urdf(str(p))
+
+
+def test_a_nul_terminated_file_with_spherical_joints():
+    """humanoid.urdf: pybullet's `type="spherical"` joints, and a NUL byte after </robot>."""
+    from treedyn.interop.pinocchio import pinocchio_model_from_urdf
+
+    path = _path("humanoid/humanoid.urdf")
+    assert open(path, "rb").read().endswith(b"\0")
+    model, messages = _load(path)
+    assert messages == [f"{path}: 1 NUL byte(s) at the end of the file ignored"], messages
+    assert model.joint_types.count("spherical") == 8 and (model.nq, model.nv) == (36, 28)
+    # urdfdom refuses the spherical joints, so Pinocchio's model is built through its model API
+    # (from the text without its NUL, which Python's XML parser refuses too)
+    _agrees_with_pinocchio(model, pinocchio_model_from_urdf(open(path).read().rstrip("\0")))
