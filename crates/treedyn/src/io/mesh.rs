@@ -605,18 +605,6 @@ fn normalize_mj(v: &mut [f64]) -> f64 {
     n
 }
 
-/// The rotation of a unit quaternion, without normalising it (MuJoCo's `quat2mat`).
-fn quat_to_mat(q: &[f64; 4]) -> Mat3 {
-    if *q == [1.0, 0.0, 0.0, 0.0] {
-        return Mat3::IDENTITY;
-    }
-    let [w, x, y, z] = *q;
-    Mat3([
-        [w * w + x * x - y * y - z * z, 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
-        [2.0 * (x * y + w * z), w * w - x * x + y * y - z * z, 2.0 * (y * z - w * x)],
-        [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), w * w - x * x - y * y + z * z],
-    ])
-}
 
 /// Quaternion product `a ⊗ b`, normalised.
 fn quat_mul(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
@@ -645,7 +633,7 @@ fn jacobi_eigen(a: &Mat3) -> ([f64; 3], [f64; 4]) {
     let mut q = [1.0, 0.0, 0.0, 0.0];
     let mut ev = [a.0[0][0], a.0[1][1], a.0[2][2]];
     for _ in 0..500 {
-        let r = quat_to_mat(&q);
+        let r = Mat3::from_unit_quaternion(&q);
         let d = r.transpose().mul_mat(a).mul_mat(&r);
         ev = [d.0[0][0], d.0[1][1], d.0[2][2]];
         let (a01, a02, a12) = (d.0[0][1].abs(), d.0[0][2].abs(), d.0[1][2].abs());
@@ -717,7 +705,7 @@ impl Mesh {
                 message: format!("the quaternion {refquat:?} is (nearly) zero"),
             });
         }
-        let r = quat_to_mat(&q);
+        let r = Mat3::from_unit_quaternion(&q);
         for v in &mut self.vertices {
             let p = r.tr_mul_vec(&(*v - Vec3(refpos)));
             *v = Vec3::new(p.0[0] * scale[0], p.0[1] * scale[1], p.0[2] * scale[2]);
@@ -903,7 +891,7 @@ pub fn mass_properties(mesh: &Mesh, mode: InertiaMode) -> Result<MeshInertia> {
             ),
         ));
     }
-    Ok(MeshInertia { mode, measure: total, com, quat, rotation: quat_to_mat(&quat), principal: Vec3(ev) })
+    Ok(MeshInertia { mode, measure: total, com, quat, rotation: Mat3::from_unit_quaternion(&quat), principal: Vec3(ev) })
 }
 
 /// Mass (kg), centre of mass (m), principal axes (columns, in the scaled mesh's coordinates) and
@@ -1094,7 +1082,7 @@ mod tests {
         let a = r.mul_mat(&diag3(Vec3::new(1.0, 3.0, 2.0))).mul_mat_tr(&r);
         let (ev, q) = jacobi_eigen(&a);
         assert!((ev[0] - 3.0).abs() < 1e-12 && (ev[1] - 2.0).abs() < 1e-12 && (ev[2] - 1.0).abs() < 1e-12, "{ev:?}");
-        let rq = quat_to_mat(&q);
+        let rq = Mat3::from_unit_quaternion(&q);
         let back = rq.mul_mat(&diag3(Vec3(ev))).mul_mat_tr(&rq);
         for i in 0..3 {
             for j in 0..3 {

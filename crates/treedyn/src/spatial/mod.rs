@@ -253,6 +253,21 @@ impl Mat3 {
             [s * (x * z - w * y), s * (y * z + w * x), 1.0 - s * (x * x + y * y)],
         ])
     }
+    /// The rotation of a unit quaternion `[w, x, y, z]` as MuJoCo's `quat2mat` computes it:
+    /// without normalising (the products of the entries, not `1 − 2(y² + z²)`), and exactly the
+    /// identity for `[1, 0, 0, 0]`. The MJCF and mesh readers use it, so that their frames have
+    /// MuJoCo's bits.
+    pub fn from_unit_quaternion(q: &[f64; 4]) -> Mat3 {
+        if *q == [1.0, 0.0, 0.0, 0.0] {
+            return Mat3::IDENTITY;
+        }
+        let [w, x, y, z] = *q;
+        Mat3([
+            [w * w + x * x - y * y - z * z, 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
+            [2.0 * (x * y + w * z), w * w - x * x + y * y - z * z, 2.0 * (y * z - w * x)],
+            [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), w * w - x * x - y * y + z * z],
+        ])
+    }
     /// Unit quaternion (w, x, y, z) with w ≥ 0 of a rotation matrix (Shepperd's method).
     pub fn to_quaternion(&self) -> [f64; 4] {
         let m = &self.0;

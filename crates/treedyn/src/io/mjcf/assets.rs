@@ -8,7 +8,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use super::defaults::{Classes, Compiler, Resolved};
-use super::xml::Elem;
+use super::xml::{Attributes, Elem};
 use crate::error::Result;
 use crate::io::mesh::{mass_properties, read_mesh_file, InertiaMode, Mesh, MeshInertia};
 use crate::spatial::Vec3;

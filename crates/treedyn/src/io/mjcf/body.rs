@@ -5,7 +5,7 @@
 use super::defaults::{own_orientation, ClassId, Classes, Compiler, FromGeom, Resolved};
 use super::geom::{combine, principal_axes, MassProps, Shape};
 use super::pose::{self, Alternative, Pose, EPS};
-use super::xml::Elem;
+use super::xml::{Attributes, Elem};
 use super::Warnings;
 use crate::error::Result;
 use crate::spatial::Mat3;

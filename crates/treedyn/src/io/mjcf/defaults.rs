@@ -10,7 +10,7 @@
 use std::collections::HashMap;
 
 use super::pose::Alternative;
-use super::xml::Elem;
+use super::xml::{Attributes, Elem};
 use crate::error::Result;
 
 /// `inertiafromgeom`.
@@ -268,32 +268,6 @@ impl<'c, 'a> Resolved<'c, 'a> {
             None => self.classes.lookup(self.kind, self.class, attr),
         }
     }
-    /// `min..=max` numbers of the attribute (an error names the element that wrote them).
-    pub fn nums(&self, attr: &str, min: usize, max: usize) -> Result<Option<Vec<f64>>> {
-        match self.raw(attr) {
-            None => Ok(None),
-            Some((src, t)) => Ok(Some(src.parse_nums(attr, t, min, max)?)),
-        }
-    }
-    /// Exactly `N` numbers.
-    pub fn array<const N: usize>(&self, attr: &str) -> Result<Option<[f64; N]>> {
-        Ok(self.nums(attr, N, N)?.map(|v| {
-            let mut a = [0.0; N];
-            a.copy_from_slice(&v);
-            a
-        }))
-    }
-    /// One number.
-    pub fn num(&self, attr: &str) -> Result<Option<f64>> {
-        Ok(self.nums(attr, 1, 1)?.map(|v| v[0]))
-    }
-    /// An integer.
-    pub fn int(&self, attr: &str) -> Result<Option<i64>> {
-        match self.raw(attr) {
-            None => Ok(None),
-            Some((src, t)) => t.trim().parse::<i64>().map(Some).map_err(|_| src.err(format!("{attr} '{t}' is not an integer"))),
-        }
-    }
     /// A keyword among `choices`.
     pub fn keyword(&self, attr: &str, choices: &[&str]) -> Result<Option<&'a str>> {
         match self.raw(attr) {
@@ -331,6 +305,12 @@ impl<'c, 'a> Resolved<'c, 'a> {
             }
         }
         Ok(Orientation::Quat(quat.unwrap_or([1.0, 0.0, 0.0, 0.0])))
+    }
+}
+
+impl Attributes for Resolved<'_, '_> {
+    fn text_of(&self, attr: &str) -> Option<(&Elem, &str)> {
+        self.raw(attr)
     }
 }
 

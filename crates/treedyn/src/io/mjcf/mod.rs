@@ -54,7 +54,7 @@ use std::path::{Path, PathBuf};
 
 use body::{JointKind, MjJoint, Reader, Tree};
 use defaults::{Classes, Compiler, Resolved};
-use xml::Elem;
+use xml::{Attributes, Elem};
 
 use crate::error::{Error, Result};
 use crate::joints::JointModel;

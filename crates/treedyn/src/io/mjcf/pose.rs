@@ -60,17 +60,9 @@ pub(crate) fn mul(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
     r
 }
 
-/// The rotation matrix of a unit quaternion.
+/// The rotation matrix of a unit quaternion, as MuJoCo computes it.
 pub(crate) fn matrix(q: &[f64; 4]) -> Mat3 {
-    if *q == [1.0, 0.0, 0.0, 0.0] {
-        return Mat3::IDENTITY;
-    }
-    let [w, x, y, z] = *q;
-    Mat3([
-        [w * w + x * x - y * y - z * z, 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
-        [2.0 * (x * y + w * z), w * w - x * x + y * y - z * z, 2.0 * (y * z - w * x)],
-        [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), w * w - x * x - y * y + z * z],
-    ])
+    Mat3::from_unit_quaternion(q)
 }
 
 /// `R(q) v`.

@@ -54,13 +54,8 @@ impl Elem {
         }
         Ok(())
     }
-    /// The numbers of attribute `attr`: at least `min` and at most `max` of them, each finite.
-    pub fn nums(&self, attr: &str, min: usize, max: usize) -> Result<Option<Vec<f64>>> {
-        let Some(text) = self.attr(attr) else { return Ok(None) };
-        Ok(Some(self.parse_nums(attr, text, min, max)?))
-    }
-    /// [`Elem::nums`] of a text that is not (or no longer) in this element's attributes, e.g. one
-    /// inherited from a default class.
+    /// The numbers of `text`, the value of attribute `attr` written in this element (or in a
+    /// default class it inherits from): at least `min` and at most `max` of them, each finite.
     pub fn parse_nums(&self, attr: &str, text: &str, min: usize, max: usize) -> Result<Vec<f64>> {
         let mut out = Vec::new();
         for tok in text.split_whitespace() {
@@ -76,23 +71,6 @@ impl Elem {
         }
         Ok(out)
     }
-    /// The `N` numbers of attribute `attr`, exactly `N`.
-    pub fn array<const N: usize>(&self, attr: &str) -> Result<Option<[f64; N]>> {
-        Ok(self.nums(attr, N, N)?.map(|v| {
-            let mut a = [0.0; N];
-            a.copy_from_slice(&v);
-            a
-        }))
-    }
-    /// The one number of attribute `attr`.
-    pub fn num(&self, attr: &str) -> Result<Option<f64>> {
-        Ok(self.nums(attr, 1, 1)?.map(|v| v[0]))
-    }
-    /// An integer attribute.
-    pub fn int(&self, attr: &str) -> Result<Option<i64>> {
-        let Some(text) = self.attr(attr) else { return Ok(None) };
-        text.trim().parse::<i64>().map(Some).map_err(|_| self.err(format!("{attr} '{text}' is not an integer")))
-    }
     /// A keyword attribute, one of `choices`.
     pub fn keyword(&self, attr: &str, choices: &[&str]) -> Result<Option<String>> {
         let Some(text) = self.attr(attr) else { return Ok(None) };
@@ -106,6 +84,46 @@ impl Elem {
     /// A boolean attribute (`true` / `false`).
     pub fn boolean(&self, attr: &str) -> Result<Option<bool>> {
         Ok(self.keyword(attr, &["true", "false"])?.map(|t| t == "true"))
+    }
+}
+
+/// Typed values of attributes, wherever their text is written: in the element itself ([`Elem`]),
+/// or in a default class it inherits from ([`super::defaults::Resolved`]). Errors name the
+/// element that wrote the text.
+pub(crate) trait Attributes {
+    /// The text of attribute `attr` and the element it is written in.
+    fn text_of(&self, attr: &str) -> Option<(&Elem, &str)>;
+    /// `min..=max` finite numbers of attribute `attr`.
+    fn nums(&self, attr: &str, min: usize, max: usize) -> Result<Option<Vec<f64>>> {
+        match self.text_of(attr) {
+            None => Ok(None),
+            Some((src, t)) => Ok(Some(src.parse_nums(attr, t, min, max)?)),
+        }
+    }
+    /// Exactly `N` numbers.
+    fn array<const N: usize>(&self, attr: &str) -> Result<Option<[f64; N]>> {
+        Ok(self.nums(attr, N, N)?.map(|v| {
+            let mut a = [0.0; N];
+            a.copy_from_slice(&v);
+            a
+        }))
+    }
+    /// One number.
+    fn num(&self, attr: &str) -> Result<Option<f64>> {
+        Ok(self.nums(attr, 1, 1)?.map(|v| v[0]))
+    }
+    /// An integer.
+    fn int(&self, attr: &str) -> Result<Option<i64>> {
+        match self.text_of(attr) {
+            None => Ok(None),
+            Some((src, t)) => t.trim().parse::<i64>().map(Some).map_err(|_| src.err(format!("{attr} '{t}' is not an integer"))),
+        }
+    }
+}
+
+impl Attributes for Elem {
+    fn text_of(&self, attr: &str) -> Option<(&Elem, &str)> {
+        self.attr(attr).map(|t| (self, t))
     }
 }
 
