@@ -143,23 +143,31 @@ class MujocoMap:
         """treedyn's q (nq,) of qpos (nq,): the same numbers."""
         return self._vec(qpos, self.nq, "qpos")
 
-    def v_to_mujoco(self, q: Any, v: Any) -> np.ndarray:
-        """qvel (nv,) of treedyn's v (nv,) at q: a free joint's ``[ω; v_b]`` becomes ``[R v_b; ω]``."""
-        out = self._vec(v, self.nv, "v")
+    def _to_mujoco(self, q: Any, x: Any, name: str) -> np.ndarray:
+        """A free joint's ``[angular; linear_b]`` (body frame) as MuJoCo's ``[R linear_b; angular]``."""
+        out = self._vec(x, self.nv, name)
         src = out.copy()
         for (_, iv), r in zip(self.free, self._rotations(q)):
             out[iv: iv + 3] = r @ src[iv + 3: iv + 6]
             out[iv + 3: iv + 6] = src[iv: iv + 3]
         return out
 
-    def v_from_mujoco(self, q: Any, qvel: Any) -> np.ndarray:
-        """treedyn's v (nv,) of qvel (nv,) at q: a free joint's ``[v_w; ω]`` becomes ``[ω; Rᵀ v_w]``."""
-        out = self._vec(qvel, self.nv, "qvel")
+    def _from_mujoco(self, q: Any, x: Any, name: str) -> np.ndarray:
+        """MuJoCo's ``[linear_w; angular]`` of a free joint as treedyn's ``[angular; Rᵀ linear_w]``."""
+        out = self._vec(x, self.nv, name)
         src = out.copy()
         for (_, iv), r in zip(self.free, self._rotations(q)):
             out[iv: iv + 3] = src[iv + 3: iv + 6]
             out[iv + 3: iv + 6] = r.T @ src[iv: iv + 3]
         return out
+
+    def v_to_mujoco(self, q: Any, v: Any) -> np.ndarray:
+        """qvel (nv,) of treedyn's v (nv,) at q: a free joint's ``[ω; v_b]`` becomes ``[R v_b; ω]``."""
+        return self._to_mujoco(q, v, "v")
+
+    def v_from_mujoco(self, q: Any, qvel: Any) -> np.ndarray:
+        """treedyn's v (nv,) of qvel (nv,) at q: a free joint's ``[v_w; ω]`` becomes ``[ω; Rᵀ v_w]``."""
+        return self._from_mujoco(q, qvel, "qvel")
 
     def a_to_mujoco(self, q: Any, v: Any, a: Any) -> np.ndarray:
         """qacc (nv,) of treedyn's a = dv/dt (nv,) at (q, v): a free joint's linear part is
@@ -188,21 +196,11 @@ class MujocoMap:
     def tau_to_mujoco(self, q: Any, tau: Any) -> np.ndarray:
         """MuJoCo's joint forces (qfrc, nv) of treedyn's τ (nv,) at q: a free joint's
         ``[n; f_b]`` becomes ``[R f_b; n]`` (the same power with qvel)."""
-        out = self._vec(tau, self.nv, "tau")
-        src = out.copy()
-        for (_, iv), r in zip(self.free, self._rotations(q)):
-            out[iv: iv + 3] = r @ src[iv + 3: iv + 6]
-            out[iv + 3: iv + 6] = src[iv: iv + 3]
-        return out
+        return self._to_mujoco(q, tau, "tau")
 
     def tau_from_mujoco(self, q: Any, qfrc: Any) -> np.ndarray:
         """treedyn's τ (nv,) of MuJoCo's joint forces (nv,) at q: ``[f_w; n]`` becomes ``[n; Rᵀ f_w]``."""
-        out = self._vec(qfrc, self.nv, "qfrc")
-        src = out.copy()
-        for (_, iv), r in zip(self.free, self._rotations(q)):
-            out[iv: iv + 3] = src[iv + 3: iv + 6]
-            out[iv + 3: iv + 6] = r.T @ src[iv: iv + 3]
-        return out
+        return self._from_mujoco(q, qfrc, "qfrc")
 
     def _square(self, m: Any, what: str) -> np.ndarray:
         a = np.asarray(m, dtype=np.float64)
