@@ -42,18 +42,7 @@ pub fn model_from_urdf_file(path: &str, opts: &UrdfOptions) -> Result<Model> {
 /// The text of the URDF file `path`. A file that is not UTF-8 (a Latin-1 comment, say) is an
 /// error naming the line and the first offending byte.
 pub fn read_urdf_file(path: &str) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|e| Error::Io { path: path.into(), message: e.to_string() })?;
-    String::from_utf8(bytes).map_err(|e| {
-        let at = e.utf8_error().valid_up_to();
-        let bytes = e.as_bytes();
-        let line = 1 + bytes[..at].iter().filter(|&&b| b == b'\n').count();
-        Error::Urdf {
-            source: path.into(),
-            line: Some(u32::try_from(line).unwrap_or(u32::MAX)),
-            element: "file".into(),
-            message: format!("is not UTF-8 text (byte 0x{:02x}): save it as UTF-8", bytes.get(at).copied().unwrap_or(0)),
-        }
-    })
+    crate::io::read_text(path, |line, message| Error::Urdf { source: path.into(), line: Some(line), element: "file".into(), message })
 }
 
 struct LinkData {
@@ -295,15 +284,7 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
     let mut warnings = Vec::new();
     let fixed = fix_up_text(xml, source, &mut warnings);
     let xml: &str = &fixed;
-    let doc = roxmltree::Document::parse(xml).map_err(|e| match e {
-        // the parser refuses DTDs (entity expansion is a way to blow up memory); say so plainly
-        roxmltree::Error::DtdDetected => Error::Xml {
-            source: source.into(),
-            line: xml.find("<!DOCTYPE").map_or(1, |k| 1 + xml[..k].matches('\n').count() as u32),
-            message: "a DOCTYPE declaration (DTD) is not supported: remove it, a URDF needs none".into(),
-        },
-        e => Error::Xml { source: source.into(), line: e.pos().row, message: e.to_string() },
-    })?;
+    let doc = crate::io::parse_xml(xml, source, "a URDF")?;
     let line_starts = std::iter::once(0).chain(xml.match_indices('\n').map(|(i, _)| i + 1)).collect();
     let r = Reader { source, line_starts, strict: opts.strict, fixups: Default::default() };
     let robot = doc.root_element();

@@ -138,30 +138,12 @@ pub(crate) fn load(xml: &str, source: &str, dir: &Path) -> Result<Elem> {
 
 /// The text of the file `path`; a file that is not UTF-8 is an error naming the line and byte.
 pub(crate) fn read_text(path: &str) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|e| Error::Io { path: path.into(), message: e.to_string() })?;
-    String::from_utf8(bytes).map_err(|e| {
-        let at = e.utf8_error().valid_up_to();
-        let bytes = e.as_bytes();
-        let line = 1 + bytes[..at].iter().filter(|&&b| b == b'\n').count();
-        Error::Mjcf {
-            source: path.into(),
-            line: Some(u32::try_from(line).unwrap_or(u32::MAX)),
-            element: "file".into(),
-            message: format!("is not UTF-8 text (byte 0x{:02x}): save it as UTF-8", bytes.get(at).copied().unwrap_or(0)),
-        }
-    })
+    crate::io::read_text(path, |line, message| Error::Mjcf { source: path.into(), line: Some(line), element: "file".into(), message })
 }
 
 /// Parses one XML text into an [`Elem`] tree.
 fn parse(xml: &str, source: &str) -> Result<Elem> {
-    let doc = roxmltree::Document::parse(xml).map_err(|e| match e {
-        roxmltree::Error::DtdDetected => Error::Xml {
-            source: source.into(),
-            line: xml.find("<!DOCTYPE").map_or(1, |k| 1 + xml[..k].matches('\n').count() as u32),
-            message: "a DOCTYPE declaration (DTD) is not supported: remove it, an MJCF file needs none".into(),
-        },
-        e => Error::Xml { source: source.into(), line: e.pos().row, message: e.to_string() },
-    })?;
+    let doc = crate::io::parse_xml(xml, source, "an MJCF file")?;
     let file: Rc<str> = Rc::from(source);
     fn convert(doc: &roxmltree::Document, n: roxmltree::Node, file: &Rc<str>) -> Elem {
         Elem {
