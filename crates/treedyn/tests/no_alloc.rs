@@ -46,7 +46,17 @@ fn algorithms_do_not_allocate() {
         let lanes_ok = treedyn::simd::lanes::supports_aba(&model);
         let mut lane_ws = treedyn::simd::lanes::AbaLaneData::new(&model);
         let mut lane_out = vec![vec![0.0; model.nv]; treedyn::simd::lanes::LANES];
+        // a rollout run (10 RK4 steps, PD control, open loop) into preallocated rows
+        let mut roll_ws = RolloutWork::new(&model);
+        let roll_opts = RolloutOptions { steps: 10, dt: 1e-3, joint_dynamics: true, f_ext: Some(f_ext.clone()), ..Default::default() };
+        let mut pd = Pd::new(&model, &vec![1.0; model.nv], &vec![0.1; model.nv], &q, &vec![0.0; model.nv], true).unwrap();
+        let open_loop = vec![0.1; 10 * model.nv];
+        let (mut roll_q, mut roll_v, mut roll_tau) = (vec![0.0; 11 * model.nq], vec![0.0; 11 * model.nv], vec![0.0; 10 * model.nv]);
         let mut run = |data: &mut Data| {
+            for inputs in [Inputs::Controller(&mut pd), Inputs::OpenLoop(&open_loop)] {
+                let rec = RunRecord { q: Some(&mut roll_q), v: Some(&mut roll_v), tau: Some(&mut roll_tau) };
+                rollout_run(&model, &mut roll_ws, &q, &v, &roll_opts, inputs, rec).unwrap();
+            }
             rnea(&model, data, &q, &v, &a).unwrap();
             rnea_ext(&model, data, &q, &v, &a, &f_ext).unwrap();
             bias_forces(&model, data, &q, &v, Some(&f_ext)).unwrap();

@@ -1,6 +1,7 @@
-//! Simulation: the stepping loop and its integrators, controllers, and inverse dynamics along a
-//! reference trajectory.
+//! Simulation: the stepping loop and its integrators, controllers, rollouts (many runs in one
+//! call), and inverse dynamics along a reference trajectory.
 
 pub mod controller;
+pub mod rollout;
 pub mod simulate;
 pub mod trajectory;

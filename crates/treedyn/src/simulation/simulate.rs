@@ -155,26 +155,27 @@ pub struct SimFailure {
     pub trajectory: Trajectory,
 }
 
-/// The right-hand side: controller, joint dynamics and ABA.
-struct Dynamics<'a> {
-    model: &'a Model,
-    data: Data,
-    controller: &'a mut dyn Controller,
-    joint_dynamics: bool,
-    f_ext: Option<&'a [Force]>,
-    tau: Vec<f64>,
-    tau_total: Vec<f64>,
+/// The right-hand side: controller, joint dynamics and ABA (`data` is ABA's and the controller's
+/// workspace; `tau`, `tau_total` have nv entries).
+pub(crate) struct Dynamics<'a> {
+    pub(crate) model: &'a Model,
+    pub(crate) data: &'a mut Data,
+    pub(crate) controller: &'a mut dyn Controller,
+    pub(crate) joint_dynamics: bool,
+    pub(crate) f_ext: Option<&'a [Force]>,
+    pub(crate) tau: &'a mut [f64],
+    pub(crate) tau_total: &'a mut [f64],
 }
 
 impl Dynamics<'_> {
     /// q̈ into `a` and the controller τ into `self.tau`.
-    fn eval(&mut self, t: f64, q: &[f64], v: &[f64], a: &mut [f64]) -> Result<()> {
-        self.controller.torque(self.model, &mut self.data, t, q, v, &mut self.tau)?;
+    pub(crate) fn eval(&mut self, t: f64, q: &[f64], v: &[f64], a: &mut [f64]) -> Result<()> {
+        self.controller.torque(self.model, self.data, t, q, v, self.tau)?;
         if let Some(k) = self.tau.iter().position(|x| !x.is_finite()) {
             return Err(Error::Diverged { time: t, message: format!("the controller returned a non-finite τ[{k}]") });
         }
         let opts = StepOptions { joint_dynamics: self.joint_dynamics, f_ext: self.f_ext };
-        accelerations(self.model, &mut self.data, q, v, &self.tau, &opts, &mut self.tau_total, a)
+        accelerations(self.model, self.data, q, v, self.tau, &opts, self.tau_total, a)
     }
 }
 
@@ -328,15 +329,16 @@ impl Trajectory {
         tr.q.extend_from_slice(q);
         tr.v.extend_from_slice(v);
         tr.a.extend_from_slice(a);
-        tr.tau.extend_from_slice(&dynamics.tau);
-        let (t, u) = mechanical_energy(dynamics.model, &mut dynamics.data, q, v)?;
+        tr.tau.extend_from_slice(dynamics.tau);
+        let (t, u) = mechanical_energy(dynamics.model, dynamics.data, q, v)?;
         tr.kinetic_energy.push(t);
         tr.potential_energy.push(u);
         Ok(())
     }
 }
 
-fn check_state(model: &Model, t: f64, q: &[f64], v: &[f64], max_speed: f64) -> Result<()> {
+/// A non-finite q or v, or a speed above `max_speed`, as [`Error::Diverged`] at time `t`.
+pub(crate) fn check_state(model: &Model, t: f64, q: &[f64], v: &[f64], max_speed: f64) -> Result<()> {
     if let Some(k) = q.iter().position(|x| !x.is_finite()) {
         return Err(Error::Diverged { time: t, message: format!("q[{k}] became non-finite") });
     }
@@ -425,14 +427,15 @@ fn run(
 ) -> Result<()> {
     validate(model, q0, v0, opts)?;
     let (nq, nv) = (model.nq, model.nv);
+    let (mut data, mut tau, mut tau_total) = (Data::new(model), vec![0.0; nv], vec![0.0; nv]);
     let mut dy = Dynamics {
         model,
-        data: Data::new(model),
+        data: &mut data,
         controller,
         joint_dynamics: opts.joint_dynamics,
         f_ext: opts.f_ext.as_deref(),
-        tau: vec![0.0; nv],
-        tau_total: vec![0.0; nv],
+        tau: &mut tau,
+        tau_total: &mut tau_total,
     };
     let mut q = q0.to_vec();
     crate::model::configuration::normalize(model, &mut q)?;
@@ -450,20 +453,53 @@ fn run(
             dopri5(model, &mut dy, &mut q, &mut v, &mut a, opts, rtol, atol, n_out, &out_time, rec, &mut ws, progress)?;
         }
         scheme => {
-            for k in 1..=n_out {
-                let (t, t_next) = (out_time(k - 1), out_time(k));
-                let h = t_next - t;
-                let mut eval = |t: f64, q: &[f64], v: &[f64], a: &mut [f64]| dy.eval(t, q, v, a);
-                fixed_step(model, &mut eval, scheme, t, h, &mut q, &mut v, &a, &mut ws)?;
+            let mut sample = |dy: &mut Dynamics, k: usize, t: f64, q: &[f64], v: &[f64], a: &[f64]| {
                 rec.steps += 1;
-                check_state(model, t_next, &q, &v, opts.max_speed)?;
-                dy.eval(t_next, &q, &v, &mut a)?;
-                rec.record(&mut dy, t_next, &q, &v, &a)?;
+                rec.record(dy, t, q, v, a)?;
                 if k % report_every == 0 && !progress(k as f64 / n_out as f64) {
-                    return Err(Error::Interrupted { time: t_next });
+                    return Err(Error::Interrupted { time: t });
                 }
-            }
+                Ok(())
+            };
+            fixed_steps(model, &mut dy, scheme, &mut q, &mut v, &mut a, n_out, &out_time, opts.max_speed, &mut ws, &mut |_| {}, &mut sample)?;
         }
+    }
+    Ok(())
+}
+
+/// What [`fixed_steps`] calls with each new sample `(dynamics, k, t, q, v, q̈)`, the controller τ in
+/// `dynamics.tau`.
+pub(crate) type Sample<'a> = dyn FnMut(&mut Dynamics, usize, f64, &[f64], &[f64], &[f64]) -> Result<()> + 'a;
+
+/// The stepping loop of the fixed-step schemes, shared by [`simulate`] and
+/// [`crate::simulation::rollout`]: `n_out` steps of `scheme` from (q (nq), v (nv)) at
+/// `out_time(0)`, with `a` (nv) = q̈ there, to the times `out_time(k)`; q, v, a end at the last
+/// sample. Each step is checked ([`check_state`]); then `before(k)` is called (an open-loop input
+/// switches to its row k there), q̈ is evaluated at sample k and `sample` gets it.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn fixed_steps(
+    model: &Model,
+    dy: &mut Dynamics,
+    scheme: Integrator,
+    q: &mut [f64],
+    v: &mut [f64],
+    a: &mut [f64],
+    n_out: usize,
+    out_time: &dyn Fn(usize) -> f64,
+    max_speed: f64,
+    ws: &mut Work,
+    before: &mut dyn FnMut(usize),
+    sample: &mut Sample,
+) -> Result<()> {
+    for k in 1..=n_out {
+        let (t, t_next) = (out_time(k - 1), out_time(k));
+        let h = t_next - t;
+        let mut eval = |t: f64, q: &[f64], v: &[f64], a: &mut [f64]| dy.eval(t, q, v, a);
+        fixed_step(model, &mut eval, scheme, t, h, q, v, a, ws)?;
+        check_state(model, t_next, q, v, max_speed)?;
+        before(k);
+        dy.eval(t_next, q, v, a)?;
+        sample(dy, k, t_next, q, v, a)?;
     }
     Ok(())
 }
