@@ -17,6 +17,7 @@ from . import control, controllers
 from ._core import Model, ModelError, SimulationError, SingularInertiaError, __version__, get_num_threads, mesh_inertia, set_num_threads
 from .control import dlqr, linearize_step
 from .models import bundled_model_names, bundled_model_xml, load, xml_format
+from .rollouts import Rollout, rollout
 from .simulation import Trajectory, inverse_dynamics_trajectory, simulate
 
 __all__ = [
@@ -31,6 +32,8 @@ __all__ = [
     "linearize_step",
     "inverse_dynamics_trajectory",
     "simulate",
+    "Rollout",
+    "rollout",
     "set_num_threads",
     "get_num_threads",
     "__version__",

@@ -62,6 +62,12 @@ class Model:
         controller: object, f_ext: _FExt = None, joint_dynamics: bool = False, max_speed: float = 1e6,
         progress: object = None,
     ) -> dict[str, object]: ...
+    def _rollout(
+        self, q0: ArrayLike, v0: ArrayLike, steps: int, dt: float, integrator: str = "rk4", controller: object = None,
+        tau: ArrayLike | None = None, joint_dynamics: bool = False, f_ext: _FExt = None, max_speed: float = 1e6,
+        q_out: NDArray[np.float64] | None = None, v_out: NDArray[np.float64] | None = None,
+        tau_out: NDArray[np.float64] | None = None,
+    ) -> tuple[list[int], list[tuple[int, float, str, str]]]: ...
     @property
     def name(self) -> str: ...
     @property

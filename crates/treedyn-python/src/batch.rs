@@ -148,7 +148,7 @@ pub(crate) fn num_threads() -> usize {
     pool().current_num_threads()
 }
 
-fn pool() -> Arc<rayon::ThreadPool> {
+pub(crate) fn pool() -> Arc<rayon::ThreadPool> {
     let mut g = POOL.lock().unwrap_or_else(|p| p.into_inner());
     g.get_or_insert_with(|| Arc::new(rayon::ThreadPoolBuilder::new().build().expect("rayon pool"))).clone()
 }
@@ -158,7 +158,7 @@ const PARALLEL_MIN: usize = 32;
 
 /// The output array: `out` (checked: float64, C-contiguous, writeable, shape, not overlapping an
 /// input) or a new one.
-fn output<'py>(py: Python<'py>, out: Option<&Bound<'py, PyAny>>, shape: &[usize], inputs: &[&Input<'py>], spare: Option<&mut Spare>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+pub(crate) fn output<'py>(py: Python<'py>, out: Option<&Bound<'py, PyAny>>, shape: &[usize], inputs: &[&Input<'py>], spare: Option<&mut Spare>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     match out {
         Some(o) if !o.is_none() => {
             let a = o.cast::<PyArrayDyn<f64>>().map_err(|_| {

@@ -17,6 +17,7 @@ mod errors;
 mod io;
 mod model;
 mod prelude;
+mod rollout;
 mod simulation;
 mod spatial;
 

@@ -41,20 +41,29 @@ pub(crate) fn trajectory_dict<'py>(py: Python<'py>, tr: &treedyn::Trajectory) ->
     Ok(d)
 }
 
-/// The built-in controllers, or a Python callable.
+/// Makes a fresh copy of a built-in controller (one per worker of a rollout).
+pub(crate) type MakeController = dyn Fn() -> Box<dyn treedyn::Controller> + Send + Sync;
+
+/// The built-in controllers (an instance and a maker of copies), or a Python callable.
 pub(crate) enum AnyController {
-    Builtin(Box<dyn treedyn::Controller>),
+    Builtin(Box<dyn treedyn::Controller>, Box<MakeController>),
     Python(PyController),
 }
 
+/// A built-in controller with the maker of its copies.
+fn builtin<C: treedyn::Controller + Clone + Send + Sync + 'static>(c: C) -> AnyController {
+    let proto = c.clone();
+    AnyController::Builtin(Box::new(c), Box::new(move || Box::new(proto.clone())))
+}
+
 impl AnyController {
-    fn as_mut(&mut self) -> &mut dyn treedyn::Controller {
+    pub(crate) fn as_mut(&mut self) -> &mut dyn treedyn::Controller {
         match self {
-            AnyController::Builtin(c) => c.as_mut(),
+            AnyController::Builtin(c, _) => c.as_mut(),
             AnyController::Python(c) => c,
         }
     }
-    fn take_py_error(&mut self) -> Option<PyErr> {
+    pub(crate) fn take_py_error(&mut self) -> Option<PyErr> {
         match self {
             AnyController::Python(c) => c.error.take(),
             _ => None,
@@ -77,11 +86,11 @@ impl PyModel {
             PyValueError::new_err("argument 'controller' must be a callable f(t, q, v) -> tau or a treedyn.controllers object")
         })?;
         let item = |i: usize| spec.get_item(i);
-        let c: Box<dyn treedyn::Controller> = match kind.as_str() {
-            "zero" => Box::new(ZeroTorque),
-            "gravity" => Box::new(GravityCompensation),
-            "constant" => Box::new(ConstantTorque::new(m, in1(&item(1)?, "tau", nv)?.values()).map_err(to_py)?),
-            "pd" => Box::new(
+        let c = match kind.as_str() {
+            "zero" => builtin(ZeroTorque),
+            "gravity" => builtin(GravityCompensation),
+            "constant" => builtin(ConstantTorque::new(m, in1(&item(1)?, "tau", nv)?.values()).map_err(to_py)?),
+            "pd" => builtin(
                 Pd::new(
                     m,
                     in1(&item(1)?, "kp", nv)?.values(),
@@ -105,7 +114,7 @@ impl PyModel {
                 let v = rows("v", item(5)?, nv)?;
                 let a = rows("a", item(6)?, nv)?;
                 let reference = Reference::new(m, &t, &q, v.as_deref(), a.as_deref()).map_err(to_py)?;
-                Box::new(
+                builtin(
                     ComputedTorque::new(m, in1(&item(1)?, "kp", nv)?.values(), in1(&item(2)?, "kd", nv)?.values(), reference)
                         .map_err(to_py)?,
                 )
@@ -116,7 +125,7 @@ impl PyModel {
                 )))
             }
         };
-        Ok(AnyController::Builtin(c))
+        Ok(c)
     }
 }
 

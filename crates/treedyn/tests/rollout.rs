@@ -17,6 +17,9 @@ fn states(model: &Model, n: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
     (q0, v0)
 }
 
+/// A fresh controller per run.
+type MakeController<'a> = dyn Fn() -> Box<dyn Controller> + 'a;
+
 struct Out {
     q: Vec<f64>,
     v: Vec<f64>,
@@ -94,7 +97,7 @@ fn each_run_is_simulate_bit_for_bit_with_each_controller() {
         let mut q1 = vec![0.0; model.nq];
         random_configuration(&model, &mut rng, &mut q1).unwrap();
         let reference = || Reference::new(&model, &[0.0, 0.05], &[target.clone(), q1.clone()].concat(), None, None).unwrap();
-        let controllers: Vec<(&str, Box<dyn Fn() -> Box<dyn Controller>>)> = vec![
+        let controllers: Vec<(&str, Box<MakeController>)> = vec![
             ("zero", Box::new(|| Box::new(ZeroTorque))),
             ("constant", Box::new(|| Box::new(ConstantTorque::new(&model, &tau_c).unwrap()))),
             ("gravity", Box::new(|| Box::new(GravityCompensation))),

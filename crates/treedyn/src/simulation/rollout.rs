@@ -278,7 +278,7 @@ pub fn rollout_run(
 
 /// The rows of run `i` of `n` in record arrays `q` (n × (steps + 1) × nq), `v` (n × (steps + 1) ×
 /// nv) and `tau` (n × steps × nv), each optional.
-fn split_rows<'a>(buf: Option<&'a mut [f64]>, n: usize, width: usize) -> Vec<Option<&'a mut [f64]>> {
+fn split_rows(buf: Option<&mut [f64]>, n: usize, width: usize) -> Vec<Option<&mut [f64]>> {
     match buf {
         None => (0..n).map(|_| None).collect(),
         Some(_) if width == 0 => (0..n).map(|_| Some(&mut [][..])).collect(),

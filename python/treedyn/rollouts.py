@@ -1,0 +1,219 @@
+"""Rollouts: :func:`rollout` runs many simulations in one call (in Rust, over all cores, without
+the GIL) and returns a :class:`Rollout` of stacked arrays with a status per run."""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._core import Model, get_num_threads
+from .simulation import ProgressBar, _controller_spec
+
+RECORDS = ("q", "v", "tau")
+STATUS = ("ok", "diverged", "failed")
+"""The run status codes of :attr:`Rollout.status`: 0 ok, 1 diverged (non-finite state or a speed
+above ``max_speed``), 2 failed (another error at a state, e.g. a singular inertia)."""
+
+# the record rows one call into Rust writes at most (the chunk's share of memory besides the
+# result arrays themselves: copies of its initial states and open-loop input)
+CHUNK_BYTES = 64 << 20
+
+
+@dataclass
+class Rollout:
+    """N runs of ``steps`` steps: ``t`` (steps + 1,), ``q`` (N, steps + 1, nq), ``v`` (N, steps + 1,
+    nv), ``tau`` (N, steps, nv) (the joint forces applied over each step: the controller's τ at
+    the step's start, or the open-loop row; joint damping and friction not included), each None
+    when not recorded; per run ``status`` (N,) int8 (codes in :data:`STATUS`), ``samples`` (N,)
+    (rows recorded: steps + 1 for a finished run, NaN rows after), ``failed_at`` (N,) (the time of
+    the failure, NaN for a finished run) and ``message`` (N strings, '' for a finished run)."""
+
+    t: np.ndarray
+    q: np.ndarray | None
+    v: np.ndarray | None
+    tau: np.ndarray | None
+    status: np.ndarray
+    samples: np.ndarray
+    failed_at: np.ndarray
+    message: list
+    info: dict = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.status)
+
+    @property
+    def ok(self) -> np.ndarray:
+        """(N,) bool: the runs that finished."""
+        return self.status == 0
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Writes a ``.npz`` with t, the recorded q, v, tau, status, samples, failed_at and message."""
+        arrays = {"t": self.t, "status": self.status, "samples": self.samples, "failed_at": self.failed_at,
+                  "message": np.asarray(self.message, dtype=str)}
+        for k in RECORDS:
+            if getattr(self, k) is not None:
+                arrays[k] = getattr(self, k)
+        np.savez(os.fspath(path), **arrays)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "Rollout":
+        """Reads a file written by :meth:`save`."""
+        with np.load(os.fspath(path)) as z:
+            get = lambda k: z[k] if k in z.files else None  # noqa: E731
+            return cls(t=z["t"], q=get("q"), v=get("v"), tau=get("tau"), status=z["status"], samples=z["samples"],
+                       failed_at=z["failed_at"], message=[str(m) for m in z["message"]])
+
+
+def _states(x, width: int, name: str) -> np.ndarray:
+    a = np.asarray(x)
+    if a.ndim != 2 or a.shape[1] != width:
+        raise ValueError(f"argument '{name}' has shape {a.shape}, expected (N, {width}) (one row per run)")
+    if a.dtype.kind not in "fiu":
+        raise ValueError(f"argument '{name}' must hold real numbers, got dtype {a.dtype}")
+    return np.ascontiguousarray(a, dtype=float)
+
+
+def _out_arrays(out, shapes: dict) -> dict:
+    """The caller's record arrays: a dict (or an object with attributes) of float64, C-contiguous,
+    writeable arrays of the expected shapes, or a directory to hold them as ``.npy`` memory maps."""
+    if isinstance(out, (str, os.PathLike)):
+        os.makedirs(out, exist_ok=True)
+        return {k: np.lib.format.open_memmap(os.path.join(out, f"{k}.npy"), mode="w+", dtype=np.float64, shape=s)
+                for k, s in shapes.items()}
+    arrays = {}
+    for k, shape in shapes.items():
+        a = out.get(k) if isinstance(out, dict) else getattr(out, k, None)
+        if a is None:
+            raise ValueError(f"argument 'out' has no '{k}' array (recorded: {', '.join(shapes)}); expected shape {shape}")
+        if not isinstance(a, np.ndarray) or a.dtype != np.float64 or a.shape != shape:
+            got = getattr(a, "shape", None), getattr(a, "dtype", type(a).__name__)
+            raise ValueError(f"argument 'out': '{k}' must be a float64 array of shape {shape}, got shape {got[0]}, dtype {got[1]}")
+        if not a.flags.c_contiguous or not a.flags.writeable:
+            raise ValueError(f"argument 'out': '{k}' must be C-contiguous and writeable")
+        arrays[k] = a
+    return arrays
+
+
+def rollout(
+    model: Model,
+    q0,
+    v0=None,
+    *,
+    steps: int,
+    dt: float,
+    integrator: str = "rk4",
+    tau=None,
+    controller=None,
+    joint_dynamics: bool = False,
+    ground=None,
+    record=RECORDS,
+    out=None,
+    f_ext=None,
+    max_speed: float = 1e6,
+    progress=None,
+    chunk: int | None = None,
+) -> Rollout:
+    """Simulates N runs of ``model`` at once, each from a row of ``q0`` (N, nq) and ``v0`` (N, nv)
+    (default zero), ``steps`` steps of ``dt`` with a fixed-step ``integrator`` (``"euler"``,
+    ``"semi_implicit_euler"``, ``"rk4"``; ``"dopri5"`` is refused: its steps are adaptive, so
+    there is no fixed step to roll out on, use :func:`treedyn.simulate` per run). Run i is bit for
+    bit ``treedyn.simulate(model, q0[i], v0[i], t_span=(0, steps * dt), dt=dt, ...)`` with the
+    same settings, whatever the number of threads.
+
+    Joint forces: ``tau`` open loop, (steps, nv) for every run or (N, steps, nv), row k held over
+    step k; or ``controller`` as in :func:`treedyn.simulate` (a name, a :mod:`treedyn.controllers`
+    object, or a callable ``f(t, q, v) -> tau``, evaluated at every stage; a callable runs the
+    runs one after the other on this thread, holding the GIL, so it is much slower than the
+    built-in controllers, which run in parallel); neither: τ = 0. ``joint_dynamics``, ``f_ext``
+    and ``max_speed`` as in :func:`treedyn.simulate`. ``ground`` (contact with the ground, issue
+    15) is not implemented yet: only None is accepted.
+
+    ``record``: which of ``"q"``, ``"v"``, ``"tau"`` to keep (the others are None in the result).
+    ``out``: where the records go: a dict (or an object with attributes, e.g. an earlier
+    :class:`Rollout`) of float64 C-contiguous arrays ``q`` (N, steps + 1, nq), ``v`` (N, steps +
+    1, nv), ``tau`` (N, steps, nv), written in place (``numpy.memmap`` arrays too), or a
+    directory, where ``q.npy``, ``v.npy``, ``tau.npy`` are created as memory maps (for runs larger
+    than RAM). The runs go ``chunk`` at a time into Rust (default: as many as keep a chunk's rows
+    under 64 MiB, and at least 50 chunks for a long rollout, for the progress bar); ``progress``:
+    ``True`` for a bar on stderr (shown for calls over a second) or a callable ``f(fraction)``.
+
+    Returns a :class:`Rollout`. A run that diverges (non-finite state, a speed above
+    ``max_speed``) or fails (a singular inertia, …) is marked in ``status`` with the time and the
+    message; its rows after the failure are NaN; the other runs go on.
+    """
+    if ground is not None:
+        raise ValueError("argument 'ground': contact with the ground is not implemented yet (issue 15); only None is accepted")
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
+        raise ValueError(f"argument 'steps' must be a non-negative integer, got {steps!r}")
+    steps = int(steps)
+    dt = float(dt)
+    if isinstance(record, str):
+        record = (record,)
+    record = tuple(record)
+    unknown = [r for r in record if r not in RECORDS]
+    if unknown:
+        raise ValueError(f"argument 'record': unknown {', '.join(map(repr, unknown))} (expected a subset of {RECORDS})")
+    nq, nv = model.nq, model.nv
+    q0 = _states(q0, nq, "q0")
+    n = len(q0)
+    v0 = np.zeros((n, nv)) if v0 is None else _states(v0, nv, "v0")
+    if len(v0) != n:
+        raise ValueError(f"'q0' has {n} rows (runs) but 'v0' has {len(v0)}")
+    per_run_tau = False
+    if tau is not None:
+        if controller is not None:
+            raise ValueError("give either 'tau' (open loop) or 'controller', not both")
+        tau = np.asarray(tau)
+        if tau.dtype.kind not in "fiu":
+            raise ValueError(f"argument 'tau' must hold real numbers, got dtype {tau.dtype}")
+        if tau.shape == (steps, nv):
+            pass
+        elif tau.shape == (n, steps, nv):
+            per_run_tau = True
+        else:
+            raise ValueError(f"argument 'tau' has shape {tau.shape}, expected ({steps}, {nv}) (steps, nv) or "
+                             f"({n}, {steps}, {nv}) (N, steps, nv)")
+        tau = np.ascontiguousarray(tau, dtype=float)
+    spec = None if controller is None else _controller_spec(model, controller)
+    shapes = {"q": (n, steps + 1, nq), "v": (n, steps + 1, nv), "tau": (n, steps, nv)}
+    shapes = {k: s for k, s in shapes.items() if k in record}
+    arrays = {k: np.empty(s) for k, s in shapes.items()} if out is None else _out_arrays(out, shapes)
+    row_bytes = 8 * ((steps + 1) * (nq + nv) + steps * nv * (2 if per_run_tau else 1))
+    if chunk is None:
+        chunk = max(1, min(CHUNK_BYTES // max(row_bytes, 1), max(4 * get_num_threads(), -(-n // 50))))
+    elif isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+        raise ValueError(f"argument 'chunk' must be a positive integer, got {chunk!r}")
+    status = np.zeros(n, dtype=np.int8)
+    samples = np.full(n, steps + 1, dtype=np.int64)
+    failed_at = np.full(n, np.nan)
+    message = [""] * n
+    bar = ProgressBar("rolling out") if progress is True else None
+    callback = bar if bar is not None else (progress or None)
+    start = time.perf_counter()
+    try:
+        for a in range(0, n, chunk):
+            b = min(n, a + chunk)
+            part = tau[a:b] if per_run_tau else tau
+            got, failures = model._rollout(q0[a:b], v0[a:b], steps, dt, integrator, spec, part, joint_dynamics, f_ext,
+                                           max_speed, *(arrays[k][a:b] if k in arrays else None for k in RECORDS))
+            samples[a:b] = got
+            for i, t, kind, msg in failures:
+                status[a + i] = STATUS.index(kind)
+                failed_at[a + i] = t
+                message[a + i] = msg
+            if callback is not None:
+                callback(b / n)
+    finally:
+        if bar is not None:
+            bar.close()
+    for a in arrays.values():
+        if isinstance(a, np.memmap):
+            a.flush()
+    t = np.arange(steps + 1, dtype=float) * dt
+    info = {"wall_time": time.perf_counter() - start, "integrator": integrator, "dt": dt, "steps": steps,
+            "threads": get_num_threads(), "chunk": chunk}
+    return Rollout(t=t, q=arrays.get("q"), v=arrays.get("v"), tau=arrays.get("tau"), status=status, samples=samples,
+                   failed_at=failed_at, message=message, info=info)
