@@ -163,3 +163,58 @@ def test_info_check_and_simulate_on_the_bundled_mjcf_humanoid(tmp_path, capsys):
         assert z["q"].shape == (101, 21) and np.allclose(np.linalg.norm(z["q"][:, 3:7], axis=1), 1.0)
     assert main(["info", models_xml, "--floating-base"]) == 2
     assert "floating_base applies to URDF only" in capsys.readouterr().err
+
+
+def test_rollout_writes_an_npz_with_a_summary(tmp_path, capsys):
+    import json
+
+    import numpy as np
+
+    import treedyn as td
+
+    out = tmp_path / "runs.npz"
+    assert main(["rollout", "ball_humanoid", "--floating-base", "--n", "6", "--steps", "40", "--seed", "3",
+                 "--q0-spread", "0.5", "--v0-spread", "0.2", "--controller", "gravity", "--out", str(out),
+                 "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert "6 runs x 40 steps" in text and "finished 6, diverged 0, failed 0" in text and "per state-step" in text
+    with np.load(out) as z:
+        assert z["q"].shape == (6, 41, 43) and z["tau"].shape == (6, 40, 34) and (z["status"] == 0).all()
+        summary = json.loads(str(z["summary"]))
+        assert summary["n"] == 6 and summary["steps"] == 40 and summary["ok"] == 6 and summary["seed"] == 3
+        q0, v0 = z["q0"], z["v0"]
+        # the initial states are random_states(seed), and each run is td.simulate from its state
+        model = td.load("ball_humanoid", floating_base=True)
+        rq, rv = td.rollouts.random_states(model, 6, seed=3, q_spread=0.5, v_spread=0.2)
+        assert np.array_equal(q0, rq) and np.array_equal(v0, rv) and np.abs(v0).max() <= 0.2
+        s = td.simulate(model, q0[4], v0[4], t_span=(0.0, 40 * 1e-3), dt=1e-3, controller="gravity")
+        assert np.array_equal(z["q"][4], s.q) and np.array_equal(z["v"][4], s.v)
+
+
+def test_rollout_writes_memory_maps_to_a_directory_and_reports_divergence(tmp_path, capsys):
+    import numpy as np
+
+    d = tmp_path / "runs"
+    assert main(["rollout", "arm7", "--n", "5", "--steps", "30", "--v0-spread", "20", "--max-speed", "21",
+                 "--record", "q", "--out", str(d), "--threads", "1", "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert "1 threads" in text and "diverged" in text
+    assert sorted(p.name for p in d.iterdir()) == ["q.npy", "rollout.npz"]
+    q = np.load(d / "q.npy")
+    with np.load(d / "rollout.npz") as z:
+        status, samples = z["status"], z["samples"]
+        assert "q" not in z.files and len(z["message"]) == 5
+    assert q.shape == (5, 31, 7) and (status == 1).any() and "run " in text and "speed limit" in text
+    for i in range(5):
+        assert np.isfinite(q[i, :samples[i]]).all() and np.isnan(q[i, samples[i]:]).all()
+
+
+def test_rollout_rejects_bad_arguments(capsys):
+    assert main(["rollout", "arm7", "--n", "0", "--no-progress"]) == 2
+    assert "number of runs must be positive" in capsys.readouterr().err
+    assert main(["rollout", "arm7", "--n", "2", "--record", "q,a", "--no-progress"]) == 2
+    assert "'record': unknown 'a'" in capsys.readouterr().err
+    assert main(["rollout", "arm7", "--n", "2", "--q0-spread", "-1", "--no-progress"]) == 2
+    assert "spreads must be finite and non-negative" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["rollout", "arm7", "--integrator", "dopri5"])

@@ -1,4 +1,4 @@
-"""The ``treedyn`` command line: ``info``, ``check``, ``simulate`` and ``inverse-dynamics``, on a URDF
+"""The ``treedyn`` command line: ``info``, ``check``, ``simulate``, ``rollout`` and ``inverse-dynamics``, on a URDF
 or MJCF file or a bundled model."""
 
 from __future__ import annotations
@@ -83,6 +83,56 @@ def cmd_simulate(args) -> int:
         for w in traj.to_html(model, args.html, title=f"{model.name} ({args.duration:g} s)"):
             print(f"warning: {w}", file=sys.stderr)
         print(f"  wrote {args.html}")
+    return 0
+
+
+def cmd_rollout(args) -> int:
+    import json
+    import os
+
+    from . import controllers
+    from ._core import get_num_threads, set_num_threads
+    from .rollouts import STATUS, random_states, rollout
+
+    model = _load(args)
+    if args.threads is not None:
+        set_num_threads(args.threads)
+    q0, v0 = random_states(model, args.n, seed=args.seed, q_spread=args.q0_spread, v_spread=args.v0_spread)
+    if args.controller in controllers.BY_NAME:
+        ctrl = controllers.BY_NAME[args.controller]()
+    else:
+        kp = args.kp[0] if len(args.kp) == 1 else np.array(args.kp)
+        kd = args.kd[0] if len(args.kd) == 1 else np.array(args.kd)
+        target = np.array(args.target) if args.target is not None else None
+        ctrl = controllers.PD(kp, kd, q_target=target)
+    to_dir = args.out is not None and not args.out.endswith(".npz")
+    record = tuple(r for r in args.record.split(",") if r)
+    r = rollout(model, q0, v0, steps=args.steps, dt=args.dt, integrator=args.integrator, controller=ctrl,
+                joint_dynamics=args.joint_dynamics, max_speed=args.max_speed, record=record,
+                out=args.out if to_dir else None, progress=not args.no_progress)
+    wall = r.info["wall_time"]
+    counts = {name: int((r.status == code).sum()) for code, name in enumerate(STATUS)}
+    state_steps = int(np.sum(r.samples - 1))
+    summary = {"model": model.name, "source": args.model, "n": args.n, "steps": args.steps, "dt": args.dt,
+               "integrator": args.integrator, "controller": args.controller, "seed": args.seed,
+               "q0_spread": args.q0_spread, "v0_spread": args.v0_spread, "threads": get_num_threads(),
+               "wall_time": wall, "state_steps": state_steps, **counts}
+    print(f"{model.name}: {args.n} runs x {args.steps} steps of {args.dt:g} s with {args.integrator}, "
+          f"controller {args.controller}, {get_num_threads()} threads")
+    print(f"  wall time {wall:.3f} s, {state_steps / max(wall, 1e-12):.0f} state-steps/s "
+          f"({1e6 * wall / max(state_steps, 1):.3f} us per state-step)")
+    print(f"  finished {counts['ok']}, diverged {counts['diverged']}, failed {counts['failed']}")
+    for i in np.flatnonzero(r.status)[:5]:
+        print(f"  run {i}: {STATUS[r.status[i]]} at t = {r.failed_at[i]:g} s: {r.message[i]}")
+    if args.out is not None:
+        extra = {"q0": q0, "v0": v0, "summary": np.asarray(json.dumps(summary))}
+        if to_dir:
+            path = os.path.join(args.out, "rollout.npz")
+            r.save(path, records=False, **extra)
+            print(f"  wrote {', '.join(os.path.join(args.out, k + '.npy') for k in record)} and {path}")
+        else:
+            r.save(args.out, **extra)
+            print(f"  wrote {args.out}")
     return 0
 
 
@@ -234,6 +284,38 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--html", help="write a self-contained HTML 3D replay")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser(
+        "rollout",
+        help="simulate many runs from random initial states in one call and write them",
+        description="N runs of --steps fixed steps from random configurations (random_configuration, moved "
+        "towards the neutral one by --q0-spread) and random velocities (--v0-spread), in parallel; print the "
+        "wall time, state-steps per second and how many runs finished or diverged; write an npz, or a "
+        "directory of .npy memory maps (q, v, tau) with rollout.npz (t, status, samples, failed_at, message, "
+        "q0, v0, summary).",
+    )
+    add_model_args(p)
+    p.add_argument("--n", type=int, default=1000, help="number of runs (default 1000)")
+    p.add_argument("--steps", type=int, default=1000, help="steps per run (default 1000)")
+    p.add_argument("--dt", type=_positive, default=1e-3, help="step, s (default 1e-3)")
+    p.add_argument("--integrator", default="rk4", choices=["euler", "semi_implicit_euler", "rk4"])
+    p.add_argument("--seed", type=int, default=0, help="random seed of the initial states (default 0)")
+    p.add_argument("--q0-spread", type=float, default=1.0,
+                   help="initial configurations neutral + s (random - neutral) on the manifold (default 1: random)")
+    p.add_argument("--v0-spread", type=float, default=0.0, help="initial velocities uniform in [-s, s] (default 0)")
+    p.add_argument("--controller", default="zero", choices=["zero", "gravity", "pd"],
+                   help="zero torque, gravity compensation, or PD to --target (default neutral) with gravity feed-forward")
+    p.add_argument("--kp", type=_numbers, default=[100.0], help="PD stiffness, one value or nv comma-separated")
+    p.add_argument("--kd", type=_numbers, default=[20.0], help="PD damping, one value or nv comma-separated")
+    p.add_argument("--target", type=_numbers, help="PD target configuration (nq comma-separated; default neutral)")
+    p.add_argument("--armature", type=_numbers, help="rotor inertia per joint: one value or nv comma-separated")
+    p.add_argument("--joint-dynamics", action="store_true", help="apply the joints' damping, friction and springs")
+    p.add_argument("--max-speed", type=_positive, default=1e6, help="speed above which a run diverges (default 1e6)")
+    p.add_argument("--record", default="q,v,tau", help="what to keep, comma-separated among q, v, tau (default all)")
+    p.add_argument("--threads", type=int, help="worker threads (default: all cores)")
+    p.add_argument("--out", help="an .npz file, or a directory for .npy memory maps and rollout.npz")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_rollout)
 
     p = sub.add_parser(
         "inverse-dynamics",

@@ -49,12 +49,14 @@ class Rollout:
         """(N,) bool: the runs that finished."""
         return self.status == 0
 
-    def save(self, path: str | os.PathLike) -> None:
-        """Writes a ``.npz`` with t, the recorded q, v, tau, status, samples, failed_at and message."""
+    def save(self, path: str | os.PathLike, records: bool = True, **extra) -> None:
+        """Writes a ``.npz`` with t, status, samples, failed_at, message, the recorded q, v, tau
+        (unless ``records`` is False: when they are memory maps already on disk) and the arrays of
+        ``extra``."""
         arrays = {"t": self.t, "status": self.status, "samples": self.samples, "failed_at": self.failed_at,
-                  "message": np.asarray(self.message, dtype=str)}
+                  "message": np.asarray(self.message, dtype=str), **extra}
         for k in RECORDS:
-            if getattr(self, k) is not None:
+            if records and getattr(self, k) is not None:
                 arrays[k] = getattr(self, k)
         np.savez(os.fspath(path), **arrays)
 
@@ -65,6 +67,27 @@ class Rollout:
             get = lambda k: z[k] if k in z.files else None  # noqa: E731
             return cls(t=z["t"], q=get("q"), v=get("v"), tau=get("tau"), status=z["status"], samples=z["samples"],
                        failed_at=z["failed_at"], message=[str(m) for m in z["message"]])
+
+
+def random_states(model: Model, n: int, seed: int = 0, q_spread: float = 1.0, v_spread: float = 0.0):
+    """``n`` random initial states ``(q0 (n, nq), v0 (n, nv))``: run i's configuration is
+    ``model.random_configuration`` with seed i of ``numpy.random.SeedSequence(seed)``, moved
+    towards the neutral configuration by ``q_spread`` (``neutral ⊕ q_spread · (q ⊖ neutral)``;
+    1, the default, keeps the random configuration as it is; 0 gives the neutral one); velocities
+    uniform in ``[-v_spread, v_spread]`` (default zero)."""
+    if not (q_spread >= 0 and np.isfinite(q_spread)) or not (v_spread >= 0 and np.isfinite(v_spread)):
+        raise ValueError(f"the spreads must be finite and non-negative, got q_spread={q_spread}, v_spread={v_spread}")
+    if n < 1:
+        raise ValueError(f"the number of runs must be positive, got {n}")
+    seeds = np.random.SeedSequence(seed).generate_state(n, dtype=np.uint64)
+    neutral = model.neutral()
+    q0 = np.empty((n, model.nq))
+    for i, s in enumerate(seeds):
+        q = model.random_configuration(seed=int(s))
+        q0[i] = q if q_spread == 1.0 else model.integrate(neutral, model.difference(neutral, q), q_spread)
+    rng = np.random.default_rng(seed)
+    v0 = rng.uniform(-v_spread, v_spread, (n, model.nv)) if v_spread > 0 else np.zeros((n, model.nv))
+    return q0, v0
 
 
 def _states(x, width: int, name: str) -> np.ndarray:
