@@ -51,7 +51,8 @@ memcheck:
 	valgrind --quiet --leak-check=full --error-exitcode=1 target/debug/examples/malformed_suite crates/treedyn/tests/malformed
 
 # benchmarks (not part of make test): simulation throughput, then treedyn vs Pinocchio (Rust vs C++,
-# Python vs Python) on 7 example-robot-data models -> bench/results.md (~7 min on 2 cores from scratch)
+# Python vs Python) on 7 example-robot-data models -> bench/results.md (~7 min on 2 cores from scratch),
+# then td.rollout vs mujoco.rollout on three MJCF models -> bench/rollout.md (~2 min)
 ROBOTS = $(shell $(PY) -c "import sysconfig; print(sysconfig.get_paths()['purelib'])" 2>/dev/null)/cmeel.prefix/share/example-robot-data/robots
 BENCH_STAMP := $(VENV)/.bench-deps-stamp
 $(BENCH_STAMP): $(STAMP)
@@ -62,6 +63,7 @@ bench: build $(BENCH_STAMP)
 	cargo run --release --quiet -p treedyn-benches --bin simulate -- \
 		$(ROBOTS)/panda_description/urdf/panda.urdf $(ROBOTS)/talos_data/robots/talos_full_v2.urdf:floating
 	$(PY) benches/report.py
+	$(PY) benches/rollout.py
 
 clean:
 	rm -rf $(VENV) target bench/states bench/build bench/json
