@@ -144,7 +144,8 @@ def rollout(
     ``"semi_implicit_euler"``, ``"rk4"``; ``"dopri5"`` is refused: its steps are adaptive, so
     there is no fixed step to roll out on, use :func:`treedyn.simulate` per run). Run i is bit for
     bit ``treedyn.simulate(model, q0[i], v0[i], t_span=(0, steps * dt), dt=dt, ...)`` with the
-    same settings, whatever the number of threads.
+    same settings, whatever the number of threads. The runs go four at a time through the
+    four-lane ABA (SIMD across runs; without ``f_ext``, on models without planar joints).
 
     Joint forces: ``tau`` open loop, (steps, nv) for every run or (N, steps, nv), row k held over
     step k; or ``controller`` as in :func:`treedyn.simulate` (a name, a :mod:`treedyn.controllers`

@@ -7,7 +7,8 @@ use rayon::prelude::*;
 
 use crate::prelude::*;
 use crate::simulation::AnyController;
-use treedyn::{Inputs, RolloutOptions, RolloutWork, RunOutcome, RunRecord};
+use treedyn::simd::lanes::LANES;
+use treedyn::{Inputs, LaneInputs, LaneWork, RolloutOptions, RolloutWork, RunOutcome, RunRecord};
 
 /// A float64 argument of any shape as a C-contiguous copy: (shape, values).
 fn array_values(obj: &Bound<'_, PyAny>, name: &str, expected: &str) -> PyResult<(Vec<usize>, Vec<f64>)> {
@@ -183,25 +184,59 @@ impl PyModel {
                 };
                 let pool = batch::pool();
                 let (q0, v0, opts) = (&q0, &v0, &opts);
-                py.detach(|| {
+                // groups of LANES runs in lockstep (SIMD across the runs) where the lanes apply
+                let lanes = treedyn::lanes_apply(model, opts);
+                let size = if lanes { LANES } else { 1 };
+                let mut groups: Vec<(usize, Vec<RunRecord>)> = Vec::with_capacity(n.div_ceil(size));
+                for (i, rec) in runs.into_iter().enumerate() {
+                    if i % size == 0 {
+                        groups.push((i, Vec::with_capacity(size)));
+                    }
+                    groups.last_mut().expect("a group").1.push(rec);
+                }
+                let per_group: Vec<treedyn::Result<Vec<RunOutcome>>> = py.detach(|| {
                     pool.install(|| {
-                        runs.into_par_iter()
-                            .enumerate()
+                        groups
+                            .into_par_iter()
                             .map_init(
-                                || (RolloutWork::new(model), make.map(|m| m())),
-                                |(work, c), (i, rec)| {
+                                || (RolloutWork::new(model), lanes.then(|| LaneWork::new(model)), make.map(|m| m())),
+                                |(work, lane_work, c), (first, recs)| -> treedyn::Result<Vec<RunOutcome>> {
                                     let mut zero = treedyn::ZeroTorque;
-                                    let inputs = match (inputs_of(i), c) {
-                                        (Some(rows), _) => Inputs::OpenLoop(rows),
-                                        (None, Some(c)) => Inputs::Controller(c.as_mut()),
-                                        (None, None) => Inputs::Controller(&mut zero),
+                                    let controller: &mut dyn treedyn::Controller = match c {
+                                        Some(c) => c.as_mut(),
+                                        None => &mut zero,
                                     };
-                                    treedyn::rollout_run(model, work, &q0[row(nq, i)], &v0[row(nv, i)], opts, inputs, rec)
+                                    if let (Some(lw), true) = (lane_work.as_mut(), recs.len() == LANES) {
+                                        let inputs = match inputs_of(first) {
+                                            Some(_) => LaneInputs::OpenLoop(std::array::from_fn(|l| inputs_of(first + l).unwrap_or(&[]))),
+                                            None => LaneInputs::Controller(controller),
+                                        };
+                                        let mut it = recs.into_iter();
+                                        let recs: [RunRecord; LANES] = std::array::from_fn(|_| it.next().expect("LANES records (length checked)"));
+                                        let q: [&[f64]; LANES] = std::array::from_fn(|l| &q0[row(nq, first + l)]);
+                                        let v: [&[f64]; LANES] = std::array::from_fn(|l| &v0[row(nv, first + l)]);
+                                        return treedyn::rollout_lanes(model, work, lw, q, v, opts, inputs, recs).map(|o| o.to_vec());
+                                    }
+                                    let mut out = Vec::with_capacity(recs.len());
+                                    for (k, rec) in recs.into_iter().enumerate() {
+                                        let i = first + k;
+                                        let inputs = match inputs_of(i) {
+                                            Some(rows) => Inputs::OpenLoop(rows),
+                                            None => Inputs::Controller(&mut *controller),
+                                        };
+                                        out.push(treedyn::rollout_run(model, work, &q0[row(nq, i)], &v0[row(nv, i)], opts, inputs, rec)?);
+                                    }
+                                    Ok(out)
                                 },
                             )
                             .collect()
                     })
-                })
+                });
+                let mut out = Vec::with_capacity(n);
+                for g in per_group {
+                    out.extend(g.map_err(to_py)?.into_iter().map(Ok));
+                }
+                out
             }
         };
         let mut samples = Vec::with_capacity(n);

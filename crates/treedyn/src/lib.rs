@@ -66,7 +66,10 @@ pub use model::configuration::{difference, integrate, integrate_jacobians, neutr
 pub use model::data::Data;
 pub use model::{Frame, Joint, Model};
 pub use simulation::controller::{ComputedTorque, ConstantTorque, Controller, GravityCompensation, Pd, ZeroTorque};
-pub use simulation::rollout::{check_initial_states, check_open_loop, rollout, rollout_run, Inputs, RolloutOptions, RolloutWork, RunOutcome, RunRecord};
+pub use simulation::rollout::{
+    check_initial_states, check_open_loop, lanes_apply, rollout, rollout_lanes, rollout_run, Inputs, LaneInputs, LaneWork, RolloutOptions, RolloutWork,
+    RunOutcome, RunRecord,
+};
 pub use simulation::simulate::{simulate, step, Integrator, SimFailure, SimOptions, StepOptions, Trajectory};
 pub use simulation::trajectory::{inverse_dynamics_trajectory, Reference};
 pub use spatial::{Force, Inertia, Mat3, Motion, Transform, Vec3};

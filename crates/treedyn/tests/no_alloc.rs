@@ -52,11 +52,18 @@ fn algorithms_do_not_allocate() {
         let mut pd = Pd::new(&model, &vec![1.0; model.nv], &vec![0.1; model.nv], &q, &vec![0.0; model.nv], true).unwrap();
         let open_loop = vec![0.1; 10 * model.nv];
         let (mut roll_q, mut roll_v, mut roll_tau) = (vec![0.0; 11 * model.nq], vec![0.0; 11 * model.nv], vec![0.0; 10 * model.nv]);
+        let mut lane_work = LaneWork::new(&model);
+        let no_f_ext = RolloutOptions { f_ext: None, ..roll_opts.clone() };
+        let mut lane_rows: Vec<Vec<f64>> = vec![vec![0.0; 11 * model.nq]; 4];
         let mut run = |data: &mut Data| {
             for inputs in [Inputs::Controller(&mut pd), Inputs::OpenLoop(&open_loop)] {
                 let rec = RunRecord { q: Some(&mut roll_q), v: Some(&mut roll_v), tau: Some(&mut roll_tau) };
                 rollout_run(&model, &mut roll_ws, &q, &v, &roll_opts, inputs, rec).unwrap();
             }
+            // four runs in lockstep (recording q)
+            let mut it = lane_rows.iter_mut();
+            let recs: [RunRecord; 4] = std::array::from_fn(|_| RunRecord { q: Some(it.next().unwrap().as_mut_slice()), ..Default::default() });
+            rollout_lanes(&model, &mut roll_ws, &mut lane_work, [&q; 4], [&v; 4], &no_f_ext, LaneInputs::Controller(&mut pd), recs).unwrap();
             rnea(&model, data, &q, &v, &a).unwrap();
             rnea_ext(&model, data, &q, &v, &a, &f_ext).unwrap();
             bias_forces(&model, data, &q, &v, Some(&f_ext)).unwrap();

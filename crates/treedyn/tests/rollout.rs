@@ -41,7 +41,8 @@ fn bits(x: &[f64]) -> Vec<u64> {
 
 /// Every run equals `simulate` over (0, steps·dt) from its state with a fresh controller.
 fn check_against_simulate(what: &str, model: &Model, opts: &RolloutOptions, make: &dyn Fn() -> Box<dyn Controller>) {
-    let n = 3;
+    // a group of four in lockstep (SIMD across the runs) and one alone
+    let n = 5;
     let (q0, v0) = states(model, n, 7);
     let (nq, nv, s) = (model.nq, model.nv, opts.steps);
     let out = roll(model, n, &q0, &v0, opts, make().as_mut(), None);
@@ -131,7 +132,7 @@ fn each_scheme_joint_dynamics_and_external_wrenches_match_simulate() {
 #[test]
 fn an_open_loop_input_is_a_chain_of_steps() {
     for (name, model) in models() {
-        let (nq, nv, s, n) = (model.nq, model.nv, 25, 3);
+        let (nq, nv, s, n) = (model.nq, model.nv, 25, 6);
         let (q0, v0) = states(&model, n, 11);
         let mut rng = Rng::new(5);
         let tau: Vec<f64> = (0..n * s * nv).map(|_| rng.range(-2.0, 2.0)).collect();
@@ -177,7 +178,7 @@ fn an_open_loop_input_is_a_chain_of_steps() {
 #[test]
 fn a_diverging_run_is_marked_and_the_others_finish() {
     let model = bundled("arm7.urdf", false);
-    let (nq, nv, n, s) = (model.nq, model.nv, 3, 50);
+    let (nq, nv, n, s) = (model.nq, model.nv, 5, 50);
     let (q0, mut v0) = states(&model, n, 2);
     // run 1 starts just under the speed limit and is pushed over it
     let opts = RolloutOptions { steps: s, dt: 1e-3, max_speed: 50.0, ..Default::default() };
@@ -202,8 +203,11 @@ fn a_diverging_run_is_marked_and_the_others_finish() {
     assert_eq!(bits(&qi[..bad.samples * nq]), bits(&fail.trajectory.q));
     assert!(qi[bad.samples * nq..].iter().all(|x| x.is_nan()));
     assert!(out.tau[s * nv..2 * s * nv][bad.samples * nv..].iter().all(|x| x.is_nan()));
-    for i in [0, 2] {
+    for i in [0, 2, 3, 4] {
         assert!(out.outcomes[i].error.is_none() && out.outcomes[i].failed_at.is_none());
+        // runs 0, 2, 3 were in run 1's group of four: they finish run by run, as simulate
+        let tr = simulate(&model, &q0[i * nq..(i + 1) * nq], &v0[i * nv..(i + 1) * nv], &sim, &mut ZeroTorque, &mut |_| true).unwrap();
+        assert_eq!(bits(&out.q[i * (s + 1) * nq..(i + 1) * (s + 1) * nq]), bits(&tr.q), "run {i}");
         assert_eq!(out.outcomes[i].samples, s + 1);
         assert!(out.q[i * (s + 1) * nq..(i + 1) * (s + 1) * nq].iter().all(|x| x.is_finite()));
     }

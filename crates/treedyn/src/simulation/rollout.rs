@@ -12,6 +12,12 @@
 //!
 //! Only fixed-step schemes (`Euler`, `SemiImplicitEuler`, `Rk4`) are accepted: `Dopri5` adapts
 //! its steps and has no fixed step to roll out on (use `simulate` per run).
+//!
+//! SIMD across runs: [`rollout_lanes`] steps four runs in lockstep, their right-hand sides through
+//! the four-lane ABA ([`aba_lanes`], bit for bit the single-state one), the rest of the step lane
+//! by lane with `fixed_step`'s operations in its order, so each run is still bit for bit
+//! `simulate`'s. It applies without external wrenches on models the lanes handle (no planar
+//! joint); a lane that fails sends the four runs on one by one from their last common sample.
 
 use std::cell::Cell;
 
@@ -20,7 +26,9 @@ use crate::model::configuration::normalize;
 use crate::model::data::Data;
 use crate::model::Model;
 use crate::simulation::controller::Controller;
-use crate::simulation::simulate::{fixed_steps, Dynamics, Integrator, Work};
+use crate::model::configuration::integrate;
+use crate::simd::lanes::{aba_lanes, supports_aba, AbaLaneData, LANES};
+use crate::simulation::simulate::{check_state, dexp_inv, fixed_steps, total_joint_forces, Dynamics, Integrator, StepOptions, Work, RK4_C};
 use crate::spatial::Force;
 
 /// The settings shared by every run of a rollout.
@@ -182,6 +190,58 @@ impl Controller for OpenLoop<'_> {
     }
 }
 
+impl RunRecord<'_> {
+    /// Writes sample `k` (q, v, and the τ of step k when k < steps).
+    fn write(&mut self, k: usize, steps: usize, q: &[f64], v: &[f64], tau: &[f64]) {
+        let (nq, nv) = (q.len(), v.len());
+        if let Some(r) = self.q.as_deref_mut() {
+            r[k * nq..(k + 1) * nq].copy_from_slice(q);
+        }
+        if let Some(r) = self.v.as_deref_mut() {
+            r[k * nv..(k + 1) * nv].copy_from_slice(v);
+        }
+        if k < steps {
+            if let Some(r) = self.tau.as_deref_mut() {
+                r[k * nv..(k + 1) * nv].copy_from_slice(tau);
+            }
+        }
+    }
+
+    /// Checks the lengths of the rows against `steps` and the model.
+    fn check(&self, model: &Model, steps: usize) -> Result<()> {
+        if let Some(r) = &self.q {
+            check_len("q (record)", r.len(), (steps + 1) * model.nq)?;
+        }
+        if let Some(r) = &self.v {
+            check_len("v (record)", r.len(), (steps + 1) * model.nv)?;
+        }
+        if let Some(r) = &self.tau {
+            check_len("tau (record)", r.len(), steps * model.nv)?;
+        }
+        Ok(())
+    }
+
+    /// How a run that recorded `samples` samples ended with `result`; the rows not reached NaN.
+    fn finish(self, model: &Model, opts: &RolloutOptions, samples: usize, result: Result<()>) -> RunOutcome {
+        let Err(error) = result else { return RunOutcome { samples, failed_at: None, error: None } };
+        let (nq, nv, steps) = (model.nq, model.nv, opts.steps);
+        if let Some(r) = self.q {
+            r[samples * nq..].iter_mut().for_each(|x| *x = f64::NAN);
+        }
+        if let Some(r) = self.v {
+            r[samples * nv..].iter_mut().for_each(|x| *x = f64::NAN);
+        }
+        if let Some(r) = self.tau {
+            r[(samples * nv).min(steps * nv)..].iter_mut().for_each(|x| *x = f64::NAN);
+        }
+        let failed_at = match &error {
+            Error::Diverged { time, .. } | Error::Interrupted { time } => *time,
+            _ => opts.time(samples),
+        };
+        RunOutcome { samples, failed_at: Some(failed_at), error: Some(error) }
+    }
+}
+
 /// One run from `(q0 (nq), v0 (nv))` under `opts` (checked beforehand with
 /// [`RolloutOptions::check`], the state with [`check_initial_states`], an open-loop input with
 /// [`check_open_loop`]): q0 is normalised as `simulate` does, then `opts.steps` steps; the rows of
@@ -196,20 +256,26 @@ pub fn rollout_run(
     inputs: Inputs,
     mut rec: RunRecord,
 ) -> Result<RunOutcome> {
-    let (nq, nv, steps) = (model.nq, model.nv, opts.steps);
-    check_len("q0", q0.len(), nq)?;
-    check_len("v0", v0.len(), nv)?;
-    if let Some(r) = &rec.q {
-        check_len("q (record)", r.len(), (steps + 1) * nq)?;
-    }
-    if let Some(r) = &rec.v {
-        check_len("v (record)", r.len(), (steps + 1) * nv)?;
-    }
-    if let Some(r) = &rec.tau {
-        check_len("tau (record)", r.len(), steps * nv)?;
-    }
+    check_len("q0", q0.len(), model.nq)?;
+    check_len("v0", v0.len(), model.nv)?;
+    rec.check(model, opts.steps)?;
+    let mut samples = 0;
+    // the start of `simulate`'s loop: q0 normalised
+    work.q.copy_from_slice(q0);
+    let r = normalize(model, &mut work.q).and_then(|_| {
+        work.v.copy_from_slice(v0);
+        continue_run(model, work, 0, opts, inputs, &mut rec, &mut samples)
+    });
+    Ok(rec.finish(model, opts, samples, r))
+}
+
+/// The run from sample `k0`, whose state is in `work.q`, `work.v`: q̈ and τ evaluated there,
+/// the sample recorded, then the steps to the end ([`fixed_steps`], on the times `k·dt` of the
+/// whole run); `samples` counts the samples recorded.
+fn continue_run(model: &Model, work: &mut RolloutWork, k0: usize, opts: &RolloutOptions, inputs: Inputs, rec: &mut RunRecord, samples: &mut usize) -> Result<()> {
+    let steps = opts.steps;
     let RolloutWork { data, work: ws, tau, tau_total, q, v, a } = work;
-    let row = Cell::new(0);
+    let row = Cell::new(k0.min(steps.saturating_sub(1)));
     let mut open_loop;
     let controller: &mut dyn Controller = match inputs {
         Inputs::Controller(c) => c,
@@ -218,62 +284,263 @@ pub fn rollout_run(
             &mut open_loop
         }
     };
-    let mut dy = Dynamics {
-        model,
-        data,
-        controller,
-        joint_dynamics: opts.joint_dynamics,
-        f_ext: opts.f_ext.as_deref(),
-        tau,
-        tau_total,
+    let mut dy = Dynamics { model, data, controller, joint_dynamics: opts.joint_dynamics, f_ext: opts.f_ext.as_deref(), tau, tau_total };
+    dy.eval(opts.time(k0), q, v, a)?;
+    rec.write(k0, steps, q, v, dy.tau);
+    *samples = k0 + 1;
+    let out_time = |j: usize| opts.time(k0 + j);
+    let mut before = |j: usize| row.set((k0 + j).min(steps.saturating_sub(1)));
+    let mut sample = |dy: &mut Dynamics, j: usize, _t: f64, q: &[f64], v: &[f64], _a: &[f64]| {
+        rec.write(k0 + j, steps, q, v, dy.tau);
+        *samples = k0 + j + 1;
+        Ok(())
     };
-    let mut samples = 0usize;
-    let mut write = |k: usize, q: &[f64], v: &[f64], tau: &[f64]| {
-        if let Some(r) = rec.q.as_deref_mut() {
-            r[k * nq..(k + 1) * nq].copy_from_slice(q);
+    fixed_steps(model, &mut dy, opts.integrator, q, v, a, steps - k0, &out_time, opts.max_speed, ws, &mut before, &mut sample)
+}
+
+/// Where the joint forces of [`LANES`] runs in lockstep come from ([`rollout_lanes`]).
+pub enum LaneInputs<'a> {
+    /// One controller for all of them (called lane after lane; the built-in ones keep no state
+    /// between calls).
+    Controller(&'a mut dyn Controller),
+    /// An open-loop input per lane, as [`Inputs::OpenLoop`].
+    OpenLoop([&'a [f64]; LANES]),
+}
+
+/// The scratch of [`rollout_lanes`]: the four-lane ABA workspace and per-lane state and stages.
+pub struct LaneWork {
+    aba: AbaLaneData,
+    q: [Vec<f64>; LANES],
+    v: [Vec<f64>; LANES],
+    a: [Vec<f64>; LANES],
+    qn: [Vec<f64>; LANES],
+    vn: [Vec<f64>; LANES],
+    an: [Vec<f64>; LANES],
+    qs: [Vec<f64>; LANES],
+    vs: [Vec<f64>; LANES],
+    xi: [Vec<f64>; LANES],
+    kxi: [[Vec<f64>; LANES]; 4],
+    kv: [[Vec<f64>; LANES]; 4],
+    tau: [Vec<f64>; LANES],
+    tau_total: [Vec<f64>; LANES],
+}
+
+impl LaneWork {
+    /// Scratch for runs of `model`.
+    pub fn new(model: &Model) -> LaneWork {
+        let (nq, nv) = (model.nq, model.nv);
+        let lanes = |n: usize| -> [Vec<f64>; LANES] { std::array::from_fn(|_| vec![0.0; n]) };
+        LaneWork {
+            aba: AbaLaneData::new(model),
+            q: lanes(nq),
+            v: lanes(nv),
+            a: lanes(nv),
+            qn: lanes(nq),
+            vn: lanes(nv),
+            an: lanes(nv),
+            qs: lanes(nq),
+            vs: lanes(nv),
+            xi: lanes(nv),
+            kxi: std::array::from_fn(|_| lanes(nv)),
+            kv: std::array::from_fn(|_| lanes(nv)),
+            tau: lanes(nv),
+            tau_total: lanes(nv),
         }
-        if let Some(r) = rec.v.as_deref_mut() {
-            r[k * nv..(k + 1) * nv].copy_from_slice(v);
-        }
-        if k < steps {
-            if let Some(r) = rec.tau.as_deref_mut() {
-                r[k * nv..(k + 1) * nv].copy_from_slice(tau);
+    }
+}
+
+/// True when [`rollout_lanes`] takes its runs four at a time: a model [`aba_lanes`] handles and no
+/// external wrenches (else it runs them one by one).
+pub fn lanes_apply(model: &Model, opts: &RolloutOptions) -> bool {
+    supports_aba(model) && opts.f_ext.is_none()
+}
+
+fn as_refs(x: &[Vec<f64>; LANES]) -> [&[f64]; LANES] {
+    std::array::from_fn(|l| x[l].as_slice())
+}
+
+/// q̈ of the four lanes at (t, q, v) into `a`, the applied τ into `tau`: the controller (or the
+/// open-loop `row`) and the joint dynamics lane by lane, ABA across the lanes ([`aba_lanes`], bit
+/// for bit [`crate::aba()`]). False on any error (the caller then replays the step run by run,
+/// which meets the same error).
+#[allow(clippy::too_many_arguments)]
+fn eval_lanes(
+    model: &Model,
+    data: &mut Data,
+    inputs: &mut LaneInputs,
+    opts: &RolloutOptions,
+    row: usize,
+    t: f64,
+    q: [&[f64]; LANES],
+    v: [&[f64]; LANES],
+    aba_ws: &mut AbaLaneData,
+    tau: &mut [Vec<f64>; LANES],
+    tau_total: &mut [Vec<f64>; LANES],
+    a: &mut [Vec<f64>; LANES],
+) -> bool {
+    let nv = model.nv;
+    let so = StepOptions { joint_dynamics: opts.joint_dynamics, f_ext: None };
+    for l in 0..LANES {
+        match inputs {
+            LaneInputs::Controller(c) => {
+                if c.torque(model, data, t, q[l], v[l], &mut tau[l]).is_err() {
+                    return false;
+                }
+            }
+            LaneInputs::OpenLoop(rows) => {
+                // as OpenLoop::torque
+                if rows[l].len() >= (row + 1) * nv {
+                    tau[l].copy_from_slice(&rows[l][row * nv..(row + 1) * nv]);
+                } else {
+                    tau[l].iter_mut().for_each(|x| *x = 0.0);
+                }
             }
         }
-    };
-    let result = (|| -> Result<()> {
-        // the start of `simulate`'s loop: q0 normalised, q̈ and τ at sample 0
-        q.copy_from_slice(q0);
-        normalize(model, q)?;
-        v.copy_from_slice(v0);
-        dy.eval(0.0, q, v, a)?;
-        write(0, q, v, dy.tau);
-        samples = 1;
-        let out_time = |k: usize| opts.time(k);
-        let mut before = |k: usize| row.set(k.min(steps.saturating_sub(1)));
-        let mut sample = |dy: &mut Dynamics, k: usize, _t: f64, q: &[f64], v: &[f64], _a: &[f64]| {
-            write(k, q, v, dy.tau);
-            samples = k + 1;
-            Ok(())
-        };
-        fixed_steps(model, &mut dy, opts.integrator, q, v, a, steps, &out_time, opts.max_speed, ws, &mut before, &mut sample)
+        if tau[l].iter().any(|x| !x.is_finite()) {
+            return false;
+        }
+        total_joint_forces(model, q[l], v[l], &tau[l], &so, &mut tau_total[l]);
+    }
+    let mut it = a.iter_mut();
+    let out: [&mut [f64]; LANES] = std::array::from_fn(|_| it.next().expect("LANES").as_mut_slice());
+    aba_lanes(model, aba_ws, q, v, as_refs(tau_total), out).is_ok()
+}
+
+/// Lane `l`'s inputs as one run's.
+fn lane_inputs<'b>(inputs: &'b mut LaneInputs<'_>, l: usize) -> Inputs<'b> {
+    match inputs {
+        LaneInputs::Controller(c) => Inputs::Controller(&mut **c),
+        LaneInputs::OpenLoop(rows) => Inputs::OpenLoop(rows[l]),
+    }
+}
+
+/// [`LANES`] runs in lockstep, bit for bit [`rollout_run`] on each: the steps of `fixed_step`
+/// (the same operations in the same order, lane by lane), with the right-hand side of the four
+/// lanes through one [`eval_lanes`]. When a lane fails (an error, a divergence), every lane
+/// goes on run by run from the last sample all of them reached, so that the failing run stops
+/// where `simulate` stops it and the others finish. Without [`lanes_apply`], runs them one by one.
+/// Inputs checked as for [`rollout_run`]; `work` serves the run-by-run part and the controller.
+#[allow(clippy::too_many_arguments)]
+pub fn rollout_lanes(
+    model: &Model,
+    work: &mut RolloutWork,
+    lw: &mut LaneWork,
+    q0: [&[f64]; LANES],
+    v0: [&[f64]; LANES],
+    opts: &RolloutOptions,
+    mut inputs: LaneInputs,
+    mut recs: [RunRecord; LANES],
+) -> Result<[RunOutcome; LANES]> {
+    let (nv, steps) = (model.nv, opts.steps);
+    for l in 0..LANES {
+        check_len("q0", q0[l].len(), model.nq)?;
+        check_len("v0", v0[l].len(), nv)?;
+        recs[l].check(model, steps)?;
+    }
+    // the last sample every lane reached in lockstep
+    let mut reached: Option<usize> = None;
+    let lockstep = (|| -> Option<()> {
+        if !lanes_apply(model, opts) {
+            return None;
+        }
+        let LaneWork { aba, q, v, a, qn, vn, an, qs, vs, xi, kxi, kv, tau, tau_total } = &mut *lw;
+        for l in 0..LANES {
+            q[l].copy_from_slice(q0[l]);
+            normalize(model, &mut q[l]).ok()?;
+            v[l].copy_from_slice(v0[l]);
+        }
+        let data = &mut work.data;
+        eval_lanes(model, data, &mut inputs, opts, 0, opts.time(0), as_refs(q), as_refs(v), aba, tau, tau_total, a).then_some(())?;
+        for l in 0..LANES {
+            recs[l].write(0, steps, &q[l], &v[l], &tau[l]);
+        }
+        reached = Some(0);
+        for k in 0..steps {
+            let (t, t_next) = (opts.time(k), opts.time(k + 1));
+            let h = t_next - t;
+            let row = k.min(steps.saturating_sub(1));
+            match opts.integrator {
+                Integrator::Euler => {
+                    for l in 0..LANES {
+                        integrate(model, &q[l], &v[l], h, &mut qn[l]).ok()?;
+                        for i in 0..nv {
+                            vn[l][i] = v[l][i] + h * a[l][i];
+                        }
+                    }
+                }
+                Integrator::SemiImplicitEuler => {
+                    for l in 0..LANES {
+                        for i in 0..nv {
+                            vn[l][i] = v[l][i] + h * a[l][i];
+                        }
+                        integrate(model, &q[l], &vn[l], h, &mut qn[l]).ok()?;
+                    }
+                }
+                Integrator::Rk4 => {
+                    // fixed_step's RK4 in exponential coordinates at q, lane by lane
+                    const C: [f64; 4] = RK4_C;
+                    for l in 0..LANES {
+                        kxi[0][l].copy_from_slice(&v[l]);
+                        kv[0][l].copy_from_slice(&a[l]);
+                    }
+                    for s in 1..4 {
+                        let (done, rest) = kv.split_at_mut(s);
+                        for l in 0..LANES {
+                            for i in 0..nv {
+                                xi[l][i] = C[s] * h * kxi[s - 1][l][i];
+                                vs[l][i] = v[l][i] + C[s] * h * done[s - 1][l][i];
+                            }
+                            integrate(model, &q[l], &xi[l], 1.0, &mut qs[l]).ok()?;
+                        }
+                        let ok = eval_lanes(model, data, &mut inputs, opts, row, t + C[s] * h, as_refs(qs), as_refs(vs), aba, tau, tau_total, &mut rest[0]);
+                        ok.then_some(())?;
+                        for l in 0..LANES {
+                            dexp_inv(model, &xi[l], &vs[l], &mut kxi[s][l]);
+                        }
+                    }
+                    for l in 0..LANES {
+                        for i in 0..nv {
+                            xi[l][i] = h / 6.0 * (kxi[0][l][i] + 2.0 * kxi[1][l][i] + 2.0 * kxi[2][l][i] + kxi[3][l][i]);
+                            vn[l][i] = v[l][i] + h / 6.0 * (kv[0][l][i] + 2.0 * kv[1][l][i] + 2.0 * kv[2][l][i] + kv[3][l][i]);
+                        }
+                        integrate(model, &q[l], &xi[l], 1.0, &mut qn[l]).ok()?;
+                    }
+                }
+                Integrator::Dopri5 { .. } => return None,
+            }
+            for l in 0..LANES {
+                check_state(model, t_next, &qn[l], &vn[l], opts.max_speed).ok()?;
+            }
+            let row = (k + 1).min(steps.saturating_sub(1));
+            eval_lanes(model, data, &mut inputs, opts, row, t_next, as_refs(qn), as_refs(vn), aba, tau, tau_total, an).then_some(())?;
+            for l in 0..LANES {
+                std::mem::swap(&mut q[l], &mut qn[l]);
+                std::mem::swap(&mut v[l], &mut vn[l]);
+                std::mem::swap(&mut a[l], &mut an[l]);
+                recs[l].write(k + 1, steps, &q[l], &v[l], &tau[l]);
+            }
+            reached = Some(k + 1);
+        }
+        Some(())
     })();
-    let Err(error) = result else { return Ok(RunOutcome { samples, failed_at: None, error: None }) };
-    // the rows of the samples not reached
-    if let Some(r) = rec.q {
-        r[samples * nq..].iter_mut().for_each(|x| *x = f64::NAN);
+    // done in lockstep, or the runs one by one from the last sample all lanes reached (from the
+    // start when the lanes do not apply or the start failed)
+    let mut outs: [Option<RunOutcome>; LANES] = Default::default();
+    for (l, mut rec) in recs.into_iter().enumerate() {
+        let outcome = match (lockstep, reached) {
+            (Some(()), _) => RunOutcome { samples: steps + 1, failed_at: None, error: None },
+            (None, None) => rollout_run(model, work, q0[l], v0[l], opts, lane_inputs(&mut inputs, l), rec)?,
+            (None, Some(k)) => {
+                work.q.copy_from_slice(&lw.q[l]);
+                work.v.copy_from_slice(&lw.v[l]);
+                let mut samples = 0;
+                let r = continue_run(model, work, k, opts, lane_inputs(&mut inputs, l), &mut rec, &mut samples);
+                rec.finish(model, opts, samples, r)
+            }
+        };
+        outs[l] = Some(outcome);
     }
-    if let Some(r) = rec.v {
-        r[samples * nv..].iter_mut().for_each(|x| *x = f64::NAN);
-    }
-    if let Some(r) = rec.tau {
-        r[(samples * nv).min(steps * nv)..].iter_mut().for_each(|x| *x = f64::NAN);
-    }
-    let failed_at = match &error {
-        Error::Diverged { time, .. } | Error::Interrupted { time } => *time,
-        _ => opts.time(samples),
-    };
-    Ok(RunOutcome { samples, failed_at: Some(failed_at), error: Some(error) })
+    Ok(outs.map(|o| o.expect("every lane's outcome is set above")))
 }
 
 /// The rows of run `i` of `n` in record arrays `q` (n × (steps + 1) × nq), `v` (n × (steps + 1) ×
@@ -290,8 +557,9 @@ fn split_rows(buf: Option<&mut [f64]>, n: usize, width: usize) -> Vec<Option<&mu
 /// (n × nv), under `controller` (the same one for every run) or, when `tau` is given, an open-loop
 /// input of `steps` rows of nv (one for all runs, `per_run` false) or n of them (`per_run` true,
 /// n × steps × nv). Record arrays as [`RunRecord`], n runs deep (`q` n × (steps + 1) × nq, …).
-/// Checks everything first; returns each run's [`RunOutcome`]. (The Python binding runs the same
-/// [`rollout_run`] in parallel.)
+/// Checks everything first; returns each run's [`RunOutcome`]. Runs go four at a time through
+/// [`rollout_lanes`] where [`lanes_apply`], the rest through [`rollout_run`]. (The Python binding
+/// runs the same functions in parallel.)
 #[allow(clippy::too_many_arguments)]
 pub fn rollout(
     model: &Model,
@@ -319,18 +587,37 @@ pub fn rollout(
         check_len("tau (record)", r.len(), n * steps * nv)?;
     }
     let mut work = RolloutWork::new(model);
+    let mut lanes = LaneWork::new(model);
     let qs = split_rows(rec.q, n, (steps + 1) * nq);
     let vs = split_rows(rec.v, n, (steps + 1) * nv);
     let ts = split_rows(rec.tau, n, steps * nv);
+    let mut recs: Vec<RunRecord> = qs.into_iter().zip(vs).zip(ts).map(|((q, v), tau)| RunRecord { q, v, tau }).collect();
+    let rows = |i: usize| match tau {
+        Some((rows, true)) => &rows[i * steps * nv..(i + 1) * steps * nv],
+        Some((rows, false)) => rows,
+        None => &[],
+    };
+    let (q_row, v_row) = (|i: usize| &q0[i * nq..(i + 1) * nq], |i: usize| &v0[i * nv..(i + 1) * nv]);
     let mut out = Vec::with_capacity(n);
-    for (i, ((q, v), t)) in qs.into_iter().zip(vs).zip(ts).enumerate() {
+    // four at a time in lockstep where the lanes apply, the rest one by one
+    let grouped = if lanes_apply(model, opts) { n / LANES * LANES } else { 0 };
+    let rest = recs.split_off(grouped);
+    let mut it = recs.into_iter();
+    for g in 0..grouped / LANES {
+        let group: [RunRecord; LANES] = std::array::from_fn(|_| it.next().expect("a group of LANES"));
+        let first = g * LANES;
         let inputs = match tau {
-            Some((rows, true)) => Inputs::OpenLoop(&rows[i * steps * nv..(i + 1) * steps * nv]),
-            Some((rows, false)) => Inputs::OpenLoop(rows),
-            None => Inputs::Controller(&mut *controller),
+            Some(_) => LaneInputs::OpenLoop(std::array::from_fn(|l| rows(first + l))),
+            None => LaneInputs::Controller(&mut *controller),
         };
-        let r = RunRecord { q, v, tau: t };
-        out.push(rollout_run(model, &mut work, &q0[i * nq..(i + 1) * nq], &v0[i * nv..(i + 1) * nv], opts, inputs, r)?);
+        let q: [&[f64]; LANES] = std::array::from_fn(|l| q_row(first + l));
+        let v: [&[f64]; LANES] = std::array::from_fn(|l| v_row(first + l));
+        out.extend(rollout_lanes(model, &mut work, &mut lanes, q, v, opts, inputs, group)?);
+    }
+    for (k, r) in rest.into_iter().enumerate() {
+        let i = grouped + k;
+        let inputs = if tau.is_some() { Inputs::OpenLoop(rows(i)) } else { Inputs::Controller(&mut *controller) };
+        out.push(rollout_run(model, &mut work, q_row(i), v_row(i), opts, inputs, r)?);
     }
     Ok(out)
 }
