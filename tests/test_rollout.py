@@ -235,5 +235,7 @@ def test_progress_reaches_one_and_chunks_do_not_change_results():
     assert seen == [4 / 9, 8 / 9, 1.0]
     b = td.rollout(model, q0, v0, steps=20, dt=DT, controller="gravity")
     assert_bits(a.q, b.q, "chunked")
+    with pytest.raises(ValueError, match=r"take [0-9.]+ GiB, more than 80% of this machine's .* pass out=DIRECTORY"):
+        td.rollout(model, np.repeat(q0[:1], 10**6, axis=0), steps=10**5, dt=DT, record=("v",))
     z = td.rollout(model, q0, v0, steps=0, dt=DT)
     assert z.q.shape == (9, 1, 7) and z.tau.shape == (9, 0, 7) and z.ok.all()

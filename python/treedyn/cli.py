@@ -92,7 +92,7 @@ def cmd_rollout(args) -> int:
 
     from . import controllers
     from ._core import get_num_threads, set_num_threads
-    from .rollouts import STATUS, random_states, rollout
+    from .rollouts import STATUS, check_record, random_states, rollout
 
     model = _load(args)
     if args.threads is not None:
@@ -106,7 +106,9 @@ def cmd_rollout(args) -> int:
         target = np.array(args.target) if args.target is not None else None
         ctrl = controllers.PD(kp, kd, q_target=target)
     to_dir = args.out is not None and not args.out.endswith(".npz")
-    record = tuple(r for r in args.record.split(",") if r)
+    # without --out nothing is kept but the status of each run
+    record = check_record(tuple(r for r in args.record.split(",") if r))
+    record = record if args.out is not None else ()
     r = rollout(model, q0, v0, steps=args.steps, dt=args.dt, integrator=args.integrator, controller=ctrl,
                 joint_dynamics=args.joint_dynamics, max_speed=args.max_speed, record=record,
                 out=args.out if to_dir else None, progress=not args.no_progress)
@@ -311,7 +313,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--armature", type=_numbers, help="rotor inertia per joint: one value or nv comma-separated")
     p.add_argument("--joint-dynamics", action="store_true", help="apply the joints' damping, friction and springs")
     p.add_argument("--max-speed", type=_positive, default=1e6, help="speed above which a run diverges (default 1e6)")
-    p.add_argument("--record", default="q,v,tau", help="what to keep, comma-separated among q, v, tau (default all)")
+    p.add_argument("--record", default="q,v,tau", help="what --out keeps, comma-separated among q, v, tau (default all)")
     p.add_argument("--threads", type=int, help="worker threads (default: all cores)")
     p.add_argument("--out", help="an .npz file, or a directory for .npy memory maps and rollout.npz")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

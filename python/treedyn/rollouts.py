@@ -90,6 +90,24 @@ def random_states(model: Model, n: int, seed: int = 0, q_spread: float = 1.0, v_
     return q0, v0
 
 
+def check_record(record) -> tuple:
+    """``record`` (a name or names among :data:`RECORDS`) as a tuple; an unknown name is a
+    ValueError."""
+    record = (record,) if isinstance(record, str) else tuple(record)
+    unknown = [r for r in record if r not in RECORDS]
+    if unknown:
+        raise ValueError(f"argument 'record': unknown {', '.join(map(repr, unknown))} (expected a subset of {RECORDS})")
+    return record
+
+
+def _physical_memory() -> float:
+    """Bytes of memory of this machine (inf where the system does not say)."""
+    try:
+        return float(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return float("inf")
+
+
 def _states(x, width: int, name: str) -> np.ndarray:
     a = np.asarray(x)
     if a.ndim != 2 or a.shape[1] != width:
@@ -155,14 +173,16 @@ def rollout(
     and ``max_speed`` as in :func:`treedyn.simulate`. ``ground`` (contact with the ground, issue
     15) is not implemented yet: only None is accepted.
 
-    ``record``: which of ``"q"``, ``"v"``, ``"tau"`` to keep (the others are None in the result).
+    ``record``: which of ``"q"``, ``"v"``, ``"tau"`` to keep (the others are None in the result;
+    records in memory larger than 80% of the machine's memory are refused: use ``out=DIRECTORY``).
     ``out``: where the records go: a dict (or an object with attributes, e.g. an earlier
     :class:`Rollout`) of float64 C-contiguous arrays ``q`` (N, steps + 1, nq), ``v`` (N, steps +
     1, nv), ``tau`` (N, steps, nv), written in place (``numpy.memmap`` arrays too), or a
     directory, where ``q.npy``, ``v.npy``, ``tau.npy`` are created as memory maps (for runs larger
     than RAM). The runs go ``chunk`` at a time into Rust (default: as many as keep a chunk's rows
-    under 64 MiB, and at least 50 chunks for a long rollout, for the progress bar); ``progress``:
-    ``True`` for a bar on stderr (shown for calls over a second) or a callable ``f(fraction)``.
+    under 64 MiB, in groups of four runs, and at least 50 chunks for a long rollout, for the progress
+    bar); ``progress``: ``True`` for a bar on stderr (shown for calls over a second) or a callable
+    ``f(fraction)``.
 
     Returns a :class:`Rollout`. A run that diverges (non-finite state, a speed above
     ``max_speed``) or fails (a singular inertia, …) is marked in ``status`` with the time and the
@@ -174,12 +194,7 @@ def rollout(
         raise ValueError(f"argument 'steps' must be a non-negative integer, got {steps!r}")
     steps = int(steps)
     dt = float(dt)
-    if isinstance(record, str):
-        record = (record,)
-    record = tuple(record)
-    unknown = [r for r in record if r not in RECORDS]
-    if unknown:
-        raise ValueError(f"argument 'record': unknown {', '.join(map(repr, unknown))} (expected a subset of {RECORDS})")
+    record = check_record(record)
     nq, nv = model.nq, model.nv
     q0 = _states(q0, nq, "q0")
     n = len(q0)
@@ -204,10 +219,21 @@ def rollout(
     spec = None if controller is None else _controller_spec(model, controller)
     shapes = {"q": (n, steps + 1, nq), "v": (n, steps + 1, nv), "tau": (n, steps, nv)}
     shapes = {k: s for k, s in shapes.items() if k in record}
-    arrays = {k: np.empty(s) for k, s in shapes.items()} if out is None else _out_arrays(out, shapes)
+    if out is None:
+        need = 8 * sum(int(np.prod(s)) for s in shapes.values())
+        if need > 0.8 * _physical_memory():
+            raise ValueError(
+                f"the records {', '.join(shapes)} of {n} runs x {steps + 1} samples take {need / 2**30:.1f} GiB, more than "
+                f"80% of this machine's {_physical_memory() / 2**30:.1f} GiB of memory: pass out=DIRECTORY (memory-mapped "
+                ".npy files) or record fewer arrays (record=)")
+        arrays = {k: np.empty(s) for k, s in shapes.items()}
+    else:
+        arrays = _out_arrays(out, shapes)
     row_bytes = 8 * ((steps + 1) * (nq + nv) + steps * nv * (2 if per_run_tau else 1))
     if chunk is None:
-        chunk = max(1, min(CHUNK_BYTES // max(row_bytes, 1), max(4 * get_num_threads(), -(-n // 50))))
+        # a whole number of groups of four (the lockstep runs), a few per thread
+        chunk = max(16 * get_num_threads(), -(-n // 50))
+        chunk = max(4, min(CHUNK_BYTES // max(row_bytes, 1), chunk) // 4 * 4)
     elif isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
         raise ValueError(f"argument 'chunk' must be a positive integer, got {chunk!r}")
     status = np.zeros(n, dtype=np.int8)
