@@ -198,6 +198,8 @@ fn a_diverging_run_is_marked_and_the_others_finish() {
     let fail = simulate(&model, &q0[nq..2 * nq], &v0[nv..2 * nv], &sim, &mut ConstantTorque::new(&model, &[400.0; 7]).unwrap(), &mut |_| true)
         .unwrap_err();
     assert_eq!(fail.trajectory.len(), bad.samples);
+    // simulate counts the step that diverged among the steps taken (samples 0..k-1 kept, k steps)
+    assert_eq!(fail.trajectory.steps, bad.samples);
     assert_eq!(fail.error.to_string(), msg);
     let qi = &out.q[(s + 1) * nq..2 * (s + 1) * nq];
     assert_eq!(bits(&qi[..bad.samples * nq]), bits(&fail.trajectory.q));

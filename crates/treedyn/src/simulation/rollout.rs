@@ -1,7 +1,7 @@
 //! Rollouts: many runs of the fixed-step simulation loop of [`simulate`](crate::simulate), each
 //! from its own initial state, with the same options.
 //!
-//! A run is the loop `simulate` runs (the same [`fixed_steps`], the same right-hand side), so run
+//! A run is the loop `simulate` runs (the same `fixed_steps`, the same right-hand side), so run
 //! `i` of a rollout is bit for bit `simulate` from `(q0[i], v0[i])` over `(0, steps·dt)` with the
 //! same integrator, controller, joint dynamics and external wrenches. What differs is what is
 //! kept: q and v at the `steps + 1` sample times `k·dt` and the τ applied over each step (the
@@ -416,10 +416,13 @@ fn lane_inputs<'b>(inputs: &'b mut LaneInputs<'_>, l: usize) -> Inputs<'b> {
 
 /// [`LANES`] runs in lockstep, bit for bit [`rollout_run`] on each: the steps of `fixed_step`
 /// (the same operations in the same order, lane by lane), with the right-hand side of the four
-/// lanes through one [`eval_lanes`]. When a lane fails (an error, a divergence), every lane
+/// lanes evaluated together. When a lane fails (an error, a divergence), every lane
 /// goes on run by run from the last sample all of them reached, so that the failing run stops
 /// where `simulate` stops it and the others finish. Without [`lanes_apply`], runs them one by one.
-/// Inputs checked as for [`rollout_run`]; `work` serves the run-by-run part and the controller.
+/// Lane l runs from `q0[l]` (nq), `v0[l]` (nv) into the rows of `recs[l]` (as [`RunRecord`]),
+/// its outcome at index l of the result; inputs checked beforehand as for [`rollout_run`] (a bad
+/// record length is the only error returned); `work` serves the run-by-run part and the
+/// controller's workspace.
 #[allow(clippy::too_many_arguments)]
 pub fn rollout_lanes(
     model: &Model,

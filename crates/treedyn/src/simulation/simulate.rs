@@ -453,15 +453,18 @@ fn run(
             dopri5(model, &mut dy, &mut q, &mut v, &mut a, opts, rtol, atol, n_out, &out_time, rec, &mut ws, progress)?;
         }
         scheme => {
+            // steps taken: counted when a step is done, before its state is checked
+            let taken = std::cell::Cell::new(0);
             let mut sample = |dy: &mut Dynamics, k: usize, t: f64, q: &[f64], v: &[f64], a: &[f64]| {
-                rec.steps += 1;
                 rec.record(dy, t, q, v, a)?;
                 if k % report_every == 0 && !progress(k as f64 / n_out as f64) {
                     return Err(Error::Interrupted { time: t });
                 }
                 Ok(())
             };
-            fixed_steps(model, &mut dy, scheme, &mut q, &mut v, &mut a, n_out, &out_time, opts.max_speed, &mut ws, &mut |_| {}, &mut sample)?;
+            let r = fixed_steps(model, &mut dy, scheme, &mut q, &mut v, &mut a, n_out, &out_time, opts.max_speed, &mut ws, &mut |_| taken.set(taken.get() + 1), &mut sample);
+            rec.steps += taken.get();
+            r?;
         }
     }
     Ok(())
@@ -474,8 +477,9 @@ pub(crate) type Sample<'a> = dyn FnMut(&mut Dynamics, usize, f64, &[f64], &[f64]
 /// The stepping loop of the fixed-step schemes, shared by [`simulate`] and
 /// [`crate::simulation::rollout`]: `n_out` steps of `scheme` from (q (nq), v (nv)) at
 /// `out_time(0)`, with `a` (nv) = q̈ there, to the times `out_time(k)`; q, v, a end at the last
-/// sample. Each step is checked ([`check_state`]); then `before(k)` is called (an open-loop input
-/// switches to its row k there), q̈ is evaluated at sample k and `sample` gets it.
+/// sample. After step k is taken, `before(k)` is called (an open-loop input switches to its row k
+/// there), the new state is checked ([`check_state`]), q̈ is evaluated at sample k and `sample`
+/// gets it.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn fixed_steps(
     model: &Model,
@@ -496,8 +500,8 @@ pub(crate) fn fixed_steps(
         let h = t_next - t;
         let mut eval = |t: f64, q: &[f64], v: &[f64], a: &mut [f64]| dy.eval(t, q, v, a);
         fixed_step(model, &mut eval, scheme, t, h, q, v, a, ws)?;
-        check_state(model, t_next, q, v, max_speed)?;
         before(k);
+        check_state(model, t_next, q, v, max_speed)?;
         dy.eval(t_next, q, v, a)?;
         sample(dy, k, t_next, q, v, a)?;
     }
