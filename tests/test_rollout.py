@@ -239,3 +239,38 @@ def test_progress_reaches_one_and_chunks_do_not_change_results():
         td.rollout(model, np.repeat(q0[:1], 10**6, axis=0), steps=10**5, dt=DT, record=("v",))
     z = td.rollout(model, q0, v0, steps=0, dt=DT)
     assert z.q.shape == (9, 1, 7) and z.tau.shape == (9, 0, 7) and z.ok.all()
+
+
+def test_the_gil_is_released_while_the_runs_go():
+    import threading
+    import time
+
+    model = MODELS["mjcf humanoid"]
+    q0, v0 = initial_states(model, 8, 11)
+    count, stop = [0], threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            count[0] += 1
+
+    threads = td.get_num_threads()
+    td.set_num_threads(1)  # one core for the runs, one for the spinning thread
+    worker = threading.Thread(target=spin)
+    worker.start()
+    try:
+        time.sleep(0.05)
+        c0, t0 = count[0], time.perf_counter()
+        time.sleep(0.1)
+        rate = (count[0] - c0) / (time.perf_counter() - t0)  # increments per second, alone
+        c0, t0 = count[0], time.perf_counter()
+        # one call into Rust (one chunk) of about half a second
+        r = td.rollout(model, q0, v0, steps=8000, dt=1e-3, chunk=8, record=())
+        during, wall = count[0] - c0, time.perf_counter() - t0
+    finally:
+        stop.set()
+        worker.join()
+        td.set_num_threads(threads)
+    assert r.ok.all()
+    # with the GIL held in the call, the other thread would run in it only at Python's switch
+    # interval around the call (5 ms slices), a few percent of its half second
+    assert during > 0.3 * rate * wall, (during, rate * wall)
