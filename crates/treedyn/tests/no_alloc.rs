@@ -46,7 +46,24 @@ fn algorithms_do_not_allocate() {
         let lanes_ok = treedyn::simd::lanes::supports_aba(&model);
         let mut lane_ws = treedyn::simd::lanes::AbaLaneData::new(&model);
         let mut lane_out = vec![vec![0.0; model.nv]; treedyn::simd::lanes::LANES];
+        // a rollout run (10 RK4 steps, PD control, open loop) into preallocated rows
+        let mut roll_ws = RolloutWork::new(&model);
+        let roll_opts = RolloutOptions { steps: 10, dt: 1e-3, joint_dynamics: true, f_ext: Some(f_ext.clone()), ..Default::default() };
+        let mut pd = Pd::new(&model, &vec![1.0; model.nv], &vec![0.1; model.nv], &q, &vec![0.0; model.nv], true).unwrap();
+        let open_loop = vec![0.1; 10 * model.nv];
+        let (mut roll_q, mut roll_v, mut roll_tau) = (vec![0.0; 11 * model.nq], vec![0.0; 11 * model.nv], vec![0.0; 10 * model.nv]);
+        let mut lane_work = LaneWork::new(&model);
+        let no_f_ext = RolloutOptions { f_ext: None, ..roll_opts.clone() };
+        let mut lane_rows: Vec<Vec<f64>> = vec![vec![0.0; 11 * model.nq]; 4];
         let mut run = |data: &mut Data| {
+            for inputs in [Inputs::Controller(&mut pd), Inputs::OpenLoop(&open_loop)] {
+                let rec = RunRecord { q: Some(&mut roll_q), v: Some(&mut roll_v), tau: Some(&mut roll_tau) };
+                rollout_run(&model, &mut roll_ws, &q, &v, &roll_opts, inputs, rec).unwrap();
+            }
+            // four runs in lockstep (recording q)
+            let mut it = lane_rows.iter_mut();
+            let recs: [RunRecord; 4] = std::array::from_fn(|_| RunRecord { q: Some(it.next().unwrap().as_mut_slice()), ..Default::default() });
+            rollout_lanes(&model, &mut roll_ws, &mut lane_work, [&q; 4], [&v; 4], &no_f_ext, LaneInputs::Controller(&mut pd), recs).unwrap();
             rnea(&model, data, &q, &v, &a).unwrap();
             rnea_ext(&model, data, &q, &v, &a, &f_ext).unwrap();
             bias_forces(&model, data, &q, &v, Some(&f_ext)).unwrap();
