@@ -132,8 +132,9 @@ impl PyModel {
 #[pymethods]
 impl PyModel {
     /// One step of a fixed-step integrator ('euler', 'semi_implicit_euler', 'rk4') of length `dt`
-    /// under constant τ: `(q_next (nq,), v_next (nv,))`, the step `simulate` takes (RK4 on the
-    /// manifold; URDF damping and friction when `joint_dynamics`); batched.
+    /// under constant τ: `(q_next (nq,), v_next (nv,))`, the step `simulate` takes for a step of
+    /// that length (its step k lasts `t[k+1] - t[k]`, which can differ from dt in the last bit;
+    /// RK4 on the manifold; URDF damping and friction when `joint_dynamics`); batched.
     #[pyo3(signature = (q, v, tau, dt, integrator="rk4", joint_dynamics=false, f_ext=None))]
     #[allow(clippy::too_many_arguments)]
     fn step<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, v: &Bound<'py, PyAny>, tau: &Bound<'py, PyAny>, dt: f64, integrator: &str, joint_dynamics: bool, f_ext: Option<&Bound<'py, PyAny>>) -> PyResult<(Arr<'py>, Arr<'py>)> {

@@ -237,8 +237,10 @@ pub(crate) fn spring_coordinate(model: &Model, k: usize) -> Option<usize> {
 
 /// One step of a fixed-step integrator (`Euler`, `SemiImplicitEuler`, `Rk4`) of length `dt` from
 /// (q (nq), v (nv)) under constant joint forces τ (nv), into `q_out` (nq) and `v_out` (nv): the
-/// step [`simulate`] takes with a [`crate::ConstantTorque`] controller, bit for bit (RK4 on the
-/// manifold with `dexp⁻¹`, joint damping and friction per `opts`). `Dopri5` is refused (its steps
+/// step [`simulate`] takes with a [`crate::ConstantTorque`] controller, bit for bit, when given
+/// the same length (RK4 on the manifold with `dexp⁻¹`, joint damping and friction per `opts`).
+/// `simulate`'s step k has the length `t_{k+1} − t_k` of its time grid, which can differ from
+/// `dt` in the last bit. `Dopri5` is refused (its steps
 /// are adaptive). Uses `data` as ABA's workspace.
 #[allow(clippy::too_many_arguments)]
 pub fn step(
