@@ -2,8 +2,9 @@
 //! the MJCF reader): each file states on its first lines what loading it must give
 //! (`<!-- error: FRAGMENT -->`, or one `<!-- warning: FRAGMENT -->` per warning, exactly as many
 //! as the reader gives) and the line the (first) message must name (`<!-- line: N -->`, 0 for a
-//! message about the whole file); every file gives its message within a second, and with
-//! `strict` every warning file is refused with its first warning.
+//! message about the whole file); `<!-- options: mimic -->` loads with `MjcfOptions::mimic`;
+//! every file gives its message within a second, and with `strict` every warning file is refused
+//! with its first warning.
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -15,6 +16,7 @@ struct Case {
     errors: Vec<String>,
     warnings: Vec<String>,
     line: u32,
+    mimic: bool,
 }
 
 fn cases() -> Vec<Case> {
@@ -25,7 +27,7 @@ fn cases() -> Vec<Case> {
         .into_iter()
         .map(|path| {
             let text = std::fs::read_to_string(&path).unwrap();
-            let mut c = Case { path: path.clone(), errors: Vec::new(), warnings: Vec::new(), line: u32::MAX };
+            let mut c = Case { path: path.clone(), errors: Vec::new(), warnings: Vec::new(), line: u32::MAX, mimic: false };
             for l in text.lines() {
                 let Some(body) = l.trim().strip_prefix("<!--").and_then(|l| l.strip_suffix("-->")) else { break };
                 let (k, v) = body.trim().split_once(": ").unwrap_or_else(|| panic!("{}: bad header {l}", path.display()));
@@ -33,6 +35,7 @@ fn cases() -> Vec<Case> {
                     "error" => c.errors.push(v.trim().into()),
                     "warning" => c.warnings.push(v.trim().into()),
                     "line" => c.line = v.trim().parse().unwrap(),
+                    "options" if v.trim() == "mimic" => c.mimic = true,
                     _ => panic!("{}: unknown header {k}", path.display()),
                 }
             }
@@ -54,7 +57,7 @@ fn every_malformed_mjcf_file_gives_its_message_and_line() {
     for c in &cases {
         let name = c.path.to_str().unwrap();
         let start = Instant::now();
-        let r = model_from_mjcf_file(name, &MjcfOptions::default());
+        let r = model_from_mjcf_file(name, &MjcfOptions { mimic: c.mimic, ..Default::default() });
         if start.elapsed() > Duration::from_secs(1) {
             failures.push(format!("{name}: took {:?}", start.elapsed()));
         }
@@ -84,7 +87,7 @@ fn every_malformed_mjcf_file_gives_its_message_and_line() {
                     failures.push(format!("{name}: the warning\n  {}\ndoes not start with {}", m.warnings[0], place(c)));
                 }
                 // strict refuses the file with its first warning
-                match model_from_mjcf_file(name, &MjcfOptions { strict: true }) {
+                match model_from_mjcf_file(name, &MjcfOptions { strict: true, mimic: c.mimic }) {
                     Ok(_) => failures.push(format!("{name}: strict loaded it")),
                     Err(e) if !e.to_string().contains("(refused: strict)") => failures.push(format!("{name}: strict: {e}")),
                     Err(_) => {}

@@ -35,7 +35,7 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn algorithms_do_not_allocate() {
-    for (name, model) in common::test_models() {
+    for (name, model) in common::test_models().into_iter().chain(common::mimic_models()) {
         let mut data = Data::new(&model);
         let mut rng = Rng::new(1);
         let (q, v, a) = common::random_state(&model, &mut rng);
@@ -43,7 +43,8 @@ fn algorithms_do_not_allocate() {
         let mut out_q = vec![0.0; model.nq];
         let mut out_v = vec![0.0; model.nv];
         let (mut jac_q, mut jac_v) = (vec![0.0; model.nv * model.nv], vec![0.0; model.nv * model.nv]);
-        let lanes_ok = treedyn::simd::lanes::supports_aba(&model);
+        // (models with mimic joints run the lanes' single-state fallback)
+        let lanes_ok = treedyn::simd::lanes::supports_aba(&model) || model.coupling.is_some();
         let mut lane_ws = treedyn::simd::lanes::AbaLaneData::new(&model);
         let mut lane_out = vec![vec![0.0; model.nv]; treedyn::simd::lanes::LANES];
         let mut run = |data: &mut Data| {

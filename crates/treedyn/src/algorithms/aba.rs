@@ -10,6 +10,14 @@
 //! articulated inertia `I^a = I^A − U D⁻¹ Uᵀ`, bias `p^a = p^A + I^a c + U D⁻¹ u` passed to the parent.
 //! Pass 3 (forward): `A'_i = X_up[i]⁻¹ A_p(i) + c_i`, `q̈_i = D⁻¹(u_i − U_iᵀ A'_i)`,
 //! `A_i = A'_i + S_i q̈_i`, with `A_0 = −g`.
+//!
+//! **Mimic joints.** The recursion eliminates one joint at a time, from the leaves, through the
+//! articulated inertia it hands its parent: a coupling between two branches (a gripper's fingers
+//! following one drive) has no place in it. For a model with mimic joints, `aba` therefore solves
+//! the joint-space equation `M q̈ = τ − c̃` in the independent coordinates, with
+//! `M = Gᵀ M_tree G + diag(armature)` from CRBA on the tree, `c̃ = Gᵀ c̃_tree` from RNEA on the tree
+//! and a dense Cholesky factorisation (see [`crate::model::mimic`] and
+//! [`crate::forward_dynamics_crba`], which it then is).
 
 use crate::model::data::Data;
 use crate::error::{finite_result, Error, Result};
@@ -18,7 +26,11 @@ use crate::spatial::{Force, Motion, SymSpatial, Vec3};
 
 /// Joint accelerations q̈ (nv) for q (nq), v (nv), τ (nv) into `data.ddq`, with optional external
 /// wrenches (`n_bodies` entries in body frames). Errors with [`Error::Singular`] naming the joint
-/// whose articulated inertia `D_i` is singular (e.g. a massless leaf body on a moving joint).
+/// whose articulated inertia `D_i` is singular (e.g. a massless leaf body on a moving joint). For
+/// a model with mimic joints, q̈ solves `M q̈ = τ − c̃` with the reduced M and c̃ and a dense
+/// Cholesky factorisation (the module documentation), leaving c̃ in `data.tau`, M in `data.m` and
+/// its factor L (`M = L Lᵀ`) in `data.ltdl`; a singular M names the joint of the first vanishing
+/// pivot.
 pub fn aba<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -28,6 +40,9 @@ pub fn aba<'d>(
     f_ext: Option<&[Force]>,
 ) -> Result<&'d [f64]> {
     model.check_dynamics_args(q, v, "tau", tau, f_ext)?;
+    if let Some(c) = model.coupling.as_deref() {
+        return crate::algorithms::forward_dynamics::forward_dynamics_coupled(model, c, data, q, v, tau, f_ext);
+    }
     let nb = model.n_bodies();
     crate::simd::trig::joint_sin_cos(model, q, &mut data.sin_q, &mut data.cos_q);
     // pass 1 (forward): velocities, bias accelerations c_i (kept in data.a), I^A and p^A

@@ -91,12 +91,28 @@ impl std::ops::AddAssign for CoriolisBlock {
     }
 }
 
-/// The Coriolis matrix C(q, v) (nv × nv, row-major) into `data.c`.
+/// The Coriolis matrix C(q, v) (nv × nv, row-major) into `data.c`. With mimic joints,
+/// `C = Gᵀ C_tree G` at `(G q + o, G v)`, which keeps `C v = c̃ − g` and `Ṁ − 2C` skew
+/// ([`crate::model::mimic`]).
 pub fn coriolis_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64]) -> Result<&'d [f64]> {
     model.check_q(q)?;
     model.check_v("v", v)?;
+    match model.coupling.as_deref() {
+        None => coriolis_tree(model, data, q, v),
+        Some(c) => data.on_tree(|d, t| {
+            c.tree_configuration(q, &mut t.q);
+            c.tree_velocity(v, &mut t.v);
+            coriolis_tree(model, d, &t.q, &t.v);
+            c.reduce_matrix(&d.c, &mut t.c);
+        }),
+    }
+    finite_result("C", &data.c)
+}
+
+/// C of the tree at (q_tree, v_tree) (unchecked) into `data.c` (nv_tree²).
+fn coriolis_tree(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
     let nb = model.n_bodies();
-    let nv = model.nv;
+    let nv = model.nv_tree;
     forward_kinematics_unchecked(model, data, q);
     world_axes(model, data);
     // forward pass: world twists V_i (data.v), world inertias I_i (data.ycrb) and B_i (data.coriolis_b)
@@ -141,7 +157,6 @@ pub fn coriolis_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f6
             l = model.parent_dof[l];
         }
     }
-    finite_result("C", &data.c)
 }
 
 #[cfg(test)]

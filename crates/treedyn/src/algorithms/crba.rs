@@ -15,9 +15,20 @@ use crate::spatial::{RotationKind, Transform};
 
 /// Mass matrix M(q) (nv × nv, row-major, symmetric: both triangles filled) into `data.m`.
 /// Also leaves the composite inertias (body frames) in `data.ycrb` and the joint placements in
-/// `data.x_up`.
+/// `data.x_up`. With mimic joints, `M = Gᵀ M_tree G + diag(armature)` from the tree's CRBA at
+/// `q_tree = G q + o` ([`crate::model::mimic`]).
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
     model.check_q(q)?;
+    if let Some(c) = model.coupling.as_deref() {
+        data.on_tree(|d, t| {
+            c.tree_configuration(q, &mut t.q);
+            joint_placements(model, d, &t.q);
+            crba_unchecked(model, d);
+            reduce_mass_matrix(model, c, &d.m, &mut t.m);
+        });
+        finite_result("M", &data.m)?;
+        return Ok(&data.m);
+    }
     joint_placements(model, data, q);
     if crba_unchecked(model, data) != 0.0 {
         finite_result("M", &data.m)?;
@@ -25,7 +36,8 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64
     Ok(&data.m)
 }
 
-/// CRBA on the joint placements already in `data.x_up`.
+/// CRBA on the joint placements already in `data.x_up`, on the tree (`data.m` nv_tree², the
+/// tree's armature).
 ///
 /// The columns `F = I^c S` travel towards the root as one block per body: the coordinates of a
 /// subtree are contiguous, so body i carries the columns `iv..iv + subtree_size` to its parent with
@@ -37,7 +49,8 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64
 pub(crate) fn crba_unchecked(model: &Model, data: &mut Data) -> f64 {
     let mut check = 0.0;
     let nb = model.n_bodies();
-    let nv = model.nv;
+    let nv = model.nv_tree;
+    let armature = model.tree_armature();
     data.ycrb.copy_from_slice(&model.inertias);
     for i in (1..nb).rev() {
         let ji = &model.joints[i];
@@ -74,7 +87,7 @@ pub(crate) fn crba_unchecked(model: &Model, data: &mut Data) -> f64 {
                 data.m[c * nv + k] = x;
                 check += x * 0.0;
             }
-            data.m[k * nv + k] += model.armature[k];
+            data.m[k * nv + k] += armature[k];
         }
         let p = model.parent[i];
         if p > 0 {
@@ -84,6 +97,15 @@ pub(crate) fn crba_unchecked(model: &Model, data: &mut Data) -> f64 {
         }
     }
     check
+}
+
+/// `m = Gᵀ m_tree G + diag(armature)` (nv × nv) for a model with mimic joints.
+pub(crate) fn reduce_mass_matrix(model: &Model, c: &crate::model::mimic::Coupling, m_tree: &[f64], m: &mut [f64]) {
+    c.reduce_matrix(m_tree, m);
+    let nv = model.nv;
+    for k in 0..nv {
+        m[k * nv + k] += model.armature[k];
+    }
 }
 
 /// `F_c ← X* F_c` (the arithmetic of `Transform::act_force_kind`) for the columns `a..b` of the

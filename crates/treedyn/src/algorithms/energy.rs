@@ -2,7 +2,8 @@
 //!
 //! Kinetic energy `T = Σ ½ V_iᵀ I_i V_i` (= ½ vᵀ M v), potential energy `U = −Σ m_i gᵀ c_i`
 //! (world-frame centres of mass), centre of mass `Σ m_i c_i / Σ m_i`, and the spatial momentum
-//! `Σ world_X_i* I_i V_i` about the world origin.
+//! `Σ world_X_i* I_i V_i` about the world origin. With mimic joints, the tree's bodies at
+//! `(G q + o, G v)` ([`crate::model::mimic`]): the energies are those of the tree.
 
 use crate::model::data::Data;
 use crate::error::{finite_result, Result};
@@ -10,6 +11,25 @@ use crate::algorithms::kinematics::forward_kinematics_unchecked;
 use crate::model::Model;
 use crate::spatial::{Force, Motion, Vec3};
 
+/// The placements (and with `v` the body velocities) of the bodies at the model's (q, v).
+fn kinematics(model: &Model, data: &mut Data, q: &[f64], v: Option<&[f64]>) {
+    match (model.coupling.as_deref(), v) {
+        (None, Some(v)) => velocity_pass(model, data, q, v),
+        (None, None) => forward_kinematics_unchecked(model, data, q),
+        (Some(c), v) => data.on_tree(|d, t| {
+            c.tree_configuration(q, &mut t.q);
+            match v {
+                Some(v) => {
+                    c.tree_velocity(v, &mut t.v);
+                    velocity_pass(model, d, &t.q, &t.v);
+                }
+                None => forward_kinematics_unchecked(model, d, &t.q),
+            }
+        }),
+    }
+}
+
+/// Placements and body velocities of the tree at (q_tree, v_tree).
 fn velocity_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
     forward_kinematics_unchecked(model, data, q);
     data.v[0] = Motion::ZERO;
@@ -20,7 +40,7 @@ fn velocity_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
     }
 }
 
-/// `Σ ½ V_iᵀ I_i V_i + ½ Σ armature_k v_k²` from the body velocities in `data.v`.
+/// `Σ ½ V_iᵀ I_i V_i + ½ Σ armature_k v_k²` from the body velocities in `data.v` (v: the model's).
 fn kinetic_from_velocities(model: &Model, data: &Data, v: &[f64]) -> f64 {
     let bodies: f64 = (1..model.n_bodies()).map(|i| model.inertias[i].kinetic_energy(&data.v[i])).sum();
     let rotors: f64 = v.iter().zip(&model.armature).map(|(v, r)| 0.5 * r * v * v).sum();
@@ -43,14 +63,14 @@ fn mass_moment(model: &Model, data: &Data) -> (Vec3, f64) {
 pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<f64> {
     model.check_q(q)?;
     model.check_v("v", v)?;
-    velocity_pass(model, data, q, v);
+    kinematics(model, data, q, Some(v));
     Ok(finite_result("kinetic energy", &[kinetic_from_velocities(model, data, v)])?[0])
 }
 
 /// Potential energy in gravity, zero at the world origin (J): `−gᵀ Σ m_i c_i`.
 pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> Result<f64> {
     model.check_q(q)?;
-    forward_kinematics_unchecked(model, data, q);
+    kinematics(model, data, q, None);
     Ok(finite_result("potential energy", &[-model.gravity.dot(&mass_moment(model, data).0)])?[0])
 }
 
@@ -59,7 +79,7 @@ pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> Result<f64
 pub fn mechanical_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<(f64, f64)> {
     model.check_q(q)?;
     model.check_v("v", v)?;
-    velocity_pass(model, data, q, v);
+    kinematics(model, data, q, Some(v));
     let e = [kinetic_from_velocities(model, data, v), -model.gravity.dot(&mass_moment(model, data).0)];
     finite_result("mechanical energy", &e)?;
     Ok((e[0], e[1]))
@@ -68,7 +88,7 @@ pub fn mechanical_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -
 /// Centre of mass of the whole robot in the world frame (m); the origin for a massless model.
 pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Result<Vec3> {
     model.check_q(q)?;
-    forward_kinematics_unchecked(model, data, q);
+    kinematics(model, data, q, None);
     let (mc, m) = mass_moment(model, data);
     let c = if m > 0.0 { mc * (1.0 / m) } else { Vec3::ZERO };
     finite_result("center of mass", &c.0)?;
@@ -79,7 +99,7 @@ pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Result<Vec3>
 pub fn momentum(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<Force> {
     model.check_q(q)?;
     model.check_v("v", v)?;
-    velocity_pass(model, data, q, v);
+    kinematics(model, data, q, Some(v));
     let mut h = Force::ZERO;
     for i in 1..model.n_bodies() {
         h += data.o_m[i].act_force(&model.inertias[i].mul_motion(&data.v[i]));

@@ -5,10 +5,16 @@
 //! coordinates of k (the λ chain, `model.parent_dof`), so the factorisation costs
 //! O(Σ depth²) instead of the dense O(n³), and each solve O(Σ depth).
 //! Steps: CRBA for M, RNEA(q, v, 0) for c̃, LTDL of M, back-substitution.
+//!
+//! A model with mimic joints has the reduced `M = Gᵀ M_tree G + diag(armature)` and `c̃ = Gᵀ c̃_tree`
+//! ([`crate::model::mimic`]); a coupling between two branches of the tree puts entries in M off
+//! the tree's pattern, so its M is factorised densely, `M = L Lᵀ` (Cholesky, O(nv³/6)), and
+//! [`crate::aba()`] takes this path too.
 
-use crate::algorithms::crba::crba_unchecked;
+use crate::algorithms::crba::{crba_unchecked, reduce_mass_matrix};
 use crate::model::data::Data;
 use crate::error::{finite_result, Error, Result};
+use crate::model::mimic::Coupling;
 use crate::model::{Model, NO_PARENT};
 use crate::algorithms::rnea::rnea_pass;
 use crate::simd::simd4::{sub_scaled, W};
@@ -21,7 +27,9 @@ pub(crate) const SMALL: usize = 3 * W;
 /// Joint accelerations q̈ (nv) into `data.ddq` by solving `M q̈ = τ − c̃` with the LTDL factors;
 /// also leaves c̃ in `data.tau`, M in `data.m`, its factors in `data.ltdl` and the joint placements
 /// in `data.x_up`. Errors with [`Error::Singular`] naming the joint of the first vanishing pivot,
-/// and with [`Error::Overflow`] when c̃, M or q̈ overflow.
+/// and with [`Error::Overflow`] when c̃, M or q̈ overflow. With mimic joints, the reduced M and c̃
+/// and a dense Cholesky factorisation (its factor L, `M = L Lᵀ`, in `data.ltdl`): see the module
+/// documentation.
 pub fn forward_dynamics_crba<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -31,6 +39,9 @@ pub fn forward_dynamics_crba<'d>(
     f_ext: Option<&[Force]>,
 ) -> Result<&'d [f64]> {
     model.check_dynamics_args(q, v, "tau", tau, f_ext)?;
+    if let Some(c) = model.coupling.as_deref() {
+        return forward_dynamics_coupled(model, c, data, q, v, tau, f_ext);
+    }
     // c̃ = RNEA(q, v, 0) into data.tau, with the joint placements
     rnea_pass(model, data, q, Some(v), None, f_ext, model.gravity);
     finite_result("tau", &data.tau)?;
@@ -43,6 +54,103 @@ pub fn forward_dynamics_crba<'d>(
     finite_result("ddq", &data.ddq)
 }
 
+/// Forward dynamics of a model with mimic joints (arguments checked): `c̃ = Gᵀ c̃_tree` into
+/// `data.tau`, `M = Gᵀ M_tree G + diag(armature)` into `data.m`, its Cholesky factor into
+/// `data.ltdl`, `q̈ = M⁻¹ (τ − c̃)` into `data.ddq`; the tree's joint placements in `data.x_up`.
+pub(crate) fn forward_dynamics_coupled<'d>(
+    model: &Model,
+    c: &Coupling,
+    data: &'d mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    f_ext: Option<&[Force]>,
+) -> Result<&'d [f64]> {
+    data.on_tree(|d, t| {
+        c.tree_configuration(q, &mut t.q);
+        c.tree_velocity(v, &mut t.v);
+        // c̃_tree = RNEA_tree(q_tree, v_tree, 0), with the joint placements, then M_tree by CRBA
+        rnea_pass(model, d, &t.q, Some(&t.v), None, f_ext, model.gravity);
+        c.reduce_forces(&d.tau, &mut t.tau);
+        crba_unchecked(model, d);
+        reduce_mass_matrix(model, c, &d.m, &mut t.m);
+    });
+    finite_result("tau", &data.tau)?;
+    finite_result("M", &data.m)?;
+    cholesky(model, &data.m, &mut data.ltdl)?;
+    for k in 0..model.nv {
+        data.ddq[k] = tau[k] - data.tau[k];
+    }
+    cholesky_solve(model.nv, &data.ltdl, &mut data.ddq);
+    finite_result("ddq", &data.ddq)
+}
+
+/// The dense Cholesky factorisation `M = L Lᵀ` of the model's M (nv × nv, row-major): L into the
+/// lower triangle of `l` (its strict upper triangle zeroed). A pivot `L_kk²` at or below
+/// `1e-14 · M_kk` or the smallest normal f64 (or not finite) is [`Error::Singular`] naming the
+/// joint of coordinate k (the test of [`ltdl`]).
+pub(crate) fn cholesky(model: &Model, m: &[f64], l: &mut [f64]) -> Result<()> {
+    let n = model.nv;
+    for i in 0..n {
+        for j in 0..=i {
+            let mut s = m[i * n + j];
+            for k in 0..j {
+                s -= l[i * n + k] * l[j * n + k];
+            }
+            if i == j {
+                if !(s > (1e-14 * m[i * n + i].abs()).max(f64::MIN_POSITIVE)) || !s.is_finite() {
+                    return Err(Error::Singular { joint: model.joints[model.coordinate_body(i)].name.clone(), pivot: s });
+                }
+                l[i * n + i] = s.sqrt();
+            } else {
+                l[i * n + j] = s / l[j * n + j];
+            }
+        }
+        l[i * n + i + 1..(i + 1) * n].fill(0.0);
+    }
+    Ok(())
+}
+
+/// Solves `L Lᵀ x = b` in place with the factor of [`cholesky`] (n × n).
+pub(crate) fn cholesky_solve(n: usize, l: &[f64], b: &mut [f64]) {
+    cholesky_solve_strided(n, l, b, 0, 1);
+}
+
+/// [`cholesky_solve`] on the entries `x[offset + k · stride]`, k < n.
+fn cholesky_solve_strided(n: usize, l: &[f64], x: &mut [f64], offset: usize, stride: usize) {
+    // L y = b, from the first row
+    for i in 0..n {
+        let mut s = x[offset + i * stride];
+        for k in 0..i {
+            s -= l[i * n + k] * x[offset + k * stride];
+        }
+        x[offset + i * stride] = s / l[i * n + i];
+    }
+    // Lᵀ x = y, from the last row
+    for i in (0..n).rev() {
+        let mut s = x[offset + i * stride];
+        for k in i + 1..n {
+            s -= l[k * n + i] * x[offset + k * stride];
+        }
+        x[offset + i * stride] = s / l[i * n + i];
+    }
+}
+
+/// `M⁻¹` (n × n, row-major, symmetric: the upper triangle mirrored) from the factor of
+/// [`cholesky`], column by column.
+pub(crate) fn cholesky_inverse(n: usize, l: &[f64], out: &mut [f64]) {
+    out.fill(0.0);
+    for c in 0..n {
+        out[c * n + c] = 1.0;
+        cholesky_solve_strided(n, l, out, c, n);
+    }
+    for r in 0..n {
+        for c in r + 1..n {
+            out[c * n + r] = out[r * n + c];
+        }
+    }
+}
+
 /// M by CRBA on the joint placements in `data.x_up` (into `data.m`), factorised into
 /// `data.factors`: an overflowing M is [`Error::Overflow`], a vanishing pivot [`Error::Singular`].
 pub(crate) fn factor_mass_matrix(model: &Model, data: &mut Data) -> Result<()> {
@@ -52,7 +160,8 @@ pub(crate) fn factor_mass_matrix(model: &Model, data: &mut Data) -> Result<()> {
     data.factors.factor(model, &data.m)
 }
 
-/// Factorises `M = Lᵀ D L` (M row-major nv × nv, symmetric) into `h`: D on the diagonal, L
+/// Factorises `M = Lᵀ D L` (M row-major nv_tree × nv_tree, symmetric, on the tree's pattern: nv × nv
+/// for a model without mimic joints) into `h`: D on the diagonal, L
 /// strictly below it (entries off the λ chains are not touched and not read). A pivot at or
 /// below `1e-14 · M_kk` or the smallest normal f64 (or not finite) is reported as singular at the
 /// joint owning that coordinate. Allocates its packed workspace ([`Data`] holds one for the
@@ -60,7 +169,7 @@ pub(crate) fn factor_mass_matrix(model: &Model, data: &mut Data) -> Result<()> {
 pub fn ltdl(model: &Model, m: &[f64], h: &mut [f64]) -> Result<()> {
     let mut f = LtdlFactors::new(model);
     f.factor(model, m)?;
-    f.unpack(model.nv, h);
+    f.unpack(model.nv_tree, h);
     Ok(())
 }
 
@@ -86,12 +195,12 @@ pub(crate) struct LtdlFactors {
 
 impl LtdlFactors {
     pub(crate) fn new(model: &Model) -> LtdlFactors {
-        let mut start = Vec::with_capacity(model.nv + 1);
-        let mut first = Vec::with_capacity(model.nv);
+        let mut start = Vec::with_capacity(model.nv_tree + 1);
+        let mut first = Vec::with_capacity(model.nv_tree);
         let mut chain = Vec::new();
         let mut anc = Vec::new();
         start.push(0);
-        for k in 0..model.nv {
+        for k in 0..model.nv_tree {
             anc.clear();
             let mut i = model.parent_dof[k];
             while i != NO_PARENT {
@@ -104,7 +213,7 @@ impl LtdlFactors {
             start.push(chain.len());
         }
         let n = chain.len();
-        LtdlFactors { start, first, chain, l: vec![0.0; n], d: vec![0.0; model.nv] }
+        LtdlFactors { start, first, chain, l: vec![0.0; n], d: vec![0.0; model.nv_tree] }
     }
 
     /// The entries of row k (in `chain` and `l`).
@@ -116,7 +225,7 @@ impl LtdlFactors {
     /// read); the pivot test of [`ltdl`]. On x86-64 processors with AVX2 the row updates run on
     /// four lanes per instruction (chosen at run time), with the same operations as without.
     pub(crate) fn factor(&mut self, model: &Model, m: &[f64]) -> Result<()> {
-        let small = model.nv <= SMALL;
+        let small = model.nv_tree <= SMALL;
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx2") {
@@ -148,7 +257,7 @@ impl LtdlFactors {
     /// [`Self::factor_small`] on the smallest array that holds nv ≤ [`SMALL`] coordinates.
     #[inline(always)]
     fn factor_small_any(&mut self, model: &Model, m: &[f64]) -> Result<()> {
-        if model.nv <= 2 * W {
+        if model.nv_tree <= 2 * W {
             self.factor_small::<{ 2 * W }>(model, m)
         } else {
             self.factor_small::<SMALL>(model, m)
@@ -161,7 +270,7 @@ impl LtdlFactors {
     /// With `AVX`, the processor must have AVX2.
     #[inline(always)]
     unsafe fn factor_general<const AVX: bool>(&mut self, model: &Model, m: &[f64]) -> Result<()> {
-        let nv = model.nv;
+        let nv = model.nv_tree;
         self.load(nv, m);
         // from the leaves to the root: for each ancestor i of k (the n-th), row i on its chain
         // (k's chain after i) −= (L_ki / D_k) · row k; on whole blocks of the padded rows, which
@@ -198,7 +307,7 @@ impl LtdlFactors {
     /// matrices this small. The same operations on the factors: the same bits.
     #[inline(always)]
     fn factor_small<const S: usize>(&mut self, model: &Model, m: &[f64]) -> Result<()> {
-        let nv = model.nv;
+        let nv = model.nv_tree;
         let mut a = [[0.0f64; S]; S];
         for (k, row) in a.iter_mut().enumerate().take(nv) {
             row[k] = m[k * nv + k];
@@ -276,7 +385,7 @@ impl LtdlFactors {
 /// smallest normal f64 (so that 1/D_k is finite), else [`Error::Singular`] naming k's joint.
 #[inline(always)]
 fn check_pivot(model: &Model, m: &[f64], k: usize, dk: f64) -> Result<()> {
-    let nv = model.nv;
+    let nv = model.nv_tree;
     if !(dk > (1e-14 * m[k * nv + k].abs()).max(f64::MIN_POSITIVE)) || !dk.is_finite() {
         return Err(singular(model, k, dk));
     }
@@ -293,7 +402,7 @@ fn singular(model: &Model, k: usize, dk: f64) -> Error {
 /// packed form of the factors, as [`ltdl`] does.
 pub fn ltdl_solve(model: &Model, h: &[f64], b: &mut [f64]) {
     let mut f = LtdlFactors::new(model);
-    f.load(model.nv, h);
+    f.load(model.nv_tree, h);
     f.solve(b);
 }
 
@@ -307,7 +416,7 @@ mod tests {
     #[test]
     fn portable_and_avx2_factors_agree_bit_for_bit() {
         for model in trees() {
-            let nv = model.nv;
+            let nv = model.nv_tree;
             let mut data = Data::new(&model);
             let q = random_q(&model, 4);
             let m = crate::crba(&model, &mut data, &q).unwrap().to_vec();

@@ -35,7 +35,9 @@ pub(crate) fn world_axes(model: &Model, data: &mut Data) {
     }
 }
 
-/// Jacobian (6 × nv, row-major, rows [angular; linear]) of frame `frame` at q into `data.j`.
+/// Jacobian (6 × nv, row-major, rows [angular; linear]) of frame `frame` at q into `data.j`. With
+/// mimic joints, `J = J_tree G`: a mimic joint's column adds `multiplier ×` its own to its
+/// primary's ([`crate::model::mimic`]).
 pub fn frame_jacobian<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -45,6 +47,15 @@ pub fn frame_jacobian<'d>(
 ) -> Result<&'d [f64]> {
     let f = model.frame(frame)?;
     model.check_q(q)?;
+    if let Some(c) = model.coupling.as_deref() {
+        let (body, placement) = (f.body, f.placement);
+        data.on_tree(|d, t| {
+            c.tree_configuration(q, &mut t.q);
+            tree_frame_jacobian(model, d, &t.q, body, &placement, reference);
+            c.reduce_columns(6, &d.j, &mut t.j);
+        });
+        return finite_result("J", &data.j);
+    }
     if reference == ReferenceFrame::Local {
         // only the supporting joints' columns can be non-finite: checked as they are written
         if local_jacobian(model, data, Some(q), f.body, f.placement.inverse()) {
@@ -58,7 +69,20 @@ pub fn frame_jacobian<'d>(
     finite_result("J", &data.j)
 }
 
-/// The lecture's body Jacobian `J_i` of body `body` (6 × nv, body frame, `V_i = J_i q̇`) into `data.j`.
+/// The tree's Jacobian (6 × nv_tree into `data.j`) of the frame at `placement` on `body`, at
+/// q_tree (unchecked).
+fn tree_frame_jacobian(model: &Model, data: &mut Data, q: &[f64], body: usize, placement: &Transform, reference: ReferenceFrame) {
+    if reference == ReferenceFrame::Local {
+        local_jacobian(model, data, Some(q), body, placement.inverse());
+    } else {
+        chain_kinematics(model, data, q, body);
+        let o_mf = data.o_m[body].compose(placement);
+        jacobian_from_axes(model, data, body, &o_mf, reference == ReferenceFrame::World);
+    }
+}
+
+/// The lecture's body Jacobian `J_i` of body `body` (6 × nv, body frame, `V_i = J_i q̇`) into
+/// `data.j` (with mimic joints `J_tree G`, as [`frame_jacobian`]).
 pub fn body_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], body: usize) -> Result<&'d [f64]> {
     if body >= model.n_bodies() {
         return Err(crate::Error::InvalidArgument {
@@ -67,6 +91,14 @@ pub fn body_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], body: usi
         });
     }
     model.check_q(q)?;
+    if let Some(c) = model.coupling.as_deref() {
+        data.on_tree(|d, t| {
+            c.tree_configuration(q, &mut t.q);
+            local_jacobian(model, d, Some(&t.q), body, Transform::IDENTITY);
+            c.reduce_columns(6, &d.j, &mut t.j);
+        });
+        return finite_result("J", &data.j);
+    }
     if local_jacobian(model, data, Some(q), body, Transform::IDENTITY) {
         return Ok(&data.j);
     }
@@ -74,12 +106,12 @@ pub fn body_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], body: usi
 }
 
 /// Jacobian in a frame f rigidly attached to `body`, with `f_m_body` the body's placement in f,
-/// into `data.j`. With `Some(q)` (unchecked) the joint placements are computed from q into
+/// into `data.j` (6 × nv_tree: the tree's columns). With `Some(q)` (unchecked) the joint placements are computed from q into
 /// `data.x_up` of the supporting bodies but the child of the root (`data.o_m` is not touched); with
 /// `None` they are read from `data.x_up`, which must hold the supporting chain's (e.g. after
 /// `chain_placements`). Returns whether every entry of J is finite.
 pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: Option<&[f64]>, body: usize, f_m_body: Transform) -> bool {
-    let nv = model.nv;
+    let nv = model.nv_tree;
     data.j.iter_mut().for_each(|x| *x = 0.0);
     if let Some(q) = q {
         crate::simd::trig::chain_sin_cos(model, body, q, &mut data.sin_q, &mut data.cos_q);
@@ -134,7 +166,7 @@ pub(crate) fn jacobian_from_axes(
     o_mf: &Transform,
     world_origin: bool,
 ) {
-    let nv = model.nv;
+    let nv = model.nv_tree;
     data.j.iter_mut().for_each(|x| *x = 0.0);
     let mut b = body;
     while b > 0 {

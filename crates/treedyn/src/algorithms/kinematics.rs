@@ -9,9 +9,16 @@ use crate::spatial::{Mat3, Transform, Vec3};
 use crate::simd::trig::{chain_sin_cos, joint_sin_cos};
 
 /// Computes `data.x_up` and `data.o_m` (world placement of every body) for configuration `q` (nq).
+/// A mimic joint's body is placed at its coordinate `multiplier · q_primary + offset`.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<()> {
     model.check_q(q)?;
-    forward_kinematics_unchecked(model, data, q);
+    match model.coupling.as_deref() {
+        None => forward_kinematics_unchecked(model, data, q),
+        Some(c) => data.on_tree(|d, t| {
+            c.tree_configuration(q, &mut t.q);
+            forward_kinematics_unchecked(model, d, &t.q);
+        }),
+    }
     // rotations stay orthonormal; only translations can overflow (prismatic or free-flyer
     // coordinates near 1e308)
     let mut acc = 0.0;
@@ -25,7 +32,7 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(
     Ok(())
 }
 
-/// [`forward_kinematics`] without the argument checks (q must have nq finite entries).
+/// [`forward_kinematics`] without the argument checks, on the tree (q_tree: nq_tree finite entries).
 pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
     // forward pass: joint transforms composed from the root outwards. The placement of body i − 1
     // is kept in registers for its child i (the common case along a chain): reloading it right
@@ -47,7 +54,7 @@ pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[
     }
 }
 
-/// `data.x_up[i]` (placement of body i in its parent) for every body; q unchecked. The placements
+/// `data.x_up[i]` (placement of body i in its parent) for every body; q_tree (nq_tree) unchecked. The placements
 /// are inlined with compile-time columns ([`JointModel::child_placement_into`]), as in the forward
 /// kinematics.
 ///
@@ -72,14 +79,20 @@ pub fn update_frame_placements(model: &Model, data: &mut Data) {
 pub fn frame_placement(model: &Model, data: &mut Data, q: &[f64], frame: usize) -> Result<Transform> {
     let f = model.frame(frame)?;
     model.check_q(q)?;
-    chain_placements(model, data, q, f.body);
+    match model.coupling.as_deref() {
+        None => chain_placements(model, data, q, f.body),
+        Some(c) => data.on_tree(|d, t| {
+            c.tree_configuration(q, &mut t.q);
+            chain_placements(model, d, &t.q, f.body);
+        }),
+    }
     let m = data.o_m[f.body].compose(&f.placement);
     finite_result("frame placement", &m.trans.0)?;
     Ok(m)
 }
 
 /// `data.x_up` and `data.o_m` of the bodies supporting `body`, listed root first in `data.chain`;
-/// other bodies are left as they were. q unchecked.
+/// other bodies are left as they were. q_tree (nq_tree) unchecked.
 pub(crate) fn chain_placements(model: &Model, data: &mut Data, q: &[f64], body: usize) {
     data.chain.clear();
     let mut b = body;

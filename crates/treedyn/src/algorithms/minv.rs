@@ -14,7 +14,8 @@
 
 use crate::model::data::Data;
 use crate::error::{check_len, finite_result, Result};
-use crate::algorithms::forward_dynamics::{factor_mass_matrix, LtdlFactors, SMALL};
+use crate::algorithms::crba::{crba_unchecked, reduce_mass_matrix};
+use crate::algorithms::forward_dynamics::{cholesky, cholesky_inverse, factor_mass_matrix, LtdlFactors, SMALL};
 use crate::algorithms::kinematics::joint_placements;
 use crate::model::Model;
 use crate::simd::simd4::{add_products, sub_scaled, W};
@@ -23,7 +24,8 @@ use crate::simd::simd4::{add_products, sub_scaled, W};
 /// `data.minv`. Errors with [`crate::Error::Singular`] naming the joint of the first vanishing
 /// pivot of the factorisation (the joint's articulated inertia along its axis, ABA's `D`). Leaves
 /// M in `data.m`, the composite inertias in `data.ycrb` and the joint
-/// placements in `data.x_up`.
+/// placements in `data.x_up`. With mimic joints, the inverse of the reduced M from its dense
+/// Cholesky factor (left in `data.ltdl`; see [`crate::model::mimic`]).
 pub fn inverse_mass_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
     data.with_buffers(|d| [&mut d.minv], |d, [minv]| inverse_mass_matrix_into(model, d, q, minv))?;
     Ok(&data.minv)
@@ -34,6 +36,19 @@ pub fn inverse_mass_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> 
 pub fn inverse_mass_matrix_into(model: &Model, data: &mut Data, q: &[f64], minv: &mut [f64]) -> Result<()> {
     model.check_q(q)?;
     check_len("Minv", minv.len(), model.nv * model.nv)?;
+    if let Some(c) = model.coupling.as_deref() {
+        // the reduced M (CRBA on the tree), its dense Cholesky factor, and the inverse from it
+        data.on_tree(|d, t| {
+            c.tree_configuration(q, &mut t.q);
+            joint_placements(model, d, &t.q);
+            crba_unchecked(model, d);
+            reduce_mass_matrix(model, c, &d.m, &mut t.m);
+        });
+        finite_result("M", &data.m)?;
+        cholesky(model, &data.m, &mut data.ltdl)?;
+        cholesky_inverse(model.nv, &data.ltdl, minv);
+        return finite_result("Minv", minv).map(|_| ());
+    }
     joint_placements(model, data, q);
     factor_mass_matrix(model, data)?;
     minv_from_factors(model, &data.factors, &mut data.minv_work, minv)
@@ -51,7 +66,7 @@ pub(crate) fn minv_from_factors(model: &Model, f: &LtdlFactors, w: &mut MinvWork
 
 /// [`minv_from_factors`] without the finiteness check.
 fn minv_unchecked(model: &Model, f: &LtdlFactors, w: &mut MinvWork, x: &mut [f64]) {
-    let small = model.nv <= SMALL;
+    let small = model.nv_tree <= SMALL;
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
@@ -90,7 +105,7 @@ unsafe fn minv_small_avx2(model: &Model, f: &LtdlFactors, x: &mut [f64]) {
 /// [`minv_small`] on the smallest array that holds nv ≤ [`SMALL`] coordinates.
 #[inline(always)]
 fn minv_small_any(model: &Model, f: &LtdlFactors, x: &mut [f64]) {
-    if model.nv <= 2 * W {
+    if model.nv_tree <= 2 * W {
         minv_small::<{ 2 * W }>(model, f, x);
     } else {
         minv_small::<SMALL>(model, f, x);
@@ -114,8 +129,8 @@ pub(crate) struct MinvWork {
 
 impl MinvWork {
     pub(crate) fn new(model: &Model) -> MinvWork {
-        let stride = model.nv.div_ceil(W) * W;
-        MinvWork { stride, y: vec![0.0; model.nv * stride], x: vec![0.0; model.nv * stride] }
+        let stride = model.nv_tree.div_ceil(W) * W;
+        MinvWork { stride, y: vec![0.0; model.nv_tree * stride], x: vec![0.0; model.nv_tree * stride] }
     }
 }
 
@@ -131,7 +146,7 @@ fn blocks(a: usize, b: usize) -> (usize, usize) {
 /// With `AVX`, the processor must have AVX2.
 #[inline(always)]
 unsafe fn minv_general<const AVX: bool>(model: &Model, f: &LtdlFactors, w: &mut MinvWork, out: &mut [f64]) {
-    let nv = model.nv;
+    let nv = model.nv_tree;
     let s = w.stride;
     let sub = &model.subtree_size;
     let (y, x) = (&mut w.y, &mut w.x);
@@ -195,7 +210,7 @@ unsafe fn minv_general<const AVX: bool>(model: &Model, f: &LtdlFactors, w: &mut 
 /// only their zero terms: the values are the same, a zero's sign aside).
 #[inline(always)]
 fn minv_small<const S: usize>(model: &Model, f: &LtdlFactors, out: &mut [f64]) {
-    let nv = model.nv;
+    let nv = model.nv_tree;
     let sub = &model.subtree_size;
     let mut y = [[0.0f64; S]; S];
     for (k, row) in y.iter_mut().enumerate().take(nv) {
@@ -259,7 +274,7 @@ mod tests {
     #[test]
     fn portable_and_avx2_paths_agree_bit_for_bit() {
         for model in trees() {
-            let nv = model.nv;
+            let nv = model.nv_tree;
             let mut data = Data::new(&model);
             let q = random_q(&model, 3);
             let minv = inverse_mass_matrix(&model, &mut data, &q).unwrap().to_vec();

@@ -8,9 +8,13 @@
 //!
 //! The same file holds the lecture's construction of the mass matrix by RNEA columns,
 //! `M[:, j] = RNEA(q, 0, e_j)` with gravity off ([`mass_matrix_rnea`]).
+//!
+//! A model with mimic joints runs the passes on the tree at `(G q + o, G v, G a)` and returns
+//! `τ = Gᵀ τ_tree + armature · a` ([`crate::model::mimic`]).
 
 use crate::model::data::Data;
 use crate::error::{finite_result, Result};
+use crate::model::mimic::Coupling;
 use crate::model::Model;
 use crate::spatial::{Force, Motion, Vec3};
 
@@ -19,6 +23,9 @@ use crate::spatial::{Force, Motion, Vec3};
 /// `data.f`.
 pub fn rnea<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], a: &[f64]) -> Result<&'d [f64]> {
     model.check_dynamics_args(q, v, "a", a, None)?;
+    if let Some(c) = model.coupling.as_deref() {
+        return rnea_coupled(model, c, data, q, Some(v), Some(a), None, model.gravity);
+    }
     rnea_pass(model, data, q, Some(v), Some(a), None, model.gravity);
     finite_result("tau", &data.tau)
 }
@@ -34,6 +41,9 @@ pub fn rnea_ext<'d>(
     f_ext: &[Force],
 ) -> Result<&'d [f64]> {
     model.check_dynamics_args(q, v, "a", a, Some(f_ext))?;
+    if let Some(c) = model.coupling.as_deref() {
+        return rnea_coupled(model, c, data, q, Some(v), Some(a), Some(f_ext), model.gravity);
+    }
     rnea_pass(model, data, q, Some(v), Some(a), Some(f_ext), model.gravity);
     finite_result("tau", &data.tau)
 }
@@ -52,6 +62,9 @@ pub fn bias_forces<'d>(
     if let Some(f) = f_ext {
         model.check_f_ext(f)?;
     }
+    if let Some(c) = model.coupling.as_deref() {
+        return rnea_coupled(model, c, data, q, Some(v), None, f_ext, model.gravity);
+    }
     rnea_pass(model, data, q, Some(v), None, f_ext, model.gravity);
     finite_result("tau", &data.tau)
 }
@@ -59,6 +72,9 @@ pub fn bias_forces<'d>(
 /// Generalised gravity `g(q) = RNEA(q, 0, 0)` (nv); result in `data.tau`.
 pub fn gravity_forces<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
     model.check_q(q)?;
+    if let Some(c) = model.coupling.as_deref() {
+        return rnea_coupled(model, c, data, q, None, None, None, model.gravity);
+    }
     rnea_pass(model, data, q, None, None, None, model.gravity);
     finite_result("tau", &data.tau)
 }
@@ -73,7 +89,13 @@ pub fn mass_matrix_rnea<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Res
     e.iter_mut().for_each(|x| *x = 0.0);
     for j in 0..nv {
         e[j] = 1.0;
-        rnea_pass(model, data, q, None, Some(&e), None, Vec3::ZERO);
+        match model.coupling.as_deref() {
+            None => rnea_pass(model, data, q, None, Some(&e), None, Vec3::ZERO),
+            // M[:, j] = Gᵀ RNEA_tree(q_tree, 0, G e_j) + armature_j e_j
+            Some(c) => {
+                let _ = rnea_coupled(model, c, data, q, None, Some(&e[..nv]), None, Vec3::ZERO);
+            }
+        }
         e[j] = 0.0;
         for r in 0..nv {
             data.m[r * nv + j] = data.tau[r];
@@ -83,7 +105,41 @@ pub fn mass_matrix_rnea<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Res
     finite_result("M", &data.m)
 }
 
-/// The two passes of RNEA without argument checks; `None` means zero for v and a.
+/// RNEA of a model with mimic joints (arguments checked, in the model's coordinates): the passes
+/// on the tree at `(G q + o, G v, G a)` (`None`: zero), then `τ = Gᵀ τ_tree + armature · a` into
+/// `data.tau`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn rnea_coupled<'d>(
+    model: &Model,
+    c: &Coupling,
+    data: &'d mut Data,
+    q: &[f64],
+    v: Option<&[f64]>,
+    a: Option<&[f64]>,
+    f_ext: Option<&[Force]>,
+    gravity: Vec3,
+) -> Result<&'d [f64]> {
+    data.on_tree(|d, t| {
+        c.tree_configuration(q, &mut t.q);
+        if let Some(v) = v {
+            c.tree_velocity(v, &mut t.v);
+        }
+        if let Some(a) = a {
+            c.tree_velocity(a, &mut t.a);
+        }
+        rnea_pass(model, d, &t.q, v.map(|_| &t.v[..]), a.map(|_| &t.a[..]), f_ext, gravity);
+        c.reduce_forces(&d.tau, &mut t.tau);
+        if let Some(a) = a {
+            for (k, x) in t.tau.iter_mut().enumerate() {
+                *x += model.armature[k] * a[k];
+            }
+        }
+    });
+    finite_result("tau", &data.tau)
+}
+
+/// The two passes of RNEA without argument checks, on the tree (q: nq_tree, v and a: nv_tree; τ
+/// into `data.tau`, nv_tree); `None` means zero for v and a.
 pub(crate) fn rnea_pass(
     model: &Model,
     data: &mut Data,
@@ -94,6 +150,7 @@ pub(crate) fn rnea_pass(
     gravity: Vec3,
 ) {
     let nb = model.n_bodies();
+    let armature = model.tree_armature();
     crate::simd::trig::joint_sin_cos(model, q, &mut data.sin_q, &mut data.cos_q);
     data.v[0] = Motion::ZERO;
     data.a[0] = Motion { w: Vec3::ZERO, v: -gravity };
@@ -132,7 +189,7 @@ pub(crate) fn rnea_pass(
         j.model.s_transpose_force(&data.f[i], &mut data.tau[iv..iv + nvj]);
         if let Some(a) = a {
             for k in iv..iv + nvj {
-                data.tau[k] += model.armature[k] * a[k];
+                data.tau[k] += armature[k] * a[k];
             }
         }
         let p = model.parent[i];

@@ -9,6 +9,10 @@
 //! factors, the RNEA derivatives at q̈ (without M, known already), the products with M⁻¹ (dense up to
 //! 24 coordinates, else over the structural non-zeros of ∂τ only).
 //! Joint damping and friction are not part of ABA (the simulator adds them to τ).
+//!
+//! With mimic joints the same identities hold in the independent coordinates: q̈ and M⁻¹ from the
+//! reduced M and its dense Cholesky factor ([`crate::forward_dynamics_crba`]), the RNEA
+//! derivatives `Gᵀ (∂τ_tree/∂(q, v)) G` at q̈ ([`crate::model::mimic`]), and dense products.
 
 use crate::model::data::Data;
 use crate::error::{check_len, finite_result, Result};
@@ -58,6 +62,20 @@ pub fn aba_derivatives_into(
     check_len("ddq_dq", ddq_dq.len(), n2)?;
     check_len("ddq_dv", ddq_dv.len(), n2)?;
     check_len("Minv", minv.len(), n2)?;
+    if let Some(c) = model.coupling.as_deref() {
+        // q̈ and the Cholesky factor of the reduced M, M⁻¹ from it, the tree's RNEA derivatives at
+        // q̈ reduced, and the products with M⁻¹
+        forward_dynamics_crba(model, data, q, v, tau, f_ext)?;
+        crate::algorithms::forward_dynamics::cholesky_inverse(model.nv, &data.ltdl, minv);
+        finite_result("Minv", minv)?;
+        data.with_buffers(|d| [&mut d.ddq, &mut d.dtau_dq, &mut d.dtau_dv], |d, [ddq, dq, dv]| {
+            crate::derivatives::rnea_derivatives::derivatives_coupled(model, c, d, q, Some(v), Some(ddq), f_ext, DerivOut { dq, dv, m: None, tau: false });
+            dense_products(model.nv, minv, dq, dv, ddq_dq, ddq_dv);
+        });
+        finite_result("ddq_dq", ddq_dq)?;
+        finite_result("ddq_dv", ddq_dv)?;
+        return Ok(());
+    }
     // q̈ = M⁻¹ (τ − c̃) by the factors of M (c̃, M and the joint placements every later step uses
     // are left in data), then M⁻¹ from the same factors
     forward_dynamics_crba(model, data, q, v, tau, f_ext)?;
@@ -86,7 +104,7 @@ pub fn aba_derivatives_into(
 /// lanes per instruction instead of two; without FMA, so that every entry is computed by the same
 /// operations in the same order and the results are identical on every processor.
 pub(crate) fn minv_products(model: &Model, minv: &[f64], d_q: &[f64], d_v: &[f64], out_q: &mut [f64], out_v: &mut [f64], rows: &mut Vec<(usize, f64, f64)>) {
-    let nv = model.nv;
+    let nv = model.nv_tree;
     let dense = nv <= DENSE_MAX;
     #[cfg(target_arch = "x86_64")]
     {
@@ -209,7 +227,7 @@ unsafe fn minv_products_avx2(model: &Model, minv: &[f64], d_q: &[f64], d_v: &[f6
 
 #[inline(always)]
 fn minv_products_body(model: &Model, minv: &[f64], d_q: &[f64], d_v: &[f64], out_q: &mut [f64], out_v: &mut [f64], rows: &mut Vec<(usize, f64, f64)>) {
-    let nv = model.nv;
+    let nv = model.nv_tree;
     for k in 0..nv {
         let iv = model.joints[model.v_body[k]].idx_v;
         let end = iv + model.subtree_size[iv];

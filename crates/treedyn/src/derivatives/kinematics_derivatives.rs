@@ -23,7 +23,8 @@ use crate::spatial::{Motion, Vec3};
 /// `(∂V/∂q, ∂V/∂q̇)` (each 6 × nv, row-major, rows [angular; linear]) of the velocity V of frame
 /// `frame` at (q (nq), q̇ (nv)), expressed in `reference`, into `data.dv_dq` and `data.j` (the
 /// frame Jacobian in that reference). `∂/∂q` is along `integrate(q, δ)`. Columns of joints that do
-/// not support the frame are zero.
+/// not support the frame are zero. With mimic joints, `(∂V/∂q_tree) G` and `J_tree G` at
+/// `(G q + o, G v)` ([`crate::model::mimic`]).
 pub fn frame_velocity_derivatives<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -35,10 +36,27 @@ pub fn frame_velocity_derivatives<'d>(
     let f = model.frame(frame)?;
     model.check_q(q)?;
     model.check_v("v", v)?;
-    let nv = model.nv;
-    chain_placements(model, data, q, f.body);
-    let o_mf = data.o_m[f.body].compose(&f.placement);
-    local_jacobian(model, data, None, f.body, f.placement.inverse()); // the chain's x_up from above
+    let f = (f.body, f.placement);
+    match model.coupling.as_deref() {
+        None => tree_derivatives(model, data, q, v, &f, reference),
+        Some(c) => data.on_tree(|d, t| {
+            c.tree_configuration(q, &mut t.q);
+            c.tree_velocity(v, &mut t.v);
+            tree_derivatives(model, d, &t.q, &t.v, &f, reference);
+            c.reduce_columns(6, &d.dv_dq, &mut t.dv_dq);
+            c.reduce_columns(6, &d.j, &mut t.j);
+        }),
+    }
+    finite_result("dV/dq", &data.dv_dq)?;
+    Ok((&data.dv_dq, &data.j))
+}
+
+/// The derivatives of the tree at (q_tree, v_tree) into `data.dv_dq` and `data.j` (6 × nv_tree).
+fn tree_derivatives(model: &Model, data: &mut Data, q: &[f64], v: &[f64], &(body, placement): &(usize, crate::spatial::Transform), reference: ReferenceFrame) {
+    let nv = model.nv_tree;
+    chain_placements(model, data, q, body);
+    let o_mf = data.o_m[body].compose(&placement);
+    local_jacobian(model, data, None, body, placement.inverse()); // the chain's x_up from above
     let col = |j: &[f64], k: usize| Motion::from_slice(&[j[k], j[nv + k], j[2 * nv + k], j[3 * nv + k], j[4 * nv + k], j[5 * nv + k]]);
     // the frame's velocity (local), then per joint from the root: W_k and the columns
     let mut vel = Motion::ZERO;
@@ -89,6 +107,4 @@ pub fn frame_velocity_derivatives<'d>(
             }
         }
     }
-    finite_result("dV/dq", &data.dv_dq)?;
-    Ok((&data.dv_dq, &data.j))
 }

@@ -183,11 +183,10 @@ fn linearize(
                 res?;
                 // kξ_s = dexp⁻¹(ξ_s) v_s and δkξ_s = D_ξ δξ_s + D_u δv_s
                 dexp_inv(model, &sw.xi, &sw.vs, &mut sw.kxi[s]);
-                for j in &model.joints[1..] {
-                    let b = model.v_body[j.idx_v];
-                    let r = j.idx_v..j.idx_v + j.nv();
+                model.for_each_coordinate_joint(|b, j, _, iv| {
+                    let r = iv..iv + j.nv();
                     j.model.dexp_inv_jacobians(&sw.xi[r.clone()], &sw.vs[r], &mut sw.blk_a[b], &mut sw.blk_b[b]);
-                }
+                });
                 let StepWork { d_kxi, d_xi, d_vs, blk_a, blk_b, .. } = sw;
                 let out = &mut d_kxi[s];
                 out.iter_mut().for_each(|x| *x = 0.0);
@@ -242,29 +241,25 @@ fn add_e_v(nv: usize, d: &mut [f64]) {
 fn tangent_of_integrate(model: &Model, sw: &mut StepWork) {
     let nv = model.nv;
     let w = 3 * nv;
-    for j in &model.joints[1..] {
-        let b = model.v_body[j.idx_v];
-        j.model.integrate_jacobians(&sw.xi[j.idx_v..j.idx_v + j.nv()], &mut sw.blk_a[b], &mut sw.blk_b[b]);
-    }
+    model.for_each_coordinate_joint(|b, j, _, iv| j.model.integrate_jacobians(&sw.xi[iv..iv + j.nv()], &mut sw.blk_a[b], &mut sw.blk_b[b]));
     let StepWork { d_qs, d_xi, blk_a, blk_b, .. } = sw;
     d_qs.iter_mut().for_each(|x| *x = 0.0);
     block_diag_mul_add(model, blk_b, d_xi, w, d_qs);
-    for j in &model.joints[1..] {
-        let b = model.v_body[j.idx_v];
+    model.for_each_coordinate_joint(|b, j, _, iv| {
         for r in 0..j.nv() {
             for c in 0..j.nv() {
-                d_qs[(j.idx_v + r) * w + j.idx_v + c] += blk_a[b][r][c];
+                d_qs[(iv + r) * w + iv + c] += blk_a[b][r][c];
             }
         }
-    }
+    });
 }
 
 /// `out += Bd x` for the block-diagonal Bd of the per-body blocks `blk` (one nv_j × nv_j block per
 /// joint) and x, out nv × w row-major.
 fn block_diag_mul_add(model: &Model, blk: &[[[f64; 6]; 6]], x: &[f64], w: usize, out: &mut [f64]) {
-    for j in &model.joints[1..] {
-        let (iv, n) = (j.idx_v, j.nv());
-        let b = &blk[model.v_body[iv]];
+    model.for_each_coordinate_joint(|body, j, _, iv| {
+        let n = j.nv();
+        let b = &blk[body];
         for r in 0..n {
             for l in 0..n {
                 let c = b[r][l];
@@ -277,7 +272,7 @@ fn block_diag_mul_add(model: &Model, blk: &[[[f64; 6]; 6]], x: &[f64], w: usize,
                 }
             }
         }
-    }
+    });
 }
 
 /// Stage s at (qs, vs): `kv_s = F(qs, vs)` into `sw.kv[s]` and its derivative

@@ -33,6 +33,11 @@
 //!
 //! External wrenches `f_ext` are attached to their bodies (constant in the body frame, as in
 //! [`crate::rnea_ext`]), so they turn with the subtree under a change of q.
+//!
+//! **Mimic joints.** With `τ = Gᵀ τ_tree(G q + o, G v, G a)` ([`crate::model::mimic`]) and every
+//! mimic coordinate a scalar (its tangent perturbation is the coordinate itself), the chain rule
+//! gives `∂τ/∂q = Gᵀ (∂τ_tree/∂q_tree) G`, `∂τ/∂v = Gᵀ (∂τ_tree/∂v_tree) G` and
+//! `M = Gᵀ M_tree G + diag(armature)`, from the recursion on the tree.
 
 use crate::algorithms::coriolis::CoriolisBlock;
 use crate::model::data::Data;
@@ -74,7 +79,7 @@ pub(crate) struct DerivativeWork {
 
 impl DerivativeWork {
     pub(crate) fn new(model: &Model) -> DerivativeWork {
-        let (nb, nv) = (model.n_bodies(), model.nv);
+        let (nb, nv) = (model.n_bodies(), model.nv_tree);
         DerivativeWork {
             o_m: vec![Transform::IDENTITY; nb],
             v: vec![Motion::ZERO; nb],
@@ -140,8 +145,13 @@ pub fn rnea_derivatives_into(
     check_len("dtau_dq", dtau_dq.len(), n2)?;
     check_len("dtau_dv", dtau_dv.len(), n2)?;
     check_len("M", m.len(), n2)?;
-    joint_placements(model, data, q);
-    rnea_derivatives_pass(model, data, v, a, f_ext, DerivOut { dq: dtau_dq, dv: dtau_dv, m: Some(m), tau: true });
+    match model.coupling.as_deref() {
+        None => {
+            joint_placements(model, data, q);
+            rnea_derivatives_pass(model, data, v, a, f_ext, DerivOut { dq: dtau_dq, dv: dtau_dv, m: Some(m), tau: true });
+        }
+        Some(c) => derivatives_coupled(model, c, data, q, Some(v), Some(a), f_ext, DerivOut { dq: dtau_dq, dv: dtau_dv, m: Some(m), tau: true }),
+    }
     finite_result("dtau_dq", dtau_dq)?;
     finite_result("dtau_dv", dtau_dv)?;
     finite_result("M", m)?;
@@ -153,12 +163,65 @@ pub fn rnea_derivatives_into(
 /// `data.m` gets M(q)). Singular along a free-flyer's translations (gravity is uniform).
 pub fn gravity_derivatives<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
     model.check_q(q)?;
+    if let Some(c) = model.coupling.as_deref() {
+        data.with_buffers(|d| [&mut d.dtau_dq, &mut d.dtau_dv, &mut d.m], |d, [dq, dv, m]| {
+            derivatives_coupled(model, c, d, q, None, None, None, DerivOut { dq, dv, m: Some(m), tau: true });
+        });
+        return finite_result("dg_dq", &data.dtau_dq);
+    }
     joint_placements(model, data, q);
     data.with_buffers(|d| [&mut d.dtau_dq, &mut d.dtau_dv, &mut d.m, &mut d.tmp_v], |d, [dq, dv, m, zero]| {
         zero.fill(0.0);
         rnea_derivatives_pass(model, d, zero, zero, None, DerivOut { dq, dv, m: Some(m), tau: true });
     });
     finite_result("dg_dq", &data.dtau_dq)
+}
+
+/// The RNEA derivatives of a model with mimic joints at the model's (q, v, a) (`None`: zero;
+/// arguments checked): the recursion on the tree at `(G q + o, G v, G a)`, then `Gᵀ D G` of each
+/// derivative D into `out` (nv × nv), M with the armature, and with `out.tau` τ into `data.tau`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn derivatives_coupled(
+    model: &Model,
+    c: &crate::model::mimic::Coupling,
+    data: &mut Data,
+    q: &[f64],
+    v: Option<&[f64]>,
+    a: Option<&[f64]>,
+    f_ext: Option<&[Force]>,
+    out: DerivOut<'_>,
+) {
+    let DerivOut { dq, dv, m, tau } = out;
+    data.on_tree(|d, t| {
+        c.tree_configuration(q, &mut t.q);
+        match v {
+            Some(v) => c.tree_velocity(v, &mut t.v),
+            None => t.v.fill(0.0),
+        }
+        match a {
+            Some(a) => c.tree_velocity(a, &mut t.a),
+            None => t.a.fill(0.0),
+        }
+        joint_placements(model, d, &t.q);
+        // the tree's M goes into its own buffer (traded into d.m), with its structural zeros kept
+        let mut m_tree = std::mem::take(&mut d.m);
+        let m_out = if m.is_some() { Some(&mut m_tree[..]) } else { None };
+        rnea_derivatives_pass(model, d, &t.v, &t.a, f_ext, DerivOut { dq: &mut t.dtau_dq, dv: &mut t.dtau_dv, m: m_out, tau });
+        c.reduce_matrix(&t.dtau_dq, dq);
+        c.reduce_matrix(&t.dtau_dv, dv);
+        if let Some(m) = m {
+            crate::algorithms::crba::reduce_mass_matrix(model, c, &m_tree, m);
+        }
+        d.m = m_tree;
+        if tau {
+            c.reduce_forces(&d.tau, &mut t.tau);
+            if let Some(a) = a {
+                for (k, x) in t.tau.iter_mut().enumerate() {
+                    *x += model.armature[k] * a[k];
+                }
+            }
+        }
+    });
 }
 
 /// Where [`rnea_derivatives_pass`] writes: `∂τ/∂q`, `∂τ/∂v`, when given M (each nv × nv), and
@@ -170,11 +233,13 @@ pub(crate) struct DerivOut<'a> {
     pub tau: bool,
 }
 
-/// The recursion of [`rnea_derivatives`] on the joint placements already in `data.x_up`, into
-/// `out` (M only when `out.m` is given, τ into `data.tau` only when `out.tau`).
+/// The recursion of [`rnea_derivatives`] on the tree, on the joint placements already in
+/// `data.x_up` (v, a: nv_tree), into `out` (nv_tree² each; M only when `out.m` is given, τ into
+/// `data.tau` only when `out.tau`).
 pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a: &[f64], f_ext: Option<&[Force]>, out: DerivOut<'_>) {
     let nb = model.n_bodies();
-    let nv = model.nv;
+    let nv = model.nv_tree;
+    let armature = model.tree_armature();
     let DerivOut { dq: dtau_dq, dv: dtau_dv, m: mut m_out, tau } = out;
     dtau_dq.fill(0.0);
     dtau_dv.fill(0.0);
@@ -245,7 +310,7 @@ pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a
             w.ics[k] = ic.mul_motion(&w.s[k]);
             w.bts[k] = bc.tr_mul_motion(&w.s[k]).n * 2.0; // (its linear part is zero)
             if tau {
-                data.tau[k] = w.s[k].dot(&fi) + model.armature[k] * a[k];
+                data.tau[k] = w.s[k].dot(&fi) + armature[k] * a[k];
             }
         }
         for k in iv..iv + nvj {
@@ -278,7 +343,7 @@ pub(crate) fn rnea_derivatives_pass(model: &Model, data: &mut Data, v: &[f64], a
                 r = model.parent_dof[r];
             }
             if let Some(mo) = m_out.as_deref_mut() {
-                mo[k * nv + k] += model.armature[k];
+                mo[k * nv + k] += armature[k];
             }
         }
         let p = model.parent[i];

@@ -26,11 +26,16 @@ pub struct UrdfOptions {
     /// moments (Pinocchio and urdfdom accept it), a lower limit above the upper one (pybullet's
     /// "no limit"), a number with a stray `.` at its end (pybullet reads it).
     pub strict: bool,
+    /// Couple every joint with a `<mimic joint multiplier offset>` to the joint it names,
+    /// `q = multiplier · q_joint + offset`: its coordinate leaves q and v, and every algorithm
+    /// honours the coupling ([`crate::model::mimic`]). Without it (the default) a mimic joint is
+    /// loaded as an independent joint, with a warning.
+    pub mimic: bool,
 }
 
 impl Default for UrdfOptions {
     fn default() -> Self {
-        UrdfOptions { floating_base: false, gravity: Vec3::new(0.0, 0.0, -9.81), strict: false }
+        UrdfOptions { floating_base: false, gravity: Vec3::new(0.0, 0.0, -9.81), strict: false, mimic: false }
     }
 }
 
@@ -125,6 +130,8 @@ struct JointData {
     velocity: f64,
     damping: f64,
     friction: f64,
+    /// With `UrdfOptions::mimic`: the `<mimic>` element's line, joint, multiplier and offset.
+    mimic: Option<(u32, String, f64, f64)>,
 }
 
 struct Reader<'a> {
@@ -461,7 +468,13 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
                 ));
             }
         }
-        if let Some(m) = child(node, "mimic") {
+        let mut mimic = None;
+        if let Some(m) = child(node, "mimic").filter(|_| opts.mimic) {
+            let primary = m.attribute("joint").ok_or_else(|| r.err(m, &el, "<mimic> has no 'joint' attribute".into()))?;
+            let multiplier = r.float(m, "multiplier", &el)?.unwrap_or(1.0);
+            let offset = r.float(m, "offset", &el)?.unwrap_or(0.0);
+            mimic = Some((r.line(m), primary.to_string(), multiplier, offset));
+        } else if let Some(m) = child(node, "mimic") {
             warnings.push(format!(
                 "{source}:{}: joint '{name}' mimics joint '{}' (multiplier {}, offset {}): loaded as an independent joint, the coupling is ignored",
                 r.line(node),
@@ -485,6 +498,7 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
             velocity,
             damping,
             friction,
+            mimic,
         });
     }
 
@@ -570,7 +584,42 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
     }
     check_body_inertias(&mut m, &links, source, opts.strict)?;
     m.finish_topology();
+    couple_mimic_joints(&mut m, &joints, source)?;
     Ok(m)
+}
+
+/// Couples the joints read with a `<mimic>` (with `UrdfOptions::mimic`) to the joints they name;
+/// an error names the file, the `<mimic>`'s line and the joint: a joint that does not exist or is
+/// fixed, a mimic or primary that is not a one-coordinate joint, a cycle.
+fn couple_mimic_joints(m: &mut Model, joints: &[JointData], source: &str) -> Result<()> {
+    let mut specs = Vec::new();
+    let mut at = Vec::new();
+    for j in joints {
+        let Some((line, primary, multiplier, offset)) = &j.mimic else { continue };
+        let err = |message: String| Error::Urdf { source: source.into(), line: Some(*line), element: format!("joint '{}'", j.name), message };
+        if j.kind == "fixed" {
+            return Err(err(format!("is a fixed joint with a <mimic> of joint '{primary}': a fixed joint has no coordinate to couple")));
+        }
+        let Some(pj) = joints.iter().find(|x| &x.name == primary) else {
+            return Err(err(format!("mimics joint '{primary}', which does not exist")));
+        };
+        if pj.kind == "fixed" {
+            return Err(err(format!("mimics joint '{primary}', a fixed joint: only a one-coordinate joint (revolute, continuous, prismatic) can be mimicked")));
+        }
+        let body = |name: &str| m.joint_id(name).expect("every moving joint is a body");
+        specs.push(crate::model::mimic::MimicSpec { joint: body(&j.name), primary: body(primary), multiplier: *multiplier, offset: *offset });
+        at.push((*line, j.name.as_str()));
+    }
+    let warnings = m.couple(&specs).map_err(|(k, message)| Error::Urdf {
+        source: source.into(),
+        line: Some(at[k].0),
+        element: format!("joint '{}'", at[k].1),
+        message,
+    })?;
+    for (k, w) in warnings {
+        m.warnings.push(format!("{source}:{}: joint '{}': {w}", at[k].0, at[k].1));
+    }
+    Ok(())
 }
 
 /// Rejects bodies whose merged inertia is impossible (naming the offending link), and warns about

@@ -61,6 +61,8 @@ impl Model {
             name: name.into(),
             nq: 0,
             nv: 0,
+            nq_tree: 0,
+            nv_tree: 0,
             body_names: vec![root.into()],
             parent: vec![0],
             joints: vec![Joint {
@@ -84,6 +86,7 @@ impl Model {
             armature: Vec::new(),
             stiffness: Vec::new(),
             spring_reference: Vec::new(),
+            coupling: None,
             v_body: Vec::new(),
             quaternions: Vec::new(),
             parent_dof: Vec::new(),
@@ -107,14 +110,14 @@ impl Model {
             kind: j.kind.clone(),
             model,
             placement: j.placement,
-            idx_q: self.nq,
-            idx_v: self.nv,
+            idx_q: self.nq_tree,
+            idx_v: self.nv_tree,
             up_rotation: up_rotation(&model, &j.placement),
         });
         let (nq, nv) = (model.nq(), model.nv());
         // the free-flyer's and ball joints' quaternions, for check_q and normalize
         if let Some(iw) = model.quaternion_index() {
-            self.quaternions.push((b, self.nq + iw));
+            self.quaternions.push((b, self.nq_tree + iw));
         }
         let one_dof = nq == 1;
         let mut relaxed = [0.0; 7];
@@ -130,7 +133,7 @@ impl Model {
         let mut prev = if parent == 0 { NO_PARENT } else { pj.idx_v + pj.nv() - 1 };
         for k in 0..nv {
             self.parent_dof.push(prev);
-            prev = self.nv + k;
+            prev = self.nv_tree + k;
         }
         for _ in 0..nv {
             self.velocity_limit.push(j.velocity);
@@ -143,13 +146,16 @@ impl Model {
         }
         self.nq += nq;
         self.nv += nv;
+        self.nq_tree += nq;
+        self.nv_tree += nv;
+        debug_assert!(self.coupling.is_none(), "bodies are added before the mimic joints are coupled");
         b
     }
 
     /// Derives what follows from the bodies added: the subtree size of every coordinate.
     pub(crate) fn finish_topology(&mut self) {
-        self.subtree_size = vec![1; self.nv];
-        for k in (0..self.nv).rev() {
+        self.subtree_size = vec![1; self.nv_tree];
+        for k in (0..self.nv_tree).rev() {
             let p = self.parent_dof[k];
             if p != NO_PARENT {
                 self.subtree_size[p] += self.subtree_size[k];

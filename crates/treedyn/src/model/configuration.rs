@@ -1,5 +1,9 @@
 //! Configuration-space operations on the joint manifolds (nq ≠ nv for free-flyers, planar and ball
 //! joints): neutral, integrate, difference, random, normalize. Never add `v·dt` to q by hand.
+//!
+//! All of them work on the model's coordinates (q: nq, v: nv): with mimic joints, the independent
+//! ones ([`crate::model::mimic`]); a mimic joint moves with its primary
+//! ([`crate::model::mimic::Coupling::tree_configuration`] gives the tree's configuration).
 
 use crate::error::{check_len, check_vec, finite_result, Error, Result};
 use crate::model::Model;
@@ -7,9 +11,7 @@ use crate::model::Model;
 /// The neutral configuration (zero angles and displacements, identity quaternions) into `q` (nq).
 pub fn neutral(model: &Model, q: &mut [f64]) -> Result<()> {
     check_len("q", q.len(), model.nq)?;
-    for j in &model.joints[1..] {
-        j.model.neutral(&mut q[j.idx_q..j.idx_q + j.nq()]);
-    }
+    model.for_each_coordinate_joint(|_, j, iq, _| j.model.neutral(&mut q[iq..iq + j.nq()]));
     Ok(())
 }
 
@@ -23,10 +25,7 @@ pub fn integrate(model: &Model, q: &[f64], v: &[f64], dt: f64, out: &mut [f64]) 
         return Err(Error::NonFinite { argument: "dt".into(), index: 0 });
     }
     check_len("out", out.len(), model.nq)?;
-    for j in &model.joints[1..] {
-        let (iq, iv) = (j.idx_q, j.idx_v);
-        j.model.integrate(&q[iq..iq + j.nq()], &v[iv..iv + j.nv()], dt, &mut out[iq..iq + j.nq()]);
-    }
+    model.for_each_coordinate_joint(|_, j, iq, iv| j.model.integrate(&q[iq..iq + j.nq()], &v[iv..iv + j.nv()], dt, &mut out[iq..iq + j.nq()]));
     finite_result("integrate(q, v, dt)", out)?;
     Ok(())
 }
@@ -51,8 +50,8 @@ pub fn integrate_jacobians(model: &Model, q: &[f64], v: &[f64], dt: f64, d_q: &m
     d_v.iter_mut().for_each(|x| *x = 0.0);
     let (mut bq, mut bu) = ([[0.0; 6]; 6], [[0.0; 6]; 6]);
     let mut u = [0.0; 6];
-    for j in &model.joints[1..] {
-        let (iv, n) = (j.idx_v, j.nv());
+    model.for_each_coordinate_joint(|_, j, _, iv| {
+        let n = j.nv();
         for k in 0..n {
             u[k] = v[iv + k] * dt;
         }
@@ -63,7 +62,7 @@ pub fn integrate_jacobians(model: &Model, q: &[f64], v: &[f64], dt: f64, d_q: &m
                 d_v[(iv + r) * nv + iv + c] = dt * bu[r][c];
             }
         }
-    }
+    });
     Ok(())
 }
 
@@ -75,10 +74,7 @@ pub fn difference(model: &Model, q0: &[f64], q1: &[f64], out: &mut [f64]) -> Res
     model.check_configuration("q0", q0)?;
     model.check_configuration("q1", q1)?;
     check_len("out", out.len(), model.nv)?;
-    for j in &model.joints[1..] {
-        let (iq, iv) = (j.idx_q, j.idx_v);
-        j.model.difference(&q0[iq..iq + j.nq()], &q1[iq..iq + j.nq()], &mut out[iv..iv + j.nv()]);
-    }
+    model.for_each_coordinate_joint(|_, j, iq, iv| j.model.difference(&q0[iq..iq + j.nq()], &q1[iq..iq + j.nq()], &mut out[iv..iv + j.nv()]));
     finite_result("difference(q0, q1)", out)?;
     Ok(())
 }
@@ -88,22 +84,20 @@ pub fn difference(model: &Model, q0: &[f64], q1: &[f64], out: &mut [f64]) -> Res
 pub fn normalize(model: &Model, q: &mut [f64]) -> Result<()> {
     check_vec("q", q, model.nq)?;
     model.check_quaternions("q", q, false)?;
-    for j in &model.joints[1..] {
-        j.model.normalize(&mut q[j.idx_q..j.idx_q + j.nq()]);
-    }
+    model.for_each_coordinate_joint(|_, j, iq, _| j.model.normalize(&mut q[iq..iq + j.nq()]));
     Ok(())
 }
 
-/// A random configuration into `q` (nq): uniform within finite position limits; angles without
+/// A random configuration into `q` (nq): uniform within finite position limits (with mimic
+/// joints, the primary's limits intersected with those its mimic joints imply); angles without
 /// limits in [−π, π], displacements and free-flyer positions without limits in [−1, 1] m, uniformly
 /// random orientations (Shoemake) for free-flyers and ball joints.
 pub fn random_configuration(model: &Model, rng: &mut Rng, q: &mut [f64]) -> Result<()> {
     check_len("q", q.len(), model.nq)?;
-    for j in &model.joints[1..] {
-        let iq = j.idx_q;
+    model.for_each_coordinate_joint(|_, j, iq, _| {
         if let crate::JointModel::Spherical = j.model {
             uniform_rotation(rng, &mut q[iq..iq + 4]);
-            continue;
+            return;
         }
         for k in 0..j.nq() {
             let (lo, hi) = (model.lower_position_limit[iq + k], model.upper_position_limit[iq + k]);
@@ -116,7 +110,7 @@ pub fn random_configuration(model: &Model, rng: &mut Rng, q: &mut [f64]) -> Resu
         if let crate::JointModel::Floating = j.model {
             uniform_rotation(rng, &mut q[iq + 3..iq + 7]);
         }
-    }
+    });
     Ok(())
 }
 

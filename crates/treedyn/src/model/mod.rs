@@ -6,11 +6,22 @@
 //! addressable as [`Frame`]s.
 //!
 //! [`data`] holds the preallocated workspace of the algorithms, [`configuration`] the operations on
-//! the configuration manifold (integrate, difference, …).
+//! the configuration manifold (integrate, difference, …), [`mimic`] the coupling of mimic joints.
+//!
+//! **Two sets of coordinates.** The tree's coordinates, `q_tree` (`nq_tree`) and `v_tree`
+//! (`nv_tree`), one per coordinate of every moving joint in body order, are what the recursions
+//! run on: [`Joint::idx_q`], [`Joint::idx_v`], [`Model::v_body`], [`Model::parent_dof`] and
+//! [`Model::subtree_size`] index them. The model's coordinates, q (`nq`) and v (`nv`), are what
+//! every public function takes and returns (q, v, a, τ, M, Jacobian columns, limits, joint dynamics,
+//! armature). They are the same unless the model has mimic joints ([`Model::coupling`]), whose
+//! coordinates follow their primaries' and are not in q and v ([`mimic`]).
 
 pub(crate) mod builder;
 pub mod configuration;
 pub mod data;
+pub mod mimic;
+
+pub use mimic::{Coupling, Mimic};
 
 use crate::error::{check_vec, Error, Result};
 use crate::joints::JointModel;
@@ -32,9 +43,11 @@ pub struct Joint {
     pub model: JointModel,
     /// Placement of the joint frame in the parent body's frame (`parent_M_joint`, constant).
     pub placement: Transform,
-    /// First index of this joint's coordinates in `q`.
+    /// First index of this joint's coordinates in `q_tree` (= in q for a model without mimic
+    /// joints; [`Model::q_index`] gives the index in q).
     pub idx_q: usize,
-    /// First index of this joint's coordinates in `v`.
+    /// First index of this joint's coordinates in `v_tree` (= in v for a model without mimic
+    /// joints; [`Model::v_index`] gives the index in v).
     pub idx_v: usize,
     /// The structure of the rotation of `X_up = placement · X_J(q)`, for cheap transforms: the
     /// identity or a rotation about one coordinate axis when the placement's rotation is the
@@ -75,10 +88,16 @@ pub struct Frame {
 pub struct Model {
     /// The robot's name.
     pub name: String,
-    /// Number of configuration coordinates (length of q).
+    /// Number of configuration coordinates (length of q): the independent ones, the mimic joints'
+    /// left out.
     pub nq: usize,
-    /// Number of velocity coordinates (length of v, a, τ).
+    /// Number of velocity coordinates (length of v, a, τ, the side of M): the independent ones.
     pub nv: usize,
+    /// Number of coordinates of the tree (length of `q_tree`): every moving joint's, mimic joints
+    /// included; `nq` without mimic joints.
+    pub nq_tree: usize,
+    /// Number of velocity coordinates of the tree (length of `v_tree`); `nv` without mimic joints.
+    pub nv_tree: usize,
     /// Body names, `n_bodies` of them: the child link of each body's joint (body 0: the root link,
     /// or `universe` for a free-flyer added at load time; MJCF: `world`, and each body's name, an
     /// MJCF body with several joints being one body per joint, see [`crate::io::mjcf`]).
@@ -107,7 +126,10 @@ pub struct Model {
     pub friction: Vec<f64>,
     /// Armature (rotor inertia reflected through the gearbox) per coordinate of v (kg·m² or kg),
     /// added to the diagonal of M by RNEA, CRBA and ABA alike; zero unless set (MJCF: the
-    /// joint's `armature` plus each joint actuator's `armature × gear²`).
+    /// joint's `armature` plus each joint actuator's `armature × gear²`). A mimic joint's
+    /// armature, damping and stiffness are folded into its primary's times `multiplier²`, its
+    /// friction times `|multiplier|`, its position and velocity limits intersected with its
+    /// primary's (through `q = (q_mimic − offset) / multiplier`); effort limits are the primary's.
     pub armature: Vec<f64>,
     /// Joint spring stiffness per coordinate of v (N·m/rad or N/m; zero unless set, from MJCF
     /// `stiffness`): the simulator's joint dynamics apply `−k (q − q_ref)` on one-coordinate joints
@@ -118,13 +140,16 @@ pub struct Model {
     /// is relaxed (MJCF `springref` of a hinge or slide; a free joint's initial pose). The neutral
     /// configuration unless set.
     pub spring_reference: Vec<f64>,
-    /// Joint (body) owning each coordinate of v.
+    /// The mimic couplings, `q_tree = G q + o` (see [`mimic`]); `None` for a model whose joints are
+    /// all independent (G = I).
+    pub coupling: Option<Box<Coupling>>,
+    /// Joint (body) owning each coordinate of v_tree ([`Model::coordinate_body`] for v's).
     pub v_body: Vec<usize>,
-    /// Featherstone's λ: the parent coordinate of each coordinate of v (the previous coordinate
+    /// Featherstone's λ: the parent coordinate of each coordinate of v_tree (the previous coordinate
     /// of the same joint, else the last coordinate of the nearest moving ancestor), or
     /// [`NO_PARENT`]. `parent_dof[k] < k`: the sparsity pattern of M and of its LTDL factor.
     pub parent_dof: Vec<usize>,
-    /// Number of coordinates in the subtree of each coordinate (itself included); in depth-first
+    /// Number of coordinates in the subtree of each coordinate of v_tree (itself included); in depth-first
     /// order the subtree of k is the range `k..k + subtree_size[k]`.
     pub subtree_size: Vec<usize>,
     /// (body, index in q of the quaternion's w) of every free-flyer and ball joint, in body order.

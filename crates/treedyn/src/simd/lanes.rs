@@ -8,6 +8,10 @@
 //! result equals the single-state RNEA's bit for bit. The joint transforms are computed per state
 //! (sines and cosines do not vectorise) and packed. On x86-64 an AVX2 build of the passes is chosen
 //! at run time when the processor has it.
+//!
+//! A model with mimic joints is not packed: [`rnea_lanes`] and [`aba_lanes`] run the single-state
+//! [`crate::rnea()`] and [`crate::aba()`] lane by lane for it (so that batched still equals single
+//! bit for bit), and [`supports`] says false, so that batched callers take the single-state path.
 
 use crate::error::{check_len, finite_result, Error, Result};
 use crate::joints::JointModel;
@@ -192,6 +196,8 @@ pub struct LaneData {
     qd: Vec<Lane>,
     qdd: Vec<Lane>,
     tau: Vec<Lane>,
+    /// The single-state workspace of a model with mimic joints, lane after lane.
+    single: Option<Box<crate::model::data::Data>>,
 }
 
 impl LaneData {
@@ -199,6 +205,7 @@ impl LaneData {
     pub fn new(model: &Model) -> LaneData {
         let nb = model.n_bodies();
         LaneData {
+            single: model.coupling.as_ref().map(|_| Box::new(crate::model::data::Data::new(model))),
             x: vec![XL::default(); nb],
             v: vec![MotionL::default(); nb],
             a: vec![MotionL::default(); nb],
@@ -210,9 +217,11 @@ impl LaneData {
     }
 }
 
-/// True when [`rnea_lanes`] handles every joint of `model` (planar joints are not).
+/// True when [`rnea_lanes`] packs `model`'s states into lanes: not with planar joints, and not with
+/// mimic joints (which [`rnea_lanes`] and [`aba_lanes`] run lane by lane through the single-state
+/// algorithms).
 pub fn supports(model: &Model) -> bool {
-    model.joints[1..].iter().all(|j| !matches!(j.model, JointModel::Planar { .. }))
+    model.coupling.is_none() && model.joints[1..].iter().all(|j| !matches!(j.model, JointModel::Planar { .. }))
 }
 
 /// RNEA for [`LANES`] states: `q[l]` (nq), `v[l]`, `a[l]` (nv) for each lane l, with gravity and
@@ -229,6 +238,12 @@ pub fn rnea_lanes(
     for l in 0..LANES {
         check(model, q[l], v[l], ("a", a[l])).map_err(|e| (l, e))?;
         check_len("tau", tau[l].len(), model.nv).map_err(|e| (l, e))?;
+    }
+    if let Some(d) = ws.single.as_deref_mut() {
+        for (l, t) in tau.into_iter().enumerate() {
+            t.copy_from_slice(crate::rnea(model, d, q[l], v[l], a[l]).map_err(|e| (l, e))?);
+        }
+        return Ok(());
     }
     // joint transforms per state (sines and cosines), packed per lane
     pack_placements(model, ws, &q);
@@ -595,6 +610,12 @@ pub fn aba_lanes(
     for l in 0..LANES {
         check(model, q[l], v[l], ("tau", tau[l])).map_err(|e| (l, e))?;
         check_len("ddq", ddq[l].len(), model.nv).map_err(|e| (l, e))?;
+    }
+    if let Some(d) = ws.rnea.single.as_deref_mut() {
+        for (l, out) in ddq.into_iter().enumerate() {
+            out.copy_from_slice(crate::aba(model, d, q[l], v[l], tau[l], None).map_err(|e| (l, e))?);
+        }
+        return Ok(());
     }
     pack_placements(model, &mut ws.rnea, &q);
     for k in 0..model.nv {

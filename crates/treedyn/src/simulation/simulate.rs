@@ -230,8 +230,16 @@ pub(crate) fn total_joint_forces(model: &Model, q: &[f64], v: &[f64], tau: &[f64
 /// whose springs the joint dynamics apply), else None.
 #[inline]
 pub(crate) fn spring_coordinate(model: &Model, k: usize) -> Option<usize> {
-    let j = &model.joints[model.v_body[k]];
-    (j.nq() == 1).then_some(j.idx_q)
+    match model.coupling.as_deref() {
+        None => {
+            let j = &model.joints[model.v_body[k]];
+            (j.nq() == 1).then_some(j.idx_q)
+        }
+        Some(c) => {
+            let b = c.v_body[k];
+            (model.joints[b].nq() == 1).then_some(c.joint_q[b])
+        }
+    }
 }
 
 /// One step of a fixed-step integrator (`Euler`, `SemiImplicitEuler`, `Rk4`) of length `dt` from
@@ -290,16 +298,15 @@ pub(crate) fn check_step(model: &Model, q: &[f64], v: &[f64], tau: &[f64], dt: f
 
 /// `out = dexp⁻¹(ξ) u`, joint by joint.
 pub(crate) fn dexp_inv(model: &Model, xi: &[f64], u: &[f64], out: &mut [f64]) {
-    for j in &model.joints[1..] {
-        let r = j.idx_v..j.idx_v + j.nv();
+    model.for_each_coordinate_joint(|_, j, _, iv| {
+        let r = iv..iv + j.nv();
         j.model.dexp_inv(&xi[r.clone()], &u[r.clone()], &mut out[r]);
-    }
+    });
 }
 
 /// Magnitude of each velocity coordinate's configuration counterpart (error scaling of Dopri5).
 fn coordinate_magnitudes(model: &Model, q: &[f64], out: &mut [f64]) {
-    for j in &model.joints[1..] {
-        let (iq, iv) = (j.idx_q, j.idx_v);
+    model.for_each_coordinate_joint(|_, j, iq, iv| {
         match j.model {
             JointModel::Floating => {
                 out[iv..iv + 3].iter_mut().for_each(|x| *x = 1.0);
@@ -317,7 +324,7 @@ fn coordinate_magnitudes(model: &Model, q: &[f64], out: &mut [f64]) {
             JointModel::Fixed => {}
             _ => out[iv] = q[iq].abs(),
         }
-    }
+    });
 }
 
 impl Trajectory {
@@ -346,7 +353,7 @@ fn check_state(model: &Model, t: f64, q: &[f64], v: &[f64], max_speed: f64) -> R
             message: format!(
                 "v[{k}] = {:e} (joint '{}') exceeds the speed limit {max_speed:e}",
                 v[k],
-                model.joints[model.v_body[k]].name
+                model.joints[model.coordinate_body(k)].name
             ),
         });
     }

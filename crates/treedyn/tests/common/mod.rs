@@ -165,3 +165,72 @@ pub fn rel_err(x: &[f64], y: &[f64]) -> f64 {
     let scale = y.iter().fold(1.0f64, |m, v| m.max(v.abs()));
     x.iter().zip(y).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / scale
 }
+
+/// A coupling as written in the test's URDF: (joint, primary, multiplier, offset).
+pub type Spec = (String, String, f64, f64);
+
+/// `common::random_tree_urdf` with `<mimic>` added to about 40 % of its one-coordinate joints,
+/// each naming another one-coordinate joint (earlier or later, a mimic itself at times: chains),
+/// without cycles; multipliers ±[0.3, 1.7], offsets in [−0.4, 0.4].
+pub fn mimic_tree_urdf(seed: u64, n: usize) -> (String, Vec<Spec>) {
+    let mut xml = random_tree_urdf(seed, n, true);
+    let mut rng = Rng::new(1000 + seed);
+    let mut one = Vec::new();
+    for i in 1..n {
+        let tag = format!("<joint name=\"j{i}\" type=\"");
+        let at = xml.find(&tag).unwrap() + tag.len();
+        let kind = &xml[at..at + xml[at..].find('"').unwrap()];
+        if ["revolute", "continuous", "prismatic"].contains(&kind) {
+            one.push(format!("j{i}"));
+        }
+    }
+    let mut specs: Vec<Spec> = Vec::new();
+    let primary_of = |specs: &[Spec], j: &str| specs.iter().find(|s| s.0 == j).map(|s| s.1.clone());
+    for j in &one {
+        if one.len() < 2 || rng.uniform() > 0.4 {
+            continue;
+        }
+        for _ in 0..10 {
+            let p = &one[(rng.uniform() * one.len() as f64) as usize];
+            // no cycle: p's chain must not come back to j
+            let mut x = Some(p.clone());
+            let mut cycle = false;
+            while let Some(y) = x {
+                if &y == j {
+                    cycle = true;
+                    break;
+                }
+                x = primary_of(&specs, &y);
+            }
+            if !cycle {
+                let m = rng.range(0.3, 1.7) * if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
+                specs.push((j.clone(), p.clone(), m, rng.range(-0.4, 0.4)));
+                break;
+            }
+        }
+    }
+    for (j, p, m, o) in &specs {
+        let tag = format!("<joint name=\"{j}\" type=\"");
+        let start = xml.find(&tag).unwrap();
+        let end = start + xml[start..].find("</joint>").unwrap();
+        xml.insert_str(end, &format!("<mimic joint=\"{p}\" multiplier=\"{m}\" offset=\"{o}\"/>"));
+    }
+    (xml, specs)
+}
+
+/// Random trees with mimic joints (`mimic_tree_urdf`), loaded with the couplings, fixed and
+/// floating, with armature on some.
+pub fn mimic_models() -> Vec<(String, Model)> {
+    let mut v = Vec::new();
+    for seed in 0..4u64 {
+        let (xml, specs) = mimic_tree_urdf(seed, 6 + seed as usize);
+        let opts = UrdfOptions { floating_base: seed % 2 == 1, mimic: true, ..Default::default() };
+        let mut m = model_from_urdf_str(&xml, "<mimic>", &opts).unwrap();
+        if seed % 2 == 0 {
+            let arm: Vec<f64> = (0..m.nv).map(|k| 0.01 * (k + 1) as f64).collect();
+            m.set_armature(&arm).unwrap();
+        }
+        v.push((format!("mimic tree {seed} ({} mimics)", specs.len()), m));
+    }
+    v
+}

@@ -14,8 +14,8 @@ use super::urdf::check_model;
 /// Reads `bytes` as an MJCF (lossy UTF-8), lenient and strict; panics on a finding.
 pub fn run(bytes: &[u8]) {
     let xml = String::from_utf8_lossy(bytes);
-    for strict in [false, true] {
-        match model_from_mjcf_str(&xml, "fuzz.xml", &MjcfOptions { strict }) {
+    for (strict, mimic) in [(false, false), (true, false), (false, true)] {
+        match model_from_mjcf_str(&xml, "fuzz.xml", &MjcfOptions { strict, mimic }) {
             Ok(m) => {
                 check_model(&m);
                 assert_eq!(m.stiffness.len(), m.nv);

@@ -18,11 +18,21 @@ use treedyn::*;
 pub fn check_model(m: &Model) {
     let nb = m.n_bodies();
     assert!(nb >= 1 && m.parent.len() == nb && m.joints.len() == nb && m.inertias.len() == nb);
-    assert_eq!(m.joints[1..].iter().map(|j| j.nq()).sum::<usize>(), m.nq);
-    assert_eq!(m.joints[1..].iter().map(|j| j.nv()).sum::<usize>(), m.nv);
+    assert_eq!(m.joints[1..].iter().map(|j| j.nq()).sum::<usize>(), m.nq_tree);
+    assert_eq!(m.joints[1..].iter().map(|j| j.nv()).sum::<usize>(), m.nv_tree);
+    // the model's coordinates: every joint's but the mimic joints' (one each)
+    assert_eq!((1..nb).map(|i| m.joint_dims(i).0).sum::<usize>(), m.nq);
+    assert_eq!((1..nb).map(|i| m.joint_dims(i).1).sum::<usize>(), m.nv);
+    assert_eq!(m.nq_tree - m.nq, m.mimic_joints().len());
+    for x in m.mimic_joints() {
+        assert!(m.joint_dims(x.primary) == (1, 1) && x.multiplier.is_finite() && x.offset.is_finite());
+        assert!(m.mimic_of(x.primary).is_none() && m.q_index(x.joint).is_err());
+    }
+    assert!([m.lower_position_limit.len(), m.upper_position_limit.len(), m.spring_reference.len()].iter().all(|&l| l == m.nq));
+    assert!([m.velocity_limit.len(), m.effort_limit.len(), m.damping.len(), m.friction.len(), m.armature.len()].iter().all(|&l| l == m.nv));
     // every free-flyer and ball joint has its quaternion registered (check_q, normalize)
     let with_quaternion: Vec<(usize, usize)> =
-        (1..nb).filter_map(|i| m.joints[i].model.quaternion_index().map(|k| (i, m.joints[i].idx_q + k))).collect();
+        (1..nb).filter_map(|i| m.joints[i].model.quaternion_index().map(|k| (i, m.q_index(i).unwrap() + k))).collect();
     assert_eq!(m.quaternions, with_quaternion);
     for i in 1..nb {
         assert!(m.parent[i] < i, "body {i} has parent {}", m.parent[i]);
@@ -37,7 +47,7 @@ pub fn check_model(m: &Model) {
         assert!(f.body < nb && f.placement.rot.is_finite() && f.placement.trans.is_finite(), "frame {}", f.name);
     }
     assert!(m.parent_dof.iter().enumerate().all(|(k, &p)| p == model::NO_PARENT || p < k));
-    assert!(m.subtree_size.iter().enumerate().all(|(k, &s)| s >= 1 && k + s <= m.nv));
+    assert!(m.subtree_size.iter().enumerate().all(|(k, &s)| s >= 1 && k + s <= m.nv_tree));
     for w in &m.warnings {
         assert!(!w.is_empty());
     }
@@ -67,11 +77,12 @@ pub fn check_model(m: &Model) {
     }
 }
 
-/// Reads `bytes` as a URDF (lossy UTF-8) both ways; panics on a finding.
+/// Reads `bytes` as a URDF (lossy UTF-8) with and without a floating base and mimic couplings;
+/// panics on a finding.
 pub fn run(bytes: &[u8]) {
     let xml = String::from_utf8_lossy(bytes);
-    for floating_base in [false, true] {
-        let opts = UrdfOptions { floating_base, ..Default::default() };
+    for (floating_base, mimic) in [(false, false), (true, false), (false, true)] {
+        let opts = UrdfOptions { floating_base, mimic, ..Default::default() };
         match model_from_urdf_str(&xml, "fuzz.urdf", &opts) {
             Ok(m) => check_model(&m),
             Err(e) => assert!(!e.to_string().is_empty()),
@@ -228,9 +239,11 @@ pub fn generate_tree(bytes: &[u8]) -> (String, bool) {
 /// Reads the URDF tree that `bytes` generate; panics on a finding.
 pub fn run_tree(bytes: &[u8]) {
     let (xml, floating_base) = generate_tree(bytes);
-    let opts = UrdfOptions { floating_base, ..Default::default() };
-    match model_from_urdf_str(&xml, "tree.urdf", &opts) {
-        Ok(m) => check_model(&m),
-        Err(e) => assert!(!e.to_string().is_empty()),
+    for mimic in [false, true] {
+        let opts = UrdfOptions { floating_base, mimic, ..Default::default() };
+        match model_from_urdf_str(&xml, "tree.urdf", &opts) {
+            Ok(m) => check_model(&m),
+            Err(e) => assert!(!e.to_string().is_empty()),
+        }
     }
 }

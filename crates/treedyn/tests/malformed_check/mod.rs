@@ -8,7 +8,8 @@
 //!   each line matching its own warning (a line starting with `accepted because` is a further
 //!   fragment of the previous line's warning);
 //! - `<!-- loads: WHAT -->`: the model loads without warnings;
-//! - `<!-- options: floating_base -->`: load with a free-flyer; `<!-- options: strict -->`: strictly.
+//! - `<!-- options: floating_base -->`: load with a free-flyer; `<!-- options: strict -->`: strictly;
+//!   `<!-- options: mimic -->`: with the mimic couplings (`UrdfOptions::mimic`).
 //!
 //! Blank lines before the expectations (and before the declaration) are skipped.
 #![allow(dead_code)]
@@ -31,6 +32,8 @@ pub struct Case {
     pub floating_base: bool,
     /// Load with `strict`.
     pub strict: bool,
+    /// Load with `mimic`.
+    pub mimic: bool,
 }
 
 /// What loading a case gave.
@@ -55,7 +58,7 @@ pub fn cases(dir: &Path) -> Result<Vec<Case>, String> {
 fn parse_case(path: PathBuf) -> Result<Case, String> {
     let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let text = String::from_utf8_lossy(&bytes);
-    let mut case = Case { path, errors: Vec::new(), warnings: Vec::new(), floating_base: false, strict: false };
+    let mut case = Case { path, errors: Vec::new(), warnings: Vec::new(), floating_base: false, strict: false, mimic: false };
     let mut loads = false;
     for line in text.trim_start_matches('\u{feff}').lines() {
         let line = line.trim();
@@ -75,6 +78,7 @@ fn parse_case(path: PathBuf) -> Result<Case, String> {
             "loads" => loads = true,
             "options" if value == "floating_base" => case.floating_base = true,
             "options" if value == "strict" => case.strict = true,
+            "options" if value == "mimic" => case.mimic = true,
             _ => break,
         }
     }
@@ -88,7 +92,7 @@ fn parse_case(path: PathBuf) -> Result<Case, String> {
 /// Loads the case and checks its expectation; `Err` describes the mismatch.
 pub fn check(case: &Case) -> Result<Outcome, String> {
     let name = case.path.display().to_string();
-    let opts = UrdfOptions { floating_base: case.floating_base, strict: case.strict, ..Default::default() };
+    let opts = UrdfOptions { floating_base: case.floating_base, strict: case.strict, mimic: case.mimic, ..Default::default() };
     let start = Instant::now();
     let result = model_from_urdf_file(&name, &opts);
     let elapsed = start.elapsed();

@@ -39,8 +39,9 @@
 //!
 //! **What is not loaded** does not change M or the bias and is reported in one warning:
 //! actuators (their armature and damping excepted), tendons, contacts, sensors; each equality
-//! `joint` constraint gets a warning of its own (the joints are loaded independent). With
-//! [`MjcfOptions::strict`] every warning is an error instead.
+//! `joint` constraint gets a warning of its own (the joints are loaded independent), unless
+//! [`MjcfOptions::mimic`] reads it as a mimic coupling. With [`MjcfOptions::strict`] every warning
+//! is an error instead.
 
 mod assets;
 mod body;
@@ -68,6 +69,13 @@ pub struct MjcfOptions {
     /// Refuse, as an error, everything the reader otherwise accepts with a warning (actuators,
     /// tendons, contacts, equality constraints, non-linear damping, …).
     pub strict: bool,
+    /// Read every active equality `joint` constraint with `joint2` and a linear `polycoef` as a
+    /// mimic coupling ([`crate::model::mimic`]): MuJoCo's `y − y₀ = c₀ + c₁ (x − x₀)` with y, x
+    /// the qpos of `joint1`, `joint2` and y₀, x₀ their `ref`, i.e. `q₁ = c₁ q₂ + (c₀ + y₀ − c₁ x₀)`,
+    /// held exactly (MuJoCo's equality constraints are soft). A polynomial with c₂, c₃ or c₄ ≠ 0
+    /// is an error naming its line. Without it (the default) the joints are loaded independent,
+    /// with a warning.
+    pub mimic: bool,
 }
 
 /// Reads an MJCF file into a [`Model`]; includes and meshes are found relative to its folder.
@@ -195,7 +203,7 @@ fn build(text: &str, source: &str, dir: &Path, opts: &MjcfOptions) -> Result<Mod
     let mut ignored: Vec<String> = Vec::new();
     actuators(&root, &classes, &mut tree, &joint_at, &mut ignored)?;
     tendons(&root, &classes, &mut warnings, &mut ignored)?;
-    equalities(&root, &mut warnings, &mut ignored)?;
+    let couplings = equalities(&root, opts.mimic, &mut warnings, &mut ignored)?;
     let pairs: usize = root.children_named("contact").map(|c| c.children_named("pair").count()).sum();
     if tree.collision_geoms > 0 || pairs > 0 {
         let mut s = format!("contacts of {} collision geom{}", tree.collision_geoms, if tree.collision_geoms == 1 { "" } else { "s" });
@@ -236,7 +244,45 @@ fn build(text: &str, source: &str, dir: &Path, opts: &MjcfOptions) -> Result<Mod
         })
         .collect();
     let name = root.attr("model").unwrap_or("MuJoCo Model");
-    assemble(&tree, name, gravity, messages)
+    let mut m = assemble(&tree, name, gravity, messages)?;
+    couple_joints(&mut m, &tree, &joint_at, &couplings, opts.strict)?;
+    Ok(m)
+}
+
+/// An equality `joint` constraint read as a mimic coupling: its element, `joint1`, `joint2`, c₀, c₁.
+struct EqJoint<'a> {
+    e: &'a Elem,
+    joint1: &'a str,
+    joint2: &'a str,
+    c0: f64,
+    c1: f64,
+}
+
+/// Couples `joint1` of every coupling to its `joint2`, `q₁ = c₁ q₂ + c₀ + ref₁ − c₁ ref₂`; errors
+/// name the `<joint>` element of the constraint.
+fn couple_joints(m: &mut Model, tree: &Tree, joint_at: &HashMap<String, (usize, usize)>, couplings: &[EqJoint], strict: bool) -> Result<()> {
+    let mut specs = Vec::new();
+    for c in couplings {
+        let mut ends = [(0usize, 0.0f64); 2];
+        for (k, (attr, name)) in [("joint1", c.joint1), ("joint2", c.joint2)].into_iter().enumerate() {
+            let Some(&(b, j)) = joint_at.get(name) else {
+                return Err(c.e.err(format!("{attr} '{name}' is not a joint of the model")));
+            };
+            let body = m.joint_id(name).map_err(|_| c.e.err(format!("{attr} '{name}' is not a joint of the model")))?;
+            ends[k] = (body, tree.bodies[b].joints[j].reference);
+        }
+        let [(b1, ref1), (b2, ref2)] = ends;
+        specs.push(crate::model::mimic::MimicSpec { joint: b1, primary: b2, multiplier: c.c1, offset: c.c0 + ref1 - c.c1 * ref2 });
+    }
+    let warnings = m.couple(&specs).map_err(|(k, message)| couplings[k].e.err(format!("joint1 '{}' {message}", couplings[k].joint1)))?;
+    for (k, w) in warnings {
+        let e = couplings[k].e;
+        if strict {
+            return Err(e.err(format!("joint1 '{}': {w} (refused: strict)", couplings[k].joint1)));
+        }
+        m.warnings.push(format!("{}:{}: {}: joint1 '{}': {w}", e.file, e.line, e.describe(), couplings[k].joint1));
+    }
+    Ok(())
 }
 
 /// `<option gravity>` with `<flag gravity="disable">`; fluid forces are not modelled.
@@ -347,17 +393,38 @@ fn tendons(root: &Elem, classes: &Classes, warnings: &mut Warnings, ignored: &mu
 }
 
 /// Equality constraints: a `joint` coupling gets a warning of its own, the others are counted.
-fn equalities(root: &Elem, warnings: &mut Warnings, ignored: &mut Vec<String>) -> Result<()> {
+fn equalities<'a>(root: &'a Elem, mimic: bool, warnings: &mut Warnings, ignored: &mut Vec<String>) -> Result<Vec<EqJoint<'a>>> {
     let mut others = 0;
+    let mut couplings = Vec::new();
     for sec in root.children_named("equality") {
         for q in &sec.children {
-            if q.tag == "joint" {
+            let active = q.boolean("active")?.unwrap_or(true);
+            if q.tag == "joint" && mimic && active && q.attr("joint2").is_some() {
+                let (Some(joint1), Some(joint2)) = (q.attr("joint1"), q.attr("joint2")) else {
+                    return Err(q.err("has no joint1: a joint coupling needs joint1 and joint2"));
+                };
+                let c = q.nums("polycoef", 1, 5)?.unwrap_or_else(|| vec![0.0, 1.0]);
+                let coef = |k: usize| c.get(k).copied().unwrap_or(if k == 1 { 1.0 } else { 0.0 });
+                if let Some(k) = (2..5).find(|&k| coef(k) != 0.0) {
+                    return Err(q.err(format!(
+                        "polycoef '{}' is not linear (c{k} = {}): only q1 = c0 + c1 q2 is a mimic coupling",
+                        q.attr("polycoef").unwrap_or_default(),
+                        coef(k)
+                    )));
+                }
+                couplings.push(EqJoint { e: q, joint1, joint2, c0: coef(0), c1: coef(1) });
+            } else if q.tag == "joint" {
                 let j1 = q.attr("joint1").unwrap_or("?");
                 let coupling = match q.attr("joint2") {
                     Some(j2) => format!("couples joint '{j1}' to joint '{j2}' (polycoef {})", q.attr("polycoef").unwrap_or("0 1 0 0 0")),
                     None => format!("fixes joint '{j1}'"),
                 };
-                warnings.push(q, &format!("{coupling}: loaded as independent joints, the constraint is ignored"));
+                let why = match (mimic, active) {
+                    (true, false) => " (inactive, active=\"false\")",
+                    (true, true) => " (without joint2: not a coupling of two joints)",
+                    _ => "",
+                };
+                warnings.push(q, &format!("{coupling}: loaded as independent joints{why}, the constraint is ignored"));
             } else {
                 others += 1;
             }
@@ -366,7 +433,7 @@ fn equalities(root: &Elem, warnings: &mut Warnings, ignored: &mut Vec<String>) -
     if others > 0 {
         ignored.push(format!("{others} equality constraint{}", if others == 1 { "" } else { "s" }));
     }
-    Ok(())
+    Ok(couplings)
 }
 
 /// The treedyn model of the body tree.
