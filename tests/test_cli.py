@@ -163,3 +163,35 @@ def test_info_check_and_simulate_on_the_bundled_mjcf_humanoid(tmp_path, capsys):
         assert z["q"].shape == (101, 21) and np.allclose(np.linalg.norm(z["q"][:, 3:7], axis=1), 1.0)
     assert main(["info", models_xml, "--floating-base"]) == 2
     assert "floating_base applies to URDF only" in capsys.readouterr().err
+
+
+def test_info_check_and_simulate_a_gripper_with_mimic(tmp_path, capsys):
+    """pybullet's xarm6_with_gripper: five joints mimic drive_joint; with --mimic the model has the
+    7 independent coordinates, info shows each mimic joint's rule, check passes, simulate runs on
+    q (7,) and writes the tree's motion into the replay."""
+    pybullet_data = pytest.importorskip("pybullet_data")
+    import numpy as np
+
+    path = str(pathlib.Path(pybullet_data.getDataPath()) / "xarm" / "xarm6_with_gripper.urdf")
+    assert main(["info", path, "--mimic"]) == 0
+    out = capsys.readouterr().out
+    assert "nq, nv     7, 7 independent (5 mimic joints; the tree's 12, 12)" in out
+    assert "left_finger_joint" in out and "mimic: q = 1 * drive_joint" in out
+    assert main(["info", path]) == 0
+    captured = capsys.readouterr()
+    assert "nq, nv     12, 12" in captured.out and "mimics joint 'drive_joint'" in captured.err
+    assert main(["check", path, "--mimic", "--states", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "0 failed" in out and "mimics drive_joint: q = 1 q_drive_joint + 0" in out
+    npz, html = tmp_path / "run.npz", tmp_path / "run.html"
+    rc = main(["simulate", path, "--mimic", "--duration", "0.2", "--q0", "0,0.3,-0.5,0,0.4,0,0.6",
+               "--out", str(npz), "--html", str(html), "--no-progress"])
+    assert rc == 0, capsys.readouterr().err
+    out = capsys.readouterr().out
+    assert "samples 201" in out and "relative energy drift" in out
+    with np.load(npz) as z:
+        assert z["q"].shape == (201, 7)
+    assert html.stat().st_size > 1000
+    # a q0 of the tree's size is refused, naming the argument and the expected shape
+    assert main(["simulate", path, "--mimic", "--duration", "0.1", "--q0", ",".join(["0"] * 12), "--no-progress"]) == 2
+    assert "(7,)" in capsys.readouterr().err

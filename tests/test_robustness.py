@@ -20,7 +20,7 @@ EXPECT = re.compile(r"^<!--\s*(error|warning|loads|options):\s*(.*?)\s*-->$")
 def expectations(path):
     """(kind, fragments, options) from the file's first lines, as crates/treedyn/tests/malformed_check
     reads them: kind is 'error' (fragments of the message), 'warning' (one list of fragments per
-    warning) or 'loads'; options are the keyword arguments of from_urdf (floating_base, strict)."""
+    warning) or 'loads'; options are the keyword arguments of from_urdf (floating_base, strict, mimic)."""
     errors, warns, loads, options = [], [], False, {}
     text = path.read_bytes().decode("utf-8", errors="replace").lstrip("\ufeff")
     for line in text.splitlines():
@@ -39,7 +39,7 @@ def expectations(path):
             warns.append([value])
         elif key == "loads":
             loads = True
-        elif key == "options" and value in ("floating_base", "strict"):
+        elif key == "options" and value in ("floating_base", "strict", "mimic"):
             options[value] = True
     kinds = [k for k, present in (("error", errors), ("warning", warns), ("loads", loads)) if present]
     assert len(kinds) == 1, f"{path.name}: needs exactly one kind of expectation"

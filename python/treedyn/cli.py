@@ -18,7 +18,7 @@ from .models import bundled_model_names, load
 def _load(args) -> Model:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        model = load(args.model, floating_base=args.floating_base, strict=args.strict)
+        model = load(args.model, floating_base=args.floating_base, strict=args.strict, mimic=args.mimic)
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)
     armature = getattr(args, "armature", None)
@@ -110,7 +110,12 @@ def cmd_inverse_dynamics(args) -> int:
 def cmd_info(args) -> int:
     model = _load(args)
     print(f"model      {model.name}  ({args.model})")
-    print(f"nq, nv     {model.nq}, {model.nv}")
+    mimics = {j: (p, m, o) for j, p, m, o in model.mimic_joints}
+    if mimics:
+        print(f"nq, nv     {model.nq}, {model.nv} independent ({len(mimics)} mimic joint{'s' if len(mimics) > 1 else ''}; "
+              f"the tree's {model.nq_tree}, {model.nv_tree})")
+    else:
+        print(f"nq, nv     {model.nq}, {model.nv}")
     print(f"bodies     {model.n_bodies} (body 0 '{model.body_names[0]}' fixed)")
     per = "MJCF body and site" if model.source_format == "mjcf" else "URDF link"
     print(f"frames     {len(model.frame_names)} (one per {per})")
@@ -125,10 +130,16 @@ def cmd_info(args) -> int:
     print(header)
     print("-" * len(header))
     for i, name in enumerate(model.joint_names, start=1):
-        iq, iv = model.q_index(name), model.v_index(name)
-        nq, nv = model.joint_dims(name)
         parent = model.body_names[model.parents[i]]
         link = f"{parent} -> {model.body_names[i]}"
+        if name in mimics:
+            # no coordinate of its own: it follows its primary's
+            p, m, o = mimics[name]
+            rule = f"= {m:g} * {p}" + (f" {'+' if o >= 0 else '-'} {abs(o):g}" if o != 0 else "")
+            print(f"{i:>3}  {name:<24} {model.joint_types[i - 1]:<10} {link:<36} {'-':>5} {'-':>5} {masses[i]:>9.4g}  mimic: q {rule}")
+            continue
+        iq, iv = model.q_index(name), model.v_index(name)
+        nq, nv = model.joint_dims(name)
         if nq == 1 and np.isfinite(lo[iq]):
             lim = f"[{lo[iq]:.4g}, {hi[iq]:.4g}]"
         elif nq == 1:
@@ -191,6 +202,9 @@ def main(argv: list[str] | None = None) -> int:
         p.add_argument("--strict", action="store_true",
                        help="refuse what is otherwise loaded with a warning (URDF: link inertias breaking the triangle "
                             "inequality, reversed limits, stray dots in numbers; MJCF: what treedyn does not read)")
+        p.add_argument("--mimic", action="store_true",
+                       help="couple mimic joints to their primaries (URDF <mimic>; MJCF equality joint constraints "
+                            "with a linear polycoef): q and v hold the independent coordinates only")
 
     p = sub.add_parser("info", help="print the model's joints, bodies and mass", description="Print a model summary.")
     add_model_args(p)

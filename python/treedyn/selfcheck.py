@@ -102,6 +102,7 @@ def kinematic_tree(model: Model) -> list[str]:
     for i in range(1, model.n_bodies):
         children.setdefault(model.parents[i], []).append(i)
     masses = model.body_masses
+    mimics = {j: (p, m, o) for j, p, m, o in model.mimic_joints}
     lines = [f"{model.body_names[0]}  (fixed, {masses[0]:.4g} kg)"]
 
     def walk(b: int, prefix: str) -> None:
@@ -109,9 +110,13 @@ def kinematic_tree(model: Model) -> list[str]:
         for n, c in enumerate(kids):
             last = n == len(kids) - 1
             joint = model.joint_names[c - 1]
+            rule = ""
+            if joint in mimics:
+                p, m, o = mimics[joint]
+                rule = f", mimics {p}: q = {m:g} q_{p} {'+' if o >= 0 else '-'} {abs(o):g}"
             lines.append(
                 f"{prefix}{'`-- ' if last else '|-- '}{model.body_names[c]}  "
-                f"({joint}: {model.joint_types[c - 1]}, {masses[c]:.4g} kg)"
+                f"({joint}: {model.joint_types[c - 1]}{rule}, {masses[c]:.4g} kg)"
             )
             walk(c, prefix + ("    " if last else "|   "))
 
@@ -149,7 +154,10 @@ def model_warnings(model: Model, states: int = 5, seed: int = 0) -> list[str]:
         lam = np.linalg.eigvalsh(0.5 * (inertias[i] + inertias[i].T))
         if m > 0.0 and lam[0] < TINY_INERTIA * m * size * size:
             out.append(f"{who} has a zero or tiny principal moment of inertia ({lam[0]:.3g} kg m^2)")
+    mimic = {j for j, _, _, _ in model.mimic_joints}
     for j, name in enumerate(model.joint_names):
+        if name in mimic:
+            continue  # no coordinate of its own (its limits narrow its primary's)
         kind = model.joint_types[j]
         iq = model.q_index(name)
         if kind in ("revolute", "prismatic") and not np.isfinite(model.upper_position_limit[iq]):
@@ -165,6 +173,8 @@ def model_warnings(model: Model, states: int = 5, seed: int = 0) -> list[str]:
             worst_pivot[k] = min(worst_pivot.get(k, np.inf), d[k] / max(d.max(), 1e-300))
         conds.append(np.linalg.cond(M))
     for j, name in enumerate(model.joint_names):
+        if name in mimic:
+            continue
         iv = model.v_index(name)
         nq, nv = model.joint_dims(name)
         r = min((worst_pivot[k] for k in range(iv, iv + nv)), default=1.0)

@@ -1,4 +1,5 @@
-//! Operations on the configuration manifold: neutral, random, integrate, difference, normalize.
+//! Operations on the configuration manifold: neutral, random, integrate, difference, normalize, and
+//! the tree's configuration of a model with mimic joints.
 
 use crate::prelude::*;
 
@@ -11,6 +12,22 @@ pub(crate) fn seed_from_clock() -> u64 {
 
 #[pymethods]
 impl PyModel {
+    /// The tree's configuration (nq_tree,) of q (nq,): every joint's coordinate, the mimic
+    /// joints' multiplier · q_primary + offset included (q itself without mimic joints); batched
+    /// over a leading axis.
+    #[pyo3(signature = (q, out=None))]
+    fn tree_configuration<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
+        let q = input(q, "q", self.model.nq, true)?;
+        run(py, &self.model, &self.work, [&q], ["q"], out, &[self.model.nq_tree], |m, _d, [q], o| {
+            m.check_q(q)?;
+            match m.coupling.as_deref() {
+                Some(c) => c.tree_configuration(q, o),
+                None => o.copy_from_slice(q),
+            }
+            Ok(())
+        })
+    }
+
     /// The neutral configuration (nq,).
     fn neutral<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let mut q = vec![0.0; self.model.nq];

@@ -35,17 +35,20 @@ impl PyModel {
     /// Loads a URDF from a file path or an XML string. What other tools read is read too, with
     /// a warning saying what was fixed up (an inertia that breaks the triangle inequality but is
     /// positive definite, an XML declaration after blank lines, NUL bytes at the end); `strict`
-    /// refuses the inertia.
+    /// refuses the inertia. `mimic=True` couples every joint with a `<mimic>` to the joint it
+    /// names (q = multiplier · q_joint + offset; its coordinate leaves q and v, see
+    /// `mimic_joints`); by default a mimic joint is loaded independent, with a warning.
     #[staticmethod]
-    #[pyo3(signature = (path_or_xml, floating_base=false, gravity=None, *, strict=false))]
+    #[pyo3(signature = (path_or_xml, floating_base=false, gravity=None, *, strict=false, mimic=false))]
     fn from_urdf(
         py: Python<'_>,
         path_or_xml: &Bound<'_, PyAny>,
         floating_base: bool,
         gravity: Option<&Bound<'_, PyAny>>,
         strict: bool,
+        mimic: bool,
     ) -> PyResult<Self> {
-        let mut opts = UrdfOptions { floating_base, strict, ..Default::default() };
+        let mut opts = UrdfOptions { floating_base, strict, mimic, ..Default::default() };
         if let Some(g) = gravity {
             if !g.is_none() {
                 let g = in1(g, "gravity", 3)?;
@@ -73,11 +76,14 @@ impl PyModel {
     /// found relative to the working directory). q is MuJoCo's qpos; v is its qvel but for free
     /// joints, whose v is the body twist [ω; v] in the body frame (`treedyn.interop.mujoco`
     /// converts). Warnings (what is not loaded) are raised as `UserWarning`; with `strict=True`
-    /// each is a `ModelError` instead.
+    /// each is a `ModelError` instead. `mimic=True` reads every active equality `joint`
+    /// constraint with `joint2` and a linear `polycoef` as a mimic coupling (held exactly; a
+    /// non-linear polycoef is a `ModelError`); by default such joints are loaded independent, with
+    /// a warning.
     #[staticmethod]
-    #[pyo3(signature = (path_or_xml, *, strict=false))]
-    fn from_mjcf(py: Python<'_>, path_or_xml: &Bound<'_, PyAny>, strict: bool) -> PyResult<Self> {
-        let opts = MjcfOptions { strict };
+    #[pyo3(signature = (path_or_xml, *, strict=false, mimic=false))]
+    fn from_mjcf(py: Python<'_>, path_or_xml: &Bound<'_, PyAny>, strict: bool, mimic: bool) -> PyResult<Self> {
+        let opts = MjcfOptions { strict, mimic };
         let text = text_of(py, path_or_xml)?;
         let (model, xml, path) = if is_xml(&text) {
             (model_from_mjcf_str(&text, "<string>", &opts), text, None)

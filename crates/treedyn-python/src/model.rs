@@ -269,20 +269,55 @@ impl PyModel {
         PyArray1::from_vec(py, v).reshape([self.model.n_bodies(), 3, 3])
     }
 
-    /// First index in q of joint `name`.
+    /// First index in q of joint `name`; a mimic joint has none: ValueError naming the joint it
+    /// copies.
     fn q_index(&self, name: &str) -> PyResult<usize> {
-        Ok(self.model.joints[self.model.joint_id(name).map_err(to_py)?].idx_q)
+        self.model.q_index(self.model.joint_id(name).map_err(to_py)?).map_err(to_py)
     }
 
-    /// First index in v of joint `name`.
+    /// First index in v of joint `name`; a mimic joint has none: ValueError naming the joint it
+    /// copies.
     fn v_index(&self, name: &str) -> PyResult<usize> {
-        Ok(self.model.joints[self.model.joint_id(name).map_err(to_py)?].idx_v)
+        self.model.v_index(self.model.joint_id(name).map_err(to_py)?).map_err(to_py)
     }
 
-    /// (nq, nv) of joint `name`.
+    /// (nq, nv) of joint `name` in q and v: (0, 0) for a mimic joint (its coordinate is its
+    /// primary's).
     fn joint_dims(&self, name: &str) -> PyResult<(usize, usize)> {
-        let j = &self.model.joints[self.model.joint_id(name).map_err(to_py)?];
-        Ok((j.nq(), j.nv()))
+        Ok(self.model.joint_dims(self.model.joint_id(name).map_err(to_py)?))
+    }
+
+    /// The mimic joints: a list of (joint, primary, multiplier, offset), joint names, with
+    /// q_joint = multiplier · q_primary + offset (chains resolved to the independent primary);
+    /// empty unless loaded with mimic=True.
+    #[getter]
+    fn mimic_joints(&self) -> Vec<(String, String, f64, f64)> {
+        let m = &self.model;
+        m.mimic_joints().iter().map(|x| (m.joints[x.joint].name.clone(), m.joints[x.primary].name.clone(), x.multiplier, x.offset)).collect()
+    }
+
+    /// Number of coordinates of the tree, mimic joints included (nq without mimic joints).
+    #[getter]
+    fn nq_tree(&self) -> usize {
+        self.model.nq_tree
+    }
+
+    /// Number of velocity coordinates of the tree, mimic joints included (nv without mimic joints).
+    #[getter]
+    fn nv_tree(&self) -> usize {
+        self.model.nv_tree
+    }
+
+    /// The coupling matrix G (nv_tree, nv) of v_tree = G v (the identity without mimic joints).
+    #[getter]
+    fn coupling_matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let (nt, n) = (self.model.nv_tree, self.model.nv);
+        let mut g = vec![0.0; nt * n];
+        match self.model.coupling.as_deref() {
+            Some(c) => (0..nt).for_each(|t| g[t * n + c.v_source[t]] = c.v_scale[t]),
+            None => (0..n).for_each(|k| g[k * n + k] = 1.0),
+        }
+        out2(py, &g, nt, n)
     }
 
     /// The armature (rotor inertia) per coordinate of v (nv,).

@@ -77,7 +77,9 @@ class MujocoMap:
 
     Raises:
         ValueError: the treedyn model has joint types MuJoCo does not (a URDF planar joint), or
-            the two models do not line up (naming the first joint that differs).
+            mimic joints (loaded with ``mimic=True``: its q and v hold the independent
+            coordinates only, MuJoCo's qpos and qvel every joint), or the two models do not line
+            up (naming the first joint that differs).
 
     Attributes:
         td_model, mj_model: the models.
@@ -89,6 +91,15 @@ class MujocoMap:
         self.td_model = td_model
         self.mj_model = mj_model
         self.nq, self.nv = int(td_model.nq), int(td_model.nv)
+        mimics = list(getattr(td_model, "mimic_joints", []))
+        if mimics:
+            raise ValueError(
+                f"the treedyn model has mimic joints ({', '.join(repr(m[0]) for m in mimics)}): its q (nq={self.nq}) and "
+                f"v (nv={self.nv}) are the independent coordinates, MuJoCo's qpos and qvel hold every joint "
+                f"(nq_tree={td_model.nq_tree}); map them yourself with qpos = model.tree_configuration(q), "
+                "qvel = model.coupling_matrix @ v and M = Gᵀ M_mj G (G = model.coupling_matrix), or load "
+                "the MJCF without mimic=True"
+            )
         names, types = list(td_model.joint_names), list(td_model.joint_types)
         self.free: list[tuple[int, int]] = []
         for name, kind in zip(names, types):

@@ -35,6 +35,12 @@ treedyn's CoM is ``(data.mass[0] * com_pin + I0.mass * I0.lever) / (data.mass[0]
 and its potential energy is ``pe_pin - I0.mass * gravity · I0.lever``. Floating-base models
 agree directly (``I0`` is zero).
 
+Mimic joints: a treedyn model loaded with ``mimic=True`` maps to a Pinocchio model built with
+``pinocchio.buildModelFromUrdf(path, mimic=True)`` (``JointModelMimic`` joints). Both keep only the
+independent coordinates in q and v (a mimic joint has no coordinate of its own in either), so the
+maps below are the same permutations; :class:`PinocchioMap` checks that each mimic joint follows
+the same primary with the same multiplier (Pinocchio's ``scaling``) and offset in both.
+
 Revolute and prismatic joints map one to one. Velocity-like vectors (``v``, ``a``, ``τ``) only
 need a permutation plus the free-flyer half swap, so joint-space matrices (mass matrix, Coriolis
 matrix, inverse mass matrix) and Jacobian columns are permuted the same way.
@@ -168,14 +174,17 @@ class PinocchioMap:
 
     Raises:
         ValueError: a joint exists in one model but not the other, a joint has a different type or
-            dimension in the two models, or the total ``nq``/``nv`` disagree.
+            dimension in the two models, a joint is a mimic joint in one model only or follows
+            another primary, multiplier or offset, or the total ``nq``/``nv`` disagree.
         NotImplementedError: a joint type this map cannot convert (e.g. a Pinocchio ZYX spherical
             or composite joint, or a treedyn planar joint whose plane normal is not the joint
             frame's z axis, which Pinocchio cannot represent: its URDF parser ignores the axis).
 
     Attributes:
         td_model, pin_model: the two models.
-        joints: list of :class:`JointMap`, in treedyn's joint order.
+        joints: list of :class:`JointMap`, in treedyn's joint order (mimic joints left out: they
+            have no coordinates).
+        mimic_joints: the names of the mimic joints (checked to agree in both models).
         nq, nv: treedyn's ``nq`` and ``nv``; pin_nq: Pinocchio's ``nq`` (nv is shared).
         v_perm: integer array (nv,) with ``v_pin = v_td[v_perm]`` (free-flyer halves included).
         v_perm_inv: integer array (nv,) with ``v_td = v_pin[v_perm_inv]``.
@@ -202,12 +211,22 @@ class PinocchioMap:
                 "(load both with the same floating-base choice)"
             )
 
+        td_mimics = {j: (p, m, o) for j, p, m, o in getattr(td_model, "mimic_joints", [])}
+        pin_mimics = {}
+        for k, jid in enumerate(getattr(pin_model, "mimicking_joints", [])):
+            primary = int(pin_model.mimicked_joints[k])
+            pj = pin_model.joints[int(jid)].extract()
+            pin_mimics[pin_names[int(jid)]] = (pin_names[primary], float(pj.scaling), float(pj.offset))
+        self.mimic_joints = sorted(td_mimics)
         joints = []
         for name, kind in zip(td_names, td_types):
             kind = _MJCF_KINDS.get(kind, kind)
             pid = pin_index[name]
             pj = pin_model.joints[pid]
             shortname = pj.shortname()
+            if name in td_mimics or name in pin_mimics or shortname == "JointModelMimic":
+                self._check_mimic(name, td_mimics.get(name), pin_mimics.get(name))
+                continue  # no coordinate of its own in either model
             pkind = _pin_kind(shortname)
             if kind not in _DIMS:
                 raise NotImplementedError(f"joint '{name}': treedyn joint type '{kind}' is not supported")
@@ -262,6 +281,26 @@ class PinocchioMap:
                 self._check_planar_normal(j)
 
     # ------------------------------------------------------------------ helpers
+
+    @staticmethod
+    def _check_mimic(name: str, td: tuple | None, pin: tuple | None) -> None:
+        """Joint ``name`` is a mimic joint in both models, of the same primary with the same
+        multiplier and offset; ValueError naming what differs otherwise."""
+        if td is None:
+            raise ValueError(
+                f"joint '{name}' is a mimic joint in Pinocchio (built with mimic=True) but independent in treedyn: "
+                "load the treedyn model with mimic=True too"
+            )
+        if pin is None:
+            raise ValueError(
+                f"joint '{name}' is a mimic joint in treedyn (loaded with mimic=True) but not in Pinocchio: build "
+                "Pinocchio's with pinocchio.buildModelFromUrdf(path, mimic=True)"
+            )
+        if td[0] != pin[0] or not np.allclose(td[1:], pin[1:], rtol=1e-12, atol=1e-12):
+            raise ValueError(
+                f"mimic joint '{name}': treedyn has q = {td[1]:g} q_{td[0]} + {td[2]:g}, Pinocchio "
+                f"q = {pin[1]:g} q_{pin[0]} + {pin[2]:g}"
+            )
 
     def _check_planar_normal(self, j: JointMap) -> None:
         """Pinocchio's planar joint always moves in the joint frame's xy plane; check treedyn's does too."""
