@@ -23,7 +23,15 @@ MODELS = [
     # dm_control's humanoid: a free torso, 21 hinges, several in one body (Pinocchio's MJCF
     # parser makes those composite joints)
     ("humanoid_mjcf", "dm_control/suite/humanoid.xml", False),
+    # pybullet's xarm6 with its gripper, the five gripper joints mimicking drive_joint, read with
+    # mimic=True by both libraries (7 independent coordinates, a 12-joint tree); Pinocchio's ABA and
+    # M⁻¹ refuse mimic joints: its forward dynamics is timed as crba + nonLinearEffects + a Cholesky
+    # solve of M (M⁻¹ as crba + the Cholesky inverse), and it has no derivatives for them
+    ("xarm_gripper_mimic", "pybullet_data/xarm/xarm6_with_gripper.urdf", False),
 ]
+
+# the models read with mimic=True
+MIMIC = {"xarm_gripper_mimic"}
 
 # (key, label) in table order; the keys are the names used in every JSON result
 ALGORITHMS = [
@@ -59,13 +67,13 @@ def model_format(rel: str) -> str:
 
 
 def model_path(rel: str) -> str:
-    if model_format(rel) == "mjcf":
+    if model_format(rel) == "mjcf" or rel.startswith("pybullet_data/"):
         return os.path.join(sysconfig.get_paths()["purelib"], rel)
     return os.path.join(robots_dir(), rel)
 
 
-def load_pair(path: str, fmt: str, floating: bool):
-    """(treedyn model, Pinocchio model) of one file."""
+def load_pair(path: str, fmt: str, floating: bool, mimic: bool = False):
+    """(treedyn model, Pinocchio model) of one file; with `mimic`, both couple the mimic joints."""
     import warnings
 
     import pinocchio as pin
@@ -74,9 +82,29 @@ def load_pair(path: str, fmt: str, floating: bool):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # mimic joints, tiny inertias, MJCF actuators: reported by treedyn
         if fmt == "mjcf":
-            return treedyn.Model.from_mjcf(path), pin.buildModelFromMJCF(path)
-        td = treedyn.Model.from_urdf(path, floating_base=floating)
-    return td, (pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer()) if floating else pin.buildModelFromUrdf(path))
+            return treedyn.Model.from_mjcf(path, mimic=mimic), pin.buildModelFromMJCF(path)
+        td = treedyn.Model.from_urdf(path, floating_base=floating, mimic=mimic)
+    root = (pin.JointModelFreeFlyer(),) if floating else ()
+    return td, pin.buildModelFromUrdf(path, *root, mimic=mimic)
+
+
+def pin_forward_dynamics(pin, pm, pd, q, v, tau):
+    """q̈ of a Pinocchio model whose ABA refuses mimic joints: M (crba, upper triangle) and the
+    bias (nonLinearEffects), then a Cholesky solve of M q̈ = τ − c̃."""
+    import numpy as np
+
+    M = pin.crba(pm, pd, q)
+    b = pin.nonLinearEffects(pm, pd, q, v)
+    c = np.linalg.cholesky(np.triu(M) + np.triu(M, 1).T)
+    return np.linalg.solve(c.T, np.linalg.solve(c, tau - b))
+
+
+def pin_inverse_mass_matrix(pin, pm, pd, q):
+    """M⁻¹ of a Pinocchio model whose computeMinverse refuses mimic joints, by Cholesky."""
+    import numpy as np
+
+    M = pin.crba(pm, pd, q)
+    return np.linalg.inv(np.triu(M) + np.triu(M, 1).T)
 
 
 class PositionalMap:

@@ -36,7 +36,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from models import ALGORITHMS, default_states_dir, load_pair  # noqa: E402
+from models import ALGORITHMS, default_states_dir, load_pair, pin_forward_dynamics, pin_inverse_mass_matrix  # noqa: E402
 from states import import_treedyn  # noqa: E402
 
 
@@ -76,7 +76,7 @@ def list_models(states_dir: str) -> list[str]:
 def load(h: dict):
     """(treedyn model, pinocchio model, pinocchio data) for the header h."""
     import_treedyn()
-    td, pm = load_pair(h["path"], h["format"], h["floating"])
+    td, pm = load_pair(h["path"], h["format"], h["floating"], h.get("mimic", False))
     if (td.nq, td.nv, pm.nq, pm.nv) != (h["nq"], h["nv"], h["pin_nq"], h["nv"]):
         raise SystemExit(f"{h['name']}: the models do not match the states' dimensions")
     return td, pm, pm.createData()
@@ -156,11 +156,18 @@ def bench_model(h: dict, count: int, repeats: int, min_s: float) -> dict:
             lambda q, v, t: pin.computeABADerivatives(pm, pd, q, v, t), list(zip(pq, pv, pt)),
         ),
     }
-    out = {"nq": h["nq"], "nv": h["nv"], "states": n, "frame": frame, "treedyn": {}, "pinocchio": {}}
+    if h.get("mimic"):
+        # Pinocchio's ABA, computeMinverse and derivatives refuse mimic joints: forward dynamics
+        # by crba + nonLinearEffects + a Cholesky solve, M⁻¹ by crba + an inverse, no derivatives
+        cases["aba"] = cases["aba"][:2] + (lambda q, v, t: pin_forward_dynamics(pin, pm, pd, q, v, t), cases["aba"][3])
+        cases["minv"] = cases["minv"][:2] + (lambda q: pin_inverse_mass_matrix(pin, pm, pd, q), cases["minv"][3])
+        for key in ("rnea_derivatives", "aba_derivatives"):
+            cases[key] = cases[key][:2] + (None, None)
+    out = {"nq": h["nq"], "nv": h["nv"], "states": n, "frame": frame, "mimic": bool(h.get("mimic")), "treedyn": {}, "pinocchio": {}}
     for key, _label in ALGORITHMS:
         f_td, a_td, f_pin, a_pin = cases[key]
         out["treedyn"][key] = round(per_call_ns(f_td, a_td, repeats, min_s), 1)
-        out["pinocchio"][key] = round(per_call_ns(f_pin, a_pin, repeats, min_s), 1)
+        out["pinocchio"][key] = None if f_pin is None else round(per_call_ns(f_pin, a_pin, repeats, min_s), 1)
     return out
 
 

@@ -289,6 +289,18 @@ def report(build_times: dict, wall: float | None, load_before: str, load_after: 
         f"Jacobian frames (the link of treedyn's last joint): {frames}.",
         "",
     ]
+    mimic = [m for m, r in py_api["models"].items() if r.get("mimic")]
+    if mimic:
+        out += [
+            f"Mimic joints ({', '.join(mimic)}): both libraries read the file with its mimic joints coupled "
+            "(treedyn `mimic=True`, Pinocchio `urdf::buildModel(path, model, false, true)`), so that both have the "
+            "independent coordinates only. Pinocchio's `aba`, `computeMinverse` and derivatives refuse mimic joints: "
+            "its ABA column there times `crba` + `nonLinearEffects` + a Cholesky solve of M (Eigen's LLT; from "
+            "Python `numpy.linalg.cholesky` and two solves), its M⁻¹ column `crba` + the Cholesky inverse, and its "
+            "derivatives are left out (–). treedyn's `aba` of such a model is its own joint-space solve (CRBA and "
+            "RNEA on the tree, the reduction by the coupling, a dense Cholesky).",
+            "",
+        ]
     if problems:
         out += ["**CHECKSUM MISMATCH** (the programs did not compute the same thing):", ""]
         out += [f"- {p}" for p in problems] + [""]

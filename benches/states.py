@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from models import MODELS, PositionalMap, default_states_dir, load_pair, model_format, model_path  # noqa: E402
+from models import MIMIC, MODELS, PositionalMap, default_states_dir, load_pair, model_format, model_path, pin_forward_dynamics  # noqa: E402
 
 
 def import_treedyn():
@@ -48,7 +48,7 @@ def load_models(name: str, rel: str, floating: bool):
     path = model_path(rel)
     if not os.path.exists(path):
         raise SystemExit(f"{name}: model file not found: {path} (is its wheel installed in this Python?)")
-    td, pm = load_pair(path, model_format(rel), floating)
+    td, pm = load_pair(path, model_format(rel), floating, name in MIMIC)
     return td, pm, (PositionalMap(td, pm) if model_format(rel) == "mjcf" else PinocchioMap(td, pm))
 
 
@@ -80,7 +80,8 @@ def generate(name: str, rel: str, floating: bool, order: int, count: int, seed: 
         t_td = np.asarray(td.rnea(q[k], v[k], a[k]))
         t_pin = pmap.v_from_pin(pin.rnea(pm, data, q_pin[k], v_pin[k], a_pin[k]))
         dd_td = np.asarray(td.aba(q[k], v[k], tau[k]))
-        dd_pin = pmap.v_from_pin(pin.aba(pm, data, q_pin[k], v_pin[k], tau_pin[k]))
+        fd = pin_forward_dynamics if name in MIMIC else lambda pin, pm, pd, q, v, t: pin.aba(pm, pd, q, v, t)
+        dd_pin = pmap.v_from_pin(fd(pin, pm, data, q_pin[k], v_pin[k], tau_pin[k]))
         err = max(np.abs(t_td - t_pin).max() / (1 + np.abs(t_td).max()), np.abs(dd_td - dd_pin).max() / (1 + np.abs(dd_td).max()))
         if not err < 1e-8:
             raise SystemExit(f"{name}: state {k}: treedyn and Pinocchio disagree (relative error {err:.2e})")
@@ -98,6 +99,7 @@ def generate(name: str, rel: str, floating: bool, order: int, count: int, seed: 
         "path": model_path(rel),
         "format": model_format(rel),
         "floating": floating,
+        "mimic": name in MIMIC,
         "nq": nq,
         "nv": nv,
         "pin_nq": pin_nq,

@@ -9,6 +9,12 @@
 // Built twice by build.sh: "as shipped" (-DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION, no -march: the
 // calls resolve to the precompiled code of libpinocchio_default.so that the Python bindings run)
 // and "native" (-O3 -march=native: the algorithms compiled from the headers).
+//
+// A model whose header says "mimic": true is built with its mimic joints coupled
+// (urdf::buildModel(path, model, verbose = false, mimic = true)). Pinocchio's aba, computeMinverse
+// and derivatives refuse mimic joints: "aba" is then timed as crba + nonLinearEffects + a Cholesky
+// solve of M (Eigen's LLT on the symmetrised M) and "minv" as crba + the Cholesky inverse; the
+// derivatives are reported as null.
 
 #include <pinocchio/algorithm/aba-derivatives.hpp>
 #include <pinocchio/algorithm/aba.hpp>
@@ -21,6 +27,8 @@
 #include <pinocchio/multibody/model.hpp>
 #include <pinocchio/parsers/urdf.hpp>
 #include <pinocchio/parsers/mjcf.hpp>
+
+#include <Eigen/Cholesky>
 
 #include <algorithm>
 #include <chrono>
@@ -73,7 +81,7 @@ static std::string json_value(const std::string & text, const std::string & key)
 struct States
 {
   std::string name, path, format, frame;
-  bool floating = false;
+  bool floating = false, mimic = false;
   int order = 0, nq = 0, nv = 0, count = 0;
   std::vector<VectorXd> q, v, a, tau;
 };
@@ -90,6 +98,7 @@ static States read_states(const fs::path & header_path)
   s.format = json_value(h, "format");
   s.frame = json_value(h, "frame");
   s.floating = json_value(h, "floating") == "true";
+  s.mimic = h.find("\"mimic\":") != std::string::npos && json_value(h, "mimic") == "true";
   s.order = std::stoi(json_value(h, "order"));
   s.nq = std::stoi(json_value(h, "pin_nq"));
   s.nv = std::stoi(json_value(h, "nv"));
@@ -219,9 +228,9 @@ int main(int argc, char ** argv)
     if (s.format == "mjcf")
       pinocchio::mjcf::buildModel(s.path, model);
     else if (s.floating)
-      pinocchio::urdf::buildModel(s.path, pinocchio::JointModelFreeFlyer(), model);
+      pinocchio::urdf::buildModel(s.path, pinocchio::JointModelFreeFlyer(), model, false, s.mimic);
     else
-      pinocchio::urdf::buildModel(s.path, model);
+      pinocchio::urdf::buildModel(s.path, model, false, s.mimic);
     if (model.nq != s.nq || model.nv != s.nv)
     {
       std::cerr << s.name << ": the states have (nq, nv) = (" << s.nq << ", " << s.nv
@@ -242,12 +251,35 @@ int main(int argc, char ** argv)
     const auto & A = s.a;
     const auto & T = s.tau;
 
+    // forward dynamics and M^-1 of a model with mimic joints: M = crba (upper triangle,
+    // symmetrised), its Cholesky factorisation, and a solve of M qdd = tau - nle / the inverse
+    Eigen::MatrixXd M_full(model.nv, model.nv);
+    Eigen::LLT<Eigen::MatrixXd> llt(model.nv);
+    VectorXd qdd(model.nv);
+    auto mimic_fd = [&](int k) -> const VectorXd & {
+      pinocchio::crba(model, data, CRef(Q[k]));
+      const VectorXd & b = pinocchio::nonLinearEffects(model, data, CRef(Q[k]), CRef(V[k]));
+      M_full = data.M.selfadjointView<Eigen::Upper>();
+      llt.compute(M_full);
+      qdd = T[k] - b;
+      llt.solveInPlace(qdd);
+      return qdd;
+    };
+    auto mimic_minv = [&](int k) -> const Eigen::MatrixXd & {
+      pinocchio::crba(model, data, CRef(Q[k]));
+      M_full = data.M.selfadjointView<Eigen::Upper>();
+      llt.compute(M_full);
+      M_full.setIdentity();
+      llt.solveInPlace(M_full);
+      return M_full;
+    };
+
     // convention-independent checksums: compared with treedyn's by report.py
     double rnea_sum = 0, aba_sum = 0;
     for (int k = 0; k < n; ++k)
     {
       rnea_sum += pinocchio::rnea(model, data, CRef(Q[k]), CRef(V[k]), CRef(A[k])).sum();
-      aba_sum += pinocchio::aba(model, data, CRef(Q[k]), CRef(V[k]), CRef(T[k])).sum();
+      aba_sum += s.mimic ? mimic_fd(k).sum() : pinocchio::aba(model, data, CRef(Q[k]), CRef(V[k]), CRef(T[k])).sum();
     }
 
     std::printf(
@@ -277,9 +309,13 @@ int main(int argc, char ** argv)
       n, repeats, min_ms);
     ns[3] = time_calls(
       [&](int k) { g_sink = pinocchio::crba(model, data, CRef(Q[k]))(0, 0); }, n, repeats, min_ms);
-    ns[4] = time_calls(
-      [&](int k) { g_sink = pinocchio::aba(model, data, CRef(Q[k]), CRef(V[k]), CRef(T[k]))[0]; },
-      n, repeats, min_ms);
+    ns[4] = s.mimic
+              ? time_calls([&](int k) { g_sink = mimic_fd(k)[0]; }, n, repeats, min_ms)
+              : time_calls(
+                  [&](int k) {
+                    g_sink = pinocchio::aba(model, data, CRef(Q[k]), CRef(V[k]), CRef(T[k]))[0];
+                  },
+                  n, repeats, min_ms);
     ns[5] = time_calls(
       [&](int k) { g_sink = pinocchio::nonLinearEffects(model, data, CRef(Q[k]), CRef(V[k]))[0]; },
       n, repeats, min_ms);
@@ -288,28 +324,38 @@ int main(int argc, char ** argv)
         g_sink = pinocchio::computeCoriolisMatrix(model, data, CRef(Q[k]), CRef(V[k]))(0, 0);
       },
       n, repeats, min_ms);
-    ns[7] = time_calls(
-      [&](int k) { g_sink = pinocchio::computeMinverse(model, data, CRef(Q[k]))(0, 0); }, n,
-      repeats, min_ms);
+    ns[7] = s.mimic
+              ? time_calls([&](int k) { g_sink = mimic_minv(k)(0, 0); }, n, repeats, min_ms)
+              : time_calls(
+                  [&](int k) { g_sink = pinocchio::computeMinverse(model, data, CRef(Q[k]))(0, 0); },
+                  n, repeats, min_ms);
 
     // the derivatives: dtau/dq, dtau/dv and M (upper triangle); dddq/dq, dddq/dv and M^-1
-    ns[8] = time_calls(
-      [&](int k) {
-        pinocchio::computeRNEADerivatives(model, data, CRef(Q[k]), CRef(V[k]), CRef(A[k]));
-        g_sink = data.dtau_dq(0, 0);
-      },
-      n, repeats, min_ms);
-    ns[9] = time_calls(
-      [&](int k) {
-        pinocchio::computeABADerivatives(model, data, CRef(Q[k]), CRef(V[k]), CRef(T[k]));
-        g_sink = data.ddq_dq(0, 0);
-      },
-      n, repeats, min_ms);
+    // (refused for mimic joints: reported as null)
+    ns[8] = ns[9] = -1.0;
+    if (!s.mimic)
+    {
+      ns[8] = time_calls(
+        [&](int k) {
+          pinocchio::computeRNEADerivatives(model, data, CRef(Q[k]), CRef(V[k]), CRef(A[k]));
+          g_sink = data.dtau_dq(0, 0);
+        },
+        n, repeats, min_ms);
+      ns[9] = time_calls(
+        [&](int k) {
+          pinocchio::computeABADerivatives(model, data, CRef(Q[k]), CRef(V[k]), CRef(T[k]));
+          g_sink = data.ddq_dq(0, 0);
+        },
+        n, repeats, min_ms);
+    }
 
     const char * keys[10] = {"fk",       "jacobian", "rnea",     "crba",             "aba",
                              "bias",     "coriolis", "minv",     "rnea_derivatives", "aba_derivatives"};
     for (int i = 0; i < 10; ++i)
-      std::printf("%s\"%s\": %.2f", i ? ", " : "", keys[i], ns[i]);
+      if (ns[i] < 0)
+        std::printf("%s\"%s\": null", i ? ", " : "", keys[i]);
+      else
+        std::printf("%s\"%s\": %.2f", i ? ", " : "", keys[i], ns[i]);
     std::printf("}\n    }");
     std::fflush(stdout);
     std::cerr << variant << ": " << s.name << " done\n";

@@ -16,6 +16,8 @@ pub struct States {
     pub path: String,
     pub format: String,
     pub floating: bool,
+    /// Read with the mimic couplings (`UrdfOptions::mimic`, `MjcfOptions::mimic`).
+    pub mimic: bool,
     pub order: i64,
     pub nq: usize,
     pub nv: usize,
@@ -102,6 +104,7 @@ pub fn read_states(header: &Path) -> Result<States, String> {
         path: get("path")?,
         format: get("format")?,
         floating: get("floating")? == "true",
+        mimic: json_value(&text, "mimic").is_ok_and(|x| x == "true"),
         order: get("order")?.parse().map_err(|e| err(format!("order: {e}")))?,
         nq,
         nv,
@@ -201,8 +204,8 @@ pub fn aba_central_differences(model: &Model, data: &mut Data, fd: &mut FdScratc
 impl Bench {
     pub fn new(states: States) -> Result<Bench, String> {
         let model = match states.format.as_str() {
-            "mjcf" => model_from_mjcf_file(&states.path, &MjcfOptions::default()),
-            _ => model_from_urdf_file(&states.path, &UrdfOptions { floating_base: states.floating, ..Default::default() }),
+            "mjcf" => model_from_mjcf_file(&states.path, &MjcfOptions { mimic: states.mimic, ..Default::default() }),
+            _ => model_from_urdf_file(&states.path, &UrdfOptions { floating_base: states.floating, mimic: states.mimic, ..Default::default() }),
         }
         .map_err(|e| e.to_string())?;
         if model.nq != states.nq || model.nv != states.nv {

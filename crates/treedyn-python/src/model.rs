@@ -125,13 +125,14 @@ impl PyModel {
         &self.model.name
     }
 
-    /// Number of configuration coordinates.
+    /// Number of configuration coordinates (the independent ones: a mimic joint has none).
     #[getter]
     fn nq(&self) -> usize {
         self.model.nq
     }
 
-    /// Number of velocity coordinates.
+    /// Number of velocity coordinates (the independent ones: a mimic joint has none, see
+    /// `mimic_joints`).
     #[getter]
     fn nv(&self) -> usize {
         self.model.nv

@@ -11,6 +11,10 @@
 //! - analytical derivatives of inverse and forward dynamics ([`rnea_derivatives()`],
 //!   [`aba_derivatives()`]) and the linearisation of one integrator step ([`linearize_step()`]).
 //!
+//! Mimic joints (URDF `<mimic>`, MJCF equality joint couplings) are honoured by every algorithm
+//! when loaded with `mimic: true`: the model's coordinates are then the independent ones
+//! ([`model::mimic`]).
+//!
 //! An immutable [`Model`] (built from URDF by [`io::urdf`]) and a preallocated [`Data`] workspace;
 //! algorithms are free functions that write into `Data` and return a view of their result.
 //! Conventions: spatial vectors `[angular; linear]`, body quantities in body frames, free-flyer

@@ -109,7 +109,9 @@ pub fn coriolis_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f6
     finite_result("C", &data.c)
 }
 
-/// C of the tree at (q_tree, v_tree) (unchecked) into `data.c` (nv_tree²).
+/// C of the tree at (q_tree, v_tree) (unchecked) into `data.c` (nv_tree²). (Inlined into both
+/// paths of [`coriolis_matrix`], as it was before it had a second caller.)
+#[inline(always)]
 fn coriolis_tree(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
     let nb = model.n_bodies();
     let nv = model.nv_tree;

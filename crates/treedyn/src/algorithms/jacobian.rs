@@ -26,6 +26,7 @@ pub enum ReferenceFrame {
 
 /// The world-frame joint axes `data.s_world` (one per coordinate of v) from the body placements
 /// in `data.o_m`.
+#[inline(always)]
 pub(crate) fn world_axes(model: &Model, data: &mut Data) {
     for i in 1..model.n_bodies() {
         let j = &model.joints[i];
@@ -48,13 +49,7 @@ pub fn frame_jacobian<'d>(
     let f = model.frame(frame)?;
     model.check_q(q)?;
     if let Some(c) = model.coupling.as_deref() {
-        let (body, placement) = (f.body, f.placement);
-        data.on_tree(|d, t| {
-            c.tree_configuration(q, &mut t.q);
-            tree_frame_jacobian(model, d, &t.q, body, &placement, reference);
-            c.reduce_columns(6, &d.j, &mut t.j);
-        });
-        return finite_result("J", &data.j);
+        return frame_jacobian_coupled(model, c, data, q, f.body, f.placement, reference);
     }
     if reference == ReferenceFrame::Local {
         // only the supporting joints' columns can be non-finite: checked as they are written
@@ -66,6 +61,27 @@ pub fn frame_jacobian<'d>(
         let o_mf = data.o_m[f.body].compose(&f.placement);
         jacobian_from_axes(model, data, f.body, &o_mf, reference == ReferenceFrame::World);
     }
+    finite_result("J", &data.j)
+}
+
+/// [`frame_jacobian`] of a model with mimic joints (arguments checked): the tree's at
+/// `q_tree = G q + o`, times G. Out of line, so that the code of models without mimic joints stays
+/// as it was.
+#[inline(never)]
+fn frame_jacobian_coupled<'d>(
+    model: &Model,
+    c: &crate::model::mimic::Coupling,
+    data: &'d mut Data,
+    q: &[f64],
+    body: usize,
+    placement: Transform,
+    reference: ReferenceFrame,
+) -> Result<&'d [f64]> {
+    data.on_tree(|d, t| {
+        c.tree_configuration(q, &mut t.q);
+        tree_frame_jacobian(model, d, &t.q, body, &placement, reference);
+        c.reduce_columns(6, &d.j, &mut t.j);
+    });
     finite_result("J", &data.j)
 }
 
@@ -110,6 +126,9 @@ pub fn body_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64], body: usi
 /// `data.x_up` of the supporting bodies but the child of the root (`data.o_m` is not touched); with
 /// `None` they are read from `data.x_up`, which must hold the supporting chain's (e.g. after
 /// `chain_placements`). Returns whether every entry of J is finite.
+// (always inlined: with the callers of models with mimic joints the compiler stopped inlining it
+// into frame_jacobian, which made the local Jacobian 3-7 % slower)
+#[inline(always)]
 pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: Option<&[f64]>, body: usize, f_m_body: Transform) -> bool {
     let nv = model.nv_tree;
     data.j.iter_mut().for_each(|x| *x = 0.0);
@@ -147,6 +166,7 @@ pub(crate) fn local_jacobian(model: &Model, data: &mut Data, q: Option<&[f64]>, 
 
 /// Placements and world axes of the bodies supporting `body` (root first) into `data.x_up`,
 /// `data.o_m`, `data.s_world`; other bodies are left as they were.
+#[inline(always)]
 fn chain_kinematics(model: &Model, data: &mut Data, q: &[f64], body: usize) {
     chain_placements(model, data, q, body);
     for &i in &data.chain {
@@ -159,6 +179,7 @@ fn chain_kinematics(model: &Model, data: &mut Data, q: &[f64], body: usize) {
 
 /// Fills `data.j` from `data.s_world` for a frame with world placement `o_mf` on `body`: the world
 /// Jacobian (`world_origin`) or the local-world-aligned one (local frames take `local_jacobian`).
+#[inline(always)]
 pub(crate) fn jacobian_from_axes(
     model: &Model,
     data: &mut Data,

@@ -93,6 +93,7 @@ pub fn frame_placement(model: &Model, data: &mut Data, q: &[f64], frame: usize) 
 
 /// `data.x_up` and `data.o_m` of the bodies supporting `body`, listed root first in `data.chain`;
 /// other bodies are left as they were. q_tree (nq_tree) unchecked.
+#[inline(always)]
 pub(crate) fn chain_placements(model: &Model, data: &mut Data, q: &[f64], body: usize) {
     data.chain.clear();
     let mut b = body;

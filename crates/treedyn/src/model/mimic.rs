@@ -91,8 +91,6 @@ pub struct Coupling {
     pub joint_v: Vec<usize>,
     /// The body whose joint owns each coordinate of v (nv).
     pub v_body: Vec<usize>,
-    /// The bodies of the independent moving joints, in body order.
-    pub(crate) independent: Vec<usize>,
     /// nv_tree zeros: the armature the tree passes add (the model's is added after the reduction).
     pub(crate) zero_armature: Vec<f64>,
 }
@@ -222,20 +220,17 @@ impl Model {
     /// and v.
     #[inline(always)]
     pub(crate) fn for_each_coordinate_joint(&self, mut f: impl FnMut(usize, &crate::model::Joint, usize, usize)) {
-        match self.coupling.as_deref() {
-            None => {
-                for (b, j) in self.joints.iter().enumerate().skip(1) {
-                    f(b, j, j.idx_q, j.idx_v);
-                }
-            }
-            Some(c) => {
-                for &b in &c.independent {
-                    f(b, &self.joints[b], c.joint_q[b], c.joint_v[b]);
-                }
-            }
+        // one loop and one call of f (two would make the compiler call f out of line)
+        let c = self.coupling.as_deref();
+        for (b, j) in self.joints.iter().enumerate().skip(1) {
+            let (iq, iv) = match c {
+                None => (j.idx_q, j.idx_v),
+                Some(c) if c.joint_q[b] == NO_INDEX => continue,
+                Some(c) => (c.joint_q[b], c.joint_v[b]),
+            };
+            f(b, j, iq, iv);
         }
     }
-
     /// Couples the joints of `specs` to their primaries (after every body was added and the
     /// per-coordinate vectors were filled in tree coordinates): resolves chains, numbers the
     /// independent coordinates, and rewrites the per-coordinate vectors (limits, joint dynamics,
@@ -416,7 +411,7 @@ impl Model {
         self.nq = nq;
         self.nv = nv;
         let zero_armature = vec![0.0; self.nv_tree];
-        self.coupling = Some(Box::new(Coupling { mimics, q_source, q_scale, q_offset, v_source, v_scale, joint_q, joint_v, v_body, independent, zero_armature }));
+        self.coupling = Some(Box::new(Coupling { mimics, q_source, q_scale, q_offset, v_source, v_scale, joint_q, joint_v, v_body, zero_armature }));
         debug_assert!(self.parent_dof.iter().all(|&p| p == NO_PARENT || p < self.nv_tree));
         Ok(warnings)
     }

@@ -1,7 +1,8 @@
 //! The body of the `urdf` fuzz target (fuzz/fuzz_targets/urdf.rs), shared with the regression test
 //! `fuzz_regressions.rs` that replays the inputs kept in `tests/fuzz_regressions/urdf/`.
 //!
-//! [`run`]: any text through the URDF reader, with and without a floating base. [`run_tree`]: the
+//! [`run`]: any text through the URDF reader, with and without a floating base and mimic couplings
+//! (`UrdfOptions::mimic`). [`run_tree`]: the
 //! bytes drive a generator of URDF trees (every joint type, omitted elements, zero, tiny, huge,
 //! negative and non-finite numbers), which reaches the model building and the algorithms far more
 //! often than mutated text does. A panic is a finding, and
