@@ -285,7 +285,7 @@ impl PyModel {
     /// (nq, nv) of joint `name` in q and v: (0, 0) for a mimic joint (its coordinate is its
     /// primary's).
     fn joint_dims(&self, name: &str) -> PyResult<(usize, usize)> {
-        Ok(self.model.joint_dims(self.model.joint_id(name).map_err(to_py)?))
+        self.model.joint_dims(self.model.joint_id(name).map_err(to_py)?).map_err(to_py)
     }
 
     /// The mimic joints: a list of (joint, primary, multiplier, offset), joint names, with
@@ -312,13 +312,7 @@ impl PyModel {
     /// The coupling matrix G (nv_tree, nv) of v_tree = G v (the identity without mimic joints).
     #[getter]
     fn coupling_matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let (nt, n) = (self.model.nv_tree, self.model.nv);
-        let mut g = vec![0.0; nt * n];
-        match self.model.coupling.as_deref() {
-            Some(c) => (0..nt).for_each(|t| g[t * n + c.v_source[t]] = c.v_scale[t]),
-            None => (0..n).for_each(|k| g[k * n + k] = 1.0),
-        }
-        out2(py, &g, nt, n)
+        out2(py, &self.model.coupling_matrix(), self.model.nv_tree, self.model.nv)
     }
 
     /// The armature (rotor inertia) per coordinate of v (nv,).

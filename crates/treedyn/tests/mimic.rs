@@ -53,6 +53,7 @@ impl Case {
         }
         assert_eq!(n, model.nv, "{name}: nv");
         assert_eq!(tree.nv, model.nv_tree);
+        let gm = model.coupling_matrix(); // (checked against g below)
         let (nt, mut g, mut o) = (tree.nv, vec![0.0; tree.nv * n], vec![0.0; tree.nq]);
         for b in 1..tree.n_bodies() {
             let j = &tree.joints[b];
@@ -70,6 +71,7 @@ impl Case {
             }
         }
         let _ = nt;
+        assert!(rel_err(&gm, &g) < 1e-15, "{name}: coupling_matrix");
         Case { name, model, tree, g, o }
     }
     fn nt(&self) -> usize {
@@ -244,8 +246,14 @@ fn two_link_arm_with_a_counter_rotating_mimic_is_a_parallelogram() {
     // the mimic joint has no coordinate of its own
     let e = model.q_index(b).unwrap_err().to_string();
     assert!(e.contains("'elbow' is a mimic joint") && e.contains("copies joint 'shoulder'"), "{e}");
-    assert_eq!(model.joint_dims(b), (0, 0));
+    assert_eq!(model.joint_dims(b).unwrap(), (0, 0));
     assert_eq!(model.mimic_joints(), &[model::Mimic { joint: b, primary: 1, multiplier: -1.0, offset: off }]);
+    // body 0 and indices past the bodies are no joints: errors, not panics
+    for bad in [0, 3] {
+        let e = model.joint_dims(bad).unwrap_err().to_string();
+        assert!(e.contains(&format!("body index {bad} is not a moving joint")), "{e}");
+        assert!(model.q_index(bad).is_err() && model.v_index(bad).is_err());
+    }
 }
 
 #[test]
@@ -596,11 +604,11 @@ fn configuration_operations_work_on_the_independent_coordinates() {
             assert_eq!(ot[j.idx_q], want);
             match model.mimic_of(b) {
                 Some(m) => {
-                    assert_eq!(model.joint_dims(b), (0, 0));
+                    assert_eq!(model.joint_dims(b).unwrap(), (0, 0));
                     let e = model.v_index(b).unwrap_err().to_string();
                     assert!(e.contains(&format!("copies joint '{}'", model.joints[m.primary].name)), "{e}");
                 }
-                None => assert_eq!(model.joint_dims(b), (j.nq(), j.nv())),
+                None => assert_eq!(model.joint_dims(b).unwrap(), (j.nq(), j.nv())),
             }
         }
         let mut qn = q1.clone();

@@ -152,6 +152,18 @@ impl Model {
     pub fn mimic_joints(&self) -> &[Mimic] {
         self.coupling.as_deref().map_or(&[], |c| &c.mimics)
     }
+    /// The coupling matrix G of `v_tree = G v` (nv_tree × nv, row-major; the identity without
+    /// mimic joints): row t holds the factor of tree coordinate t in the column of the model's
+    /// coordinate it follows.
+    pub fn coupling_matrix(&self) -> Vec<f64> {
+        let (nt, n) = (self.nv_tree, self.nv);
+        let mut g = vec![0.0; nt * n];
+        match self.coupling.as_deref() {
+            Some(c) => (0..nt).for_each(|t| g[t * n + c.v_source[t]] = c.v_scale[t]),
+            None => (0..n).for_each(|k| g[k * n + k] = 1.0),
+        }
+        g
+    }
     /// The mimic joint of body `body`, if its joint is one.
     pub fn mimic_of(&self, body: usize) -> Option<&Mimic> {
         self.mimic_joints().iter().find(|m| m.joint == body)
@@ -166,24 +178,24 @@ impl Model {
     pub fn v_index(&self, body: usize) -> crate::Result<usize> {
         self.coordinate_index(body, "v").map(|(_, v)| v)
     }
-    /// `(nq, nv)` of the joint of body `body` in the model's coordinates: (0, 0) for a mimic
-    /// joint, whose coordinate is its primary's.
-    pub fn joint_dims(&self, body: usize) -> (usize, usize) {
-        let j = &self.joints[body];
-        if self.mimic_of(body).is_some() {
-            (0, 0)
-        } else {
-            (j.nq(), j.nv())
-        }
+    /// `(nq, nv)` of the joint of body `body` (1..n_bodies) in the model's coordinates: (0, 0)
+    /// for a mimic joint, whose coordinate is its primary's.
+    pub fn joint_dims(&self, body: usize) -> crate::Result<(usize, usize)> {
+        let j = self.moving_joint(body)?;
+        Ok(if self.mimic_of(body).is_some() { (0, 0) } else { (j.nq(), j.nv()) })
     }
-    fn coordinate_index(&self, body: usize, what: &str) -> crate::Result<(usize, usize)> {
+    /// The joint of body `body`, or an error naming the bad index.
+    fn moving_joint(&self, body: usize) -> crate::Result<&crate::model::Joint> {
         if body == 0 || body >= self.n_bodies() {
             return Err(crate::Error::InvalidArgument {
                 argument: "joint".into(),
                 message: format!("body index {body} is not a moving joint (1..{})", self.n_bodies()),
             });
         }
-        let j = &self.joints[body];
+        Ok(&self.joints[body])
+    }
+    fn coordinate_index(&self, body: usize, what: &str) -> crate::Result<(usize, usize)> {
+        let j = self.moving_joint(body)?;
         match self.coupling.as_deref() {
             None => Ok((j.idx_q, j.idx_v)),
             Some(c) if c.joint_q[body] != NO_INDEX => Ok((c.joint_q[body], c.joint_v[body])),

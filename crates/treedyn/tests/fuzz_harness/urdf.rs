@@ -22,11 +22,11 @@ pub fn check_model(m: &Model) {
     assert_eq!(m.joints[1..].iter().map(|j| j.nq()).sum::<usize>(), m.nq_tree);
     assert_eq!(m.joints[1..].iter().map(|j| j.nv()).sum::<usize>(), m.nv_tree);
     // the model's coordinates: every joint's but the mimic joints' (one each)
-    assert_eq!((1..nb).map(|i| m.joint_dims(i).0).sum::<usize>(), m.nq);
-    assert_eq!((1..nb).map(|i| m.joint_dims(i).1).sum::<usize>(), m.nv);
+    assert_eq!((1..nb).map(|i| m.joint_dims(i).unwrap().0).sum::<usize>(), m.nq);
+    assert_eq!((1..nb).map(|i| m.joint_dims(i).unwrap().1).sum::<usize>(), m.nv);
     assert_eq!(m.nq_tree - m.nq, m.mimic_joints().len());
     for x in m.mimic_joints() {
-        assert!(m.joint_dims(x.primary) == (1, 1) && x.multiplier.is_finite() && x.offset.is_finite());
+        assert!(m.joint_dims(x.primary).unwrap() == (1, 1) && x.multiplier.is_finite() && x.offset.is_finite());
         assert!(m.mimic_of(x.primary).is_none() && m.q_index(x.joint).is_err());
     }
     assert!([m.lower_position_limit.len(), m.upper_position_limit.len(), m.spring_reference.len()].iter().all(|&l| l == m.nq));
