@@ -274,3 +274,27 @@ def test_the_gil_is_released_while_the_runs_go():
     # with the GIL held in the call, the other thread would run in it only at Python's switch
     # interval around the call (5 ms slices), a few percent of its half second
     assert during > 0.3 * rate * wall, (during, rate * wall)
+
+
+def test_a_mimic_model_rolls_out_on_its_independent_coordinates():
+    """A gripper whose fingers mimic one joint (mimic=True): the runs take the model's
+    independent coordinates and equal td.simulate (which goes through the dense solve of the
+    reduced M) bit for bit."""
+    xml = """<robot name="g"><link name="base"/>
+      <link name="palm"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <link name="left"><inertial><origin xyz="0 0.05 0.05"/><mass value="0.1"/><inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <link name="right"><inertial><origin xyz="0 -0.05 0.05"/><mass value="0.1"/><inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <joint name="wrist" type="continuous"><parent link="base"/><child link="palm"/><axis xyz="1 0 0"/></joint>
+      <joint name="left_finger" type="prismatic"><parent link="palm"/><child link="left"/><axis xyz="0 1 0"/>
+        <limit lower="0" upper="0.04" effort="10" velocity="1"/></joint>
+      <joint name="right_finger" type="prismatic"><parent link="palm"/><child link="right"/><axis xyz="0 1 0"/>
+        <limit lower="-0.04" upper="0" effort="10" velocity="1"/><mimic joint="left_finger" multiplier="-1"/></joint>
+    </robot>"""
+    model = td.Model.from_urdf(xml, mimic=True)
+    assert (model.nq, model.nv, model.nv_tree) == (2, 2, 3)
+    q0, v0 = np.array([[0.3, 0.01], [-0.2, 0.02], [1.0, 0.0]]), np.array([[0.5, 0.1], [0.0, -0.1], [1.0, 0.0]])
+    r = td.rollout(model, q0, v0, steps=50, dt=1e-3, controller="gravity")
+    assert r.ok.all() and r.q.shape == (3, 51, 2)
+    for i in range(3):
+        s = td.simulate(model, q0[i], v0[i], t_span=(0.0, 50e-3), dt=1e-3, controller="gravity")
+        assert np.array_equal(r.q[i], s.q) and np.array_equal(r.v[i], s.v)
