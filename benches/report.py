@@ -74,7 +74,8 @@ def merge_min(runs: list[dict], leaf_paths) -> dict:
     out = json.loads(json.dumps(runs[0]))
     for get in leaf_paths(out):
         d, key = get(out)
-        d[key] = min(get(r)[0][key] for r in runs)
+        # None: a cell a library cannot compute (Pinocchio's ABA of a mimic model)
+        d[key] = min((x for x in (get(r)[0][key] for r in runs) if x is not None), default=None)
     return out
 
 
