@@ -9,7 +9,10 @@
 //! - forward dynamics by the Articulated-Body Algorithm ([`aba()`]) and by the sparse LTDL
 //!   factorisation of M ([`forward_dynamics_crba`]), and M⁻¹ ([`inverse_mass_matrix`]),
 //! - analytical derivatives of inverse and forward dynamics ([`rnea_derivatives()`],
-//!   [`aba_derivatives()`]) and the linearisation of one integrator step ([`linearize_step()`]).
+//!   [`aba_derivatives()`]) and the linearisation of one integrator step ([`linearize_step()`]),
+//! - rigid constraints (points, welds, closed loops, [`constraints`]): constrained dynamics
+//!   ([`constrained_dynamics()`]), impacts ([`impulse_dynamics()`]) and their analytical
+//!   derivatives ([`constrained_dynamics_derivatives()`]).
 //!
 //! An immutable [`Model`] (built from URDF by [`io::urdf`]) and a preallocated [`Data`] workspace;
 //! algorithms are free functions that write into `Data` and return a view of their result.
@@ -36,6 +39,7 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod algorithms;
+pub mod constraints;
 pub mod derivatives;
 pub mod error;
 pub mod io;
@@ -50,6 +54,10 @@ pub use io::urdf;
 pub use algorithms::aba::aba;
 pub use algorithms::coriolis::coriolis_matrix;
 pub use algorithms::crba::crba;
+pub use constraints::constrained_dynamics::constrained_dynamics;
+pub use constraints::constrained_dynamics_derivatives::{constrained_dynamics_derivatives, ConstraintDerivatives};
+pub use constraints::impulse_dynamics::impulse_dynamics;
+pub use constraints::{Constraint, ConstraintData, ConstraintKind, ProximalSettings};
 pub use algorithms::energy::{center_of_mass, kinetic_energy, mechanical_energy, momentum, potential_energy};
 pub use algorithms::forward_dynamics::forward_dynamics_crba;
 pub use algorithms::jacobian::{body_jacobian, frame_jacobian, ReferenceFrame};

@@ -95,3 +95,35 @@ fn algorithms_do_not_allocate() {
         assert_eq!(after - before, 0, "{name}: {} allocations in one round of calls", after - before);
     }
 }
+
+#[test]
+fn constraint_algorithms_do_not_allocate() {
+    // welded and point feet, a loop between the hands, Baumgarte gains with anchors; with and
+    // without the proximal iterations
+    let model = common::bundled("ball_humanoid.urdf", true);
+    let f = |n: &str| model.frame_id(n).unwrap();
+    let mut rng = Rng::new(2);
+    let (q, v, tau) = common::random_state(&model, &mut rng);
+    let anchor = frame_placement(&model, &mut Data::new(&model), &q, f("left_foot")).unwrap();
+    let sets = [
+        vec![Constraint::weld(&model, f("left_foot")).unwrap().with_anchor(anchor).unwrap().with_baumgarte(10.0, 2.0).unwrap(), Constraint::point(&model, f("right_foot")).unwrap()],
+        vec![Constraint::point(&model, f("left_foot")).unwrap(), Constraint::r#loop(&model, f("left_hand"), f("right_hand")).unwrap().with_baumgarte(5.0, 1.0).unwrap()],
+    ];
+    for cons in &sets {
+        let mut data = Data::new(&model);
+        let mut cd = ConstraintData::new(&model, cons).unwrap();
+        for mu in [0.0, 1e-8] {
+            let s = ProximalSettings { mu, ..Default::default() };
+            let run = |data: &mut Data, cd: &mut ConstraintData| {
+                constrained_dynamics(&model, data, cd, &q, &v, &tau, &s).unwrap();
+                impulse_dynamics(&model, data, cd, &q, &v, 0.5, &s).unwrap();
+                constrained_dynamics_derivatives(&model, data, cd, &q, &v, &tau, &s).unwrap();
+            };
+            run(&mut data, &mut cd);
+            let before = allocations();
+            run(&mut data, &mut cd);
+            let after = allocations();
+            assert_eq!(after - before, 0, "mu = {mu}: {} allocations in one round of constraint calls", after - before);
+        }
+    }
+}

@@ -1,0 +1,448 @@
+//! Analytical derivatives of constrained forward dynamics: `∂q̈/∂q`, `∂q̈/∂v`, `∂q̈/∂τ`,
+//! `∂λ/∂q`, `∂λ/∂v`, `∂λ/∂τ`, with ∂/∂q along `integrate(q, δ)` as every other derivative.
+//!
+//! Differentiating the two equations of [`crate::constraints::constrained_dynamics`] at the
+//! solution (q̈, λ),
+//!
+//! ```text
+//! ID(q, v, q̈) − Jᵀ λ = τ                    →  M ∂q̈ − Jᵀ ∂λ = −D_x
+//! A_c(q, v, q̈) + kd V_c(q, v) + kp e(q) = 0  →  J ∂q̈ = −C_x
+//! ```
+//!
+//! for x = q, v (D_τ = −I, C_τ = 0), with `A_c = J q̈ + J̇ v` the constraint accelerations,
+//! `V_c = J v` and e the position errors. So, with `∂q̈_free = −M⁻¹ D_x`,
+//! `∂λ = −G⁻¹ (J ∂q̈_free + C_x)` and `∂q̈ = ∂q̈_free + M⁻¹ Jᵀ ∂λ` (G = J M⁻¹ Jᵀ, solved by its
+//! Cholesky factor or, with mu > 0, by the same proximal iterations as λ).
+//!
+//! - `D_x`: the RNEA derivatives ([`crate::rnea_derivatives()`]) at (q, v, q̈) with the constraint
+//!   forces as external wrenches attached to their bodies, plus the term that comes from λ being
+//!   held in world axes instead of turning with the body: moving coordinate k turns the bodies it
+//!   carries by `ω_k δ` (its world axis), so for a force F and moment N at point p of such a body,
+//!   `∂τ_j/∂q_k −= J_p,jᵀ (F × ω_k) + ω_jᵀ (N × ω_k)` for the coordinates j, k that move the body.
+//! - `C_x`: in the world frame, with `S_k` the world axis of coordinate k, `W_k` and `A_λ(k)` the
+//!   spatial velocity and acceleration (at q̈) of the body that carries k's joint, `V_c(k)` that of
+//!   the body it moves, and V, A those of the constrained body: moving coordinate k moves every
+//!   body it carries by the twist `S_k δ`, hence
+//!   `∂V/∂q_k = S_k × (V − W_k)`, `∂A/∂q_k = S_k × (A − A_λ) + (W_k × S_k) × (V − W_k)`,
+//!   `∂A/∂v_k = S_k × (V − V_c(k)) + W_k × S_k`, `∂p/∂q_k = S_k(p)` (the velocity of point p under
+//!   `S_k`); a point's classical acceleration `p̈ = A(p) + ω × V(p)` (`X(p) = X_v + X_ω × p`) gives
+//!   `∂p̈/∂q_k = ∂A(p) + ω̇ × S_k(p) + ∂ω × V(p) + ω × (∂V(p) + ω × S_k(p))`,
+//!   `∂p̈/∂v_k = ∂A_v(p) + S_k,ω × V(p) + ω × S_k(p)`; a weld's `[ω̇; A(p)]` likewise. The position
+//!   errors: `∂e/∂q = J` for points and loops; for a weld, `e = R e_l` with `e_l = log6(c₂Mc₁)`,
+//!   `∂e/∂q_k = ω_k × e + R Jlog6(e_l) ξ_k`, `ξ_k` the axis in the frame and `Jlog6` the inverse
+//!   of the right Jacobian of exp6.
+
+use crate::algorithms::minv::minv_from_factors;
+use crate::constraints::constrained_dynamics::constrained_dynamics_unchecked;
+use crate::constraints::{at, constraint_kinematics, for_chain, ConstraintData, ConstraintKind, ProximalSettings};
+use crate::derivatives::aba_derivatives::minv_products;
+use crate::derivatives::rnea_derivatives::{rnea_derivatives_pass, DerivOut};
+use crate::error::{finite_result, Error, Result};
+use crate::model::data::Data;
+use crate::model::Model;
+use crate::spatial::{se3_right_jacobian, Force, Mat3, Motion, Vec3};
+
+/// Scratch and results of [`constrained_dynamics_derivatives`] (in [`ConstraintData`]).
+#[derive(Clone, Debug)]
+pub(crate) struct DerivativeWork {
+    /// The constraint wrenches on the bodies, in body frames (n_bodies).
+    f_ext: Vec<Force>,
+    /// `C_q`, `C_v` (m × nv).
+    dac_dq: Vec<f64>,
+    dac_dv: Vec<f64>,
+    /// `J M⁻¹` (m × nv).
+    jminv: Vec<f64>,
+    /// Proximal iterations' scratch (m × nv).
+    prox: Vec<f64>,
+    /// Results: `∂q̈/∂q`, `∂q̈/∂v`, `∂q̈/∂τ` (nv × nv), `∂λ/∂q`, `∂λ/∂v`, `∂λ/∂τ` (m × nv).
+    pub(crate) ddq_dq: Vec<f64>,
+    pub(crate) ddq_dv: Vec<f64>,
+    pub(crate) ddq_dtau: Vec<f64>,
+    pub(crate) dlambda_dq: Vec<f64>,
+    pub(crate) dlambda_dv: Vec<f64>,
+    pub(crate) dlambda_dtau: Vec<f64>,
+}
+
+impl DerivativeWork {
+    pub(crate) fn new(model: &Model, m: usize) -> DerivativeWork {
+        let (nv, nb) = (model.nv, model.n_bodies());
+        let z = |n: usize| vec![0.0; n];
+        DerivativeWork {
+            f_ext: vec![Force::ZERO; nb],
+            dac_dq: z(m * nv),
+            dac_dv: z(m * nv),
+            jminv: z(m * nv),
+            prox: z(m * nv),
+            ddq_dq: z(nv * nv),
+            ddq_dv: z(nv * nv),
+            ddq_dtau: z(nv * nv),
+            dlambda_dq: z(m * nv),
+            dlambda_dv: z(m * nv),
+            dlambda_dtau: z(m * nv),
+        }
+    }
+}
+
+/// The six derivatives of constrained dynamics, views of the results in [`ConstraintData`].
+#[derive(Clone, Copy, Debug)]
+pub struct ConstraintDerivatives<'c> {
+    /// `∂q̈/∂q` (nv × nv, row-major; columns the tangent coordinates of q).
+    pub ddq_dq: &'c [f64],
+    /// `∂q̈/∂v` (nv × nv).
+    pub ddq_dv: &'c [f64],
+    /// `∂q̈/∂τ` (nv × nv): `M⁻¹ − M⁻¹ Jᵀ G⁻¹ J M⁻¹`.
+    pub ddq_dtau: &'c [f64],
+    /// `∂λ/∂q` (m × nv).
+    pub dlambda_dq: &'c [f64],
+    /// `∂λ/∂v` (m × nv).
+    pub dlambda_dv: &'c [f64],
+    /// `∂λ/∂τ` (m × nv): `−G⁻¹ J M⁻¹`.
+    pub dlambda_dtau: &'c [f64],
+}
+
+/// The analytical derivatives of [`crate::constraints::constrained_dynamics::constrained_dynamics`]
+/// at q (nq), v (nv), τ (nv) under the constraints of `cd`: `∂q̈/∂q`, `∂q̈/∂v`, `∂q̈/∂τ` (each
+/// nv × nv, row-major, rows q̈ and columns the coordinate differentiated) and `∂λ/∂q`, `∂λ/∂v`,
+/// `∂λ/∂τ` (each m × nv), with ∂/∂q along `integrate(q, δ)`. Computes the dynamics first (q̈ and
+/// λ in `cd.ddq()`, `cd.lambda()`, as that function leaves them); also leaves M⁻¹ in `data.minv`
+/// and the RNEA derivatives with the constraint forces in `data.dtau_dq`, `data.dtau_dv`. Errors as
+/// the dynamics do. With mu > 0 the solves with G take the proximal iterations; for redundant
+/// constraints λ (and so ∂λ) is the least-norm one.
+pub fn constrained_dynamics_derivatives<'c>(
+    model: &Model,
+    data: &mut Data,
+    cd: &'c mut ConstraintData,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    settings: &ProximalSettings,
+) -> Result<ConstraintDerivatives<'c>> {
+    settings.check()?;
+    cd.check_model(model)?;
+    model.check_dynamics_args(q, v, "tau", tau, None)?;
+    // q̈, λ, M and its factors, J, G and its factor, the joint placements
+    constrained_dynamics_unchecked(model, data, cd, q, v, tau, settings)?;
+    let (nv, m) = (model.nv, cd.rows());
+    // the constraint wrenches attached to their bodies (body frames)
+    constraint_wrenches(data, cd);
+    // D_x: the RNEA derivatives at (q, v, q̈) with those wrenches, then the world-aligned term
+    let (mut dq, mut dv) = (std::mem::take(&mut data.dtau_dq), std::mem::take(&mut data.dtau_dv));
+    rnea_derivatives_pass(model, data, v, &cd.ddq, Some(&cd.deriv.f_ext), DerivOut { dq: &mut dq, dv: &mut dv, m: None, tau: false });
+    world_aligned_force_term(model, data, cd, &mut dq);
+    // M⁻¹ from the factors; ∂q̈_free = −M⁻¹ D_x into ddq_dq, ddq_dv
+    let minv_result = minv_from_factors(model, &data.factors, &mut data.minv_work, &mut data.minv);
+    if minv_result.is_ok() {
+        let w = &mut cd.deriv;
+        minv_products(model, &data.minv, &dq, &dv, &mut w.ddq_dq, &mut w.ddq_dv, &mut data.deriv_rows);
+    }
+    data.dtau_dq = dq;
+    data.dtau_dv = dv;
+    minv_result?;
+    // C_x at the solution: the kinematics at q̈, then ∂(J q̈ + J̇ v + kd J v + kp e)
+    let ddq = std::mem::take(&mut cd.ddq);
+    constraint_kinematics(model, data, cd, v, Some(&ddq));
+    cd.ddq = ddq;
+    constraint_derivative_rows(model, data, cd);
+    // J M⁻¹, and the right-hand sides −(J ∂q̈_free + C_x), −J M⁻¹ into the ∂λ buffers
+    {
+        let w = &mut cd.deriv;
+        for c in 0..cd.constraints.len() {
+            let sup = &cd.support[cd.support_start[c]..cd.support_start[c + 1]];
+            for r in cd.row_start[c]..cd.row_start[c + 1] {
+                let row = r * nv..(r + 1) * nv;
+                w.jminv[row.clone()].fill(0.0);
+                w.dlambda_dq[row.clone()].copy_from_slice(&w.dac_dq[row.clone()]);
+                w.dlambda_dv[row.clone()].copy_from_slice(&w.dac_dv[row.clone()]);
+                for &k in sup {
+                    let jk = cd.jac[r * nv + k];
+                    let (mi, fq, fv) = (&data.minv[k * nv..(k + 1) * nv], &w.ddq_dq[k * nv..(k + 1) * nv], &w.ddq_dv[k * nv..(k + 1) * nv]);
+                    for c2 in 0..nv {
+                        w.jminv[r * nv + c2] += jk * mi[c2];
+                        w.dlambda_dq[r * nv + c2] += jk * fq[c2];
+                        w.dlambda_dv[r * nv + c2] += jk * fv[c2];
+                    }
+                }
+                for c2 in row.clone() {
+                    w.dlambda_dq[c2] = -w.dlambda_dq[c2];
+                    w.dlambda_dv[c2] = -w.dlambda_dv[c2];
+                    w.dlambda_dtau[c2] = -w.jminv[c2];
+                }
+            }
+        }
+    }
+    // ∂λ = G⁻¹ (right-hand side)
+    for which in 0..3 {
+        solve_delassus_matrix(cd, settings, which)?;
+    }
+    // ∂q̈ = ∂q̈_free + (J M⁻¹)ᵀ ∂λ, ∂q̈/∂τ = M⁻¹ + (J M⁻¹)ᵀ ∂λ/∂τ
+    let w = &mut cd.deriv;
+    w.ddq_dtau.copy_from_slice(&data.minv);
+    for r in 0..m {
+        let (xq, xv, xt) = (&w.dlambda_dq[r * nv..(r + 1) * nv], &w.dlambda_dv[r * nv..(r + 1) * nv], &w.dlambda_dtau[r * nv..(r + 1) * nv]);
+        for i in 0..nv {
+            let a = w.jminv[r * nv + i];
+            if a == 0.0 {
+                continue;
+            }
+            let row = i * nv..(i + 1) * nv;
+            for (o, x) in w.ddq_dq[row.clone()].iter_mut().zip(xq) {
+                *o += a * x;
+            }
+            for (o, x) in w.ddq_dv[row.clone()].iter_mut().zip(xv) {
+                *o += a * x;
+            }
+            for (o, x) in w.ddq_dtau[row].iter_mut().zip(xt) {
+                *o += a * x;
+            }
+        }
+    }
+    for (name, x) in [("ddq_dq", &w.ddq_dq), ("ddq_dv", &w.ddq_dv), ("ddq_dtau", &w.ddq_dtau), ("dlambda_dq", &w.dlambda_dq), ("dlambda_dv", &w.dlambda_dv), ("dlambda_dtau", &w.dlambda_dtau)] {
+        finite_result(name, x)?;
+    }
+    Ok(ConstraintDerivatives {
+        ddq_dq: &w.ddq_dq,
+        ddq_dv: &w.ddq_dv,
+        ddq_dtau: &w.ddq_dtau,
+        dlambda_dq: &w.dlambda_dq,
+        dlambda_dv: &w.dlambda_dv,
+        dlambda_dtau: &w.dlambda_dtau,
+    })
+}
+
+/// The force (world axes) and moment (world axes, about the point) that side n of its constraint
+/// receives from λ: `±λ` for points and loops, `[n; f]` of λ for a weld.
+fn side_wrench(cd: &ConstraintData, c: usize, n: usize) -> (Vec3, Vec3) {
+    let r0 = cd.row_start[c];
+    let l = &cd.lambda;
+    let s = cd.sides[n].sign;
+    match cd.constraints[c].kind {
+        ConstraintKind::Weld => (Vec3([l[r0 + 3], l[r0 + 4], l[r0 + 5]]) * s, Vec3([l[r0], l[r0 + 1], l[r0 + 2]]) * s),
+        _ => (Vec3([l[r0], l[r0 + 1], l[r0 + 2]]) * s, Vec3::ZERO),
+    }
+}
+
+/// The constraint wrenches (λ, world-aligned at each point) as wrenches attached to the bodies, in
+/// body frames, into `cd.deriv.f_ext`.
+fn constraint_wrenches(data: &Data, cd: &mut ConstraintData) {
+    cd.deriv.f_ext.fill(Force::ZERO);
+    for c in 0..cd.constraints.len() {
+        for n in [2 * c, 2 * c + 1] {
+            let b = cd.sides[n].body;
+            if b == 0 {
+                continue;
+            }
+            let (f, nm) = side_wrench(cd, c, n);
+            let o = &data.o_m[b];
+            let fb = o.rot.tr_mul_vec(&f);
+            let r = o.rot.tr_mul_vec(&(cd.points[n].trans - o.trans));
+            cd.deriv.f_ext[b] += Force { n: o.rot.tr_mul_vec(&nm) + r.cross(&fb), f: fb };
+        }
+    }
+}
+
+/// `∂τ/∂q −= J_pᵀ (F × ω_k) + J_ωᵀ (N × ω_k)` for each side's wrench (F, N) at point p, over the
+/// coordinates j (rows) and k (columns) of its body's chain.
+fn world_aligned_force_term(model: &Model, data: &Data, cd: &ConstraintData, dq: &mut [f64]) {
+    let nv = model.nv;
+    for c in 0..cd.constraints.len() {
+        for n in [2 * c, 2 * c + 1] {
+            let b = cd.sides[n].body;
+            if b == 0 {
+                continue;
+            }
+            let (f, nm) = side_wrench(cd, c, n);
+            let p = cd.points[n].trans;
+            for_chain(model, b, |k| {
+                let wk = data.s_world[k].w;
+                let (t, u) = (f.cross(&wk), nm.cross(&wk));
+                for_chain(model, b, |j| {
+                    let sj = &data.s_world[j];
+                    dq[j * nv + k] -= at(sj, &p).dot(&t) + sj.w.dot(&u);
+                });
+            });
+        }
+    }
+}
+
+/// The inverse of a 3 × 3 matrix (by its adjugate).
+fn mat3_inverse(a: &Mat3) -> Mat3 {
+    let c0 = a.col(0);
+    let (c1, c2) = (a.col(1), a.col(2));
+    let det = c0.dot(&c1.cross(&c2));
+    // rows of the inverse: the cross products of the columns, over det
+    let (r0, r1, r2) = (c1.cross(&c2), c2.cross(&c0), c0.cross(&c1));
+    Mat3([r0.0, r1.0, r2.0]) * (1.0 / det)
+}
+
+/// `Jlog6(M)` for `log6(M) = xi`: the inverse of the right Jacobian of exp6 at xi, from its block
+/// form `[[A, 0], [C, A]]⁻¹ = [[A⁻¹, 0], [−A⁻¹ C A⁻¹, A⁻¹]]`; applied to `x`.
+fn jlog6_times(xi: &Motion, x: &Motion) -> Motion {
+    let jr = se3_right_jacobian(xi);
+    let block = |r: usize, c: usize| Mat3(std::array::from_fn(|i| std::array::from_fn(|j| jr.0[r + i][c + j])));
+    let ainv = mat3_inverse(&block(0, 0));
+    let cmat = block(3, 0);
+    let w = ainv.mul_vec(&x.w);
+    Motion { w, v: ainv.mul_vec(&(x.v - cmat.mul_vec(&w))) }
+}
+
+/// `C_q` and `C_v` (m × nv each) into `cd.deriv.dac_dq`, `cd.deriv.dac_dv`: the derivatives of the
+/// constraint rows `J q̈ + J̇ v + kd J v + kp e` at the kinematics of `constraint_kinematics` at q̈
+/// (see the module documentation).
+fn constraint_derivative_rows(model: &Model, data: &Data, cd: &mut ConstraintData) {
+    let nv = model.nv;
+    let w = &mut cd.deriv;
+    w.dac_dq.fill(0.0);
+    w.dac_dv.fill(0.0);
+    for c in 0..cd.constraints.len() {
+        let r0 = cd.row_start[c];
+        let k = &cd.constraints[c];
+        let (kp, kd) = (k.kp, k.kd);
+        let weld = k.kind == ConstraintKind::Weld;
+        for n in [2 * c, 2 * c + 1] {
+            let side = cd.sides[n];
+            let b = side.body;
+            if b == 0 {
+                continue;
+            }
+            let sg = side.sign;
+            let om = cd.points[n];
+            let p = om.trans;
+            let (vb, ab) = (cd.v0[b], cd.a0[b]);
+            let vp = at(&vb, &p);
+            // the weld's position error in the frame, e_l = log6(c₂Mc₁), and in world axes
+            let (el, ew) = if weld && kp != 0.0 {
+                let el = -crate::spatial::log6(&om.inv_compose(&k.anchor.unwrap_or(crate::spatial::Transform::IDENTITY)));
+                (el, Motion { w: Vec3([cd.err[r0], cd.err[r0 + 1], cd.err[r0 + 2]]), v: Vec3([cd.err[r0 + 3], cd.err[r0 + 4], cd.err[r0 + 5]]) })
+            } else {
+                (Motion::ZERO, Motion::ZERO)
+            };
+            let mut i = b;
+            while i > 0 {
+                let jt = &model.joints[i];
+                let lam = model.parent[i];
+                let (wv, wa, vc) = (cd.v0[lam], cd.a0[lam], cd.v0[i]);
+                for x in jt.idx_v..jt.idx_v + jt.nv() {
+                    let s = data.s_world[x];
+                    let dv = s.cross(&(vb - wv));
+                    let da = s.cross(&(ab - wa)) + wv.cross(&s).cross(&(vb - wv));
+                    let dav = s.cross(&(vb - vc)) + wv.cross(&s);
+                    let sp = at(&s, &p);
+                    if weld {
+                        let lin_q = at(&da, &p) + ab.w.cross(&sp);
+                        let vlin_q = at(&dv, &p) + vb.w.cross(&sp);
+                        let de = if kp != 0.0 {
+                            let xi = om.inv_act_motion(&s);
+                            let d = jlog6_times(&el, &xi);
+                            Motion { w: s.w.cross(&ew.w) + om.rot.mul_vec(&d.w), v: s.w.cross(&ew.v) + om.rot.mul_vec(&d.v) }
+                        } else {
+                            Motion::ZERO
+                        };
+                        let q_ang = da.w + dv.w * kd + de.w * kp;
+                        let q_lin = lin_q + vlin_q * kd + de.v * kp;
+                        let v_ang = dav.w + s.w * kd;
+                        let v_lin = at(&dav, &p) + sp * kd;
+                        for t in 0..3 {
+                            w.dac_dq[(r0 + t) * nv + x] += q_ang[t];
+                            w.dac_dq[(r0 + 3 + t) * nv + x] += q_lin[t];
+                            w.dac_dv[(r0 + t) * nv + x] += v_ang[t];
+                            w.dac_dv[(r0 + 3 + t) * nv + x] += v_lin[t];
+                        }
+                    } else {
+                        let dpd_q = at(&dv, &p) + vb.w.cross(&sp);
+                        let dpdd_q = at(&da, &p) + ab.w.cross(&sp) + dv.w.cross(&vp) + vb.w.cross(&dpd_q);
+                        let dpdd_v = at(&dav, &p) + s.w.cross(&vp) + vb.w.cross(&sp);
+                        let q_row = (dpdd_q + dpd_q * kd + sp * kp) * sg;
+                        let v_row = (dpdd_v + sp * kd) * sg;
+                        for t in 0..3 {
+                            w.dac_dq[(r0 + t) * nv + x] += q_row[t];
+                            w.dac_dv[(r0 + t) * nv + x] += v_row[t];
+                        }
+                    }
+                }
+                i = lam;
+            }
+        }
+    }
+}
+
+/// Solves `G X = B` in place for the m × nv matrix B in `cd.deriv.dlambda_dq` (which = 0),
+/// `dlambda_dv` (1) or `dlambda_dtau` (2): with the Cholesky factor (row operations on whole rows),
+/// or with mu > 0 by the proximal iterations `(G + mu I) X_{k+1} = B + mu X_k` until
+/// `‖G X − B‖ ≤ tolerance · (1 + ‖B‖)` (max norms).
+fn solve_delassus_matrix(cd: &mut ConstraintData, settings: &ProximalSettings, which: usize) -> Result<()> {
+    let (nv, m) = (cd.nv, cd.rows());
+    let w = &mut cd.deriv;
+    let b = match which {
+        0 => &mut w.dlambda_dq,
+        1 => &mut w.dlambda_dv,
+        _ => &mut w.dlambda_dtau,
+    };
+    let chol = &cd.chol;
+    let solve = |x: &mut [f64]| {
+        // C y = x, then Cᵀ z = y, row by row
+        for i in 0..m {
+            for k in 0..i {
+                let c = chol[i * m + k];
+                let (head, tail) = x.split_at_mut(i * nv);
+                for (a, bb) in tail[..nv].iter_mut().zip(&head[k * nv..(k + 1) * nv]) {
+                    *a -= c * bb;
+                }
+            }
+            let d = 1.0 / chol[i * m + i];
+            x[i * nv..(i + 1) * nv].iter_mut().for_each(|a| *a *= d);
+        }
+        for i in (0..m).rev() {
+            for k in i + 1..m {
+                let c = chol[k * m + i];
+                let (head, tail) = x.split_at_mut(k * nv);
+                for (a, bb) in head[i * nv..(i + 1) * nv].iter_mut().zip(&tail[..nv]) {
+                    *a -= c * bb;
+                }
+            }
+            let d = 1.0 / chol[i * m + i];
+            x[i * nv..(i + 1) * nv].iter_mut().for_each(|a| *a *= d);
+        }
+    };
+    if settings.mu == 0.0 {
+        solve(b);
+        return Ok(());
+    }
+    // proximal iterations: prox holds B, b the iterate
+    let mu = settings.mu;
+    w.prox.copy_from_slice(b);
+    let bnorm = w.prox.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let bound = settings.tolerance * (1.0 + bnorm);
+    b.fill(0.0);
+    let mut residual = f64::INFINITY;
+    for _ in 0..settings.max_iter {
+        for (x, r) in b.iter_mut().zip(&w.prox) {
+            *x = r + mu * *x;
+        }
+        solve(b);
+        // ‖G X − B‖
+        residual = 0.0;
+        for i in 0..m {
+            for c2 in 0..nv {
+                let mut s = -w.prox[i * nv + c2];
+                for j in 0..m {
+                    s += cd.g[i * m + j] * b[j * nv + c2];
+                }
+                residual = residual.max(s.abs());
+            }
+        }
+        if residual <= bound {
+            return Ok(());
+        }
+        if !residual.is_finite() {
+            break;
+        }
+    }
+    let name = ["dlambda_dq", "dlambda_dv", "dlambda_dtau"][which];
+    Err(Error::InvalidArgument {
+        argument: "constraints".into(),
+        message: format!(
+            "the proximal iterations (mu = {mu:e}) for {name} did not converge in {} iterations (residual {residual:e}, tolerance {bound:e}): the constraints may be conflicting, or raise max_iter",
+            settings.max_iter
+        ),
+    })
+}
