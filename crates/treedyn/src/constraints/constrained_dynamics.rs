@@ -14,11 +14,12 @@
 //!    J along its supporting chains;
 //! 4. `q̈_free = M⁻¹ (τ − c̃)`, then `G λ = −kd J v − kp e − J̇ v − J q̈_free` by Cholesky (or the
 //!    proximal iterations, [`ProximalSettings`]);
-//! 5. `q̈ = M⁻¹ (τ − c̃ + Jᵀ λ)`.
+//! 5. `q̈ = q̈_free + M⁻¹ Jᵀ λ = q̈_free + L⁻¹ D⁻¹ (Y λ)`.
 
 use crate::algorithms::forward_dynamics::factor_mass_matrix;
 use crate::algorithms::rnea::rnea_pass;
-use crate::constraints::{constraint_kinematics, constraint_rows, delassus, factor_delassus, j_times, jt_times, solve_delassus, ConstraintData, ProximalSettings};
+use crate::algorithms::forward_dynamics::LtdlFactors;
+use crate::constraints::{constraint_kinematics, constraint_rows, delassus, factor_delassus, j_times, solve_delassus, ConstraintData, ProximalSettings};
 use crate::error::{finite_result, Result};
 use crate::model::data::Data;
 use crate::model::Model;
@@ -50,7 +51,7 @@ pub fn constrained_dynamics<'c>(
     Ok((&cd.ddq, &cd.lambda))
 }
 
-/// [`constrained_dynamics`] without the argument checks.
+/// [`constrained_dynamics()`] without the argument checks.
 pub(crate) fn constrained_dynamics_unchecked(
     model: &Model,
     data: &mut Data,
@@ -67,7 +68,7 @@ pub(crate) fn constrained_dynamics_unchecked(
     factor_mass_matrix(model, data)?;
     // world kinematics of the supporting bodies at q̈ = 0: J, J̇ v, J v, the Baumgarte targets
     constraint_kinematics(model, data, cd, v, None);
-    constraint_rows(model, data, cd);
+    constraint_rows(data, cd);
     finite_result("J", &cd.jac)?;
     finite_result("Jdot_v", &cd.gamma)?;
     // G = J M⁻¹ Jᵀ on the factors, and its Cholesky factor
@@ -86,15 +87,38 @@ pub(crate) fn constrained_dynamics_unchecked(
     }
     cd.rhs = rhs;
     solve_delassus(cd, settings, false)?;
-    // q̈ = M⁻¹ (τ − c̃ + Jᵀ λ)
-    let lambda = std::mem::take(&mut cd.lambda);
-    jt_times(cd, &lambda);
-    cd.lambda = lambda;
-    for k in 0..nv {
-        cd.ddq[k] = tau[k] - data.tau[k] + cd.tmp_nv[k];
-    }
-    data.factors.solve(&mut cd.ddq);
+    // q̈ = q̈_free + M⁻¹ Jᵀ λ = q̈_free + L⁻¹ D⁻¹ (Y λ), Y = L⁻ᵀ Jᵀ of the Delassus matrix
+    add_minv_jt(&data.factors, cd);
     finite_result("lambda", &cd.lambda)?;
     finite_result("ddq", &cd.ddq)?;
     Ok(())
+}
+
+/// `cd.ddq += L⁻¹ D⁻¹ (Y λ)` (= M⁻¹ Jᵀ λ) with Y of [`delassus`] and the factors `f`: `Y λ` on
+/// the supports, then `D⁻¹`, then `L x = z` from the root.
+fn add_minv_jt(f: &LtdlFactors, cd: &mut ConstraintData) {
+    let z = &mut cd.tmp_nv;
+    z.fill(0.0);
+    for c in 0..cd.constraints.len() {
+        let (r0, rc) = (cd.row_start[c], cd.constraints[c].rows());
+        let (y, l) = (&cd.ypack[cd.pack[c]..cd.pack[c + 1]], &cd.lambda[r0..r0 + rc]);
+        for (p, &k) in cd.support[cd.support_start[c]..cd.support_start[c + 1]].iter().enumerate() {
+            let mut s = 0.0;
+            for r in 0..rc {
+                s += y[p * rc + r] * l[r];
+            }
+            z[k] += s;
+        }
+    }
+    for (x, d) in z.iter_mut().zip(&f.d) {
+        *x /= d;
+    }
+    for i in 0..z.len() {
+        let mut x = z[i];
+        for n in f.row(i) {
+            x -= f.l[n] * z[f.chain[n]];
+        }
+        z[i] = x;
+        cd.ddq[i] += x;
+    }
 }

@@ -1,7 +1,7 @@
 //! Analytical derivatives of constrained forward dynamics: `∂q̈/∂q`, `∂q̈/∂v`, `∂q̈/∂τ`,
 //! `∂λ/∂q`, `∂λ/∂v`, `∂λ/∂τ`, with ∂/∂q along `integrate(q, δ)` as every other derivative.
 //!
-//! Differentiating the two equations of [`crate::constraints::constrained_dynamics`] at the
+//! Differentiating the two equations of [`crate::constraints::constrained_dynamics()`] at the
 //! solution (q̈, λ),
 //!
 //! ```text
@@ -34,7 +34,7 @@
 
 use crate::algorithms::minv::minv_from_factors;
 use crate::constraints::constrained_dynamics::constrained_dynamics_unchecked;
-use crate::constraints::{at, constraint_kinematics, for_chain, ConstraintData, ConstraintKind, ProximalSettings};
+use crate::constraints::{at, constraint_kinematics, ConstraintData, ConstraintKind, ProximalSettings};
 use crate::derivatives::aba_derivatives::minv_products;
 use crate::derivatives::rnea_derivatives::{rnea_derivatives_pass, DerivOut};
 use crate::error::{finite_result, Error, Result};
@@ -42,7 +42,7 @@ use crate::model::data::Data;
 use crate::model::Model;
 use crate::spatial::{se3_right_jacobian, Force, Mat3, Motion, Vec3};
 
-/// Scratch and results of [`constrained_dynamics_derivatives`] (in [`ConstraintData`]).
+/// Scratch and results of [`constrained_dynamics_derivatives()`] (in [`ConstraintData`]).
 #[derive(Clone, Debug)]
 pub(crate) struct DerivativeWork {
     /// The constraint wrenches on the bodies, in body frames (n_bodies).
@@ -146,53 +146,52 @@ pub fn constrained_dynamics_derivatives<'c>(
     // J M⁻¹, and the right-hand sides −(J ∂q̈_free + C_x), −J M⁻¹ into the ∂λ buffers
     {
         let w = &mut cd.deriv;
+        let (jminv, lq, lv, lt) = (&mut w.jminv[..], &mut w.dlambda_dq[..], &mut w.dlambda_dv[..], &mut w.dlambda_dtau[..]);
+        let (minv, fq, fv) = (&data.minv[..], &w.ddq_dq[..], &w.ddq_dv[..]);
+        jminv.fill(0.0);
+        lq.copy_from_slice(&w.dac_dq);
+        lv.copy_from_slice(&w.dac_dv);
         for c in 0..cd.constraints.len() {
-            let sup = &cd.support[cd.support_start[c]..cd.support_start[c + 1]];
-            for r in cd.row_start[c]..cd.row_start[c + 1] {
-                let row = r * nv..(r + 1) * nv;
-                w.jminv[row.clone()].fill(0.0);
-                w.dlambda_dq[row.clone()].copy_from_slice(&w.dac_dq[row.clone()]);
-                w.dlambda_dv[row.clone()].copy_from_slice(&w.dac_dv[row.clone()]);
-                for &k in sup {
-                    let jk = cd.jac[r * nv + k];
-                    let (mi, fq, fv) = (&data.minv[k * nv..(k + 1) * nv], &w.ddq_dq[k * nv..(k + 1) * nv], &w.ddq_dv[k * nv..(k + 1) * nv]);
-                    for c2 in 0..nv {
-                        w.jminv[r * nv + c2] += jk * mi[c2];
-                        w.dlambda_dq[r * nv + c2] += jk * fq[c2];
-                        w.dlambda_dv[r * nv + c2] += jk * fv[c2];
+            let (r0, rc) = (cd.row_start[c], cd.constraints[c].rows());
+            let jp = &cd.jpack[cd.pack[c]..cd.pack[c + 1]];
+            for (p, &k) in cd.support[cd.support_start[c]..cd.support_start[c + 1]].iter().enumerate() {
+                let (mi, a, b) = (&minv[k * nv..(k + 1) * nv], &fq[k * nv..(k + 1) * nv], &fv[k * nv..(k + 1) * nv]);
+                for r in 0..rc {
+                    let j = jp[p * rc + r];
+                    let row = (r0 + r) * nv..(r0 + r + 1) * nv;
+                    let (o1, o2, o3) = (&mut jminv[row.clone()], &mut lq[row.clone()], &mut lv[row]);
+                    for t in 0..nv {
+                        o1[t] += j * mi[t];
+                        o2[t] += j * a[t];
+                        o3[t] += j * b[t];
                     }
-                }
-                for c2 in row.clone() {
-                    w.dlambda_dq[c2] = -w.dlambda_dq[c2];
-                    w.dlambda_dv[c2] = -w.dlambda_dv[c2];
-                    w.dlambda_dtau[c2] = -w.jminv[c2];
                 }
             }
         }
+        for t in 0..m * nv {
+            lq[t] = -lq[t];
+            lv[t] = -lv[t];
+            lt[t] = -jminv[t];
+        }
     }
     // ∂λ = G⁻¹ (right-hand side)
-    for which in 0..3 {
-        solve_delassus_matrix(cd, settings, which)?;
-    }
+    solve_delassus_matrices(cd, settings)?;
     // ∂q̈ = ∂q̈_free + (J M⁻¹)ᵀ ∂λ, ∂q̈/∂τ = M⁻¹ + (J M⁻¹)ᵀ ∂λ/∂τ
     let w = &mut cd.deriv;
-    w.ddq_dtau.copy_from_slice(&data.minv);
-    for r in 0..m {
-        let (xq, xv, xt) = (&w.dlambda_dq[r * nv..(r + 1) * nv], &w.dlambda_dv[r * nv..(r + 1) * nv], &w.dlambda_dtau[r * nv..(r + 1) * nv]);
-        for i in 0..nv {
-            let a = w.jminv[r * nv + i];
-            if a == 0.0 {
-                continue;
-            }
-            let row = i * nv..(i + 1) * nv;
-            for (o, x) in w.ddq_dq[row.clone()].iter_mut().zip(xq) {
-                *o += a * x;
-            }
-            for (o, x) in w.ddq_dv[row.clone()].iter_mut().zip(xv) {
-                *o += a * x;
-            }
-            for (o, x) in w.ddq_dtau[row].iter_mut().zip(xt) {
-                *o += a * x;
+    {
+        let (oq, ov, ot) = (&mut w.ddq_dq[..], &mut w.ddq_dv[..], &mut w.ddq_dtau[..]);
+        ot.copy_from_slice(&data.minv);
+        for r in 0..m {
+            let row = r * nv..(r + 1) * nv;
+            let (xq, xv, xt) = (&w.dlambda_dq[row.clone()], &w.dlambda_dv[row.clone()], &w.dlambda_dtau[row.clone()]);
+            for (i, &a) in w.jminv[row].iter().enumerate() {
+                let out = i * nv..(i + 1) * nv;
+                let (o1, o2, o3) = (&mut oq[out.clone()], &mut ov[out.clone()], &mut ot[out]);
+                for t in 0..nv {
+                    o1[t] += a * xq[t];
+                    o2[t] += a * xv[t];
+                    o3[t] += a * xt[t];
+                }
             }
         }
     }
@@ -252,14 +251,16 @@ fn world_aligned_force_term(model: &Model, data: &Data, cd: &ConstraintData, dq:
             }
             let (f, nm) = side_wrench(cd, c, n);
             let p = cd.points[n].trans;
-            for_chain(model, b, |k| {
+            // the chain's columns: (coordinate, J_p column, ω)
+            let cols = &cd.side_cols[cd.side_cols_start[n]..cd.side_cols_start[n + 1]];
+            for &(k, _) in cols {
                 let wk = data.s_world[k].w;
                 let (t, u) = (f.cross(&wk), nm.cross(&wk));
-                for_chain(model, b, |j| {
+                for &(j, _) in cols {
                     let sj = &data.s_world[j];
                     dq[j * nv + k] -= at(sj, &p).dot(&t) + sj.w.dot(&u);
-                });
-            });
+                }
+            }
         }
     }
 }
@@ -365,84 +366,95 @@ fn constraint_derivative_rows(model: &Model, data: &Data, cd: &mut ConstraintDat
     }
 }
 
-/// Solves `G X = B` in place for the m × nv matrix B in `cd.deriv.dlambda_dq` (which = 0),
-/// `dlambda_dv` (1) or `dlambda_dtau` (2): with the Cholesky factor (row operations on whole rows),
-/// or with mu > 0 by the proximal iterations `(G + mu I) X_{k+1} = B + mu X_k` until
-/// `‖G X − B‖ ≤ tolerance · (1 + ‖B‖)` (max norms).
-fn solve_delassus_matrix(cd: &mut ConstraintData, settings: &ProximalSettings, which: usize) -> Result<()> {
+/// Solves `G X = B` in place for the three m × nv matrices B in `cd.deriv.dlambda_dq`,
+/// `dlambda_dv` and `dlambda_dtau`: with the Cholesky factor (operations on whole rows), or with mu > 0 by the proximal iterations `(G + mu I) X_{k+1} = B + mu X_k` until
+/// `‖G X − B‖ ≤ tolerance · (1 + ‖B‖)` (max norms) for each.
+fn solve_delassus_matrices(cd: &mut ConstraintData, settings: &ProximalSettings) -> Result<()> {
     let (nv, m) = (cd.nv, cd.rows());
     let w = &mut cd.deriv;
-    let b = match which {
-        0 => &mut w.dlambda_dq,
-        1 => &mut w.dlambda_dv,
-        _ => &mut w.dlambda_dtau,
-    };
     let chol = &cd.chol;
+    for i in 0..m {
+        cd.tmp_m[i] = chol[i * m + i];
+    }
+    let dinv = &cd.tmp_m;
+    // C Y = X, then Cᵀ Z = Y, row by row
     let solve = |x: &mut [f64]| {
-        // C y = x, then Cᵀ z = y, row by row
-        for i in 0..m {
-            for k in 0..i {
-                let c = chol[i * m + k];
-                let (head, tail) = x.split_at_mut(i * nv);
-                for (a, bb) in tail[..nv].iter_mut().zip(&head[k * nv..(k + 1) * nv]) {
-                    *a -= c * bb;
+        {
+            for i in 0..m {
+                let (done, rest) = x.split_at_mut(i * nv);
+                let xi = &mut rest[..nv];
+                for k in 0..i {
+                    let c = chol[i * m + k];
+                    for (a, b) in xi.iter_mut().zip(&done[k * nv..(k + 1) * nv]) {
+                        *a -= c * b;
+                    }
                 }
+                xi.iter_mut().for_each(|a| *a *= dinv[i]);
             }
-            let d = 1.0 / chol[i * m + i];
-            x[i * nv..(i + 1) * nv].iter_mut().for_each(|a| *a *= d);
-        }
-        for i in (0..m).rev() {
-            for k in i + 1..m {
-                let c = chol[k * m + i];
-                let (head, tail) = x.split_at_mut(k * nv);
-                for (a, bb) in head[i * nv..(i + 1) * nv].iter_mut().zip(&tail[..nv]) {
-                    *a -= c * bb;
+            for i in (0..m).rev() {
+                let (head, tail) = x.split_at_mut((i + 1) * nv);
+                let xi = &mut head[i * nv..];
+                for k in i + 1..m {
+                    let c = chol[k * m + i];
+                    for (a, b) in xi.iter_mut().zip(&tail[(k - i - 1) * nv..(k - i) * nv]) {
+                        *a -= c * b;
+                    }
                 }
+                xi.iter_mut().for_each(|a| *a *= dinv[i]);
             }
-            let d = 1.0 / chol[i * m + i];
-            x[i * nv..(i + 1) * nv].iter_mut().for_each(|a| *a *= d);
         }
     };
     if settings.mu == 0.0 {
-        solve(b);
+        solve(&mut w.dlambda_dq);
+        solve(&mut w.dlambda_dv);
+        solve(&mut w.dlambda_dtau);
         return Ok(());
     }
-    // proximal iterations: prox holds B, b the iterate
+    // proximal iterations, one matrix at a time: prox holds B, the matrix the iterate
     let mu = settings.mu;
-    w.prox.copy_from_slice(b);
-    let bnorm = w.prox.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-    let bound = settings.tolerance * (1.0 + bnorm);
-    b.fill(0.0);
-    let mut residual = f64::INFINITY;
-    for _ in 0..settings.max_iter {
-        for (x, r) in b.iter_mut().zip(&w.prox) {
-            *x = r + mu * *x;
-        }
-        solve(b);
-        // ‖G X − B‖
-        residual = 0.0;
-        for i in 0..m {
-            for c2 in 0..nv {
-                let mut s = -w.prox[i * nv + c2];
-                for j in 0..m {
-                    s += cd.g[i * m + j] * b[j * nv + c2];
+    for which in 0..3 {
+        let b = match which {
+            0 => &mut w.dlambda_dq,
+            1 => &mut w.dlambda_dv,
+            _ => &mut w.dlambda_dtau,
+        };
+        w.prox.copy_from_slice(b);
+        let bnorm = w.prox.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let bound = settings.tolerance * (1.0 + bnorm);
+        b.fill(0.0);
+        let mut residual = f64::INFINITY;
+        let mut done = false;
+        for _ in 0..settings.max_iter {
+            for (x, r) in b.iter_mut().zip(&w.prox) {
+                *x = r + mu * *x;
+            }
+            solve(b);
+            // ‖G X − B‖
+            residual = 0.0;
+            for i in 0..m {
+                for c2 in 0..nv {
+                    let mut s = -w.prox[i * nv + c2];
+                    for j in 0..m {
+                        s += cd.g[i * m + j] * b[j * nv + c2];
+                    }
+                    residual = residual.max(s.abs());
                 }
-                residual = residual.max(s.abs());
+            }
+            if residual <= bound || !residual.is_finite() {
+                done = residual <= bound;
+                break;
             }
         }
-        if residual <= bound {
-            return Ok(());
-        }
-        if !residual.is_finite() {
-            break;
+        if !done {
+            let name = ["dlambda_dq", "dlambda_dv", "dlambda_dtau"][which];
+            return Err(Error::InvalidArgument {
+                argument: "constraints".into(),
+                message: format!(
+                    "the proximal iterations (mu = {mu:e}) for {name} did not converge in {} iterations (residual {residual:e}, tolerance {bound:e}): the constraints may be conflicting, or raise max_iter",
+                    settings.max_iter
+                ),
+            });
         }
     }
-    let name = ["dlambda_dq", "dlambda_dv", "dlambda_dtau"][which];
-    Err(Error::InvalidArgument {
-        argument: "constraints".into(),
-        message: format!(
-            "the proximal iterations (mu = {mu:e}) for {name} did not converge in {} iterations (residual {residual:e}, tolerance {bound:e}): the constraints may be conflicting, or raise max_iter",
-            settings.max_iter
-        ),
-    })
+    Ok(())
 }

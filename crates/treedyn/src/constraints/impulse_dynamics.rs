@@ -44,7 +44,7 @@ pub fn impulse_dynamics<'c>(
     joint_placements(model, data, q);
     factor_mass_matrix(model, data)?;
     constraint_kinematics(model, data, cd, v_minus, None);
-    constraint_rows(model, data, cd);
+    constraint_rows(data, cd);
     finite_result("J", &cd.jac)?;
     delassus(&data.factors, cd);
     finite_result("G", &cd.g)?;

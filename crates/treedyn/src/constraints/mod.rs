@@ -30,12 +30,16 @@
 //!
 //! Files: this one holds the constraint models, the workspace [`ConstraintData`] and what the
 //! algorithms share (constraint kinematics, the Delassus matrix `G = J M⁻¹ Jᵀ` on the tree-sparse
-//! factors of M, its solve); [`constrained_dynamics`], [`impulse_dynamics`] and
-//! [`constrained_dynamics_derivatives`] the three algorithms.
+//! factors of M, its solve); [`constrained_dynamics()`], [`impulse_dynamics()`] and
+//! [`constrained_dynamics_derivatives()`] the three algorithms.
 
 pub mod constrained_dynamics;
 pub mod constrained_dynamics_derivatives;
 pub mod impulse_dynamics;
+
+pub use constrained_dynamics::constrained_dynamics;
+pub use constrained_dynamics_derivatives::constrained_dynamics_derivatives;
+pub use impulse_dynamics::impulse_dynamics;
 
 use crate::algorithms::forward_dynamics::LtdlFactors;
 use crate::error::{Error, Result};
@@ -275,6 +279,26 @@ pub struct ConstraintData {
     /// descending, packed: constraint c's are `support[support_start[c]..support_start[c + 1]]`.
     pub(crate) support: Vec<usize>,
     pub(crate) support_start: Vec<usize>,
+    /// Where constraint c's packed blocks start (`pack[c]`, len + 1 entries): a block holds, for
+    /// each coordinate of its support (in support order, position p), the constraint's rows
+    /// (entry `p · rows + r`). J and Y are held so, without the zeros off the support.
+    pub(crate) pack: Vec<usize>,
+    /// (coordinate, position in the support) of each side's chain in `for_chain` order, packed:
+    /// side n's are `side_cols[side_cols_start[n]..side_cols_start[n + 1]]`.
+    pub(crate) side_cols: Vec<(usize, usize)>,
+    pub(crate) side_cols_start: Vec<usize>,
+    /// For each support entry (flattened as `support`), where its ancestors' positions in the
+    /// support start in `anc_pos` (nearest first, the order of the LTDL factors' rows; len + 1).
+    pub(crate) anc_start: Vec<usize>,
+    pub(crate) anc_pos: Vec<usize>,
+    /// For each pair of constraints c₂ < c₁, the positions (p₁, p₂) of the coordinates both
+    /// supports share: `pairs[pair_start[c₁ · n + c₂]..pair_start[c₁ · n + c₂ + 1]]`.
+    pub(crate) pairs: Vec<(usize, usize)>,
+    pub(crate) pair_start: Vec<usize>,
+    /// J and `Y = L⁻ᵀ Jᵀ` in the packed blocks, and `D⁻¹ Y`.
+    pub(crate) jpack: Vec<f64>,
+    pub(crate) ypack: Vec<f64>,
+    pub(crate) ydpack: Vec<f64>,
     /// Bodies supporting any constraint, ascending.
     pub(crate) bodies: Vec<usize>,
     /// World placement of each constrained point (2 per constraint).
@@ -294,9 +318,6 @@ pub struct ConstraintData {
     pub(crate) err: Vec<f64>,
     /// The Baumgarte targets `−kd J v − kp e` (m).
     pub(crate) target: Vec<f64>,
-    /// `Y = L⁻ᵀ Jᵀ` (m × nv, row r the column of row r, zero off the row's support), and `Y D⁻¹`.
-    pub(crate) y: Vec<f64>,
-    pub(crate) yd: Vec<f64>,
     /// The Delassus matrix `G = J M⁻¹ Jᵀ` (m × m).
     pub(crate) g: Vec<f64>,
     /// The Cholesky factor of `G + mu I` (m × m, lower triangle).
@@ -365,6 +386,54 @@ impl ConstraintData {
         let m = *row_start.last().unwrap_or(&0);
         let bodies = (1..nb).filter(|&b| on_chain[b]).collect();
         let nc = constraints.len();
+        // the packed blocks, the sides' columns, the ancestors' positions, the shared coordinates
+        let mut pack = vec![0];
+        let mut side_cols = Vec::new();
+        let mut side_cols_start = vec![0];
+        let mut anc_start = vec![0];
+        let mut anc_pos = Vec::new();
+        let mut pos = vec![usize::MAX; nv];
+        for c in 0..nc {
+            let sup = &support[support_start[c]..support_start[c + 1]];
+            pack.push(pack[c] + sup.len() * constraints[c].rows());
+            pos.fill(usize::MAX);
+            for (p, &k) in sup.iter().enumerate() {
+                pos[k] = p;
+            }
+            for n in [2 * c, 2 * c + 1] {
+                let mut b = sides[n].body;
+                while b > 0 {
+                    let j = &model.joints[b];
+                    side_cols.extend((j.idx_v..j.idx_v + j.nv()).map(|k| (k, pos[k])));
+                    b = model.parent[b];
+                }
+                side_cols_start.push(side_cols.len());
+            }
+            for &k in sup {
+                let mut a = model.parent_dof[k];
+                while a != crate::model::NO_PARENT {
+                    anc_pos.push(pos[a]);
+                    a = model.parent_dof[a];
+                }
+                anc_start.push(anc_pos.len());
+            }
+        }
+        let mut pairs = Vec::new();
+        let mut pair_start = vec![0; nc * nc + 1];
+        for c1 in 0..nc {
+            for c2 in 0..nc {
+                if c2 < c1 {
+                    let (s1, s2) = (&support[support_start[c1]..support_start[c1 + 1]], &support[support_start[c2]..support_start[c2 + 1]]);
+                    for (p1, k) in s1.iter().enumerate() {
+                        if let Some(p2) = s2.iter().position(|x| x == k) {
+                            pairs.push((p1, p2));
+                        }
+                    }
+                }
+                pair_start[c1 * nc + c2 + 1] = pairs.len();
+            }
+        }
+        let np = *pack.last().unwrap_or(&0);
         Ok(ConstraintData {
             nv,
             n_bodies: nb,
@@ -374,6 +443,16 @@ impl ConstraintData {
             sides,
             support,
             support_start,
+            pack,
+            side_cols,
+            side_cols_start,
+            anc_start,
+            anc_pos,
+            pairs,
+            pair_start,
+            jpack: vec![0.0; np],
+            ypack: vec![0.0; np],
+            ydpack: vec![0.0; np],
             bodies,
             points: vec![Transform::IDENTITY; 2 * nc],
             v0: vec![Motion::ZERO; nb],
@@ -383,8 +462,6 @@ impl ConstraintData {
             vel: vec![0.0; m],
             err: vec![0.0; m],
             target: vec![0.0; m],
-            y: vec![0.0; m * nv],
-            yd: vec![0.0; m * nv],
             g: vec![0.0; m * m],
             chol: vec![0.0; m * m],
             rhs: vec![0.0; m],
@@ -416,7 +493,7 @@ impl ConstraintData {
     pub fn jacobian(&self) -> &[f64] {
         &self.jac
     }
-    /// `J̇ v` (m) of the last call of [`constrained_dynamics`]: the constraint accelerations at
+    /// `J̇ v` (m) of the last call of [`constrained_dynamics()`]: the constraint accelerations at
     /// a = 0.
     pub fn drift(&self) -> &[f64] {
         &self.gamma
@@ -425,19 +502,19 @@ impl ConstraintData {
     pub fn delassus(&self) -> &[f64] {
         &self.g
     }
-    /// q̈ (nv) of the last [`constrained_dynamics`].
+    /// q̈ (nv) of the last [`constrained_dynamics()`].
     pub fn ddq(&self) -> &[f64] {
         &self.ddq
     }
-    /// λ (m) of the last [`constrained_dynamics`].
+    /// λ (m) of the last [`constrained_dynamics()`].
     pub fn lambda(&self) -> &[f64] {
         &self.lambda
     }
-    /// v⁺ (nv) of the last [`impulse_dynamics`].
+    /// v⁺ (nv) of the last [`impulse_dynamics()`].
     pub fn v_plus(&self) -> &[f64] {
         &self.v_plus
     }
-    /// The impulse P (m) of the last [`impulse_dynamics`].
+    /// The impulse P (m) of the last [`impulse_dynamics()`].
     pub fn impulse(&self) -> &[f64] {
         &self.impulse
     }
@@ -464,6 +541,23 @@ impl ConstraintData {
         }
         Ok(())
     }
+}
+
+/// The constraint Jacobian J (m × nv, row-major: the rows of [`constrained_dynamics()`],
+/// world-aligned at each constrained point) of the constraints of `cd` at q (nq), into
+/// `cd.jacobian()`; also leaves the placements of the bodies that support the constraints in
+/// `data.o_m` and the joint placements in `data.x_up`.
+pub fn constraint_jacobian<'c>(model: &Model, data: &mut Data, cd: &'c mut ConstraintData, q: &[f64]) -> Result<&'c [f64]> {
+    cd.check_model(model)?;
+    model.check_q(q)?;
+    crate::algorithms::kinematics::joint_placements(model, data, q);
+    let mut zero = std::mem::take(&mut cd.tmp_nv);
+    zero.fill(0.0);
+    constraint_kinematics(model, data, cd, &zero, None);
+    cd.tmp_nv = zero;
+    constraint_rows(data, cd);
+    crate::error::finite_result("J", &cd.jac)?;
+    Ok(&cd.jac)
 }
 
 /// The classical acceleration's and velocity's linear part at world point p of a spatial motion
@@ -505,49 +599,29 @@ pub(crate) fn constraint_kinematics(model: &Model, data: &mut Data, cd: &mut Con
     }
 }
 
-/// Calls `f(k)` for the coordinates k of v on the chain of `body`, from the body to the root.
-#[inline(always)]
-pub(crate) fn for_chain(model: &Model, body: usize, mut f: impl FnMut(usize)) {
-    let mut b = body;
-    while b > 0 {
-        let j = &model.joints[b];
-        for k in j.idx_v..j.idx_v + j.nv() {
-            f(k);
-        }
-        b = model.parent[b];
-    }
-}
-
-/// The constraint rows at the kinematics of [`constraint_kinematics`] (at a = 0): J into `cd.jac`
-/// (its entries off the supports stay zero), `J̇ v` into `cd.gamma`, `J v` into `cd.vel`, the
-/// position errors into `cd.err` and the Baumgarte targets into `cd.target`.
-pub(crate) fn constraint_rows(model: &Model, data: &Data, cd: &mut ConstraintData) {
-    let nv = model.nv;
+/// The constraint rows at the kinematics of [`constraint_kinematics`] (at a = 0): J into
+/// `cd.jpack` and `cd.jac` (its entries off the supports stay zero), `J̇ v` into `cd.gamma`, `J v`
+/// into `cd.vel`, the position errors into `cd.err` and the Baumgarte targets into `cd.target`.
+pub(crate) fn constraint_rows(data: &Data, cd: &mut ConstraintData) {
+    let nv = cd.nv;
     for c in 0..cd.constraints.len() {
         let r0 = cd.row_start[c];
         let k = &cd.constraints[c];
         let (kp, kd) = (k.kp, k.kd);
-        // the rows of the support only are written: clear them (a loop's shared coordinates
-        // take both sides)
-        for &x in &cd.support[cd.support_start[c]..cd.support_start[c + 1]] {
-            for r in r0..r0 + k.rows() {
-                cd.jac[r * nv + x] = 0.0;
-            }
-        }
+        let (p0, p1) = (cd.pack[c], cd.pack[c + 1]);
         match k.kind {
             ConstraintKind::Weld => {
                 let s = cd.sides[2 * c];
                 let om = cd.points[2 * c];
                 let p = om.trans;
                 let (vb, ab) = (cd.v0[s.body], cd.a0[s.body]);
-                for_chain(model, s.body, |x| {
+                let jp = &mut cd.jpack[p0..p1];
+                for &(x, q) in &cd.side_cols[cd.side_cols_start[2 * c]..cd.side_cols_start[2 * c + 1]] {
                     let sx = data.s_world[x];
                     let lin = at(&sx, &p);
-                    for i in 0..3 {
-                        cd.jac[(r0 + i) * nv + x] = sx.w[i];
-                        cd.jac[(r0 + 3 + i) * nv + x] = lin[i];
-                    }
-                });
+                    jp[q * 6..q * 6 + 3].copy_from_slice(&sx.w.0);
+                    jp[q * 6 + 3..q * 6 + 6].copy_from_slice(&lin.0);
+                }
                 let (g_lin, v_lin) = (at(&ab, &p), at(&vb, &p));
                 let e = if kp != 0.0 {
                     // e = R (−log6(c₁Mc₂)), each half in world axes
@@ -568,6 +642,8 @@ pub(crate) fn constraint_rows(model: &Model, data: &Data, cd: &mut ConstraintDat
             }
             ConstraintKind::Point | ConstraintKind::Loop => {
                 let (mut g, mut vel) = (Vec3::ZERO, Vec3::ZERO);
+                let jp = &mut cd.jpack[p0..p1];
+                jp.fill(0.0); // a loop's shared coordinates take both sides
                 for n in [2 * c, 2 * c + 1] {
                     let s = cd.sides[n];
                     if s.body == 0 {
@@ -575,12 +651,12 @@ pub(crate) fn constraint_rows(model: &Model, data: &Data, cd: &mut ConstraintDat
                     }
                     let p = cd.points[n].trans;
                     let (vb, ab) = (cd.v0[s.body], cd.a0[s.body]);
-                    for_chain(model, s.body, |x| {
+                    for &(x, q) in &cd.side_cols[cd.side_cols_start[n]..cd.side_cols_start[n + 1]] {
                         let lin = at(&data.s_world[x], &p) * s.sign;
                         for i in 0..3 {
-                            cd.jac[(r0 + i) * nv + x] += lin[i];
+                            jp[q * 3 + i] += lin[i];
                         }
-                    });
+                    }
                     // classical acceleration of the point: a(p) + ω × ṗ
                     let pd = at(&vb, &p);
                     g += (at(&ab, &p) + vb.w.cross(&pd)) * s.sign;
@@ -594,54 +670,106 @@ pub(crate) fn constraint_rows(model: &Model, data: &Data, cd: &mut ConstraintDat
                 }
             }
         }
-        for r in r0..r0 + k.rows() {
+        // the dense rows, on the support
+        let rc = k.rows();
+        let jp = &cd.jpack[p0..p1];
+        for (q, &x) in cd.support[cd.support_start[c]..cd.support_start[c + 1]].iter().enumerate() {
+            for r in 0..rc {
+                cd.jac[(r0 + r) * nv + x] = jp[q * rc + r];
+            }
+        }
+        for r in r0..r0 + rc {
             cd.target[r] = -kd * cd.vel[r] - kp * cd.err[r];
         }
     }
 }
 
-/// `Y = L⁻ᵀ Jᵀ` row by row on the supports (sparse solves `Lᵀ y = J_r` from the leaves: the
-/// support of a row is closed under ancestors), `Y D⁻¹`, and the Delassus matrix
-/// `G = J M⁻¹ Jᵀ = Y D⁻¹ Yᵀ` into `cd.g`, with the factors of M in `f`.
+/// The Delassus matrix `G = J M⁻¹ Jᵀ = Yᵀ D⁻¹ Y` with `Y = L⁻ᵀ Jᵀ` into `cd.g` (m × m), with the
+/// factors of M in `f`: per constraint, the sparse solve `Lᵀ Y = Jᵀ` from the leaves on its
+/// support (closed under ancestors: row k of L is k's ancestors), all its rows at once, then the
+/// blocks `G_c₁c₂ = Σ Y_c₁ᵀ D⁻¹ Y_c₂` over the coordinates the two supports share.
 pub(crate) fn delassus(f: &LtdlFactors, cd: &mut ConstraintData) {
-    let nv = cd.nv;
-    let m = cd.rows();
-    for c in 0..cd.constraints.len() {
-        let sup = &cd.support[cd.support_start[c]..cd.support_start[c + 1]];
-        for r in cd.row_start[c]..cd.row_start[c + 1] {
-            let y = &mut cd.y[r * nv..(r + 1) * nv];
-            for &k in sup {
-                y[k] = cd.jac[r * nv + k];
-            }
-            // Lᵀ y = J_r from the leaves (sup is descending)
-            for &k in sup {
-                let yk = y[k];
-                for n in f.row(k) {
-                    y[f.chain[n]] -= f.l[n] * yk;
-                }
-            }
-            for &k in sup {
-                cd.yd[r * nv + k] = y[k] / f.d[k];
-            }
+    let nc = cd.constraints.len();
+    for c in 0..nc {
+        match cd.constraints[c].rows() {
+            6 => solve_y::<6>(f, cd, c),
+            _ => solve_y::<3>(f, cd, c),
         }
     }
-    // G_rs = Σ_k Y_rk Y_sk / D_k over row r's support (Y_s is zero off its own)
-    for c in 0..cd.constraints.len() {
-        let sup = &cd.support[cd.support_start[c]..cd.support_start[c + 1]];
-        for r in cd.row_start[c]..cd.row_start[c + 1] {
-            for s in 0..=r {
-                let mut x = 0.0;
-                for &k in sup {
-                    x += cd.yd[r * nv + k] * cd.y[s * nv + k];
-                }
-                cd.g[r * m + s] = x;
-                cd.g[s * m + r] = x;
+    for c1 in 0..nc {
+        for c2 in 0..=c1 {
+            match (cd.constraints[c1].rows(), cd.constraints[c2].rows()) {
+                (3, 3) => g_block::<3, 3>(cd, c1, c2),
+                (3, _) => g_block::<3, 6>(cd, c1, c2),
+                (_, 3) => g_block::<6, 3>(cd, c1, c2),
+                _ => g_block::<6, 6>(cd, c1, c2),
             }
         }
     }
 }
 
-/// Factorises `G + mu I = C Cᵀ` (C lower triangular) into `cd.chol`. With mu = 0 a pivot at or
+/// `Lᵀ Y = Jᵀ` for constraint c (R rows) in its packed block, and `D⁻¹ Y`.
+#[inline(always)]
+fn solve_y<const R: usize>(f: &LtdlFactors, cd: &mut ConstraintData, c: usize) {
+    let (p0, p1) = (cd.pack[c], cd.pack[c + 1]);
+    let s0 = cd.support_start[c];
+    let sup = &cd.support[s0..cd.support_start[c + 1]];
+    let y = &mut cd.ypack[p0..p1];
+    y.copy_from_slice(&cd.jpack[p0..p1]);
+    for (i, &k) in sup.iter().enumerate() {
+        let yk: [f64; R] = y[i * R..i * R + R].try_into().expect("R rows");
+        let anc = &cd.anc_pos[cd.anc_start[s0 + i]..cd.anc_start[s0 + i + 1]];
+        for (&p, &l) in anc.iter().zip(&f.l[f.row(k)]) {
+            let yp = &mut y[p * R..p * R + R];
+            for r in 0..R {
+                yp[r] -= l * yk[r];
+            }
+        }
+    }
+    let yd = &mut cd.ydpack[p0..p1];
+    for (i, &k) in sup.iter().enumerate() {
+        let dinv = 1.0 / f.d[k];
+        for r in 0..R {
+            yd[i * R + r] = y[i * R + r] * dinv;
+        }
+    }
+}
+
+/// The block `G_c₁c₂` (R1 × R2) and its mirror, over the coordinates shared by the supports.
+#[inline(always)]
+fn g_block<const R1: usize, const R2: usize>(cd: &mut ConstraintData, c1: usize, c2: usize) {
+    let m = cd.rows();
+    let mut acc = [[0.0f64; R2]; R1];
+    let (yd1, y2) = (&cd.ydpack[cd.pack[c1]..cd.pack[c1 + 1]], &cd.ypack[cd.pack[c2]..cd.pack[c2 + 1]]);
+    let mut add = |p1: usize, p2: usize| {
+        let (a, b) = (&yd1[p1 * R1..p1 * R1 + R1], &y2[p2 * R2..p2 * R2 + R2]);
+        for r in 0..R1 {
+            for s in 0..R2 {
+                acc[r][s] += a[r] * b[s];
+            }
+        }
+    };
+    if c1 == c2 {
+        for p in 0..yd1.len() / R1 {
+            add(p, p);
+        }
+    } else {
+        let nc = cd.constraints.len();
+        for &(p1, p2) in &cd.pairs[cd.pair_start[c1 * nc + c2]..cd.pair_start[c1 * nc + c2 + 1]] {
+            add(p1, p2);
+        }
+    }
+    let (r1, r2) = (cd.row_start[c1], cd.row_start[c2]);
+    for r in 0..R1 {
+        for s in 0..R2 {
+            cd.g[(r1 + r) * m + r2 + s] = acc[r][s];
+            cd.g[(r2 + s) * m + r1 + r] = acc[r][s];
+        }
+    }
+}
+
+/// Factorises `G + mu I = C Cᵀ` (C lower triangular) into `cd.chol`, with `1 / C_ii` in place of
+/// the diagonal. With mu = 0 a pivot at or
 /// below `1e-11 · max G_ii` is an error naming the constraint of that row and pointing to mu > 0.
 pub(crate) fn factor_delassus(cd: &mut ConstraintData, mu: f64) -> Result<()> {
     let m = cd.rows();
@@ -649,18 +777,25 @@ pub(crate) fn factor_delassus(cd: &mut ConstraintData, mu: f64) -> Result<()> {
     let floor = if mu > 0.0 { f64::MIN_POSITIVE } else { (1e-11 * scale).max(f64::MIN_POSITIVE) };
     let c = &mut cd.chol;
     for i in 0..m {
+        let (done, rest) = c.split_at_mut(i * m);
+        let ci = &mut rest[..m];
         for j in 0..=i {
-            let mut s = cd.g[i * m + j] + if i == j { mu } else { 0.0 };
-            for k in 0..j {
-                s -= c[i * m + k] * c[j * m + k];
-            }
-            if i == j {
+            let mut s = cd.g[i * m + j];
+            if j < i {
+                let cj = &done[j * m..j * m + j];
+                for (a, b) in ci[..j].iter().zip(cj) {
+                    s -= a * b;
+                }
+                ci[j] = s * done[j * m + j];
+            } else {
+                s += mu;
+                for a in &ci[..i] {
+                    s -= a * a;
+                }
                 if !(s > floor) || !s.is_finite() {
                     return Err(rank_deficient(cd, i, s, scale, mu));
                 }
-                c[i * m + i] = s.sqrt();
-            } else {
-                c[i * m + j] = s / c[j * m + j];
+                ci[i] = 1.0 / s.sqrt();
             }
         }
     }
@@ -684,21 +819,22 @@ fn rank_deficient(cd: &ConstraintData, row: usize, pivot: f64, scale: f64, mu: f
     Error::InvalidArgument { argument: "constraints".into(), message: what }
 }
 
-/// Solves `C Cᵀ x = b` in place with the factor in `chol` (m × m).
+/// Solves `C Cᵀ x = b` in place with the factor of [`factor_delassus`] in `chol` (m × m).
 pub(crate) fn chol_solve(chol: &[f64], m: usize, x: &mut [f64]) {
     for i in 0..m {
         let mut s = x[i];
-        for k in 0..i {
-            s -= chol[i * m + k] * x[k];
+        for (c, xk) in chol[i * m..i * m + i].iter().zip(&x[..i]) {
+            s -= c * xk;
         }
-        x[i] = s / chol[i * m + i];
+        x[i] = s * chol[i * m + i];
     }
     for i in (0..m).rev() {
-        let mut s = x[i];
-        for k in i + 1..m {
-            s -= chol[k * m + i] * x[k];
+        let xi = x[i] * chol[i * m + i];
+        x[i] = xi;
+        // (column i of C, below the diagonal, against the entries solved already)
+        for k in 0..i {
+            x[k] -= chol[i * m + k] * xi;
         }
-        x[i] = s / chol[i * m + i];
     }
 }
 
@@ -761,27 +897,30 @@ pub(crate) fn solve_delassus(cd: &mut ConstraintData, settings: &ProximalSetting
 
 /// `cd.tmp_nv = Jᵀ x` (x of m entries), on the supports.
 pub(crate) fn jt_times(cd: &mut ConstraintData, x: &[f64]) {
-    let nv = cd.nv;
     cd.tmp_nv.fill(0.0);
     for c in 0..cd.constraints.len() {
-        for r in cd.row_start[c]..cd.row_start[c + 1] {
-            for &k in &cd.support[cd.support_start[c]..cd.support_start[c + 1]] {
-                cd.tmp_nv[k] += cd.jac[r * nv + k] * x[r];
+        let (r0, rc) = (cd.row_start[c], cd.constraints[c].rows());
+        let jp = &cd.jpack[cd.pack[c]..cd.pack[c + 1]];
+        for (q, &k) in cd.support[cd.support_start[c]..cd.support_start[c + 1]].iter().enumerate() {
+            let mut s = 0.0;
+            for r in 0..rc {
+                s += jp[q * rc + r] * x[r0 + r];
             }
+            cd.tmp_nv[k] += s;
         }
     }
 }
 
 /// `out = J x` (x of nv entries), on the supports.
 pub(crate) fn j_times(cd: &ConstraintData, x: &[f64], out: &mut [f64]) {
-    let nv = cd.nv;
     for c in 0..cd.constraints.len() {
-        for r in cd.row_start[c]..cd.row_start[c + 1] {
-            let mut s = 0.0;
-            for &k in &cd.support[cd.support_start[c]..cd.support_start[c + 1]] {
-                s += cd.jac[r * nv + k] * x[k];
+        let (r0, rc) = (cd.row_start[c], cd.constraints[c].rows());
+        let jp = &cd.jpack[cd.pack[c]..cd.pack[c + 1]];
+        out[r0..r0 + rc].fill(0.0);
+        for (q, &k) in cd.support[cd.support_start[c]..cd.support_start[c + 1]].iter().enumerate() {
+            for r in 0..rc {
+                out[r0 + r] += jp[q * rc + r] * x[k];
             }
-            out[r] = s;
         }
     }
 }
