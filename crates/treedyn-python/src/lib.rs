@@ -11,6 +11,7 @@
 mod algorithms;
 mod batch;
 mod configuration;
+mod constraints;
 mod convert;
 mod derivatives;
 mod errors;
@@ -26,6 +27,7 @@ use prelude::*;
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyModel>()?;
+    m.add_class::<constraints::PyConstraint>()?;
     m.add_function(wrap_pyfunction!(io::bundled_models, m)?)?;
     m.add_function(wrap_pyfunction!(io::mesh_inertia, m)?)?;
     m.add_function(wrap_pyfunction!(spatial::log6, m)?)?;

@@ -27,6 +27,8 @@ pub(crate) struct PyModel {
     /// Frame index by name (the first frame of that name, as `Model::frame_id` finds): a call naming
     /// a frame looks it up in O(1), not by comparing with every frame's name.
     pub(crate) frame_ids: HashMap<String, usize>,
+    /// The constraint sets last used with this model, with their workspaces.
+    pub(crate) constraint_sets: crate::constraints::ConstraintCache,
 }
 
 impl PyModel {
@@ -36,7 +38,7 @@ impl PyModel {
         for (i, f) in model.frames.iter().enumerate() {
             frame_ids.entry(f.name.clone()).or_insert(i);
         }
-        PyModel { model, work, source, frame_ids }
+        PyModel { model, work, source, frame_ids, constraint_sets: Default::default() }
     }
 
     /// Runs `f` on this model's workspace (or on a fresh one if another thread holds it).

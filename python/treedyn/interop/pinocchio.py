@@ -63,6 +63,13 @@ import numpy as np
 
 __all__ = ["PinocchioMap", "JointMap", "motion_to_pin", "motion_from_pin", "pinocchio_model_from_urdf"]
 
+# Constraints (:class:`treedyn.Constraint`) map onto Pinocchio's ``RigidConstraintModel`` in the
+# ``LOCAL_WORLD_ALIGNED`` frame: a point is ``CONTACT_3D`` from the frame's joint to the universe
+# (``joint2_placement`` the anchor), a weld ``CONTACT_6D`` likewise, a loop ``CONTACT_3D`` with
+# ``joint1`` = frame_b's joint and ``joint2`` = frame_a's (Pinocchio's force acts on joint1, as
+# treedyn's λ on frame_b). Baumgarte gains are the same scalars. λ rows are the same but for a
+# weld's, ``[n; f]`` in treedyn and ``[f; n]`` in Pinocchio (:meth:`PinocchioMap.constraint_rows_from_pin`).
+
 
 def motion_to_pin(x: Any) -> np.ndarray:
     """Reorder a spatial vector from treedyn's ``[angular; linear]`` to Pinocchio's ``[linear; angular]``.
@@ -401,6 +408,72 @@ class PinocchioMap:
         if J.shape != (6, self.nv):
             raise ValueError(f"J: expected shape (6, {self.nv}), got {J.shape}")
         return np.concatenate([J[3:], J[:3]], axis=0)[:, self.v_perm]
+
+    # -------------------------------------------------------------- constraints
+
+    def constraint_models(self, constraints: Any) -> Any:
+        """Pinocchio's ``StdVec_RigidConstraintModel`` for a list of :class:`treedyn.Constraint`.
+
+        Each in ``LOCAL_WORLD_ALIGNED``, with the same anchor and Baumgarte gains (a point or weld
+        without an anchor is given the identity, which only a ``kp > 0`` would read). Pass the
+        result, with one ``createData()`` per model, to ``pin.initConstraintDynamics``,
+        ``pin.constraintDynamics``, ``pin.impulseDynamics``,
+        ``pin.computeConstraintDynamicsDerivatives``.
+        """
+        import pinocchio as pin
+
+        pm = self.pin_model
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        out = pin.StdVec_RigidConstraintModel()
+
+        def frame(name: str) -> Any:
+            if not pm.existFrame(name):
+                raise ValueError(f"the Pinocchio model has no frame named '{name}'")
+            return pm.frames[pm.getFrameId(name)]
+
+        for c in constraints:
+            anchor = c.anchor
+            if c.kind == "loop":
+                fa, fb = (frame(n) for n in c.frames)
+                offset = pin.SE3(np.eye(3), np.asarray(anchor if anchor is not None else np.zeros(3), dtype=float))
+                cm = pin.RigidConstraintModel(pin.ContactType.CONTACT_3D, pm, fb.parentJoint, fb.placement,
+                                              fa.parentJoint, fa.placement * offset, lwa)
+            else:
+                f = frame(c.frames[0])
+                if anchor is None:
+                    a = pin.SE3.Identity()
+                elif c.kind == "weld":
+                    a = pin.SE3(np.asarray(anchor, dtype=float))
+                else:
+                    a = pin.SE3(np.eye(3), np.asarray(anchor, dtype=float))
+                kind = pin.ContactType.CONTACT_6D if c.kind == "weld" else pin.ContactType.CONTACT_3D
+                cm = pin.RigidConstraintModel(kind, pm, f.parentJoint, f.placement, 0, a, lwa)
+            if c.kp != 0.0 or c.kd != 0.0:
+                cm.setBaumgarteCorrectorParameters(pin.BaumgarteCorrectorParameters(float(c.kp), float(c.kd)))
+            out.append(cm)
+        return out
+
+    def constraint_rows_from_pin(self, x: Any, constraints: Any) -> np.ndarray:
+        """Pinocchio constraint rows (λ, impulses, ``dlambda_d*``: ``(m,)`` or ``(m, nv)``) -> treedyn's.
+
+        A weld's six rows go from ``[f; n]`` to ``[n; f]``; the columns of a 2-D array (tangent
+        coordinates) are mapped as :meth:`v_from_pin` maps a vector.
+        """
+        x = np.asarray(x, dtype=float)
+        perm, r = [], 0
+        for c in constraints:
+            rows = c.rows
+            perm.extend(range(r + 3, r + 6) if rows == 6 else ())
+            perm.extend(range(r, r + 3))
+            r += rows
+        if x.shape[0] != r:
+            raise ValueError(f"expected {r} constraint rows, got shape {x.shape}")
+        out = x[perm]
+        if out.ndim == 2:
+            if out.shape[1] != self.nv:
+                raise ValueError(f"expected {self.nv} columns, got shape {x.shape}")
+            out = out[:, self.v_perm_inv]
+        return out
 
     # ---------------------------------------------------------- external forces
 
