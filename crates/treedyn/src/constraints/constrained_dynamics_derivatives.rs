@@ -42,6 +42,51 @@ use crate::model::data::Data;
 use crate::model::Model;
 use crate::spatial::{se3_right_jacobian, Force, Mat3, Motion, Vec3};
 
+/// Runs `f(args)` compiled for AVX2 when the processor has it (chosen at run time; without FMA,
+/// so that the results are the same on every processor), else the portable build: `f` must have
+/// an `f_avx2` twin made by [`avx2_twin!`].
+macro_rules! dispatch_avx2 {
+    ($f:ident ( $($a:expr),* )) => {{
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the processor has AVX2 (checked above).
+                unsafe { paste_avx2!($f)($($a),*) }
+            } else {
+                $f($($a),*)
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            $f($($a),*)
+        }
+    }};
+}
+
+/// The AVX2 twin of each function [`dispatch_avx2!`] calls.
+macro_rules! paste_avx2 {
+    (rhs_products) => {
+        rhs_products_avx2
+    };
+    (final_products) => {
+        final_products_avx2
+    };
+    (solve_rows) => {
+        solve_rows_avx2
+    };
+}
+
+/// Defines `$twin`, `$f` compiled for AVX2.
+macro_rules! avx2_twin {
+    ($twin:ident, $f:ident ( $($a:ident : $t:ty),* )) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        unsafe fn $twin($($a: $t),*) {
+            $f($($a),*)
+        }
+    };
+}
+
 /// Scratch and results of [`constrained_dynamics_derivatives()`] (in [`ConstraintData`]).
 #[derive(Clone, Debug)]
 pub(crate) struct DerivativeWork {
@@ -54,6 +99,8 @@ pub(crate) struct DerivativeWork {
     jminv: Vec<f64>,
     /// Proximal iterations' scratch (m × nv).
     prox: Vec<f64>,
+    /// (row, coefficient) terms of the row combinations (capacity max(m, nv)).
+    terms: Vec<(usize, f64)>,
     /// Results: `∂q̈/∂q`, `∂q̈/∂v`, `∂q̈/∂τ` (nv × nv), `∂λ/∂q`, `∂λ/∂v`, `∂λ/∂τ` (m × nv).
     pub(crate) ddq_dq: Vec<f64>,
     pub(crate) ddq_dv: Vec<f64>,
@@ -73,6 +120,7 @@ impl DerivativeWork {
             dac_dv: z(m * nv),
             jminv: z(m * nv),
             prox: z(m * nv),
+            terms: Vec::with_capacity(m.max(nv)),
             ddq_dq: z(nv * nv),
             ddq_dv: z(nv * nv),
             ddq_dtau: z(nv * nv),
@@ -122,7 +170,6 @@ pub fn constrained_dynamics_derivatives<'c>(
     model.check_dynamics_args(q, v, "tau", tau, None)?;
     // q̈, λ, M and its factors, J, G and its factor, the joint placements
     constrained_dynamics_unchecked(model, data, cd, q, v, tau, settings)?;
-    let (nv, m) = (model.nv, cd.rows());
     // the constraint wrenches attached to their bodies (body frames)
     constraint_wrenches(data, cd);
     // D_x: the RNEA derivatives at (q, v, q̈) with those wrenches, then the world-aligned term
@@ -144,57 +191,12 @@ pub fn constrained_dynamics_derivatives<'c>(
     cd.ddq = ddq;
     constraint_derivative_rows(model, data, cd);
     // J M⁻¹, and the right-hand sides −(J ∂q̈_free + C_x), −J M⁻¹ into the ∂λ buffers
-    {
-        let w = &mut cd.deriv;
-        let (jminv, lq, lv, lt) = (&mut w.jminv[..], &mut w.dlambda_dq[..], &mut w.dlambda_dv[..], &mut w.dlambda_dtau[..]);
-        let (minv, fq, fv) = (&data.minv[..], &w.ddq_dq[..], &w.ddq_dv[..]);
-        jminv.fill(0.0);
-        lq.copy_from_slice(&w.dac_dq);
-        lv.copy_from_slice(&w.dac_dv);
-        for c in 0..cd.constraints.len() {
-            let (r0, rc) = (cd.row_start[c], cd.constraints[c].rows());
-            let jp = &cd.jpack[cd.pack[c]..cd.pack[c + 1]];
-            for (p, &k) in cd.support[cd.support_start[c]..cd.support_start[c + 1]].iter().enumerate() {
-                let (mi, a, b) = (&minv[k * nv..(k + 1) * nv], &fq[k * nv..(k + 1) * nv], &fv[k * nv..(k + 1) * nv]);
-                for r in 0..rc {
-                    let j = jp[p * rc + r];
-                    let row = (r0 + r) * nv..(r0 + r + 1) * nv;
-                    let (o1, o2, o3) = (&mut jminv[row.clone()], &mut lq[row.clone()], &mut lv[row]);
-                    for t in 0..nv {
-                        o1[t] += j * mi[t];
-                        o2[t] += j * a[t];
-                        o3[t] += j * b[t];
-                    }
-                }
-            }
-        }
-        for t in 0..m * nv {
-            lq[t] = -lq[t];
-            lv[t] = -lv[t];
-            lt[t] = -jminv[t];
-        }
-    }
+    dispatch_avx2!(rhs_products(cd, &data.minv));
     // ∂λ = G⁻¹ (right-hand side)
     solve_delassus_matrices(cd, settings)?;
     // ∂q̈ = ∂q̈_free + (J M⁻¹)ᵀ ∂λ, ∂q̈/∂τ = M⁻¹ + (J M⁻¹)ᵀ ∂λ/∂τ
-    let w = &mut cd.deriv;
-    {
-        let (oq, ov, ot) = (&mut w.ddq_dq[..], &mut w.ddq_dv[..], &mut w.ddq_dtau[..]);
-        ot.copy_from_slice(&data.minv);
-        for r in 0..m {
-            let row = r * nv..(r + 1) * nv;
-            let (xq, xv, xt) = (&w.dlambda_dq[row.clone()], &w.dlambda_dv[row.clone()], &w.dlambda_dtau[row.clone()]);
-            for (i, &a) in w.jminv[row].iter().enumerate() {
-                let out = i * nv..(i + 1) * nv;
-                let (o1, o2, o3) = (&mut oq[out.clone()], &mut ov[out.clone()], &mut ot[out]);
-                for t in 0..nv {
-                    o1[t] += a * xq[t];
-                    o2[t] += a * xv[t];
-                    o3[t] += a * xt[t];
-                }
-            }
-        }
-    }
+    dispatch_avx2!(final_products(cd, &data.minv));
+    let w = &cd.deriv;
     for (name, x) in [("ddq_dq", &w.ddq_dq), ("ddq_dv", &w.ddq_dv), ("ddq_dtau", &w.ddq_dtau), ("dlambda_dq", &w.dlambda_dq), ("dlambda_dv", &w.dlambda_dv), ("dlambda_dtau", &w.dlambda_dtau)] {
         finite_result(name, x)?;
     }
@@ -207,6 +209,119 @@ pub fn constrained_dynamics_derivatives<'c>(
         dlambda_dtau: &w.dlambda_dtau,
     })
 }
+
+/// `x += Σ a · src[r · stride..][..x.len()]` over `terms` (r, a): eight (then four, one) columns
+/// at a time, accumulated in registers over all the terms. Panics if a row of `src` is short.
+#[inline(always)]
+fn add_rows(x: &mut [f64], src: &[f64], stride: usize, terms: &[(usize, f64)]) {
+    let n = x.len();
+    assert!(terms.iter().all(|&(r, _)| r * stride + n <= src.len()), "rows of src");
+    let mut c = 0;
+    while c + 8 <= n {
+        add_block::<8>(x, src, stride, terms, c);
+        c += 8;
+    }
+    if c + 4 <= n {
+        add_block::<4>(x, src, stride, terms, c);
+        c += 4;
+    }
+    while c < n {
+        add_block::<1>(x, src, stride, terms, c);
+        c += 1;
+    }
+}
+
+/// Columns `c..c + W` of [`add_rows`] (`c + W ≤ x.len()` and every term's row in `src`: checked
+/// by the caller).
+#[inline(always)]
+fn add_block<const W: usize>(x: &mut [f64], src: &[f64], stride: usize, terms: &[(usize, f64)], c: usize) {
+    let mut acc: [f64; W] = x[c..c + W].try_into().expect("W columns");
+    for &(r, a) in terms {
+        // SAFETY: r · stride + c + W ≤ r · stride + x.len() ≤ src.len() (add_rows' check)
+        let s = unsafe { src.get_unchecked(r * stride + c..r * stride + c + W) };
+        for t in 0..W {
+            acc[t] += a * s[t];
+        }
+    }
+    x[c..c + W].copy_from_slice(&acc);
+}
+
+/// `J M⁻¹` into `jminv`, and the right-hand sides `−(J ∂q̈_free + C_q)`, `−(J ∂q̈_free + C_v)`,
+/// `−J M⁻¹` into the three ∂λ buffers (J on the supports: row r of each is a combination of the
+/// rows of M⁻¹, ∂q̈_free/∂q, ∂q̈_free/∂v of the support's coordinates).
+#[inline(always)]
+fn rhs_products(cd: &mut ConstraintData, minv: &[f64]) {
+    let nv = cd.nv;
+    let w = &mut cd.deriv;
+    let (jminv, lq, lv, lt) = (&mut w.jminv[..], &mut w.dlambda_dq[..], &mut w.dlambda_dv[..], &mut w.dlambda_dtau[..]);
+    let (fq, fv) = (&w.ddq_dq[..], &w.ddq_dv[..]);
+    jminv.fill(0.0);
+    lq.copy_from_slice(&w.dac_dq);
+    lv.copy_from_slice(&w.dac_dv);
+    for c in 0..cd.constraints.len() {
+        let (r0, rc) = (cd.row_start[c], cd.constraints[c].rows());
+        let jp = &cd.jpack[cd.pack[c]..cd.pack[c + 1]];
+        let sup = &cd.support[cd.support_start[c]..cd.support_start[c + 1]];
+        for r in 0..rc {
+            w.terms.clear();
+            w.terms.extend(sup.iter().enumerate().map(|(p, &k)| (k, jp[p * rc + r])));
+            let row = (r0 + r) * nv..(r0 + r + 1) * nv;
+            add_rows(&mut jminv[row.clone()], minv, nv, &w.terms);
+            add_rows(&mut lq[row.clone()], fq, nv, &w.terms);
+            add_rows(&mut lv[row], fv, nv, &w.terms);
+        }
+    }
+    for t in 0..lq.len() {
+        lq[t] = -lq[t];
+        lv[t] = -lv[t];
+        lt[t] = -jminv[t];
+    }
+}
+avx2_twin!(rhs_products_avx2, rhs_products(cd: &mut ConstraintData, minv: &[f64]));
+
+/// `∂q̈/∂x = ∂q̈_free/∂x + (J M⁻¹)ᵀ ∂λ/∂x` in place, and `∂q̈/∂τ = M⁻¹ + (J M⁻¹)ᵀ ∂λ/∂τ`: row i
+/// of each is a combination of the rows of ∂λ with the coefficients of column i of `J M⁻¹`.
+#[inline(always)]
+fn final_products(cd: &mut ConstraintData, minv: &[f64]) {
+    let (nv, m) = (cd.nv, cd.rows());
+    let w = &mut cd.deriv;
+    w.ddq_dtau.copy_from_slice(minv);
+    for i in 0..nv {
+        w.terms.clear();
+        w.terms.extend((0..m).map(|r| (r, w.jminv[r * nv + i])));
+        let row = i * nv..(i + 1) * nv;
+        add_rows(&mut w.ddq_dq[row.clone()], &w.dlambda_dq, nv, &w.terms);
+        add_rows(&mut w.ddq_dv[row.clone()], &w.dlambda_dv, nv, &w.terms);
+        add_rows(&mut w.ddq_dtau[row], &w.dlambda_dtau, nv, &w.terms);
+    }
+}
+avx2_twin!(final_products_avx2, final_products(cd: &mut ConstraintData, minv: &[f64]));
+
+/// Solves `C Cᵀ X = X` in place for an m × nv matrix X (rows of nv) with the factor of
+/// `factor_delassus` (`1 / C_ii` on its diagonal): forward then backward, each row a combination
+/// of the rows solved already.
+#[inline(always)]
+fn solve_rows(chol: &[f64], m: usize, nv: usize, x: &mut [f64], terms: &mut Vec<(usize, f64)>) {
+    for i in 0..m {
+        let (done, rest) = x.split_at_mut(i * nv);
+        terms.clear();
+        terms.extend((0..i).map(|k| (k, -chol[i * m + k])));
+        let xi = &mut rest[..nv];
+        add_rows(xi, done, nv, terms);
+        let d = chol[i * m + i];
+        xi.iter_mut().for_each(|a| *a *= d);
+    }
+    for i in (0..m).rev() {
+        let (head, tail) = x.split_at_mut((i + 1) * nv);
+        terms.clear();
+        terms.extend((i + 1..m).map(|k| (k - i - 1, -chol[k * m + i])));
+        let xi = &mut head[i * nv..];
+        add_rows(xi, tail, nv, terms);
+        let d = chol[i * m + i];
+        xi.iter_mut().for_each(|a| *a *= d);
+    }
+}
+avx2_twin!(solve_rows_avx2, solve_rows(chol: &[f64], m: usize, nv: usize, x: &mut [f64], terms: &mut Vec<(usize, f64)>));
 
 /// The force (world axes) and moment (world axes, about the point) that side n of its constraint
 /// receives from λ: `±λ` for points and loops, `[n; f]` of λ for a weld.
@@ -373,37 +488,8 @@ fn solve_delassus_matrices(cd: &mut ConstraintData, settings: &ProximalSettings)
     let (nv, m) = (cd.nv, cd.rows());
     let w = &mut cd.deriv;
     let chol = &cd.chol;
-    for i in 0..m {
-        cd.tmp_m[i] = chol[i * m + i];
-    }
-    let dinv = &cd.tmp_m;
-    // C Y = X, then Cᵀ Z = Y, row by row
-    let solve = |x: &mut [f64]| {
-        {
-            for i in 0..m {
-                let (done, rest) = x.split_at_mut(i * nv);
-                let xi = &mut rest[..nv];
-                for k in 0..i {
-                    let c = chol[i * m + k];
-                    for (a, b) in xi.iter_mut().zip(&done[k * nv..(k + 1) * nv]) {
-                        *a -= c * b;
-                    }
-                }
-                xi.iter_mut().for_each(|a| *a *= dinv[i]);
-            }
-            for i in (0..m).rev() {
-                let (head, tail) = x.split_at_mut((i + 1) * nv);
-                let xi = &mut head[i * nv..];
-                for k in i + 1..m {
-                    let c = chol[k * m + i];
-                    for (a, b) in xi.iter_mut().zip(&tail[(k - i - 1) * nv..(k - i) * nv]) {
-                        *a -= c * b;
-                    }
-                }
-                xi.iter_mut().for_each(|a| *a *= dinv[i]);
-            }
-        }
-    };
+    let terms = &mut w.terms;
+    let mut solve = |x: &mut [f64]| dispatch_avx2!(solve_rows(chol, m, nv, x, terms));
     if settings.mu == 0.0 {
         solve(&mut w.dlambda_dq);
         solve(&mut w.dlambda_dv);
@@ -457,4 +543,52 @@ fn solve_delassus_matrices(cd: &mut ConstraintData, settings: &ProximalSettings)
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simd::simd4::tests::{avx2, same_bits};
+
+    /// The row solves: the portable build and the AVX2 one give the same bits, and solve G X = B.
+    #[test]
+    fn solve_rows_portable_and_avx2_agree_bit_for_bit() {
+        let mut rng = crate::Rng::new(9);
+        for (m, nv) in [(3, 7), (6, 18), (12, 50), (13, 5)] {
+            // G = A Aᵀ + I, its factor as factor_delassus leaves it (1 / C_ii on the diagonal)
+            let a: Vec<f64> = (0..m * m).map(|_| rng.range(-1.0, 1.0)).collect();
+            let g: Vec<f64> = (0..m * m).map(|i| (0..m).map(|k| a[(i / m) * m + k] * a[(i % m) * m + k]).sum::<f64>() + if i / m == i % m { 1.0 } else { 0.0 }).collect();
+            let mut c = vec![0.0; m * m];
+            for i in 0..m {
+                for j in 0..=i {
+                    let s = g[i * m + j] - (0..j).map(|k| c[i * m + k] * c[j * m + k]).sum::<f64>();
+                    if i == j {
+                        c[i * m + i] = s.sqrt();
+                    } else {
+                        c[i * m + j] = s / c[j * m + j];
+                    }
+                }
+            }
+            for i in 0..m {
+                c[i * m + i] = 1.0 / c[i * m + i];
+            }
+            let b: Vec<f64> = (0..m * nv).map(|_| rng.range(-2.0, 2.0)).collect();
+            let mut terms = Vec::with_capacity(m);
+            let mut x = b.clone();
+            solve_rows(&c, m, nv, &mut x, &mut terms);
+            for i in 0..m {
+                for col in 0..nv {
+                    let gx: f64 = (0..m).map(|k| g[i * m + k] * x[k * nv + col]).sum();
+                    assert!((gx - b[i * nv + col]).abs() < 1e-10, "m {m}, nv {nv}: (G X − B)[{i}, {col}]");
+                }
+            }
+            #[cfg(target_arch = "x86_64")]
+            if avx2() {
+                let mut y = b.clone();
+                // SAFETY: the processor has AVX2 (checked).
+                unsafe { solve_rows_avx2(&c, m, nv, &mut y, &mut terms) };
+                assert!(same_bits(&x, &y), "m {m}, nv {nv}");
+            }
+        }
+    }
 }
