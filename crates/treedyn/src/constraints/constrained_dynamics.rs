@@ -67,8 +67,8 @@ pub(crate) fn constrained_dynamics_unchecked(
     finite_result("tau", &data.tau)?;
     factor_mass_matrix(model, data)?;
     // world kinematics of the supporting bodies at q̈ = 0: J, J̇ v, J v, the Baumgarte targets
-    constraint_kinematics(model, data, cd, v, None);
-    constraint_rows(data, cd);
+    constraint_kinematics(model, data, cd, Some(v), None);
+    constraint_rows(data, cd, true);
     finite_result("J", &cd.jac)?;
     finite_result("Jdot_v", &cd.gamma)?;
     // G = J M⁻¹ Jᵀ on the factors, and its Cholesky factor

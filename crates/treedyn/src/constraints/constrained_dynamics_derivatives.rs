@@ -42,51 +42,6 @@ use crate::model::data::Data;
 use crate::model::Model;
 use crate::spatial::{se3_right_jacobian, Force, Mat3, Motion, Vec3};
 
-/// Runs `f(args)` compiled for AVX2 when the processor has it (chosen at run time; without FMA,
-/// so that the results are the same on every processor), else the portable build: `f` must have
-/// an `f_avx2` twin made by [`avx2_twin!`].
-macro_rules! dispatch_avx2 {
-    ($f:ident ( $($a:expr),* )) => {{
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the processor has AVX2 (checked above).
-                unsafe { paste_avx2!($f)($($a),*) }
-            } else {
-                $f($($a),*)
-            }
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            $f($($a),*)
-        }
-    }};
-}
-
-/// The AVX2 twin of each function [`dispatch_avx2!`] calls.
-macro_rules! paste_avx2 {
-    (rhs_products) => {
-        rhs_products_avx2
-    };
-    (final_products) => {
-        final_products_avx2
-    };
-    (solve_rows) => {
-        solve_rows_avx2
-    };
-}
-
-/// Defines `$twin`, `$f` compiled for AVX2.
-macro_rules! avx2_twin {
-    ($twin:ident, $f:ident ( $($a:ident : $t:ty),* )) => {
-        #[cfg(target_arch = "x86_64")]
-        #[target_feature(enable = "avx2")]
-        unsafe fn $twin($($a: $t),*) {
-            $f($($a),*)
-        }
-    };
-}
-
 /// Scratch and results of [`constrained_dynamics_derivatives()`] (in [`ConstraintData`]).
 #[derive(Clone, Debug)]
 pub(crate) struct DerivativeWork {
@@ -101,6 +56,10 @@ pub(crate) struct DerivativeWork {
     prox: Vec<f64>,
     /// (row, coefficient) terms of the row combinations (capacity max(m, nv)).
     terms: Vec<(usize, f64)>,
+    /// `G⁻¹` (m × m).
+    ginv: Vec<f64>,
+    /// The point Jacobian column and ω of each coordinate of a chain (nv).
+    cols: Vec<(Vec3, Vec3)>,
     /// Results: `∂q̈/∂q`, `∂q̈/∂v`, `∂q̈/∂τ` (nv × nv), `∂λ/∂q`, `∂λ/∂v`, `∂λ/∂τ` (m × nv).
     pub(crate) ddq_dq: Vec<f64>,
     pub(crate) ddq_dv: Vec<f64>,
@@ -121,6 +80,8 @@ impl DerivativeWork {
             jminv: z(m * nv),
             prox: z(m * nv),
             terms: Vec::with_capacity(m.max(nv)),
+            ginv: z(m * m),
+            cols: vec![(Vec3::ZERO, Vec3::ZERO); nv],
             ddq_dq: z(nv * nv),
             ddq_dv: z(nv * nv),
             ddq_dtau: z(nv * nv),
@@ -175,7 +136,9 @@ pub fn constrained_dynamics_derivatives<'c>(
     // D_x: the RNEA derivatives at (q, v, q̈) with those wrenches, then the world-aligned term
     let (mut dq, mut dv) = (std::mem::take(&mut data.dtau_dq), std::mem::take(&mut data.dtau_dv));
     rnea_derivatives_pass(model, data, v, &cd.ddq, Some(&cd.deriv.f_ext), DerivOut { dq: &mut dq, dv: &mut dv, m: None, tau: false });
-    world_aligned_force_term(model, data, cd, &mut dq);
+    let mut cols = std::mem::take(&mut cd.deriv.cols);
+    world_aligned_force_term(model, data, cd, &mut dq, &mut cols);
+    cd.deriv.cols = cols;
     // M⁻¹ from the factors; ∂q̈_free = −M⁻¹ D_x into ddq_dq, ddq_dv
     let minv_result = minv_from_factors(model, &data.factors, &mut data.minv_work, &mut data.minv);
     if minv_result.is_ok() {
@@ -187,15 +150,15 @@ pub fn constrained_dynamics_derivatives<'c>(
     minv_result?;
     // C_x at the solution: the kinematics at q̈, then ∂(J q̈ + J̇ v + kd J v + kp e)
     let ddq = std::mem::take(&mut cd.ddq);
-    constraint_kinematics(model, data, cd, v, Some(&ddq));
+    constraint_kinematics(model, data, cd, Some(v), Some(&ddq));
     cd.ddq = ddq;
     constraint_derivative_rows(model, data, cd);
     // J M⁻¹, and the right-hand sides −(J ∂q̈_free + C_x), −J M⁻¹ into the ∂λ buffers
-    dispatch_avx2!(rhs_products(cd, &data.minv));
+    dispatch_avx2!(rhs_products, rhs_products_avx2(cd, &data.minv));
     // ∂λ = G⁻¹ (right-hand side)
     solve_delassus_matrices(cd, settings)?;
     // ∂q̈ = ∂q̈_free + (J M⁻¹)ᵀ ∂λ, ∂q̈/∂τ = M⁻¹ + (J M⁻¹)ᵀ ∂λ/∂τ
-    dispatch_avx2!(final_products(cd, &data.minv));
+    dispatch_avx2!(final_products, final_products_avx2(cd, &data.minv));
     let w = &cd.deriv;
     for (name, x) in [("ddq_dq", &w.ddq_dq), ("ddq_dv", &w.ddq_dv), ("ddq_dtau", &w.ddq_dtau), ("dlambda_dq", &w.dlambda_dq), ("dlambda_dv", &w.dlambda_dv), ("dlambda_dtau", &w.dlambda_dtau)] {
         finite_result(name, x)?;
@@ -246,6 +209,86 @@ fn add_block<const W: usize>(x: &mut [f64], src: &[f64], stride: usize, terms: &
     x[c..c + W].copy_from_slice(&acc);
 }
 
+/// A matrix read with strides: entry (i, r) at `data[i · si + r · sr]`.
+#[derive(Clone, Copy)]
+struct Strided<'a> {
+    data: &'a [f64],
+    si: usize,
+    sr: usize,
+}
+
+/// `out[i · os + c] += Σ_{r < nr} a(i, r) · src[row(r) + c]` for i < ni, c < nc: a small matrix
+/// product, four rows by eight columns at a time in registers (each row segment of `src` loaded
+/// once for four rows of `out`), the sum over r in order for every entry. Panics if an entry of
+/// `a` or a row of `src` or `out` is out of range.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn gemm_add(out: &mut [f64], os: usize, ni: usize, nc: usize, nr: usize, a: Strided<'_>, src: &[f64], row: impl Fn(usize) -> usize + Copy) {
+    if ni == 0 || nc == 0 || nr == 0 {
+        return;
+    }
+    assert!((ni - 1) * os + nc <= out.len(), "rows of out");
+    assert!((ni - 1) * a.si + (nr - 1) * a.sr < a.data.len(), "entries of a");
+    assert!((0..nr).all(|r| row(r) + nc <= src.len()), "rows of src");
+    let mut i = 0;
+    while i + 4 <= ni {
+        gemm_rows::<4>(out, os, nc, nr, a, src, row, i);
+        i += 4;
+    }
+    match ni - i {
+        3 => gemm_rows::<3>(out, os, nc, nr, a, src, row, i),
+        2 => gemm_rows::<2>(out, os, nc, nr, a, src, row, i),
+        1 => gemm_rows::<1>(out, os, nc, nr, a, src, row, i),
+        _ => {}
+    }
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn gemm_rows<const MI: usize>(out: &mut [f64], os: usize, nc: usize, nr: usize, a: Strided<'_>, src: &[f64], row: impl Fn(usize) -> usize + Copy, i0: usize) {
+    let mut c = 0;
+    while c + 8 <= nc {
+        gemm_block::<MI, 8>(out, os, nr, a, src, row, i0, c);
+        c += 8;
+    }
+    if c + 4 <= nc {
+        gemm_block::<MI, 4>(out, os, nr, a, src, row, i0, c);
+        c += 4;
+    }
+    if c + 2 <= nc {
+        gemm_block::<MI, 2>(out, os, nr, a, src, row, i0, c);
+        c += 2;
+    }
+    if c < nc {
+        gemm_block::<MI, 1>(out, os, nr, a, src, row, i0, c);
+    }
+}
+
+/// Rows `i0..i0 + MI`, columns `c0..c0 + W` of [`gemm_add`] (in range: checked by it).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn gemm_block<const MI: usize, const W: usize>(out: &mut [f64], os: usize, nr: usize, a: Strided<'_>, src: &[f64], row: impl Fn(usize) -> usize, i0: usize, c0: usize) {
+    let mut acc = [[0.0f64; W]; MI];
+    for r in 0..nr {
+        let o = row(r) + c0;
+        // SAFETY: row(r) + c0 + W ≤ row(r) + nc ≤ src.len(), and (i0 + m) · si + r · sr
+        // ≤ (ni − 1) · si + (nr − 1) · sr < a.data.len() (gemm_add's checks)
+        let s = unsafe { src.get_unchecked(o..o + W) };
+        for (m, acc) in acc.iter_mut().enumerate() {
+            let x = unsafe { *a.data.get_unchecked((i0 + m) * a.si + r * a.sr) };
+            for t in 0..W {
+                acc[t] += x * s[t];
+            }
+        }
+    }
+    for (m, acc) in acc.iter().enumerate() {
+        let o = &mut out[(i0 + m) * os + c0..(i0 + m) * os + c0 + W];
+        for t in 0..W {
+            o[t] += acc[t];
+        }
+    }
+}
+
 /// `J M⁻¹` into `jminv`, and the right-hand sides `−(J ∂q̈_free + C_q)`, `−(J ∂q̈_free + C_v)`,
 /// `−J M⁻¹` into the three ∂λ buffers (J on the supports: row r of each is a combination of the
 /// rows of M⁻¹, ∂q̈_free/∂q, ∂q̈_free/∂v of the support's coordinates).
@@ -262,14 +305,13 @@ fn rhs_products(cd: &mut ConstraintData, minv: &[f64]) {
         let (r0, rc) = (cd.row_start[c], cd.constraints[c].rows());
         let jp = &cd.jpack[cd.pack[c]..cd.pack[c + 1]];
         let sup = &cd.support[cd.support_start[c]..cd.support_start[c + 1]];
-        for r in 0..rc {
-            w.terms.clear();
-            w.terms.extend(sup.iter().enumerate().map(|(p, &k)| (k, jp[p * rc + r])));
-            let row = (r0 + r) * nv..(r0 + r + 1) * nv;
-            add_rows(&mut jminv[row.clone()], minv, nv, &w.terms);
-            add_rows(&mut lq[row.clone()], fq, nv, &w.terms);
-            add_rows(&mut lv[row], fv, nv, &w.terms);
-        }
+        let (ns, at) = (sup.len(), r0 * nv);
+        // rows r0.. of each: Σ_p J[r, sup[p]] · (row sup[p] of the source)
+        let a = Strided { data: jp, si: 1, sr: rc };
+        let row = |p: usize| sup[p] * nv;
+        gemm_add(&mut jminv[at..], nv, rc, nv, ns, a, minv, row);
+        gemm_add(&mut lq[at..], nv, rc, nv, ns, a, fq, row);
+        gemm_add(&mut lv[at..], nv, rc, nv, ns, a, fv, row);
     }
     for t in 0..lq.len() {
         lq[t] = -lq[t];
@@ -286,14 +328,12 @@ fn final_products(cd: &mut ConstraintData, minv: &[f64]) {
     let (nv, m) = (cd.nv, cd.rows());
     let w = &mut cd.deriv;
     w.ddq_dtau.copy_from_slice(minv);
-    for i in 0..nv {
-        w.terms.clear();
-        w.terms.extend((0..m).map(|r| (r, w.jminv[r * nv + i])));
-        let row = i * nv..(i + 1) * nv;
-        add_rows(&mut w.ddq_dq[row.clone()], &w.dlambda_dq, nv, &w.terms);
-        add_rows(&mut w.ddq_dv[row.clone()], &w.dlambda_dv, nv, &w.terms);
-        add_rows(&mut w.ddq_dtau[row], &w.dlambda_dtau, nv, &w.terms);
-    }
+    let jminv = &w.jminv;
+    let a = Strided { data: jminv, si: 1, sr: nv };
+    let row = |r: usize| r * nv;
+    gemm_add(&mut w.ddq_dq, nv, nv, nv, m, a, &w.dlambda_dq, row);
+    gemm_add(&mut w.ddq_dv, nv, nv, nv, m, a, &w.dlambda_dv, row);
+    gemm_add(&mut w.ddq_dtau, nv, nv, nv, m, a, &w.dlambda_dtau, row);
 }
 avx2_twin!(final_products_avx2, final_products(cd: &mut ConstraintData, minv: &[f64]));
 
@@ -356,7 +396,7 @@ fn constraint_wrenches(data: &Data, cd: &mut ConstraintData) {
 
 /// `∂τ/∂q −= J_pᵀ (F × ω_k) + J_ωᵀ (N × ω_k)` for each side's wrench (F, N) at point p, over the
 /// coordinates j (rows) and k (columns) of its body's chain.
-fn world_aligned_force_term(model: &Model, data: &Data, cd: &ConstraintData, dq: &mut [f64]) {
+fn world_aligned_force_term(model: &Model, data: &Data, cd: &ConstraintData, dq: &mut [f64], cd_cols: &mut [(Vec3, Vec3)]) {
     let nv = model.nv;
     for c in 0..cd.constraints.len() {
         for n in [2 * c, 2 * c + 1] {
@@ -366,14 +406,17 @@ fn world_aligned_force_term(model: &Model, data: &Data, cd: &ConstraintData, dq:
             }
             let (f, nm) = side_wrench(cd, c, n);
             let p = cd.points[n].trans;
-            // the chain's columns: (coordinate, J_p column, ω)
+            // the chain's columns: J_p (the point's linear velocity) and ω of each coordinate
             let cols = &cd.side_cols[cd.side_cols_start[n]..cd.side_cols_start[n + 1]];
-            for &(k, _) in cols {
-                let wk = data.s_world[k].w;
+            let jw = &mut cd_cols[..cols.len()];
+            for (x, &(k, _)) in jw.iter_mut().zip(cols) {
+                let sk = &data.s_world[k];
+                *x = (at(sk, &p), sk.w);
+            }
+            for (&(k, _), &(_, wk)) in cols.iter().zip(jw.iter()) {
                 let (t, u) = (f.cross(&wk), nm.cross(&wk));
-                for &(j, _) in cols {
-                    let sj = &data.s_world[j];
-                    dq[j * nv + k] -= at(sj, &p).dot(&t) + sj.w.dot(&u);
+                for (&(j, _), (jp, wj)) in cols.iter().zip(jw.iter()) {
+                    dq[j * nv + k] -= jp.dot(&t) + wj.dot(&u);
                 }
             }
         }
@@ -437,42 +480,57 @@ fn constraint_derivative_rows(model: &Model, data: &Data, cd: &mut ConstraintDat
                 let jt = &model.joints[i];
                 let lam = model.parent[i];
                 let (wv, wa, vc) = (cd.v0[lam], cd.a0[lam], cd.v0[i]);
-                for x in jt.idx_v..jt.idx_v + jt.nv() {
-                    let s = data.s_world[x];
-                    let dv = s.cross(&(vb - wv));
-                    let da = s.cross(&(ab - wa)) + wv.cross(&s).cross(&(vb - wv));
-                    let dav = s.cross(&(vb - vc)) + wv.cross(&s);
-                    let sp = at(&s, &p);
-                    if weld {
-                        let lin_q = at(&da, &p) + ab.w.cross(&sp);
-                        let vlin_q = at(&dv, &p) + vb.w.cross(&sp);
-                        let de = if kp != 0.0 {
-                            let xi = om.inv_act_motion(&s);
-                            let d = jlog6_times(&el, &xi);
-                            Motion { w: s.w.cross(&ew.w) + om.rot.mul_vec(&d.w), v: s.w.cross(&ew.v) + om.rot.mul_vec(&d.v) }
-                        } else {
-                            Motion::ZERO
-                        };
-                        let q_ang = da.w + dv.w * kd + de.w * kp;
-                        let q_lin = lin_q + vlin_q * kd + de.v * kp;
-                        let v_ang = dav.w + s.w * kd;
-                        let v_lin = at(&dav, &p) + sp * kd;
-                        for t in 0..3 {
-                            w.dac_dq[(r0 + t) * nv + x] += q_ang[t];
-                            w.dac_dq[(r0 + 3 + t) * nv + x] += q_lin[t];
-                            w.dac_dv[(r0 + t) * nv + x] += v_ang[t];
-                            w.dac_dv[(r0 + 3 + t) * nv + x] += v_lin[t];
-                        }
-                    } else {
-                        let dpd_q = at(&dv, &p) + vb.w.cross(&sp);
-                        let dpdd_q = at(&da, &p) + ab.w.cross(&sp) + dv.w.cross(&vp) + vb.w.cross(&dpd_q);
-                        let dpdd_v = at(&dav, &p) + s.w.cross(&vp) + vb.w.cross(&sp);
+                if !weld {
+                    // a point's rows, with every motion at p (world axes: X̂ = [X_ω; X(p)], the
+                    // cross product unchanged by the shift), only the parts the rows read
+                    let (dvb, dab, dvc) = (shift(&(vb - wv), &p), shift(&(ab - wa), &p), shift(&(vb - vc), &p));
+                    let wh = shift(&wv, &p);
+                    for x in jt.idx_v..jt.idx_v + jt.nv() {
+                        let sh = shift(&data.s_world[x], &p);
+                        let sp = sh.v;
+                        let dv = sh.cross(&dvb); // ∂V/∂q_k at p
+                        let ws = wh.cross(&sh); // W × S
+                        // ∂A(p)/∂q_k = (S × (A − A_λ) + (W × S) × (V − W))(p), ∂A(p)/∂v_k likewise
+                        let da_p = sh.w.cross(&dab.v) + sh.v.cross(&dab.w) + ws.w.cross(&dvb.v) + ws.v.cross(&dvb.w);
+                        let dav_p = sh.w.cross(&dvc.v) + sh.v.cross(&dvc.w) + ws.v;
+                        let wsp = vb.w.cross(&sp);
+                        let dpd_q = dv.v + wsp;
+                        let dpdd_q = da_p + ab.w.cross(&sp) + dv.w.cross(&vp) + vb.w.cross(&dpd_q);
+                        let dpdd_v = dav_p + sh.w.cross(&vp) + wsp;
                         let q_row = (dpdd_q + dpd_q * kd + sp * kp) * sg;
                         let v_row = (dpdd_v + sp * kd) * sg;
                         for t in 0..3 {
                             w.dac_dq[(r0 + t) * nv + x] += q_row[t];
                             w.dac_dv[(r0 + t) * nv + x] += v_row[t];
                         }
+                    }
+                    i = lam;
+                    continue;
+                }
+                for x in jt.idx_v..jt.idx_v + jt.nv() {
+                    let s = data.s_world[x];
+                    let dv = s.cross(&(vb - wv));
+                    let da = s.cross(&(ab - wa)) + wv.cross(&s).cross(&(vb - wv));
+                    let dav = s.cross(&(vb - vc)) + wv.cross(&s);
+                    let sp = at(&s, &p);
+                    let lin_q = at(&da, &p) + ab.w.cross(&sp);
+                    let vlin_q = at(&dv, &p) + vb.w.cross(&sp);
+                    let de = if kp != 0.0 {
+                        let xi = om.inv_act_motion(&s);
+                        let d = jlog6_times(&el, &xi);
+                        Motion { w: s.w.cross(&ew.w) + om.rot.mul_vec(&d.w), v: s.w.cross(&ew.v) + om.rot.mul_vec(&d.v) }
+                    } else {
+                        Motion::ZERO
+                    };
+                    let q_ang = da.w + dv.w * kd + de.w * kp;
+                    let q_lin = lin_q + vlin_q * kd + de.v * kp;
+                    let v_ang = dav.w + s.w * kd;
+                    let v_lin = at(&dav, &p) + sp * kd;
+                    for t in 0..3 {
+                        w.dac_dq[(r0 + t) * nv + x] += q_ang[t];
+                        w.dac_dq[(r0 + 3 + t) * nv + x] += q_lin[t];
+                        w.dac_dv[(r0 + t) * nv + x] += v_ang[t];
+                        w.dac_dv[(r0 + 3 + t) * nv + x] += v_lin[t];
                     }
                 }
                 i = lam;
@@ -481,6 +539,57 @@ fn constraint_derivative_rows(model: &Model, data: &Data, cd: &mut ConstraintDat
     }
 }
 
+/// The motion `x` (given at the world origin) at the world point p: `[x_ω; x_v + x_ω × p]`.
+#[inline(always)]
+fn shift(x: &Motion, p: &Vec3) -> Motion {
+    Motion { w: x.w, v: at(x, p) }
+}
+
+/// `G⁻¹ = C⁻ᵀ C⁻¹` (m × m) into `ginv`, from the factor of `factor_delassus` (`1 / C_ii` on its
+/// diagonal): the inverse of C by forward substitution, then the product.
+fn delassus_inverse(chol: &[f64], m: usize, ginv: &mut [f64]) {
+    // L = C⁻¹ (lower triangular) into the lower triangle of ginv, row by row
+    ginv.fill(0.0);
+    for i in 0..m {
+        let d = chol[i * m + i];
+        for j in 0..i {
+            let mut s = 0.0;
+            for k in j..i {
+                s -= chol[i * m + k] * ginv[k * m + j];
+            }
+            ginv[i * m + j] = s * d;
+        }
+        ginv[i * m + i] = d;
+    }
+    // G⁻¹ = Lᵀ L, symmetric: (Lᵀ L)_ij = Σ_{k ≥ max(i, j)} L_ki L_kj, into the upper triangle
+    // (which L leaves zero), then mirrored
+    for i in 0..m {
+        for j in i..m {
+            let mut s = 0.0;
+            for k in j..m {
+                s += ginv[k * m + i] * ginv[k * m + j];
+            }
+            if j > i {
+                ginv[i * m + j] = s;
+            } else {
+                ginv[i * m + i] = s; // (L_ii is read last by row i's own products: k ≥ i)
+            }
+        }
+    }
+    for i in 0..m {
+        for j in 0..i {
+            ginv[i * m + j] = ginv[j * m + i];
+        }
+    }
+}
+
+/// `out = G⁻¹ x` (x, out m × nv; out zero on entry).
+#[inline(always)]
+fn ginv_product(ginv: &[f64], m: usize, nv: usize, x: &mut [f64], out: &mut [f64]) {
+    gemm_add(out, nv, m, nv, m, Strided { data: ginv, si: m, sr: 1 }, x, |r| r * nv);
+}
+avx2_twin!(ginv_product_avx2, ginv_product(ginv: &[f64], m: usize, nv: usize, x: &mut [f64], out: &mut [f64]));
+
 /// Solves `G X = B` in place for the three m × nv matrices B in `cd.deriv.dlambda_dq`,
 /// `dlambda_dv` and `dlambda_dtau`: with the Cholesky factor (operations on whole rows), or with mu > 0 by the proximal iterations `(G + mu I) X_{k+1} = B + mu X_k` until
 /// `‖G X − B‖ ≤ tolerance · (1 + ‖B‖)` (max norms) for each.
@@ -488,14 +597,18 @@ fn solve_delassus_matrices(cd: &mut ConstraintData, settings: &ProximalSettings)
     let (nv, m) = (cd.nv, cd.rows());
     let w = &mut cd.deriv;
     let chol = &cd.chol;
-    let terms = &mut w.terms;
-    let mut solve = |x: &mut [f64]| dispatch_avx2!(solve_rows(chol, m, nv, x, terms));
     if settings.mu == 0.0 {
-        solve(&mut w.dlambda_dq);
-        solve(&mut w.dlambda_dv);
-        solve(&mut w.dlambda_dtau);
+        // G⁻¹ = C⁻ᵀ C⁻¹ from the factor, then X = G⁻¹ B as products
+        delassus_inverse(chol, m, &mut w.ginv);
+        for x in [&mut w.dlambda_dq, &mut w.dlambda_dv, &mut w.dlambda_dtau] {
+            w.prox.fill(0.0);
+            dispatch_avx2!(ginv_product, ginv_product_avx2(&w.ginv, m, nv, x, &mut w.prox));
+            std::mem::swap(x, &mut w.prox);
+        }
         return Ok(());
     }
+    let terms = &mut w.terms;
+    let mut solve = |x: &mut [f64]| dispatch_avx2!(solve_rows, solve_rows_avx2(chol, m, nv, x, terms));
     // proximal iterations, one matrix at a time: prox holds B, the matrix the iterate
     let mu = settings.mu;
     for which in 0..3 {

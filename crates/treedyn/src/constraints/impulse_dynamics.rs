@@ -12,7 +12,7 @@
 
 use crate::algorithms::forward_dynamics::factor_mass_matrix;
 use crate::algorithms::kinematics::joint_placements;
-use crate::constraints::{constraint_kinematics, constraint_rows, delassus, factor_delassus, jt_times, solve_delassus, ConstraintData, ProximalSettings};
+use crate::constraints::{constraint_kinematics, constraint_rows, delassus, factor_delassus, j_times, jt_times, solve_delassus, ConstraintData, ProximalSettings};
 use crate::error::{finite_result, Error, Result};
 use crate::model::data::Data;
 use crate::model::Model;
@@ -43,9 +43,12 @@ pub fn impulse_dynamics<'c>(
     // M by CRBA on the joint placements, M = Lᵀ D L; J and J v⁻
     joint_placements(model, data, q);
     factor_mass_matrix(model, data)?;
-    constraint_kinematics(model, data, cd, v_minus, None);
-    constraint_rows(data, cd);
+    constraint_kinematics(model, data, cd, None, None);
+    constraint_rows(data, cd, false);
     finite_result("J", &cd.jac)?;
+    let mut vel = std::mem::take(&mut cd.vel);
+    j_times(cd, v_minus, &mut vel);
+    cd.vel = vel;
     delassus(&data.factors, cd);
     finite_result("G", &cd.g)?;
     factor_delassus(cd, settings.mu)?;

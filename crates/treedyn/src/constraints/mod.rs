@@ -33,6 +33,38 @@
 //! factors of M, its solve); [`constrained_dynamics()`], [`impulse_dynamics()`] and
 //! [`constrained_dynamics_derivatives()`] the three algorithms.
 
+/// Runs `f(args)` compiled for AVX2 (its twin `f_avx2`, made by `avx2_twin!`) when the processor
+/// has it (chosen at run time; without FMA, so that the results are the same on every
+/// processor), else the portable build.
+macro_rules! dispatch_avx2 {
+    ($f:ident, $twin:ident ( $($a:expr),* )) => {{
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the processor has AVX2 (checked above).
+                unsafe { $twin($($a),*) }
+            } else {
+                $f($($a),*)
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            $f($($a),*)
+        }
+    }};
+}
+
+/// Defines `$twin`, `$f` compiled for AVX2.
+macro_rules! avx2_twin {
+    ($twin:ident, $f:ident ( $($a:ident : $t:ty),* )) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        unsafe fn $twin($($a: $t),*) {
+            $f($($a),*)
+        }
+    };
+}
+
 pub mod constrained_dynamics;
 pub mod constrained_dynamics_derivatives;
 pub mod impulse_dynamics;
@@ -551,11 +583,8 @@ pub fn constraint_jacobian<'c>(model: &Model, data: &mut Data, cd: &'c mut Const
     cd.check_model(model)?;
     model.check_q(q)?;
     crate::algorithms::kinematics::joint_placements(model, data, q);
-    let mut zero = std::mem::take(&mut cd.tmp_nv);
-    zero.fill(0.0);
-    constraint_kinematics(model, data, cd, &zero, None);
-    cd.tmp_nv = zero;
-    constraint_rows(data, cd);
+    constraint_kinematics(model, data, cd, None, None);
+    constraint_rows(data, cd, false);
     crate::error::finite_result("J", &cd.jac)?;
     Ok(&cd.jac)
 }
@@ -569,22 +598,26 @@ pub(crate) fn at(x: &Motion, p: &Vec3) -> Vec3 {
 
 /// The world kinematics of the bodies supporting the constraints, from the joint placements in
 /// `data.x_up`: their placements into `data.o_m`, the world axes of their coordinates into
-/// `data.s_world`, their spatial velocities (world frame, at the world origin) into `cd.v0` and
+/// `data.s_world`, the world placements of the constrained points into `cd.points`, and with
+/// `Some(v)` their spatial velocities (world frame, at the world origin) into `cd.v0` and
 /// accelerations (gravity not included) into `cd.a0`, at the joint accelerations `a` (None: zero,
-/// the bias accelerations), and the world placements of the constrained points into `cd.points`.
-pub(crate) fn constraint_kinematics(model: &Model, data: &mut Data, cd: &mut ConstraintData, v: &[f64], a: Option<&[f64]>) {
+/// the bias accelerations).
+pub(crate) fn constraint_kinematics(model: &Model, data: &mut Data, cd: &mut ConstraintData, v: Option<&[f64]>, a: Option<&[f64]>) {
     for &i in &cd.bodies {
         let p = model.parent[i];
         let j = &model.joints[i];
         let om = if p == 0 { data.x_up[i] } else { data.o_m[p].compose(&data.x_up[i]) };
         data.o_m[i] = om;
+        for k in j.idx_v..j.idx_v + j.nv() {
+            data.s_world[k] = j.model.s_column_in(k - j.idx_v, &om);
+        }
+        let Some(v) = v else { continue };
         // v_i = v_λ + Σ S_k v_k, a_i = a_λ + Σ S_k a_k + v_λ × (Σ S_k v_k): S constant in the child
         // frame, so d/dt(S_k) = v_i × S_k, and v_i × v_J = v_λ × v_J
         let mut vj = Motion::ZERO;
         let mut aj = Motion::ZERO;
         for k in j.idx_v..j.idx_v + j.nv() {
-            let s = j.model.s_column_in(k - j.idx_v, &om);
-            data.s_world[k] = s;
+            let s = data.s_world[k];
             vj += s * v[k];
             if let Some(a) = a {
                 aj += s * a[k];
@@ -600,10 +633,10 @@ pub(crate) fn constraint_kinematics(model: &Model, data: &mut Data, cd: &mut Con
 }
 
 /// The constraint rows at the kinematics of [`constraint_kinematics`] (at a = 0): J into
-/// `cd.jpack` and `cd.jac` (its entries off the supports stay zero), `J̇ v` into `cd.gamma`, `J v`
-/// into `cd.vel`, the position errors into `cd.err` and the Baumgarte targets into `cd.target`.
-pub(crate) fn constraint_rows(data: &Data, cd: &mut ConstraintData) {
-    let nv = cd.nv;
+/// `cd.jpack` and `cd.jac` (its entries off the supports stay zero), and when `full` (the
+/// kinematics with velocities) `J̇ v` into `cd.gamma`, `J v` into `cd.vel`, the position errors
+/// into `cd.err` and the Baumgarte targets into `cd.target`.
+pub(crate) fn constraint_rows(data: &Data, cd: &mut ConstraintData, full: bool) {
     for c in 0..cd.constraints.len() {
         let r0 = cd.row_start[c];
         let k = &cd.constraints[c];
@@ -621,6 +654,10 @@ pub(crate) fn constraint_rows(data: &Data, cd: &mut ConstraintData) {
                     let lin = at(&sx, &p);
                     jp[q * 6..q * 6 + 3].copy_from_slice(&sx.w.0);
                     jp[q * 6 + 3..q * 6 + 6].copy_from_slice(&lin.0);
+                }
+                if !full {
+                    dense_rows(cd, c);
+                    continue;
                 }
                 let (g_lin, v_lin) = (at(&ab, &p), at(&vb, &p));
                 let e = if kp != 0.0 {
@@ -657,10 +694,17 @@ pub(crate) fn constraint_rows(data: &Data, cd: &mut ConstraintData) {
                             jp[q * 3 + i] += lin[i];
                         }
                     }
+                    if !full {
+                        continue;
+                    }
                     // classical acceleration of the point: a(p) + ω × ṗ
                     let pd = at(&vb, &p);
                     g += (at(&ab, &p) + vb.w.cross(&pd)) * s.sign;
                     vel += pd * s.sign;
+                }
+                if !full {
+                    dense_rows(cd, c);
+                    continue;
                 }
                 let e = if kp != 0.0 { cd.points[2 * c].trans - cd.points[2 * c + 1].trans } else { Vec3::ZERO };
                 for i in 0..3 {
@@ -670,16 +714,21 @@ pub(crate) fn constraint_rows(data: &Data, cd: &mut ConstraintData) {
                 }
             }
         }
-        // the dense rows, on the support
         let rc = k.rows();
-        let jp = &cd.jpack[p0..p1];
-        for (q, &x) in cd.support[cd.support_start[c]..cd.support_start[c + 1]].iter().enumerate() {
-            for r in 0..rc {
-                cd.jac[(r0 + r) * nv + x] = jp[q * rc + r];
-            }
-        }
+        dense_rows(cd, c);
         for r in r0..r0 + rc {
             cd.target[r] = -kd * cd.vel[r] - kp * cd.err[r];
+        }
+    }
+}
+
+/// The dense rows of J of constraint c (m × nv, `cd.jac`), from its packed block, on its support.
+fn dense_rows(cd: &mut ConstraintData, c: usize) {
+    let (nv, r0, rc) = (cd.nv, cd.row_start[c], cd.constraints[c].rows());
+    let jp = &cd.jpack[cd.pack[c]..cd.pack[c + 1]];
+    for (q, &x) in cd.support[cd.support_start[c]..cd.support_start[c + 1]].iter().enumerate() {
+        for r in 0..rc {
+            cd.jac[(r0 + r) * nv + x] = jp[q * rc + r];
         }
     }
 }
@@ -689,6 +738,12 @@ pub(crate) fn constraint_rows(data: &Data, cd: &mut ConstraintData) {
 /// support (closed under ancestors: row k of L is k's ancestors), all its rows at once, then the
 /// blocks `G_c₁c₂ = Σ Y_c₁ᵀ D⁻¹ Y_c₂` over the coordinates the two supports share.
 pub(crate) fn delassus(f: &LtdlFactors, cd: &mut ConstraintData) {
+    dispatch_avx2!(delassus_body, delassus_avx2(f, cd))
+}
+avx2_twin!(delassus_avx2, delassus_body(f: &LtdlFactors, cd: &mut ConstraintData));
+
+#[inline(always)]
+fn delassus_body(f: &LtdlFactors, cd: &mut ConstraintData) {
     let nc = cd.constraints.len();
     for c in 0..nc {
         match cd.constraints[c].rows() {
