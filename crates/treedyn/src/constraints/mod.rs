@@ -796,22 +796,23 @@ fn g_block<const R1: usize, const R2: usize>(cd: &mut ConstraintData, c1: usize,
     let m = cd.rows();
     let mut acc = [[0.0f64; R2]; R1];
     let (yd1, y2) = (&cd.ydpack[cd.pack[c1]..cd.pack[c1 + 1]], &cd.ypack[cd.pack[c2]..cd.pack[c2 + 1]]);
-    let mut add = |p1: usize, p2: usize| {
-        let (a, b) = (&yd1[p1 * R1..p1 * R1 + R1], &y2[p2 * R2..p2 * R2 + R2]);
-        for r in 0..R1 {
-            for s in 0..R2 {
-                acc[r][s] += a[r] * b[s];
-            }
-        }
-    };
     if c1 == c2 {
-        for p in 0..yd1.len() / R1 {
-            add(p, p);
+        for (a, b) in yd1.chunks_exact(R1).zip(y2.chunks_exact(R2)) {
+            for r in 0..R1 {
+                for s in 0..R2 {
+                    acc[r][s] += a[r] * b[s];
+                }
+            }
         }
     } else {
         let nc = cd.constraints.len();
         for &(p1, p2) in &cd.pairs[cd.pair_start[c1 * nc + c2]..cd.pair_start[c1 * nc + c2 + 1]] {
-            add(p1, p2);
+            let (a, b) = (&yd1[p1 * R1..p1 * R1 + R1], &y2[p2 * R2..p2 * R2 + R2]);
+            for r in 0..R1 {
+                for s in 0..R2 {
+                    acc[r][s] += a[r] * b[s];
+                }
+            }
         }
     }
     let (r1, r2) = (cd.row_start[c1], cd.row_start[c2]);
