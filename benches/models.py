@@ -39,6 +39,23 @@ ALGORITHMS = [
     ("aba_derivatives", "ABA derivatives (∂q̈/∂q, ∂q̈/∂v, M⁻¹)"),
 ]
 
+# the constraint sets of the constrained-dynamics rows, per model: (kind, frames), each frame a
+# point contact ("point", 3 rows) or a weld ("weld", 6 rows), in the world-aligned frame
+# (Pinocchio: RigidConstraintModel CONTACT_3D / CONTACT_6D, LOCAL_WORLD_ALIGNED, mu = 0)
+CONSTRAINT_SETS = {
+    "solo12": ("point", ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]),
+    "anymal": ("point", ["LF_FOOT", "RF_FOOT", "LH_FOOT", "RH_FOOT"]),
+    "talos_full": ("weld", ["left_sole_link", "right_sole_link"]),
+}
+
+# (key, label) of the constrained-dynamics rows (only the models of CONSTRAINT_SETS); Pinocchio's
+# derivatives need its constraintDynamics at the same state first: the pair is timed
+CONSTRAINT_ALGORITHMS = [
+    ("constrained_dynamics", "constrained dynamics (constraintDynamics)"),
+    ("impulse_dynamics", "impulse dynamics (impulseDynamics)"),
+    ("constrained_dynamics_derivatives", "constrained dynamics derivatives (constraintDynamics + computeConstraintDynamicsDerivatives)"),
+]
+
 # treedyn only: the derivatives by central finite differences of treedyn's own ABA (4·nv calls),
 # the reference for the analytical ones' speed-up
 FD_KEY = "aba_fd"

@@ -15,6 +15,15 @@ model.bias_forces(q, v)                 pin.nonLinearEffects(m, d, q, v)
 model.coriolis_matrix(q, v)             pin.computeCoriolisMatrix(m, d, q, v)
 model.inverse_mass_matrix(q)            pin.computeMinverse(m, d, q) (upper triangle only)
 
+and, on the models of CONSTRAINT_SETS (models.py: solo12 and anymal with four point feet, talos_full
+with two welded feet; Pinocchio's RigidConstraintModels in LOCAL_WORLD_ALIGNED, ProximalSettings
+with mu = 0 and one iteration):
+model.constrained_dynamics(q, v, tau, cs)          pin.constraintDynamics(m, d, q, v, tau, cms, cds, prox)
+model.impulse_dynamics(q, v, cs)                   pin.impulseDynamics(m, d, q, v, cms, cds, 0, prox)
+model.constrained_dynamics_derivatives(q, v, tau, cs)
+                                                   pin.constraintDynamics(...) followed by
+                                                   pin.computeConstraintDynamicsDerivatives(m, d, cms, cds, prox)
+
 bench_batched() (--batched, by default panda and talos_full) times a 10,000-state batch: Python
 loops over pin.rnea / pin.aba and over treedyn's model.rnea / model.aba, pin.rneaInParallel /
 pin.abaInParallel, and treedyn's model.rnea / model.aba with a leading batch axis.
@@ -36,7 +45,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from models import ALGORITHMS, default_states_dir, load_pair  # noqa: E402
+from models import ALGORITHMS, CONSTRAINT_ALGORITHMS, CONSTRAINT_SETS, default_states_dir, load_pair  # noqa: E402
 from states import import_treedyn  # noqa: E402
 
 
@@ -156,12 +165,70 @@ def bench_model(h: dict, count: int, repeats: int, min_s: float) -> dict:
             lambda q, v, t: pin.computeABADerivatives(pm, pd, q, v, t), list(zip(pq, pv, pt)),
         ),
     }
+    keys = [k for k, _ in ALGORITHMS]
+    if h["name"] in CONSTRAINT_SETS:
+        cases.update(constraint_cases(h["name"], td, pm, pd, list(zip(tq, tv, tt)), list(zip(pq, pv, pt))))
+        keys += [k for k, _ in CONSTRAINT_ALGORITHMS]
     out = {"nq": h["nq"], "nv": h["nv"], "states": n, "frame": frame, "treedyn": {}, "pinocchio": {}}
-    for key, _label in ALGORITHMS:
+    for key in keys:
         f_td, a_td, f_pin, a_pin = cases[key]
         out["treedyn"][key] = round(per_call_ns(f_td, a_td, repeats, min_s), 1)
         out["pinocchio"][key] = round(per_call_ns(f_pin, a_pin, repeats, min_s), 1)
     return out
+
+
+def constraint_cases(name: str, td, pm, pd, td_args: list[tuple], pin_args: list[tuple]) -> dict:
+    """The constrained-dynamics cases of one model of CONSTRAINT_SETS: (f_td, args, f_pin, args),
+    with the results of both libraries checked against each other on the first state."""
+    import pinocchio as pin
+    from treedyn.interop.pinocchio import PinocchioMap
+
+    treedyn = import_treedyn()
+    kind, frames = CONSTRAINT_SETS[name]
+    make = treedyn.Constraint.weld if kind == "weld" else treedyn.Constraint.point
+    cs = [make(td, f) for f in frames]
+    pmap = PinocchioMap(td, pm)
+    cms = pmap.constraint_models(cs)
+    cds = pin.StdVec_RigidConstraintData()
+    for c in cms:
+        cds.append(c.createData())
+    pin.initConstraintDynamics(pm, pd, cms, cds)
+    prox = pin.ProximalSettings(1e-12, 0.0, 1)
+
+    def forces():
+        return pmap.constraint_rows_from_pin(
+            np.concatenate([cd.contact_force.vector if kind == "weld" else cd.contact_force.linear for cd in cds]), cs
+        )
+
+    # the same results (one state) before timing anything
+    (q, v, t), (qp, vp, tp) = td_args[0], pin_args[0]
+    a, lam = td.constrained_dynamics(q, v, t, cs)
+    a_pin = pmap.v_from_pin(pin.constraintDynamics(pm, pd, qp, vp, tp, cms, cds, prox))
+    err = max(np.abs(a - a_pin).max() / (1 + np.abs(a_pin).max()), np.abs(lam - forces()).max() / (1 + np.abs(lam).max()))
+    vplus, _ = td.impulse_dynamics(q, v, cs)
+    vplus_pin = pmap.v_from_pin(pin.impulseDynamics(pm, pd, qp, vp, cms, cds, 0.0, prox))
+    err = max(err, np.abs(vplus - vplus_pin).max() / (1 + np.abs(vplus_pin).max()))
+    if not err < 1e-8:
+        raise SystemExit(f"{name}: treedyn's and Pinocchio's constrained dynamics disagree (relative error {err:.2e})")
+
+    def pin_derivatives(q, v, t):
+        pin.constraintDynamics(pm, pd, q, v, t, cms, cds, prox)
+        return pin.computeConstraintDynamicsDerivatives(pm, pd, cms, cds, prox)
+
+    return {
+        "constrained_dynamics": (
+            lambda q, v, t: td.constrained_dynamics(q, v, t, cs), td_args,
+            lambda q, v, t: pin.constraintDynamics(pm, pd, q, v, t, cms, cds, prox), pin_args,
+        ),
+        "impulse_dynamics": (
+            lambda q, v, t: td.impulse_dynamics(q, v, cs), td_args,
+            lambda q, v, t: pin.impulseDynamics(pm, pd, q, v, cms, cds, 0.0, prox), pin_args,
+        ),
+        "constrained_dynamics_derivatives": (
+            lambda q, v, t: td.constrained_dynamics_derivatives(q, v, t, cs), td_args,
+            pin_derivatives, pin_args,
+        ),
+    }
 
 
 # --------------------------------------------------------------------------- batched API

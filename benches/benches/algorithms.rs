@@ -28,7 +28,8 @@ fn algorithms(c: &mut Criterion) {
     let all = read_all_states(&states_dir()).unwrap_or_else(|e| panic!("{e}"));
     for states in all {
         let mut b = Bench::new(states).unwrap_or_else(|e| panic!("{e}"));
-        for alg in 0..ALGORITHMS.len() {
+        let run: Vec<usize> = (0..ALGORITHMS.len()).filter(|&a| b.has(a)).collect();
+        for alg in run {
             dispatch!(alg, bench_one(c, &mut b));
         }
     }
@@ -36,7 +37,7 @@ fn algorithms(c: &mut Criterion) {
 
 criterion_group! {
     name = benches;
-    // 77 groups (7 models × 11 algorithms): short defaults (override with --warm-up-time / --measurement-time)
+    // 86 groups (7 models × 11 algorithms, and 3 constrained ones on 3 models): short defaults (override with --warm-up-time / --measurement-time)
     config = Criterion::default().warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
     targets = algorithms
 }

@@ -12,7 +12,10 @@
 
 #include <pinocchio/algorithm/aba-derivatives.hpp>
 #include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/constrained-dynamics-derivatives.hpp>
+#include <pinocchio/algorithm/constrained-dynamics.hpp>
 #include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/impulse-dynamics.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/rnea-derivatives.hpp>
@@ -41,6 +44,21 @@ using Eigen::VectorXd;
 // arguments (computeFrameJacobian: VectorXs): pass exactly those types so that the "as shipped"
 // build links to them instead of instantiating the templates itself.
 typedef Eigen::Ref<const VectorXd> CRef;
+
+// The constraint sets of the constrained-dynamics rows (as CONSTRAINT_SETS of benches/models.py
+// and benches/src/lib.rs): point contacts (CONTACT_3D) or welds (CONTACT_6D) on these frames, to
+// the universe, in LOCAL_WORLD_ALIGNED; ProximalSettings with mu = 0 and one iteration.
+struct ConstraintSet
+{
+  const char * model;
+  bool weld;
+  std::vector<std::string> frames;
+};
+static const std::vector<ConstraintSet> CONSTRAINT_SETS = {
+  {"solo12", false, {"FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"}},
+  {"anymal", false, {"LF_FOOT", "RF_FOOT", "LH_FOOT", "RH_FOOT"}},
+  {"talos_full", true, {"left_sole_link", "right_sole_link"}},
+};
 
 // ---------------------------------------------------------------- the states files
 
@@ -310,6 +328,53 @@ int main(int argc, char ** argv)
                              "bias",     "coriolis", "minv",     "rnea_derivatives", "aba_derivatives"};
     for (int i = 0; i < 10; ++i)
       std::printf("%s\"%s\": %.2f", i ? ", " : "", keys[i], ns[i]);
+
+    // constrained dynamics, impulses and their derivatives (after constraintDynamics at the
+    // same state, which they read), on the models with a constraint set
+    for (const ConstraintSet & cs : CONSTRAINT_SETS)
+    {
+      if (s.name != cs.model)
+        continue;
+      std::vector<pinocchio::RigidConstraintModel> cmodels;
+      for (const std::string & name : cs.frames)
+      {
+        if (!model.existFrame(name))
+        {
+          std::cerr << s.name << ": no frame " << name << "\n";
+          return 1;
+        }
+        const pinocchio::Frame & f = model.frames[model.getFrameId(name)];
+        cmodels.emplace_back(
+          cs.weld ? pinocchio::CONTACT_6D : pinocchio::CONTACT_3D, model, f.parentJoint, f.placement, 0,
+          pinocchio::SE3::Identity(), pinocchio::LOCAL_WORLD_ALIGNED);
+      }
+      std::vector<pinocchio::RigidConstraintData> cdatas;
+      for (const auto & cm : cmodels)
+        cdatas.emplace_back(cm);
+      pinocchio::initConstraintDynamics(model, data, cmodels, cdatas);
+      pinocchio::ProximalSettings prox(1e-12, 0.0, 1);
+      const double cd = time_calls(
+        [&](int k) {
+          g_sink = pinocchio::constraintDynamics(model, data, Q[k], V[k], T[k], cmodels, cdatas, prox)[0];
+        },
+        n, repeats, min_ms);
+      const double imp = time_calls(
+        [&](int k) {
+          g_sink = pinocchio::impulseDynamics(model, data, Q[k], V[k], cmodels, cdatas, 0.0, prox)[0];
+        },
+        n, repeats, min_ms);
+      const double der = time_calls(
+        [&](int k) {
+          pinocchio::constraintDynamics(model, data, Q[k], V[k], T[k], cmodels, cdatas, prox);
+          pinocchio::computeConstraintDynamicsDerivatives(model, data, cmodels, cdatas, prox);
+          g_sink = data.ddq_dq(0, 0);
+        },
+        n, repeats, min_ms);
+      std::printf(
+        ", \"constrained_dynamics\": %.2f, \"impulse_dynamics\": %.2f, "
+        "\"constrained_dynamics_derivatives\": %.2f",
+        cd, imp, der);
+    }
     std::printf("}\n    }");
     std::fflush(stdout);
     std::cerr << variant << ": " << s.name << " done\n";

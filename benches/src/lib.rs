@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use treedyn::io::mjcf::{model_from_mjcf_file, MjcfOptions};
 use treedyn::urdf::{model_from_urdf_file, UrdfOptions};
-use treedyn::{Data, Model, ReferenceFrame};
+use treedyn::{Constraint, ConstraintData, Data, Model, ProximalSettings, ReferenceFrame};
 
 /// One model's benchmark states in treedyn's conventions (row-major, `count` rows each).
 pub struct States {
@@ -140,6 +140,28 @@ pub struct Bench {
     pub frame: usize,
     /// Scratch of the finite-difference baseline.
     pub fd: FdScratch,
+    /// The workspace of the model's constraint set ([`CONSTRAINT_SETS`]), if it has one.
+    pub constraints: Option<ConstraintData>,
+}
+
+/// The constraint sets of the constrained-dynamics rows, per model: (model, kind, frames), each
+/// frame a point contact (`point`, 3 rows) or a weld (`weld`, 6 rows); as `CONSTRAINT_SETS` of
+/// benches/models.py and benches/pinocchio/timings.cpp.
+pub const CONSTRAINT_SETS: [(&str, &str, &[&str]); 3] = [
+    ("solo12", "point", &["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]),
+    ("anymal", "point", &["LF_FOOT", "RF_FOOT", "LH_FOOT", "RH_FOOT"]),
+    ("talos_full", "weld", &["left_sole_link", "right_sole_link"]),
+];
+
+/// The workspace of `model`'s constraint set, if [`CONSTRAINT_SETS`] has one for `name`.
+fn constraint_data(name: &str, model: &Model) -> Result<Option<ConstraintData>, String> {
+    let Some((_, kind, frames)) = CONSTRAINT_SETS.iter().find(|(n, _, _)| *n == name) else { return Ok(None) };
+    let mut cs = Vec::new();
+    for f in frames.iter() {
+        let id = model.frame_id(f).map_err(|e| format!("{name}: {e}"))?;
+        cs.push(if *kind == "weld" { Constraint::weld(model, id) } else { Constraint::point(model, id) }.map_err(|e| format!("{name}: {e}"))?);
+    }
+    ConstraintData::new(model, &cs).map(Some).map_err(|e| format!("{name}: {e}"))
 }
 
 /// Scratch of [`aba_central_differences`].
@@ -214,7 +236,8 @@ impl Bench {
         let frame = model.frame_id(&states.frame).map_err(|e| e.to_string())?;
         let data = Data::new(&model);
         let fd = FdScratch::new(&model);
-        Ok(Bench { model, data, states, frame, fd })
+        let constraints = constraint_data(&states.name, &model)?;
+        Ok(Bench { model, data, states, frame, fd, constraints })
     }
 
     /// Sums of RNEA's τ and of ABA's q̈ over all states: independent of the coordinate order, so
@@ -228,11 +251,17 @@ impl Bench {
         }
         (r, a)
     }
+
+    /// Whether algorithm `alg` runs on this model (the constrained ones need a constraint set).
+    pub fn has(&self, alg: usize) -> bool {
+        alg < CONSTRAINED_DYNAMICS || self.constraints.is_some()
+    }
 }
 
 /// The timed algorithms, by the key used in every result file (the labels of the report are in
-/// benches/models.py; `aba_fd` is treedyn's own finite-difference baseline of the ABA derivatives).
-pub const ALGORITHMS: [&str; 11] = [
+/// benches/models.py; `aba_fd` is treedyn's own finite-difference baseline of the ABA derivatives;
+/// the last three only on the models of [`CONSTRAINT_SETS`], see [`Bench::has`]).
+pub const ALGORITHMS: [&str; 14] = [
     "fk",
     "jacobian",
     "rnea",
@@ -244,6 +273,9 @@ pub const ALGORITHMS: [&str; 11] = [
     "rnea_derivatives",
     "aba_derivatives",
     "aba_fd",
+    "constrained_dynamics",
+    "impulse_dynamics",
+    "constrained_dynamics_derivatives",
 ];
 
 pub const FK: usize = 0;
@@ -257,6 +289,9 @@ pub const MINV: usize = 7;
 pub const RNEA_DERIVATIVES: usize = 8;
 pub const ABA_DERIVATIVES: usize = 9;
 pub const ABA_FD: usize = 10;
+pub const CONSTRAINED_DYNAMICS: usize = 11;
+pub const IMPULSE_DYNAMICS: usize = 12;
+pub const CONSTRAINED_DYNAMICS_DERIVATIVES: usize = 13;
 
 /// One call of algorithm `A` on state `k`; returns one entry of the result (to keep it observable).
 #[inline(always)]
@@ -280,6 +315,18 @@ pub fn call<const A: usize>(b: &mut Bench, k: usize) -> f64 {
             aba_central_differences(m, d, &mut b.fd, s.q(k), s.v(k), s.tau(k));
             b.fd.jac[0]
         }
+        CONSTRAINED_DYNAMICS => {
+            let cd = b.constraints.as_mut().expect("a constraint set");
+            treedyn::constrained_dynamics(m, d, cd, s.q(k), s.v(k), s.tau(k), &ProximalSettings::default()).unwrap().0[0]
+        }
+        IMPULSE_DYNAMICS => {
+            let cd = b.constraints.as_mut().expect("a constraint set");
+            treedyn::impulse_dynamics(m, d, cd, s.q(k), s.v(k), 0.0, &ProximalSettings::default()).unwrap().0[0]
+        }
+        CONSTRAINED_DYNAMICS_DERIVATIVES => {
+            let cd = b.constraints.as_mut().expect("a constraint set");
+            treedyn::constrained_dynamics_derivatives(m, d, cd, s.q(k), s.v(k), s.tau(k), &ProximalSettings::default()).unwrap().ddq_dq[0]
+        }
         _ => unreachable!(),
     }
 }
@@ -301,6 +348,9 @@ macro_rules! dispatch {
             $crate::RNEA_DERIVATIVES => $f::<{ $crate::RNEA_DERIVATIVES }>($($args),*),
             $crate::ABA_DERIVATIVES => $f::<{ $crate::ABA_DERIVATIVES }>($($args),*),
             $crate::ABA_FD => $f::<{ $crate::ABA_FD }>($($args),*),
+            $crate::CONSTRAINED_DYNAMICS => $f::<{ $crate::CONSTRAINED_DYNAMICS }>($($args),*),
+            $crate::IMPULSE_DYNAMICS => $f::<{ $crate::IMPULSE_DYNAMICS }>($($args),*),
+            $crate::CONSTRAINED_DYNAMICS_DERIVATIVES => $f::<{ $crate::CONSTRAINED_DYNAMICS_DERIVATIVES }>($($args),*),
             _ => unreachable!(),
         }
     };

@@ -92,7 +92,9 @@ fn main() {
         );
         first = false;
         println!("      \"check\": {{\"rnea_sum\": {rnea_sum:.12e}, \"aba_sum\": {aba_sum:.12e}}},");
-        let ns: Vec<String> = (0..ALGORITHMS.len())
+        let run: Vec<usize> = (0..ALGORITHMS.len()).filter(|&alg| b.has(alg)).collect();
+        let ns: Vec<String> = run
+            .into_iter()
             .filter(|&alg| algs.as_ref().is_none_or(|a| a.iter().any(|k| k == ALGORITHMS[alg])))
             .map(|alg| {
                 let t = dispatch!(alg, time_algorithm(&mut b, repeats, min_ms));
