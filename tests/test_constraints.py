@@ -190,6 +190,20 @@ def test_derivatives_match_finite_differences():
         assert _rel(D[f"dlam_d{which}"], fd[nv:]) < 1e-6, which
 
 
+def test_constraints_do_not_keep_their_model_alive():
+    """The model's cache of constraint sets refers to the constraints, and they not to the model
+    (a cycle would never be freed): making and using constraints adds no reference to it."""
+    import sys
+
+    model = _humanoid()
+    before = sys.getrefcount(model)
+    cons = _sets(model)["points and a loop"]
+    q, v, tau = _state(model, 0)
+    model.constrained_dynamics(q, v, tau, cons)
+    model.constrained_dynamics_derivatives(q, v, tau, cons)
+    assert sys.getrefcount(model) == before
+
+
 def test_redundant_constraints_need_mu():
     """A planar four-bar: three hinges on z, the tip held at a ground point (its z row is redundant)."""
     link = lambda n, l: (  # noqa: E731
@@ -244,6 +258,8 @@ def test_bad_input_names_the_problem():
     c = td.Constraint.point(model, "left_foot")
     with pytest.raises(ValueError, match="another Model object"):
         other.constrained_dynamics(q, v, tau, [c])
+    with pytest.raises(ValueError, match="another Model object"):
+        model.with_gravity([0, 0, -1.0]).constrained_dynamics(q, v, tau, [c])
     with pytest.raises(ValueError, match=r"'constraints\[1\]' must be a treedyn.Constraint"):
         model.constrained_dynamics(q, v, tau, [c, "right_foot"])
     with pytest.raises(ValueError, match="'constraints' must be a Constraint or a list"):
@@ -265,7 +281,7 @@ def test_bad_input_names_the_problem():
     assert repr(c) == "Constraint.point('left_foot')"
     lp = td.Constraint.loop(model, "left_hand", "right_hand", anchor=[0.0, 0.1, 0.0], kp=2.0)
     assert (lp.kind, lp.rows, lp.frames, lp.kp, lp.kd) == ("loop", 3, ["left_hand", "right_hand"], 2.0, 0.0)
-    assert np.array_equal(lp.anchor, [0.0, 0.1, 0.0]) and c.anchor is None and c.model is model
+    assert np.array_equal(lp.anchor, [0.0, 0.1, 0.0]) and c.anchor is None
 
 
 # --------------------------------------------------------------------------- against Pinocchio

@@ -13,8 +13,11 @@ use crate::prelude::*;
 #[pyclass(frozen, name = "Constraint", module = "treedyn")]
 pub(crate) struct PyConstraint {
     inner: Constraint,
-    /// The model it was made for (its frames are that model's).
-    model: Py<PyModel>,
+    /// The identity of the model it was made for (its frames are that model's): its cache's id,
+    /// not a reference (the model's cache refers to its constraints).
+    model_id: u64,
+    /// The model's name, for messages.
+    model_name: String,
     /// The frame names: (frame,) or (frame_a, frame_b).
     names: Vec<String>,
 }
@@ -44,7 +47,8 @@ impl PyConstraint {
         k = k.with_baumgarte(kp, kd).map_err(to_py)?;
         // a point or weld with kp > 0 needs its anchor: said here rather than at the first call
         ConstraintData::new(&model.get().model, std::slice::from_ref(&k)).map_err(|e| PyValueError::new_err(e.to_string().replace("argument 'constraints[0]': ", "")))?;
-        Ok(PyConstraint { inner: k, model: model.clone().unbind(), names })
+        let m = model.get();
+        Ok(PyConstraint { inner: k, model_id: m.constraint_sets.id, model_name: m.model.name.clone(), names })
     }
 }
 
@@ -130,12 +134,6 @@ impl PyConstraint {
         self.inner.baumgarte().1
     }
 
-    /// The model this constraint was made for.
-    #[getter]
-    fn model(&self, py: Python<'_>) -> Py<PyModel> {
-        self.model.clone_ref(py)
-    }
-
     fn __repr__(&self) -> String {
         let (kp, kd) = self.inner.baumgarte();
         let names = self.names.iter().map(|n| format!("'{n}'")).collect::<Vec<_>>().join(", ");
@@ -169,9 +167,19 @@ impl ConstraintSet {
 
 /// The constraint sets last used with a model, by the identity of their `Constraint` objects (kept
 /// alive here, so that an address is never another object's): a call with the same list reuses
-/// the set and its workspaces.
-#[derive(Default)]
-pub(crate) struct ConstraintCache(Mutex<Vec<CacheEntry>>);
+/// the set and its workspaces. `id` identifies the model (unique in the process) for the
+/// constraints made for it.
+pub(crate) struct ConstraintCache {
+    pub(crate) id: u64,
+    sets: Mutex<Vec<CacheEntry>>,
+}
+
+impl Default for ConstraintCache {
+    fn default() -> Self {
+        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+        ConstraintCache { id: NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed), sets: Mutex::new(Vec::new()) }
+    }
+}
 
 /// The objects of a set, and the set.
 type CacheEntry = (Vec<Py<PyConstraint>>, Arc<ConstraintSet>);
@@ -192,7 +200,7 @@ impl PyModel {
     fn constraint_set(slf: &Bound<'_, Self>, constraints: &Bound<'_, PyAny>) -> PyResult<Arc<ConstraintSet>> {
         // the fast path: a list or tuple of the objects of a cached set (checked when it was made)
         {
-            let cache = slf.get().constraint_sets.0.lock().unwrap_or_else(|p| p.into_inner());
+            let cache = slf.get().constraint_sets.sets.lock().unwrap_or_else(|p| p.into_inner());
             let hit = |n: usize, item: &dyn Fn(usize) -> *mut pyo3::ffi::PyObject| {
                 cache.iter().rev().find(|(k, _)| k.len() == n && k.iter().enumerate().all(|(i, c)| c.as_ptr() == item(i))).map(|(_, s)| s.clone())
             };
@@ -225,16 +233,17 @@ impl PyModel {
             let c = it.cast::<PyConstraint>().map_err(|_| {
                 PyValueError::new_err(format!("argument 'constraints[{i}]' must be a treedyn.Constraint, got {}", it.get_type().name().map(|n| n.to_string()).unwrap_or_default()))
             })?;
-            if c.get().model.as_ptr() != slf.as_ptr() {
+            if c.get().model_id != slf.get().constraint_sets.id {
                 return Err(PyValueError::new_err(format!(
-                    "argument 'constraints[{i}]' ({}) was made for another Model object; make it with this model",
-                    c.get().__repr__()
+                    "argument 'constraints[{i}]' ({}) was made for another Model object (of '{}'); make it with this model",
+                    c.get().__repr__(),
+                    c.get().model_name
                 )));
             }
             objs.push(c.clone());
         }
         let cache = &slf.get().constraint_sets;
-        let mut g = cache.0.lock().unwrap_or_else(|p| p.into_inner());
+        let mut g = cache.sets.lock().unwrap_or_else(|p| p.into_inner());
         if let Some((_, set)) = g.iter().find(|(k, _)| k.len() == objs.len() && k.iter().zip(&objs).all(|(a, b)| a.as_ptr() == b.as_ptr())) {
             return Ok(set.clone());
         }
