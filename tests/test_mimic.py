@@ -395,3 +395,10 @@ def test_mujoco_soft_equalities_agree_loosely():
         errors.append(_rel(d.qacc, want))
     # measured: 0.23 (MuJoCo's defaults), 0.030, 0.00031
     assert errors[0] > errors[1] > errors[2] and errors[0] < 0.5 and errors[2] < 1e-3, errors
+
+
+def test_constraints_refuse_a_mimic_model_with_a_message():
+    m = td.Model.from_urdf(GRIPPER, mimic=True)
+    frame = m.frame_names[-1]
+    with pytest.raises(ValueError, match="has mimic joints: constrained and impulse dynamics do not take coupled models yet"):
+        m.constrained_dynamics(m.neutral(), np.zeros(m.nv), np.zeros(m.nv), [td.Constraint.point(m, frame)])
