@@ -276,6 +276,39 @@ fn info_dict<'py>(py: Python<'py>, arr: &Arr<'py>, w: usize) -> PyResult<Bound<'
     Ok(d)
 }
 
+/// A solve over a (batch of) state(s): `f` writes each state's two results, x (nv) and y (the
+/// constraint set's m rows), into its row, followed here by the solve's iterations and residual;
+/// returns `(x, y)` as views of one (…, nv + m + 2) array, with the info dict when `info`.
+#[allow(clippy::too_many_arguments)]
+fn solve_batch<'py, const K: usize>(
+    py: Python<'py>,
+    this: &PyModel,
+    set: &ConstraintSet,
+    inputs: [&Input<'py>; K],
+    names: [&str; K],
+    info: bool,
+    f: impl Fn(&Model, &mut Data, &mut ConstraintData, [&[f64]; K], (&mut [f64], &mut [f64])) -> treedyn::Result<()> + Sync,
+) -> PyResult<Py<PyAny>> {
+    let (nv, m) = (this.model.nv, set.rows);
+    let w = nv + m + 2;
+    let arr = run(py, &this.model, &this.work, inputs, names, None, &[w], |model, d, args, o| {
+        set.with_data(model, |cd| {
+            let (x, rest) = o.split_at_mut(nv);
+            let (y, stats) = rest.split_at_mut(m);
+            f(model, d, cd, args, (x, y))?;
+            stats[0] = cd.iterations() as f64;
+            stats[1] = cd.residual();
+            Ok(())
+        })
+    })?;
+    let (x, y) = (last_axis(&arr, 0, nv)?, last_axis(&arr, nv, nv + m)?);
+    if info {
+        Ok((x, y, info_dict(py, &arr, w)?).into_pyobject(py)?.into_any().unbind())
+    } else {
+        Ok((x, y).into_pyobject(py)?.into_any().unbind())
+    }
+}
+
 /// `arr[..., a:b, :]` (a view) of a (…, rows, cols) array.
 fn row_range<'py>(arr: &Arr<'py>, a: usize, b: usize) -> PyResult<Arr<'py>> {
     let (mut d, s, n) = layout(arr);
@@ -302,24 +335,12 @@ impl PyModel {
         let (q, v, tau) = (input(q, "q", nq, true)?, input(v, "v", nv, true)?, input(tau, "tau", nv, true)?);
         let set = Self::constraint_set(slf, constraints)?;
         let s = settings(mu, max_iter, tolerance)?;
-        let m = set.rows;
-        let w = nv + m + 2;
-        let arr = run(py, &this.model, &this.work, [&q, &v, &tau], ["q", "v", "tau"], None, &[w], |model, d, [q, v, t], o| {
-            set.with_data(model, |cd| {
-                let (a, l) = treedyn::constrained_dynamics(model, d, cd, q, v, t, &s)?;
-                o[..nv].copy_from_slice(a);
-                o[nv..nv + m].copy_from_slice(l);
-                o[nv + m] = cd.iterations() as f64;
-                o[nv + m + 1] = cd.residual();
-                Ok(())
-            })
-        })?;
-        let (a, l) = (last_axis(&arr, 0, nv)?, last_axis(&arr, nv, nv + m)?);
-        if info {
-            Ok((a, l, info_dict(py, &arr, w)?).into_pyobject(py)?.into_any().unbind())
-        } else {
-            Ok((a, l).into_pyobject(py)?.into_any().unbind())
-        }
+        solve_batch(py, this, &set, [&q, &v, &tau], ["q", "v", "tau"], info, |model, d, cd, [q, v, t], (ox, oy)| {
+            let (a, l) = treedyn::constrained_dynamics(model, d, cd, q, v, t, &s)?;
+            ox.copy_from_slice(a);
+            oy.copy_from_slice(l);
+            Ok(())
+        })
     }
 
     /// Impulse dynamics of an impact: `(v_plus, P)` with `M (v_plus − v_minus) = Jᵀ P` and
@@ -335,24 +356,12 @@ impl PyModel {
         let (q, v) = (input(q, "q", nq, true)?, input(v_minus, "v_minus", nv, true)?);
         let set = Self::constraint_set(slf, constraints)?;
         let s = settings(mu, max_iter, tolerance)?;
-        let m = set.rows;
-        let w = nv + m + 2;
-        let arr = run(py, &this.model, &this.work, [&q, &v], ["q", "v_minus"], None, &[w], |model, d, [q, v], o| {
-            set.with_data(model, |cd| {
-                let (vp, p) = treedyn::impulse_dynamics(model, d, cd, q, v, restitution, &s)?;
-                o[..nv].copy_from_slice(vp);
-                o[nv..nv + m].copy_from_slice(p);
-                o[nv + m] = cd.iterations() as f64;
-                o[nv + m + 1] = cd.residual();
-                Ok(())
-            })
-        })?;
-        let (a, l) = (last_axis(&arr, 0, nv)?, last_axis(&arr, nv, nv + m)?);
-        if info {
-            Ok((a, l, info_dict(py, &arr, w)?).into_pyobject(py)?.into_any().unbind())
-        } else {
-            Ok((a, l).into_pyobject(py)?.into_any().unbind())
-        }
+        solve_batch(py, this, &set, [&q, &v], ["q", "v_minus"], info, |model, d, cd, [q, v], (ox, oy)| {
+            let (vp, p) = treedyn::impulse_dynamics(model, d, cd, q, v, restitution, &s)?;
+            ox.copy_from_slice(vp);
+            oy.copy_from_slice(p);
+            Ok(())
+        })
     }
 
     /// Analytical derivatives of `constrained_dynamics`: `(ddq_dq, ddq_dv, ddq_dtau, dlam_dq,
