@@ -27,6 +27,19 @@ def _load(args) -> Model:
     return model
 
 
+def _controller(args, default_target):
+    """The controller of --controller, --kp, --kd, --target (PD's target: --target, else
+    `default_target`)."""
+    from . import controllers
+
+    if args.controller in controllers.BY_NAME:
+        return controllers.BY_NAME[args.controller]()
+    kp = args.kp[0] if len(args.kp) == 1 else np.array(args.kp)
+    kd = args.kd[0] if len(args.kd) == 1 else np.array(args.kd)
+    target = np.array(args.target) if args.target is not None else default_target
+    return controllers.PD(kp, kd, q_target=target)
+
+
 def _numbers(text: str) -> list[float]:
     """Comma-separated numbers, for --q0, --v0, --kp, ..."""
     try:
@@ -46,19 +59,12 @@ def _positive(text: str) -> float:
 
 
 def cmd_simulate(args) -> int:
-    from . import controllers
     from .simulation import simulate
 
     model = _load(args)
     q0 = np.array(args.q0) if args.q0 is not None else model.neutral()
     v0 = np.array(args.v0) if args.v0 is not None else np.zeros(model.nv)
-    if args.controller in controllers.BY_NAME:
-        ctrl = controllers.BY_NAME[args.controller]()
-    else:
-        kp = args.kp[0] if len(args.kp) == 1 else np.array(args.kp)
-        kd = args.kd[0] if len(args.kd) == 1 else np.array(args.kd)
-        target = np.array(args.target) if args.target is not None else q0
-        ctrl = controllers.PD(kp, kd, q_target=target)
+    ctrl = _controller(args, q0)
     traj = simulate(model, q0, v0, t_span=(0.0, args.duration), dt=args.dt, integrator=args.integrator,
                     controller=ctrl, joint_dynamics=args.joint_dynamics, rtol=args.rtol, atol=args.atol,
                     progress=not args.no_progress)
@@ -90,7 +96,6 @@ def cmd_rollout(args) -> int:
     import json
     import os
 
-    from . import controllers
     from ._core import get_num_threads, set_num_threads
     from .rollouts import STATUS, check_record, random_states, rollout
 
@@ -98,13 +103,7 @@ def cmd_rollout(args) -> int:
     if args.threads is not None:
         set_num_threads(args.threads)
     q0, v0 = random_states(model, args.n, seed=args.seed, q_spread=args.q0_spread, v_spread=args.v0_spread)
-    if args.controller in controllers.BY_NAME:
-        ctrl = controllers.BY_NAME[args.controller]()
-    else:
-        kp = args.kp[0] if len(args.kp) == 1 else np.array(args.kp)
-        kd = args.kd[0] if len(args.kd) == 1 else np.array(args.kd)
-        target = np.array(args.target) if args.target is not None else None
-        ctrl = controllers.PD(kp, kd, q_target=target)
+    ctrl = _controller(args, None)
     to_dir = args.out is not None and not args.out.endswith(".npz")
     # without --out nothing is kept but the status of each run
     record = check_record(tuple(r for r in args.record.split(",") if r))
