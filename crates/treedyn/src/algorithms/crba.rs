@@ -20,13 +20,7 @@ use crate::spatial::{RotationKind, Transform};
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
     model.check_q(q)?;
     if let Some(c) = model.coupling.as_deref() {
-        data.on_tree(|d, t| {
-            c.tree_configuration(q, &mut t.q);
-            joint_placements(model, d, &t.q);
-            crba_unchecked(model, d);
-            reduce_mass_matrix(model, c, &d.m, &mut t.m);
-        });
-        finite_result("M", &data.m)?;
+        coupled_mass_matrix(model, c, data, q)?;
         return Ok(&data.m);
     }
     joint_placements(model, data, q);
@@ -34,6 +28,18 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64
         finite_result("M", &data.m)?;
     }
     Ok(&data.m)
+}
+
+/// The reduced M of a model with mimic joints (q checked): CRBA on the tree at `q_tree = G q + o`,
+/// then `Gᵀ M_tree G + diag(armature)` into `data.m` (finite, else [`crate::Error::Overflow`]).
+pub(crate) fn coupled_mass_matrix(model: &Model, c: &crate::model::mimic::Coupling, data: &mut Data, q: &[f64]) -> Result<()> {
+    data.on_tree(|d, t| {
+        c.tree_configuration(q, &mut t.q);
+        joint_placements(model, d, &t.q);
+        crba_unchecked(model, d);
+        reduce_mass_matrix(model, c, &d.m, &mut t.m);
+    });
+    finite_result("M", &data.m).map(|_| ())
 }
 
 /// CRBA on the joint placements already in `data.x_up`, on the tree (`data.m` nv_tree², the

@@ -14,7 +14,6 @@
 
 use crate::model::data::Data;
 use crate::error::{check_len, finite_result, Result};
-use crate::algorithms::crba::{crba_unchecked, reduce_mass_matrix};
 use crate::algorithms::forward_dynamics::{cholesky, cholesky_inverse, factor_mass_matrix, LtdlFactors, SMALL};
 use crate::algorithms::kinematics::joint_placements;
 use crate::model::Model;
@@ -38,13 +37,7 @@ pub fn inverse_mass_matrix_into(model: &Model, data: &mut Data, q: &[f64], minv:
     check_len("Minv", minv.len(), model.nv * model.nv)?;
     if let Some(c) = model.coupling.as_deref() {
         // the reduced M (CRBA on the tree), its dense Cholesky factor, and the inverse from it
-        data.on_tree(|d, t| {
-            c.tree_configuration(q, &mut t.q);
-            joint_placements(model, d, &t.q);
-            crba_unchecked(model, d);
-            reduce_mass_matrix(model, c, &d.m, &mut t.m);
-        });
-        finite_result("M", &data.m)?;
+        crate::algorithms::crba::coupled_mass_matrix(model, c, data, q)?;
         cholesky(model, &data.m, &mut data.ltdl)?;
         cholesky_inverse(model.nv, &data.ltdl, minv);
         return finite_result("Minv", minv).map(|_| ());
