@@ -257,6 +257,14 @@ def main(argv: list[str] | None = None) -> int:
                        help="couple mimic joints to their primaries (URDF <mimic>; MJCF equality joint constraints "
                             "with a linear polycoef): q and v hold the independent coordinates only")
 
+    def add_controller_args(p, default_target):
+        p.add_argument("--controller", default="zero", choices=["zero", "gravity", "pd"],
+                       help=f"zero torque, gravity compensation, or PD to --target (default {default_target}) "
+                            "with gravity feed-forward")
+        p.add_argument("--kp", type=_numbers, default=[100.0], help="PD stiffness, one value or nv comma-separated")
+        p.add_argument("--kd", type=_numbers, default=[20.0], help="PD damping, one value or nv comma-separated")
+        p.add_argument("--target", type=_numbers, help=f"PD target configuration (nq comma-separated; default {default_target})")
+
     p = sub.add_parser("info", help="print the model's joints, bodies and mass", description="Print a model summary.")
     add_model_args(p)
     p.set_defaults(func=cmd_info)
@@ -283,11 +291,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--integrator", default="rk4", choices=["euler", "semi_implicit_euler", "rk4", "dopri5"])
     p.add_argument("--rtol", type=_positive, default=1e-8, help="dopri5 relative tolerance (default 1e-8)")
     p.add_argument("--atol", type=_positive, default=1e-10, help="dopri5 absolute tolerance (default 1e-10)")
-    p.add_argument("--controller", default="zero", choices=["zero", "gravity", "pd"],
-                   help="zero torque, gravity compensation, or PD to --target with gravity feed-forward")
-    p.add_argument("--kp", type=_numbers, default=[100.0], help="PD stiffness, one value or nv comma-separated")
-    p.add_argument("--kd", type=_numbers, default=[20.0], help="PD damping, one value or nv comma-separated")
-    p.add_argument("--target", type=_numbers, help="PD target configuration (nq comma-separated; default q0)")
+    add_controller_args(p, "q0")
     p.add_argument("--q0", type=_numbers, help="initial configuration, nq comma-separated numbers (default neutral)")
     p.add_argument("--v0", type=_numbers, help="initial velocity, nv comma-separated numbers (default zero)")
     p.add_argument("--armature", type=_numbers, help="rotor inertia per joint: one value or nv comma-separated")
@@ -318,11 +322,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--q0-spread", type=float, default=1.0,
                    help="initial configurations neutral + s (random - neutral) on the manifold (default 1: random)")
     p.add_argument("--v0-spread", type=float, default=0.0, help="initial velocities uniform in [-s, s] (default 0)")
-    p.add_argument("--controller", default="zero", choices=["zero", "gravity", "pd"],
-                   help="zero torque, gravity compensation, or PD to --target (default neutral) with gravity feed-forward")
-    p.add_argument("--kp", type=_numbers, default=[100.0], help="PD stiffness, one value or nv comma-separated")
-    p.add_argument("--kd", type=_numbers, default=[20.0], help="PD damping, one value or nv comma-separated")
-    p.add_argument("--target", type=_numbers, help="PD target configuration (nq comma-separated; default neutral)")
+    add_controller_args(p, "neutral")
     p.add_argument("--armature", type=_numbers, help="rotor inertia per joint: one value or nv comma-separated")
     p.add_argument("--joint-dynamics", action="store_true", help="apply the joints' damping, friction and springs")
     p.add_argument("--max-speed", type=_positive, default=1e6, help="speed above which a run diverges (default 1e6)")
