@@ -144,6 +144,50 @@ def test_dynamics_agree_with_mujoco(rel):
     assert all(e <= rtol for e in worst.values()), f"{rel}: {worst}"
 
 
+SPRINGS_XML = """<mujoco><worldbody>
+  <body name="base" pos="0.1 -0.2 0.8" euler="10 -20 30">
+    <joint name="root" type="free" stiffness="3" damping="0.4"/><geom type="box" size="0.2 0.1 0.05" mass="4"/>
+    <body name="shoulder" pos="0.2 0 0" quat="0.9 0.1 -0.3 0.2">
+      <joint name="ball" type="ball" stiffness="2" damping="0.3"/><geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.04"/>
+      <body name="elbow" pos="0.3 0 0">
+        <joint name="hinge" type="hinge" axis="0 1 0" stiffness="5" springref="20" damping="0.2"/>
+        <geom type="capsule" fromto="0 0 0 0 0 -0.25" size="0.03"/>
+        <body name="tip" pos="0 0 -0.25"><joint name="slide" type="slide" axis="1 1 0" stiffness="7" springref="0.05"/>
+          <geom type="sphere" size="0.05"/></body></body></body></body>
+</worldbody></mujoco>"""
+
+
+@pytest.mark.parametrize("source", ["springs", "gymnasium/envs/mujoco/assets/humanoid.xml"])
+def test_joint_springs_and_dampers_agree_with_mujoco(source):
+    # MuJoCo's qfrc_passive (springs on free, ball, hinge and slide joints, dampers) against the
+    # joint forces of treedyn's joint dynamics, read off one explicit Euler step of length 1:
+    # v⁺ = v + M⁻¹(τ_joint − c̃), so τ_joint = rnea(q, v, v⁺ − v)
+    if source == "springs":
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the contacts of the geoms
+            model = td.Model.from_mjcf(SPRINGS_XML)
+        m = mujoco.MjModel.from_xml_string(SPRINGS_XML)
+    else:
+        model, m = _load(str(SITE / source)), mujoco.MjModel.from_xml_path(str(SITE / source))
+    assert np.abs(m.jnt_stiffness).max() > 0 and np.all(m.dof_frictionloss == 0)
+    mmap = MujocoMap(model, m)
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(11)
+    worst = 0.0
+    for _ in range(N_STATES):
+        q = _random_q(model, m, rng)
+        qvel = rng.normal(size=m.nv)
+        d.qpos[:], d.qvel[:] = q, qvel
+        mujoco.mj_forward(m, d)
+        v = mmap.v_from_mujoco(q, qvel)
+        _, v_plus = model.step(q, v, np.zeros(model.nv), 1.0, "euler", joint_dynamics=True)
+        tau_joint = model.rnea(q, v, v_plus - v)
+        worst = max(worst, _rel(mmap.tau_to_mujoco(q, tau_joint), d.qfrc_passive))
+        if source == "springs":  # the free and ball joints' springs are part of what is compared
+            assert np.abs(d.qfrc_spring[:9]).min() > 1e-3
+    assert worst < 1e-9, f"{source}: {worst:.2e}"
+
+
 def test_files_treedyn_refuses_say_why():
     for rel in (f for f in CORPUS if f not in ORACLE):
         _, fragment = CORPUS[rel]

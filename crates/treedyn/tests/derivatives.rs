@@ -3,7 +3,7 @@
 //! with `difference`), on seeded random trees and the bundled models.
 mod common;
 use common::*;
-use treedyn::spatial::{exp3, exp6, log3, log6, se3_right_jacobian, so3_right_jacobian, Mat6};
+use treedyn::spatial::{exp3, exp6, log3, log6, se3_right_jacobian, so3_right_jacobian, so3_right_jacobian_inv, Mat6};
 use treedyn::*;
 
 const EPS: f64 = 1e-5;
@@ -129,6 +129,22 @@ fn lie_group_right_jacobians_match_finite_differences() {
                 let fd = (p[r] - n[r]) / (2.0 * EPS);
                 assert!((fd - j3.0[r][c]).abs() < 1e-8, "θ = {th}: Jr3[{r}][{c}] = {} vs FD {fd}", j3.0[r][c]);
                 assert!((j3.0[r][c] - jr.0[r][c]).abs() < 1e-15 && (j3.0[r][c] - jr.0[r + 3][c + 3]).abs() < 1e-15);
+            }
+        }
+        // its inverse: log3(exp3(w) exp3(δ)) = w + Jr⁻¹(w) δ, and Jr⁻¹ Jr = I (the series below
+        // θ = 0.1 and the closed form above it)
+        let ji = so3_right_jacobian_inv(&w);
+        let prod = ji.mul_mat(&j3);
+        for c in 0..3 {
+            let mut d = Vec3::ZERO;
+            d[c] = EPS;
+            let p = log3(&r0.mul_mat(&exp3(&d)));
+            let n = log3(&r0.mul_mat(&exp3(&-d)));
+            for r in 0..3 {
+                let fd = (p[r] - n[r]) / (2.0 * EPS);
+                assert!((fd - ji.0[r][c]).abs() < 1e-7, "θ = {th}: Jr⁻¹[{r}][{c}] = {} vs FD {fd}", ji.0[r][c]);
+                let i = if r == c { 1.0 } else { 0.0 };
+                assert!((prod.0[r][c] - i).abs() < 1e-14, "θ = {th}: (Jr⁻¹ Jr)[{r}][{c}] = {}", prod.0[r][c]);
             }
         }
     }
@@ -299,6 +315,20 @@ fn step_models() -> Vec<(String, Model)> {
     out
 }
 
+/// `model` with a spring on every joint (one stiffness per joint, repeated on its coordinates)
+/// relaxed at a random configuration.
+fn with_springs(model: &Model, rng: &mut Rng) -> Model {
+    let mut m = model.clone();
+    let mut q_ref = vec![0.0; m.nq];
+    random_configuration(&m, rng, &mut q_ref).unwrap();
+    m.spring_reference = q_ref;
+    for j in &model.joints[1..] {
+        let k = rng.range(0.5, 3.0);
+        m.stiffness[j.idx_v..j.idx_v + j.nv()].iter_mut().for_each(|s| *s = k);
+    }
+    m
+}
+
 const SCHEMES: [Integrator; 3] = [Integrator::Euler, Integrator::SemiImplicitEuler, Integrator::Rk4];
 
 #[test]
@@ -367,10 +397,13 @@ fn linearize_step_matches_finite_differences() {
         let mut data = Data::new(&model);
         let mut rng = Rng::new(17);
         for (si, scheme) in SCHEMES.into_iter().enumerate() {
-            for trial in 0..2 {
+            for trial in 0..3 {
                 let (q, v, tau) = random_state(&model, &mut rng);
                 let fe = random_f_ext(&model, &mut rng);
                 let so = if trial == 0 { StepOptions::default() } else { StepOptions { joint_dynamics: true, f_ext: Some(&fe) } };
+                // trial 2: springs on every joint (free and ball joints' included) about a random
+                // configuration
+                let model = if trial == 2 { with_springs(&model, &mut rng) } else { model.clone() };
                 let dt = 0.02;
                 let (a, b) = linearize_step(&model, &mut data, &q, &v, &tau, dt, scheme, &so).unwrap();
                 let (a, b) = (a.to_vec(), b.to_vec());

@@ -166,6 +166,61 @@ fn geom_inertias_and_armature_are_the_closed_forms() {
     assert!((mm - (shape_ix + mass * h * h + 0.28)).abs() < 1e-12, "{mm}");
 }
 
+/// The rotation vector of q's rotation relative to q_ref's (quaternions w first), in q_ref's frame.
+fn rotation_from(q_ref: &[f64], q: &[f64]) -> Vec3 {
+    let (a, b) = (Mat3::from_quaternion(q_ref[0], q_ref[1], q_ref[2], q_ref[3]), Mat3::from_quaternion(q[0], q[1], q[2], q[3]));
+    treedyn::spatial::log3(&a.transpose().mul_mat(&b))
+}
+
+#[test]
+fn ball_and_free_joint_springs_oscillate_about_their_reference() {
+    // a sphere (isotropic inertia I = 2/5 m r², centred on the joint) turned by θ0 about a fixed
+    // axis n from the spring's reference, at rest, no gravity: the spring's torque −k log(q_ref⁻¹ q)
+    // stays along n, so θ(t) = θ0 cos(√(k/I) t) at any amplitude below π; a free body's
+    // translational spring acts on the world position, so p(t) = p_ref + Δ cos(√(k/m) t) while it
+    // turns (the body-frame force Rᵀ(p − p_ref) changes with the rotation).
+    let (mass, r, k): (f64, f64, f64) = (2.0, 0.1, 0.05);
+    let inertia = 0.4 * mass * r * r;
+    let (w_rot, w_lin) = ((k / inertia).sqrt(), (k / mass).sqrt());
+    let n = Vec3::new(0.48, -0.6, 0.64);
+    let theta0 = 2.0;
+    let turned = |q_ref: &[f64]| {
+        let e = treedyn::joints::quaternion::quaternion_exp(&(n * theta0));
+        treedyn::joints::quaternion::quaternion_mul(&[q_ref[0], q_ref[1], q_ref[2], q_ref[3]], &e)
+    };
+    let opts = SimOptions { t1: 2.0, dt: 1e-3, joint_dynamics: true, ..Default::default() };
+    // the ball joint, in a body posed arbitrarily (the reference is the identity quaternion)
+    let ball = load(&format!(r#"<mujoco><option gravity="0 0 0"/><worldbody><body pos="0 0 1" euler="20 30 40">
+        <joint type="ball" stiffness="{k}"/><geom type="sphere" size="{r}" mass="{mass}"/></body></worldbody></mujoco>"#));
+    assert_eq!(&ball.spring_reference, &[1.0, 0.0, 0.0, 0.0]);
+    let q0 = turned(&[1.0, 0.0, 0.0, 0.0]);
+    let traj = simulate(&ball, &q0, &[0.0; 3], &opts, &mut ZeroTorque, &mut |_| true).unwrap();
+    let mut worst = 0.0f64;
+    for (i, t) in traj.t.iter().enumerate() {
+        let got = rotation_from(&[1.0, 0.0, 0.0, 0.0], &traj.q[4 * i..4 * i + 4]);
+        worst = worst.max((got - n * (theta0 * (w_rot * t).cos())).norm());
+    }
+    assert!(worst < 1e-9, "ball: worst rotation error {worst:e}");
+    // the free joint, relaxed at the body's written pose
+    let free = load(&format!(r#"<mujoco><option gravity="0 0 0"/><worldbody><body pos="0.1 0.2 0.3" euler="20 30 40">
+        <joint type="free" stiffness="{k}"/><geom type="sphere" size="{r}" mass="{mass}"/></body></worldbody></mujoco>"#));
+    let q_ref = free.spring_reference.clone();
+    assert_eq!(&q_ref[..3], &[0.1, 0.2, 0.3]);
+    let delta = Vec3::new(0.2, -0.1, 0.3);
+    let mut q0 = q_ref.clone();
+    (0..3).for_each(|c| q0[c] += delta[c]);
+    q0[3..].copy_from_slice(&turned(&q_ref[3..]));
+    let traj = simulate(&free, &q0, &[0.0; 6], &opts, &mut ZeroTorque, &mut |_| true).unwrap();
+    let (mut worst_rot, mut worst_pos) = (0.0f64, 0.0f64);
+    for (i, t) in traj.t.iter().enumerate() {
+        let q = &traj.q[7 * i..7 * i + 7];
+        worst_rot = worst_rot.max((rotation_from(&q_ref[3..], &q[3..]) - n * (theta0 * (w_rot * t).cos())).norm());
+        let p = Vec3::new(q[0] - q_ref[0], q[1] - q_ref[1], q[2] - q_ref[2]);
+        worst_pos = worst_pos.max((p - delta * (w_lin * t).cos()).norm());
+    }
+    assert!(worst_rot < 1e-9 && worst_pos < 1e-9, "free: worst rotation error {worst_rot:e}, position {worst_pos:e}");
+}
+
 #[test]
 fn joint_springs_oscillate_about_springref() {
     // a slide of stiffness k carrying mass m, no gravity: x(t) = x_ref + (x0 − x_ref) cos(√(k/m) t)

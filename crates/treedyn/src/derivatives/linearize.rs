@@ -295,15 +295,13 @@ fn stage_derivatives(
     aba_derivatives(model, data, qs, vs, &sw.tau_total, opts.f_ext)?;
     sw.kv[s].copy_from_slice(&data.ddq);
     if opts.joint_dynamics {
-        // F_v = ∂q̈/∂v − M⁻¹ diag(d), F_q = ∂q̈/∂q − M⁻¹ diag(k) (springs of one-coordinate joints)
+        // F_v = ∂q̈/∂v − M⁻¹ diag(d), F_q = ∂q̈/∂q + M⁻¹ ∂τ_spring/∂q (the joint springs)
         for i in 0..nv {
             for k in 0..nv {
                 data.ddq_dv[i * nv + k] -= data.minv[i * nv + k] * model.damping[k];
-                if model.stiffness[k] != 0.0 && crate::simulation::simulate::spring_coordinate(model, k).is_some() {
-                    data.ddq_dq[i * nv + k] -= data.minv[i * nv + k] * model.stiffness[k];
-                }
             }
         }
+        crate::simulation::joint_springs::add_spring_derivatives(model, qs, &data.minv, &mut data.ddq_dq);
     }
     let out = &mut sw.d_kv[s];
     if s == 0 {

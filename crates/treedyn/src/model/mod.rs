@@ -132,8 +132,9 @@ pub struct Model {
     /// primary's (through `q = (q_mimic − offset) / multiplier`); effort limits are the primary's.
     pub armature: Vec<f64>,
     /// Joint spring stiffness per coordinate of v (N·m/rad or N/m; zero unless set, from MJCF
-    /// `stiffness`): the simulator's joint dynamics apply `−k (q − q_ref)` on one-coordinate joints
-    /// ([`crate::simulation::simulate::StepOptions::joint_dynamics`]), with `q_ref` from
+    /// `stiffness`; one value repeated on a ball or free joint's coordinates): the simulator's joint
+    /// dynamics apply `−k (q ⊖ q_ref)` ([`crate::simulation::simulate::StepOptions::joint_dynamics`];
+    /// ball and free joints as MuJoCo does, see `simulation/joint_springs.rs`), with `q_ref` from
     /// [`Model::spring_reference`].
     pub stiffness: Vec<f64>,
     /// The spring reference per coordinate of q (nq; a configuration): where each joint's spring

@@ -2,6 +2,7 @@
 //! call), and inverse dynamics along a reference trajectory.
 
 pub mod controller;
+pub(crate) mod joint_springs;
 pub mod rollout;
 pub mod simulate;
 pub mod trajectory;

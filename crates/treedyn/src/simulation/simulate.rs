@@ -207,9 +207,9 @@ pub(crate) fn accelerations(
     Ok(())
 }
 
-/// `τ_total = τ − d v − μ sign(v) − k (q − q_ref)` (nv): the joint forces plus damping, Coulomb
-/// friction and the springs of one-coordinate joints when `opts.joint_dynamics`, else τ. The one
-/// place the step and its linearisation take them from.
+/// `τ_total = τ − d v − μ sign(v) − k (q ⊖ q_ref)` (nv): the joint forces plus damping, Coulomb
+/// friction and the joint springs ([`super::joint_springs`]) when `opts.joint_dynamics`, else τ.
+/// The one place the step and its linearisation take them from.
 pub(crate) fn total_joint_forces(model: &Model, q: &[f64], v: &[f64], tau: &[f64], opts: &StepOptions, tau_total: &mut [f64]) {
     tau_total.copy_from_slice(tau);
     if opts.joint_dynamics {
@@ -217,29 +217,7 @@ pub(crate) fn total_joint_forces(model: &Model, q: &[f64], v: &[f64], tau: &[f64
             let s = if v[k] > 0.0 { 1.0 } else if v[k] < 0.0 { -1.0 } else { 0.0 };
             tau_total[k] -= model.damping[k] * v[k] + model.friction[k] * s;
         }
-        for k in 0..model.nv {
-            if model.stiffness[k] != 0.0 {
-                if let Some(iq) = spring_coordinate(model, k) {
-                    tau_total[k] -= model.stiffness[k] * (q[iq] - model.spring_reference[iq]);
-                }
-            }
-        }
-    }
-}
-
-/// The q index of velocity coordinate `k` when its joint has one coordinate (the only joints
-/// whose springs the joint dynamics apply), else None.
-#[inline]
-pub(crate) fn spring_coordinate(model: &Model, k: usize) -> Option<usize> {
-    match model.coupling.as_deref() {
-        None => {
-            let j = &model.joints[model.v_body[k]];
-            (j.nq() == 1).then_some(j.idx_q)
-        }
-        Some(c) => {
-            let b = c.v_body[k];
-            (model.joints[b].nq() == 1).then_some(c.joint_q[b])
-        }
+        super::joint_springs::subtract_spring_forces(model, q, tau_total);
     }
 }
 

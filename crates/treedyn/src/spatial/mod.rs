@@ -794,6 +794,22 @@ pub fn so3_right_jacobian(w: &Vec3) -> Mat3 {
     so3_right_jacobian_of(&w.skew(), a, b)
 }
 
+/// The inverse of [`so3_right_jacobian`], `Jr⁻¹(w) = I + ½ [w]× + c [w]×²` with
+/// `c = (1 − (θ/2) cot(θ/2)) / θ²` (its Taylor series below θ = 0.1, where the closed form cancels):
+/// `log3(exp3(w) · exp3(δ)) = w + Jr⁻¹(w) δ` to first order in δ. Finite for θ < 2π.
+pub fn so3_right_jacobian_inv(w: &Vec3) -> Mat3 {
+    let th = w.norm();
+    let c = if th < 0.1 {
+        let t2 = th * th;
+        1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0 + t2 * t2 * t2 / 1209600.0
+    } else {
+        let h = 0.5 * th;
+        (1.0 - h * h.cos() / h.sin()) / (th * th)
+    };
+    let k = w.skew();
+    Mat3::IDENTITY + k * 0.5 + k.mul_mat(&k) * c
+}
+
 /// `I − a K + b K²` with `K = [w]×` and the series coefficients a, b of [`so3_coefficients`].
 fn so3_right_jacobian_of(k: &Mat3, a: f64, b: f64) -> Mat3 {
     Mat3::IDENTITY - *k * a + k.mul_mat(k) * b

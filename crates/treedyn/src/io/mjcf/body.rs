@@ -424,9 +424,6 @@ impl<'c, 'a> Reader<'c, 'a> {
             j.frictionloss = self.nonnegative(&r, "frictionloss")?;
             j.damping = self.polynomial(&r, "damping")?;
             j.stiffness = self.polynomial(&r, "stiffness")?;
-            if j.stiffness != 0.0 {
-                self.warnings.push(c, "stiffness of a free joint not applied: the joint dynamics apply springs on hinges and slides only");
-            }
             return Ok(j);
         }
         let has_range = range.is_some_and(|g| !(g[0] == 0.0 && g[1] == 0.0));
@@ -467,9 +464,6 @@ impl<'c, 'a> Reader<'c, 'a> {
         let (stiffness, damping) = (self.polynomial(&r, "stiffness")?, self.polynomial(&r, "damping")?);
         if kind == JointKind::Ball && range.is_some() {
             self.warnings.push(c, "range of a ball joint (a cone limit) not loaded: treedyn keeps no position limits on ball joints");
-        }
-        if kind == JointKind::Ball && stiffness != 0.0 {
-            self.warnings.push(c, "stiffness of a ball joint not applied: the joint dynamics apply springs on hinges and slides only");
         }
         Ok(MjJoint {
             e: c,
