@@ -33,6 +33,8 @@ def test_floating_base_dims(floating_arm):
     assert m.joint_names[0] == "root_joint" and m.joint_types[0] == "floating"
     q = m.neutral()
     np.testing.assert_array_equal(q[:7], [0, 0, 0, 1, 0, 0, 0])
+    # a URDF writes no initial state: the configuration as written is the neutral one
+    np.testing.assert_array_equal(m.initial_configuration, q)
     q = m.random_configuration(seed=3)
     assert np.linalg.norm(q[3:7]) == pytest.approx(1.0, abs=1e-12)
     np.testing.assert_array_equal(q, m.random_configuration(seed=3))

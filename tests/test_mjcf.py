@@ -114,6 +114,8 @@ def test_dynamics_agree_with_mujoco(rel):
     m = _oracle_model(path)
     assert (model.nq, model.nv) == (m.nq, m.nv)
     mmap = MujocoMap(model, m)  # also checks joint names, types and addresses
+    # the configuration as written is MuJoCo's qpos0 (ref, free bodies' poses)
+    assert np.abs(model.initial_configuration - m.qpos0).max(initial=0.0) < 1e-12
     if m.nv == 0:
         return
     d = mujoco.MjData(m)

@@ -62,7 +62,7 @@ def cmd_simulate(args) -> int:
     from .simulation import simulate
 
     model = _load(args)
-    q0 = np.array(args.q0) if args.q0 is not None else model.neutral()
+    q0 = np.array(args.q0) if args.q0 is not None else model.initial_configuration
     v0 = np.array(args.v0) if args.v0 is not None else np.zeros(model.nv)
     ctrl = _controller(args, q0)
     traj = simulate(model, q0, v0, t_span=(0.0, args.duration), dt=args.dt, integrator=args.integrator,
@@ -292,7 +292,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--rtol", type=_positive, default=1e-8, help="dopri5 relative tolerance (default 1e-8)")
     p.add_argument("--atol", type=_positive, default=1e-10, help="dopri5 absolute tolerance (default 1e-10)")
     add_controller_args(p, "q0")
-    p.add_argument("--q0", type=_numbers, help="initial configuration, nq comma-separated numbers (default neutral)")
+    p.add_argument("--q0", type=_numbers, help="initial configuration, nq comma-separated numbers (default: the model's as written: MJCF qpos0, URDF neutral)")
     p.add_argument("--v0", type=_numbers, help="initial velocity, nv comma-separated numbers (default zero)")
     p.add_argument("--armature", type=_numbers, help="rotor inertia per joint: one value or nv comma-separated")
     p.add_argument("--joint-dynamics", action="store_true",
@@ -308,7 +308,7 @@ def main(argv: list[str] | None = None) -> int:
         "rollout",
         help="simulate many runs from random initial states in one call and write them",
         description="N runs of --steps fixed steps from random configurations (random_configuration, moved "
-        "towards the neutral one by --q0-spread) and random velocities (--v0-spread), in parallel; print the "
+        "towards the model's initial one (MJCF qpos0, URDF neutral) by --q0-spread) and random velocities (--v0-spread), in parallel; print the "
         "wall time, state-steps per second and how many runs finished or diverged; write an npz, or a "
         "directory of .npy memory maps (q, v, tau) with rollout.npz (t, status, samples, failed_at, message, "
         "q0, v0, summary).",
@@ -320,7 +320,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--integrator", default="rk4", choices=["euler", "semi_implicit_euler", "rk4"])
     p.add_argument("--seed", type=int, default=0, help="random seed of the initial states (default 0)")
     p.add_argument("--q0-spread", type=float, default=1.0,
-                   help="initial configurations neutral + s (random - neutral) on the manifold (default 1: random)")
+                   help="initial configurations q_i + s (random - q_i) on the manifold, q_i the model's initial "
+                        "configuration (default 1: random)")
     p.add_argument("--v0-spread", type=float, default=0.0, help="initial velocities uniform in [-s, s] (default 0)")
     add_controller_args(p, "neutral")
     p.add_argument("--armature", type=_numbers, help="rotor inertia per joint: one value or nv comma-separated")

@@ -72,19 +72,20 @@ class Rollout:
 def random_states(model: Model, n: int, seed: int = 0, q_spread: float = 1.0, v_spread: float = 0.0):
     """``n`` random initial states ``(q0 (n, nq), v0 (n, nv))``: run i's configuration is
     ``model.random_configuration`` with seed i of ``numpy.random.SeedSequence(seed)``, moved
-    towards the neutral configuration by ``q_spread`` (``neutral ⊕ q_spread · (q ⊖ neutral)``;
-    1, the default, keeps the random configuration as it is; 0 gives the neutral one); velocities
-    uniform in ``[-v_spread, v_spread]`` (default zero)."""
+    towards the model's initial configuration ``q_i`` (``model.initial_configuration``: MJCF's
+    qpos0, URDF's neutral one) by ``q_spread`` (``q_i ⊕ q_spread · (q ⊖ q_i)``; 1, the default,
+    keeps the random configuration as it is; 0 gives q_i); velocities uniform in
+    ``[-v_spread, v_spread]`` (default zero)."""
     if not (q_spread >= 0 and np.isfinite(q_spread)) or not (v_spread >= 0 and np.isfinite(v_spread)):
         raise ValueError(f"the spreads must be finite and non-negative, got q_spread={q_spread}, v_spread={v_spread}")
     if n < 1:
         raise ValueError(f"the number of runs must be positive, got {n}")
     seeds = np.random.SeedSequence(seed).generate_state(n, dtype=np.uint64)
-    neutral = model.neutral()
+    centre = model.initial_configuration
     q0 = np.empty((n, model.nq))
     for i, s in enumerate(seeds):
         q = model.random_configuration(seed=int(s))
-        q0[i] = q if q_spread == 1.0 else model.integrate(neutral, model.difference(neutral, q), q_spread)
+        q0[i] = q if q_spread == 1.0 else model.integrate(centre, model.difference(centre, q), q_spread)
     rng = np.random.default_rng(seed)
     v0 = rng.uniform(-v_spread, v_spread, (n, model.nv)) if v_spread > 0 else np.zeros((n, model.nv))
     return q0, v0

@@ -232,6 +232,14 @@ impl PyModel {
         out1(py, &self.model.spring_reference)
     }
 
+    /// The configuration as the file writes the robot (nq,): MJCF's `qpos0` (hinge and slide
+    /// `ref`, a free joint's body pose, identity ball joints); `neutral()` for URDF. The CLI's
+    /// default initial configuration.
+    #[getter]
+    fn initial_configuration<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        out1(py, &self.model.initial_configuration)
+    }
+
     /// Viscous damping (nv,) from URDF <dynamics> or MJCF `damping`.
     #[getter]
     fn damping<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {

@@ -126,6 +126,14 @@ fn ref_is_folded_so_that_q_is_qpos() {
     let at_zero = placement(&m, &[0.0, 0.0], "tip");
     assert!((at_zero.trans - Vec3::new(r.cos(), 0.0, 1.0 + r.sin())).norm() < 1e-15, "{:?}", at_zero.trans);
     assert!((placement(&m, &[0.0, 0.0], "s").trans - Vec3::new(-0.25, 0.0, 2.0)).norm() < 1e-15);
+    // the configuration as written (MuJoCo's qpos0) is q = ref
+    assert_eq!(m.initial_configuration, vec![r, 0.25]);
+    let free = load(r#"<mujoco><worldbody><body pos="1 2 3" quat="0 1 0 0"><freejoint/><geom size="0.1"/>
+        <body><joint type="ball"/><geom size="0.1"/></body></body></worldbody></mujoco>"#);
+    assert_eq!(free.initial_configuration, vec![1.0, 2.0, 3.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+    let mut q = vec![9.0; free.nq];
+    neutral(&free, &mut q).unwrap();
+    assert_eq!(&q[..4], &[0.0, 0.0, 0.0, 1.0]);
 }
 
 #[test]

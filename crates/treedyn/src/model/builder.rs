@@ -86,6 +86,7 @@ impl Model {
             armature: Vec::new(),
             stiffness: Vec::new(),
             spring_reference: Vec::new(),
+            initial_configuration: Vec::new(),
             coupling: None,
             v_body: Vec::new(),
             quaternions: Vec::new(),
@@ -123,6 +124,7 @@ impl Model {
         let mut relaxed = [0.0; 7];
         model.neutral(&mut relaxed[..nq]);
         self.spring_reference.extend_from_slice(&relaxed[..nq]);
+        self.initial_configuration.extend_from_slice(&relaxed[..nq]);
         for _ in 0..nq {
             self.lower_position_limit.push(if one_dof { j.lower } else { f64::NEG_INFINITY });
             self.upper_position_limit.push(if one_dof { j.upper } else { f64::INFINITY });

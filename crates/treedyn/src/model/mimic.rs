@@ -364,6 +364,7 @@ impl Model {
         let mut armature = pick_v(&self.armature);
         let mut stiffness = pick_v(&self.stiffness);
         let mut spring_reference = pick_q(&self.spring_reference);
+        let initial_configuration = pick_q(&self.initial_configuration);
         // the spring moments Σ m_t k_t (r_t − o_t) of each one-coordinate primary (its own: m = 1,
         // o = 0), for the reference of the folded spring: Σ m_t k_t (m_t q + o_t − r_t) =
         // k (q − r) with k = Σ m_t² k_t and r = Σ m_t k_t (r_t − o_t) / k
@@ -420,6 +421,7 @@ impl Model {
         self.armature = armature;
         self.stiffness = stiffness;
         self.spring_reference = spring_reference;
+        self.initial_configuration = initial_configuration;
         self.nq = nq;
         self.nv = nv;
         let zero_armature = vec![0.0; self.nv_tree];

@@ -141,6 +141,10 @@ pub struct Model {
     /// is relaxed (MJCF `springref` of a hinge or slide; a free joint's initial pose). The neutral
     /// configuration unless set.
     pub spring_reference: Vec<f64>,
+    /// The configuration as the file writes the robot (nq): MJCF's `qpos0` (a hinge's or slide's
+    /// `ref`, a free joint's body pose, identity ball joints); the neutral configuration for URDF
+    /// and built models. The CLI starts simulations there unless given `--q0`.
+    pub initial_configuration: Vec<f64>,
     /// The mimic couplings, `q_tree = G q + o` (see [`mimic`]); `None` for a model whose joints are
     /// all independent (G = I).
     pub coupling: Option<Box<Coupling>>,

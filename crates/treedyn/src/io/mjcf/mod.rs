@@ -465,8 +465,13 @@ fn assemble(tree: &Tree, name: &str, gravity: Vec3, warnings: Vec<String>) -> Re
                     // relaxed at the body's pose as written (MuJoCo's qpos_spring = qpos0)
                     m.spring_reference[iq..iq + 3].copy_from_slice(&body.pose.pos);
                     m.spring_reference[iq + 3..iq + 7].copy_from_slice(&body.pose.quat);
+                    m.initial_configuration[iq..iq + 7].copy_from_slice(&m.spring_reference[iq..iq + 7]);
                 }
-                _ if nq == 1 => m.spring_reference[iq] = j.springref,
+                _ if nq == 1 => {
+                    m.spring_reference[iq] = j.springref;
+                    // q is qpos (ref folded into the placement): qpos0 = ref
+                    m.initial_configuration[iq] = j.reference;
+                }
                 _ => {}
             }
             // the next joint's anchor is given in the body frame: undo this one's
