@@ -75,3 +75,9 @@ def load(model: str | os.PathLike, floating_base: bool = False, gravity=None, *,
         )
     xml = bundled_model_xml(text)
     return _from(xml, xml_format(xml) or "urdf", floating_base, gravity, f"model '{text}'", strict, mimic)
+
+
+def _model_from_state(state: dict) -> Model:
+    """The model a pickle holds (``Model.__reduce__``'s state): read again from its source text,
+    options and files (see ``Model._from_state``)."""
+    return Model._from_state(state)

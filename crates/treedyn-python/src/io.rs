@@ -3,7 +3,8 @@
 
 use crate::model::Source;
 use crate::prelude::*;
-use treedyn::io::mjcf::{model_from_mjcf_file, model_from_mjcf_str, MjcfOptions};
+use std::path::{Path, PathBuf};
+use treedyn::io::mjcf::{model_from_mjcf_file, model_from_mjcf_in_dir, MjcfOptions};
 use treedyn::urdf::{model_from_urdf_str, UrdfOptions};
 
 /// The text of a `str` or `os.PathLike` argument.
@@ -69,7 +70,8 @@ impl PyModel {
         };
         let model = model.map_err(to_py)?;
         warn_all(py, &model)?;
-        Ok(PyModel::new(model, Source { xml: Some(xml), path, format: Some("urdf") }))
+        let name = path.clone().unwrap_or_else(|| "<string>".into());
+        Ok(PyModel::new(model, Source { xml: Some(xml), path, format: Some("urdf"), name, floating_base, strict, mimic, ..Default::default() }))
     }
 
     /// Loads an MJCF (MuJoCo XML) from a file path or an XML string (whose `<include>` files are
@@ -85,15 +87,28 @@ impl PyModel {
     fn from_mjcf(py: Python<'_>, path_or_xml: &Bound<'_, PyAny>, strict: bool, mimic: bool) -> PyResult<Self> {
         let opts = MjcfOptions { strict, mimic };
         let text = text_of(py, path_or_xml)?;
-        let (model, xml, path) = if is_xml(&text) {
-            (model_from_mjcf_str(&text, "<string>", &opts), text, None)
+        // XML text (includes and meshes relative to the working directory), else a path (relative
+        // to its folder); a file that cannot be read as UTF-8 text gets the reader's own error
+        let (xml, name, path, dir) = if is_xml(&text) {
+            (text, "<string>".to_string(), None, PathBuf::from("."))
         } else {
-            let xml = std::fs::read_to_string(&text).ok();
-            (model_from_mjcf_file(&text, &opts), xml.unwrap_or_default(), Some(text))
+            let Some(xml) = std::fs::read(&text).ok().and_then(|b| String::from_utf8(b).ok()) else {
+                return Err(to_py(model_from_mjcf_file(&text, &opts).err().unwrap_or_else(|| Error::Io { path: text.clone(), message: "cannot be read".into() })));
+            };
+            let dir = Path::new(&text).parent().map(Path::to_path_buf).unwrap_or_default();
+            (xml, text.clone(), Some(text), dir)
         };
-        let model = model.map_err(to_py)?;
+        let (model, files) = model_from_mjcf_in_dir(&xml, &name, &dir, &opts).map_err(to_py)?;
         warn_all(py, &model)?;
-        Ok(PyModel::new(model, Source { xml: Some(xml), path, format: Some("mjcf") }))
+        let dir = Some(absolute(&dir));
+        // the files' bytes now, for pickling (the model then travels whatever happens to them)
+        let mut carried = Vec::with_capacity(files.len());
+        for f in &files {
+            let bytes = std::fs::read(f).map_err(|e| to_py(Error::Io { path: f.display().to_string(), message: e.to_string() }))?;
+            carried.push((absolute(f), std::sync::Arc::new(bytes)));
+        }
+        let files = carried;
+        Ok(PyModel::new(model, Source { xml: Some(xml), path, format: Some("mjcf"), name, dir, files, floating_base: false, strict, mimic }))
     }
 
     /// The text the model was read from (URDF or MJCF; None for a model not read from a file).
@@ -169,4 +184,146 @@ pub(crate) fn mesh_inertia<'py>(
         treedyn::io::mesh::mesh_inertia(std::path::Path::new(&path), s, density, mode).map_err(to_py)?;
     let r: Vec<f64> = rot.0.iter().flatten().copied().collect();
     Ok((mass, out1(py, &com.0), out2(py, &r, 3, 3), out1(py, &principal.0)))
+}
+
+/// `path` made absolute against the working directory (as it is; `..` kept), `.` for an empty one.
+fn absolute(path: &Path) -> PathBuf {
+    let p = if path.as_os_str().is_empty() { Path::new(".") } else { path };
+    std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf())
+}
+
+/// The numbers a rebuilt model is checked against: every body's mass, centre of mass and
+/// rotational inertia, then gravity and the armature.
+fn fingerprint(m: &Model) -> Vec<f64> {
+    let mut out: Vec<f64> = m.inertias.iter().flat_map(|i| std::iter::once(i.mass).chain(i.h.0).chain(i.i_o.0.concat())).collect();
+    out.extend(m.gravity.0);
+    out.extend(&m.armature);
+    out
+}
+
+/// `path` moved under `root`: `root` joined with `path` without its root (`/a/b` → `root/a/b`).
+fn under(root: &Path, path: &Path) -> PathBuf {
+    use std::path::Component;
+    root.join(path.components().filter(|c| !matches!(c, Component::Prefix(_) | Component::RootDir)).collect::<PathBuf>())
+}
+
+/// Reads the MJCF `xml` again with its includes and meshes relative to `dir`: from the files
+/// themselves when each is still there with the pickled bytes, else from the pickled bytes written
+/// at the same places under a fresh temporary folder (removed after reading).
+fn rebuild_mjcf(xml: &str, name: &str, dir: &Path, files: &[(PathBuf, Vec<u8>)], opts: &MjcfOptions) -> treedyn::Result<Model> {
+    if files.iter().all(|(p, bytes)| std::fs::read(p).is_ok_and(|b| b == *bytes)) {
+        return Ok(model_from_mjcf_in_dir(xml, name, dir, opts)?.0);
+    }
+    static COUNT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = COUNT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let root = std::env::temp_dir().join(format!("treedyn-unpickle-{}-{k}", std::process::id()));
+    let io = |p: &Path, e: std::io::Error| Error::Io { path: p.display().to_string(), message: e.to_string() };
+    let result = (|| {
+        for (p, bytes) in files {
+            let target = under(&root, p);
+            if let Some(parent) = target.parent() {
+                std::fs::create_dir_all(parent).map_err(|e| io(parent, e))?;
+            }
+            std::fs::write(&target, bytes).map_err(|e| io(&target, e))?;
+        }
+        let d = under(&root, dir);
+        std::fs::create_dir_all(&d).map_err(|e| io(&d, e))?;
+        Ok(model_from_mjcf_in_dir(xml, name, &d, opts)?.0)
+    })();
+    let _ = std::fs::remove_dir_all(&root);
+    result
+}
+
+/// Pickling: a model travels as its source text, its load options, the files an MJCF read (their
+/// bytes), its gravity and armature (which `with_gravity` and `with_armature` may have changed)
+/// and its warnings; it is read again on the other side and checked against the pickled masses,
+/// centres of mass, inertias, gravity and armature.
+#[pymethods]
+impl PyModel {
+    /// `(treedyn.models._model_from_state, (state,))`: the model's source text (URDF or MJCF), load
+    /// options, the files an MJCF read (includes, meshes: their paths and their bytes as they were
+    /// when it was loaded), gravity (3,), armature (nv,) and warnings, from which
+    /// `Model._from_state` reads it again, identical.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
+        let s = &self.source;
+        let (Some(xml), Some(format)) = (&s.xml, s.format) else {
+            return Err(PyValueError::new_err("this model cannot be pickled: it was not read from a URDF or MJCF text, and only those can be read again"));
+        };
+        let d = PyDict::new(py);
+        d.set_item("version", 1)?;
+        d.set_item("format", format)?;
+        d.set_item("xml", xml)?;
+        d.set_item("name", &s.name)?;
+        d.set_item("path", &s.path)?;
+        d.set_item("dir", s.dir.as_ref().map(|p| p.to_string_lossy().into_owned()))?;
+        let files: Vec<_> = s.files.iter().map(|(p, b)| (p.to_string_lossy().into_owned(), pyo3::types::PyBytes::new(py, b))).collect();
+        d.set_item("files", files)?;
+        d.set_item("floating_base", s.floating_base)?;
+        d.set_item("strict", s.strict)?;
+        d.set_item("mimic", s.mimic)?;
+        d.set_item("gravity", self.model.gravity.0.to_vec())?;
+        d.set_item("armature", self.model.armature.clone())?;
+        d.set_item("warnings", self.model.warnings.clone())?;
+        d.set_item("fingerprint", fingerprint(&self.model))?;
+        let f = py.import("treedyn.models")?.getattr("_model_from_state")?;
+        Ok((f, (d,)))
+    }
+
+    /// A copy of the model (the same model, its own workspace).
+    fn __copy__(&self) -> Self {
+        PyModel::new(self.model.clone(), self.source.clone())
+    }
+
+    /// A copy of the model (the same model, its own workspace); `memo` is not needed.
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.__copy__()
+    }
+
+    /// The model `state` (the dict of `__reduce__`) describes, read again from its source; a
+    /// `ValueError` when it cannot be read or does not come out identical.
+    #[staticmethod]
+    fn _from_state(state: &Bound<'_, PyDict>) -> PyResult<Self> {
+        let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
+            state.get_item(k)?.ok_or_else(|| PyValueError::new_err(format!("not a pickled treedyn model: the state has no '{k}'")))
+        };
+        let version: i64 = get("version")?.extract()?;
+        if version != 1 {
+            return Err(PyValueError::new_err(format!("pickled treedyn model of state version {version}; this treedyn reads version 1")));
+        }
+        let format: String = get("format")?.extract()?;
+        let xml: String = get("xml")?.extract()?;
+        let name: String = get("name")?.extract()?;
+        let path: Option<String> = get("path")?.extract()?;
+        let dir: Option<String> = get("dir")?.extract()?;
+        let files: Vec<(String, Vec<u8>)> = get("files")?.extract()?;
+        let (floating_base, strict, mimic): (bool, bool, bool) = (get("floating_base")?.extract()?, get("strict")?.extract()?, get("mimic")?.extract()?);
+        let gravity: [f64; 3] = get("gravity")?.extract()?;
+        let armature: Vec<f64> = get("armature")?.extract()?;
+        let warnings: Vec<String> = get("warnings")?.extract()?;
+        let expected: Vec<f64> = get("fingerprint")?.extract()?;
+        let failed = |e: Error| PyValueError::new_err(format!("cannot read the pickled model '{name}' again: {e}"));
+        let files: Vec<(PathBuf, Vec<u8>)> = files.into_iter().map(|(p, b)| (PathBuf::from(p), b)).collect();
+        let (mut model, format, dir) = match format.as_str() {
+            "urdf" => {
+                let opts = UrdfOptions { floating_base, strict, mimic, ..Default::default() };
+                (model_from_urdf_str(&xml, &name, &opts).map_err(failed)?, "urdf", None)
+            }
+            "mjcf" => {
+                let d = PathBuf::from(dir.unwrap_or_else(|| ".".into()));
+                (rebuild_mjcf(&xml, &name, &d, &files, &MjcfOptions { strict, mimic }).map_err(failed)?, "mjcf", Some(d))
+            }
+            other => return Err(PyValueError::new_err(format!("pickled treedyn model of unknown format '{other}' (expected urdf or mjcf)"))),
+        };
+        model.set_gravity(Vec3::new(gravity[0], gravity[1], gravity[2]));
+        model.set_armature(&armature).map_err(failed)?;
+        model.warnings = warnings;
+        let got = fingerprint(&model);
+        if got.len() != expected.len() || got.iter().zip(&expected).any(|(a, b)| a.to_bits() != b.to_bits()) {
+            return Err(PyValueError::new_err(format!(
+                "the pickled model '{name}' reads again as another model (its masses, centres of mass or inertias differ): its source or files changed between pickling and loading"
+            )));
+        }
+        let files = files.into_iter().map(|(p, b)| (p, std::sync::Arc::new(b))).collect();
+        Ok(PyModel::new(model, Source { xml: Some(xml), path, format: Some(format), name, dir, files, floating_base, strict, mimic }))
+    }
 }

@@ -8,12 +8,26 @@ use crate::derivatives::Derivatives;
 use crate::prelude::*;
 
 /// Where a model was read from: the text, the file (None for a string) and the format
-/// (`urdf`, `mjcf`).
+/// (`urdf`, `mjcf`), with what it takes to read it again (`__reduce__`, in io.rs): the name the
+/// reader gave the text, the load options, and for MJCF the folder its includes and meshes were
+/// found in and the files it read besides the text.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Source {
     pub(crate) xml: Option<String>,
     pub(crate) path: Option<String>,
     pub(crate) format: Option<&'static str>,
+    /// The name of the text in the reader's messages (the path, or `<string>`).
+    pub(crate) name: String,
+    /// The folder (absolute) MJCF includes and meshes were found relative to; None for URDF.
+    pub(crate) dir: Option<std::path::PathBuf>,
+    /// The files the MJCF reader read besides the text (includes, then meshes): each one's path
+    /// (absolute) and its bytes, read right after loading (shared by the model's copies).
+    pub(crate) files: Vec<(std::path::PathBuf, std::sync::Arc<Vec<u8>>)>,
+    /// URDF: attach the root by a free-flyer.
+    pub(crate) floating_base: bool,
+    /// The reader's `strict` and `mimic` options.
+    pub(crate) strict: bool,
+    pub(crate) mimic: bool,
 }
 
 /// A robot model (kinematic tree, joint models, inertias, limits) with its own workspace.

@@ -4,6 +4,7 @@
 //! itself relative to the model file's folder; its `name` defaults to the file name without
 //! folder and extension, as in MuJoCo.
 
+use std::cell::RefCell;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -24,11 +25,14 @@ pub(crate) struct Meshes<'c, 'a> {
     meshdir: PathBuf,
     assets: HashMap<String, &'a Elem>,
     cache: HashMap<String, MeshInertia>,
+    /// The mesh files read, as found (`meshdir` joined with the written path), in the order read.
+    files: &'c RefCell<Vec<PathBuf>>,
 }
 
 impl<'c, 'a> Meshes<'c, 'a> {
-    /// The `<mesh>` elements of every `<asset>`; `dir` is the model file's folder.
-    pub fn read(root: &'a Elem, classes: &'c Classes<'a>, compiler: &Compiler, dir: &Path) -> Result<Self> {
+    /// The `<mesh>` elements of every `<asset>`; `dir` is the model file's folder; the path of each
+    /// mesh file read later is pushed onto `files`.
+    pub fn read(root: &'a Elem, classes: &'c Classes<'a>, compiler: &Compiler, dir: &Path, files: &'c RefCell<Vec<PathBuf>>) -> Result<Self> {
         let meshdir = match &compiler.meshdir {
             Some(d) if Path::new(d).is_absolute() => PathBuf::from(d),
             Some(d) => dir.join(d),
@@ -51,7 +55,7 @@ impl<'c, 'a> Meshes<'c, 'a> {
                 }
             }
         }
-        Ok(Meshes { classes, meshdir, assets, cache: HashMap::new() })
+        Ok(Meshes { classes, meshdir, assets, cache: HashMap::new(), files })
     }
 
     /// The mass properties per unit density of mesh `name`, which geom `g` names.
@@ -69,6 +73,7 @@ impl<'c, 'a> Meshes<'c, 'a> {
             (Some(f), _) => {
                 let p = Path::new(f);
                 let path = if p.is_absolute() { p.to_path_buf() } else { self.meshdir.join(p) };
+                self.files.borrow_mut().push(path.clone());
                 read_mesh_file(&path).map_err(|err| e.err(format!("mesh file '{}': {err}", path.display())))?
             }
             (None, Some(_)) => inline_mesh(e)?,

@@ -82,7 +82,7 @@ pub struct MjcfOptions {
 pub fn model_from_mjcf_file(path: &str, opts: &MjcfOptions) -> Result<Model> {
     let text = xml::read_text(path)?;
     let dir = Path::new(path).parent().map(Path::to_path_buf).unwrap_or_default();
-    build(&text, path, &dir, opts)
+    Ok(build(&text, path, &dir, opts)?.0)
 }
 
 /// Reads an MJCF document into a [`Model`]. `source` names it in error messages (a path, or
@@ -91,7 +91,18 @@ pub fn model_from_mjcf_file(path: &str, opts: &MjcfOptions) -> Result<Model> {
 pub fn model_from_mjcf_str(xml: &str, source: &str, opts: &MjcfOptions) -> Result<Model> {
     let p = Path::new(source);
     let dir = if p.is_file() { p.parent().map(Path::to_path_buf).unwrap_or_default() } else { PathBuf::from(".") };
-    build(xml, source, &dir, opts)
+    Ok(build(xml, source, &dir, opts)?.0)
+}
+
+/// Reads an MJCF document into a [`Model`] with its `<include>` files and `meshdir` found relative
+/// to `dir`, and returns with it the paths of the other files it read (included files, then mesh
+/// files, each as found: `dir`, the including file's folder or `meshdir` joined with the path
+/// written in the file; an absolute written path as written). `source` names the document in
+/// error messages. [`model_from_mjcf_file`] is this with `dir` the file's folder; a model rebuilt
+/// from the same text, options and file contents (the files copied under another `dir` at the
+/// same relative places) is the same model.
+pub fn model_from_mjcf_in_dir(xml: &str, source: &str, dir: &Path, opts: &MjcfOptions) -> Result<(Model, Vec<PathBuf>)> {
+    build(xml, source, dir, opts)
 }
 
 /// Whether an XML text is MJCF: its root element is `<mujoco>` (a URDF's is `<robot>`).
@@ -143,8 +154,10 @@ const ACTUATORS: &[&str] = &[
     "dcmotor", "plugin",
 ];
 
-fn build(text: &str, source: &str, dir: &Path, opts: &MjcfOptions) -> Result<Model> {
-    let root = xml::load(text, source, dir)?;
+fn build(text: &str, source: &str, dir: &Path, opts: &MjcfOptions) -> Result<(Model, Vec<PathBuf>)> {
+    let mut files = Vec::new();
+    let root = xml::load(text, source, dir, &mut files)?;
+    let mesh_files = std::cell::RefCell::new(Vec::new());
     if root.tag != "mujoco" {
         let hint = if root.tag == "robot" { " (this is a URDF: load it with the URDF reader)" } else { "" };
         return Err(Error::Mjcf {
@@ -173,7 +186,7 @@ fn build(text: &str, source: &str, dir: &Path, opts: &MjcfOptions) -> Result<Mod
             return Err(s.children[0].err(format!("<{}> is not supported by treedyn's MJCF reader", s.tag)));
         }
     }
-    let mut meshes = assets::Meshes::read(&root, &classes, &compiler, dir)?;
+    let mut meshes = assets::Meshes::read(&root, &classes, &compiler, dir, &mesh_files)?;
     let mut reader = Reader::new(&compiler, &classes, &mut meshes, &mut warnings);
     for w in root.children_named("worldbody") {
         reader.worldbody(w)?;
@@ -246,7 +259,8 @@ fn build(text: &str, source: &str, dir: &Path, opts: &MjcfOptions) -> Result<Mod
     let name = root.attr("model").unwrap_or("MuJoCo Model");
     let mut m = assemble(&tree, name, gravity, messages)?;
     couple_joints(&mut m, &tree, &joint_at, &couplings, opts.strict)?;
-    Ok(m)
+    files.extend(mesh_files.into_inner());
+    Ok((m, files))
 }
 
 /// An equality `joint` constraint read as a mimic coupling: its element, `joint1`, `joint2`, c₀, c₁.

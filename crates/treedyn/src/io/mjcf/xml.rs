@@ -128,9 +128,11 @@ impl Attributes for Elem {
 }
 
 /// Reads an MJCF document: parses `xml` (named `source` in messages) and expands its includes,
-/// relative to `dir` (the main file's folder, or the working directory for a string).
-pub(crate) fn load(xml: &str, source: &str, dir: &Path) -> Result<Elem> {
-    let mut loader = Loader { main_dir: dir.to_path_buf(), included: HashSet::new() };
+/// relative to `dir` (the main file's folder, or the working directory for a string); each
+/// included file's path (as found: `dir` or the including file's folder joined with the written
+/// path) is pushed onto `files`, in the order read.
+pub(crate) fn load(xml: &str, source: &str, dir: &Path, files: &mut Vec<PathBuf>) -> Result<Elem> {
+    let mut loader = Loader { main_dir: dir.to_path_buf(), included: HashSet::new(), files };
     let mut root = parse(xml, source)?;
     loader.expand(&mut root, dir)?;
     Ok(root)
@@ -157,13 +159,15 @@ fn parse(xml: &str, source: &str) -> Result<Elem> {
     Ok(convert(&doc, doc.root_element(), &file))
 }
 
-struct Loader {
+struct Loader<'f> {
     main_dir: PathBuf,
     /// Every file included so far (as resolved), to refuse a second inclusion (and cycles).
     included: HashSet<PathBuf>,
+    /// The included files' paths as found, in the order read.
+    files: &'f mut Vec<PathBuf>,
 }
 
-impl Loader {
+impl Loader<'_> {
     /// Replaces the `<include>` elements below `e` (written in a file of folder `dir`).
     fn expand(&mut self, e: &mut Elem, dir: &Path) -> Result<()> {
         let mut out = Vec::with_capacity(e.children.len());
@@ -191,6 +195,7 @@ impl Loader {
             }
             let name = path.to_string_lossy().into_owned();
             let text = read_text(&name)?;
+            self.files.push(path.clone());
             let mut root = parse(&text, &name)?;
             if root.children.is_empty() {
                 return Err(c.err(format!("included file '{name}' is empty (its root element has no children)")));
