@@ -19,6 +19,8 @@ $(STAMP): pyproject.toml
 	# exact versions, as the test lists every file of these packages
 	$(PY) -m pip install --quiet "mujoco-core==4.1.0"
 	$(PY) -m pip install --quiet --no-deps "mujoco==4.1.0" "gymnasium==1.4.0" "dm_control==1.0.53"
+	# Ray, for treedyn.distributed and tests/test_distributed.py (a local two-node cluster)
+	$(PY) -m pip install --quiet "ray==2.60.0"
 	touch $@
 
 venv: $(STAMP)
