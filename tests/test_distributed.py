@@ -188,13 +188,13 @@ def test_other_arguments_or_model_refuse_the_out_dir(cluster, case, tmp_path):
     distributed.rollout(model, q0[:8], v0[:8], shards=2, out_dir=out_dir, **dict(kw, tau=kw["tau"][:8]))
     before = (out_dir / distributed.MANIFEST).read_text()
     small = dict(kw, tau=kw["tau"][:8])
-    with pytest.raises(ValueError, match="another arguments"):
+    with pytest.raises(ValueError, match="different arguments"):
         distributed.rollout(model, q0[:8], v0[:8], out_dir=out_dir, **dict(small, dt=1e-3))
     v1 = v0[:8].copy()
     v1[7, 2] += 1e-12
-    with pytest.raises(ValueError, match="another arguments"):
+    with pytest.raises(ValueError, match="different arguments"):
         distributed.rollout(model, q0[:8], v1, out_dir=out_dir, **small)
-    with pytest.raises(ValueError, match="another model"):
+    with pytest.raises(ValueError, match="different model"):
         distributed.rollout(model.with_armature(0.01), q0[:8], v0[:8], out_dir=out_dir, **small)
     with pytest.raises(ValueError, match="holds 2 shards, not the 4"):
         distributed.rollout(model, q0[:8], v0[:8], out_dir=out_dir, shards=4, **small)
@@ -214,3 +214,30 @@ def test_argument_errors_and_missing_ray(case, monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)
     with pytest.raises(ImportError, match=r"pip install 'treedyn\[ray\]'"):
         distributed.rollout(model, q0, v0, **kw)
+
+
+def test_cli_rollout_on_ray_resumes_and_matches_the_local_run(cluster, tmp_path, capsys):
+    from treedyn.cli import main
+
+    args = ["rollout", "arm7", "--n", "10", "--steps", "25", "--seed", "4", "--v0-spread", "0.5", "--no-progress"]
+    assert main(args + ["--out", str(tmp_path / "local")]) == 0
+    assert main(args + ["--ray", cluster.address, "--shards", "3", "--out", str(tmp_path / "ray")]) == 0
+    out = capsys.readouterr().out
+    assert "Ray: 3 shards, 3 run on 2 nodes, 0 read back" in out and "with manifest.json" in out
+    got = distributed.load(tmp_path / "ray")
+    for k in ("q", "v", "tau"):
+        assert np.array_equal(got.__dict__[k], np.load(tmp_path / "local" / f"{k}.npy")), k
+    with np.load(tmp_path / "ray" / "rollout.npz") as z, np.load(tmp_path / "local" / "rollout.npz") as ref:
+        assert np.array_equal(z["q0"], ref["q0"]) and np.array_equal(z["status"], ref["status"])
+        assert json.loads(str(z["summary"]))["shards"] == 3
+    # a rerun reads every shard back; another seed is refused
+    assert main(args + ["--ray", cluster.address, "--out", str(tmp_path / "ray")]) == 0
+    assert "3 shards, 0 run on 0 nodes, 3 read back" in capsys.readouterr().out
+    assert main(args[:7] + ["5"] + args[8:] + ["--ray", cluster.address, "--out", str(tmp_path / "ray")]) == 2
+    assert "different arguments" in capsys.readouterr().err
+    # an .npz gathers the records; --shards without --ray is refused
+    assert main(args + ["--ray", cluster.address, "--shards", "2", "--out", str(tmp_path / "r.npz")]) == 0
+    with np.load(tmp_path / "r.npz") as z:
+        assert np.array_equal(z["q"], np.load(tmp_path / "local" / "q.npy"))
+    assert main(args + ["--shards", "2"]) == 2
+    assert "--shards applies to --ray runs only" in capsys.readouterr().err

@@ -108,9 +108,20 @@ def cmd_rollout(args) -> int:
     # without --out nothing is kept but the status of each run
     record = check_record(tuple(r for r in args.record.split(",") if r))
     record = record if args.out is not None else ()
-    r = rollout(model, q0, v0, steps=args.steps, dt=args.dt, integrator=args.integrator, controller=ctrl,
-                joint_dynamics=args.joint_dynamics, max_speed=args.max_speed, record=record,
-                out=args.out if to_dir else None, progress=not args.no_progress)
+    common = dict(steps=args.steps, dt=args.dt, integrator=args.integrator, controller=ctrl,
+                  joint_dynamics=args.joint_dynamics, max_speed=args.max_speed, record=record,
+                  progress=not args.no_progress)
+    if args.ray is None:
+        if args.shards is not None:
+            raise ValueError("--shards applies to --ray runs only")
+        r = rollout(model, q0, v0, out=args.out if to_dir else None, **common)
+    else:
+        # on Ray: a directory --out holds the shards and their manifest (a rerun resumes), an .npz
+        # the gathered records
+        from .distributed import rollout as ray_rollout
+
+        r = ray_rollout(model, q0, v0, address=None if args.ray == "local" else args.ray, shards=args.shards,
+                        out_dir=args.out if to_dir else None, gather=not to_dir, threads=args.threads or 1, **common)
     wall = r.info["wall_time"]
     counts = {name: int((r.status == code).sum()) for code, name in enumerate(STATUS)}
     state_steps = int(np.sum(r.samples - 1))
@@ -123,6 +134,11 @@ def cmd_rollout(args) -> int:
     print(f"  wall time {wall:.3f} s, {state_steps / max(wall, 1e-12):.0f} state-steps/s "
           f"({1e6 * wall / max(state_steps, 1):.3f} us per state-step)")
     print(f"  finished {counts['ok']}, diverged {counts['diverged']}, failed {counts['failed']}")
+    if args.ray is not None:
+        nodes = {x for x in r.info["nodes"] if x is not None}
+        print(f"  Ray: {len(r.info['shards'])} shards, {len(r.info['ran'])} run on {len(nodes)} nodes, "
+              f"{len(r.info['skipped'])} read back (done before)")
+        summary.update(shards=len(r.info["shards"]), shards_run=len(r.info["ran"]), ray=args.ray)
     for i in np.flatnonzero(r.status)[:5]:
         print(f"  run {i}: {STATUS[r.status[i]]} at t = {r.failed_at[i]:g} s: {r.message[i]}")
     if args.out is not None:
@@ -130,7 +146,9 @@ def cmd_rollout(args) -> int:
         if to_dir:
             path = os.path.join(args.out, "rollout.npz")
             r.save(path, records=False, **extra)
-            print(f"  wrote {', '.join(os.path.join(args.out, k + '.npy') for k in record)} and {path}")
+            wrote = (f"{len(r.info['shards'])} shards (shard-*.npz: {', '.join(record)}) with manifest.json"
+                     if args.ray is not None else ", ".join(os.path.join(args.out, k + ".npy") for k in record))
+            print(f"  wrote {wrote} and {path}")
         else:
             r.save(args.out, **extra)
             print(f"  wrote {args.out}")
@@ -328,7 +346,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--max-speed", type=_positive, default=1e6, help="speed above which a run diverges (default 1e6)")
     p.add_argument("--record", default="q,v,tau", help="what --out keeps, comma-separated among q, v, tau (default all)")
     p.add_argument("--threads", type=int, help="worker threads (default: all cores)")
-    p.add_argument("--out", help="an .npz file, or a directory for .npy memory maps and rollout.npz")
+    p.add_argument("--out", help="an .npz file, or a directory for .npy memory maps and rollout.npz (with --ray: "
+                   "for the shards, shard-*.npz, their manifest.json, and rollout.npz; a rerun resumes)")
+    p.add_argument("--ray", metavar="auto|ADDRESS|local",
+                   help="run on Ray (pip install 'treedyn[ray]'): 'auto' joins this machine's cluster, ADDRESS "
+                   "(ray://host:10001, host:6379) another, 'local' starts one here; --threads is then per shard")
+    p.add_argument("--shards", type=int, help="with --ray: number of shards (default: 4 per CPU of the cluster)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_rollout)
 
@@ -350,7 +373,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--states must be at least 1")
     try:
         return args.func(args)
-    except (ModelError, SimulationError, ValueError, OSError) as e:
+    except (ModelError, SimulationError, ValueError, OSError, ImportError) as e:
         print(f"treedyn {args.command}: error: {e}", file=sys.stderr)
         return 2
 

@@ -299,7 +299,7 @@ def rollout(
             for what, h, old in (("model", mh, manifest["model_hash"]), ("arguments", ah, manifest["arguments_hash"])):
                 if h != old:
                     raise ValueError(
-                        f"out_dir '{out_dir}' holds shards of a rollout with another {what} (its {MANIFEST} has {what} hash "
+                        f"out_dir '{out_dir}' holds shards of a rollout with a different {what} (its {MANIFEST} has {what} hash "
                         f"{old[:12]}…, this call's is {h[:12]}…): use another out_dir, or remove this one to start again")
             ranges = [tuple(s["range"]) for s in manifest["shards"]]
             if shards is not None and ranges != shard_ranges(n, shards):
