@@ -241,3 +241,32 @@ def test_cli_rollout_on_ray_resumes_and_matches_the_local_run(cluster, tmp_path,
         assert np.array_equal(z["q"], np.load(tmp_path / "local" / "q.npy"))
     assert main(args + ["--shards", "2"]) == 2
     assert "--shards applies to --ray runs only" in capsys.readouterr().err
+
+
+def test_the_dataset_example_here_and_on_ray(cluster, tmp_path):
+    import subprocess
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parent.parent / "examples" / "rollout_dataset.py"
+    base = [sys.executable, str(script), "--n", "12", "--steps", "30", "--seed", "2"]
+    outs = {}
+    for name, extra in (("here", []), ("ray", ["--ray", cluster.address, "--shards", "4"])):
+        outs[name] = tmp_path / f"{name}.npz"
+        r = subprocess.run(base + extra + ["--out", str(outs[name])], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        assert "samples (q, v, tau, qdd)" in r.stdout
+    assert "on Ray, 4 shards" in r.stdout
+    with np.load(outs["here"]) as a, np.load(outs["ray"]) as b:
+        assert sorted(a.files) == sorted(b.files) == ["q", "q0", "qdd", "run", "t", "tau", "v", "v0"]
+        for k in a.files:
+            assert np.array_equal(a[k], b[k]), k
+        q, v, tau, qdd = a["q"], a["v"], a["tau"], a["qdd"]
+    model = td.load("arm7")
+    assert q.shape == (12 * 30, 7) and qdd.shape == tau.shape == v.shape
+    # q̈ is the forward dynamics of each sample: inverse dynamics gives its torque back
+    assert np.abs(model.rnea(q, v, qdd) - tau).max() < 1e-8 * max(1.0, np.abs(tau).max())
+    # the rows are the runs' steps in order: each run's first sample is its initial state
+    with np.load(outs["here"]) as a:
+        first = a["t"] == 0.0
+        assert np.array_equal(a["run"][first], np.arange(12))
+        assert np.array_equal(q[first], a["q0"]) and np.array_equal(v[first], a["v0"])
