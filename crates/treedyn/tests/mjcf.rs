@@ -2,7 +2,7 @@
 //! include, frame and replicate, ref, multi-joint bodies, geom inertias, armature, and the
 //! springs the joint dynamics apply. (Whole models against MuJoCo: tests/test_mjcf.py.)
 
-use treedyn::io::mjcf::{model_from_mjcf_file, model_from_mjcf_str, MjcfOptions};
+use treedyn::io::mjcf::{model_from_mjcf_file, model_from_mjcf_in_dir, model_from_mjcf_str, MjcfOptions};
 use treedyn::*;
 
 fn load(xml: &str) -> Model {
@@ -112,6 +112,40 @@ fn include_frame_and_replicate_build_the_tree() {
     let e = model_from_mjcf_file(dir.join("twice.xml").to_str().unwrap(), &MjcfOptions::default()).unwrap_err().to_string();
     assert!(e.contains("twice.xml:3:") && e.contains("already included"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn model_from_mjcf_in_dir_lists_the_files_it_read_and_a_copy_elsewhere_is_the_same_model() {
+    let dir = std::env::temp_dir().join(format!("treedyn_mjcf_files_{}", std::process::id()));
+    let copy = std::env::temp_dir().join(format!("treedyn_mjcf_files_copy_{}", std::process::id()));
+    // a tetrahedron (OBJ) in meshdir, named by an included asset file, and an unused include-free geom
+    let obj = "v 0 0 0\nv 0.3 0 0\nv 0 0.2 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+    let main = r#"<mujoco><compiler meshdir="meshes"/><include file="parts/assets.xml"/><worldbody>
+        <body name="b"><joint name="j" axis="0 1 0"/><geom type="mesh" mesh="tet" density="500"/></body></worldbody></mujoco>"#;
+    for d in [&dir, &copy] {
+        std::fs::create_dir_all(d.join("parts")).unwrap();
+        std::fs::create_dir_all(d.join("meshes")).unwrap();
+        std::fs::write(d.join("parts/assets.xml"), r#"<mujoco><asset><mesh name="tet" file="tet.obj"/></asset></mujoco>"#).unwrap();
+        std::fs::write(d.join("meshes/tet.obj"), obj).unwrap();
+    }
+    let opts = MjcfOptions::default();
+    let (m, files) = model_from_mjcf_in_dir(main, "main.xml", &dir, &opts).unwrap();
+    assert_eq!(files, vec![dir.join("parts/assets.xml"), dir.join("meshes").join("tet.obj")]);
+    // the mesh's volume (0.3 · 0.2 · 0.1 / 6) times the density
+    assert!((m.inertias[1].mass / (500.0 * 0.001) - 1.0).abs() < 1e-6, "{}", m.inertias[1].mass);
+    let (m2, files2) = model_from_mjcf_in_dir(main, "main.xml", &copy, &opts).unwrap();
+    assert_eq!(files2, vec![copy.join("parts/assets.xml"), copy.join("meshes").join("tet.obj")]);
+    assert_eq!(format!("{:?}", m.inertias), format!("{:?}", m2.inertias));
+    // the mesh changed: another model
+    std::fs::write(copy.join("meshes/tet.obj"), obj.replace("0.3", "0.6")).unwrap();
+    let (m3, _) = model_from_mjcf_in_dir(main, "main.xml", &copy, &opts).unwrap();
+    assert!((m3.inertias[1].mass / m.inertias[1].mass - 2.0).abs() < 1e-6);
+    // model_from_mjcf_file is model_from_mjcf_in_dir in the file's folder
+    std::fs::write(dir.join("main.xml"), main).unwrap();
+    let f = model_from_mjcf_file(dir.join("main.xml").to_str().unwrap(), &opts).unwrap();
+    assert_eq!(format!("{:?}", f.inertias), format!("{:?}", m.inertias));
+    std::fs::remove_dir_all(&dir).unwrap();
+    std::fs::remove_dir_all(&copy).unwrap();
 }
 
 #[test]
