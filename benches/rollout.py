@@ -11,7 +11,10 @@ calls after one warm-up call. The final states are compared as a check that both
 dynamics (the two RK4s differ on the quaternions, so they agree to the integration error, not to
 the bit).
 
-Usage: python benches/rollout.py [--n 128] [--steps 500] [--repeats 3] [--out bench/rollout.md]
+Last, treedyn.distributed.rollout on a local Ray of 1 and 2 worker CPUs against td.rollout with as
+many threads (--ray-workers; needs ray).
+
+Usage: python benches/rollout.py [--n 128] [--steps 500] [--repeats 3] [--ray-workers 1,2] [--out bench/rollout.md]
 """
 
 from __future__ import annotations
@@ -107,6 +110,39 @@ def bench_model(label, path, n, steps, dt, repeats, python_runs):
             "diverged": diverged}
 
 
+def bench_ray(path, n, steps, dt, repeats, workers):
+    """Time per state-step of treedyn.distributed.rollout on a local Ray of w worker CPUs (w in
+    ``workers``, 1 thread per task, 4 shards per worker), against td.rollout with 1 and w threads,
+    on the same runs; and whether the Ray arrays are bit-identical to td.rollout's."""
+    import ray
+
+    from treedyn import distributed
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = td.Model.from_mjcf(path)
+    q0, v0 = td.rollouts.random_states(model, n, seed=0, v_spread=0.5)
+    rows = []
+    for w in workers:
+        td.set_num_threads(w)
+        ref = td.rollout(model, q0, v0, steps=steps, dt=dt)
+        t_local = best(lambda: td.rollout(model, q0, v0, steps=steps, dt=dt), repeats)
+        ray.init(num_cpus=w, include_dashboard=False, log_to_driver=False)
+        try:
+            got = {}
+
+            def call():
+                got["r"] = distributed.rollout(model, q0, v0, steps=steps, dt=dt, shards=4 * w, threads=1)
+
+            t_ray = best(call, repeats)
+        finally:
+            ray.shutdown()
+        r = got["r"]
+        same = all(np.array_equal(getattr(r, k), getattr(ref, k), equal_nan=True) for k in ("q", "v", "tau"))
+        rows.append((w, t_local / (n * steps), t_ray / (n * steps), same))
+    return rows
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--n", type=int, default=128, help="runs (default 128)")
@@ -115,12 +151,24 @@ def main() -> int:
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--python-runs", type=int, default=16, help="runs of the td.simulate loop (default 16)")
     p.add_argument("--out", default=os.path.join(ROOT, "bench", "rollout.md"))
+    p.add_argument("--ray-workers", default="1,2",
+                   help="Ray worker counts of the treedyn.distributed rows, comma-separated ('' for none; default 1,2)")
     args = p.parse_args()
     import mujoco
 
     threads_before = td.get_num_threads()
     results = [bench_model(label, path, args.n, args.steps, args.dt, args.repeats, args.python_runs)
                for label, path in model_files()]
+    workers = [int(w) for w in args.ray_workers.split(",") if w]
+    ray_rows = []
+    if workers:
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            print("ray not installed: the treedyn.distributed rows skipped", file=sys.stderr)
+            workers = []
+    if workers:
+        ray_rows = bench_ray(os.path.join(ROOT, "models", "humanoid.xml"), args.n, args.steps, args.dt, args.repeats, workers)
     td.set_num_threads(threads_before)
     load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
     lines = [
@@ -148,6 +196,21 @@ def main() -> int:
         lines.append(f"- {r['label']}: 2-thread speed-up td {scale_td:.2f}x, mujoco {scale_mj:.2f}x; "
                      f"td.rollout vs the td.simulate loop (1 thread) {r['loop'] / r['rows'][0][1]:.2f}x faster; "
                      f"runs diverged {r['diverged']}")
+    if ray_rows:
+        lines += [
+            "",
+            "## treedyn.distributed.rollout on a local Ray",
+            "",
+            f"The treedyn humanoid, the same {args.n} runs x {args.steps} steps: td.rollout with w threads against "
+            f"treedyn.distributed.rollout on `ray.init(num_cpus=w)` (4 shards per worker, 1 thread per task; Ray "
+            "started before the timed calls), time per state-step, best of "
+            f"{args.repeats} after a warm-up call.",
+            "",
+            "| workers / threads w | td.rollout µs | distributed.rollout µs | Ray / local | bit-identical |",
+            "|---|---|---|---|---|",
+        ]
+        for w, t_local, t_ray, same in ray_rows:
+            lines.append(f"| {w} | {1e6 * t_local:.3f} | {1e6 * t_ray:.3f} | {t_ray / t_local:.2f} | {'yes' if same else 'NO'} |")
     text = "\n".join(lines) + "\n"
     print(text)
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
