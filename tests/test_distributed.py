@@ -174,11 +174,11 @@ def test_resume_from_out_dir_skips_finished_shards(cluster, case, tmp_path):
     assert all(os.stat(out_dir / manifest["shards"][i]["file"]).st_mtime_ns == t for i, t in stamps.items())
     assert_identical(distributed.load(out_dir), ref)
     # all done: a third call runs nothing
-    again = distributed.rollout(model, q0, v0, out_dir=out_dir, **kw)
+    again = distributed.rollout(model, q0, v0, out_dir=out_dir, progress=True, **kw)
     assert again.info["ran"] == [] and len(again.info["skipped"]) == 8
     assert_identical(again, ref)
     # records kept in the files only
-    lean = distributed.rollout(model, q0, v0, out_dir=out_dir, gather=False, **kw)
+    lean = distributed.rollout(model, q0, v0, out_dir=out_dir, gather=False, progress=True, **kw)
     assert lean.q is None and np.array_equal(lean.status, ref.status)
 
 
