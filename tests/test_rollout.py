@@ -247,11 +247,18 @@ def test_the_gil_is_released_while_the_runs_go():
 
     model = MODELS["mjcf humanoid"]
     q0, v0 = initial_states(model, 8, 11)
-    count, stop = [0], threading.Event()
+    # a Python thread notes the longest time it went without running (a gap ending after the call
+    # began); with the GIL held through the call it could not run at all inside it: one gap as
+    # long as the call. Released, its gaps are the scheduler's, however loaded the machine.
+    stop, start, longest = threading.Event(), [float("inf")], [0.0]
 
     def spin():
+        last = time.perf_counter()
         while not stop.is_set():
-            count[0] += 1
+            now = time.perf_counter()
+            if now > start[0]:
+                longest[0] = max(longest[0], now - last)
+            last = now
 
     threads = td.get_num_threads()
     td.set_num_threads(1)  # one core for the runs, one for the spinning thread
@@ -259,21 +266,17 @@ def test_the_gil_is_released_while_the_runs_go():
     worker.start()
     try:
         time.sleep(0.05)
-        c0, t0 = count[0], time.perf_counter()
-        time.sleep(0.1)
-        rate = (count[0] - c0) / (time.perf_counter() - t0)  # increments per second, alone
-        c0, t0 = count[0], time.perf_counter()
-        # one call into Rust (one chunk) of about half a second
+        start[0] = time.perf_counter()
+        # one call into Rust (one chunk) of about half a second on an idle machine
         r = td.rollout(model, q0, v0, steps=8000, dt=1e-3, chunk=8, record=())
-        during, wall = count[0] - c0, time.perf_counter() - t0
+        wall = time.perf_counter() - start[0]
+        time.sleep(0.02)
     finally:
         stop.set()
         worker.join()
         td.set_num_threads(threads)
     assert r.ok.all()
-    # with the GIL held in the call, the other thread would run in it only at Python's switch
-    # interval around the call (5 ms slices), a few percent of its half second
-    assert during > 0.3 * rate * wall, (during, rate * wall)
+    assert longest[0] < 0.5 * wall, (longest[0], wall)
 
 
 def test_a_mimic_model_rolls_out_on_its_independent_coordinates():
