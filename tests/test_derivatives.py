@@ -4,6 +4,8 @@ equation. (Pinocchio's computeRNEADerivatives/computeABADerivatives: tests/test_
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -151,14 +153,64 @@ def test_dlqr_solves_the_riccati_equation():
 
 
 def test_dlqr_refuses_what_it_cannot_stabilise():
+    """Every message of dlqr (and dare), word for word those of the former doubling iteration."""
     A = np.diag([1.5, 0.5])
     B = np.array([[0.0], [1.0]])  # the unstable mode is not actuated
-    with pytest.raises(ValueError, match="did not converge"):
+    no = "the Riccati iteration did not converge: is (A, B) stabilisable and (A, Q) detectable?"
+    with pytest.raises(ValueError, match=re.escape(no)):
         td.dlqr(A, B, np.eye(2), np.eye(1))
-    with pytest.raises(ValueError, match="'R' must be symmetric positive definite"):
+    with pytest.raises(ValueError, match=re.escape(no)):  # a unit-circle mode that no input reaches
+        td.dlqr(np.diag([1.0, 0.5]), B, np.eye(2), np.eye(1))
+    with pytest.raises(ValueError, match="^argument 'R' must be symmetric positive definite$"):
         td.dlqr(np.eye(2), np.eye(2), np.eye(2), -np.eye(2))
-    with pytest.raises(ValueError, match=r"argument 'Q' has shape \(3, 3\), expected \(2, 2\)"):
+    with pytest.raises(ValueError, match=r"^argument 'Q' has shape \(3, 3\), expected \(2, 2\)$"):
         td.dlqr(np.eye(2), np.eye(2), np.eye(3), np.eye(2))
+    with pytest.raises(ValueError, match=r"^argument 'A' has shape \(2, 3\), expected a square matrix$"):
+        td.dlqr(np.ones((2, 3)), np.eye(2), np.eye(2), np.eye(2))
+    with pytest.raises(ValueError, match=r"^argument 'B' has shape \(3, 1\), expected \(2, m\)$"):
+        td.dlqr(np.eye(2), np.ones((3, 1)), np.eye(2), np.eye(1))
+    with pytest.raises(ValueError, match=r"^argument 'R' has shape \(2, 2\), expected \(1, 1\)$"):
+        td.dlqr(np.eye(2), np.ones((2, 1)), np.eye(2), np.eye(2))
+    with pytest.raises(ValueError, match="^argument 'A' holds a non-finite value$"):
+        td.dlqr(np.diag([1.0, np.nan]), np.eye(2), np.eye(2), np.eye(2))
+    with pytest.raises(ValueError, match="^argument 'Q' holds a non-finite value$"):
+        td.control.dare(np.eye(2), np.eye(2), np.diag([1.0, np.inf]), np.eye(2))
+
+
+def _dare_by_doubling(A, B, Q, R, tol=1e-12, max_iter=100):
+    """The structured doubling iteration that treedyn.control.dare ran before it called SciPy
+    (kept here as the reference): H_k converges quadratically to the stabilising P."""
+    Ak, Gk, Hk, eye = A.copy(), B @ np.linalg.solve(R, B.T), 0.5 * (Q + Q.T), np.eye(len(A))
+    for _ in range(max_iter):
+        W = eye + Gk @ Hk
+        WA, WG = np.linalg.solve(W, Ak), np.linalg.solve(W, Gk)
+        H_next = Hk + Ak.T @ Hk @ WA
+        Gk = Gk + Ak @ WG @ Ak.T
+        Ak = Ak @ WA
+        H_next = 0.5 * (H_next + H_next.T)
+        done = np.max(np.abs(H_next - Hk)) <= tol * max(1.0, np.max(np.abs(H_next)))
+        Hk = H_next
+        if done:
+            return Hk
+    raise AssertionError("the reference doubling iteration did not converge")
+
+
+def test_dlqr_equals_the_former_doubling_iteration_on_the_lqr_example():
+    """examples/lqr_push.py's design (arm7 holding a pose, one RK4 step of 1 ms, 14 states) and a
+    random system: K and P of SciPy's solver equal those of the former doubling iteration."""
+    m = td.load("arm7").with_armature(0.1)
+    nv = m.nv
+    q_star = np.array([0.0, 0.6, 0.0, -1.0, 0.0, 0.8, 0.0])
+    A, B = td.linearize_step(m, q_star, np.zeros(nv), m.gravity_forces(q_star), 1e-3, "rk4")
+    rng = np.random.default_rng(3)
+    cases = [(A, B, np.diag([100.0] * nv + [1.0] * nv), 0.01 * np.eye(nv)),
+             (rng.normal(size=(5, 5)), rng.normal(size=(5, 2)), np.eye(5), np.diag([0.5, 2.0]))]
+    for A, B, Q, R in cases:
+        K, P = td.dlqr(A, B, Q, R)
+        P_ref = _dare_by_doubling(A, B, Q, R)
+        K_ref = np.linalg.solve(R + B.T @ P_ref @ B, B.T @ P_ref @ A)
+        assert _rel(P, P_ref) < 1e-9 and _rel(K, K_ref) < 1e-9, (_rel(P, P_ref), _rel(K, K_ref))
+        np.testing.assert_array_equal(P, P.T)
 
 
 def test_lqr_holds_an_arm_against_a_push():

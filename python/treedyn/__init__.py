@@ -21,6 +21,7 @@ frames, free-flyer q = [x, y, z, qw, qx, qy, qz] and v = [ω; v] in the base fra
 
 from . import control, controllers
 from ._core import Constraint, Model, ModelError, SimulationError, SingularInertiaError, __version__, get_num_threads, mesh_inertia, set_num_threads
+from ._optional import MissingExtraError
 from .control import dlqr, linearize_step
 from .models import bundled_model_names, bundled_model_xml, load, xml_format
 from .rollouts import Rollout, rollout
@@ -32,6 +33,7 @@ __all__ = [
     "ModelError",
     "SingularInertiaError",
     "SimulationError",
+    "MissingExtraError",
     "Trajectory",
     "control",
     "controllers",

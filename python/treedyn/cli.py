@@ -12,6 +12,7 @@ import numpy as np
 
 from . import __version__
 from ._core import Model, ModelError, SimulationError
+from ._optional import MissingExtraError, require
 from .models import bundled_model_names, load
 
 
@@ -61,6 +62,8 @@ def _positive(text: str) -> float:
 def cmd_simulate(args) -> int:
     from .simulation import simulate
 
+    if args.plot:  # before the run, not after it
+        require("matplotlib.pyplot", extra="plot", purpose="--plot")
     model = _load(args)
     q0 = np.array(args.q0) if args.q0 is not None else model.neutral()
     v0 = np.array(args.v0) if args.v0 is not None else np.zeros(model.nv)
@@ -350,7 +353,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--states must be at least 1")
     try:
         return args.func(args)
-    except (ModelError, SimulationError, ValueError, OSError) as e:
+    except (ModelError, SimulationError, ValueError, OSError, MissingExtraError) as e:
+        # one line, no traceback (a missing optional package names the extra that installs it)
         print(f"treedyn {args.command}: error: {e}", file=sys.stderr)
         return 2
 

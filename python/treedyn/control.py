@@ -4,7 +4,7 @@
 ``simulate`` and ``Model.step`` take (analytical ABA derivatives chained through the integrator's
 stages), with the state ``x = (δq, δv)`` in the tangent space (δq of size nv, applied by
 ``integrate(q, δq)``). ``dlqr`` turns ``(A, B)`` and quadratic weights into the optimal feedback
-``δτ = -K δx``.
+``δτ = -K δx``; the Riccati equation is solved by SciPy (the ``control`` extra).
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._core import Model
+from ._optional import require
 
 
 def linearize_step(
@@ -33,12 +34,15 @@ def _square(x, n: int, name: str) -> np.ndarray:
     return a
 
 
-def dare(A, B, Q, R, tol: float = 1e-12, max_iter: int = 100) -> np.ndarray:
-    """The stabilising solution P of the discrete algebraic Riccati equation
-    ``P = AᵀPA − AᵀPB (R + BᵀPB)⁻¹ BᵀPA + Q`` by the structured doubling algorithm (quadratic
-    convergence). A (n, n), B (n, m), Q (n, n) symmetric positive semi-definite, R (m, m)
-    symmetric positive definite. Raises ValueError when it does not converge (e.g. (A, B) not
-    stabilisable) or the residual of the equation is not small."""
+def dare(A, B, Q, R) -> np.ndarray:
+    """The stabilising solution P (n, n) of the discrete algebraic Riccati equation
+    ``P = AᵀPA − AᵀPB (R + BᵀPB)⁻¹ BᵀPA + Q``, by SciPy's
+    :func:`scipy.linalg.solve_discrete_are` (the ``control`` extra: ``pip install
+    'treedyn[control]'``). A (n, n), B (n, m), Q (n, n) symmetric positive semi-definite (its
+    symmetric part is used), R (m, m) symmetric positive definite. Raises ValueError naming the
+    argument for a wrong shape, a non-finite value or an R that is not positive definite, and
+    when there is no stabilising solution (e.g. (A, B) not stabilisable) or the residual of the
+    equation is not small."""
     A = np.asarray(A, dtype=float)
     if A.ndim != 2 or A.shape[0] != A.shape[1]:
         raise ValueError(f"argument 'A' has shape {A.shape}, expected a square matrix")
@@ -54,45 +58,29 @@ def dare(A, B, Q, R, tol: float = 1e-12, max_iter: int = 100) -> np.ndarray:
         np.linalg.cholesky(0.5 * (R + R.T))
     except np.linalg.LinAlgError:
         raise ValueError("argument 'R' must be symmetric positive definite") from None
-    Ak = A.copy()
-    Gk = B @ np.linalg.solve(R, B.T)
-    Hk = 0.5 * (Q + Q.T)
-    eye = np.eye(n)
-    with np.errstate(over="ignore", invalid="ignore"):  # a diverging iteration is reported below
-        P = _doubling(Ak, Gk, Hk, eye, tol, max_iter)
-    if P is not None:
+    linalg = require("scipy.linalg", extra="control", purpose="treedyn.control.dare (and dlqr)")
+    try:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # a failure is reported below
+            P = linalg.solve_discrete_are(A, B, 0.5 * (Q + Q.T), 0.5 * (R + R.T))
+    except (np.linalg.LinAlgError, ValueError):
+        P = None
+    if P is not None and np.all(np.isfinite(P)):
+        P = 0.5 * (P + P.T)
         S = R + B.T @ P @ B
         res = A.T @ P @ A - A.T @ P @ B @ np.linalg.solve(S, B.T @ P @ A) + Q - P
-        if np.max(np.abs(res)) <= 1e-8 * max(1.0, np.max(np.abs(P))):
+        # stabilising: the closed loop A − B K has its eigenvalues inside the unit circle
+        K = np.linalg.solve(S, B.T @ P @ A)
+        stable = n == 0 or np.max(np.abs(np.linalg.eigvals(A - B @ K))) < 1.0
+        if stable and np.max(np.abs(res), initial=0.0) <= 1e-8 * max(1.0, np.max(np.abs(P), initial=0.0)):
             return P
     raise ValueError("the Riccati iteration did not converge: is (A, B) stabilisable and (A, Q) detectable?")
 
 
-def _doubling(Ak, Gk, Hk, eye, tol: float, max_iter: int):
-    """The structured doubling iteration; H_k converges to P (None when it diverges)."""
-    for _ in range(max_iter):
-        W = eye + Gk @ Hk
-        try:
-            WA = np.linalg.solve(W, Ak)
-            WG = np.linalg.solve(W, Gk)
-        except np.linalg.LinAlgError:
-            return None
-        H_next = Hk + Ak.T @ Hk @ WA
-        Gk = Gk + Ak @ WG @ Ak.T
-        Ak = Ak @ WA
-        H_next = 0.5 * (H_next + H_next.T)
-        if not np.all(np.isfinite(H_next)):
-            break
-        done = np.max(np.abs(H_next - Hk)) <= tol * max(1.0, np.max(np.abs(H_next)))
-        Hk = H_next
-        if done:
-            return Hk
-    return None
-
-
 def dlqr(A, B, Q, R) -> tuple[np.ndarray, np.ndarray]:
     """Discrete-time LQR: the gain K (m, n) minimising ``Σ xᵀQx + uᵀRu`` for ``x⁺ = A x + B u``
-    with ``u = −K x``, and the cost-to-go matrix P (n, n) of :func:`dare`."""
+    with ``u = −K x``, and the cost-to-go matrix P (n, n) of :func:`dare`. A (n, n), B (n, m),
+    Q (n, n), R (m, m). Needs SciPy (``pip install 'treedyn[control]'``; without it
+    :class:`treedyn.MissingExtraError`, an ImportError, says so); the errors are :func:`dare`'s."""
     P = dare(A, B, Q, R)
     B = np.asarray(B, dtype=float)
     K = np.linalg.solve(np.asarray(R, dtype=float) + B.T @ P @ B, B.T @ P @ np.asarray(A, dtype=float))

@@ -6,15 +6,17 @@ import os
 
 import numpy as np
 
+from ._optional import require
+
 
 def plot_trajectory(traj, path=None, joint_names=None, title=None):
     """Four panels over time: joint positions, velocities, torques and energy. Writes a PNG when
-    ``path`` is given (and returns None), else returns the figure."""
-    import matplotlib
-
+    ``path`` is given (and returns None), else returns the figure. traj.q (n, nq), traj.v and
+    traj.tau (n, nv). Needs matplotlib (``pip install 'treedyn[plot]'``)."""
+    matplotlib = require("matplotlib", extra="plot", purpose="Trajectory.plot")
     if path is not None:
         matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    plt = require("matplotlib.pyplot", extra="plot", purpose="Trajectory.plot")
 
     fig, axes = plt.subplots(4, 1, figsize=(10, 11), sharex=True)
     t = traj.t

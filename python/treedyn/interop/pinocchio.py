@@ -67,6 +67,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .._optional import require
+
 __all__ = ["PinocchioMap", "JointMap", "motion_to_pin", "motion_from_pin", "pinocchio_model_from_urdf"]
 
 # Constraints (:class:`treedyn.Constraint`) map onto Pinocchio's ``RigidConstraintModel`` in the
@@ -459,7 +461,7 @@ class PinocchioMap:
         ``pin.constraintDynamics``, ``pin.impulseDynamics``,
         ``pin.computeConstraintDynamicsDerivatives``.
         """
-        import pinocchio as pin
+        pin = require("pinocchio", extra="pinocchio", purpose="PinocchioMap.constraint_models")
 
         pm = self.pin_model
         lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -532,7 +534,7 @@ class PinocchioMap:
         Raises:
             ValueError: a link name has no Pinocchio ``BODY`` frame, or a wrench is not (6,).
         """
-        import pinocchio as pin  # lazy: only needed to create pin.Force objects
+        pin = require("pinocchio", extra="pinocchio", purpose="PinocchioMap.fext_to_pin")  # lazy: for pin.Force
 
         pm = self.pin_model
         fext = [pin.Force.Zero() for _ in range(pm.njoints)]
@@ -602,7 +604,7 @@ def pinocchio_model_from_urdf(path_or_xml: str | os.PathLike, floating_base: boo
     """
     import xml.etree.ElementTree as ET
 
-    import pinocchio as pin  # lazy: only this function and fext_to_pin need it
+    pin = require("pinocchio", extra="pinocchio", purpose="pinocchio_model_from_urdf")  # lazy: this function and fext_to_pin
 
     text = os.fspath(path_or_xml)
     if not text.lstrip("\ufeff \t\r\n").startswith("<"):
