@@ -41,6 +41,19 @@ def _controller(args, default_target):
     return controllers.PD(kp, kd, q_target=target)
 
 
+def _progress(args, desc: str, unit: str):
+    """``(progress, done)``: the ``progress=`` argument of --progress (a tqdm bar in any case),
+    --no-progress (none) or neither (a bar when stderr is a terminal), and what ends it."""
+    if args.no_progress:
+        return False, lambda: None
+    if args.progress:
+        from tqdm import tqdm
+
+        bar = tqdm(desc=desc, unit=unit, file=sys.stderr, leave=False, disable=False)
+        return bar, bar.close
+    return True, lambda: None
+
+
 def _numbers(text: str) -> list[float]:
     """Comma-separated numbers, for --q0, --v0, --kp, ..."""
     try:
@@ -68,9 +81,13 @@ def cmd_simulate(args) -> int:
     q0 = np.array(args.q0) if args.q0 is not None else model.neutral()
     v0 = np.array(args.v0) if args.v0 is not None else np.zeros(model.nv)
     ctrl = _controller(args, q0)
-    traj = simulate(model, q0, v0, t_span=(0.0, args.duration), dt=args.dt, integrator=args.integrator,
-                    controller=ctrl, joint_dynamics=args.joint_dynamics, rtol=args.rtol, atol=args.atol,
-                    progress=not args.no_progress)
+    progress, done = _progress(args, "simulating", "step" if args.integrator != "dopri5" else "sample")
+    try:
+        traj = simulate(model, q0, v0, t_span=(0.0, args.duration), dt=args.dt, integrator=args.integrator,
+                        controller=ctrl, joint_dynamics=args.joint_dynamics, rtol=args.rtol, atol=args.atol,
+                        progress=progress)
+    finally:
+        done()
     wall = traj.info["wall_time"]
     print(f"{model.name}: {args.duration:g} s simulated with {args.integrator} (dt {args.dt:g} s), controller {args.controller}")
     print(f"  samples {len(traj)}, integrator steps {traj.steps}" + (f" ({traj.rejected_steps} rejected)" if traj.rejected_steps else ""))
@@ -111,9 +128,13 @@ def cmd_rollout(args) -> int:
     # without --out nothing is kept but the status of each run
     record = check_record(tuple(r for r in args.record.split(",") if r))
     record = record if args.out is not None else ()
-    r = rollout(model, q0, v0, steps=args.steps, dt=args.dt, integrator=args.integrator, controller=ctrl,
-                joint_dynamics=args.joint_dynamics, max_speed=args.max_speed, record=record,
-                out=args.out if to_dir else None, progress=not args.no_progress)
+    progress, done = _progress(args, "rolling out", "run")
+    try:
+        r = rollout(model, q0, v0, steps=args.steps, dt=args.dt, integrator=args.integrator, controller=ctrl,
+                    joint_dynamics=args.joint_dynamics, max_speed=args.max_speed, record=record,
+                    out=args.out if to_dir else None, progress=progress)
+    finally:
+        done()
     wall = r.info["wall_time"]
     counts = {name: int((r.status == code).sum()) for code, name in enumerate(STATUS)}
     state_steps = int(np.sum(r.samples - 1))
@@ -226,11 +247,14 @@ def cmd_check(args) -> int:
             print(f"  - {n}")
     print(f"self-checks on {args.states} random states (seed {args.seed}):")
     t0 = time.perf_counter()
+    progress, done = _progress(args, "checking", "state")
     try:
-        checks = run_checks(model, states=args.states, seed=args.seed)
+        checks = run_checks(model, states=args.states, seed=args.seed, progress=progress)
     except SingularInertiaError as e:
         print(f"  FAIL the forward dynamics are undefined: {e}")
         return 1
+    finally:
+        done()
     width = max(len(c.name) for c in checks)
     for c in checks:
         status = "ok  " if c.passed else "FAIL"
@@ -260,6 +284,13 @@ def main(argv: list[str] | None = None) -> int:
                        help="couple mimic joints to their primaries (URDF <mimic>; MJCF equality joint constraints "
                             "with a linear polycoef): q and v hold the independent coordinates only")
 
+    def add_progress_args(p):
+        g = p.add_mutually_exclusive_group()
+        g.add_argument("--progress", action="store_true",
+                       help="show the progress bar (tqdm, on stderr) even when stderr is not a terminal")
+        g.add_argument("--no-progress", action="store_true",
+                       help="no progress bar (by default one is shown on a terminal for runs over a second)")
+
     def add_controller_args(p, default_target):
         p.add_argument("--controller", default="zero", choices=["zero", "gravity", "pd"],
                        help=f"zero torque, gravity compensation, or PD to --target (default {default_target}) "
@@ -280,6 +311,7 @@ def main(argv: list[str] | None = None) -> int:
     add_model_args(p)
     p.add_argument("--states", type=int, default=5, help="number of random states (default 5)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    add_progress_args(p)
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser(
@@ -304,7 +336,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", action="append", help="write the trajectory (.npz or .csv); repeatable")
     p.add_argument("--plot", help="write a PNG of positions, velocities, torques and energy")
     p.add_argument("--html", help="write a self-contained HTML 3D replay")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_progress_args(p)
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser(
@@ -332,7 +364,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--record", default="q,v,tau", help="what --out keeps, comma-separated among q, v, tau (default all)")
     p.add_argument("--threads", type=int, help="worker threads (default: all cores)")
     p.add_argument("--out", help="an .npz file, or a directory for .npy memory maps and rollout.npz")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_progress_args(p)
     p.set_defaults(func=cmd_rollout)
 
     p = sub.add_parser(

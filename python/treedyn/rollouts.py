@@ -10,7 +10,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._core import Model, get_num_threads
-from .simulation import ProgressBar, _controller_spec
+from ._progress import progress_callback
+from .simulation import _controller_spec
 
 RECORDS = ("q", "v", "tau")
 STATUS = ("ok", "diverged", "failed")
@@ -181,8 +182,9 @@ def rollout(
     directory, where ``q.npy``, ``v.npy``, ``tau.npy`` are created as memory maps (for runs larger
     than RAM). The runs go ``chunk`` at a time into Rust (default: as many as keep a chunk's rows
     under 64 MiB, in groups of four runs, and at least 50 chunks for a long rollout, for the progress
-    bar); ``progress``: ``True`` for a bar on stderr (shown for calls over a second) or a callable
-    ``f(fraction)``.
+    bar); ``progress``: ``True`` for a tqdm bar on stderr over the runs (shown when stderr is a
+    terminal, for calls over a second), a ``tqdm`` object to move, or a callable ``f(fraction)``
+    (called after each chunk); None or False: none.
 
     Returns a :class:`Rollout`. A run that diverges (non-finite state, a speed above
     ``max_speed``) or fails (a singular inertia, …) is marked in ``status`` with the time and the
@@ -240,8 +242,7 @@ def rollout(
     samples = np.full(n, steps + 1, dtype=np.int64)
     failed_at = np.full(n, np.nan)
     message = [""] * n
-    bar = ProgressBar("rolling out") if progress is True else None
-    callback = bar if bar is not None else (progress or None)
+    callback, close = progress_callback(progress, n, "rolling out", "run")
     start = time.perf_counter()
     try:
         for a in range(0, n, chunk):
@@ -257,8 +258,7 @@ def rollout(
             if callback is not None:
                 callback(b / n)
     finally:
-        if bar is not None:
-            bar.close()
+        close()
     for a in arrays.values():
         if isinstance(a, np.memmap):
             a.flush()

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._core import Model, log6
+from ._progress import progress_callback
 
 
 @dataclass
@@ -41,8 +42,18 @@ def random_states(model: Model, n: int, seed: int = 0):
         yield q, rng.uniform(-1.0, 1.0, model.nv), rng.uniform(-1.0, 1.0, model.nv)
 
 
-def run_checks(model: Model, states: int = 5, seed: int = 0) -> list[Check]:
-    """Runs every self-check on ``states`` random states; returns one :class:`Check` each."""
+def run_checks(model: Model, states: int = 5, seed: int = 0, progress=None) -> list[Check]:
+    """Runs every self-check on ``states`` random states; returns one :class:`Check` each.
+    ``progress``: as in :func:`treedyn.simulate` (``True``: a tqdm bar over the states on stderr,
+    shown when stderr is a terminal and the checks last over a second)."""
+    callback, close = progress_callback(progress, states, "checking", "state")
+    try:
+        return _run_checks(model, states, seed, callback)
+    finally:
+        close()
+
+
+def _run_checks(model: Model, states: int, seed: int, callback) -> list[Check]:
     worst: dict[str, float] = {}
     tol = {
         "CRBA = RNEA columns": 1e-10,
@@ -62,7 +73,7 @@ def run_checks(model: Model, states: int = 5, seed: int = 0) -> list[Check]:
         worst[name] = max(worst.get(name, 0.0), r)
 
     h = 1e-6
-    for q, v, tau in random_states(model, states, seed):
+    for done, (q, v, tau) in enumerate(random_states(model, states, seed), start=1):
         M = model.mass_matrix(q)
         note("CRBA = RNEA columns", _rel(M, model.mass_matrix(q, method="rnea")))
         note("M symmetric", _rel(M, M.T))
@@ -92,6 +103,8 @@ def run_checks(model: Model, states: int = 5, seed: int = 0) -> list[Check]:
             inv = np.linalg.inv(T0s[k])
             fd = (log6(inv @ Tps[k]) - log6(inv @ Tms[k])) / (2 * h)
             note("Jacobians = finite differences of kinematics", _rel(model.jacobian(q, name, "local") @ v, fd))
+        if callback is not None:
+            callback(done / states)
     return [Check(name, worst.get(name, 0.0), t) for name, t in tol.items()]
 
 

@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import os
-import sys
 import time
 from dataclasses import dataclass, field
 
@@ -12,6 +11,7 @@ import numpy as np
 
 from . import controllers as _controllers
 from ._core import Model, SimulationError
+from ._progress import progress_callback
 
 ARRAYS = ("t", "q", "v", "a", "tau", "kinetic_energy", "potential_energy")
 
@@ -125,34 +125,6 @@ def read_arrays(path: str | os.PathLike) -> dict[str, np.ndarray]:
     return out
 
 
-class ProgressBar:
-    """A progress bar on stderr that appears only for runs longer than ``delay`` seconds."""
-
-    def __init__(self, label: str = "simulating", delay: float = 1.0, stream=None):
-        self.label, self.delay = label, delay
-        self.stream = stream or sys.stderr
-        self.start = time.perf_counter()
-        self.last = 0.0
-        self.shown = False
-
-    def __call__(self, fraction: float) -> None:
-        now = time.perf_counter()
-        if now - self.start < self.delay or now - self.last < 0.1:
-            return
-        self.last = now
-        self.shown = True
-        width = 30
-        filled = int(width * fraction)
-        eta = (now - self.start) * (1 - fraction) / max(fraction, 1e-9)
-        self.stream.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {100 * fraction:5.1f}%  eta {eta:5.1f} s")
-        self.stream.flush()
-
-    def close(self) -> None:
-        if self.shown:
-            self.stream.write("\r" + " " * 70 + "\r")
-            self.stream.flush()
-
-
 def _controller_spec(model: Model, controller):
     if isinstance(controller, str):
         try:
@@ -191,8 +163,10 @@ def simulate(
     ``"dopri5"`` (adaptive under ``rtol``/``atol``, samples every ``dt``). ``controller``: ``"zero"``,
     ``"gravity"``, a :mod:`treedyn.controllers` object, or a callable ``f(t, q, v) -> tau``.
     ``f_ext``: constant external wrenches (dict {link: [n; f]} or (n_bodies, 6)).
-    ``joint_dynamics``: apply the URDF damping and Coulomb friction. ``progress``: a callable
-    ``f(fraction)`` or ``True`` for a bar on stderr (shown for runs over a second).
+    ``joint_dynamics``: apply the URDF damping and Coulomb friction. ``progress``: ``True`` for a
+    tqdm bar on stderr over the run's steps (shown when stderr is a terminal, for runs over a
+    second), a ``tqdm`` object to move (e.g. ``tqdm(disable=False)`` to show it in any case), or a
+    callable ``f(fraction)``; None or False: none.
 
     Returns a :class:`Trajectory` with one sample every ``dt``. Raises
     :class:`treedyn.SimulationError` (with ``.trajectory`` up to the failure) when the state
@@ -204,18 +178,21 @@ def simulate(
         t0, t1 = (0.0, float(t_span)) if np.isscalar(t_span) else (float(t_span[0]), float(t_span[1]))
     except (TypeError, IndexError, ValueError):
         raise ValueError(f"argument 't_span' must be (t0, t1) or a duration, got {t_span!r}") from None
-    bar = ProgressBar() if progress is True else None
-    callback = bar if bar is not None else (progress or None)
+    # the bar counts the output samples (one per dt; the steps of a fixed-step integrator)
+    samples = max(1, int(round((t1 - t0) / float(dt)))) if float(dt) > 0 and np.isfinite(t1 - t0) else 1
+    spec = _controller_spec(model, controller)
+    callback, close = progress_callback(progress, samples, "simulating", "step" if integrator != "dopri5" else "sample")
     start = time.perf_counter()
     try:
-        out = model._simulate(q0, v0, t0, t1, float(dt), integrator, rtol, atol, _controller_spec(model, controller),
+        out = model._simulate(q0, v0, t0, t1, float(dt), integrator, rtol, atol, spec,
                               f_ext=f_ext, joint_dynamics=joint_dynamics, max_speed=max_speed, progress=callback)
+        if callback is not None:
+            callback(1.0)
     except SimulationError as e:
         e.trajectory = Trajectory(**getattr(e, "trajectory"))
         raise
     finally:
-        if bar is not None:
-            bar.close()
+        close()
     traj = Trajectory(**out)
     traj.info.update(wall_time=time.perf_counter() - start, integrator=integrator, dt=float(dt))
     return traj
