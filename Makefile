@@ -1,14 +1,17 @@
 # treedyn: everything a fresh machine needs, from the machine's Rust and Python alone.
 #   make demo   set up, build, run the main job on the bundled 7-DoF arm
-#   make test   set up, build, run cargo test and pytest
+#   make test   set up, build, run cargo test and pytest, build the docs site (strict)
+#   make docs   set up, build, the documentation site into site/
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.deps-stamp
 export VIRTUAL_ENV := $(abspath $(VENV))
 export PATH := $(abspath $(VENV))/bin:$(PATH)
+# (MkDocs Material's banner about its successor, printed on every build)
+export NO_MKDOCS_2_WARNING := 1
 
-.PHONY: demo test build venv cargo-test pytest bench clean memcheck
+.PHONY: demo test build venv cargo-test pytest docs docs-strict bench clean memcheck
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -19,8 +22,10 @@ $(STAMP): pyproject.toml
 	# exact versions, as the test lists every file of these packages
 	$(PY) -m pip install --quiet "mujoco-core==4.1.0"
 	$(PY) -m pip install --quiet --no-deps "mujoco==4.1.0" "gymnasium==1.4.0" "dm_control==1.0.53"
-	# the control extra (scipy: dlqr) and the progress bars (tqdm)
+	# the control extra (scipy: dlqr), the progress bars (tqdm) and the documentation site (make docs:
+	# MkDocs Material + mkdocstrings; no plugin fetches anything at build time)
 	$(PY) -m pip install --quiet "scipy==1.17.1" "tqdm==4.70.1"
+	$(PY) -m pip install --quiet "mkdocs==1.6.1" "mkdocs-material==9.8.1" "mkdocstrings==1.0.8" "mkdocstrings-python==2.0.11" "griffelib==2.4.1"
 	touch $@
 
 venv: $(STAMP)
@@ -44,7 +49,15 @@ cargo-test:
 pytest: build
 	$(PY) -m pytest -q
 
-test: cargo-test pytest
+# the documentation site (mkdocs.yml, docs/) -> site/; make test builds it in strict mode, where a
+# warning (a broken link or reference, a docstring griffe cannot read) fails
+docs: build
+	$(VENV)/bin/mkdocs build --quiet
+
+docs-strict: build
+	$(VENV)/bin/mkdocs build --strict --quiet
+
+test: cargo-test pytest docs-strict
 
 # the malformed-URDF suite (crates/treedyn/tests/malformed) under valgrind: a leak, an invalid
 # read or write, or a wrong message fails the target
@@ -68,4 +81,4 @@ bench: build $(BENCH_STAMP)
 	$(PY) benches/rollout.py
 
 clean:
-	rm -rf $(VENV) target bench/states bench/build bench/json
+	rm -rf $(VENV) target bench/states bench/build bench/json site

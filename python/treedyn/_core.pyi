@@ -22,6 +22,7 @@ class SimulationError(RuntimeError):
     """A simulation that diverged or was interrupted; ``trajectory`` holds the samples so far."""
 
     trajectory: object
+    """The samples up to the failure: a ``treedyn.Trajectory`` when raised by ``treedyn.simulate``."""
 
 _FExt = Mapping[str, ArrayLike] | ArrayLike | None
 _Ref = Literal["local", "world", "local_world_aligned"]

@@ -264,7 +264,8 @@ def cmd_check(args) -> int:
     return 1 if failed else 0
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line's parser (also read by the documentation's CLI page)."""
     parser = argparse.ArgumentParser(
         prog="treedyn",
         description="Rigid-body dynamics of kinematic trees from URDF or MJCF (MuJoCo XML).",
@@ -379,7 +380,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--use-velocities", action="store_true", help="use the file's v and a instead of differentiating q")
     p.add_argument("--armature", type=_numbers, help="rotor inertia per joint: one value or nv comma-separated")
     p.set_defaults(func=cmd_inverse_dynamics)
+    return parser
 
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "states", 1) < 1:
         parser.error("--states must be at least 1")
