@@ -23,9 +23,9 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet "mujoco-core==4.1.0"
 	$(PY) -m pip install --quiet --no-deps "mujoco==4.1.0" "gymnasium==1.4.0" "dm_control==1.0.53"
 	# the control extra (scipy: dlqr), the progress bars (tqdm) and the documentation site (make docs:
-	# MkDocs Material + mkdocstrings; no plugin fetches anything at build time)
+	# MkDocs Material + mkdocstrings, black to lay out the signatures; no plugin fetches anything at build time)
 	$(PY) -m pip install --quiet "scipy==1.17.1" "tqdm==4.70.1"
-	$(PY) -m pip install --quiet "mkdocs==1.6.1" "mkdocs-material==9.8.1" "mkdocstrings==1.0.8" "mkdocstrings-python==2.0.11" "griffelib==2.4.1"
+	$(PY) -m pip install --quiet "mkdocs==1.6.1" "mkdocs-material==9.8.1" "mkdocstrings==1.0.8" "mkdocstrings-python==2.0.11" "griffelib==2.4.1" "black==26.10.1"
 	touch $@
 
 venv: $(STAMP)
