@@ -12,6 +12,7 @@ import numpy as np
 
 from . import __version__
 from ._core import Model, ModelError, SimulationError
+from ._optional import MissingExtraError, require
 from .models import bundled_model_names, load
 
 
@@ -40,6 +41,19 @@ def _controller(args, default_target):
     return controllers.PD(kp, kd, q_target=target)
 
 
+def _progress(args, desc: str, unit: str):
+    """``(progress, done)``: the ``progress=`` argument of --progress (a tqdm bar in any case),
+    --no-progress (none) or neither (a bar when stderr is a terminal), and what ends it."""
+    if args.no_progress:
+        return False, lambda: None
+    if args.progress:
+        from tqdm import tqdm
+
+        bar = tqdm(desc=desc, unit=unit, file=sys.stderr, leave=False, disable=False)
+        return bar, bar.close
+    return True, lambda: None
+
+
 def _numbers(text: str) -> list[float]:
     """Comma-separated numbers, for --q0, --v0, --kp, ..."""
     try:
@@ -61,13 +75,19 @@ def _positive(text: str) -> float:
 def cmd_simulate(args) -> int:
     from .simulation import simulate
 
+    if args.plot:  # before the run, not after it
+        require("matplotlib.pyplot", extra="plot", purpose="--plot")
     model = _load(args)
     q0 = np.array(args.q0) if args.q0 is not None else model.initial_configuration
     v0 = np.array(args.v0) if args.v0 is not None else np.zeros(model.nv)
     ctrl = _controller(args, q0)
-    traj = simulate(model, q0, v0, t_span=(0.0, args.duration), dt=args.dt, integrator=args.integrator,
-                    controller=ctrl, joint_dynamics=args.joint_dynamics, rtol=args.rtol, atol=args.atol,
-                    progress=not args.no_progress)
+    progress, done = _progress(args, "simulating", "step" if args.integrator != "dopri5" else "sample")
+    try:
+        traj = simulate(model, q0, v0, t_span=(0.0, args.duration), dt=args.dt, integrator=args.integrator,
+                        controller=ctrl, joint_dynamics=args.joint_dynamics, rtol=args.rtol, atol=args.atol,
+                        progress=progress)
+    finally:
+        done()
     wall = traj.info["wall_time"]
     print(f"{model.name}: {args.duration:g} s simulated with {args.integrator} (dt {args.dt:g} s), controller {args.controller}")
     print(f"  samples {len(traj)}, integrator steps {traj.steps}" + (f" ({traj.rejected_steps} rejected)" if traj.rejected_steps else ""))
@@ -109,19 +129,23 @@ def cmd_rollout(args) -> int:
     record = check_record(tuple(r for r in args.record.split(",") if r))
     record = record if args.out is not None else ()
     common = dict(steps=args.steps, dt=args.dt, integrator=args.integrator, controller=ctrl,
-                  joint_dynamics=args.joint_dynamics, max_speed=args.max_speed, record=record,
-                  progress=not args.no_progress)
-    if args.ray is None:
-        if args.shards is not None:
-            raise ValueError("--shards applies to --ray runs only")
-        r = rollout(model, q0, v0, out=args.out if to_dir else None, **common)
-    else:
-        # on Ray: a directory --out holds the shards and their manifest (a rerun resumes), an .npz
-        # the gathered records
-        from .distributed import rollout as ray_rollout
+                  joint_dynamics=args.joint_dynamics, max_speed=args.max_speed, record=record)
+    if args.ray is None and args.shards is not None:
+        raise ValueError("--shards applies to --ray runs only")
+    progress, done = _progress(args, "rolling out", "run")
+    try:
+        if args.ray is None:
+            r = rollout(model, q0, v0, out=args.out if to_dir else None, progress=progress, **common)
+        else:
+            # on Ray: a directory --out holds the shards and their manifest (a rerun resumes), an .npz
+            # the gathered records
+            from .distributed import rollout as ray_rollout
 
-        r = ray_rollout(model, q0, v0, address=None if args.ray == "local" else args.ray, shards=args.shards,
-                        out_dir=args.out if to_dir else None, gather=not to_dir, threads=args.threads or 1, **common)
+            r = ray_rollout(model, q0, v0, address=None if args.ray == "local" else args.ray, shards=args.shards,
+                            out_dir=args.out if to_dir else None, gather=not to_dir, threads=args.threads or 1,
+                            progress=progress, **common)
+    finally:
+        done()
     wall = r.info["wall_time"]
     counts = {name: int((r.status == code).sum()) for code, name in enumerate(STATUS)}
     state_steps = int(np.sum(r.samples - 1))
@@ -241,11 +265,14 @@ def cmd_check(args) -> int:
             print(f"  - {n}")
     print(f"self-checks on {args.states} random states (seed {args.seed}):")
     t0 = time.perf_counter()
+    progress, done = _progress(args, "checking", "state")
     try:
-        checks = run_checks(model, states=args.states, seed=args.seed)
+        checks = run_checks(model, states=args.states, seed=args.seed, progress=progress)
     except SingularInertiaError as e:
         print(f"  FAIL the forward dynamics are undefined: {e}")
         return 1
+    finally:
+        done()
     width = max(len(c.name) for c in checks)
     for c in checks:
         status = "ok  " if c.passed else "FAIL"
@@ -255,7 +282,8 @@ def cmd_check(args) -> int:
     return 1 if failed else 0
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line's parser (also read by the documentation's CLI page)."""
     parser = argparse.ArgumentParser(
         prog="treedyn",
         description="Rigid-body dynamics of kinematic trees from URDF or MJCF (MuJoCo XML).",
@@ -274,6 +302,13 @@ def main(argv: list[str] | None = None) -> int:
         p.add_argument("--mimic", action="store_true",
                        help="couple mimic joints to their primaries (URDF <mimic>; MJCF equality joint constraints "
                             "with a linear polycoef): q and v hold the independent coordinates only")
+
+    def add_progress_args(p):
+        g = p.add_mutually_exclusive_group()
+        g.add_argument("--progress", action="store_true",
+                       help="show the progress bar (tqdm, on stderr) even when stderr is not a terminal")
+        g.add_argument("--no-progress", action="store_true",
+                       help="no progress bar (by default one is shown on a terminal for runs over a second)")
 
     def add_controller_args(p, default_target):
         p.add_argument("--controller", default="zero", choices=["zero", "gravity", "pd"],
@@ -295,6 +330,7 @@ def main(argv: list[str] | None = None) -> int:
     add_model_args(p)
     p.add_argument("--states", type=int, default=5, help="number of random states (default 5)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    add_progress_args(p)
     p.set_defaults(func=cmd_check)
 
     p = sub.add_parser(
@@ -319,7 +355,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", action="append", help="write the trajectory (.npz or .csv); repeatable")
     p.add_argument("--plot", help="write a PNG of positions, velocities, torques and energy")
     p.add_argument("--html", help="write a self-contained HTML 3D replay")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_progress_args(p)
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser(
@@ -353,7 +389,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="run on Ray (pip install 'treedyn[ray]'): 'auto' joins this machine's cluster, ADDRESS "
                    "(ray://host:10001, host:6379) another, 'local' starts one here; --threads is then per shard")
     p.add_argument("--shards", type=int, help="with --ray: number of shards (default: 4 per CPU of the cluster)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_progress_args(p)
     p.set_defaults(func=cmd_rollout)
 
     p = sub.add_parser(
@@ -368,13 +404,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--use-velocities", action="store_true", help="use the file's v and a instead of differentiating q")
     p.add_argument("--armature", type=_numbers, help="rotor inertia per joint: one value or nv comma-separated")
     p.set_defaults(func=cmd_inverse_dynamics)
+    return parser
 
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "states", 1) < 1:
         parser.error("--states must be at least 1")
     try:
         return args.func(args)
     except (ModelError, SimulationError, ValueError, OSError, ImportError) as e:
+        # one line, no traceback (a missing optional package names the extra that installs it)
         print(f"treedyn {args.command}: error: {e}", file=sys.stderr)
         return 2
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from ._core import Model
 from .rollouts import RECORDS, STATUS, Rollout, _out_arrays, _physical_memory, _states, check_record
-from .simulation import ProgressBar
+from ._progress import progress_callback
 
 MANIFEST = "manifest.json"
 """The name of the manifest in ``out_dir``."""
@@ -199,8 +199,9 @@ def rollout(
     tasks are spread over the nodes (Ray's ``scheduling_strategy="SPREAD"``); ``task_options``
     (a dict) adds to or replaces the options of each task (Ray's ``.options(...)``: ``resources``,
     ``scheduling_strategy``, ``runtime_env``, …).
-    ``progress``: True for a bar across the shards on stderr (tqdm's when tqdm is installed), or a
-    callable ``f(fraction)`` called as each shard comes back (fraction of the runs done).
+    ``progress``: as for :func:`treedyn.rollout` (True for a tqdm bar on a terminal, a tqdm
+    object, or a callable ``f(fraction)``), moved as each shard comes back (fraction of the runs
+    done).
 
     ``out_dir``: each finished shard is also written there, ``shard-00000.npz`` … (the arrays of
     its rows, as :meth:`Rollout.save` writes them, keys ``q``, ``v``, ``tau``, ``status``,
@@ -320,19 +321,8 @@ def rollout(
     else:
         ranges = shard_ranges(n, shards if shards is not None else _default_shards(ray, n, threads))
 
-    # progress across the shards
-    bar, callback = None, None
-    if progress is True:
-        try:
-            from tqdm.auto import tqdm
-
-            bar = tqdm(total=n, unit="run", desc="rolling out")
-            callback = lambda f: bar.update(round(f * n) - bar.n)  # noqa: E731
-        except ImportError:
-            bar = ProgressBar("rolling out")
-            callback = bar
-    elif progress:
-        callback = progress
+    # progress across the shards (treedyn._progress: True, a tqdm bar or a callable)
+    callback, close_bar = progress_callback(progress, n, "rolling out", "run")
     done_runs = 0
     nodes: list = [None] * len(ranges)
     skipped, todo = [], []
@@ -378,8 +368,7 @@ def rollout(
     finally:
         for ref in pending:
             ray.cancel(ref)
-        if bar is not None:
-            bar.close()
+        close_bar()
     for a in arrays.values():
         if isinstance(a, np.memmap):
             a.flush()
