@@ -253,7 +253,7 @@ def test_bundled_models_load_by_name():
         # only the MJCF humanoid warns: its actuators (a motor adds only armature × gear² to M)
         messages = [str(w.message) for w in caught]
         assert len(messages) == (1 if name == "humanoid" else 0), (name, messages)
-        assert all("2 actuators (their armature and damping loaded on their joints)" in w for w in messages), messages
+        assert all("2 actuators (their armature and damping loaded on their joints, which are the model's actuated coordinates)" in w for w in messages), messages
     with pytest.raises(ValueError, match="no bundled model named 'nope'"):
         td.load("nope")
 

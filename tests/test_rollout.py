@@ -61,7 +61,11 @@ def test_each_run_is_simulate_bit_for_bit_with_each_controller(name, threads):
     model = MODELS[name]
     n = 5
     q0, v0 = initial_states(model, n, 1)
-    for cname, ctrl in controllers(model):
+    base = model
+    for cname, ctrl in controllers(base):
+        # computed torque on a floating base needs the base actuated (the base's commanded
+        # accelerations would otherwise throw the light arm about until it diverges)
+        model = base.with_actuated(range(base.nv)) if cname == "computed_torque" else base
         r = td.rollout(model, q0, v0, steps=STEPS, dt=DT, controller=ctrl)
         assert r.q.shape == (n, STEPS + 1, model.nq) and r.v.shape == (n, STEPS + 1, model.nv)
         assert r.tau.shape == (n, STEPS, model.nv) and r.t.shape == (STEPS + 1,)
@@ -108,8 +112,11 @@ def test_open_loop_is_a_chain_of_steps(name, threads):
                 q, v = model.step(q, v, rows[k], t[k + 1] - t[k])
                 assert_bits(r.q[i, k + 1], q, f"{name} per_run={per_run} run {i} q[{k + 1}]")
                 assert_bits(r.v[i, k + 1], v, f"{name} per_run={per_run} run {i} v[{k + 1}]")
-    # a constant open-loop input is simulate's constant-torque controller
-    r = td.rollout(model, q0, v0, steps=STEPS, dt=DT, tau=np.tile(tau[0, 0], (STEPS, 1)))
+    # a constant open-loop input is simulate's constant-torque controller, which acts on the
+    # actuated coordinates only
+    row = np.zeros(nv)
+    row[model.actuated] = tau[0, 0, model.actuated]
+    r = td.rollout(model, q0, v0, steps=STEPS, dt=DT, tau=np.tile(row, (STEPS, 1)))
     s = td.simulate(model, q0[2], v0[2], t_span=(0.0, STEPS * DT), dt=DT, controller=td.controllers.Constant(tau[0, 0]))
     assert_bits(r.q[2], s.q, "constant open loop")
 

@@ -189,7 +189,9 @@ def simulate(
 
     ``integrator``: ``"euler"``, ``"semi_implicit_euler"``, ``"rk4"`` (fixed step ``dt``) or
     ``"dopri5"`` (adaptive under ``rtol``/``atol``, samples every ``dt``). ``controller``: ``"zero"``,
-    ``"gravity"``, a :mod:`treedyn.controllers` object, or a callable ``f(t, q, v) -> tau``.
+    ``"gravity"``, a :mod:`treedyn.controllers` object, or a callable ``f(t, q, v) -> tau``; it
+    acts on ``model.actuated`` only (its τ is set to zero on the other coordinates, a floating
+    base's by default, and ``tau`` records what was applied).
     ``f_ext``: constant external wrenches (dict {link: [n; f]} or (n_bodies, 6)).
     ``joint_dynamics``: apply the URDF damping and Coulomb friction. ``progress``: a callable
     ``f(fraction)`` or ``True`` for a bar on stderr (shown for runs over a second).

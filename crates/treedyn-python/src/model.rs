@@ -336,6 +336,40 @@ impl PyModel {
         Ok(PyModel::new(m, self.source.clone()))
     }
 
+    /// The actuated coordinates: indices into v (ascending). Controllers in `simulate`, `rollout`
+    /// and the CLI act on these only (their τ is zero elsewhere, and recorded so). Default: every
+    /// coordinate but a free joint's; an MJCF file's `<actuator>`s name the joints when present.
+    #[getter]
+    fn actuated(&self) -> Vec<usize> {
+        self.model.actuated.clone()
+    }
+
+    /// A copy of this model whose actuated coordinates are `actuated`: indices into v, or joint
+    /// names (every coordinate of the joint), or a mix; an empty list actuates nothing.
+    fn with_actuated(&self, actuated: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let m = &self.model;
+        let mut coords = Vec::new();
+        for item in actuated.try_iter().map_err(|_| PyValueError::new_err("argument 'actuated' must be a list of velocity indices or joint names"))? {
+            let item = item?;
+            if let Ok(name) = item.extract::<String>() {
+                let b = m.joint_id(&name).map_err(to_py)?;
+                let (iv, (_, nv)) = (m.v_index(b).map_err(to_py)?, m.joint_dims(b).map_err(to_py)?);
+                coords.extend(iv..iv + nv);
+            } else {
+                let k: i64 = item.extract().map_err(|_| {
+                    PyValueError::new_err(format!("argument 'actuated': {item} is neither a velocity index nor a joint name"))
+                })?;
+                if k < 0 {
+                    return Err(PyValueError::new_err(format!("argument 'actuated': index {k} is negative")));
+                }
+                coords.push(k as usize);
+            }
+        }
+        let mut out = m.clone();
+        out.set_actuated(&coords).map_err(to_py)?;
+        Ok(PyModel::new(out, self.source.clone()))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Model('{}', nq={}, nv={}, bodies={}, frames={}, mass={:.3} kg)",

@@ -105,9 +105,14 @@ fn each_run_is_simulate_bit_for_bit_with_each_controller() {
             ("pd", Box::new(|| Box::new(Pd::new(&model, &vec![2.0; nv], &vec![0.2; nv], &target, &vec![0.0; nv], true).unwrap()))),
             ("computed torque", Box::new(|| Box::new(ComputedTorque::new(&model, &vec![50.0; nv], &vec![10.0; nv], reference()).unwrap()))),
         ];
+        // computed torque on a floating base needs the base actuated (the base's commanded
+        // accelerations would otherwise throw the light arm about until it diverges)
+        let mut all = model.clone();
+        all.set_actuated(&(0..nv).collect::<Vec<_>>()).unwrap();
         for (cname, make) in &controllers {
             let opts = RolloutOptions { steps: 40, dt: 2e-3, ..Default::default() };
-            check_against_simulate(&format!("{name}, {cname}"), &model, &opts, make.as_ref());
+            let m = if *cname == "computed torque" { &all } else { &model };
+            check_against_simulate(&format!("{name}, {cname}"), m, &opts, make.as_ref());
         }
     }
 }
@@ -165,8 +170,10 @@ fn an_open_loop_input_is_a_chain_of_steps() {
                 }
             }
         }
-        // a constant open-loop input is the constant-torque controller of simulate
-        let row: Vec<f64> = tau[..nv].to_vec();
+        // a constant open-loop input is the constant-torque controller of simulate, which acts on
+        // the actuated coordinates only
+        let mut row: Vec<f64> = tau[..nv].to_vec();
+        model.mask_unactuated(&mut row);
         let constant: Vec<f64> = row.iter().cycle().take(s * nv).copied().collect();
         let a = roll(&model, n, &q0, &v0, &opts, &mut ZeroTorque, Some((&constant, false)));
         let b = roll(&model, n, &q0, &v0, &opts, &mut ConstantTorque::new(&model, &row).unwrap(), None);

@@ -91,6 +91,7 @@ impl Model {
             quaternions: Vec::new(),
             parent_dof: Vec::new(),
             subtree_size: Vec::new(),
+            actuated: Vec::new(),
             warnings,
         }
     }
@@ -152,8 +153,11 @@ impl Model {
         b
     }
 
-    /// Derives what follows from the bodies added: the subtree size of every coordinate.
+    /// Derives what follows from the bodies added: the subtree size of every coordinate, and the
+    /// default [`Model::actuated`] (recomputed when mimic joints are coupled; an importer that
+    /// knows better sets it afterwards).
     pub(crate) fn finish_topology(&mut self) {
+        self.actuated = self.default_actuated();
         self.subtree_size = vec![1; self.nv_tree];
         for k in (0..self.nv_tree).rev() {
             let p = self.parent_dof[k];

@@ -424,6 +424,7 @@ impl Model {
         self.nv = nv;
         let zero_armature = vec![0.0; self.nv_tree];
         self.coupling = Some(Box::new(Coupling { mimics, q_source, q_scale, q_offset, v_source, v_scale, joint_q, joint_v, v_body, zero_armature }));
+        self.actuated = self.default_actuated();
         debug_assert!(self.parent_dof.iter().all(|&p| p == NO_PARENT || p < self.nv_tree));
         Ok(warnings)
     }

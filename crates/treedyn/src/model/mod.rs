@@ -154,6 +154,13 @@ pub struct Model {
     pub subtree_size: Vec<usize>,
     /// (body, index in q of the quaternion's w) of every free-flyer and ball joint, in body order.
     pub quaternions: Vec<(usize, usize)>,
+    /// The actuated coordinates: indices into v, ascending, each once. The simulator's and the
+    /// rollouts' controllers act on these only (their τ is set to zero on every other coordinate,
+    /// see [`Model::mask_unactuated`]). By default every coordinate but a free joint's
+    /// ([`Model::default_actuated`]); an MJCF file with `<actuator>`s: the coordinates of the
+    /// joints its actuators drive (a mimic joint's: its primary's). Set with
+    /// [`Model::set_actuated`].
+    pub actuated: Vec<usize>,
     /// Warnings raised while building the model (mimic joints dropped, …).
     pub warnings: Vec<String>,
 }
@@ -234,6 +241,52 @@ impl Model {
         }
         self.armature.copy_from_slice(armature);
         Ok(())
+    }
+    /// Every coordinate of v but those of free joints (a floating base), ascending: the default
+    /// of [`Model::actuated`].
+    pub fn default_actuated(&self) -> Vec<usize> {
+        let mut out = Vec::with_capacity(self.nv);
+        self.for_each_coordinate_joint(|_, j, _, iv| {
+            if !matches!(j.model, JointModel::Floating) {
+                out.extend(iv..iv + j.nv());
+            }
+        });
+        out.sort_unstable();
+        out
+    }
+    /// Sets [`Model::actuated`] to the velocity coordinates `coords` (indices into v, each in
+    /// `0..nv`, no repeats; any order, stored ascending). An index out of range or repeated is an
+    /// error naming it.
+    pub fn set_actuated(&mut self, coords: &[usize]) -> Result<()> {
+        let mut sorted = coords.to_vec();
+        sorted.sort_unstable();
+        if let Some(&k) = sorted.iter().find(|&&k| k >= self.nv) {
+            return Err(Error::InvalidArgument {
+                argument: "actuated".into(),
+                message: format!("coordinate {k} is out of range (the model has nv = {})", self.nv),
+            });
+        }
+        if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
+            return Err(Error::InvalidArgument { argument: "actuated".into(), message: format!("coordinate {} is given twice", w[0]) });
+        }
+        self.actuated = sorted;
+        Ok(())
+    }
+    /// True when velocity coordinate `k` is actuated ([`Model::actuated`]).
+    pub fn is_actuated(&self, k: usize) -> bool {
+        self.actuated.binary_search(&k).is_ok()
+    }
+    /// Sets to zero every entry of `tau` (nv) on a coordinate that is not actuated
+    /// ([`Model::actuated`]): what the simulator does to a controller's output. No allocation.
+    pub fn mask_unactuated(&self, tau: &mut [f64]) {
+        let mut next = self.actuated.iter().peekable();
+        for (k, x) in tau.iter_mut().enumerate() {
+            if next.peek() == Some(&&k) {
+                next.next();
+            } else {
+                *x = 0.0;
+            }
+        }
     }
     /// Changes gravity (world frame, m/s²).
     pub fn set_gravity(&mut self, g: Vec3) {

@@ -7,6 +7,9 @@
 //! kept: q and v at the `steps + 1` sample times `k·dt` and the τ applied over each step (the
 //! controller's τ at the step's start, or row k of an open-loop input held over step k), written
 //! into caller-owned rows instead of a growing [`Trajectory`](crate::Trajectory), and no energies.
+//! As in `simulate`, a controller's τ acts on the actuated coordinates only ([`Model::actuated`]):
+//! it is set to zero on the others (and recorded so); an open-loop input is applied as given, on
+//! every coordinate, as [`crate::step`] applies its τ.
 //! A run that fails (diverges, or meets a singular inertia) stops there: its later rows are NaN and
 //! its [`RunOutcome`] holds the error; the other runs are not affected.
 //!
@@ -277,6 +280,7 @@ fn continue_run(model: &Model, work: &mut RolloutWork, k0: usize, opts: &Rollout
     let RolloutWork { data, work: ws, tau, tau_total, q, v, a } = work;
     let row = Cell::new(k0.min(steps.saturating_sub(1)));
     let mut open_loop;
+    let actuated_only = matches!(inputs, Inputs::Controller(_));
     let controller: &mut dyn Controller = match inputs {
         Inputs::Controller(c) => c,
         Inputs::OpenLoop(rows) => {
@@ -284,7 +288,7 @@ fn continue_run(model: &Model, work: &mut RolloutWork, k0: usize, opts: &Rollout
             &mut open_loop
         }
     };
-    let mut dy = Dynamics { model, data, controller, joint_dynamics: opts.joint_dynamics, f_ext: opts.f_ext.as_deref(), tau, tau_total };
+    let mut dy = Dynamics { model, data, controller, actuated_only, joint_dynamics: opts.joint_dynamics, f_ext: opts.f_ext.as_deref(), tau, tau_total };
     dy.eval(opts.time(k0), q, v, a)?;
     rec.write(k0, steps, q, v, dy.tau);
     *samples = k0 + 1;
@@ -386,6 +390,9 @@ fn eval_lanes(
                 if c.torque(model, data, t, q[l], v[l], &mut tau[l]).is_err() {
                     return false;
                 }
+                // as Dynamics::eval: a controller acts on the actuated coordinates only
+                model.mask_unactuated(&mut tau[l]);
+
             }
             LaneInputs::OpenLoop(rows) => {
                 // as OpenLoop::torque

@@ -15,6 +15,9 @@
 //! `frictionloss`, `stiffness`, `springref`): viscous damping `−d v`, Coulomb friction
 //! `−μ sign(v)` (sign(0) = 0; explicit integrators chatter around v = 0) and, on one-coordinate
 //! joints, springs `−k (q − q_ref)` ([`Model::stiffness`], [`Model::spring_reference`]).
+//! The controller acts on the model's actuated coordinates only ([`Model::actuated`]; by default
+//! all but a free joint's): its τ is set to zero on every other coordinate before it is applied
+//! and recorded, so a floating base gets no controller wrench ([`step`] applies its τ as given).
 //! A non-finite state, or a speed above `max_speed`, stops the run with [`Error::Diverged`] at that
 //! step; the trajectory up to there is kept.
 
@@ -123,7 +126,8 @@ pub struct Trajectory {
     pub v: Vec<f64>,
     /// Accelerations q̈ (n × nv).
     pub a: Vec<f64>,
-    /// Controller torques τ (n × nv); joint damping and friction are not included.
+    /// Controller torques τ (n × nv) as applied: zero on the coordinates that are not actuated
+    /// ([`Model::actuated`]); joint damping and friction are not included.
     pub tau: Vec<f64>,
     /// Kinetic energy (n), J.
     pub kinetic_energy: Vec<f64>,
@@ -161,6 +165,9 @@ pub(crate) struct Dynamics<'a> {
     pub(crate) model: &'a Model,
     pub(crate) data: &'a mut Data,
     pub(crate) controller: &'a mut dyn Controller,
+    /// Zero the controller's τ on the coordinates that are not actuated (false for a rollout's
+    /// open-loop input, applied as given).
+    pub(crate) actuated_only: bool,
     pub(crate) joint_dynamics: bool,
     pub(crate) f_ext: Option<&'a [Force]>,
     pub(crate) tau: &'a mut [f64],
@@ -173,6 +180,10 @@ impl Dynamics<'_> {
         self.controller.torque(self.model, self.data, t, q, v, self.tau)?;
         if let Some(k) = self.tau.iter().position(|x| !x.is_finite()) {
             return Err(Error::Diverged { time: t, message: format!("the controller returned a non-finite τ[{k}]") });
+        }
+        // a controller acts on the actuated coordinates only (a floating base gets no wrench)
+        if self.actuated_only {
+            self.model.mask_unactuated(self.tau);
         }
         let opts = StepOptions { joint_dynamics: self.joint_dynamics, f_ext: self.f_ext };
         accelerations(self.model, self.data, q, v, self.tau, &opts, self.tau_total, a)
@@ -441,6 +452,7 @@ fn run(
         model,
         data: &mut data,
         controller,
+        actuated_only: true,
         joint_dynamics: opts.joint_dynamics,
         f_ext: opts.f_ext.as_deref(),
         tau: &mut tau,

@@ -201,7 +201,7 @@ fn build(text: &str, source: &str, dir: &Path, opts: &MjcfOptions) -> Result<Mod
     }
 
     let mut ignored: Vec<String> = Vec::new();
-    actuators(&root, &classes, &mut tree, &joint_at, &mut ignored)?;
+    let driven = actuators(&root, &classes, &mut tree, &joint_at, &mut ignored)?;
     tendons(&root, &classes, &mut warnings, &mut ignored)?;
     let couplings = equalities(&root, opts.mimic, &mut warnings, &mut ignored)?;
     let pairs: usize = root.children_named("contact").map(|c| c.children_named("pair").count()).sum();
@@ -246,6 +246,9 @@ fn build(text: &str, source: &str, dir: &Path, opts: &MjcfOptions) -> Result<Mod
     let name = root.attr("model").unwrap_or("MuJoCo Model");
     let mut m = assemble(&tree, name, gravity, messages)?;
     couple_joints(&mut m, &tree, &joint_at, &couplings, opts.strict)?;
+    if let Some(names) = driven {
+        set_actuated_joints(&mut m, &names)?;
+    }
     Ok(m)
 }
 
@@ -325,16 +328,37 @@ fn check_defaults(classes: &Classes) -> Result<()> {
     Ok(())
 }
 
+/// The model's actuated coordinates ([`Model::actuated`]) from the joints the `<actuator>`s
+/// drive: every coordinate of each (a mimic joint's is its primary's).
+fn set_actuated_joints(m: &mut Model, names: &[String]) -> Result<()> {
+    let mut coords = Vec::new();
+    for name in names {
+        let mut b = m.joint_id(name)?;
+        if let Some(mi) = m.mimic_of(b) {
+            b = mi.primary;
+        }
+        let (iv, (_, nv)) = (m.v_index(b)?, m.joint_dims(b)?);
+        coords.extend(iv..iv + nv);
+    }
+    coords.sort_unstable();
+    coords.dedup();
+    m.set_actuated(&coords)
+}
+
 /// Actuators: each one on a joint adds `armature × gear²` to its armature and
 /// `damping × gear²` to its damping; one on a tendon with armature changes M and is refused.
+/// Returns the names of the joints they drive (None without any `<actuator>` element: the
+/// model's default actuation then holds; tendon and site transmissions drive no coordinate of
+/// treedyn's).
 fn actuators(
     root: &Elem,
     classes: &Classes,
     tree: &mut Tree,
     joint_at: &HashMap<String, (usize, usize)>,
     ignored: &mut Vec<String>,
-) -> Result<()> {
+) -> Result<Option<Vec<String>>> {
     let mut n = 0;
+    let mut driven = Vec::new();
     for sec in root.children_named("actuator") {
         for a in &sec.children {
             if !ACTUATORS.contains(&a.tag.as_str()) {
@@ -353,6 +377,7 @@ fn actuators(
             if let Some(jn) = joint {
                 let &(b, k) = joint_at.get(jn).ok_or_else(|| a.err(format!("joint '{jn}' does not exist")))?;
                 let j = &mut tree.bodies[b].joints[k];
+                driven.push(jn.to_string());
                 j.armature += armature * gear * gear;
                 j.damping += damping * gear * gear;
             } else if armature != 0.0 {
@@ -364,9 +389,12 @@ fn actuators(
         }
     }
     if n > 0 {
-        ignored.push(format!("{n} actuator{} (their armature and damping loaded on their joints)", if n == 1 { "" } else { "s" }));
+        ignored.push(format!(
+            "{n} actuator{} (their armature and damping loaded on their joints, which are the model's actuated coordinates)",
+            if n == 1 { "" } else { "s" }
+        ));
     }
-    Ok(())
+    Ok((n > 0).then_some(driven))
 }
 
 /// Tendons: armature (a configuration-dependent term of M) is refused; the rest is ignored.
