@@ -56,6 +56,10 @@ struct LinkData {
     inertia: Inertia,
     /// Line and problem when the link's own inertia tensor is not physically consistent.
     problem: Option<(u32, InertiaProblem)>,
+    /// The `<collision>` primitives: placement in the link frame and shape.
+    collisions: Vec<(Transform, crate::model::Shape)>,
+    /// The `<collision>` elements not kept (meshes, …), for [`Model::collision_skipped`].
+    skipped: Vec<String>,
 }
 
 /// Why a rotational inertia about the centre of mass is impossible.
@@ -244,7 +248,48 @@ impl<'a> Reader<'a> {
                 self.line(node)
             ));
         }
-        Ok(LinkData { name, line: self.line(node), inertia, problem })
+        let mut skipped = Vec::new();
+        let collisions = self.collisions(node, &el, &name, &mut skipped)?;
+        Ok(LinkData { name, line: self.line(node), inertia, problem, collisions, skipped })
+    }
+
+    /// A link's `<collision>` primitives (sphere, box, cylinder, capsule) with their origins; a
+    /// mesh (or anything else) is skipped with a warning naming the file, line and link.
+    fn collisions(&self, node: roxmltree::Node, el: &str, name: &str, skipped: &mut Vec<String>) -> Result<Vec<(Transform, crate::model::Shape)>> {
+        use crate::model::Shape;
+        let mut out = Vec::new();
+        for c in node.children().filter(|c| c.is_element() && c.tag_name().name() == "collision") {
+            let origin = self.origin(c, el)?;
+            let Some(g) = child(c, "geometry").and_then(|g| g.children().find(|x| x.is_element())) else {
+                skipped.push(format!("{}:{}: link '{name}': a <collision> without geometry", self.source, self.line(c)));
+                continue;
+            };
+            let positive = |attr: &str| -> Result<f64> {
+                let v = self.float(g, attr, el)?.ok_or_else(|| self.err(g, el, format!("<{}> has no '{attr}'", g.tag_name().name())))?;
+                if !(v > 0.0 && v.is_finite()) {
+                    return Err(self.err(g, el, format!("<{}> {attr} must be positive and finite, got {v}", g.tag_name().name())));
+                }
+                Ok(v)
+            };
+            let shape = match g.tag_name().name() {
+                "sphere" => Shape::Sphere { radius: positive("radius")? },
+                "cylinder" => Shape::Cylinder { radius: positive("radius")?, half_length: positive("length")? / 2.0 },
+                "capsule" => Shape::Capsule { radius: positive("radius")?, half_length: positive("length")? / 2.0 },
+                "box" => {
+                    let s = self.floats(g, "size", 3, el)?.ok_or_else(|| self.err(g, el, "<box> has no 'size'".into()))?;
+                    if !s.iter().all(|x| *x > 0.0 && x.is_finite()) {
+                        return Err(self.err(g, el, format!("<box> size must be three positive numbers, got {s:?}")));
+                    }
+                    Shape::Box { half: [s[0] / 2.0, s[1] / 2.0, s[2] / 2.0] }
+                }
+                other => {
+                    skipped.push(format!("{}:{}: link '{name}': <collision> <{other}>", self.source, self.line(g)));
+                    continue;
+                }
+            };
+            out.push((origin, shape));
+        }
+        Ok(out)
     }
 }
 
@@ -535,6 +580,10 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
         let link = &links[l];
         m.inertias[body] += link.inertia.act(&bml);
         m.frames.push(Frame { name: link.name.clone(), body, placement: bml, inertia: link.inertia });
+        m.collision_skipped.extend(link.skipped.iter().cloned());
+        for (origin, shape) in &link.collisions {
+            m.collision.push(crate::model::CollisionGeom { name: link.name.clone(), body, placement: bml.compose(origin), shape: *shape });
+        }
         // children pushed in reverse so that they pop (and are numbered) in document order
         for &ji in children[l].iter().rev() {
             let j = &joints[ji];

@@ -92,6 +92,8 @@ impl Model {
             parent_dof: Vec::new(),
             subtree_size: Vec::new(),
             actuated: Vec::new(),
+            collision: Vec::new(),
+            collision_skipped: Vec::new(),
             warnings,
         }
     }

@@ -1,6 +1,7 @@
 //! Simulation: the stepping loop and its integrators, controllers, rollouts (many runs in one
 //! call), and inverse dynamics along a reference trajectory.
 
+pub mod contact;
 pub mod controller;
 pub mod rollout;
 pub mod simulate;

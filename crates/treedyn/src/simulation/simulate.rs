@@ -29,6 +29,7 @@ use crate::algorithms::energy::mechanical_energy;
 use crate::error::{check_len, check_vec, finite_result, Error, Result};
 use crate::joints::JointModel;
 use crate::model::Model;
+use crate::simulation::contact::{ContactWork, Ground};
 use crate::spatial::Force;
 
 /// The time-stepping scheme.
@@ -93,6 +94,14 @@ pub struct SimOptions {
     pub max_speed: f64,
     /// Most integrator steps (accepted and rejected) before giving up (`Dopri5`).
     pub max_steps: usize,
+    /// A ground plane to stand on: contact of the model's collision geometry
+    /// ([`Model::collision`]) with Coulomb friction ([`crate::simulation::contact`]). Needs
+    /// `integrator` = `SemiImplicitEuler`: contact runs are time-stepped at the velocity level
+    /// (RK4 and Dopri5 are refused with a message).
+    pub ground: Option<Ground>,
+    /// Hold the position limits of one-coordinate joints as unilateral constraints, in the same
+    /// solve as the contacts (same integrator requirement as `ground`).
+    pub joint_limits: bool,
 }
 
 impl Default for SimOptions {
@@ -106,6 +115,8 @@ impl Default for SimOptions {
             f_ext: None,
             max_speed: 1e6,
             max_steps: 100_000_000,
+            ground: None,
+            joint_limits: false,
         }
     }
 }
@@ -137,6 +148,23 @@ pub struct Trajectory {
     pub steps: usize,
     /// Steps rejected by the adaptive error control.
     pub rejected_steps: usize,
+    /// The ground of the run, if any ([`SimOptions::ground`]).
+    pub ground: Option<Ground>,
+    /// Number of contact candidates n_c (0 without a ground).
+    pub n_contacts: usize,
+    /// Lowest point of each contact candidate in the world (n × n_c × 3); empty without ground.
+    pub contact_points: Vec<f64>,
+    /// Force of the ground on each candidate over the step that ended at the sample (world
+    /// frame, N; n × n_c × 3; zero at sample 0); empty without ground.
+    pub contact_forces: Vec<f64>,
+    /// Sum of the normal (z) contact forces per sample (n, N); empty without ground.
+    pub contact_normal_force_total: Vec<f64>,
+    /// Deepest penetration of a candidate below the ground per sample (n, m, ≥ 0); empty without
+    /// ground.
+    pub max_penetration: Vec<f64>,
+    /// Gauss–Seidel sweeps of the contact solve of the step that ended at each sample (n; 0 at
+    /// sample 0 and for steps without an active contact or limit); empty without contact.
+    pub contact_sweeps: Vec<usize>,
 }
 
 impl Trajectory {
@@ -429,6 +457,19 @@ fn validate(model: &Model, q0: &[f64], v0: &[f64], opts: &SimOptions) -> Result<
     if !(opts.max_speed > 0.0) {
         return bad("max_speed", format!("must be positive, got {}", opts.max_speed));
     }
+    if let Some(g) = &opts.ground {
+        g.check()?;
+    }
+    if (opts.ground.is_some() || opts.joint_limits) && opts.integrator != Integrator::SemiImplicitEuler {
+        return bad(
+            "integrator",
+            format!(
+                "{:?} cannot take contact or joint limits: they are solved by the velocity-level time-stepping scheme, \
+                 semi_implicit_euler (v⁺ = v + h q̈ + M⁻¹Jᵀp, q⁺ = q ⊕ h v⁺)",
+                opts.integrator
+            ),
+        );
+    }
     Ok(())
 }
 
@@ -469,6 +510,18 @@ fn run(
     rec.record(&mut dy, opts.t0, &q, &v, &a)?;
     let report_every = (n_out / 200).max(1);
     let mut ws = Work::new(nq, nv);
+    if opts.ground.is_some() || opts.joint_limits {
+        let mut cw = ContactWork::new(model, opts.ground, opts.joint_limits);
+        rec.ground = opts.ground;
+        rec.n_contacts = cw.candidates.len();
+        record_contacts(rec, &mut cw, model, &q, false)?;
+        return contact_steps(model, &mut dy, &mut cw, &mut q, &mut v, &mut a, n_out, &out_time, opts.max_speed, &mut ws, rec, &mut |k| {
+            if k % report_every == 0 && !progress(k as f64 / n_out as f64) {
+                return Err(Error::Interrupted { time: out_time(k) });
+            }
+            Ok(())
+        });
+    }
     match opts.integrator {
         Integrator::Dopri5 { rtol, atol } => {
             dopri5(model, &mut dy, &mut q, &mut v, &mut a, opts, rtol, atol, n_out, &out_time, rec, &mut ws, progress)?;
@@ -487,6 +540,70 @@ fn run(
             rec.steps += taken.get();
             r?;
         }
+    }
+    Ok(())
+}
+
+/// Appends the contact arrays of a sample at q (the forces of the step that ended there, or zeros
+/// at the first sample).
+fn record_contacts(rec: &mut Trajectory, cw: &mut ContactWork, model: &Model, q: &[f64], stepped: bool) -> Result<()> {
+    if cw.ground.is_some() {
+        let deepest = cw.points(model, q, &mut rec.contact_points)?;
+        rec.max_penetration.push(deepest);
+        let mut total = 0.0;
+        for f in &cw.forces {
+            if stepped {
+                rec.contact_forces.extend_from_slice(f);
+                total += f[2];
+            } else {
+                rec.contact_forces.extend_from_slice(&[0.0; 3]);
+            }
+        }
+        rec.contact_normal_force_total.push(total);
+    }
+    rec.contact_sweeps.push(if stepped { cw.sweeps } else { 0 });
+    Ok(())
+}
+
+/// The stepping loop with contact and joint limits ([`crate::simulation::contact`]): the
+/// semi-implicit Euler step of [`fixed_step`] with the contact solve between its velocity and
+/// position updates, then the sample as [`fixed_steps`] takes it.
+#[allow(clippy::too_many_arguments)]
+fn contact_steps(
+    model: &Model,
+    dy: &mut Dynamics,
+    cw: &mut ContactWork,
+    q: &mut [f64],
+    v: &mut [f64],
+    a: &mut [f64],
+    n_out: usize,
+    out_time: &dyn Fn(usize) -> f64,
+    max_speed: f64,
+    ws: &mut Work,
+    rec: &mut Trajectory,
+    report: &mut dyn FnMut(usize) -> Result<()>,
+) -> Result<()> {
+    let nv = model.nv;
+    for k in 1..=n_out {
+        let (t, t_next) = (out_time(k - 1), out_time(k));
+        let h = t_next - t;
+        // as fixed_step's SemiImplicitEuler, with the impulses between the two updates
+        ws.v_new.copy_from_slice(v);
+        for i in 0..nv {
+            v[i] += h * a[i];
+        }
+        cw.solve(model, q, &ws.v_new, v, h).map_err(|e| match e {
+            Error::Diverged { message, .. } => Error::Diverged { time: t, message },
+            e => e,
+        })?;
+        integrate(model, q, v, h, &mut ws.qs)?;
+        q.copy_from_slice(&ws.qs);
+        rec.steps += 1;
+        check_state(model, t_next, q, v, max_speed)?;
+        dy.eval(t_next, q, v, a)?;
+        rec.record(dy, t_next, q, v, a)?;
+        record_contacts(rec, cw, model, q, true)?;
+        report(k)?;
     }
     Ok(())
 }

@@ -96,6 +96,8 @@ pub(crate) struct MjBody<'a> {
     pub joints: Vec<MjJoint<'a>>,
     /// Its sites.
     pub sites: Vec<MjSite>,
+    /// Its colliding primitive geoms (contype or conaffinity non-zero): pose in its frame, shape.
+    pub collision: Vec<(Pose, crate::model::Shape)>,
     /// Mass, centre and principal inertia, in its frame.
     pub inertia: MassProps,
     /// Number of its child bodies.
@@ -108,6 +110,8 @@ pub(crate) struct Tree<'a> {
     pub bodies: Vec<MjBody<'a>>,
     /// Number of geoms that can collide (contype or conaffinity non-zero).
     pub collision_geoms: usize,
+    /// The colliding geoms of moving bodies not kept as collision geometry (meshes, …).
+    pub collision_skipped: Vec<String>,
 }
 
 /// Per-body reading state.
@@ -149,6 +153,7 @@ pub(crate) struct Reader<'c, 'a> {
     work: Vec<BodyWork<'a>>,
     elements: usize,
     collision_geoms: usize,
+    collision_skipped: Vec<String>,
 }
 
 impl<'c, 'a> Reader<'c, 'a> {
@@ -161,6 +166,7 @@ impl<'c, 'a> Reader<'c, 'a> {
             pose: Pose::IDENTITY,
             joints: Vec::new(),
             sites: Vec::new(),
+            collision: Vec::new(),
             inertia: MassProps { mass: 0.0, pos: [0.0; 3], quat: [1.0, 0.0, 0.0, 0.0], diag: [0.0; 3] },
             n_children: 0,
         };
@@ -174,6 +180,7 @@ impl<'c, 'a> Reader<'c, 'a> {
             work: vec![work],
             elements: 0,
             collision_geoms: 0,
+            collision_skipped: Vec::new(),
         }
     }
 
@@ -219,7 +226,7 @@ impl<'c, 'a> Reader<'c, 'a> {
                 ns += 1;
             }
         }
-        Ok(Tree { bodies: self.bodies, collision_geoms: self.collision_geoms })
+        Ok(Tree { bodies: self.bodies, collision_geoms: self.collision_geoms, collision_skipped: self.collision_skipped })
     }
 
     fn count(&mut self, e: &Elem) -> Result<()> {
@@ -264,6 +271,7 @@ impl<'c, 'a> Reader<'c, 'a> {
                         pose: frame.then(&own_pose),
                         joints: Vec::new(),
                         sites: Vec::new(),
+                        collision: Vec::new(),
                         inertia: MassProps { mass: 0.0, pos: [0.0; 3], quat: [1.0, 0.0, 0.0, 0.0], diag: [0.0; 3] },
                         n_children: 0,
                     });
@@ -579,6 +587,20 @@ impl<'c, 'a> Reader<'c, 'a> {
                 if let Some(k) = (0..n).find(|&k| !(size[k] > 0.0)) {
                     return Err(c.err(format!("size[{k}] of a {ty} must be positive (size {} {} {})", size[0], size[1], size[2])));
                 }
+            }
+        }
+        if (contype != 0 || conaffinity != 0) && body != 0 {
+            use crate::model::Shape as S;
+            let kept = match (shape, mesh) {
+                (Some(Shape::Sphere(r)), None) => Some(S::Sphere { radius: r }),
+                (Some(Shape::Capsule(r, h)), None) => Some(S::Capsule { radius: r, half_length: h }),
+                (Some(Shape::Cylinder(r, h)), None) => Some(S::Cylinder { radius: r, half_length: h }),
+                (Some(Shape::Box(half)), None) => Some(S::Box { half }),
+                _ => None,
+            };
+            match kept {
+                Some(k) => self.bodies[body].collision.push((frame.then(&pose_), k)),
+                None => self.collision_skipped.push(format!("{}:{}: {}: a {ty} geom", c.file, c.line, c.describe())),
             }
         }
         if !infer {

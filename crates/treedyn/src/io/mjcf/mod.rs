@@ -245,6 +245,7 @@ fn build(text: &str, source: &str, dir: &Path, opts: &MjcfOptions) -> Result<Mod
         .collect();
     let name = root.attr("model").unwrap_or("MuJoCo Model");
     let mut m = assemble(&tree, name, gravity, messages)?;
+    m.collision_skipped = tree.collision_skipped.clone();
     couple_joints(&mut m, &tree, &joint_at, &couplings, opts.strict)?;
     if let Some(names) = driven {
         set_actuated_joints(&mut m, &names)?;
@@ -516,6 +517,12 @@ fn assemble(tree: &Tree, name: &str, gravity: Vec3, warnings: Vec<String>) -> Re
         for s in &bodies[b].sites {
             let placement = offset[b].compose(&s.pose.transform());
             m.frames.push(Frame { name: s.name.clone(), body: carrier[b], placement, inertia: Inertia::ZERO });
+        }
+    }
+    for b in 1..n {
+        for (pose, shape) in &bodies[b].collision {
+            let placement = offset[b].compose(&pose.transform());
+            m.collision.push(crate::model::CollisionGeom { name: bodies[b].name.clone(), body: carrier[b], placement, shape: *shape });
         }
     }
     m.finish_topology();

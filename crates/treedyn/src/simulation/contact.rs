@@ -1,0 +1,402 @@
+//! Ground contact with Coulomb friction and joint position limits in the simulator: a
+//! time-stepping (velocity-level) scheme with a cone-complementarity solve per step.
+//!
+//! Each step of length h from (q, v), with q̈_free = ABA(q, v, τ) the smooth acceleration (the
+//! controller, joint dynamics and external wrenches included, exactly as the semi-implicit Euler
+//! step of [`crate::simulate`] computes it):
+//! 1. `v_f = v + h q̈_free` (the free velocity);
+//! 2. the active rows: each contact candidate ([`crate::model::collision`]) whose lowest point is
+//!    at height φ above the ground with `φ + h·v_n < ACTIVE_GAP` (3 rows, world-aligned:
+//!    normal z, tangents x and y, `J` the velocity of the body's material point there), and each
+//!    one-coordinate joint with a finite limit whose distance φ to it has `φ + h·q̇ < ACTIVE_GAP`
+//!    (1 row, ±e_k);
+//! 3. the impulses p (≥ 0 along the normals and limits, the tangential ones in the cone
+//!    ‖p_t‖ ≤ μ p_n) solving the cone complementarity problem on the Delassus matrix
+//!    `G = J M⁻¹ Jᵀ`: with `w = G p + b`, `b = J v_f + s`, `0 ≤ p_n ⟂ w_n ≥ 0`, the tangential
+//!    velocity zero where the contact sticks and opposed to the impulse where it slides. The
+//!    target s keeps the gap: `s = φ / h` for φ ≥ 0 (the point may approach the ground by φ in
+//!    this step but not pass it: speculative contact, no penetration from a fall) and
+//!    `s = β φ / h` for φ < 0 (Baumgarte-like correction of a penetration, β = [`BAUMGARTE`]);
+//!    restitution r asks `v_n⁺ ≥ −r v_n⁻` of a point that hits the ground within the step;
+//! 4. `v⁺ = v_f + M⁻¹ Jᵀ p`, `q⁺ = q ⊕ h v⁺` (the semi-implicit Euler update).
+//!
+//! A step without an active row is the semi-implicit Euler step bit for bit.
+//!
+//! **The solver** is projected Gauss–Seidel over the contacts' 3×3 blocks (and the limits' 1×1),
+//! warm-started with the previous step's impulses: per contact, the normal impulse from its row
+//! (`p_n ← max(0, p_n − w_n / G_nn)`), then the tangential pair from its 2×2 block, projected on
+//! the disk of radius μ p_n. Why: G is small, dense and only positive semi-definite (four corners
+//! of a resting box give 12 rows of rank 6), which Gauss–Seidel handles without regularisation,
+//! where a direct solve of the complementarity problem would need pivoting; each sweep is
+//! O(rows²) and the warm start makes a resting or slowly changing contact converge in a few
+//! sweeps. The frictionless part is Gauss–Seidel on a positive semi-definite LCP, which converges;
+//! with friction the normal/tangential splitting converges in practice (as in ODE, Bullet and
+//! Pinocchio 4's PGS) but is not guaranteed: the run records iterations and the residual. The cone
+//! is the true Coulomb cone, not a pyramid: friction is isotropic (a pyramid's facets make a box
+//! slide preferentially along its edges) and ‖f_t‖ ≤ μ f_n holds exactly after every projection.
+
+use crate::algorithms::crba::crba;
+use crate::algorithms::jacobian::body_jacobian;
+use crate::algorithms::kinematics::forward_kinematics;
+use crate::error::{Error, Result};
+use crate::model::collision::ContactCandidate;
+use crate::model::data::Data;
+use crate::model::Model;
+use crate::spatial::Vec3;
+
+/// A candidate or a limit enters the solve when its gap after a free step, `φ + h·v_n`, is under
+/// this (m, or rad for a limit).
+pub const ACTIVE_GAP: f64 = 2e-3;
+/// The fraction of a penetration corrected per step (the `s = β φ / h` target).
+pub const BAUMGARTE: f64 = 0.2;
+/// Most Gauss–Seidel sweeps per step.
+pub const MAX_SWEEPS: usize = 5000;
+/// Sweeps stop when no impulse changed by more than this times the largest impulse (N·s).
+pub const TOLERANCE: f64 = 1e-13;
+/// Restitution applies to a point hitting the ground faster than this (m/s).
+pub const RESTITUTION_SPEED: f64 = 1e-3;
+
+/// A horizontal ground plane `z = height` (world frame) with Coulomb friction and restitution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ground {
+    /// Height of the plane (m).
+    pub height: f64,
+    /// Coulomb friction coefficient μ (≥ 0).
+    pub friction: f64,
+    /// Restitution coefficient r (0 = no bounce, 1 = elastic), in [0, 1].
+    pub restitution: f64,
+}
+
+impl Default for Ground {
+    fn default() -> Self {
+        Ground { height: 0.0, friction: 0.8, restitution: 0.0 }
+    }
+}
+
+impl Ground {
+    /// Checks the values: finite height, friction ≥ 0 and finite, restitution in [0, 1].
+    pub fn check(&self) -> Result<()> {
+        let bad = |message: String| Err(Error::InvalidArgument { argument: "ground".into(), message });
+        if !self.height.is_finite() {
+            return bad(format!("height must be finite, got {}", self.height));
+        }
+        if !(self.friction >= 0.0 && self.friction.is_finite()) {
+            return bad(format!("friction must be finite and ≥ 0, got {}", self.friction));
+        }
+        if !(0.0..=1.0).contains(&self.restitution) {
+            return bad(format!("restitution must be in [0, 1], got {}", self.restitution));
+        }
+        Ok(())
+    }
+}
+
+/// What a row holds fixed.
+#[derive(Clone, Copy, Debug)]
+enum Row {
+    /// Contact candidate c: rows (normal, tangent x, tangent y).
+    Contact(usize),
+    /// Limit l: one row.
+    Limit(usize),
+}
+
+/// The workspace of the contact solve, allocated once per run.
+pub(crate) struct ContactWork {
+    pub(crate) ground: Option<Ground>,
+    pub(crate) candidates: Vec<ContactCandidate>,
+    /// (v index, q index, sign): +1 for a lower limit, −1 for an upper one.
+    limits: Vec<(usize, usize, f64)>,
+    data: Data,
+    chol: Vec<f64>,
+    blocks: Vec<(Row, usize)>,
+    j: Vec<f64>,
+    w: Vec<f64>,
+    g: Vec<f64>,
+    b: Vec<f64>,
+    p: Vec<f64>,
+    jcol: Vec<f64>,
+    warm_contact: Vec<[f64; 3]>,
+    warm_limit: Vec<f64>,
+    /// Per candidate, the force of the last step (world frame, N).
+    pub(crate) forces: Vec<[f64; 3]>,
+    /// Gauss–Seidel sweeps of the last step.
+    pub(crate) sweeps: usize,
+}
+
+impl ContactWork {
+    pub(crate) fn new(model: &Model, ground: Option<Ground>, joint_limits: bool) -> ContactWork {
+        let nv = model.nv;
+        let candidates = if ground.is_some() { model.contact_candidates() } else { Vec::new() };
+        let mut limits = Vec::new();
+        if joint_limits {
+            for k in 0..nv {
+                if let Some(iq) = crate::simulation::simulate::spring_coordinate(model, k) {
+                    if model.lower_position_limit[iq].is_finite() {
+                        limits.push((k, iq, 1.0));
+                    }
+                    if model.upper_position_limit[iq].is_finite() {
+                        limits.push((k, iq, -1.0));
+                    }
+                }
+            }
+        }
+        let rows = 3 * candidates.len() + limits.len();
+        ContactWork {
+            ground,
+            warm_limit: vec![0.0; limits.len()],
+            limits,
+            data: Data::new(model),
+            chol: vec![0.0; nv * nv],
+            blocks: Vec::with_capacity(candidates.len() + rows),
+            j: vec![0.0; rows * nv],
+            w: vec![0.0; rows * nv],
+            g: vec![0.0; rows * rows],
+            b: vec![0.0; rows],
+            p: vec![0.0; rows],
+            jcol: vec![0.0; 6 * nv],
+            warm_contact: vec![[0.0; 3]; candidates.len()],
+            forces: vec![[0.0; 3]; candidates.len()],
+            sweeps: 0,
+            candidates,
+        }
+    }
+
+    /// The world position of each candidate's lowest point at q into `points` (3 per candidate),
+    /// and the deepest penetration below the ground (≥ 0).
+    pub(crate) fn points(&mut self, model: &Model, q: &[f64], points: &mut Vec<f64>) -> Result<f64> {
+        let Some(gr) = self.ground else { return Ok(0.0) };
+        forward_kinematics(model, &mut self.data, q)?;
+        let mut deepest: f64 = 0.0;
+        for c in &self.candidates {
+            let p = lowest_point(&self.data, c);
+            points.extend_from_slice(&p.0);
+            deepest = deepest.max(gr.height - p.0[2]);
+        }
+        Ok(deepest)
+    }
+
+    /// Step 2–4 of the module documentation: from (q, v) at the step's start and the free
+    /// velocity `vf` (nv), writes v⁺ into `vf`.
+    pub(crate) fn solve(&mut self, model: &Model, q: &[f64], v: &[f64], vf: &mut [f64], h: f64) -> Result<()> {
+        let nv = model.nv;
+        self.blocks.clear();
+        self.forces.iter_mut().for_each(|f| *f = [0.0; 3]);
+        self.sweeps = 0;
+        let mut rows = 0;
+        // contact rows
+        if let Some(gr) = self.ground {
+            forward_kinematics(model, &mut self.data, q)?;
+            let mut last_body = usize::MAX;
+            for ci in 0..self.candidates.len() {
+                let c = self.candidates[ci];
+                let o = self.data.o_m[c.body];
+                let low = lowest_point(&self.data, &c);
+                let phi = low.0[2] - gr.height;
+                if phi > 0.5 {
+                    self.warm_contact[ci] = [0.0; 3];
+                    continue;
+                }
+                if c.body != last_body {
+                    let j = body_jacobian(model, &mut self.data, q, c.body)?;
+                    self.jcol.copy_from_slice(j);
+                    last_body = c.body;
+                }
+                // the material point at the lowest point, in body coordinates
+                let r = o.rot.transpose().mul_vec(&(low - o.trans));
+                let rot = o.rot;
+                let row0 = rows * nv;
+                // J_p = R (J_v − [r]× J_ω), rows x, y, z of the world
+                for k in 0..nv {
+                    let jw = Vec3::new(self.jcol[k], self.jcol[nv + k], self.jcol[2 * nv + k]);
+                    let jv = Vec3::new(self.jcol[3 * nv + k], self.jcol[4 * nv + k], self.jcol[5 * nv + k]);
+                    let lin = rot.mul_vec(&(jv + jw.cross(&r)));
+                    // rows: normal (z), tangents (x, y)
+                    self.j[row0 + k] = lin.0[2];
+                    self.j[row0 + nv + k] = lin.0[0];
+                    self.j[row0 + 2 * nv + k] = lin.0[1];
+                }
+                let vn_free = dot(&self.j[row0..row0 + nv], vf);
+                if phi + h * vn_free >= ACTIVE_GAP {
+                    self.warm_contact[ci] = [0.0; 3];
+                    continue;
+                }
+                let vn_before = dot(&self.j[row0..row0 + nv], v);
+                let mut s = if phi >= 0.0 { phi / h } else { BAUMGARTE * phi / h };
+                if gr.restitution > 0.0 && vn_before < -RESTITUTION_SPEED && phi + h * vn_before < 0.0 {
+                    s = s.min(gr.restitution * vn_before);
+                }
+                self.b[rows] = vn_free + s;
+                self.b[rows + 1] = dot(&self.j[row0 + nv..row0 + 2 * nv], vf);
+                self.b[rows + 2] = dot(&self.j[row0 + 2 * nv..row0 + 3 * nv], vf);
+                self.p[rows..rows + 3].copy_from_slice(&self.warm_contact[ci]);
+                self.blocks.push((Row::Contact(ci), rows));
+                rows += 3;
+            }
+        }
+        // limit rows
+        for li in 0..self.limits.len() {
+            let (k, iq, sign) = self.limits[li];
+            let phi = if sign > 0.0 { q[iq] - model.lower_position_limit[iq] } else { model.upper_position_limit[iq] - q[iq] };
+            let vn_free = sign * vf[k];
+            if phi + h * vn_free >= ACTIVE_GAP {
+                self.warm_limit[li] = 0.0;
+                continue;
+            }
+            let row = &mut self.j[rows * nv..(rows + 1) * nv];
+            row.iter_mut().for_each(|x| *x = 0.0);
+            row[k] = sign;
+            self.b[rows] = vn_free + if phi >= 0.0 { phi / h } else { BAUMGARTE * phi / h };
+            self.p[rows] = self.warm_limit[li];
+            self.blocks.push((Row::Limit(li), rows));
+            rows += 1;
+        }
+        if rows == 0 {
+            return Ok(());
+        }
+        // M's Cholesky factor, W = M⁻¹ Jᵀ (row a of w is M⁻¹ J_aᵀ), G = J W
+        crba(model, &mut self.data, q)?;
+        self.chol.copy_from_slice(&self.data.m);
+        cholesky(&mut self.chol, nv).map_err(|k| Error::Diverged {
+            time: f64::NAN,
+            message: format!("the mass matrix is not positive definite (pivot {k}) in the contact solve"),
+        })?;
+        for a in 0..rows {
+            let (src, dst) = (&self.j[a * nv..(a + 1) * nv], &mut self.w[a * nv..(a + 1) * nv]);
+            dst.copy_from_slice(src);
+            cholesky_solve(&self.chol, nv, dst);
+        }
+        for a in 0..rows {
+            for c in a..rows {
+                let x = dot(&self.j[a * nv..(a + 1) * nv], &self.w[c * nv..(c + 1) * nv]);
+                self.g[a * rows + c] = x;
+                self.g[c * rows + a] = x;
+            }
+        }
+        let mu = self.ground.map_or(0.0, |g| g.friction);
+        self.pgs(rows, mu);
+        // v⁺ = v_f + W p, the forces, the warm start of the next step
+        for a in 0..rows {
+            let pa = self.p[a];
+            if pa != 0.0 {
+                for k in 0..nv {
+                    vf[k] += self.w[a * nv + k] * pa;
+                }
+            }
+        }
+        for &(row, a) in &self.blocks {
+            match row {
+                Row::Contact(ci) => {
+                    let p = [self.p[a], self.p[a + 1], self.p[a + 2]];
+                    self.warm_contact[ci] = p;
+                    // world frame [x, y, z]
+                    self.forces[ci] = [p[1] / h, p[2] / h, p[0] / h];
+                }
+                Row::Limit(li) => self.warm_limit[li] = self.p[a],
+            }
+        }
+        Ok(())
+    }
+
+    /// Projected Gauss–Seidel on `w = G p + b` over the blocks (see the module documentation).
+    fn pgs(&mut self, rows: usize, mu: f64) {
+        let (g, b, p) = (&self.g, &self.b, &mut self.p);
+        let w_of = |p: &[f64], a: usize| b[a] + dot(&g[a * rows..(a + 1) * rows], &p[..rows]);
+        for sweep in 0..MAX_SWEEPS {
+            let mut change: f64 = 0.0;
+            let mut largest: f64 = 0.0;
+            for &(row, a) in &self.blocks {
+                match row {
+                    Row::Limit(_) => {
+                        let gaa = g[a * rows + a];
+                        let new = (p[a] - w_of(p, a) / gaa).max(0.0);
+                        change = change.max((new - p[a]).abs());
+                        p[a] = new;
+                        largest = largest.max(new);
+                    }
+                    Row::Contact(_) => {
+                        // normal
+                        let gnn = g[a * rows + a];
+                        let pn = (p[a] - w_of(p, a) / gnn).max(0.0);
+                        change = change.max((pn - p[a]).abs());
+                        p[a] = pn;
+                        // tangents: a step of 1/λ_max of their 2×2 block, then the disk of radius
+                        // μ p_n (a scalar step: where the disk binds, the fixed point has the impulse
+                        // opposed to the slip velocity w_t, Coulomb's maximal dissipation; the
+                        // block's inverse would tilt it)
+                        let (t1, t2) = (a + 1, a + 2);
+                        let (w1, w2) = (w_of(p, t1), w_of(p, t2));
+                        let (g11, g12, g22) = (g[t1 * rows + t1], g[t1 * rows + t2], g[t2 * rows + t2]);
+                        let lmax = 0.5 * (g11 + g22) + (0.25 * (g11 - g22) * (g11 - g22) + g12 * g12).sqrt();
+                        let step = 1.0 / lmax.max(1e-300);
+                        let (d1, d2) = (-w1 * step, -w2 * step);
+                        let (mut x, mut y) = (p[t1] + d1, p[t2] + d2);
+                        let norm = (x * x + y * y).sqrt();
+                        let limit = mu * pn;
+                        if norm > limit {
+                            let s = if norm > 0.0 { limit / norm } else { 0.0 };
+                            x *= s;
+                            y *= s;
+                        }
+                        change = change.max((x - p[t1]).abs()).max((y - p[t2]).abs());
+                        p[t1] = x;
+                        p[t2] = y;
+                        largest = largest.max(pn);
+                    }
+                }
+            }
+            self.sweeps = sweep + 1;
+            if change <= TOLERANCE * largest.max(1e-300) {
+                break;
+            }
+        }
+    }
+}
+
+/// The world position of a candidate's lowest point, from `data.o_m`.
+fn lowest_point(data: &Data, c: &ContactCandidate) -> Vec3 {
+    let p = data.o_m[c.body].act_point(&c.point);
+    Vec3::new(p.0[0], p.0[1], p.0[2] - c.radius)
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// In-place dense Cholesky `A = L Lᵀ` (row-major n × n, L in the lower triangle); Err(k) at a
+/// non-positive pivot k.
+fn cholesky(a: &mut [f64], n: usize) -> std::result::Result<(), usize> {
+    for i in 0..n {
+        for j in 0..=i {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= a[i * n + k] * a[j * n + k];
+            }
+            if i == j {
+                if !(s > 0.0) {
+                    return Err(i);
+                }
+                a[i * n + i] = s.sqrt();
+            } else {
+                a[i * n + j] = s / a[j * n + j];
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Solves `L Lᵀ x = b` in place (b → x) with the factor of [`cholesky`].
+fn cholesky_solve(l: &[f64], n: usize, x: &mut [f64]) {
+    for i in 0..n {
+        let mut s = x[i];
+        for k in 0..i {
+            s -= l[i * n + k] * x[k];
+        }
+        x[i] = s / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = x[i];
+        for k in i + 1..n {
+            s -= l[k * n + i] * x[k];
+        }
+        x[i] = s / l[i * n + i];
+    }
+}
