@@ -8,7 +8,7 @@ STAMP  := $(VENV)/.deps-stamp
 export VIRTUAL_ENV := $(abspath $(VENV))
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 
-.PHONY: demo test build venv cargo-test pytest bench clean memcheck
+.PHONY: demo demo-quadruped test build venv cargo-test pytest bench clean memcheck
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,14 +27,21 @@ venv: $(STAMP)
 build: $(STAMP)
 	$(VENV)/bin/maturin develop --release --quiet
 
-# 5 s of the bundled arm falling under gravity, RK4 at 1 kHz, with the rotor inertia (armature)
-# of typical actuators, 0.1 kg m^2 per joint
+# 5 s of the bundled arm falling under gravity onto its joint limits (semi-implicit Euler time
+# stepping at 1 kHz, which the limits need), with the rotor inertia (armature) of typical
+# actuators, 0.1 kg m^2 per joint
 demo: build
 	$(VENV)/bin/treedyn info arm7
 	@echo
 	@mkdir -p demo
-	$(VENV)/bin/treedyn simulate arm7 --duration 5 --dt 1e-3 --integrator rk4 --armature 0.1 \
+	$(VENV)/bin/treedyn simulate arm7 --duration 5 --dt 1e-3 --joint-limits --armature 0.1 \
 		--q0 0,0.5,0,0,0,0,0 --out demo/run.npz --plot demo/run.png --html demo/run.html
+
+# ANYmal (example-robot-data) dropped 10 cm onto the ground, standing under PD (examples/quadruped_stand.py)
+demo-quadruped: build
+	@mkdir -p demo
+	$(PY) examples/quadruped_stand.py --duration 3 --out demo/quadruped.npz --plot demo/quadruped.png \
+		--html demo/quadruped.html
 
 cargo-test:
 	cargo test --quiet

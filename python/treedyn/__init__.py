@@ -24,7 +24,7 @@ from ._core import Constraint, Model, ModelError, SimulationError, SingularInert
 from .control import dlqr, linearize_step
 from .models import bundled_model_names, bundled_model_xml, load, xml_format
 from .rollouts import Rollout, rollout
-from .simulation import Trajectory, inverse_dynamics_trajectory, simulate
+from .simulation import Ground, Trajectory, inverse_dynamics_trajectory, simulate
 
 __all__ = [
     "Model",
@@ -33,6 +33,7 @@ __all__ = [
     "SingularInertiaError",
     "SimulationError",
     "Trajectory",
+    "Ground",
     "control",
     "controllers",
     "dlqr",

@@ -65,9 +65,15 @@ def cmd_simulate(args) -> int:
     q0 = np.array(args.q0) if args.q0 is not None else model.neutral()
     v0 = np.array(args.v0) if args.v0 is not None else np.zeros(model.nv)
     ctrl = _controller(args, q0)
+    # contact: --ground, --friction, --restitution, --ground-height, --joint-limits
+    from .simulation import Ground
+
+    ground = Ground(args.ground_height, args.friction, args.restitution) if args.ground else None
+    if args.integrator is None:
+        args.integrator = "semi_implicit_euler" if (ground is not None or args.joint_limits) else "rk4"
     traj = simulate(model, q0, v0, t_span=(0.0, args.duration), dt=args.dt, integrator=args.integrator,
                     controller=ctrl, joint_dynamics=args.joint_dynamics, rtol=args.rtol, atol=args.atol,
-                    progress=not args.no_progress)
+                    progress=not args.no_progress, ground=ground, joint_limits=args.joint_limits)
     wall = traj.info["wall_time"]
     print(f"{model.name}: {args.duration:g} s simulated with {args.integrator} (dt {args.dt:g} s), controller {args.controller}")
     print(f"  samples {len(traj)}, integrator steps {traj.steps}" + (f" ({traj.rejected_steps} rejected)" if traj.rejected_steps else ""))
@@ -79,6 +85,10 @@ def cmd_simulate(args) -> int:
     else:
         e = traj.energy
         print(f"  energy {e[0]:.6g} J -> {e[-1]:.6g} J (not conservative: controller or joint friction)")
+    if ground is not None:
+        print(f"  ground: {traj.contact_forces.shape[1]} contact candidates, final normal force "
+              f"{traj.contact_normal_force_total[-1]:.6g} N (m g = {model.total_mass * 9.81:.6g} N), "
+              f"max penetration {traj.max_penetration.max() * 1e3:.3f} mm (final {traj.max_penetration[-1] * 1e3:.3f} mm)")
     for out in args.out or []:
         traj.save(out)
         print(f"  wrote {out}")
@@ -288,7 +298,8 @@ def main(argv: list[str] | None = None) -> int:
     add_model_args(p)
     p.add_argument("--duration", type=_positive, default=5.0, help="simulated time in s (default 5)")
     p.add_argument("--dt", type=_positive, default=1e-3, help="step (or output interval for dopri5), s (default 1e-3)")
-    p.add_argument("--integrator", default="rk4", choices=["euler", "semi_implicit_euler", "rk4", "dopri5"])
+    p.add_argument("--integrator", default=None, choices=["euler", "semi_implicit_euler", "rk4", "dopri5"],
+                   help="default rk4, or semi_implicit_euler with --ground or --joint-limits (which need it)")
     p.add_argument("--rtol", type=_positive, default=1e-8, help="dopri5 relative tolerance (default 1e-8)")
     p.add_argument("--atol", type=_positive, default=1e-10, help="dopri5 absolute tolerance (default 1e-10)")
     add_controller_args(p, "q0")
@@ -298,6 +309,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--joint-dynamics", action="store_true",
                    help="apply the joints' damping, Coulomb friction and springs (URDF <dynamics>; MJCF damping, "
                         "frictionloss, stiffness and springref)")
+    p.add_argument("--ground", action="store_true",
+                   help="a ground plane the collision geometry stands on (contact with Coulomb friction)")
+    p.add_argument("--friction", type=float, default=0.8, help="ground friction coefficient (default 0.8)")
+    p.add_argument("--restitution", type=float, default=0.0, help="ground restitution in [0, 1] (default 0)")
+    p.add_argument("--ground-height", type=float, default=0.0, help="height of the ground plane, m (default 0)")
+    p.add_argument("--joint-limits", action="store_true", help="hold the joints' position limits")
     p.add_argument("--out", action="append", help="write the trajectory (.npz or .csv); repeatable")
     p.add_argument("--plot", help="write a PNG of positions, velocities, torques and energy")
     p.add_argument("--html", help="write a self-contained HTML 3D replay")

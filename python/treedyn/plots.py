@@ -8,15 +8,18 @@ import numpy as np
 
 
 def plot_trajectory(traj, path=None, joint_names=None, title=None):
-    """Four panels over time: joint positions, velocities, torques and energy. Writes a PNG when
-    ``path`` is given (and returns None), else returns the figure."""
+    """Four panels over time: joint positions, velocities, torques and energy, and a fifth with the
+    contact forces (the summed normal force and the deepest penetration) for a run with a ground.
+    Writes a PNG when ``path`` is given (and returns None), else returns the figure."""
     import matplotlib
 
     if path is not None:
         matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(4, 1, figsize=(10, 11), sharex=True)
+    contact = getattr(traj, "ground", None) is not None and traj.contact_normal_force_total is not None
+    rows = 5 if contact else 4
+    fig, axes = plt.subplots(rows, 1, figsize=(10, 11 + 2.5 * (rows - 4)), sharex=True)
     t = traj.t
     panels = [(traj.q, "position (rad or m)", "q"), (traj.v, "velocity (rad/s or m/s)", "v"),
               (traj.tau, "torque (N·m or N)", "τ")]
@@ -35,7 +38,9 @@ def plot_trajectory(traj, path=None, joint_names=None, title=None):
     e = traj.kinetic_energy + traj.potential_energy
     ax.plot(t, e, label="total", lw=1.6, color="black")
     ax.set_ylabel("energy (J)")
-    ax.set_xlabel("time (s)")
+    if contact:
+        _contact_panel(axes[4], traj)
+    axes[-1].set_xlabel("time (s)")
     ax.grid(alpha=0.3)
     ax.legend(loc="upper right", fontsize=8)
     if len(e):
@@ -43,9 +48,26 @@ def plot_trajectory(traj, path=None, joint_names=None, title=None):
         ax.set_title(f"relative energy drift {drift:.2e}", fontsize=9)
     if title:
         fig.suptitle(title)
+    if contact:
+        axes[3].set_xlabel("")
     fig.tight_layout()
     if path is None:
         return fig
     fig.savefig(os.fspath(path), dpi=110)
     plt.close(fig)
     return None
+
+
+def _contact_panel(ax, traj):
+    """The summed normal contact force (N) and, on a second axis, the deepest penetration (mm)."""
+    t = traj.t
+    ax.plot(t, traj.contact_normal_force_total, lw=1.2, color="tab:blue", label="Σ normal force")
+    ax.set_ylabel("contact force (N)")
+    ax.grid(alpha=0.3)
+    pen = ax.twinx()
+    pen.plot(t, 1e3 * traj.max_penetration, lw=1.0, color="tab:red", label="max penetration")
+    pen.set_ylabel("penetration (mm)", color="tab:red")
+    g = traj.ground
+    ax.set_title(f"ground: height {g.height:g} m, friction {g.friction:g}, restitution {g.restitution:g}", fontsize=9)
+    lines = ax.get_lines() + pen.get_lines()
+    ax.legend(lines, [line.get_label() for line in lines], loc="upper right", fontsize=8)

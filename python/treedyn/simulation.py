@@ -14,13 +14,35 @@ from . import controllers as _controllers
 from ._core import Model, SimulationError
 
 ARRAYS = ("t", "q", "v", "a", "tau", "kinetic_energy", "potential_energy")
+# the arrays of a run with a ground (saved in npz when present)
+CONTACT_ARRAYS = ("contact_points", "contact_forces", "contact_normal_force_total", "max_penetration")
+
+
+@dataclass(frozen=True)
+class Ground:
+    """A horizontal ground plane ``z = height`` (world frame, m) with Coulomb friction ``friction``
+    (μ ≥ 0) and ``restitution`` (0: no bounce … 1: elastic), for :func:`simulate`."""
+
+    height: float = 0.0
+    friction: float = 0.8
+    restitution: float = 0.0
+
+    def as_tuple(self) -> tuple[float, float, float]:
+        return (float(self.height), float(self.friction), float(self.restitution))
 
 
 @dataclass
 class Trajectory:
     """A simulated (or loaded) trajectory of n samples: ``t`` (n,), ``q`` (n, nq), ``v``, ``a``,
     ``tau`` (n, nv) (controller torques, joint friction not included), ``kinetic_energy`` and
-    ``potential_energy`` (n,)."""
+    ``potential_energy`` (n,).
+
+    With a ground (``simulate(..., ground=...)``; else None): ``contact_points`` (n, n_c, 3), the
+    world position of each contact candidate's lowest point (``model.contact_candidates`` gives
+    the n_c candidates); ``contact_forces`` (n, n_c, 3), the ground's force on each over the step
+    that ended at the sample (world frame, N; zero at sample 0); ``contact_normal_force_total``
+    (n,), their summed normal (z) component; ``max_penetration`` (n,), the deepest candidate below
+    the ground (m, ≥ 0); ``ground`` the :class:`Ground`."""
 
     t: np.ndarray
     q: np.ndarray
@@ -32,6 +54,12 @@ class Trajectory:
     steps: int = 0
     rejected_steps: int = 0
     info: dict = field(default_factory=dict)
+    contact_points: np.ndarray | None = None
+    contact_forces: np.ndarray | None = None
+    contact_normal_force_total: np.ndarray | None = None
+    max_penetration: np.ndarray | None = None
+    ground: Ground | None = None
+    contact_sweeps: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.t)
@@ -52,11 +80,17 @@ class Trajectory:
 
     # ------------------------------------------------------------------ files
     def save(self, path: str | os.PathLike) -> None:
-        """Writes ``.npz`` (arrays t, q, v, a, tau, kinetic_energy, potential_energy) or ``.csv``
-        (columns t, q0…, v0…, a0…, tau0…, kinetic_energy, potential_energy)."""
+        """Writes ``.npz`` (arrays t, q, v, a, tau, kinetic_energy, potential_energy; with a ground
+        also contact_points, contact_forces, contact_normal_force_total, max_penetration and
+        ground = [height, friction, restitution]) or ``.csv`` (columns t, q0…, v0…, a0…, tau0…,
+        kinetic_energy, potential_energy; no contact columns)."""
         path = os.fspath(path)
         if path.endswith(".npz"):
-            np.savez(path, **{k: getattr(self, k) for k in ARRAYS})
+            arrays = {k: getattr(self, k) for k in ARRAYS}
+            if self.ground is not None:
+                arrays.update({k: getattr(self, k) for k in CONTACT_ARRAYS})
+                arrays["ground"] = np.array(self.ground.as_tuple())
+            np.savez(path, **arrays)
         elif path.endswith(".csv"):
             nq, nv = self.q.shape[1], self.v.shape[1]
             header = (["t"] + [f"q{i}" for i in range(nq)] + [f"v{i}" for i in range(nv)]
@@ -75,7 +109,12 @@ class Trajectory:
         arrays = read_arrays(path)
         n = len(arrays["t"])
         empty = np.zeros((n, 0))
-        return cls(**{k: arrays.get(k, empty if k in ("v", "a", "tau") else np.zeros(n)) for k in ARRAYS})
+        out = cls(**{k: arrays.get(k, empty if k in ("v", "a", "tau") else np.zeros(n)) for k in ARRAYS})
+        if "ground" in arrays:
+            out.ground = Ground(*(float(x) for x in arrays["ground"]))
+            for k in CONTACT_ARRAYS:
+                setattr(out, k, arrays.get(k))
+        return out
 
     # ------------------------------------------------------------------ pictures
     def plot(self, path: str | os.PathLike | None = None, joint_names=None, title=None):
@@ -175,7 +214,7 @@ def simulate(
     v0=None,
     t_span=(0.0, 5.0),
     dt: float = 1e-3,
-    integrator: str = "rk4",
+    integrator: str | None = None,
     controller="zero",
     f_ext=None,
     joint_dynamics: bool = False,
@@ -183,12 +222,23 @@ def simulate(
     atol: float = 1e-10,
     max_speed: float = 1e6,
     progress=None,
+    ground: Ground | None = None,
+    joint_limits: bool = False,
 ) -> Trajectory:
     """Simulates ``model`` from ``q0`` (nq,, default neutral) and ``v0`` (nv,, default zero) over
     ``t_span = (t0, t1)``.
 
     ``integrator``: ``"euler"``, ``"semi_implicit_euler"``, ``"rk4"`` (fixed step ``dt``) or
-    ``"dopri5"`` (adaptive under ``rtol``/``atol``, samples every ``dt``). ``controller``: ``"zero"``,
+    ``"dopri5"`` (adaptive under ``rtol``/``atol``, samples every ``dt``); default ``"rk4"``, or
+    ``"semi_implicit_euler"`` with a ground or joint limits, which need it (the other schemes are
+    refused there): contact is time-stepped at the velocity level, ``v⁺ = v + dt·q̈_free +
+    M⁻¹Jᵀp`` with the impulses p of a projected Gauss–Seidel solve on the Coulomb cone, then
+    ``q⁺ = q ⊕ dt·v⁺``; a step without contact is the plain semi-implicit Euler step.
+    ``ground``: a :class:`Ground` the model's collision geometry (``model.contact_candidates``:
+    spheres, capsules, box corners, cylinder rims) stands on, with friction and restitution;
+    geometry it cannot use (meshes, …: ``model.collision_skipped``) is named in a warning.
+    ``joint_limits``: hold the position limits of one-coordinate joints (unilateral, in the same
+    solve). ``controller``: ``"zero"``,
     ``"gravity"``, a :mod:`treedyn.controllers` object, or a callable ``f(t, q, v) -> tau``; it
     acts on ``model.actuated`` only (its τ is set to zero on the other coordinates, a floating
     base's by default, and ``tau`` records what was applied).
@@ -206,20 +256,46 @@ def simulate(
         t0, t1 = (0.0, float(t_span)) if np.isscalar(t_span) else (float(t_span[0]), float(t_span[1]))
     except (TypeError, IndexError, ValueError):
         raise ValueError(f"argument 't_span' must be (t0, t1) or a duration, got {t_span!r}") from None
+    if integrator is None:
+        integrator = "semi_implicit_euler" if (ground is not None or joint_limits) else "rk4"
+    if ground is not None:
+        if not isinstance(ground, Ground):
+            raise ValueError(f"argument 'ground' must be a treedyn.Ground, got {ground!r}")
+        if model.collision_skipped:
+            import warnings
+
+            skipped = model.collision_skipped
+            warnings.warn(f"ground contact skips {len(skipped)} collision geometr{'y' if len(skipped) == 1 else 'ies'} "
+                          f"it cannot use: {'; '.join(skipped[:5])}{' …' if len(skipped) > 5 else ''}", stacklevel=2)
     bar = ProgressBar() if progress is True else None
     callback = bar if bar is not None else (progress or None)
     start = time.perf_counter()
     try:
         out = model._simulate(q0, v0, t0, t1, float(dt), integrator, rtol, atol, _controller_spec(model, controller),
-                              f_ext=f_ext, joint_dynamics=joint_dynamics, max_speed=max_speed, progress=callback)
+                              f_ext=f_ext, joint_dynamics=joint_dynamics, max_speed=max_speed, progress=callback,
+                              ground=None if ground is None else ground.as_tuple(), joint_limits=bool(joint_limits))
     except SimulationError as e:
-        e.trajectory = Trajectory(**getattr(e, "trajectory"))
+        e.trajectory = _trajectory(getattr(e, "trajectory"))
         raise
     finally:
         if bar is not None:
             bar.close()
-    traj = Trajectory(**out)
+    traj = _trajectory(out)
     traj.info.update(wall_time=time.perf_counter() - start, integrator=integrator, dt=float(dt))
+    return traj
+
+
+def _trajectory(out: dict) -> Trajectory:
+    """A Trajectory from the binding's dict (contact arrays reshaped to (n, n_c, 3))."""
+    out = dict(out)
+    g = out.pop("ground", None)
+    n = len(out["t"])
+    for k in ("contact_points", "contact_forces"):
+        if k in out:
+            out[k] = out[k].reshape(n, -1, 3)
+    traj = Trajectory(**out)
+    if g is not None:
+        traj.ground = Ground(*g)
     return traj
 
 

@@ -370,6 +370,20 @@ impl PyModel {
         Ok(PyModel::new(out, self.source.clone()))
     }
 
+    /// The collision geometry not kept for ground contact (meshes, planes, …), one line each
+    /// (file:line, link or geom, what it is).
+    #[getter]
+    fn collision_skipped(&self) -> Vec<String> {
+        self.model.collision_skipped.clone()
+    }
+
+    /// The ground-contact candidates: a list of (body, point (3,) in the body frame, radius), the
+    /// columns of a trajectory's contact_points and contact_forces.
+    #[getter]
+    fn contact_candidates(&self) -> Vec<(usize, [f64; 3], f64)> {
+        self.model.contact_candidates().iter().map(|c| (c.body, c.point.0, c.radius)).collect()
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Model('{}', nq={}, nv={}, bodies={}, frames={}, mass={:.3} kg)",

@@ -38,6 +38,18 @@ pub(crate) fn trajectory_dict<'py>(py: Python<'py>, tr: &treedyn::Trajectory) ->
     d.set_item("potential_energy", out1(py, &tr.potential_energy))?;
     d.set_item("steps", tr.steps)?;
     d.set_item("rejected_steps", tr.rejected_steps)?;
+    if let Some(g) = tr.ground {
+        // (n, n_c * 3): reshaped to (n, n_c, 3) by treedyn.Trajectory
+        d.set_item("contact_points", out2(py, &tr.contact_points, n, 3 * tr.n_contacts))?;
+        d.set_item("contact_forces", out2(py, &tr.contact_forces, n, 3 * tr.n_contacts))?;
+        d.set_item("contact_normal_force_total", out1(py, &tr.contact_normal_force_total))?;
+        d.set_item("max_penetration", out1(py, &tr.max_penetration))?;
+        d.set_item("ground", (g.height, g.friction, g.restitution))?;
+    }
+    if !tr.contact_sweeps.is_empty() {
+        let sweeps: Vec<f64> = tr.contact_sweeps.iter().map(|&x| x as f64).collect();
+        d.set_item("contact_sweeps", out1(py, &sweeps))?;
+    }
     Ok(d)
 }
 
@@ -174,7 +186,7 @@ impl PyModel {
 
     /// Runs a simulation (see `treedyn.simulate`, which wraps this): returns a dict of arrays t,
     /// q, v, a, tau, kinetic_energy, potential_energy and step counts.
-    #[pyo3(signature = (q0, v0, t0, t1, dt, integrator, rtol, atol, controller, f_ext=None, joint_dynamics=false, max_speed=1e6, progress=None))]
+    #[pyo3(signature = (q0, v0, t0, t1, dt, integrator, rtol, atol, controller, f_ext=None, joint_dynamics=false, max_speed=1e6, progress=None, ground=None, joint_limits=false))]
     #[allow(clippy::too_many_arguments)]
     fn _simulate<'py>(
         &self,
@@ -192,6 +204,8 @@ impl PyModel {
         joint_dynamics: bool,
         max_speed: f64,
         progress: Option<&Bound<'py, PyAny>>,
+        ground: Option<(f64, f64, f64)>,
+        joint_limits: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let model = &self.model;
         let (q0, v0) = (in1(q0, "q0", model.nq)?, in1(v0, "v0", model.nv)?);
@@ -203,6 +217,8 @@ impl PyModel {
             joint_dynamics,
             f_ext: self.f_ext(f_ext)?,
             max_speed,
+            ground: ground.map(|(height, friction, restitution)| treedyn::Ground { height, friction, restitution }),
+            joint_limits,
             ..Default::default()
         };
         let mut ctrl = self.controller(py, controller)?;
