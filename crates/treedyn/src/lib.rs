@@ -77,7 +77,7 @@ pub use joints::JointModel;
 pub use model::configuration::{difference, integrate, integrate_jacobians, neutral, normalize, random_configuration, Rng};
 pub use model::data::Data;
 pub use model::{CollisionGeom, ContactCandidate, Frame, Joint, Model, Shape};
-pub use simulation::contact::Ground;
+pub use simulation::contact::{ContactWork, Ground};
 pub use simulation::controller::{ComputedTorque, ConstantTorque, Controller, GravityCompensation, Pd, ZeroTorque};
 pub use simulation::rollout::{
     check_initial_states, check_open_loop, lanes_apply, rollout, rollout_lanes, rollout_run, Inputs, LaneInputs, LaneWork, RolloutOptions, RolloutWork,

@@ -145,3 +145,29 @@ fn constraint_algorithms_do_not_allocate() {
         }
     }
 }
+
+#[test]
+fn the_contact_solve_does_not_allocate() {
+    // a box resting on a corner edge, and the arm against its limits
+    let xml = r#"<mujoco><worldbody><body name="b" pos="0 0 1"><freejoint/><geom type="box" size="0.2 0.15 0.1" mass="2"/>
+        <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.05" mass="0.2"/></body></worldbody></mujoco>"#;
+    let boxm = treedyn::io::mjcf::model_from_mjcf_str(xml, "b.xml", &Default::default()).unwrap();
+    let arm = common::bundled("arm7.urdf", false);
+    let cases: Vec<(Model, Vec<f64>, Option<Ground>, bool)> = vec![
+        (boxm, vec![0.0, 0.0, 0.1, 1.0, 0.0, 0.0, 0.0], Some(Ground::default()), false),
+        (arm.clone(), arm.upper_position_limit.clone(), None, true),
+    ];
+    for (model, q, ground, limits) in cases {
+        let mut cw = ContactWork::new(&model, ground, limits);
+        let v = vec![0.0; model.nv];
+        let mut vf = vec![-0.5; model.nv];
+        cw.solve(&model, &q, &v, &mut vf, 1e-3).unwrap();
+        let before = allocations();
+        for _ in 0..3 {
+            vf.iter_mut().for_each(|x| *x = -0.5);
+            cw.solve(&model, &q, &v, &mut vf, 1e-3).unwrap();
+        }
+        assert_eq!(allocations() - before, 0, "{}: the contact solve allocated", model.name);
+        assert!(cw.sweeps() > 0, "{}: something was active", model.name);
+    }
+}

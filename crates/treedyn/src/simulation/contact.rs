@@ -99,8 +99,10 @@ enum Row {
     Limit(usize),
 }
 
-/// The workspace of the contact solve, allocated once per run.
-pub(crate) struct ContactWork {
+/// The contact solve of one model with its workspace, allocated once ([`ContactWork::new`]);
+/// [`ContactWork::solve`] then allocates nothing. What [`crate::simulate`] runs each step with
+/// a ground or joint limits.
+pub struct ContactWork {
     pub(crate) ground: Option<Ground>,
     pub(crate) candidates: Vec<ContactCandidate>,
     /// (v index, q index, sign): +1 for a lower limit, −1 for an upper one.
@@ -123,7 +125,26 @@ pub(crate) struct ContactWork {
 }
 
 impl ContactWork {
-    pub(crate) fn new(model: &Model, ground: Option<Ground>, joint_limits: bool) -> ContactWork {
+    /// The contact candidates (n_c), in the order of [`ContactWork::forces`].
+    pub fn candidates(&self) -> &[ContactCandidate] {
+        &self.candidates
+    }
+    /// The ground's force on each candidate over the last [`ContactWork::solve`] (n_c, world
+    /// frame `[x, y, z]`, N; zero for a candidate not in contact).
+    pub fn forces(&self) -> &[[f64; 3]] {
+        &self.forces
+    }
+    /// Gauss–Seidel sweeps of the last solve (0 when no contact or limit was active).
+    pub fn sweeps(&self) -> usize {
+        self.sweeps
+    }
+}
+
+impl ContactWork {
+    /// The solve for `model` against `ground` (its contact candidates,
+    /// [`Model::contact_candidates`]) and, with `joint_limits`, the finite position limits of its
+    /// one-coordinate joints.
+    pub fn new(model: &Model, ground: Option<Ground>, joint_limits: bool) -> ContactWork {
         let nv = model.nv;
         let candidates = if ground.is_some() { model.contact_candidates() } else { Vec::new() };
         let mut limits = Vec::new();
@@ -174,9 +195,11 @@ impl ContactWork {
         Ok(deepest)
     }
 
-    /// Step 2–4 of the module documentation: from (q, v) at the step's start and the free
-    /// velocity `vf` (nv), writes v⁺ into `vf`.
-    pub(crate) fn solve(&mut self, model: &Model, q: &[f64], v: &[f64], vf: &mut [f64], h: f64) -> Result<()> {
+    /// Steps 2–4 of the [module documentation](self) for a step of length `h`: from q (nq) and
+    /// v (nv) at the step's start and the free velocity `vf` (nv, `v + h q̈_free`), writes v⁺
+    /// into `vf`; the forces per candidate are then in [`ContactWork::forces`]. (q⁺ = q ⊕ h v⁺
+    /// is the caller's.) The arguments are not checked (the simulator checks them once).
+    pub fn solve(&mut self, model: &Model, q: &[f64], v: &[f64], vf: &mut [f64], h: f64) -> Result<()> {
         let nv = model.nv;
         self.blocks.clear();
         self.forces.iter_mut().for_each(|f| *f = [0.0; 3]);

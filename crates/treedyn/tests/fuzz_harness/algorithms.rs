@@ -246,6 +246,8 @@ pub fn run(bytes: &[u8]) {
         f_ext: if with_f { Some(f_ext.clone()) } else { None },
         max_speed: 1e6,
         max_steps: 300,
+        ground: None,
+        joint_limits: false,
     };
     let r = simulate(model, &q, &v, &opts, &mut ZeroTorque, &mut |_| true);
     if let Ok(tr) = &r {
