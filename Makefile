@@ -59,7 +59,8 @@ memcheck:
 
 # benchmarks (not part of make test): simulation throughput, then treedyn vs Pinocchio (Rust vs C++,
 # Python vs Python) on 7 example-robot-data models -> bench/results.md (~7 min on 2 cores from scratch),
-# then td.rollout vs mujoco.rollout on three MJCF models -> bench/rollout.md (~2 min)
+# then td.rollout vs mujoco.rollout on three MJCF models -> bench/rollout.md (~2 min), then contact
+# simulation (td.simulate with a ground vs mj_step on gymnasium's ant) -> bench/contact.md (~10 s)
 ROBOTS = $(shell $(PY) -c "import sysconfig; print(sysconfig.get_paths()['purelib'])" 2>/dev/null)/cmeel.prefix/share/example-robot-data/robots
 BENCH_STAMP := $(VENV)/.bench-deps-stamp
 $(BENCH_STAMP): $(STAMP)
@@ -71,6 +72,7 @@ bench: build $(BENCH_STAMP)
 		$(ROBOTS)/panda_description/urdf/panda.urdf $(ROBOTS)/talos_data/robots/talos_full_v2.urdf:floating
 	$(PY) benches/report.py
 	$(PY) benches/rollout.py
+	$(PY) benches/contact.py --out bench/contact.md
 
 clean:
 	rm -rf $(VENV) target bench/states bench/build bench/json

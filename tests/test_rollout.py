@@ -170,7 +170,7 @@ def test_bad_arguments_are_named():
         (dict(tau=np.zeros((5, nv)), controller="gravity"), "either 'tau' (open loop) or 'controller'"),
         (dict(integrator="dopri5"), "dopri5 adapts its steps"),
         (dict(integrator="rk5"), "'rk5' is not one of"),
-        (dict(ground="plane"), "'ground': contact with the ground is not implemented yet"),
+        (dict(ground="plane"), "'ground' must be a treedyn.Ground"),
         (dict(record=("q", "a")), "'record': unknown 'a'"),
         (dict(steps=-1), "'steps' must be a non-negative integer"),
         (dict(dt=0.0), "dt"),
@@ -305,3 +305,29 @@ def test_a_mimic_model_rolls_out_on_its_independent_coordinates():
     for i in range(3):
         s = td.simulate(model, q0[i], v0[i], t_span=(0.0, 50e-3), dt=1e-3, controller="gravity")
         assert np.array_equal(r.q[i], s.q) and np.array_equal(r.v[i], s.v)
+
+
+def test_rollout_with_ground_and_limits_equals_simulate():
+    box = td.Model.from_mjcf("""<mujoco><worldbody><body name="b" pos="0 0 1"><freejoint/>
+      <geom type="box" size="0.2 0.15 0.1" mass="2"/></body></worldbody></mujoco>""")
+    rng = np.random.default_rng(2)
+    q0 = np.tile([0, 0, 0.3, 1, 0, 0, 0.0], (5, 1))
+    q0[:, 2] += rng.uniform(0, 0.2, 5)
+    v0 = rng.uniform(-1, 1, (5, 6))
+    ground = td.Ground(friction=0.6)
+    r = td.rollout(box, q0, v0, steps=400, dt=1e-3, ground=ground)
+    assert r.ok.all() and r.info["integrator"] == "semi_implicit_euler"
+    for i in range(5):
+        s = td.simulate(box, q0[i], v0[i], t_span=0.4, dt=1e-3, ground=ground)
+        assert_bits(r.q[i], s.q, f"box run {i}: q")
+        assert_bits(r.v[i], s.v, f"box run {i}: v")
+    arm = MODELS["arm7 fixed"]
+    q0, v0 = initial_states(arm, 3, 4)
+    r = td.rollout(arm, q0, v0, steps=200, dt=1e-3, joint_limits=True, controller="gravity")
+    for i in range(3):
+        s = td.simulate(arm, q0[i], v0[i], t_span=0.2, dt=1e-3, joint_limits=True, controller="gravity")
+        assert_bits(r.q[i], s.q, f"arm run {i}: q")
+        assert_bits(r.tau[i], s.tau[:-1], f"arm run {i}: tau")
+    with pytest.raises(ValueError, match="semi_implicit_euler"):
+        td.rollout(box, q0[:1, :7] * 0 + [0, 0, 0.3, 1, 0, 0, 0], steps=3, dt=1e-3, integrator="rk4", ground=ground)
+

@@ -145,11 +145,12 @@ def rollout(
     *,
     steps: int,
     dt: float,
-    integrator: str = "rk4",
+    integrator: str | None = None,
     tau=None,
     controller=None,
     joint_dynamics: bool = False,
     ground=None,
+    joint_limits: bool = False,
     record=RECORDS,
     out=None,
     f_ext=None,
@@ -170,8 +171,11 @@ def rollout(
     object, or a callable ``f(t, q, v) -> tau``, evaluated at every stage; a callable runs the
     runs one after the other on this thread, holding the GIL, so it is much slower than the
     built-in controllers, which run in parallel); neither: τ = 0. ``joint_dynamics``, ``f_ext``
-    and ``max_speed`` as in :func:`treedyn.simulate`. ``ground`` (contact with the ground, issue
-    15) is not implemented yet: only None is accepted.
+    and ``max_speed`` as in :func:`treedyn.simulate`. ``ground`` (a :class:`treedyn.Ground`) and
+    ``joint_limits`` as in :func:`treedyn.simulate`: they need (and default to) the
+    ``"semi_implicit_euler"`` scheme, and the runs then go one by one (not through the lanes);
+    the contact forces are not recorded (use :func:`treedyn.simulate` for them). ``integrator``
+    defaults to ``"rk4"`` otherwise.
 
     ``record``: which of ``"q"``, ``"v"``, ``"tau"`` to keep (the others are None in the result;
     records in memory larger than 80% of the machine's memory are refused: use ``out=DIRECTORY``).
@@ -188,8 +192,12 @@ def rollout(
     ``max_speed``) or fails (a singular inertia, …) is marked in ``status`` with the time and the
     message; its rows after the failure are NaN; the other runs go on.
     """
-    if ground is not None:
-        raise ValueError("argument 'ground': contact with the ground is not implemented yet (issue 15); only None is accepted")
+    from .simulation import Ground
+
+    if ground is not None and not isinstance(ground, Ground):
+        raise ValueError(f"argument 'ground' must be a treedyn.Ground, got {ground!r}")
+    if integrator is None:
+        integrator = "semi_implicit_euler" if (ground is not None or joint_limits) else "rk4"
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
         raise ValueError(f"argument 'steps' must be a non-negative integer, got {steps!r}")
     steps = int(steps)
@@ -248,7 +256,9 @@ def rollout(
             b = min(n, a + chunk)
             part = tau[a:b] if per_run_tau else tau
             got, failures = model._rollout(q0[a:b], v0[a:b], steps, dt, integrator, spec, part, joint_dynamics, f_ext,
-                                           max_speed, *(arrays[k][a:b] if k in arrays else None for k in RECORDS))
+                                           max_speed, *(arrays[k][a:b] if k in arrays else None for k in RECORDS),
+                                           ground=None if ground is None else ground.as_tuple(),
+                                           joint_limits=bool(joint_limits))
             samples[a:b] = got
             for i, t, kind, msg in failures:
                 status[a + i] = STATUS.index(kind)

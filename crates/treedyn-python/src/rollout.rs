@@ -54,7 +54,7 @@ impl PyModel {
     /// `v_out` (N, steps + 1, nv) and `tau_out` (N, steps, nv) where given (float64,
     /// C-contiguous, writeable; NaN after a failure). Returns (samples recorded per run (N,), the
     /// failures as (run, time, "diverged" | "failed", message)).
-    #[pyo3(signature = (q0, v0, steps, dt, integrator="rk4", controller=None, tau=None, joint_dynamics=false, f_ext=None, max_speed=1e6, q_out=None, v_out=None, tau_out=None))]
+    #[pyo3(signature = (q0, v0, steps, dt, integrator="rk4", controller=None, tau=None, joint_dynamics=false, f_ext=None, max_speed=1e6, q_out=None, v_out=None, tau_out=None, ground=None, joint_limits=false))]
     #[allow(clippy::too_many_arguments, clippy::type_complexity)]
     fn _rollout<'py>(
         &self,
@@ -72,6 +72,8 @@ impl PyModel {
         q_out: Option<&Bound<'py, PyAny>>,
         v_out: Option<&Bound<'py, PyAny>>,
         tau_out: Option<&Bound<'py, PyAny>>,
+        ground: Option<(f64, f64, f64)>,
+        joint_limits: bool,
     ) -> PyResult<(Vec<usize>, Vec<(usize, f64, &'static str, String)>)> {
         let model = &self.model;
         let (nq, nv) = (model.nq, model.nv);
@@ -82,6 +84,8 @@ impl PyModel {
             joint_dynamics,
             f_ext: self.f_ext(f_ext)?,
             max_speed,
+            ground: ground.map(|(height, friction, restitution)| treedyn::Ground { height, friction, restitution }),
+            joint_limits,
         };
         opts.check(model).map_err(to_py)?;
         let (n, q0) = states(q0, "q0", nq)?;

@@ -262,3 +262,43 @@ fn the_readers_keep_primitive_collision_geometry() {
     assert_eq!(m.collision_skipped.len(), 1);
     assert!(m.collision_skipped[0].contains("ellipsoid"), "{:?}", m.collision_skipped);
 }
+
+#[test]
+fn a_body_started_in_the_ground_comes_out_slowly() {
+    // the box's centre at the ground: 10 cm deep; it rises at the capped correction speed, not
+    // thrown out
+    let m = box_model();
+    let tr = sim(&m, &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0], &[0.0; 6], 1.0, ground(0.8), false);
+    let vz_max = (0..tr.len()).map(|k| tr.v[k * 6 + 5]).fold(f64::MIN, f64::max);
+    assert!(vz_max <= treedyn::simulation::contact::MAX_CORRECTION_SPEED + 1e-9, "rose at {vz_max} m/s");
+    let last = tr.len() - 1;
+    assert!(tr.max_penetration[last] < 1e-6, "{}", tr.max_penetration[last]);
+    assert!((tr.q[last * 7 + 2] - 0.1).abs() < 1e-6, "rests at z = {}", tr.q[last * 7 + 2]);
+}
+
+
+#[test]
+fn rollouts_with_a_ground_are_simulate_bit_for_bit() {
+    let m = box_model();
+    let (n, steps) = (5, 300);
+    let mut rng = Rng::new(12);
+    let mut q0 = Vec::new();
+    let mut v0 = Vec::new();
+    for _ in 0..n {
+        q0.extend([0.0, 0.0, 0.12 + rng.range(0.0, 0.2), 1.0, 0.0, 0.0, 0.0]);
+        v0.extend((0..6).map(|_| rng.range(-1.0, 1.0)));
+    }
+    let opts = RolloutOptions { steps, dt: 1e-3, integrator: Integrator::SemiImplicitEuler, ground: ground(0.6), ..Default::default() };
+    let (mut q, mut v) = (vec![0.0; n * (steps + 1) * 7], vec![0.0; n * (steps + 1) * 6]);
+    let rec = RunRecord { q: Some(&mut q), v: Some(&mut v), tau: None };
+    let out = rollout(&m, n, &q0, &v0, &opts, &mut ZeroTorque, None, rec).unwrap();
+    for i in 0..n {
+        assert!(out[i].error.is_none());
+        let tr = sim(&m, &q0[i * 7..(i + 1) * 7], &v0[i * 6..(i + 1) * 6], steps as f64 * 1e-3, ground(0.6), false);
+        assert_eq!(bits(&q[i * (steps + 1) * 7..(i + 1) * (steps + 1) * 7]), bits(&tr.q), "run {i}");
+        assert_eq!(bits(&v[i * (steps + 1) * 6..(i + 1) * (steps + 1) * 6]), bits(&tr.v), "run {i}");
+    }
+    let bad = RolloutOptions { integrator: Integrator::Rk4, ..opts };
+    let e = bad.check(&m).unwrap_err().to_string();
+    assert!(e.contains("semi_implicit_euler"), "{e}");
+}

@@ -316,6 +316,9 @@ fn step_is_the_step_of_simulate_bit_for_bit() {
             let (mut qk, mut vk) = (q.clone(), v.clone());
             let (mut qn, mut vn) = (vec![0.0; model.nq], vec![0.0; model.nv]);
             let so = StepOptions { joint_dynamics: true, f_ext: Some(&fe) };
+            // simulate's controller acts on the actuated coordinates only; step applies τ as given
+            let mut tau = tau.clone();
+            model.mask_unactuated(&mut tau);
             assert_eq!(tr.len(), 5);
             for k in 1..tr.len() {
                 // the simulator's step is the difference of its output times (not always dt exactly)

@@ -16,7 +16,8 @@
 //!    velocity zero where the contact sticks and opposed to the impulse where it slides. The
 //!    target s keeps the gap: `s = φ / h` for φ ≥ 0 (the point may approach the ground by φ in
 //!    this step but not pass it: speculative contact, no penetration from a fall) and
-//!    `s = β φ / h` for φ < 0 (Baumgarte-like correction of a penetration, β = [`BAUMGARTE`]);
+//!    `s = max(β φ / h, −MAX_CORRECTION_SPEED)` for φ < 0 (Baumgarte-like correction of a
+//!    penetration, β = [`BAUMGARTE`], at most [`MAX_CORRECTION_SPEED`]);
 //!    restitution r asks `v_n⁺ ≥ −r v_n⁻` of a point that hits the ground within the step;
 //! 4. `v⁺ = v_f + M⁻¹ Jᵀ p`, `q⁺ = q ⊕ h v⁺` (the semi-implicit Euler update).
 //!
@@ -49,6 +50,9 @@ use crate::spatial::Vec3;
 pub const ACTIVE_GAP: f64 = 2e-3;
 /// The fraction of a penetration corrected per step (the `s = β φ / h` target).
 pub const BAUMGARTE: f64 = 0.2;
+/// The fastest a penetration is corrected (m/s, or rad/s for a limit): a body started deep in the
+/// ground comes out at this speed instead of being thrown out (`s ≥ −MAX_CORRECTION_SPEED`).
+pub const MAX_CORRECTION_SPEED: f64 = 0.5;
 /// Most Gauss–Seidel sweeps per step.
 pub const MAX_SWEEPS: usize = 5000;
 /// Sweeps stop when no impulse changed by more than this times the largest impulse (N·s).
@@ -104,6 +108,7 @@ enum Row {
 /// a ground or joint limits.
 pub struct ContactWork {
     pub(crate) ground: Option<Ground>,
+    joint_limits: bool,
     pub(crate) candidates: Vec<ContactCandidate>,
     /// (v index, q index, sign): +1 for a lower limit, −1 for an upper one.
     limits: Vec<(usize, usize, f64)>,
@@ -138,6 +143,17 @@ impl ContactWork {
     pub fn sweeps(&self) -> usize {
         self.sweeps
     }
+    /// Forgets the warm start and the last forces, as at the start of a run.
+    pub fn reset(&mut self) {
+        self.warm_contact.iter_mut().for_each(|p| *p = [0.0; 3]);
+        self.warm_limit.iter_mut().for_each(|p| *p = 0.0);
+        self.forces.iter_mut().for_each(|f| *f = [0.0; 3]);
+        self.sweeps = 0;
+    }
+    /// True when this solve was set up for `ground` and `joint_limits`.
+    pub(crate) fn is_for(&self, ground: Option<Ground>, joint_limits: bool) -> bool {
+        self.ground == ground && self.joint_limits == joint_limits
+    }
 }
 
 impl ContactWork {
@@ -163,6 +179,7 @@ impl ContactWork {
         let rows = 3 * candidates.len() + limits.len();
         ContactWork {
             ground,
+            joint_limits,
             warm_limit: vec![0.0; limits.len()],
             limits,
             data: Data::new(model),
@@ -243,7 +260,7 @@ impl ContactWork {
                     continue;
                 }
                 let vn_before = dot(&self.j[row0..row0 + nv], v);
-                let mut s = if phi >= 0.0 { phi / h } else { BAUMGARTE * phi / h };
+                let mut s = if phi >= 0.0 { phi / h } else { (BAUMGARTE * phi / h).max(-MAX_CORRECTION_SPEED) };
                 if gr.restitution > 0.0 && vn_before < -RESTITUTION_SPEED && phi + h * vn_before < 0.0 {
                     s = s.min(gr.restitution * vn_before);
                 }
@@ -267,7 +284,7 @@ impl ContactWork {
             let row = &mut self.j[rows * nv..(rows + 1) * nv];
             row.iter_mut().for_each(|x| *x = 0.0);
             row[k] = sign;
-            self.b[rows] = vn_free + if phi >= 0.0 { phi / h } else { BAUMGARTE * phi / h };
+            self.b[rows] = vn_free + if phi >= 0.0 { phi / h } else { (BAUMGARTE * phi / h).max(-MAX_CORRECTION_SPEED) };
             self.p[rows] = self.warm_limit[li];
             self.blocks.push((Row::Limit(li), rows));
             rows += 1;

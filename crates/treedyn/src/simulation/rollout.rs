@@ -31,7 +31,8 @@ use crate::model::Model;
 use crate::simulation::controller::Controller;
 use crate::model::configuration::integrate;
 use crate::simd::lanes::{aba_lanes, supports_aba, AbaLaneData, LANES};
-use crate::simulation::simulate::{check_state, dexp_inv, fixed_steps, total_joint_forces, Dynamics, Integrator, StepOptions, Work, RK4_C};
+use crate::simulation::contact::{ContactWork, Ground};
+use crate::simulation::simulate::{check_state, contact_steps, dexp_inv, fixed_steps, total_joint_forces, Dynamics, Integrator, StepOptions, Work, RK4_C};
 use crate::spatial::Force;
 
 /// The settings shared by every run of a rollout.
@@ -49,11 +50,16 @@ pub struct RolloutOptions {
     pub f_ext: Option<Vec<Force>>,
     /// A speed (any |v_i|) above which a run is declared divergent.
     pub max_speed: f64,
+    /// A ground to stand on, as [`crate::SimOptions::ground`] (needs `SemiImplicitEuler`; runs
+    /// one by one, not through the lanes).
+    pub ground: Option<Ground>,
+    /// Hold the joints' position limits, as [`crate::SimOptions::joint_limits`].
+    pub joint_limits: bool,
 }
 
 impl Default for RolloutOptions {
     fn default() -> Self {
-        RolloutOptions { steps: 1000, dt: 1e-3, integrator: Integrator::Rk4, joint_dynamics: false, f_ext: None, max_speed: 1e6 }
+        RolloutOptions { steps: 1000, dt: 1e-3, integrator: Integrator::Rk4, joint_dynamics: false, f_ext: None, max_speed: 1e6, ground: None, joint_limits: false }
     }
 }
 
@@ -78,6 +84,15 @@ impl RolloutOptions {
         }
         if !(self.max_speed > 0.0) {
             return bad("max_speed", format!("must be positive, got {}", self.max_speed));
+        }
+        if let Some(g) = &self.ground {
+            g.check()?;
+        }
+        if (self.ground.is_some() || self.joint_limits) && self.integrator != Integrator::SemiImplicitEuler {
+            return bad(
+                "integrator",
+                format!("{:?} cannot take contact or joint limits: they need the time-stepping scheme semi_implicit_euler", self.integrator),
+            );
         }
         Ok(())
     }
@@ -149,6 +164,8 @@ pub struct RunOutcome {
 /// The scratch of one worker: reused from run to run, so a run allocates nothing once it exists.
 pub struct RolloutWork {
     data: Data,
+    /// The contact solve, made when a run first needs it (for its ground and limits).
+    contact: Option<ContactWork>,
     work: Work,
     tau: Vec<f64>,
     tau_total: Vec<f64>,
@@ -163,6 +180,7 @@ impl RolloutWork {
         let (nq, nv) = (model.nq, model.nv);
         RolloutWork {
             data: Data::new(model),
+            contact: None,
             work: Work::new(nq, nv),
             tau: vec![0.0; nv],
             tau_total: vec![0.0; nv],
@@ -277,7 +295,7 @@ pub fn rollout_run(
 /// whole run); `samples` counts the samples recorded.
 fn continue_run(model: &Model, work: &mut RolloutWork, k0: usize, opts: &RolloutOptions, inputs: Inputs, rec: &mut RunRecord, samples: &mut usize) -> Result<()> {
     let steps = opts.steps;
-    let RolloutWork { data, work: ws, tau, tau_total, q, v, a } = work;
+    let RolloutWork { data, contact, work: ws, tau, tau_total, q, v, a } = work;
     let row = Cell::new(k0.min(steps.saturating_sub(1)));
     let mut open_loop;
     let actuated_only = matches!(inputs, Inputs::Controller(_));
@@ -299,6 +317,16 @@ fn continue_run(model: &Model, work: &mut RolloutWork, k0: usize, opts: &Rollout
         *samples = k0 + j + 1;
         Ok(())
     };
+    if opts.ground.is_some() || opts.joint_limits {
+        // run by run from sample 0 (no lanes), the warm start of simulate's first step
+        if !contact.as_ref().is_some_and(|c| c.is_for(opts.ground, opts.joint_limits)) {
+            *contact = Some(ContactWork::new(model, opts.ground, opts.joint_limits));
+        }
+        let cw = contact.as_mut().expect("made above");
+        cw.reset();
+        let mut csample = |dy: &mut Dynamics, _: &mut ContactWork, j: usize, t: f64, q: &[f64], v: &[f64], a: &[f64]| sample(dy, j, t, q, v, a);
+        return contact_steps(model, &mut dy, cw, q, v, a, steps - k0, &out_time, opts.max_speed, ws, &mut before, &mut csample);
+    }
     fixed_steps(model, &mut dy, opts.integrator, q, v, a, steps - k0, &out_time, opts.max_speed, ws, &mut before, &mut sample)
 }
 
@@ -356,7 +384,7 @@ impl LaneWork {
 /// True when [`rollout_lanes`] takes its runs four at a time: a model [`aba_lanes`] handles and no
 /// external wrenches (else it runs them one by one).
 pub fn lanes_apply(model: &Model, opts: &RolloutOptions) -> bool {
-    supports_aba(model) && opts.f_ext.is_none()
+    supports_aba(model) && opts.f_ext.is_none() && opts.ground.is_none() && !opts.joint_limits
 }
 
 fn as_refs(x: &[Vec<f64>; LANES]) -> [&[f64]; LANES] {

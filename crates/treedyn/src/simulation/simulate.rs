@@ -515,12 +515,18 @@ fn run(
         rec.ground = opts.ground;
         rec.n_contacts = cw.candidates.len();
         record_contacts(rec, &mut cw, model, &q, false)?;
-        return contact_steps(model, &mut dy, &mut cw, &mut q, &mut v, &mut a, n_out, &out_time, opts.max_speed, &mut ws, rec, &mut |k| {
+        let taken = std::cell::Cell::new(0);
+        let mut sample = |dy: &mut Dynamics, cw: &mut ContactWork, k: usize, t: f64, q: &[f64], v: &[f64], a: &[f64]| {
+            rec.record(dy, t, q, v, a)?;
+            record_contacts(rec, cw, model, q, true)?;
             if k % report_every == 0 && !progress(k as f64 / n_out as f64) {
-                return Err(Error::Interrupted { time: out_time(k) });
+                return Err(Error::Interrupted { time: t });
             }
             Ok(())
-        });
+        };
+        let r = contact_steps(model, &mut dy, &mut cw, &mut q, &mut v, &mut a, n_out, &out_time, opts.max_speed, &mut ws, &mut |_| taken.set(taken.get() + 1), &mut sample);
+        rec.steps += taken.get();
+        return r;
     }
     match opts.integrator {
         Integrator::Dopri5 { rtol, atol } => {
@@ -565,11 +571,16 @@ fn record_contacts(rec: &mut Trajectory, cw: &mut ContactWork, model: &Model, q:
     Ok(())
 }
 
-/// The stepping loop with contact and joint limits ([`crate::simulation::contact`]): the
-/// semi-implicit Euler step of [`fixed_step`] with the contact solve between its velocity and
-/// position updates, then the sample as [`fixed_steps`] takes it.
+/// What [`contact_steps`] calls with each new sample `(dynamics, contact work, k, t, q, v, q̈)`.
+pub(crate) type ContactSample<'a> = dyn FnMut(&mut Dynamics, &mut ContactWork, usize, f64, &[f64], &[f64], &[f64]) -> Result<()> + 'a;
+
+/// The stepping loop with contact and joint limits ([`crate::simulation::contact`]), shared by
+/// [`simulate`] and [`crate::simulation::rollout`]: the semi-implicit Euler step of
+/// [`fixed_step`] with the contact solve between its velocity and position updates; then, as in
+/// [`fixed_steps`], `before(k)`, the state check, q̈ at sample k and `sample`. `taken` counts the
+/// steps.
 #[allow(clippy::too_many_arguments)]
-fn contact_steps(
+pub(crate) fn contact_steps(
     model: &Model,
     dy: &mut Dynamics,
     cw: &mut ContactWork,
@@ -580,8 +591,8 @@ fn contact_steps(
     out_time: &dyn Fn(usize) -> f64,
     max_speed: f64,
     ws: &mut Work,
-    rec: &mut Trajectory,
-    report: &mut dyn FnMut(usize) -> Result<()>,
+    before: &mut dyn FnMut(usize),
+    sample: &mut ContactSample,
 ) -> Result<()> {
     let nv = model.nv;
     for k in 1..=n_out {
@@ -598,12 +609,10 @@ fn contact_steps(
         })?;
         integrate(model, q, v, h, &mut ws.qs)?;
         q.copy_from_slice(&ws.qs);
-        rec.steps += 1;
+        before(k);
         check_state(model, t_next, q, v, max_speed)?;
         dy.eval(t_next, q, v, a)?;
-        rec.record(dy, t_next, q, v, a)?;
-        record_contacts(rec, cw, model, q, true)?;
-        report(k)?;
+        sample(dy, cw, k, t_next, q, v, a)?;
     }
     Ok(())
 }
