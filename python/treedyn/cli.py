@@ -79,12 +79,12 @@ def cmd_simulate(args) -> int:
     print(f"  samples {len(traj)}, integrator steps {traj.steps}" + (f" ({traj.rejected_steps} rejected)" if traj.rejected_steps else ""))
     print(f"  wall time {wall:.3f} s, real-time factor {args.duration / max(wall, 1e-12):.1f}x, "
           f"{traj.steps / max(wall, 1e-12):.0f} steps/s")
-    conservative = args.controller == "zero" and not args.joint_dynamics
+    conservative = args.controller == "zero" and not args.joint_dynamics and ground is None and not args.joint_limits
     if conservative:
         print(f"  relative energy drift {traj.energy_drift():.3e} (max |E - E0| / max(|E0|, max T))")
     else:
         e = traj.energy
-        print(f"  energy {e[0]:.6g} J -> {e[-1]:.6g} J (not conservative: controller or joint friction)")
+        print(f"  energy {e[0]:.6g} J -> {e[-1]:.6g} J (not conservative: controller, joint friction, contact or limits)")
     if ground is not None:
         print(f"  ground: {traj.contact_forces.shape[1]} contact candidates, final normal force "
               f"{traj.contact_normal_force_total[-1]:.6g} N (m g = {model.total_mass * 9.81:.6g} N), "
