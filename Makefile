@@ -11,7 +11,7 @@ export PATH := $(abspath $(VENV))/bin:$(PATH)
 # (MkDocs Material's banner about its successor, printed on every build)
 export NO_MKDOCS_2_WARNING := 1
 
-.PHONY: demo test build venv cargo-test pytest docs docs-strict bench clean memcheck
+.PHONY: demo demo-quadruped test build venv cargo-test pytest docs docs-strict bench clean memcheck
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -36,14 +36,21 @@ venv: $(STAMP)
 build: $(STAMP)
 	$(VENV)/bin/maturin develop --release --quiet
 
-# 5 s of the bundled arm falling under gravity, RK4 at 1 kHz, with the rotor inertia (armature)
-# of typical actuators, 0.1 kg m^2 per joint
+# 5 s of the bundled arm falling under gravity onto its joint limits (semi-implicit Euler time
+# stepping at 1 kHz, which the limits need), with the rotor inertia (armature) of typical
+# actuators, 0.1 kg m^2 per joint
 demo: build
 	$(VENV)/bin/treedyn info arm7
 	@echo
 	@mkdir -p demo
-	$(VENV)/bin/treedyn simulate arm7 --duration 5 --dt 1e-3 --integrator rk4 --armature 0.1 \
+	$(VENV)/bin/treedyn simulate arm7 --duration 5 --dt 1e-3 --joint-limits --armature 0.1 \
 		--q0 0,0.5,0,0,0,0,0 --out demo/run.npz --plot demo/run.png --html demo/run.html
+
+# ANYmal (example-robot-data) dropped 10 cm onto the ground, standing under PD (examples/quadruped_stand.py)
+demo-quadruped: build
+	@mkdir -p demo
+	$(PY) examples/quadruped_stand.py --duration 3 --out demo/quadruped.npz --plot demo/quadruped.png \
+		--html demo/quadruped.html
 
 cargo-test:
 	cargo test --quiet
@@ -69,7 +76,8 @@ memcheck:
 
 # benchmarks (not part of make test): simulation throughput, then treedyn vs Pinocchio (Rust vs C++,
 # Python vs Python) on 7 example-robot-data models -> bench/results.md (~7 min on 2 cores from scratch),
-# then td.rollout vs mujoco.rollout on three MJCF models -> bench/rollout.md (~2 min)
+# then td.rollout vs mujoco.rollout on three MJCF models -> bench/rollout.md (~2 min), then contact
+# simulation (td.simulate with a ground vs mj_step on gymnasium's ant) -> bench/contact.md (~10 s)
 ROBOTS = $(shell $(PY) -c "import sysconfig; print(sysconfig.get_paths()['purelib'])" 2>/dev/null)/cmeel.prefix/share/example-robot-data/robots
 BENCH_STAMP := $(VENV)/.bench-deps-stamp
 $(BENCH_STAMP): $(STAMP)
@@ -81,6 +89,7 @@ bench: build $(BENCH_STAMP)
 		$(ROBOTS)/panda_description/urdf/panda.urdf $(ROBOTS)/talos_data/robots/talos_full_v2.urdf:floating
 	$(PY) benches/report.py
 	$(PY) benches/rollout.py
+	$(PY) benches/contact.py --out bench/contact.md
 
 clean:
 	rm -rf $(VENV) target bench/states bench/build bench/json site

@@ -25,7 +25,7 @@ from ._optional import MissingExtraError
 from .control import dlqr, linearize_step
 from .models import bundled_model_names, bundled_model_xml, load, xml_format
 from .rollouts import Rollout, rollout
-from .simulation import Trajectory, inverse_dynamics_trajectory, simulate
+from .simulation import Ground, Trajectory, inverse_dynamics_trajectory, simulate
 
 __all__ = [
     "Model",
@@ -35,6 +35,7 @@ __all__ = [
     "SimulationError",
     "MissingExtraError",
     "Trajectory",
+    "Ground",
     "control",
     "controllers",
     "dlqr",

@@ -92,6 +92,9 @@ impl Model {
             quaternions: Vec::new(),
             parent_dof: Vec::new(),
             subtree_size: Vec::new(),
+            actuated: Vec::new(),
+            collision: Vec::new(),
+            collision_skipped: Vec::new(),
             warnings,
         }
     }
@@ -154,8 +157,11 @@ impl Model {
         b
     }
 
-    /// Derives what follows from the bodies added: the subtree size of every coordinate.
+    /// Derives what follows from the bodies added: the subtree size of every coordinate, and the
+    /// default [`Model::actuated`] (recomputed when mimic joints are coupled; an importer that
+    /// knows better sets it afterwards).
     pub(crate) fn finish_topology(&mut self) {
+        self.actuated = self.default_actuated();
         self.subtree_size = vec![1; self.nv_tree];
         for k in (0..self.nv_tree).rev() {
             let p = self.parent_dof[k];
