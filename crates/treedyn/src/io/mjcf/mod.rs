@@ -223,6 +223,8 @@ fn build(text: &str, source: &str, dir: &Path, opts: &MjcfOptions) -> Result<(Mo
         if pairs > 0 {
             s += &format!(" and {pairs} contact pair{}", if pairs == 1 { "" } else { "s" });
         }
+        // their shapes are kept (Model::collision) for the simulator's ground contact
+        s += " among themselves (their contact with a ground plane is simulated)";
         ignored.insert(0, s);
     }
     let sensors: usize = root.children_named("sensor").map(|s| s.children.len()).sum();
