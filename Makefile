@@ -19,6 +19,8 @@ $(STAMP): pyproject.toml
 	# exact versions, as the test lists every file of these packages
 	$(PY) -m pip install --quiet "mujoco-core==4.1.0"
 	$(PY) -m pip install --quiet --no-deps "mujoco==4.1.0" "gymnasium==1.4.0" "dm_control==1.0.53"
+	# the HTML replay's mesh reading (treedyn[viewer]): trimesh, pycollada for DAE, fast-simplification
+	$(PY) -m pip install --quiet "trimesh==5.2.0" "pycollada==0.9.3" "fast-simplification==0.2.0"
 	touch $@
 
 venv: $(STAMP)

@@ -132,7 +132,8 @@ def write_dae(path, *, up="Z_UP", meter="1", node_xf="", prim="triangles"):
       <technique_common><accessor source="#cube-p-a" count="8" stride="3">
         <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/></accessor></technique_common></source>
     <source id="cube-n"><float_array id="cube-n-a" count="6">{nrm}</float_array>
-      <technique_common><accessor source="#cube-n-a" count="2" stride="3"/></technique_common></source>
+      <technique_common><accessor source="#cube-n-a" count="2" stride="3">
+        <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/></accessor></technique_common></source>
     <vertices id="cube-v"><input semantic="POSITION" source="#cube-p"/></vertices>
     {body}
   </mesh></geometry></library_geometries>

@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import base64
 import html
+import io
 import json
 import math
 import os
@@ -1292,3 +1293,138 @@ body {{ display: flex; flex-direction: column; }}
 </body>
 </html>
 """
+# ----------------------------------------------------------------------------------------------
+# mesh files (read by trimesh; pycollada reads DAE for it)
+
+MESH_FORMATS = (".stl", ".obj", ".dae", ".ply", ".off", ".glb", ".gltf")
+_UP = {"Y_UP": np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]),  # (x, y, z) -> (x, -z, y)
+       "X_UP": np.array([[0.0, 0, -1], [0, 1, 0], [1, 0, 0]])}
+
+
+def _dae_asset(path: str) -> tuple[float, str]:
+    """``<unit meter>`` and ``<up_axis>`` of a Collada file (1 and Z_UP when absent); trimesh
+    keeps the file's units and axes."""
+    unit, up = 1.0, "Z_UP"
+    try:
+        for _, el in ET.iterparse(path, events=("end",)):
+            tag = el.tag.rsplit("}", 1)[-1]
+            if tag == "unit" and el.get("meter"):
+                unit = float(el.get("meter"))
+            elif tag == "up_axis" and el.text:
+                up = el.text.strip().upper()
+            elif tag == "asset":
+                break
+    except (ET.ParseError, ValueError) as exc:
+        raise MeshError(f"cannot parse '{path}': {exc}") from exc
+    return unit, up
+
+
+def _dae_without_broken_materials(path: str) -> bytes | None:
+    """The Collada file's text without the ``<instance_material>`` bindings to materials that
+    pycollada cannot load; None when there are none."""
+    import collada
+    from collada.common import DaeError
+
+    ok = {m.id for m in collada.Collada(path, ignore=[DaeError]).materials}
+    root = ET.parse(path).getroot()
+    ns = root.tag[1:].split("}", 1)[0] if root.tag.startswith("{") else ""
+    if ns:
+        ET.register_namespace("", ns)
+    changed = False
+    for parent in root.iter():
+        for el in list(parent):
+            if el.tag.rsplit("}", 1)[-1] == "instance_material" and el.get("target", "").lstrip("#") not in ok:
+                parent.remove(el)
+                changed = True
+    return ET.tostring(root, encoding="utf-8") if changed else None
+
+
+def _face_colors(geom, n_faces: int, dae: bool) -> np.ndarray | None:
+    """(n_faces, 4) RGBA in [0, 1] from a trimesh visual: ColorVisuals' face colours (or the mean
+    of their vertex colours), or a material's colour (OBJ ``Kd``/``d``, textured or not; an
+    untextured DAE ``<diffuse>``, linear -> sRGB); None when the file gives no colour."""
+    vis = getattr(geom, "visual", None)
+    if vis is None:
+        return None
+    if vis.kind == "texture":
+        mat = getattr(vis, "material", None)
+        if mat is None or not hasattr(mat, "_name") and not dae:
+            return None  # OBJ without a material of its own: trimesh's unnamed placeholder
+        if dae and (getattr(mat, "image", None) is not None or getattr(mat, "baseColorTexture", None) is not None):
+            return None  # DAE textures are not drawn: such parts take the default grey
+        col = getattr(mat, "diffuse", None) if not dae else None  # OBJ: the Kd colour, textured or not
+        col = col if col is not None else getattr(mat, "main_color", None)
+        if col is None:
+            return None
+        rgba = np.asarray(col, dtype=np.float64)[:4] / 255.0
+        if dae:
+            rgba[:3] = [_srgb(c) for c in rgba[:3]]
+        return np.tile(rgba, (n_faces, 1))
+    if not getattr(vis, "defined", True):
+        return None
+    if vis.kind == "face":
+        return np.asarray(vis.face_colors, dtype=np.float64)[:, :4] / 255.0
+    if vis.kind == "vertex":
+        vc = np.asarray(vis.vertex_colors, dtype=np.float64)[:, :4] / 255.0
+        return vc[np.asarray(geom.faces)].mean(axis=1)
+    return None
+
+
+def _load_trimesh(path: str) -> Mesh:
+    """Reads a mesh file with trimesh: STL, OBJ (with its MTL colours), Collada DAE (through
+    pycollada; ``<unit meter>`` is applied and Y_UP/X_UP turned to Z_UP), PLY, OFF, glTF. The
+    file's node transforms are applied and all its parts are joined into one Mesh, whose
+    ``colors`` (m, 4) hold each face's colour (NaN rows where the file gives none). Raises
+    MeshError for a file that is missing, unreadable, of another format or without triangles."""
+    ext = os.path.splitext(path)[1].lower()
+    if ext not in MESH_FORMATS:
+        raise MeshError(f"unsupported mesh format '{ext or path}' ({', '.join(MESH_FORMATS)} are read)")
+    if not os.path.isfile(path):
+        raise MeshError(f"cannot read '{path}': no such file")
+    try:
+        import trimesh
+    except ImportError as exc:
+        raise MeshError(f"reading '{path}' needs trimesh (pip install 'treedyn[viewer]'): {exc}") from exc
+    unit, up = _dae_asset(path) if ext == ".dae" else (1.0, "Z_UP")
+    try:
+        scene = trimesh.load_scene(path, file_type=ext[1:], process=False)
+        parts = scene.dump(concatenate=False)
+        if ext == ".dae" and not parts:
+            # pycollada drops a node whose <bind_material> names a material it could not load
+            # (a missing texture, say): load again without those bindings (those parts are grey)
+            fixed = _dae_without_broken_materials(path)
+            if fixed is not None:
+                scene = trimesh.load_scene(io.BytesIO(fixed), file_type="dae", process=False)
+                parts = scene.dump(concatenate=False)
+    except Exception as exc:  # malformed files: any parse failure is a MeshError
+        raise MeshError(f"cannot parse '{path}': {type(exc).__name__}: {exc}") from exc
+    vs, fs, cs = [], [], []
+    base = 0
+    any_color = False
+    for g in parts:
+        if not isinstance(g, trimesh.Trimesh) or len(g.faces) == 0:
+            continue
+        v = np.asarray(g.vertices, dtype=np.float64)
+        f = np.asarray(g.faces, dtype=np.int64)
+        col = _face_colors(g, len(f), ext == ".dae")
+        any_color |= col is not None
+        vs.append(v)
+        fs.append(f + base)
+        cs.append(col if col is not None else np.full((len(f), 4), math.nan))
+        base += len(v)
+    if not fs:
+        raise MeshError(f"'{path}' has no triangles")
+    v = np.concatenate(vs) * unit
+    if up in _UP:
+        v = v @ _UP[up].T
+    f = np.concatenate(fs)
+    if f.min() < 0 or f.max() >= len(v):
+        raise MeshError(f"'{path}' has faces that index missing vertices")
+    if not np.all(np.isfinite(v)):
+        raise MeshError(f"'{path}' has non-finite vertices")
+    mesh = _compact(Mesh(v, f, np.concatenate(cs) if any_color else None))
+    if mesh.n_triangles == 0:
+        raise MeshError(f"'{path}' has no triangles")
+    return mesh
+
+
