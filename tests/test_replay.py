@@ -51,6 +51,8 @@ def page_data(path) -> dict:
 def n_triangles(data) -> int:
     total = 0
     for p in data["parts"]:
+        if p["kind"] != "mesh":
+            continue
         g = data["geoms"][p["geom"]]
         total += len(base64.b64decode(g["i"])) // (4 if g["u32"] else 2) // 3
     return total
@@ -437,7 +439,8 @@ def test_write_html_arm7(tmp_path):
     assert not re.search(r"<script[^>]+src=", text, re.I)
     assert "fetch(" not in text and "XMLHttpRequest" not in text and "import(" not in text
     assert 'id="time"' in text and 'type="range"' in text and 'id="play"' in text and "<canvas" in text
-    assert text.count("<script") == 2  # the data and the viewer, both inline
+    assert text.count("<script") == 3  # the data, three.js and the viewer, all inline
+    assert "three.js r187" in text
     data = page_data(out)
     assert len(data["times"]) == 301  # 5 s at 60 samples/s, both ends
     assert data["times"][0] == 0.0 and data["times"][-1] == pytest.approx(5.0)
@@ -581,6 +584,15 @@ def test_png_decoder_matches_known_image():
         assert decode_png(png)[3] == rows[0] + rows[1], ftype
 
 
+CHROMIUM_FLAGS = (
+    "--headless=new", "--no-sandbox", "--disable-gpu-sandbox", "--disable-quic", "--no-first-run",
+    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+    "--disable-dev-shm-usage", "--window-size=800,600", "--force-device-scale-factor=1",
+    # WebGL without a GPU: ANGLE on SwiftShader (--use-gl=swiftshader gives no context here)
+    "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+)
+
+
 @pytest.fixture(scope="module")
 def browser():
     if not os.path.exists(CHROMIUM):
@@ -596,14 +608,12 @@ def browser():
     profile = tempfile.mkdtemp(prefix="treedyn-chromium-")
     opts = webdriver.ChromeOptions()
     opts.binary_location = CHROMIUM
-    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                "--disable-dev-shm-usage", f"--user-data-dir={profile}", "--window-size=800,600",
-                "--force-device-scale-factor=1"):
+    for arg in CHROMIUM_FLAGS + (f"--user-data-dir={profile}",):
         opts.add_argument(arg)
     opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     driver = webdriver.Chrome(service=Service(executable_path=CHROMEDRIVER), options=opts)
-    driver.set_page_load_timeout(30)
+    driver.set_page_load_timeout(120)
+    driver.set_script_timeout(60)
     try:
         yield driver
     finally:
@@ -611,14 +621,22 @@ def browser():
         shutil.rmtree(profile, ignore_errors=True)
 
 
+def no_console_errors(driver):
+    logs = driver.get_log("browser")
+    bad = [e for e in logs if e["level"] in ("SEVERE", "WARNING")]
+    assert bad == [], bad
+
+
 def open_page(driver, path):
     driver.get("file://" + os.path.abspath(path))
-    for _ in range(100):
+    for _ in range(600):
         if driver.execute_script("return !!window.treedynViewer"):
             break
         time.sleep(0.05)
-    severe = [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
-    assert severe == [], severe
+    assert driver.execute_script("return !window.treedynViewer.error"), driver.execute_script("return treedynViewer.error")
+    # a WebGL context was made and has drawn
+    assert driver.execute_script("return !!treedynViewer.renderer.getContext() && treedynViewer.state.frames > 0")
+    no_console_errors(driver)
 
 
 def canvas_png(driver) -> bytes:
@@ -632,6 +650,10 @@ def set_slider(driver, value):
                           "s.dispatchEvent(new Event('input', {bubbles: true}));", str(value))
 
 
+def changed(a, b) -> float:
+    return float(np.any(a != b, axis=2).mean())
+
+
 def test_browser_arm7(browser, tmp_path):
     from selenium.webdriver.common.by import By
 
@@ -639,49 +661,102 @@ def test_browser_arm7(browser, tmp_path):
     out = tmp_path / "arm7.html"
     assert write_html(model, sine_traj(model, 5.0, 200.0), str(out)) == []
     open_page(browser, out)
-    # it plays on its own, in real time
-    t0 = browser.execute_script("return treedynViewer.state.time")
-    time.sleep(0.4)
-    t1 = browser.execute_script("return treedynViewer.state.time")
-    assert 0.1 < t1 - t0 < 2.0
+    assert browser.execute_script("return treedynViewer.state.webgl2") is True
+    # it plays on its own, in real time, and at the chosen speed
+    # simulated time follows the frames' clock (state.lastMs), whatever the frame rate, which
+    # SwiftShader keeps low
+    def advance(speed):
+        t0, m0 = browser.execute_script("return [treedynViewer.state.time, treedynViewer.state.lastMs]")
+        for _ in range(200):
+            time.sleep(0.05)
+            t1, m1 = browser.execute_script("return [treedynViewer.state.time, treedynViewer.state.lastMs]")
+            if m1 > m0 and m0 > 0 and t1 > t0:
+                return (t1 - t0) / ((m1 - m0) / 1000)
+        raise AssertionError("the replay did not play")
+
+    assert advance(1) == pytest.approx(1.0, rel=1e-3)
+    browser.execute_script("var s = document.getElementById('speed'); s.value = '0.25';"
+                           "s.dispatchEvent(new Event('change'));")
+    assert advance(0.25) == pytest.approx(0.25, rel=1e-3)
     play = browser.find_element(By.ID, "play")
     assert play.text == "Pause"
     play.click()
     assert play.text == "Play"
     assert browser.execute_script("return treedynViewer.state.playing") is False
+    browser.execute_script("var s = document.getElementById('speed'); s.value = '4';"
+                           "s.dispatchEvent(new Event('change'));")
+    assert browser.execute_script("return treedynViewer.state.speed") == 4
 
     set_slider(browser, 0.5)
     assert browser.find_element(By.ID, "time-label").text.startswith("0.500")
     first = pixels(canvas_png(browser))
     assert first.shape[0] > 300 and first.shape[1] > 600
-    colours = np.unique(first.reshape(-1, 3), axis=0)
-    assert len(colours) > 20  # background, grid, shaded links
+    assert len(np.unique(first.reshape(-1, 3), axis=0)) > 50  # background, grid, shaded links
     # the arm's blue links are there
     assert np.any((first[:, :, 2].astype(int) - first[:, :, 0] > 60) & (first[:, :, 2] > 100))
-
+    # the sun casts shadows: without them, the pixels that change all get lighter
+    sun = "treedynViewer.scene.children.find(function (o) { return o.type === 'DirectionalLight'; })"
+    browser.execute_script(sun + ".castShadow = false; treedynViewer.render()")
+    unshadowed = pixels(canvas_png(browser))
+    browser.execute_script(sun + ".castShadow = true; treedynViewer.render()")
+    assert changed(pixels(canvas_png(browser)), first) < 0.001
+    diff = np.any(unshadowed != first, axis=2)
+    assert diff.mean() > 0.002
+    assert unshadowed[diff].astype(int).sum() > first[diff].astype(int).sum()
     set_slider(browser, 3.2)
     assert browser.find_element(By.ID, "time-label").text.startswith("3.200")
     second = pixels(canvas_png(browser))
-    changed = np.any(first != second, axis=2).mean()
-    assert changed > 0.002, changed
-    # and back: the same picture again
-    set_slider(browser, 0.5)
-    assert np.any(pixels(canvas_png(browser)) != first, axis=2).mean() < 0.001
+    assert changed(first, second) > 0.002
+    set_slider(browser, 0.5)  # and back: the same picture again
+    assert changed(pixels(canvas_png(browser)), first) < 0.001
 
     # the stick-figure toggle and an orbit drag change the picture; no errors on the way
     browser.find_element(By.ID, "stick").click()
-    with_stick = browser.execute_script("return document.getElementById('canvas').toDataURL()")
+    with_stick = pixels(canvas_png(browser))
     browser.find_element(By.ID, "stick").click()
-    without = browser.execute_script("return document.getElementById('canvas').toDataURL()")
-    assert with_stick != without
+    assert changed(with_stick, first) > 0.0005
     from selenium.webdriver.common.action_chains import ActionChains
 
     canvas = browser.find_element(By.ID, "canvas")
     ActionChains(browser).move_to_element(canvas).click_and_hold().move_by_offset(80, 30).release().perform()
     time.sleep(0.1)
-    assert browser.execute_script("return document.getElementById('canvas').toDataURL()") != without
-    severe = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
-    assert severe == [], severe
+    assert changed(pixels(canvas_png(browser)), first) > 0.01
+    no_console_errors(browser)
+
+
+WALL_AND_BAR = """<robot name="probe">
+  <material name="blue"><color rgba="0 0 1 1"/></material>
+  <material name="red"><color rgba="1 0 0 1"/></material>
+  <link name="wall"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0 0 0.5"/><geometry><box size="0.1 1 1"/></geometry><material name="blue"/></visual></link>
+  <joint name="j" type="revolute"><parent link="wall"/><child link="bar"/><origin xyz="0 0 0.3"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <link name="bar"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><geometry><box size="2 0.2 0.2"/></geometry><material name="red"/></visual></link>
+</robot>"""
+
+
+def test_browser_depth_correct_overlap(browser, tmp_path):
+    """A red bar through a blue wall, seen from +x: the bar's near half covers the wall, the
+    wall covers the bar's far half. Drawing either link whole over the other (a painter's order)
+    gets one of the two probes wrong; a depth buffer gets both right."""
+    model = td.Model.from_urdf(WALL_AND_BAR)
+    out = tmp_path / "probe.html"
+    assert write_html(model, Traj([0.0, 1.0], [[0.0], [0.0]]), str(out)) == []
+    open_page(browser, out)
+    browser.execute_script("treedynViewer.pause(); treedynViewer.setCamera([3, 0.4, 1.2], [0, 0, 0.3])")
+    img = pixels(canvas_png(browser)).astype(int)
+
+    def probe(p):
+        x, y, z = browser.execute_script("return treedynViewer.project(arguments[0])", p)
+        assert 0 < z < 1
+        return img[int(round(y)), int(round(x))]
+
+    near = probe([0.6, 0.0, 0.4])  # the top of the bar in front of the wall
+    far = probe([-0.6, 0.0, 0.4])  # the top of the bar behind the wall
+    assert near[0] > near[2] + 60, near  # red
+    assert far[2] > far[0] + 60, far  # blue: the wall
+    no_console_errors(browser)
 
 
 def _robots_dir() -> str | None:
@@ -693,25 +768,246 @@ def _robots_dir() -> str | None:
     return next((c for c in cands if os.path.isdir(c)), None)
 
 
-def test_browser_ur5_meshes(browser, tmp_path):
+def _robot(*rel) -> str:
     robots = _robots_dir()
-    urdf = os.path.join(robots or "", "ur_description", "urdf", "ur5_robot.urdf")
-    if robots is None or not os.path.exists(urdf):
-        pytest.skip("example-robot-data's ur5 not installed")
-    model = td.Model.from_urdf(urdf)
-    out = tmp_path / "ur5.html"
-    warnings = write_html(model, sine_traj(model, 2.0, 100.0), str(out))
-    assert [w for w in warnings if "decimated" not in w] == []  # every DAE mesh loaded
+    path = os.path.join(robots or "", *rel)
+    if robots is None or not os.path.exists(path):
+        pytest.skip(f"example-robot-data's {rel[-1]} not installed")
+    return path
+
+
+def test_browser_tiago_meshes(browser, tmp_path):
+    model = td.Model.from_urdf(_robot("tiago_description", "robots", "tiago.urdf"))
+    out = tmp_path / "tiago.html"
+    warnings = write_html(model, sine_traj(model, 2.0, 100.0, amp=0.4), str(out))
+    assert warnings == []  # every mesh loaded, at full resolution
     data = page_data(out)
-    assert {link["name"] for link in data["links"]} >= {"base_link", "shoulder_link", "wrist_3_link"}
     assert not any(link["fallback"] for link in data["links"])
-    assert n_triangles(data) <= 30000
+    assert {"torso_lift_link", "base_link", "head_2_link"} <= {link["name"] for link in data["links"]}
+    tris = n_triangles(data)
+    assert tris > 50000
     open_page(browser, out)
     browser.execute_script("treedynViewer.pause()")
-    set_slider(browser, 1.0)
-    img = pixels(canvas_png(browser))
-    assert len(np.unique(img.reshape(-1, 3), axis=0)) > 20
-    drawn = browser.execute_script("return treedynViewer.state.drawn")
-    assert drawn > 3000  # mesh triangles on screen
-    severe = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
-    assert severe == [], severe
+    set_slider(browser, 0.2)
+    a = pixels(canvas_png(browser))
+    assert len(np.unique(a.reshape(-1, 3), axis=0)) > 50
+    assert browser.execute_script("return treedynViewer.state.drawn") >= tris  # the scene, shadows aside
+    set_slider(browser, 1.4)
+    assert changed(pixels(canvas_png(browser)), a) > 0.002
+    no_console_errors(browser)
+
+
+def walking_traj(model, distance=4.0, duration=2.0, rate=100.0):
+    """A floating base that travels ``distance`` along x while the joints swing."""
+    tr = sine_traj(model, duration, rate, amp=0.3)
+    q = tr.q
+    q[:, :7] = model.neutral()[:7]
+    q[:, 0] = distance * tr.t / duration
+    q[:, 2] += 0.4
+    return Traj(tr.t, q)
+
+
+def test_browser_floating_quadruped_follow(browser, tmp_path):
+    model = td.Model.from_urdf(_robot("solo_description", "robots", "solo12.urdf"), floating_base=True)
+    out = tmp_path / "solo.html"
+    traj = walking_traj(model)
+    assert write_html(model, traj, str(out)) == []
+    data = page_data(out)
+    assert data["moving"] is True and data["stick"]["names"][data["base"]] == "base_link"
+    open_page(browser, out)
+    browser.execute_script("treedynViewer.pause()")
+    assert browser.execute_script("return treedynViewer.state.follow") is True
+    set_slider(browser, 0.0)
+
+    def base_px():
+        k = int(np.argmin(np.abs(np.array(data["times"]) - browser.execute_script("return treedynViewer.state.time"))))
+        pts = np.frombuffer(base64.b64decode(data["stick"]["points"]), dtype="<f4").reshape(len(data["times"]), -1, 3)
+        return browser.execute_script("return treedynViewer.project(arguments[0])", pts[k, data["base"]].tolist())
+
+    start = base_px()
+    img0 = pixels(canvas_png(browser))
+    set_slider(browser, 2.0)
+    followed = base_px()
+    # followed: the base stays where it was on the screen, 4 m further on
+    assert math.hypot(followed[0] - start[0], followed[1] - start[1]) < 5, (start, followed)
+    img_follow = pixels(canvas_png(browser))
+    assert changed(img_follow, img0) > 0.002  # the grid moved under it, the legs swung
+    # without following, the camera stays and the robot walks off to another place on the screen
+    browser.find_element("id", "follow").click()
+    assert browser.execute_script("return treedynViewer.state.follow") is False
+    set_slider(browser, 0.0)
+    browser.find_element("id", "reset").click()
+    start = base_px()
+    set_slider(browser, 2.0)
+    moved = base_px()
+    assert math.hypot(moved[0] - start[0], moved[1] - start[1]) > 100, (start, moved)
+    assert changed(pixels(canvas_png(browser)), img_follow) > 0.002
+    no_console_errors(browser)
+
+
+def test_browser_mjcf_model(browser, tmp_path):
+    model = td.load("humanoid")  # the bundled MJCF humanoid
+    assert model.source_format == "mjcf"
+    out = tmp_path / "mjcf.html"
+    assert write_html(model, walking_traj(model, 1.0, 1.0), str(out)) == []
+    data = page_data(out)
+    kinds = [p["kind"] for p in data["parts"]]
+    assert kinds.count("capsule") == 10 and kinds.count("sphere") == 3  # its 13 geoms
+    open_page(browser, out)
+    browser.execute_script("treedynViewer.pause()")
+    assert browser.execute_script("return treedynViewer.state.meshes") is True
+    set_slider(browser, 0.1)
+    a = pixels(canvas_png(browser))
+    set_slider(browser, 0.9)
+    assert changed(pixels(canvas_png(browser)), a) > 0.0005
+    no_console_errors(browser)
+
+
+class ContactTraj(Traj):
+    def __init__(self, t, q, points, forces, ground):
+        super().__init__(t, q)
+        self.contact_points = points
+        self.contact_forces = forces
+        self.ground = ground
+
+
+def contact_traj(model, n=101):
+    t = np.linspace(0.0, 1.0, n)
+    q = np.tile(model.neutral(), (n, 1))
+    pts = np.zeros((n, 2, 3))
+    pts[:, 0] = [0.3, 0.0, -0.05]
+    pts[:, 1] = [-0.3, 0.0, -0.05]
+    frc = np.zeros((n, 2, 3))
+    frc[:, 0, 2] = 50 * (1 + np.sin(2 * np.pi * t))  # the first one pushes up, varying
+    frc[n // 2:, 1, 2] = 20.0  # the second one only in the second half
+    return ContactTraj(t, q, pts, frc, (-0.05, 0.8, 0.0))
+
+
+def test_write_html_contacts_ground_and_com(tmp_path):
+    model = td.load("arm7")
+    out = tmp_path / "c.html"
+    tr = contact_traj(model)
+    assert write_html(model, tr, str(out), max_fps=200) == []  # all 101 samples
+    data = page_data(out)
+    assert data["ground"] == {"height": -0.05}
+    c = data["contacts"]
+    assert c["n"] == 2
+    frc = np.frombuffer(base64.b64decode(c["forces"]), dtype="<f4").reshape(-1, 2, 3)
+    np.testing.assert_allclose(frc, tr.contact_forces, rtol=1e-6)
+    # the CoM at each embedded sample is the model's
+    com = np.frombuffer(base64.b64decode(data["com"]), dtype="<f4").reshape(-1, 3)
+    np.testing.assert_allclose(com[7], model.center_of_mass(tr.q[7]), atol=1e-6)
+    # without the fields: no contacts, no ground
+    write_html(model, Traj(tr.t, tr.q), str(out))
+    assert page_data(out)["contacts"] is None and page_data(out)["ground"] is None
+    # bad shapes are named
+    bad = ContactTraj(tr.t, tr.q, tr.contact_points[:, :, :2], tr.contact_forces, None)
+    with pytest.raises(ValueError, match="contact_points"):
+        write_html(model, bad, str(out))
+
+
+def test_browser_contacts_and_offline(browser, tmp_path):
+    """Contact arrows appear with their forces; and the page works with the network off (and fetches nothing)."""
+    model = td.load("arm7")
+    out = tmp_path / "c.html"
+    write_html(model, contact_traj(model), str(out))
+    browser.execute_cdp_cmd("Network.enable", {})
+    browser.execute_cdp_cmd("Network.emulateNetworkConditions",
+                            {"offline": True, "latency": 0, "downloadThroughput": 0, "uploadThroughput": 0})
+    try:
+        open_page(browser, out)
+        assert browser.execute_script("return performance.getEntriesByType('resource').length") == 0
+        browser.execute_script("treedynViewer.pause()")
+        visible = "return treedynViewer.scene.children.filter(function (o) { return o.type === 'Group'; })" \
+                  ".reduce(function (n, g) { return n + g.children.filter(function (c) {" \
+                  " return c.type === 'ArrowHelper' && c.visible; }).length; }, 0)"
+        set_slider(browser, 0.2)
+        assert browser.execute_script(visible) == 1
+        a = pixels(canvas_png(browser)).astype(int)
+        set_slider(browser, 0.8)
+        assert browser.execute_script(visible) == 2
+        b = pixels(canvas_png(browser)).astype(int)
+        orange = lambda im: ((im[:, :, 0] > 180) & (im[:, :, 1] > 80) & (im[:, :, 1] < 160) & (im[:, :, 2] < 60)).sum()  # noqa: E731
+        assert orange(a) > 20 and orange(b) > 5  # 97 N, then 2.4 N and 20 N (half the robot's size per 100 N)
+        assert changed(a, b) > 0.0005
+        z = browser.execute_script("return treedynViewer.scene.children.find(function (o) {"
+                                   " return o.type === 'GridHelper'; }).position.z")
+        assert z == pytest.approx(-0.05)
+        no_console_errors(browser)
+    finally:
+        browser.execute_cdp_cmd("Network.emulateNetworkConditions",
+                                {"offline": False, "latency": 0, "downloadThroughput": -1, "uploadThroughput": -1})
+
+
+# --------------------------------------------------------------------------- MJCF geoms
+
+def _gym_xml(name: str) -> str:
+    gym = pytest.importorskip("gymnasium")
+    path = os.path.join(os.path.dirname(gym.__file__), "envs", "mujoco", "assets", name)
+    if not os.path.exists(path):
+        pytest.skip(f"gymnasium's {name} not installed")
+    return path
+
+
+@pytest.mark.parametrize("name", ["humanoid (bundled)", "ant.xml", "half_cheetah.xml", "hopper.xml", "walker2d.xml",
+                                  "pusher.xml", "reacher.xml", "swimmer.xml"])
+def test_mjcf_visuals_match_mujoco(name):
+    """The drawn geoms of MJCF models against MuJoCo's own: at a random configuration, each geom's
+    world placement (our body frame times parse_mjcf_visuals' origin) is MuJoCo's geom_xpos and
+    geom_xmat (the axis only for capsules and cylinders, whose roll is free), its size is
+    geom_size and its colour geom_rgba (its material's where that is the default grey)."""
+    mujoco = pytest.importorskip("mujoco")
+    import warnings as _w
+
+    if name.endswith("(bundled)"):
+        from treedyn import _core
+
+        text, path = _core.bundled_models()["humanoid"], None
+        mj = mujoco.MjModel.from_xml_string(text)
+    else:
+        path = _gym_xml(name)
+        text = open(path, encoding="utf-8").read()
+        mj = mujoco.MjModel.from_xml_path(path)
+    with _w.catch_warnings():
+        _w.simplefilter("ignore")
+        model = td.Model.from_mjcf(path or text)
+    rng = np.random.default_rng(7)
+    q = np.array(model.neutral(), dtype=float)
+    q += rng.uniform(-0.5, 0.5, q.shape)
+    q = np.asarray(model.normalize(q))
+    d = mujoco.MjData(mj)
+    d.qpos[:] = q
+    mujoco.mj_kinematics(mj, d)
+    warnings: list[str] = []
+    vis = replay.parse_mjcf_visuals(text, path, warnings)
+    assert warnings == []
+    frames = np.asarray(model.frame_placements(q))
+    names = list(model.frame_names)
+    # MuJoCo's drawn geoms, body by body in document order
+    want: dict[int, list[int]] = {}
+    for g in range(mj.ngeom):
+        if mj.geom_type[g] != mujoco.mjtGeom.mjGEOM_PLANE and mj.geom_group[g] <= 2:
+            want.setdefault(int(mj.geom_bodyid[g]), []).append(g)
+    assert sum(len(v) for v in vis.values()) == sum(len(v) for v in want.values()) > 0
+    for b, geoms in want.items():
+        body = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, b) or ("world" if b == 0 else f"body{b}")
+        ours = vis[body]
+        assert len(ours) == len(geoms), body
+        for v, g in zip(ours, geoms):
+            w = frames[names.index(body)] @ v.origin
+            np.testing.assert_allclose(w[:3, 3], d.geom_xpos[g], atol=1e-9, err_msg=f"{name} {body}")
+            xm = d.geom_xmat[g].reshape(3, 3)
+            kind = int(mj.geom_type[g])
+            if kind in (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER):
+                assert abs(abs(w[:3, 2] @ xm[:, 2]) - 1) < 1e-9, (name, body)
+                assert v.radius == pytest.approx(mj.geom_size[g][0]) and v.length == pytest.approx(2 * mj.geom_size[g][1])
+            elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+                assert v.radius == pytest.approx(mj.geom_size[g][0])
+            elif kind == mujoco.mjtGeom.mjGEOM_BOX:
+                np.testing.assert_allclose(w[:3, :3], xm, atol=1e-9)
+                np.testing.assert_allclose(v.size, 2 * mj.geom_size[g], rtol=1e-12)
+            # MuJoCo's visualiser: the material's colour unless the geom's own is not the default grey
+            rgba = mj.geom_rgba[g]
+            if mj.geom_matid[g] >= 0 and np.allclose(rgba, [0.5, 0.5, 0.5, 1.0]):
+                rgba = mj.mat_rgba[mj.geom_matid[g]]
+            np.testing.assert_allclose(v.rgba, np.clip(rgba, 0, 1), atol=1e-6, err_msg=f"{name} {body}")
