@@ -66,7 +66,7 @@ __all__ = [
 
 # the default triangle budget of a replay (all meshes, each use counted), measured in headless
 # Chromium on SwiftShader, the slowest WebGL there is (the README has the figures): 500k triangles
-# make a 12.6 MB file, 1.4 s a frame there, and keep talos (205k) and tiago (110k) whole
+# make a 12.6 MB file, 1.3 s a frame there, and keep talos (205k) and tiago (110k) whole
 MAX_TRIANGLES = 500_000
 
 DEFAULT_RGBA = (0.7, 0.7, 0.72, 1.0)
