@@ -12,7 +12,10 @@
 //!   [`aba_derivatives()`]) and the linearisation of one integrator step ([`linearize_step()`]),
 //! - rigid constraints (points, welds, closed loops, [`constraints`]): constrained dynamics
 //!   ([`constrained_dynamics()`]), impacts ([`impulse_dynamics()`]) and their analytical
-//!   derivatives ([`constrained_dynamics_derivatives()`]).
+//!   derivatives ([`constrained_dynamics_derivatives()`]),
+//! - the regressors of the joint torques ([`torque_regressor()`]) and energies
+//!   ([`kinetic_energy_regressor()`], [`potential_energy_regressor()`]) in the inertial parameters
+//!   ([`Model::inertial_parameters`]).
 //!
 //! Mimic joints (URDF `<mimic>`, MJCF equality joint couplings) are honoured by every algorithm
 //! when loaded with `mimic: true`: the model's coordinates are then the independent ones
@@ -62,6 +65,8 @@ pub use constraints::constrained_dynamics::constrained_dynamics;
 pub use constraints::constrained_dynamics_derivatives::{constrained_dynamics_derivatives, ConstraintDerivatives};
 pub use constraints::impulse_dynamics::impulse_dynamics;
 pub use constraints::{Constraint, ConstraintData, ConstraintKind, ProximalSettings};
+pub use algorithms::energy_regressor::{kinetic_energy_regressor, potential_energy_regressor};
+pub use algorithms::regressor::{torque_regressor, PARAMETERS_PER_BODY};
 pub use algorithms::energy::{center_of_mass, kinetic_energy, mechanical_energy, momentum, potential_energy};
 pub use algorithms::forward_dynamics::forward_dynamics_crba;
 pub use algorithms::jacobian::{body_jacobian, frame_jacobian, ReferenceFrame};

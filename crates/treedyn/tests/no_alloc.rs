@@ -84,6 +84,9 @@ fn algorithms_do_not_allocate() {
             mechanical_energy(&model, data, &q, &v).unwrap();
             center_of_mass(&model, data, &q).unwrap();
             momentum(&model, data, &q, &v).unwrap();
+            torque_regressor(&model, data, &q, &v, &a).unwrap();
+            kinetic_energy_regressor(&model, data, &q, &v).unwrap();
+            potential_energy_regressor(&model, data, &q).unwrap();
             rnea_derivatives(&model, data, &q, &v, &a, Some(&f_ext)).unwrap();
             aba_derivatives(&model, data, &q, &v, &a, Some(&f_ext)).unwrap();
             gravity_derivatives(&model, data, &q).unwrap();

@@ -12,7 +12,7 @@ use crate::model::Model;
 use crate::spatial::{Force, Motion, Vec3};
 
 /// The placements (and with `v` the body velocities) of the bodies at the model's (q, v).
-fn kinematics(model: &Model, data: &mut Data, q: &[f64], v: Option<&[f64]>) {
+pub(crate) fn kinematics(model: &Model, data: &mut Data, q: &[f64], v: Option<&[f64]>) {
     match (model.coupling.as_deref(), v) {
         (None, Some(v)) => velocity_pass(model, data, q, v),
         (None, None) => forward_kinematics_unchecked(model, data, q),

@@ -89,6 +89,18 @@ pub struct Data {
     /// `B = ∂x⁺/∂τ` of one integrator step (2nv × nv, row-major), written by
     /// [`crate::linearize_step()`] (allocated with `step_a`).
     pub step_b: Vec<f64>,
+    /// The joint-torque regressor Y (nv × 10·(n_bodies − 1), row-major), written by
+    /// [`crate::torque_regressor()`] (allocated by its first call).
+    pub regressor: Vec<f64>,
+    /// The tree's regressor of a model with mimic joints (nv_tree × 10·(n_bodies − 1); allocated
+    /// by the first call).
+    pub(crate) regressor_tree: Vec<f64>,
+    /// The kinetic-energy regressor (10·(n_bodies − 1)), written by
+    /// [`crate::kinetic_energy_regressor()`] (allocated by its first call).
+    pub kinetic_regressor: Vec<f64>,
+    /// The potential-energy regressor (10·(n_bodies − 1)), written by
+    /// [`crate::potential_energy_regressor()`] (allocated by its first call).
+    pub potential_regressor: Vec<f64>,
     /// Scratch of the RNEA derivatives.
     pub(crate) deriv: crate::derivatives::rnea_derivatives::DerivativeWork,
     /// The LTDL factors of M on the packed λ chains (written by `forward_dynamics_crba` and
@@ -233,6 +245,10 @@ impl Data {
             ddq_dv: vec![0.0; nv * nv],
             step_a: Vec::new(),
             step_b: Vec::new(),
+            regressor: Vec::new(),
+            regressor_tree: Vec::new(),
+            kinetic_regressor: Vec::new(),
+            potential_regressor: Vec::new(),
             deriv: crate::derivatives::rnea_derivatives::DerivativeWork::new(model),
             minv_work: crate::algorithms::minv::MinvWork::new(model),
             deriv_rows: Vec::with_capacity(model.nv_tree),

@@ -930,6 +930,22 @@ impl Inertia {
         }
         Inertia { mass: self.mass, h: k, i_o }
     }
+    /// The ten inertial parameters `[m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz]`
+    /// (kg, kg·m, kg·m²), the rotational inertia about the frame's origin (Pinocchio's
+    /// `toDynamicParameters` order): the layout of [`crate::torque_regressor()`]'s columns.
+    pub fn to_parameters(&self) -> [f64; 10] {
+        let (h, i) = (&self.h.0, &self.i_o.0);
+        [self.mass, h[0], h[1], h[2], i[0][0], i[0][1], i[1][1], i[0][2], i[1][2], i[2][2]]
+    }
+    /// The inertia of ten parameters in the order of [`Inertia::to_parameters`] (any values: no
+    /// physical-consistency check).
+    pub fn from_parameters(p: &[f64; 10]) -> Inertia {
+        Inertia {
+            mass: p[0],
+            h: Vec3([p[1], p[2], p[3]]),
+            i_o: Mat3([[p[4], p[5], p[7]], [p[5], p[6], p[8]], [p[7], p[8], p[9]]]),
+        }
+    }
     /// The dense 6×6 matrix (for tests and dense algorithms).
     pub fn matrix(&self) -> Mat6 {
         let mut m = Mat6::ZERO;

@@ -1,0 +1,164 @@
+//! The joint-torque regressor: inverse dynamics is linear in the inertial parameters,
+//! `τ = Y(q, v, a) π + armature · a`.
+//!
+//! Each moving body i has ten parameters `π_i = [m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz,
+//! I_yz, I_zz]` (mass, first moment of mass, rotational inertia about the body frame's origin, in
+//! the body frame: [`crate::Inertia::to_parameters`]); π stacks them in body order (bodies
+//! 1..n_bodies), so Y is nv × 10·(n_bodies − 1) with one block of ten columns per body.
+//!
+//! Forward pass (RNEA's): body velocities `V_i = X_up[i]⁻¹ V_p(i) + S_i q̇_i` and accelerations
+//! `A_i = X_up[i]⁻¹ A_p(i) + S_i q̈_i + V_i × S_i q̇_i` with `A_0 = −g`.
+//! Body regressor: the body wrench `F_i = I_i A_i + V_i ×* I_i V_i` is linear in π_i,
+//! `F_i = Y_b(V_i, A_i) π_i` (6 × 10, below).
+//! Backward pass: the wrench of body i reaches every joint j on its path to the root as
+//! `jX_i* F_i`, so the rows of joint j in body i's block are `S_jᵀ jX_i* Y_b`.
+//!
+//! The armature (rotor inertia, a joint property, not a body's) is not in π: `Y π = τ −
+//! armature · a`, equal to [`crate::rnea()`] when the armature is zero. External wrenches have no
+//! part in it. With mimic joints, `Y = Gᵀ Y_tree` on the tree at `(G q + o, G v, G a)`
+//! ([`crate::model::mimic`]).
+
+use crate::error::{finite_result, Result};
+use crate::model::data::Data;
+use crate::model::Model;
+use crate::spatial::{Force, Motion, Vec3};
+
+/// Number of inertial parameters per moving body.
+pub const PARAMETERS_PER_BODY: usize = 10;
+
+/// The joint-torque regressor Y (nv × 10·(n_bodies − 1), row-major) at q (nq), v (nv), a (nv):
+/// `Y π = rnea(q, v, a) − armature · a` for π = [`Model::inertial_parameters`]. Result in
+/// `data.regressor` (allocated by the first call); leaves body velocities and accelerations
+/// (gravity included) in `data.v`, `data.a` (the tree's for a model with mimic joints).
+pub fn torque_regressor<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], a: &[f64]) -> Result<&'d [f64]> {
+    model.check_dynamics_args(q, v, "a", a, None)?;
+    let cols = PARAMETERS_PER_BODY * (model.n_bodies() - 1);
+    if data.regressor.len() != model.nv * cols {
+        data.regressor = vec![0.0; model.nv * cols];
+    }
+    match model.coupling.as_deref() {
+        None => {
+            let mut y = std::mem::take(&mut data.regressor);
+            regressor_pass(model, data, q, v, a, &mut y);
+            data.regressor = y;
+        }
+        Some(c) => {
+            let mut yt = std::mem::take(&mut data.regressor_tree);
+            if yt.len() != model.nv_tree * cols {
+                yt = vec![0.0; model.nv_tree * cols];
+            }
+            data.on_tree(|d, t| {
+                c.tree_configuration(q, &mut t.q);
+                c.tree_velocity(v, &mut t.v);
+                c.tree_velocity(a, &mut t.a);
+                regressor_pass(model, d, &t.q, &t.v, &t.a, &mut yt);
+            });
+            // Y = Gᵀ Y_tree: row t of the tree's goes, scaled, to the row of the coordinate it follows
+            let y = &mut data.regressor;
+            y.fill(0.0);
+            for (t, row) in yt.chunks_exact(cols).enumerate() {
+                let (r, g) = (c.v_source[t], c.v_scale[t]);
+                for (o, x) in y[r * cols..(r + 1) * cols].iter_mut().zip(row) {
+                    *o += g * x;
+                }
+            }
+            data.regressor_tree = yt;
+        }
+    }
+    finite_result("regressor", &data.regressor)
+}
+
+/// The ten columns of the body regressor `Y_b(V, A)` (`F = I A + V ×* I V = Y_b π_b`), as forces.
+/// With `V = [ω; v]`, `A = [ω̇; a]` and `α = a + ω × v` (the origin's classical acceleration):
+/// mass `[0; α]`; first moment h (column k: `e_k`) `[e_k × α; ω̇ × e_k + ω × (ω × e_k)]`;
+/// rotational inertia `[L(ω̇) + ω × L(ω); 0]` with `I x = L(x) [I_xx, I_xy, I_yy, I_xz, I_yz, I_zz]`.
+#[inline(always)]
+pub(crate) fn body_regressor(vel: &Motion, acc: &Motion) -> [Force; PARAMETERS_PER_BODY] {
+    let (w, dw) = (vel.w, acc.w);
+    let alpha = acc.v + w.cross(&vel.v);
+    let e = [Vec3([1.0, 0.0, 0.0]), Vec3([0.0, 1.0, 0.0]), Vec3([0.0, 0.0, 1.0])];
+    let h = |k: usize| Force { n: e[k].cross(&alpha), f: dw.cross(&e[k]) + w.cross(&w.cross(&e[k])) };
+    // I x for the unit entries of the symmetric I (order xx, xy, yy, xz, yz, zz)
+    let l = |x: &Vec3, k: usize| -> Vec3 {
+        let x = x.0;
+        Vec3(match k {
+            0 => [x[0], 0.0, 0.0],
+            1 => [x[1], x[0], 0.0],
+            2 => [0.0, x[1], 0.0],
+            3 => [x[2], 0.0, x[0]],
+            4 => [0.0, x[2], x[1]],
+            _ => [0.0, 0.0, x[2]],
+        })
+    };
+    let rot = |k: usize| Force { n: l(&dw, k) + w.cross(&l(&w, k)), f: Vec3::ZERO };
+    [Force { n: Vec3::ZERO, f: alpha }, h(0), h(1), h(2), rot(0), rot(1), rot(2), rot(3), rot(4), rot(5)]
+}
+
+/// The passes on the tree (q: nq_tree, v and a: nv_tree, unchecked) into `y` (nv_tree × 10·(n_bodies −
+/// 1), row-major; every entry written).
+fn regressor_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f64], y: &mut [f64]) {
+    let nb = model.n_bodies();
+    let cols = PARAMETERS_PER_BODY * (nb - 1);
+    crate::simd::trig::joint_sin_cos(model, q, &mut data.sin_q, &mut data.cos_q);
+    data.v[0] = Motion::ZERO;
+    data.a[0] = Motion { w: Vec3::ZERO, v: -model.gravity };
+    // forward pass: body velocities V_i and accelerations A_i (gravity as A_0 = −g)
+    for i in 1..nb {
+        let j = &model.joints[i];
+        let p = model.parent[i];
+        let (iv, nv) = (j.idx_v, j.nv());
+        data.set_x_up(model, i, q);
+        let x = data.x_up[i];
+        let vj = j.model.motion(&v[iv..iv + nv]);
+        data.v[i] = x.inv_act_motion_kind(&data.v[p], j.up_rotation) + vj;
+        data.a[i] = x.inv_act_motion_kind(&data.a[p], j.up_rotation) + data.v[i].cross(&vj) + j.model.motion(&a[iv..iv + nv]);
+    }
+    // backward pass: body i's regressor Y_b carried to each joint k on its path to the root, rows S_kᵀ kX_i* Y_b
+    y.fill(0.0);
+    let mut s = [0.0; 6];
+    for i in 1..nb {
+        let mut yb = body_regressor(&data.v[i], &data.a[i]);
+        let col = PARAMETERS_PER_BODY * (i - 1);
+        let mut k = i;
+        loop {
+            let jk = &model.joints[k];
+            let (iv, nvk) = (jk.idx_v, jk.nv());
+            for (c, f) in yb.iter().enumerate() {
+                jk.model.s_transpose_force(f, &mut s[..nvk]);
+                for r in 0..nvk {
+                    y[(iv + r) * cols + col + c] = s[r];
+                }
+            }
+            let p = model.parent[k];
+            if p == 0 {
+                break;
+            }
+            for f in yb.iter_mut() {
+                *f = data.x_up[k].act_force_kind(f, jk.up_rotation);
+            }
+            k = p;
+        }
+    }
+}
+
+impl Model {
+    /// The inertial parameters π (10·(n_bodies − 1)): per moving body, in body order, `[m, m c_x,
+    /// m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz]` in its body frame, the rotational inertia
+    /// about the frame's origin (merged fixed links included); the columns of
+    /// [`crate::torque_regressor()`].
+    pub fn inertial_parameters(&self) -> Vec<f64> {
+        self.inertias[1..].iter().flat_map(|i| i.to_parameters()).collect()
+    }
+    /// Sets the moving bodies' inertias from π (10·(n_bodies − 1), the layout of
+    /// [`Model::inertial_parameters`]). Values must be finite; they are not checked for physical
+    /// consistency (a fitted π need not be: `treedyn.identification.physical_consistency` says),
+    /// and the links' own inertias in [`crate::Frame::inertia`] are left as loaded. The root's
+    /// (body 0's) inertia is unchanged.
+    pub fn set_inertial_parameters(&mut self, pi: &[f64]) -> Result<()> {
+        crate::error::check_vec("pi", pi, PARAMETERS_PER_BODY * (self.n_bodies() - 1))?;
+        for (inertia, p) in self.inertias[1..].iter_mut().zip(pi.chunks_exact(PARAMETERS_PER_BODY)) {
+            *inertia = crate::spatial::Inertia::from_parameters(p.try_into().expect("ten parameters"));
+        }
+        Ok(())
+    }
+}
