@@ -18,6 +18,7 @@ mod errors;
 mod io;
 mod model;
 mod prelude;
+mod regressor;
 mod rollout;
 mod simulation;
 mod spatial;
