@@ -19,6 +19,8 @@ $(STAMP): pyproject.toml
 	# exact versions, as the test lists every file of these packages
 	$(PY) -m pip install --quiet "mujoco-core==4.1.0"
 	$(PY) -m pip install --quiet --no-deps "mujoco==4.1.0" "gymnasium==1.4.0" "dm_control==1.0.53"
+	# treedyn.identification (scipy.linalg.qr with pivoting) and its tests
+	$(PY) -m pip install --quiet "scipy==1.17.1"
 	touch $@
 
 venv: $(STAMP)

@@ -1,5 +1,5 @@
-"""The ``treedyn`` command line: ``info``, ``check``, ``simulate``, ``rollout`` and ``inverse-dynamics``, on a URDF
-or MJCF file or a bundled model."""
+"""The ``treedyn`` command line: ``info``, ``check``, ``simulate``, ``rollout``, ``inverse-dynamics`` and
+``identify``, on a URDF or MJCF file or a bundled model."""
 
 from __future__ import annotations
 
@@ -237,6 +237,57 @@ def cmd_check(args) -> int:
     return 1 if failed else 0
 
 
+# --- identify (treedyn.identification) ---------------------------------------------------------
+
+
+def cmd_identify(args) -> int:
+    import os
+
+    from . import identification as ident
+    from .simulation import read_arrays
+
+    model = _load(args)
+    arr = read_arrays(args.data)
+    for key in ("t", "q", "tau"):
+        if key not in arr:
+            raise ValueError(f"'{args.data}' has no array '{key}' (needed: t (N,), q (N, nq), tau (N, nv); v and a optional)")
+    t, q, tau = (np.asarray(arr[k], dtype=float) for k in ("t", "q", "tau"))
+    if "v" in arr and "a" in arr:
+        v, a, how = np.asarray(arr["v"], dtype=float), np.asarray(arr["a"], dtype=float), "the file's v and a"
+        keep = slice(None)
+    else:
+        v, a = model.differentiate_trajectory(t, q)
+        how = "v and a differentiated from q (first and last two samples left out)"
+        keep = slice(2, -2) if len(t) > 8 else slice(None)
+    base = ident.base_parameters(model, seed=args.seed)
+    fit = ident.fit(model, q[keep], v[keep], a[keep], tau[keep], base=base)
+    stem = os.path.splitext(args.data)[0]
+    out = args.out or stem + "_identified.npz"
+    np.savez(out, pi=fit.pi, beta=fit.beta, beta_std=fit.std, base_names=np.array(base.names),
+             base_matrix=base.matrix, independent=base.independent, parameter_names=np.array(ident.parameter_names(model)),
+             prior=model.inertial_parameters(), residual_rms=fit.residual_rms)
+    print(f"{model.name}: {fit.n_samples} samples ({how}), {base.rank} base parameters of {fit.pi.size}")
+    print(f"  torque residual RMS {fit.residual_rms:.6g}; wrote {out}")
+    order = np.argsort(-np.abs(fit.beta))
+    for k in order[: args.show]:
+        print(f"  {fit.beta[k]:+.6g} ± {fit.confidence(3.0)[k]:.2g}  {base.names[k][:90]}")
+    if len(order) > args.show:
+        print(f"  ... ({len(order) - args.show} more in {out})")
+    if not fit.consistency.ok:
+        print("  not physically consistent:\n    " + "\n    ".join(fit.consistency.problems), file=sys.stderr)
+    if args.no_urdf:
+        return 0
+    urdf = args.urdf or stem + "_identified.urdf"
+    if model.urdf_xml is None:
+        print("treedyn identify: error: no URDF written: the model was not read from URDF", file=sys.stderr)
+        return 2
+    text = ident.urdf_with_parameters(model, fit.pi)  # (a ValueError names the body that a URDF cannot hold)
+    with open(urdf, "w") as f:
+        f.write(text)
+    print(f"  wrote {urdf}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="treedyn",
@@ -344,6 +395,23 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--use-velocities", action="store_true", help="use the file's v and a instead of differentiating q")
     p.add_argument("--armature", type=_numbers, help="rotor inertia per joint: one value or nv comma-separated")
     p.set_defaults(func=cmd_inverse_dynamics)
+
+    # --- identify (treedyn.identification)
+    p = sub.add_parser(
+        "identify",
+        help="fit inertial parameters to measured torques (npz with t, q, tau)",
+        description="Least-squares fit of the base inertial parameters to the torques of a run (npz with t (N,), "
+        "q (N, nq), tau (N, nv); v and a (N, nv) are differentiated from q when absent), completed into full "
+        "parameters from the model's own; writes them (npz) and the model's URDF with them.",
+    )
+    add_model_args(p)
+    p.add_argument("data", help="an .npz file with arrays t, q, tau (and optionally v, a)")
+    p.add_argument("--out", help="fitted parameters (.npz; default DATA_identified.npz)")
+    p.add_argument("--urdf", help="the URDF with the fitted parameters (default DATA_identified.urdf)")
+    p.add_argument("--no-urdf", action="store_true", help="write the parameters only")
+    p.add_argument("--show", type=int, default=12, help="base parameters printed (default 12, largest first)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random states that find the base parameters")
+    p.set_defaults(func=cmd_identify)
 
     args = parser.parse_args(argv)
     if getattr(args, "states", 1) < 1:

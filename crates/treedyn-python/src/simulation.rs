@@ -3,6 +3,9 @@
 
 use crate::prelude::*;
 
+/// Two (n, nv) arrays (v and a of a sampled trajectory).
+type Rows2<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
 /// A Python callable `f(t, q, v) -> tau` as a controller; a Python exception stops the run and is
 /// re-raised as is.
 pub(crate) struct PyController {
@@ -170,6 +173,17 @@ impl PyModel {
             .with_data(|m, d| treedyn::inverse_dynamics_trajectory(m, d, &tv, &qv, vv.as_deref(), av.as_deref()))
             .map_err(to_py)?;
         Ok(out2(py, &tau, n, nv))
+    }
+
+    /// v and a (n, nv) at the samples of a trajectory t (n,), q (n, nq), differentiated on the
+    /// manifold as `inverse_dynamics_trajectory` does (five-point Fornberg weights in the tangent
+    /// space of each sample: 4th-order v, 3rd-order a; one-sided windows at the ends).
+    fn differentiate_trajectory<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>, q: &Bound<'py, PyAny>) -> PyResult<Rows2<'py>> {
+        let tv = in1_any(t, "t")?;
+        let n = tv.len();
+        let qv = in_rows(q, "q", n, self.model.nq, "one row per time in t")?;
+        let r = treedyn::Reference::new(&self.model, &tv, &qv, None, None).map_err(to_py)?;
+        Ok((out2(py, r.velocities(), n, self.model.nv), out2(py, r.accelerations(), n, self.model.nv)))
     }
 
     /// Runs a simulation (see `treedyn.simulate`, which wraps this): returns a dict of arrays t,

@@ -57,6 +57,14 @@ impl Reference {
         };
         Ok(Reference { t: t.to_vec(), q: q.to_vec(), v, a, nq, nv, tmp: vec![0.0; nv] })
     }
+    /// The velocities at the samples (n × nv, row-major): as given, or differentiated from q.
+    pub fn velocities(&self) -> &[f64] {
+        &self.v
+    }
+    /// The accelerations at the samples (n × nv, row-major): as given, or differentiated.
+    pub fn accelerations(&self) -> &[f64] {
+        &self.a
+    }
     /// Configuration size.
     pub fn nq(&self) -> usize {
         self.nq
