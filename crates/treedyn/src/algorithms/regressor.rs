@@ -29,7 +29,10 @@ pub const PARAMETERS_PER_BODY: usize = 10;
 /// The joint-torque regressor Y (nv × 10·(n_bodies − 1), row-major) at q (nq), v (nv), a (nv):
 /// `Y π = rnea(q, v, a) − armature · a` for π = [`Model::inertial_parameters`]. Result in
 /// `data.regressor` (allocated by the first call); leaves body velocities and accelerations
-/// (gravity included) in `data.v`, `data.a` (the tree's for a model with mimic joints).
+/// (gravity included) in `data.v`, `data.a` (the tree's for a model with mimic joints). The entries
+/// of a coordinate and a body it does not carry (a body off the coordinate's subtree) are
+/// structurally zero: set when the buffer is allocated and not written again, so a caller that
+/// writes into `data.regressor` must put those zeros back (as for `data.m`).
 pub fn torque_regressor<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], a: &[f64]) -> Result<&'d [f64]> {
     model.check_dynamics_args(q, v, "a", a, None)?;
     let cols = PARAMETERS_PER_BODY * (model.n_bodies() - 1);
@@ -95,7 +98,8 @@ pub(crate) fn body_regressor(vel: &Motion, acc: &Motion) -> [Force; PARAMETERS_P
 }
 
 /// The passes on the tree (q: nq_tree, v and a: nv_tree, unchecked) into `y` (nv_tree × 10·(n_bodies −
-/// 1), row-major; every entry written).
+/// 1), row-major): the entries of each coordinate and the bodies it carries are written, the others
+/// (structural zeros) are left as they are.
 fn regressor_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f64], y: &mut [f64]) {
     let nb = model.n_bodies();
     let cols = PARAMETERS_PER_BODY * (nb - 1);
@@ -114,7 +118,8 @@ fn regressor_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f64
         data.a[i] = x.inv_act_motion_kind(&data.a[p], j.up_rotation) + data.v[i].cross(&vj) + j.model.motion(&a[iv..iv + nv]);
     }
     // backward pass: body i's regressor Y_b carried to each joint k on its path to the root, rows S_kᵀ kX_i* Y_b
-    y.fill(0.0);
+    // (the other entries, coordinates outside the path of body i, are structurally zero: set when
+    // the buffer was allocated and never written)
     let mut s = [0.0; 6];
     for i in 1..nb {
         let mut yb = body_regressor(&data.v[i], &data.a[i]);

@@ -90,7 +90,9 @@ pub struct Data {
     /// [`crate::linearize_step()`] (allocated with `step_a`).
     pub step_b: Vec<f64>,
     /// The joint-torque regressor Y (nv × 10·(n_bodies − 1), row-major), written by
-    /// [`crate::torque_regressor()`] (allocated by its first call).
+    /// [`crate::torque_regressor()`] (allocated by its first call). Its structural zeros (a
+    /// coordinate and a body off its subtree) are set at allocation and not written again (see
+    /// `m`).
     pub regressor: Vec<f64>,
     /// The tree's regressor of a model with mimic joints (nv_tree × 10·(n_bodies − 1); allocated
     /// by the first call).
