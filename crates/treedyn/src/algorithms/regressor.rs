@@ -11,7 +11,9 @@
 //! Body regressor: the body wrench `F_i = I_i A_i + V_i ×* I_i V_i` is linear in π_i,
 //! `F_i = Y_b(V_i, A_i) π_i` (6 × 10, below).
 //! Backward pass: the wrench of body i reaches every joint j on its path to the root as
-//! `jX_i* F_i`, so the rows of joint j in body i's block are `S_jᵀ jX_i* Y_b`.
+//! `jX_i* F_i`, so the rows of joint j in body i's block are `S_jᵀ jX_i* Y_b`, taken as
+//! `(0X_j S_j)ᵀ (0X_i* Y_b)` in the world frame (each body's ten columns moved once, each
+//! coordinate's column once, then a 6-vector dot product per entry).
 //!
 //! The armature (rotor inertia, a joint property, not a body's) is not in π: `Y π = τ −
 //! armature · a`, equal to [`crate::rnea()`] when the armature is zero. External wrenches have no
@@ -29,7 +31,9 @@ pub const PARAMETERS_PER_BODY: usize = 10;
 /// The joint-torque regressor Y (nv × 10·(n_bodies − 1), row-major) at q (nq), v (nv), a (nv):
 /// `Y π = rnea(q, v, a) − armature · a` for π = [`Model::inertial_parameters`]. Result in
 /// `data.regressor` (allocated by the first call); leaves body velocities and accelerations
-/// (gravity included) in `data.v`, `data.a` (the tree's for a model with mimic joints). The entries
+/// (gravity included) in `data.v`, `data.a`, the world placements in `data.o_m` and the motion
+/// subspace columns in the world frame in `data.s_world` (the tree's for a model with mimic
+/// joints). The entries
 /// of a coordinate and a body it does not carry (a body off the coordinate's subtree) are
 /// structurally zero: set when the buffer is allocated and not written again, so a caller that
 /// writes into `data.regressor` must put those zeros back (as for `data.m`).
@@ -106,42 +110,42 @@ fn regressor_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f64
     crate::simd::trig::joint_sin_cos(model, q, &mut data.sin_q, &mut data.cos_q);
     data.v[0] = Motion::ZERO;
     data.a[0] = Motion { w: Vec3::ZERO, v: -model.gravity };
-    // forward pass: body velocities V_i and accelerations A_i (gravity as A_0 = −g)
+    // forward pass: body velocities V_i and accelerations A_i (gravity as A_0 = −g), the world
+    // placements and the motion subspace columns in the world frame
     for i in 1..nb {
         let j = &model.joints[i];
         let p = model.parent[i];
         let (iv, nv) = (j.idx_v, j.nv());
-        data.set_x_up(model, i, q);
-        let x = data.x_up[i];
+        let x = data.set_x_up(model, i, q);
         let vj = j.model.motion(&v[iv..iv + nv]);
         data.v[i] = x.inv_act_motion_kind(&data.v[p], j.up_rotation) + vj;
         data.a[i] = x.inv_act_motion_kind(&data.a[p], j.up_rotation) + data.v[i].cross(&vj) + j.model.motion(&a[iv..iv + nv]);
+        data.o_m[i] = if p == 0 { x } else { data.o_m[p].compose(&x) };
+        for c in 0..nv {
+            data.s_world[iv + c] = j.model.s_column_in(c, &data.o_m[i]);
+        }
     }
-    // backward pass: body i's regressor Y_b carried to each joint k on its path to the root, rows S_kᵀ kX_i* Y_b
-    // (the other entries, coordinates outside the path of body i, are structurally zero: set when
-    // the buffer was allocated and never written)
-    let mut s = [0.0; 6];
+    // backward pass: body i's regressor Y_b in the world frame, 0X_i* Y_b, and the rows of every
+    // coordinate k on its path to the root, S_kᵀ kX_i* Y_b = (0X_k S_k)ᵀ 0X_i* Y_b (the other
+    // entries, coordinates off the path of body i, are structurally zero: set when the buffer was
+    // allocated and never written)
     for i in 1..nb {
-        let mut yb = body_regressor(&data.v[i], &data.a[i]);
+        let yb = body_regressor(&data.v[i], &data.a[i]);
+        let o = &data.o_m[i];
+        let yw: [Force; PARAMETERS_PER_BODY] = std::array::from_fn(|c| o.act_force(&yb[c]));
         let col = PARAMETERS_PER_BODY * (i - 1);
-        let mut k = i;
+        let j = &model.joints[i];
+        let mut k = j.idx_v + j.nv() - 1;
         loop {
-            let jk = &model.joints[k];
-            let (iv, nvk) = (jk.idx_v, jk.nv());
-            for (c, f) in yb.iter().enumerate() {
-                jk.model.s_transpose_force(f, &mut s[..nvk]);
-                for r in 0..nvk {
-                    y[(iv + r) * cols + col + c] = s[r];
-                }
+            let sk = data.s_world[k];
+            let row = &mut y[k * cols + col..k * cols + col + PARAMETERS_PER_BODY];
+            for (r, f) in row.iter_mut().zip(&yw) {
+                *r = sk.dot(f);
             }
-            let p = model.parent[k];
-            if p == 0 {
+            k = model.parent_dof[k];
+            if k == crate::model::NO_PARENT {
                 break;
             }
-            for f in yb.iter_mut() {
-                *f = data.x_up[k].act_force_kind(f, jk.up_rotation);
-            }
-            k = p;
         }
     }
 }
