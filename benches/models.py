@@ -64,6 +64,15 @@ CONSTRAINT_ALGORITHMS = [
     ("constrained_dynamics_derivatives", "constrained dynamics derivatives (constraintDynamics + computeConstraintDynamicsDerivatives)"),
 ]
 
+# (key, label) of the regressor rows (every model): treedyn's torque_regressor and energy
+# regressors against Pinocchio's computeJointTorqueRegressor, computeKineticEnergyRegressor and
+# computePotentialEnergyRegressor
+REGRESSOR_ALGORITHMS = [
+    ("torque_regressor", "joint-torque regressor (computeJointTorqueRegressor)"),
+    ("kinetic_energy_regressor", "kinetic-energy regressor (computeKineticEnergyRegressor)"),
+    ("potential_energy_regressor", "potential-energy regressor (computePotentialEnergyRegressor)"),
+]
+
 # treedyn only: the derivatives by central finite differences of treedyn's own ABA (4·nv calls),
 # the reference for the analytical ones' speed-up
 FD_KEY = "aba_fd"

@@ -14,6 +14,9 @@ model.aba(q, v, tau)                    pin.aba(m, d, q, v, tau)
 model.bias_forces(q, v)                 pin.nonLinearEffects(m, d, q, v)
 model.coriolis_matrix(q, v)             pin.computeCoriolisMatrix(m, d, q, v)
 model.inverse_mass_matrix(q)            pin.computeMinverse(m, d, q) (upper triangle only)
+model.torque_regressor(q, v, a)         pin.computeJointTorqueRegressor(m, d, q, v, a)
+model.kinetic_energy_regressor(q, v)    pin.computeKineticEnergyRegressor(m, d, q, v)
+model.potential_energy_regressor(q)     pin.computePotentialEnergyRegressor(m, d, q)
 
 and, on the models of CONSTRAINT_SETS (models.py: solo12 and anymal with four point feet, talos_full
 with two welded feet; Pinocchio's RigidConstraintModels in LOCAL_WORLD_ALIGNED, ProximalSettings
@@ -45,7 +48,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from models import ALGORITHMS, CONSTRAINT_ALGORITHMS, CONSTRAINT_SETS, default_states_dir, load_pair, pin_forward_dynamics, pin_inverse_mass_matrix  # noqa: E402
+from models import ALGORITHMS, CONSTRAINT_ALGORITHMS, CONSTRAINT_SETS, REGRESSOR_ALGORITHMS, default_states_dir, load_pair, pin_forward_dynamics, pin_inverse_mass_matrix  # noqa: E402
 from states import import_treedyn  # noqa: E402
 
 
@@ -111,7 +114,7 @@ def rows(x: np.ndarray, n: int) -> list[np.ndarray]:
     return [np.ascontiguousarray(r) for r in x[:n]]
 
 
-def bench_model(h: dict, count: int, repeats: int, min_s: float) -> dict:
+def bench_model(h: dict, count: int, repeats: int, min_s: float, algs: list[str] | None = None) -> dict:
     import pinocchio as pin
 
     td, pm, pd = load(h)
@@ -172,10 +175,31 @@ def bench_model(h: dict, count: int, repeats: int, min_s: float) -> dict:
         cases["minv"] = cases["minv"][:2] + (lambda q: pin_inverse_mass_matrix(pin, pm, pd, q), cases["minv"][3])
         for key in ("rnea_derivatives", "aba_derivatives"):
             cases[key] = cases[key][:2] + (None, None)
+    # the regressors in the inertial parameters (every model)
+    cases.update({
+        "torque_regressor": (
+            td.torque_regressor, list(zip(tq, tv, ta)),
+            lambda q, v, a: pin.computeJointTorqueRegressor(pm, pd, q, v, a), list(zip(pq, pv, pa)),
+        ),
+        "kinetic_energy_regressor": (
+            td.kinetic_energy_regressor, list(zip(tq, tv)),
+            lambda q, v: pin.computeKineticEnergyRegressor(pm, pd, q, v), list(zip(pq, pv)),
+        ),
+        "potential_energy_regressor": (
+            td.potential_energy_regressor, [(q,) for q in tq],
+            lambda q: pin.computePotentialEnergyRegressor(pm, pd, q), [(q,) for q in pq],
+        ),
+    })
+    if h.get("mimic"):  # Pinocchio's regressors refuse mimic joints
+        for key, _ in REGRESSOR_ALGORITHMS:
+            cases[key] = cases[key][:2] + (None, None)
     keys = [k for k, _ in ALGORITHMS]
     if h["name"] in CONSTRAINT_SETS:
         cases.update(constraint_cases(h["name"], td, pm, pd, list(zip(tq, tv, tt)), list(zip(pq, pv, pt))))
         keys += [k for k, _ in CONSTRAINT_ALGORITHMS]
+    keys += [k for k, _ in REGRESSOR_ALGORITHMS]
+    if algs:
+        keys = [k for k in keys if k in algs]
     out = {"nq": h["nq"], "nv": h["nv"], "states": n, "frame": frame, "mimic": bool(h.get("mimic")), "treedyn": {}, "pinocchio": {}}
     for key in keys:
         f_td, a_td, f_pin, a_pin = cases[key]
@@ -324,6 +348,7 @@ def main() -> None:
         help=f"comma-separated models for bench_batched, '' for none; 'auto' (default): {','.join(BATCHED_MODELS)}",
     )
     ap.add_argument("--out", default=None)
+    ap.add_argument("--algs", default=None, help="comma-separated algorithm keys (default: all)")
     args = ap.parse_args()
 
     import pinocchio as pin
@@ -344,7 +369,8 @@ def main() -> None:
     }
     for name in names:
         h = read_states(args.states, name)
-        result["models"][name] = bench_model(h, args.count, args.repeats, args.min_ms / 1e3)
+        result["models"][name] = bench_model(h, args.count, args.repeats, args.min_ms / 1e3,
+                                             args.algs.split(",") if args.algs else None)
         print(f"python api: {name} done", file=sys.stderr)
     batched = ",".join(BATCHED_MODELS) if args.batched == "auto" else args.batched
     for name in [n for n in batched.split(",") if n]:

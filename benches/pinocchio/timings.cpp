@@ -24,6 +24,7 @@
 #include <pinocchio/algorithm/impulse-dynamics.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/regressor.hpp>
 #include <pinocchio/algorithm/rnea-derivatives.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/multibody/data.hpp>
@@ -420,6 +421,27 @@ int main(int argc, char ** argv)
         ", \"constrained_dynamics\": %.2f, \"impulse_dynamics\": %.2f, "
         "\"constrained_dynamics_derivatives\": %.2f",
         cd, imp, der);
+    }
+    // the regressors in the inertial parameters (treedyn's torque_regressor and energy regressors;
+    // Pinocchio's refuse mimic joints: reported as null)
+    if (s.mimic)
+      std::printf(", \"torque_regressor\": null, \"kinetic_energy_regressor\": null, \"potential_energy_regressor\": null");
+    else
+    {
+      const double ytau = time_calls(
+        [&](int k) {
+          g_sink = pinocchio::computeJointTorqueRegressor(model, data, Q[k], V[k], A[k])(0, 0);
+        },
+        n, repeats, min_ms);
+      const double ykin = time_calls(
+        [&](int k) { g_sink = pinocchio::computeKineticEnergyRegressor(model, data, Q[k], V[k])(0, 0); }, n,
+        repeats, min_ms);
+      const double ypot = time_calls(
+        [&](int k) { g_sink = pinocchio::computePotentialEnergyRegressor(model, data, Q[k])(0, 0); }, n, repeats,
+        min_ms);
+      std::printf(
+        ", \"torque_regressor\": %.2f, \"kinetic_energy_regressor\": %.2f, \"potential_energy_regressor\": %.2f", ytau,
+        ykin, ypot);
     }
     std::printf("}\n    }");
     std::fflush(stdout);

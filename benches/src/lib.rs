@@ -257,14 +257,15 @@ impl Bench {
 
     /// Whether algorithm `alg` runs on this model (the constrained ones need a constraint set).
     pub fn has(&self, alg: usize) -> bool {
-        alg < CONSTRAINED_DYNAMICS || self.constraints.is_some()
+        !(CONSTRAINED_DYNAMICS..TORQUE_REGRESSOR).contains(&alg) || self.constraints.is_some()
     }
 }
 
 /// The timed algorithms, by the key used in every result file (the labels of the report are in
 /// benches/models.py; `aba_fd` is treedyn's own finite-difference baseline of the ABA derivatives;
-/// the last three only on the models of [`CONSTRAINT_SETS`], see [`Bench::has`]).
-pub const ALGORITHMS: [&str; 14] = [
+/// the constrained three only on the models of [`CONSTRAINT_SETS`], see [`Bench::has`]; the
+/// regressors on every model).
+pub const ALGORITHMS: [&str; 17] = [
     "fk",
     "jacobian",
     "rnea",
@@ -279,6 +280,10 @@ pub const ALGORITHMS: [&str; 14] = [
     "constrained_dynamics",
     "impulse_dynamics",
     "constrained_dynamics_derivatives",
+    // the regressors in the inertial parameters (every model)
+    "torque_regressor",
+    "kinetic_energy_regressor",
+    "potential_energy_regressor",
 ];
 
 pub const FK: usize = 0;
@@ -295,6 +300,9 @@ pub const ABA_FD: usize = 10;
 pub const CONSTRAINED_DYNAMICS: usize = 11;
 pub const IMPULSE_DYNAMICS: usize = 12;
 pub const CONSTRAINED_DYNAMICS_DERIVATIVES: usize = 13;
+pub const TORQUE_REGRESSOR: usize = 14;
+pub const KINETIC_ENERGY_REGRESSOR: usize = 15;
+pub const POTENTIAL_ENERGY_REGRESSOR: usize = 16;
 
 /// One call of algorithm `A` on state `k`; returns one entry of the result (to keep it observable).
 #[inline(always)]
@@ -330,6 +338,9 @@ pub fn call<const A: usize>(b: &mut Bench, k: usize) -> f64 {
             let cd = b.constraints.as_mut().expect("a constraint set");
             treedyn::constrained_dynamics_derivatives(m, d, cd, s.q(k), s.v(k), s.tau(k), &ProximalSettings::default()).unwrap().ddq_dq[0]
         }
+        TORQUE_REGRESSOR => treedyn::torque_regressor(m, d, s.q(k), s.v(k), s.a(k)).unwrap()[0],
+        KINETIC_ENERGY_REGRESSOR => treedyn::kinetic_energy_regressor(m, d, s.q(k), s.v(k)).unwrap()[0],
+        POTENTIAL_ENERGY_REGRESSOR => treedyn::potential_energy_regressor(m, d, s.q(k)).unwrap()[0],
         _ => unreachable!(),
     }
 }
@@ -354,6 +365,9 @@ macro_rules! dispatch {
             $crate::CONSTRAINED_DYNAMICS => $f::<{ $crate::CONSTRAINED_DYNAMICS }>($($args),*),
             $crate::IMPULSE_DYNAMICS => $f::<{ $crate::IMPULSE_DYNAMICS }>($($args),*),
             $crate::CONSTRAINED_DYNAMICS_DERIVATIVES => $f::<{ $crate::CONSTRAINED_DYNAMICS_DERIVATIVES }>($($args),*),
+            $crate::TORQUE_REGRESSOR => $f::<{ $crate::TORQUE_REGRESSOR }>($($args),*),
+            $crate::KINETIC_ENERGY_REGRESSOR => $f::<{ $crate::KINETIC_ENERGY_REGRESSOR }>($($args),*),
+            $crate::POTENTIAL_ENERGY_REGRESSOR => $f::<{ $crate::POTENTIAL_ENERGY_REGRESSOR }>($($args),*),
             _ => unreachable!(),
         }
     };
