@@ -71,5 +71,6 @@ nav:
       - Simulation and rollouts: api/simulation.md
       - Constraints: api/constraints.md
       - Control and controllers: api/control.md
+      - Identification: api/identification.md
       - Models, self-checks, errors: api/misc.md
       - Interop: api/interop.md

@@ -26,6 +26,7 @@ EXTRAS: dict[str, tuple[str, ...]] = {
     "plot": ("matplotlib",),
     "viewer": ("trimesh", "pycollada", "fast-simplification"),
     "control": ("scipy",),
+    "identification": ("scipy",),
     "mujoco": ("mujoco",),
     "pinocchio": ("pin",),
     "ray": ("ray",),
