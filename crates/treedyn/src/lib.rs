@@ -56,6 +56,9 @@ pub mod spatial;
 pub use io::urdf;
 
 pub use algorithms::aba::aba;
+pub use algorithms::centroidal::{
+    centroidal_momentum, centroidal_momentum_matrix, centroidal_momentum_matrix_derivative, com_jacobian, locked_inertia, Centroidal,
+};
 pub use algorithms::coriolis::coriolis_matrix;
 pub use algorithms::crba::crba;
 pub use constraints::constrained_dynamics::constrained_dynamics;
@@ -69,6 +72,7 @@ pub use algorithms::kinematics::{forward_kinematics, frame_placement, update_fra
 pub use algorithms::minv::{inverse_mass_matrix, inverse_mass_matrix_into};
 pub use algorithms::rnea::{bias_forces, gravity_forces, mass_matrix_rnea, rnea, rnea_ext};
 pub use derivatives::aba_derivatives::{aba_derivatives, aba_derivatives_into};
+pub use derivatives::centroidal_derivatives::centroidal_momentum_derivatives;
 pub use derivatives::kinematics_derivatives::frame_velocity_derivatives;
 pub use derivatives::linearize::linearize_step;
 pub use derivatives::rnea_derivatives::{gravity_derivatives, rnea_derivatives, rnea_derivatives_into};

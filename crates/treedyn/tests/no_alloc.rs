@@ -88,6 +88,12 @@ fn algorithms_do_not_allocate() {
             aba_derivatives(&model, data, &q, &v, &a, Some(&f_ext)).unwrap();
             gravity_derivatives(&model, data, &q).unwrap();
             frame_velocity_derivatives(&model, data, &q, &v, model.frames.len() - 1, ReferenceFrame::World).unwrap();
+            com_jacobian(&model, data, &q).unwrap();
+            centroidal_momentum_matrix(&model, data, &q).unwrap();
+            centroidal_momentum(&model, data, &q, &v).unwrap();
+            centroidal_momentum_matrix_derivative(&model, data, &q, &v).unwrap();
+            locked_inertia(&model, data, &q).unwrap();
+            centroidal_momentum_derivatives(&model, data, &q, &v).unwrap();
             integrate_jacobians(&model, &q, &v, 0.01, &mut jac_q, &mut jac_v).unwrap();
             for scheme in [Integrator::Euler, Integrator::SemiImplicitEuler, Integrator::Rk4] {
                 let so = StepOptions { joint_dynamics: true, f_ext: Some(&f_ext) };

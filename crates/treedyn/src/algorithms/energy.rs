@@ -86,6 +86,10 @@ pub fn mechanical_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -
 }
 
 /// Centre of mass of the whole robot in the world frame (m); the origin for a massless model.
+/// Every link counts, the links welded to the world of a fixed base (body 0) included; the
+/// centroidal functions ([`crate::algorithms::centroidal`]: [`crate::com_jacobian()`], `A_G`, `h_G`)
+/// take the CoM of the moving bodies only (bodies 1.., as Pinocchio's `centerOfMass`). The two
+/// agree for a floating base and for a massless root link.
 pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64]) -> Result<Vec3> {
     model.check_q(q)?;
     kinematics(model, data, q, None);

@@ -1,8 +1,10 @@
 //! The rigid-body algorithms on a [`crate::Model`] and its [`crate::Data`], one file each:
 //! forward kinematics, Jacobians, inverse dynamics (RNEA), the mass matrix (CRBA), the Coriolis
-//! matrix, forward dynamics (ABA, and the sparse LTDL factorisation of M), M⁻¹ and the energies.
+//! matrix, forward dynamics (ABA, and the sparse LTDL factorisation of M), M⁻¹, the energies and
+//! the centroidal quantities.
 
 pub mod aba;
+pub mod centroidal;
 pub mod coriolis;
 pub mod crba;
 pub mod energy;

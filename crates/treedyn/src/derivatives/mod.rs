@@ -2,6 +2,7 @@
 //! and the linearisation of one integrator step.
 
 pub mod aba_derivatives;
+pub mod centroidal_derivatives;
 pub mod kinematics_derivatives;
 pub mod linearize;
 pub mod rnea_derivatives;

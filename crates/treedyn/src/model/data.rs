@@ -100,6 +100,9 @@ pub struct Data {
     pub(crate) deriv_rows: Vec<(usize, f64, f64)>,
     /// Scratch of single steps and their linearisation (allocated by the first call).
     pub(crate) step_work: Option<Box<crate::derivatives::linearize::StepWork>>,
+    /// The centroidal quantities (CoM Jacobian, `A_G`, `h_G`, `Ȧ_G`, the locked inertia, `∂h_G/∂q`),
+    /// written by [`crate::algorithms::centroidal`] and [`crate::centroidal_momentum_derivatives()`].
+    pub centroidal: crate::algorithms::centroidal::Centroidal,
     /// For a model with mimic joints: the tree's arguments and results (see [`TreeData`]); `None`
     /// otherwise.
     pub(crate) tree: Option<Box<TreeData>>,
@@ -238,6 +241,7 @@ impl Data {
             deriv_rows: Vec::with_capacity(model.nv_tree),
             factors: crate::algorithms::forward_dynamics::LtdlFactors::new(model),
             step_work: None,
+            centroidal: crate::algorithms::centroidal::Centroidal::new(model),
             tree: model.coupling.as_ref().map(|_| Box::new(TreeData::new(model))),
         }
     }

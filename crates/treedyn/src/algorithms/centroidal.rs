@@ -1,0 +1,348 @@
+//! Centroidal dynamics: the centre-of-mass Jacobian, the centroidal momentum matrix `A_G`
+//! (Orin, Goswami & Lee 2013), the centroidal momentum `h_G = A_G q̇`, its time derivative
+//! `Ȧ_G` (so that `ḣ_G = A_G q̈ + Ȧ_G q̇`) and the locked (composite) inertia at the CoM.
+//!
+//! Everything is about the centre of mass `c` of the bodies that joints move, in world-aligned
+//! axes, rows `[angular; linear]`: body 0 (the world, or the root link of a fixed-base robot with
+//! the links welded to it) moves with nothing and is left out, as Pinocchio leaves it out.
+//! ([`crate::center_of_mass`] counts it; the two agree for a floating base or a massless root.)
+//!
+//! Passes, world frame throughout (`⁰I_i` body i's inertia in the world, `S⁰_k` the world axis of
+//! coordinate k, spatial at the world origin):
+//! - forward: `⁰I_i = ⁰X_i* I_i ⁱX_0`; with q̇ the world velocities `⁰V_i = ⁰V_λ(i) + Σ S⁰_k q̇_k`,
+//!   the momenta `⁰h_i = ⁰I_i ⁰V_i` and the rates `d⁰I_i/dt = ⁰V_i ×* ⁰I_i − ⁰I_i ⁰V_i ×`;
+//! - backward: subtree sums `Y_i = Σ ⁰I_j`, `H_i = Σ ⁰h_j`, `Ẏ_i = Σ d⁰I_j/dt` (j in the subtree
+//!   of i), their totals at body 0;
+//! - per coordinate k of joint i: the column at the world origin `F_k = Y_i S⁰_k`, moved to the CoM
+//!   (`n_G = n − c × f`): `A_G[:, k]`; its rate `Ẏ_i S⁰_k + Y_i (⁰V_i × S⁰_k)`, moved to the CoM,
+//!   less `ċ × f_k` from the moving CoM: `Ȧ_G[:, k]`.
+//!
+//! With mimic joints the tree's matrices at `(G q + o, G q̇)` times G ([`crate::model::mimic`]).
+
+use crate::algorithms::jacobian::world_axes;
+use crate::algorithms::kinematics::forward_kinematics_unchecked;
+use crate::error::{finite_result, Result};
+use crate::model::data::Data;
+use crate::model::Model;
+use crate::spatial::{Force, Inertia, Mat3, Motion, Vec3};
+
+/// The centroidal quantities, written by the functions of this module into `Data::centroidal`.
+/// Matrices are row-major with the model's nv columns.
+#[derive(Clone, Debug, Default)]
+pub struct Centroidal {
+    /// Mass of the moving bodies (kg).
+    pub mass: f64,
+    /// Their centre of mass in the world (m); the origin when they are massless.
+    pub com: Vec3,
+    /// Velocity of the CoM in the world (m/s), written with a velocity.
+    pub com_velocity: Vec3,
+    /// `∂c/∂q` (3 × nv), by [`com_jacobian`].
+    pub com_jacobian: Vec<f64>,
+    /// `A_G` (6 × nv, rows [angular; linear], about the CoM, world axes).
+    pub ag: Vec<f64>,
+    /// `Ȧ_G` (6 × nv), by [`centroidal_momentum_matrix_derivative`].
+    pub dag: Vec<f64>,
+    /// `h_G = A_G q̇` ([angular; linear] about the CoM, world axes).
+    pub hg: Force,
+    /// The locked inertia at the CoM in world axes (`h = 0`: mass and rotational inertia about the
+    /// CoM of the whole robot frozen in its configuration).
+    pub ig: Inertia,
+    /// `∂h_G/∂q` (6 × nv), by [`crate::centroidal_momentum_derivatives`].
+    pub dhg_dq: Vec<f64>,
+    /// Subtree sums of the world inertias `Y_i`, per body (body 0: the total).
+    pub(crate) oy: Vec<Inertia>,
+    /// Subtree sums of their rates `Ẏ_i` (mass 0), per body.
+    pub(crate) doy: Vec<Inertia>,
+    /// World velocities `⁰V_i`, per body.
+    pub(crate) ov: Vec<Motion>,
+    /// Subtree sums of the world momenta `H_i` (about the world origin), per body.
+    pub(crate) oh: Vec<Force>,
+    /// The tree's matrices (nv_tree columns) of a model with mimic joints: `com_jacobian`, `ag`,
+    /// `dag`, `dhg_dq` in that order (empty otherwise).
+    pub(crate) tree: [Vec<f64>; 4],
+}
+
+impl Centroidal {
+    /// Buffers for `model`.
+    pub fn new(model: &Model) -> Centroidal {
+        let (nb, nv, nt) = (model.n_bodies(), model.nv, model.nv_tree);
+        let tree = |rows: usize| if model.coupling.is_some() { vec![0.0; rows * nt] } else { Vec::new() };
+        Centroidal {
+            com_jacobian: vec![0.0; 3 * nv],
+            ag: vec![0.0; 6 * nv],
+            dag: vec![0.0; 6 * nv],
+            dhg_dq: vec![0.0; 6 * nv],
+            oy: vec![Inertia::ZERO; nb],
+            doy: vec![Inertia::ZERO; nb],
+            ov: vec![Motion::ZERO; nb],
+            oh: vec![Force::ZERO; nb],
+            tree: [tree(3), tree(6), tree(6), tree(6)],
+            ..Default::default()
+        }
+    }
+}
+
+/// What a pass computes.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Want {
+    /// Mass, CoM and `∂c/∂q`.
+    ComJacobian,
+    /// Mass, CoM, `A_G`, the locked inertia.
+    Map,
+    /// `Map` and, with q̇, `h_G`.
+    Momentum,
+    /// `Momentum` and `Ȧ_G`.
+    MapDerivative,
+    /// `Momentum` and `∂h_G/∂q`.
+    MomentumDerivatives,
+}
+
+/// Runs the passes for `want` at the model's (q, q̇) (checked by the caller) into
+/// `data.centroidal`: on the tree directly, or for a model with mimic joints on the tree at
+/// `(G q + o, G q̇)` with the matrices reduced by G.
+pub(crate) fn centroidal_pass(model: &Model, data: &mut Data, q: &[f64], v: Option<&[f64]>, want: Want) {
+    let mut w = std::mem::take(&mut data.centroidal);
+    match model.coupling.as_deref() {
+        None => tree_pass(model, data, &mut w, q, v, want, false),
+        Some(c) => {
+            data.on_tree(|d, t| {
+                c.tree_configuration(q, &mut t.q);
+                if let Some(v) = v {
+                    c.tree_velocity(v, &mut t.v);
+                }
+                tree_pass(model, d, &mut w, &t.q, v.map(|_| &t.v[..]), want, true);
+            });
+            let [tj, ta, tda, tdh] = &w.tree;
+            match want {
+                Want::ComJacobian => c.reduce_columns(3, tj, &mut w.com_jacobian),
+                Want::Map | Want::Momentum => c.reduce_columns(6, ta, &mut w.ag),
+                Want::MapDerivative => {
+                    c.reduce_columns(6, ta, &mut w.ag);
+                    c.reduce_columns(6, tda, &mut w.dag);
+                }
+                Want::MomentumDerivatives => {
+                    c.reduce_columns(6, ta, &mut w.ag);
+                    c.reduce_columns(6, tdh, &mut w.dhg_dq);
+                }
+            }
+        }
+    }
+    data.centroidal = w;
+}
+
+/// `f` (a force at the world origin) about the point `c`: `[n − c × f; f]`.
+#[inline(always)]
+fn at(c: &Vec3, f: &Force) -> Force {
+    Force { n: f.n - c.cross(&f.f), f: f.f }
+}
+
+/// Writes `f` into column `k` of the row-major `6 × nv` block `out`.
+#[inline(always)]
+fn put(out: &mut [f64], nv: usize, k: usize, f: &Force) {
+    let a = f.to_array();
+    for r in 0..6 {
+        out[r * nv + k] = a[r];
+    }
+}
+
+/// The rate `d⁰I/dt = V ×* I − I V×` of a world inertia `I = (m, h, I_o)` moving with the world
+/// velocity `V = [ω; u]`, `h_dot = m u + ω × h` its linear momentum: an inertia of mass 0 with
+/// first moment `h_dot` and rotational part `[ω×] I_o − I_o [ω×] − (h uᵀ + u hᵀ) + 2 (u·h) 1`.
+#[inline(always)]
+fn inertia_rate(i: &Inertia, v: &Motion, h_dot: Vec3) -> Inertia {
+    let a = v.w.skew().mul_mat(&i.i_o); // [ω×] I_o; I_o [ω×] = −([ω×] I_o)ᵀ
+    let (h, u) = (i.h, v.v);
+    let d = 2.0 * u.dot(&h);
+    let mut r = Mat3::ZERO;
+    for x in 0..3 {
+        for y in 0..3 {
+            r.0[x][y] = a.0[x][y] + a.0[y][x] - (h[x] * u[y] + u[x] * h[y]) + if x == y { d } else { 0.0 };
+        }
+    }
+    Inertia { mass: 0.0, h: h_dot, i_o: r }
+}
+
+/// The passes on the tree at (q_tree, v_tree) into `w` (the matrices into `w.tree` when `tree`).
+fn tree_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64], v: Option<&[f64]>, want: Want, tree: bool) {
+    let nb = model.n_bodies();
+    let nv = model.nv_tree;
+    forward_kinematics_unchecked(model, data, q);
+    world_axes(model, data);
+    let full = want != Want::ComJacobian;
+    // forward pass: world inertias (mass and first moment only for ∂c/∂q), velocities, momenta,
+    // inertia rates
+    w.ov[0] = Motion::ZERO;
+    for i in 1..nb {
+        let inertia = &model.inertias[i];
+        let oi = if full {
+            inertia.act(&data.o_m[i])
+        } else {
+            let m = inertia.mass;
+            Inertia { mass: m, h: data.o_m[i].act_point(&inertia.com()) * m, i_o: Mat3::ZERO }
+        };
+        if let Some(v) = v {
+            let j = &model.joints[i];
+            let mut vi = w.ov[model.parent[i]];
+            for k in j.idx_v..j.idx_v + j.nv() {
+                vi += data.s_world[k] * v[k];
+            }
+            w.ov[i] = vi;
+            let h = oi.mul_motion(&vi);
+            w.oh[i] = h;
+            if want == Want::MapDerivative {
+                w.doy[i] = inertia_rate(&oi, &vi, h.f);
+            }
+        }
+        w.oy[i] = oi;
+    }
+    // backward pass: subtree sums, the totals at body 0
+    w.oy[0] = Inertia::ZERO;
+    w.oh[0] = Force::ZERO;
+    w.doy[0] = Inertia::ZERO;
+    for i in (1..nb).rev() {
+        let p = model.parent[i];
+        let y = w.oy[i];
+        w.oy[p] += y;
+        if v.is_some() {
+            let h = w.oh[i];
+            w.oh[p] += h;
+            if want == Want::MapDerivative {
+                let d = w.doy[i];
+                w.doy[p] += d;
+            }
+        }
+    }
+    let total = w.oy[0];
+    w.mass = total.mass;
+    let inv_m = if total.mass > 0.0 { 1.0 / total.mass } else { 0.0 };
+    let c = total.h * inv_m;
+    w.com = c;
+    if full {
+        w.ig = Inertia { mass: total.mass, h: Vec3::ZERO, i_o: total.inertia_about_com() };
+    }
+    let h0 = w.oh[0];
+    if v.is_some() {
+        w.hg = at(&c, &h0);
+        w.com_velocity = h0.f * inv_m;
+    }
+    let [tj, ta, tda, tdh] = &mut w.tree;
+    let (jc, ag, dag, dh) = if tree {
+        (tj, ta, tda, tdh)
+    } else {
+        (&mut w.com_jacobian, &mut w.ag, &mut w.dag, &mut w.dhg_dq)
+    };
+    let vc = w.com_velocity;
+    // one column per coordinate k of joint i: F_k = Y_i S⁰_k and what follows from it
+    for i in 1..nb {
+        let j = &model.joints[i];
+        let y = &w.oy[i];
+        for k in j.idx_v..j.idx_v + j.nv() {
+            let s = data.s_world[k];
+            if want == Want::ComJacobian {
+                // the linear part of Y_i S⁰_k over the mass: m_i v_k + ω_k × h_i
+                let f = (s.v * y.mass + s.w.cross(&y.h)) * inv_m;
+                for r in 0..3 {
+                    jc[r * nv + k] = f[r];
+                }
+                continue;
+            }
+            let f = y.mul_motion(&s);
+            put(ag, nv, k, &at(&c, &f));
+            match want {
+                Want::MapDerivative => {
+                    // Ẏ_i S⁰_k + Y_i (⁰V_i × S⁰_k), about the moving CoM
+                    let df = w.doy[i].mul_motion(&s) + y.mul_motion(&w.ov[i].cross(&s));
+                    let mut d = at(&c, &df);
+                    d.n -= vc.cross(&f.f);
+                    put(dag, nv, k, &d);
+                }
+                Want::MomentumDerivatives => {
+                    // coordinate k moves the subtree of i by the world twist S⁰_k:
+                    // ∂H/∂q_k = S⁰_k ×* H_i + Y_i (⁰V_λ(i) × S⁰_k), and the CoM by f_k / m
+                    let wp = w.ov[model.parent[i]];
+                    let dho = s.cross_force(&w.oh[i]) + y.mul_motion(&wp.cross(&s));
+                    let mut d = at(&c, &dho);
+                    d.n -= (f.f * inv_m).cross(&h0.f);
+                    put(dh, nv, k, &d);
+                }
+                _ => {}
+            }
+        }
+    }
+}
+
+/// `∂c/∂q` (3 × nv, row-major) of the centre of mass `c` of the moving bodies (body 0 left out;
+/// see the module documentation) at q (nq), into `data.centroidal.com_jacobian`; the mass and
+/// `c` go to `data.centroidal.mass` and `.com`. Zero for massless moving bodies.
+pub fn com_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
+    model.check_q(q)?;
+    centroidal_pass(model, data, q, None, Want::ComJacobian);
+    finite_result("com_jacobian", &data.centroidal.com_jacobian)
+}
+
+/// The centroidal momentum matrix `A_G` (6 × nv, row-major, rows [angular; linear] about the CoM
+/// of the moving bodies, world axes) at q (nq): `h_G = A_G q̇`. Into `data.centroidal.ag`; also
+/// writes the mass, the CoM and the locked inertia (`data.centroidal.ig`).
+pub fn centroidal_momentum_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
+    model.check_q(q)?;
+    centroidal_pass(model, data, q, None, Want::Map);
+    finite_result("A_G", &data.centroidal.ag)
+}
+
+/// The centroidal momentum `h_G` ([angular; linear] about the CoM of the moving bodies, world
+/// axes) at (q (nq), q̇ (nv)): the linear part is `m ċ`. Also writes `A_G`, the mass, the CoM,
+/// its velocity and the locked inertia into `data.centroidal`.
+pub fn centroidal_momentum(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<Force> {
+    model.check_q(q)?;
+    model.check_v("v", v)?;
+    centroidal_pass(model, data, q, Some(v), Want::Momentum);
+    finite_result("h_G", &data.centroidal.hg.to_array())?;
+    Ok(data.centroidal.hg)
+}
+
+/// `Ȧ_G` (6 × nv, row-major), the time derivative of the centroidal momentum matrix at (q (nq),
+/// q̇ (nv)), so that `ḣ_G = A_G q̈ + Ȧ_G q̇`. Into `data.centroidal.dag`; also writes `A_G`, `h_G`,
+/// the mass, the CoM and its velocity, the locked inertia (Pinocchio's `dccrba`).
+pub fn centroidal_momentum_matrix_derivative<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64]) -> Result<&'d [f64]> {
+    model.check_q(q)?;
+    model.check_v("v", v)?;
+    centroidal_pass(model, data, q, Some(v), Want::MapDerivative);
+    finite_result("A_G", &data.centroidal.ag)?;
+    finite_result("dA_G/dt", &data.centroidal.dag)
+}
+
+/// The locked (composite) inertia of the whole robot frozen at q (nq): an [`Inertia`] at the CoM
+/// of the moving bodies in world axes (mass, `h = 0`, rotational inertia about the CoM), as
+/// Pinocchio's `ccrba` leaves in `data.Ig`. Also writes `A_G` and the CoM into `data.centroidal`.
+pub fn locked_inertia(model: &Model, data: &mut Data, q: &[f64]) -> Result<Inertia> {
+    model.check_q(q)?;
+    centroidal_pass(model, data, q, None, Want::Map);
+    let ig = data.centroidal.ig;
+    finite_result("locked inertia", &[ig.mass, ig.i_o.0[0][0], ig.i_o.0[1][1], ig.i_o.0[2][2], ig.i_o.0[0][1], ig.i_o.0[0][2], ig.i_o.0[1][2]])?;
+    Ok(ig)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spatial::Mat6;
+
+    #[test]
+    fn inertia_rate_is_the_cross_product_form() {
+        let mut rng = crate::Rng::new(3);
+        for _ in 0..50 {
+            let mut r = || rng.range(-1.0, 1.0);
+            let c = Vec3([r(), r(), r()]);
+            let l = Mat3([[r(), r(), r()], [r(), r(), r()], [r(), r(), r()]]);
+            let i = Inertia::from_mass_com_inertia(1.0 + r().abs(), c, l.mul_mat_tr(&l));
+            let v = Motion { w: Vec3([r(), r(), r()]), v: Vec3([r(), r(), r()]) };
+            let got = inertia_rate(&i, &v, i.mul_motion(&v).f).matrix();
+            let want = Mat6::force_cross(&v).mul_mat(&i.matrix()) + i.matrix().mul_mat(&Mat6::motion_cross(&v)) * -1.0;
+            for x in 0..6 {
+                for y in 0..6 {
+                    assert!((got.0[x][y] - want.0[x][y]).abs() < 1e-12, "{x} {y}: {} vs {}", got.0[x][y], want.0[x][y]);
+                }
+            }
+        }
+    }
+}
