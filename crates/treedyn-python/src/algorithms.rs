@@ -241,7 +241,9 @@ impl PyModel {
         scalar_or_array(py, arr)
     }
 
-    /// Centre of mass (3,) in the world frame; batched.
+    /// Centre of mass (3,) in the world frame; batched. Every link counts, those welded to the
+    /// world of a fixed base included (the centroidal functions, `com_jacobian`, ... and
+    /// Pinocchio's `centerOfMass` take the moving bodies only).
     #[pyo3(signature = (q, out=None))]
     fn center_of_mass<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, out: Option<&Bound<'py, PyAny>>) -> PyResult<Arr<'py>> {
         let q = input(q, "q", self.model.nq, true)?;

@@ -10,6 +10,7 @@
 
 mod algorithms;
 mod batch;
+mod centroidal;
 mod configuration;
 mod constraints;
 mod convert;
