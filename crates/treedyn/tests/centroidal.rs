@@ -113,9 +113,9 @@ fn ag_derivative_and_momentum_rate_match_finite_differences() {
             let dag = centroidal_momentum_matrix_derivative(&model, &mut data, &q, &v).unwrap().to_vec();
             let ag = data.centroidal.ag.clone();
             let hg = data.centroidal.hg;
-            // the same A_G and h_G as their own functions
-            assert_eq!(ag, centroidal_momentum_matrix(&model, &mut data, &q).unwrap(), "{name}");
-            close(&format!("{name}: h_G of dccrba"), &hg.to_array(), &centroidal_momentum(&model, &mut data, &q, &v).unwrap().to_array(), 1e-14);
+            // (the same A_G as its own function, which takes body-frame composites)
+            close(&format!("{name}: A_G of dccrba"), &ag, centroidal_momentum_matrix(&model, &mut data, &q).unwrap(), 1e-13);
+            close(&format!("{name}: h_G of dccrba"), &hg.to_array(), &centroidal_momentum(&model, &mut data, &q, &v).unwrap().to_array(), 1e-12);
             // dA_G/dt along q(t) = q ⊕ t v
             let mut at = |t: f64| centroidal_momentum_matrix(&model, &mut data, &moved(&model, &q, &v, t)).unwrap().to_vec();
             let (p, n) = (at(EPS), at(-EPS));
@@ -143,7 +143,7 @@ fn momentum_derivatives_match_finite_differences() {
         let nv = model.nv;
         let (dq, dv) = centroidal_momentum_derivatives(&model, &mut data, &q, &v).unwrap();
         let (dq, dv) = (dq.to_vec(), dv.to_vec());
-        assert_eq!(dv, centroidal_momentum_matrix(&model, &mut data, &q).unwrap(), "{name}: dh/dv = A_G");
+        close(&format!("{name}: dh/dv = A_G"), &dv, centroidal_momentum_matrix(&model, &mut data, &q).unwrap(), 1e-13);
         let mut fd = vec![0.0; 6 * nv];
         for k in 0..nv {
             let e = unit(nv, k);

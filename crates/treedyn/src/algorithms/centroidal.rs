@@ -7,8 +7,11 @@
 //! the links welded to it) moves with nothing and is left out, as Pinocchio leaves it out.
 //! ([`crate::center_of_mass`] counts it; the two agree for a floating base or a massless root.)
 //!
-//! Passes, world frame throughout (`⁰I_i` body i's inertia in the world, `S⁰_k` the world axis of
-//! coordinate k, spatial at the world origin):
+//! `A_G` alone (and `∂c/∂q`, its linear rows over the mass) comes from the composite inertias `Y_i`
+//! in body frames (CRBA's backward pass): column k of joint i is `⁰X_i* (Y_i S_k)` moved to the
+//! CoM. `h_G` alone is one pass over the body momenta. With q̇ (`Ȧ_G`, `∂h_G/∂q`) the passes are
+//! in the world frame (`⁰I_i` body i's inertia in the world, `S⁰_k` the world axis of coordinate
+//! k, spatial at the world origin):
 //! - forward: `⁰I_i = ⁰X_i* I_i ⁱX_0`; with q̇ the world velocities `⁰V_i = ⁰V_λ(i) + Σ S⁰_k q̇_k`,
 //!   the momenta `⁰h_i = ⁰I_i ⁰V_i` and the rates `d⁰I_i/dt = ⁰V_i ×* ⁰I_i − ⁰I_i ⁰V_i ×`;
 //! - backward: subtree sums `Y_i = Σ ⁰I_j`, `H_i = Σ ⁰h_j`, `Ẏ_i = Σ d⁰I_j/dt` (j in the subtree
@@ -89,7 +92,7 @@ pub(crate) enum Want {
     ComJacobian,
     /// Mass, CoM, `A_G`, the locked inertia.
     Map,
-    /// `Map` and, with q̇, `h_G`.
+    /// Mass, CoM, its velocity and `h_G` (no matrix).
     Momentum,
     /// `Momentum` and `Ȧ_G`.
     MapDerivative,
@@ -115,7 +118,8 @@ pub(crate) fn centroidal_pass(model: &Model, data: &mut Data, q: &[f64], v: Opti
             let [tj, ta, tda, tdh] = &w.tree;
             match want {
                 Want::ComJacobian => c.reduce_columns(3, tj, &mut w.com_jacobian),
-                Want::Map | Want::Momentum => c.reduce_columns(6, ta, &mut w.ag),
+                Want::Map => c.reduce_columns(6, ta, &mut w.ag),
+                Want::Momentum => {}
                 Want::MapDerivative => {
                     c.reduce_columns(6, ta, &mut w.ag);
                     c.reduce_columns(6, tda, &mut w.dag);
@@ -162,24 +166,142 @@ fn inertia_rate(i: &Inertia, v: &Motion, h_dot: Vec3) -> Inertia {
     Inertia { mass: 0.0, h: h_dot, i_o: r }
 }
 
+/// `h_G` alone at (q_tree, v_tree): body velocities and momenta in body frames (as
+/// [`crate::momentum`]), each moved to the world, `Σ m_i c_i = Σ (R_i h_i + m_i p_i)`.
+fn momentum_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64], v: &[f64]) {
+    crate::algorithms::energy::velocity_pass(model, data, q, v);
+    let (mut h0, mut mc, mut m) = (Force::ZERO, Vec3::ZERO, 0.0);
+    for i in 1..model.n_bodies() {
+        let inertia = &model.inertias[i];
+        let o = &data.o_m[i];
+        h0 += o.act_force(&inertia.mul_motion(&data.v[i]));
+        mc += o.rot.mul_vec(&inertia.h) + o.trans * inertia.mass;
+        m += inertia.mass;
+    }
+    let inv_m = if m > 0.0 { 1.0 / m } else { 0.0 };
+    w.mass = m;
+    w.com = mc * inv_m;
+    w.com_velocity = h0.f * inv_m;
+    w.hg = at(&w.com, &h0);
+}
+
+/// `∂c/∂q` or `A_G` with the locked inertia at q_tree, from composite inertias in body frames
+/// (`data.ycrb`, CRBA's backward pass with the joints' cheap rotations): column k of joint i is
+/// `⁰X_i* (Y_i S_k)`, moved to the CoM. For `∂c/∂q` only the masses and first moments are carried
+/// and only the linear part `R_i (m S_v + S_ω × h)` is formed.
+fn body_frame_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64], out: &mut [f64], com_only: bool) {
+    let nb = model.n_bodies();
+    let nv = model.nv_tree;
+    forward_kinematics_unchecked(model, data, q);
+    // backward pass: Y_λ(i) += λ(i)X_i* Y_i ⁱX_λ(i); the roots' composites in the world summed
+    let mut total = Inertia::ZERO;
+    if com_only {
+        for i in 1..nb {
+            let y = &model.inertias[i];
+            data.ycrb[i] = Inertia { mass: y.mass, h: y.h, i_o: Mat3::ZERO };
+        }
+    } else {
+        data.ycrb[1..].copy_from_slice(&model.inertias[1..]);
+    }
+    for i in (1..nb).rev() {
+        let p = model.parent[i];
+        let y = data.ycrb[i];
+        let x = &data.x_up[i];
+        if com_only {
+            let k = model.joints[i].up_rotation;
+            let (mass, h) = (y.mass, k.apply(&x.rot, &y.h) + x.trans * y.mass);
+            if p > 0 {
+                data.ycrb[p].mass += mass;
+                data.ycrb[p].h += h;
+            } else {
+                total.mass += mass;
+                total.h += h;
+            }
+        } else if p > 0 {
+            let yp = y.act_kind_inlined(x, model.joints[i].up_rotation);
+            data.ycrb[p] += yp;
+        } else {
+            total += y.act_kind_inlined(x, model.joints[i].up_rotation);
+        }
+    }
+    w.mass = total.mass;
+    let inv_m = if total.mass > 0.0 { 1.0 / total.mass } else { 0.0 };
+    let c = total.h * inv_m;
+    w.com = c;
+    if !com_only {
+        w.ig = Inertia { mass: total.mass, h: Vec3::ZERO, i_o: total.inertia_about_com() };
+    }
+    // one column per coordinate k of joint i
+    for i in 1..nb {
+        let j = &model.joints[i];
+        let (y, o) = (&data.ycrb[i], &data.o_m[i]);
+        for k in j.idx_v..j.idx_v + j.nv() {
+            let axis = j.model.unit_column(k - j.idx_v);
+            if com_only {
+                // the linear part of Y_i S_k over the mass, in the world
+                let f = match axis {
+                    Some(a) if a < 3 => unit(a).cross(&y.h),
+                    Some(a) => unit(a - 3) * y.mass,
+                    None => {
+                        let s = j.model.s_column(k - j.idx_v);
+                        s.v * y.mass + s.w.cross(&y.h)
+                    }
+                };
+                let f = o.rot.mul_vec(&f) * inv_m;
+                for r in 0..3 {
+                    out[r * nv + k] = f[r];
+                }
+            } else {
+                let f = match axis {
+                    Some(a) => y.column(a),
+                    None => y.mul_motion(&j.model.s_column(k - j.idx_v)),
+                };
+                put(out, nv, k, &at(&c, &o.act_force(&f)));
+            }
+        }
+    }
+}
+
+/// The buffer of `∂c/∂q` (`com_only`) or `A_G`: the tree's (`tree`) or the model's.
+fn out_slot(w: &mut Centroidal, tree: bool, com_only: bool) -> &mut Vec<f64> {
+    match (tree, com_only) {
+        (true, true) => &mut w.tree[0],
+        (true, false) => &mut w.tree[1],
+        (false, true) => &mut w.com_jacobian,
+        (false, false) => &mut w.ag,
+    }
+}
+
+/// The unit vector along axis `a` (0, 1, 2).
+#[inline(always)]
+fn unit(a: usize) -> Vec3 {
+    let mut e = Vec3::ZERO;
+    e.0[a] = 1.0;
+    e
+}
+
 /// The passes on the tree at (q_tree, v_tree) into `w` (the matrices into `w.tree` when `tree`).
 fn tree_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64], v: Option<&[f64]>, want: Want, tree: bool) {
+    match want {
+        Want::Momentum => return momentum_pass(model, data, w, q, v.expect("a velocity")),
+        Want::ComJacobian | Want::Map => {
+            let com_only = want == Want::ComJacobian;
+            // the output taken out of `w` while the pass writes the rest of it (no allocation)
+            let mut out = std::mem::take(out_slot(w, tree, com_only));
+            body_frame_pass(model, data, w, q, &mut out, com_only);
+            *out_slot(w, tree, com_only) = out;
+            return;
+        }
+        _ => {}
+    }
     let nb = model.n_bodies();
     let nv = model.nv_tree;
     forward_kinematics_unchecked(model, data, q);
     world_axes(model, data);
-    let full = want != Want::ComJacobian;
-    // forward pass: world inertias (mass and first moment only for ∂c/∂q), velocities, momenta,
-    // inertia rates
+    // forward pass: world inertias, velocities, momenta, inertia rates
     w.ov[0] = Motion::ZERO;
     for i in 1..nb {
-        let inertia = &model.inertias[i];
-        let oi = if full {
-            inertia.act(&data.o_m[i])
-        } else {
-            let m = inertia.mass;
-            Inertia { mass: m, h: data.o_m[i].act_point(&inertia.com()) * m, i_o: Mat3::ZERO }
-        };
+        let oi = model.inertias[i].act(&data.o_m[i]);
         if let Some(v) = v {
             let j = &model.joints[i];
             let mut vi = w.ov[model.parent[i]];
@@ -217,20 +339,14 @@ fn tree_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64], v: O
     let inv_m = if total.mass > 0.0 { 1.0 / total.mass } else { 0.0 };
     let c = total.h * inv_m;
     w.com = c;
-    if full {
-        w.ig = Inertia { mass: total.mass, h: Vec3::ZERO, i_o: total.inertia_about_com() };
-    }
+    w.ig = Inertia { mass: total.mass, h: Vec3::ZERO, i_o: total.inertia_about_com() };
     let h0 = w.oh[0];
     if v.is_some() {
         w.hg = at(&c, &h0);
         w.com_velocity = h0.f * inv_m;
     }
-    let [tj, ta, tda, tdh] = &mut w.tree;
-    let (jc, ag, dag, dh) = if tree {
-        (tj, ta, tda, tdh)
-    } else {
-        (&mut w.com_jacobian, &mut w.ag, &mut w.dag, &mut w.dhg_dq)
-    };
+    let [_, ta, tda, tdh] = &mut w.tree;
+    let (ag, dag, dh) = if tree { (ta, tda, tdh) } else { (&mut w.ag, &mut w.dag, &mut w.dhg_dq) };
     let vc = w.com_velocity;
     // one column per coordinate k of joint i: F_k = Y_i S⁰_k and what follows from it
     for i in 1..nb {
@@ -238,14 +354,6 @@ fn tree_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64], v: O
         let y = &w.oy[i];
         for k in j.idx_v..j.idx_v + j.nv() {
             let s = data.s_world[k];
-            if want == Want::ComJacobian {
-                // the linear part of Y_i S⁰_k over the mass: m_i v_k + ω_k × h_i
-                let f = (s.v * y.mass + s.w.cross(&y.h)) * inv_m;
-                for r in 0..3 {
-                    jc[r * nv + k] = f[r];
-                }
-                continue;
-            }
             let f = y.mul_motion(&s);
             put(ag, nv, k, &at(&c, &f));
             match want {
@@ -273,7 +381,9 @@ fn tree_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64], v: O
 
 /// `∂c/∂q` (3 × nv, row-major) of the centre of mass `c` of the moving bodies (body 0 left out;
 /// see the module documentation) at q (nq), into `data.centroidal.com_jacobian`; the mass and
-/// `c` go to `data.centroidal.mass` and `.com`. Zero for massless moving bodies.
+/// `c` go to `data.centroidal.mass` and `.com`. Zero for massless moving bodies. Leaves the
+/// placements in `data.x_up`, `data.o_m` and the subtrees' masses and first moments (body
+/// frames) in `data.ycrb`.
 pub fn com_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
     model.check_q(q)?;
     centroidal_pass(model, data, q, None, Want::ComJacobian);
@@ -282,7 +392,8 @@ pub fn com_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<
 
 /// The centroidal momentum matrix `A_G` (6 × nv, row-major, rows [angular; linear] about the CoM
 /// of the moving bodies, world axes) at q (nq): `h_G = A_G q̇`. Into `data.centroidal.ag`; also
-/// writes the mass, the CoM and the locked inertia (`data.centroidal.ig`).
+/// writes the mass, the CoM and the locked inertia (`data.centroidal.ig`), and leaves the
+/// placements in `data.x_up`, `data.o_m` and the composite inertias (body frames) in `data.ycrb`.
 pub fn centroidal_momentum_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
     model.check_q(q)?;
     centroidal_pass(model, data, q, None, Want::Map);
@@ -290,8 +401,9 @@ pub fn centroidal_momentum_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f6
 }
 
 /// The centroidal momentum `h_G` ([angular; linear] about the CoM of the moving bodies, world
-/// axes) at (q (nq), q̇ (nv)): the linear part is `m ċ`. Also writes `A_G`, the mass, the CoM,
-/// its velocity and the locked inertia into `data.centroidal`.
+/// axes) at (q (nq), q̇ (nv)): the linear part is `m ċ`. Into `data.centroidal.hg`, with the mass,
+/// the CoM and its velocity (not `A_G`: one pass over the bodies, as [`crate::momentum`]); also
+/// leaves the placements and the body velocities in `data.o_m` and `data.v`.
 pub fn centroidal_momentum(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<Force> {
     model.check_q(q)?;
     model.check_v("v", v)?;

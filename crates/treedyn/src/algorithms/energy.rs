@@ -30,7 +30,7 @@ fn kinematics(model: &Model, data: &mut Data, q: &[f64], v: Option<&[f64]>) {
 }
 
 /// Placements and body velocities of the tree at (q_tree, v_tree).
-fn velocity_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+pub(crate) fn velocity_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
     forward_kinematics_unchecked(model, data, q);
     data.v[0] = Motion::ZERO;
     for i in 1..model.n_bodies() {
