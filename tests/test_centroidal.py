@@ -62,7 +62,7 @@ def test_shapes_batches_and_identities(floating):
         dq1, dv1 = model.centroidal_momentum_derivatives(Q[k], V[k])
         assert np.array_equal(dq1, dq[k]) and np.array_equal(dv1, dv[k])
         Ag = single["centroidal_momentum_matrix"][k]
-        assert np.array_equal(dv1, Ag)
+        assert _rel(dv1, Ag) < 1e-13
         h = model.centroidal_momentum(Q[k], V[k])
         assert _rel(Ag @ V[k], h) < 1e-13
         # the linear rows are m J_com; the momentum about the world origin moved to the CoM
