@@ -60,6 +60,8 @@ pub struct Centroidal {
     pub(crate) ov: Vec<Motion>,
     /// Subtree sums of the world momenta `H_i` (about the world origin), per body.
     pub(crate) oh: Vec<Force>,
+    /// Subtree masses and first moments `[m, h]` in body frames, per body (the CoM Jacobian's).
+    pub(crate) mh: Vec<[f64; 4]>,
     /// The tree's matrices (nv_tree columns) of a model with mimic joints: `com_jacobian`, `ag`,
     /// `dag`, `dhg_dq` in that order (empty otherwise).
     pub(crate) tree: [Vec<f64>; 4],
@@ -79,6 +81,7 @@ impl Centroidal {
             doy: vec![Inertia::ZERO; nb],
             ov: vec![Motion::ZERO; nb],
             oh: vec![Force::ZERO; nb],
+            mh: vec![[0.0; 4]; nb],
             tree: [tree(3), tree(6), tree(6), tree(6)],
             ..Default::default()
         }
@@ -186,42 +189,58 @@ fn momentum_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64], 
 }
 
 /// `∂c/∂q` or `A_G` with the locked inertia at q_tree, from composite inertias in body frames
-/// (`data.ycrb`, CRBA's backward pass with the joints' cheap rotations): column k of joint i is
+/// (CRBA's backward pass with the joints' cheap rotations): column k of joint i is
 /// `⁰X_i* (Y_i S_k)`, moved to the CoM. For `∂c/∂q` only the masses and first moments are carried
-/// and only the linear part `R_i (m S_v + S_ω × h)` is formed.
+/// (`w.mh`) and only the linear part `R_i (m S_v + S_ω × h)` is formed; `A_G` leaves the
+/// composites in `data.ycrb`.
 fn body_frame_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64], out: &mut [f64], com_only: bool) {
     let nb = model.n_bodies();
     let nv = model.nv_tree;
     forward_kinematics_unchecked(model, data, q);
-    // backward pass: Y_λ(i) += λ(i)X_i* Y_i ⁱX_λ(i); the roots' composites in the world summed
+    // backward pass: Y_λ(i) += λ(i)X_i* Y_i ⁱX_λ(i); the roots' composites in the world summed.
+    // A child's term goes to its parent in registers when the parent is the body just before it
+    // (along a chain), else through memory (`w.mh`, `data.ycrb`), read much later: a term stored
+    // and read back at once stalls the load when the two are split differently into vectors.
     let mut total = Inertia::ZERO;
     if com_only {
-        for i in 1..nb {
-            let y = &model.inertias[i];
-            data.ycrb[i] = Inertia { mass: y.mass, h: y.h, i_o: Mat3::ZERO };
-        }
-    } else {
-        data.ycrb[1..].copy_from_slice(&model.inertias[1..]);
-    }
-    for i in (1..nb).rev() {
-        let p = model.parent[i];
-        let y = data.ycrb[i];
-        let x = &data.x_up[i];
-        if com_only {
-            let k = model.joints[i].up_rotation;
-            let (mass, h) = (y.mass, k.apply(&x.rot, &y.h) + x.trans * y.mass);
-            if p > 0 {
-                data.ycrb[p].mass += mass;
-                data.ycrb[p].h += h;
+        let (mut t, mut carry) = ([0.0; 4], [0.0; 4]);
+        w.mh.fill([0.0; 4]);
+        for i in (1..nb).rev() {
+            let (a, y) = (w.mh[i], &model.inertias[i]);
+            let m = y.mass + a[0] + carry[0];
+            let h = Vec3([y.h[0] + a[1] + carry[1], y.h[1] + a[2] + carry[2], y.h[2] + a[3] + carry[3]]);
+            w.mh[i] = [m, h[0], h[1], h[2]];
+            let x = &data.x_up[i];
+            let hp = model.joints[i].up_rotation.apply(&x.rot, &h) + x.trans * m;
+            let d = [m, hp[0], hp[1], hp[2]];
+            let p = model.parent[i];
+            carry = [0.0; 4];
+            if p == 0 {
+                (0..4).for_each(|r| t[r] += d[r]);
+            } else if p == i - 1 {
+                carry = d;
             } else {
-                total.mass += mass;
-                total.h += h;
+                (0..4).for_each(|r| w.mh[p][r] += d[r]);
             }
-        } else if p > 0 {
-            let yp = y.act_kind_inlined(x, model.joints[i].up_rotation);
-            data.ycrb[p] += yp;
-        } else {
-            total += y.act_kind_inlined(x, model.joints[i].up_rotation);
+        }
+        total.mass = t[0];
+        total.h = Vec3([t[1], t[2], t[3]]);
+    } else {
+        data.ycrb[1..].fill(Inertia::ZERO);
+        let mut carry = Inertia::ZERO;
+        for i in (1..nb).rev() {
+            let y = model.inertias[i] + data.ycrb[i] + carry;
+            data.ycrb[i] = y;
+            let yp = y.act_kind_inlined(&data.x_up[i], model.joints[i].up_rotation);
+            let p = model.parent[i];
+            carry = Inertia::ZERO;
+            if p == 0 {
+                total += yp;
+            } else if p == i - 1 {
+                carry = yp;
+            } else {
+                data.ycrb[p] += yp;
+            }
         }
     }
     w.mass = total.mass;
@@ -234,17 +253,22 @@ fn body_frame_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64]
     // one column per coordinate k of joint i
     for i in 1..nb {
         let j = &model.joints[i];
-        let (y, o) = (&data.ycrb[i], &data.o_m[i]);
+        let o = &data.o_m[i];
         for k in j.idx_v..j.idx_v + j.nv() {
             let axis = j.model.unit_column(k - j.idx_v);
             if com_only {
                 // the linear part of Y_i S_k over the mass, in the world
+                let [m, h0, h1, h2] = w.mh[i];
                 let f = match axis {
-                    Some(a) if a < 3 => unit(a).cross(&y.h),
-                    Some(a) => unit(a - 3) * y.mass,
+                    Some(0) => Vec3([0.0, -h2, h1]),
+                    Some(1) => Vec3([h2, 0.0, -h0]),
+                    Some(2) => Vec3([-h1, h0, 0.0]),
+                    Some(3) => Vec3([m, 0.0, 0.0]),
+                    Some(4) => Vec3([0.0, m, 0.0]),
+                    Some(_) => Vec3([0.0, 0.0, m]),
                     None => {
                         let s = j.model.s_column(k - j.idx_v);
-                        s.v * y.mass + s.w.cross(&y.h)
+                        s.v * m + s.w.cross(&Vec3([h0, h1, h2]))
                     }
                 };
                 let f = o.rot.mul_vec(&f) * inv_m;
@@ -252,6 +276,7 @@ fn body_frame_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64]
                     out[r * nv + k] = f[r];
                 }
             } else {
+                let y = &data.ycrb[i];
                 let f = match axis {
                     Some(a) => y.column(a),
                     None => y.mul_motion(&j.model.s_column(k - j.idx_v)),
@@ -270,14 +295,6 @@ fn out_slot(w: &mut Centroidal, tree: bool, com_only: bool) -> &mut Vec<f64> {
         (false, true) => &mut w.com_jacobian,
         (false, false) => &mut w.ag,
     }
-}
-
-/// The unit vector along axis `a` (0, 1, 2).
-#[inline(always)]
-fn unit(a: usize) -> Vec3 {
-    let mut e = Vec3::ZERO;
-    e.0[a] = 1.0;
-    e
 }
 
 /// The passes on the tree at (q_tree, v_tree) into `w` (the matrices into `w.tree` when `tree`).
