@@ -64,6 +64,16 @@ CONSTRAINT_ALGORITHMS = [
     ("constrained_dynamics_derivatives", "constrained dynamics derivatives (constraintDynamics + computeConstraintDynamicsDerivatives)"),
 ]
 
+# (key, label) of the centroidal rows (every model); computeCentroidalDynamicsDerivatives also
+# gives the derivatives of dh_G/dt, which treedyn's centroidal_momentum_derivatives does not compute
+CENTROIDAL_ALGORITHMS = [
+    ("com_jacobian", "CoM Jacobian (jacobianCenterOfMass)"),
+    ("centroidal_map", "centroidal momentum matrix A_G (computeCentroidalMap)"),
+    ("centroidal_momentum", "centroidal momentum h_G (computeCentroidalMomentum)"),
+    ("centroidal_map_derivative", "dA_G/dt (computeCentroidalMapTimeVariation)"),
+    ("centroidal_derivatives", "dh_G/dq, dh_G/dv (computeCentroidalDynamicsDerivatives, which adds dḣ_G)"),
+]
+
 # treedyn only: the derivatives by central finite differences of treedyn's own ABA (4·nv calls),
 # the reference for the analytical ones' speed-up
 FD_KEY = "aba_fd"

@@ -24,6 +24,16 @@ model.constrained_dynamics_derivatives(q, v, tau, cs)
                                                    pin.constraintDynamics(...) followed by
                                                    pin.computeConstraintDynamicsDerivatives(m, d, cms, cds, prox)
 
+and the centroidal rows (every model):
+model.com_jacobian(q)                              pin.jacobianCenterOfMass(m, d, q, False)
+model.centroidal_momentum_matrix(q)                pin.computeCentroidalMap(m, d, q)
+model.centroidal_momentum(q, v)                    pin.computeCentroidalMomentum(m, d, q, v)
+model.centroidal_momentum_matrix_derivative(q, v)  pin.computeCentroidalMapTimeVariation(m, d, q, v)
+model.centroidal_momentum_derivatives(q, v)        pin.computeCentroidalDynamicsDerivatives(m, d, q, v, a)
+                                                   (which also gives the derivatives of dh_G/dt)
+
+--keys restricts the rows to some keys (e.g. --keys com_jacobian,centroidal_map).
+
 bench_batched() (--batched, by default panda and talos_full) times a 10,000-state batch: Python
 loops over pin.rnea / pin.aba and over treedyn's model.rnea / model.aba, pin.rneaInParallel /
 pin.abaInParallel, and treedyn's model.rnea / model.aba with a leading batch axis.
@@ -45,7 +55,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from models import ALGORITHMS, CONSTRAINT_ALGORITHMS, CONSTRAINT_SETS, default_states_dir, load_pair, pin_forward_dynamics, pin_inverse_mass_matrix  # noqa: E402
+from models import ALGORITHMS, CENTROIDAL_ALGORITHMS, CONSTRAINT_ALGORITHMS, CONSTRAINT_SETS, default_states_dir, load_pair, pin_forward_dynamics, pin_inverse_mass_matrix  # noqa: E402
 from states import import_treedyn  # noqa: E402
 
 
@@ -111,7 +121,7 @@ def rows(x: np.ndarray, n: int) -> list[np.ndarray]:
     return [np.ascontiguousarray(r) for r in x[:n]]
 
 
-def bench_model(h: dict, count: int, repeats: int, min_s: float) -> dict:
+def bench_model(h: dict, count: int, repeats: int, min_s: float, only_keys: list[str] | None = None) -> dict:
     import pinocchio as pin
 
     td, pm, pd = load(h)
@@ -176,6 +186,36 @@ def bench_model(h: dict, count: int, repeats: int, min_s: float) -> dict:
     if h["name"] in CONSTRAINT_SETS:
         cases.update(constraint_cases(h["name"], td, pm, pd, list(zip(tq, tv, tt)), list(zip(pq, pv, pt))))
         keys += [k for k, _ in CONSTRAINT_ALGORITHMS]
+    # centroidal dynamics
+    cases.update({
+        "com_jacobian": (
+            td.com_jacobian, [(q,) for q in tq],
+            lambda q: pin.jacobianCenterOfMass(pm, pd, q, False), [(q,) for q in pq],
+        ),
+        "centroidal_map": (
+            td.centroidal_momentum_matrix, [(q,) for q in tq],
+            lambda q: pin.computeCentroidalMap(pm, pd, q), [(q,) for q in pq],
+        ),
+        "centroidal_momentum": (
+            td.centroidal_momentum, list(zip(tq, tv)),
+            lambda q, v: pin.computeCentroidalMomentum(pm, pd, q, v), list(zip(pq, pv)),
+        ),
+        "centroidal_map_derivative": (
+            td.centroidal_momentum_matrix_derivative, list(zip(tq, tv)),
+            lambda q, v: pin.computeCentroidalMapTimeVariation(pm, pd, q, v), list(zip(pq, pv)),
+        ),
+        "centroidal_derivatives": (
+            td.centroidal_momentum_derivatives, list(zip(tq, tv)),
+            lambda q, v, a: pin.computeCentroidalDynamicsDerivatives(pm, pd, q, v, a), list(zip(pq, pv, pa)),
+        ),
+    })
+    if h.get("mimic"):
+        # Pinocchio's dccrba and centroidal derivatives refuse mimic joints
+        for key in ("centroidal_map_derivative", "centroidal_derivatives"):
+            cases[key] = cases[key][:2] + (None, None)
+    keys += [k for k, _ in CENTROIDAL_ALGORITHMS]
+    if only_keys:
+        keys = [k for k in keys if k in only_keys]
     out = {"nq": h["nq"], "nv": h["nv"], "states": n, "frame": frame, "mimic": bool(h.get("mimic")), "treedyn": {}, "pinocchio": {}}
     for key in keys:
         f_td, a_td, f_pin, a_pin = cases[key]
@@ -323,6 +363,7 @@ def main() -> None:
         default="auto",
         help=f"comma-separated models for bench_batched, '' for none; 'auto' (default): {','.join(BATCHED_MODELS)}",
     )
+    ap.add_argument("--keys", default=None, help="comma-separated row keys (default: all)")
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
 
@@ -344,7 +385,7 @@ def main() -> None:
     }
     for name in names:
         h = read_states(args.states, name)
-        result["models"][name] = bench_model(h, args.count, args.repeats, args.min_ms / 1e3)
+        result["models"][name] = bench_model(h, args.count, args.repeats, args.min_ms / 1e3, args.keys.split(",") if args.keys else None)
         print(f"python api: {name} done", file=sys.stderr)
     batched = ",".join(BATCHED_MODELS) if args.batched == "auto" else args.batched
     for name in [n for n in batched.split(",") if n]:

@@ -25,7 +25,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from models import ALGORITHMS, CONSTRAINT_ALGORITHMS, FD_KEY, repo_root  # noqa: E402
+from models import ALGORITHMS, CENTROIDAL_ALGORITHMS, CONSTRAINT_ALGORITHMS, FD_KEY, repo_root  # noqa: E402
 
 ROOT = repo_root()
 BENCH = os.path.join(ROOT, "bench")
@@ -204,7 +204,7 @@ def tables(results: dict, py_api: dict) -> tuple[str, str, str]:
         "| treedyn / Pinocchio (default / as shipped) | treedyn / Pinocchio (native / native) |",
         "|---|---|--:|--:|--:|--:|--:|--:|--:|",
     ]
-    for key, label in ALGORITHMS + CONSTRAINT_ALGORITHMS:
+    for key, label in ALGORITHMS + CONSTRAINT_ALGORITHMS + CENTROIDAL_ALGORITHMS:
         for m in models:
             a, b, c, d = get(td_d, m, key), get(td_n, m, key), get(pin_s, m, key), get(pin_n, m, key)
             if (key, label) in CONSTRAINT_ALGORITHMS and a is None and c is None:
@@ -232,7 +232,7 @@ def tables(results: dict, py_api: dict) -> tuple[str, str, str]:
         "| algorithm | model | treedyn (Python) | Pinocchio (Python) | treedyn / Pinocchio |",
         "|---|---|--:|--:|--:|",
     ]
-    for key, label in ALGORITHMS + CONSTRAINT_ALGORITHMS:
+    for key, label in ALGORITHMS + CONSTRAINT_ALGORITHMS + CENTROIDAL_ALGORITHMS:
         for m, r in py_api["models"].items():
             a, b = r["treedyn"].get(key), r["pinocchio"].get(key)
             if (key, label) in CONSTRAINT_ALGORITHMS and a is None and b is None:

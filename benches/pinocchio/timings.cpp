@@ -20,6 +20,9 @@
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/constrained-dynamics-derivatives.hpp>
 #include <pinocchio/algorithm/constrained-dynamics.hpp>
+#include <pinocchio/algorithm/center-of-mass.hpp>
+#include <pinocchio/algorithm/centroidal-derivatives.hpp>
+#include <pinocchio/algorithm/centroidal.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/impulse-dynamics.hpp>
 #include <pinocchio/algorithm/frames.hpp>
@@ -420,6 +423,46 @@ int main(int argc, char ** argv)
         ", \"constrained_dynamics\": %.2f, \"impulse_dynamics\": %.2f, "
         "\"constrained_dynamics_derivatives\": %.2f",
         cd, imp, der);
+    }
+    // centroidal dynamics: the CoM Jacobian (of the moving bodies), A_G, h_G, dA_G/dt and the
+    // derivatives of the centroidal dynamics (computeCentroidalDynamicsDerivatives also gives
+    // those of dh_G/dt, which treedyn's centroidal_momentum_derivatives does not compute); the
+    // last two refuse mimic joints: null
+    {
+      const double jc = time_calls(
+        [&](int k) { g_sink = pinocchio::jacobianCenterOfMass(model, data, Q[k], false)(0, 0); }, n,
+        repeats, min_ms);
+      const double ag = time_calls(
+        [&](int k) { g_sink = pinocchio::computeCentroidalMap(model, data, Q[k])(0, 0); }, n, repeats,
+        min_ms);
+      const double hg = time_calls(
+        [&](int k) { g_sink = pinocchio::computeCentroidalMomentum(model, data, Q[k], V[k]).linear()[0]; },
+        n, repeats, min_ms);
+      double dag = -1.0, der = -1.0;
+      Eigen::MatrixXd dh_dq(6, model.nv), dhd_dq(6, model.nv), dhd_dv(6, model.nv), dhd_da(6, model.nv);
+      if (!s.mimic)
+      {
+        dag = time_calls(
+          [&](int k) {
+            g_sink = pinocchio::computeCentroidalMapTimeVariation(model, data, Q[k], V[k])(0, 0);
+          },
+          n, repeats, min_ms);
+        der = time_calls(
+          [&](int k) {
+            pinocchio::computeCentroidalDynamicsDerivatives(model, data, Q[k], V[k], A[k], dh_dq, dhd_dq, dhd_dv, dhd_da);
+            g_sink = dh_dq(0, 0);
+          },
+          n, repeats, min_ms);
+      }
+      std::printf(
+        ", \"com_jacobian\": %.2f, \"centroidal_map\": %.2f, \"centroidal_momentum\": %.2f", jc, ag, hg);
+      const char * dkeys[2] = {"centroidal_map_derivative", "centroidal_derivatives"};
+      const double dns[2] = {dag, der};
+      for (int i = 0; i < 2; ++i)
+        if (dns[i] < 0)
+          std::printf(", \"%s\": null", dkeys[i]);
+        else
+          std::printf(", \"%s\": %.2f", dkeys[i], dns[i]);
     }
     std::printf("}\n    }");
     std::fflush(stdout);

@@ -257,14 +257,14 @@ impl Bench {
 
     /// Whether algorithm `alg` runs on this model (the constrained ones need a constraint set).
     pub fn has(&self, alg: usize) -> bool {
-        alg < CONSTRAINED_DYNAMICS || self.constraints.is_some()
+        !(CONSTRAINED_DYNAMICS..=CONSTRAINED_DYNAMICS_DERIVATIVES).contains(&alg) || self.constraints.is_some()
     }
 }
 
 /// The timed algorithms, by the key used in every result file (the labels of the report are in
 /// benches/models.py; `aba_fd` is treedyn's own finite-difference baseline of the ABA derivatives;
-/// the last three only on the models of [`CONSTRAINT_SETS`], see [`Bench::has`]).
-pub const ALGORITHMS: [&str; 14] = [
+/// the three constrained ones only on the models of [`CONSTRAINT_SETS`], see [`Bench::has`]).
+pub const ALGORITHMS: [&str; 19] = [
     "fk",
     "jacobian",
     "rnea",
@@ -279,6 +279,12 @@ pub const ALGORITHMS: [&str; 14] = [
     "constrained_dynamics",
     "impulse_dynamics",
     "constrained_dynamics_derivatives",
+    // centroidal dynamics (every model)
+    "com_jacobian",
+    "centroidal_map",
+    "centroidal_momentum",
+    "centroidal_map_derivative",
+    "centroidal_derivatives",
 ];
 
 pub const FK: usize = 0;
@@ -295,6 +301,11 @@ pub const ABA_FD: usize = 10;
 pub const CONSTRAINED_DYNAMICS: usize = 11;
 pub const IMPULSE_DYNAMICS: usize = 12;
 pub const CONSTRAINED_DYNAMICS_DERIVATIVES: usize = 13;
+pub const COM_JACOBIAN: usize = 14;
+pub const CENTROIDAL_MAP: usize = 15;
+pub const CENTROIDAL_MOMENTUM: usize = 16;
+pub const CENTROIDAL_MAP_DERIVATIVE: usize = 17;
+pub const CENTROIDAL_DERIVATIVES: usize = 18;
 
 /// One call of algorithm `A` on state `k`; returns one entry of the result (to keep it observable).
 #[inline(always)]
@@ -330,6 +341,11 @@ pub fn call<const A: usize>(b: &mut Bench, k: usize) -> f64 {
             let cd = b.constraints.as_mut().expect("a constraint set");
             treedyn::constrained_dynamics_derivatives(m, d, cd, s.q(k), s.v(k), s.tau(k), &ProximalSettings::default()).unwrap().ddq_dq[0]
         }
+        COM_JACOBIAN => treedyn::com_jacobian(m, d, s.q(k)).unwrap()[0],
+        CENTROIDAL_MAP => treedyn::centroidal_momentum_matrix(m, d, s.q(k)).unwrap()[0],
+        CENTROIDAL_MOMENTUM => treedyn::centroidal_momentum(m, d, s.q(k), s.v(k)).unwrap().n.0[0],
+        CENTROIDAL_MAP_DERIVATIVE => treedyn::centroidal_momentum_matrix_derivative(m, d, s.q(k), s.v(k)).unwrap()[0],
+        CENTROIDAL_DERIVATIVES => treedyn::centroidal_momentum_derivatives(m, d, s.q(k), s.v(k)).unwrap().0[0],
         _ => unreachable!(),
     }
 }
@@ -354,6 +370,11 @@ macro_rules! dispatch {
             $crate::CONSTRAINED_DYNAMICS => $f::<{ $crate::CONSTRAINED_DYNAMICS }>($($args),*),
             $crate::IMPULSE_DYNAMICS => $f::<{ $crate::IMPULSE_DYNAMICS }>($($args),*),
             $crate::CONSTRAINED_DYNAMICS_DERIVATIVES => $f::<{ $crate::CONSTRAINED_DYNAMICS_DERIVATIVES }>($($args),*),
+            $crate::COM_JACOBIAN => $f::<{ $crate::COM_JACOBIAN }>($($args),*),
+            $crate::CENTROIDAL_MAP => $f::<{ $crate::CENTROIDAL_MAP }>($($args),*),
+            $crate::CENTROIDAL_MOMENTUM => $f::<{ $crate::CENTROIDAL_MOMENTUM }>($($args),*),
+            $crate::CENTROIDAL_MAP_DERIVATIVE => $f::<{ $crate::CENTROIDAL_MAP_DERIVATIVE }>($($args),*),
+            $crate::CENTROIDAL_DERIVATIVES => $f::<{ $crate::CENTROIDAL_DERIVATIVES }>($($args),*),
             _ => unreachable!(),
         }
     };
