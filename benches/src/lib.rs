@@ -257,15 +257,15 @@ impl Bench {
 
     /// Whether algorithm `alg` runs on this model (the constrained ones need a constraint set).
     pub fn has(&self, alg: usize) -> bool {
-        !(CONSTRAINED_DYNAMICS..TORQUE_REGRESSOR).contains(&alg) || self.constraints.is_some()
+        !(CONSTRAINED_DYNAMICS..=CONSTRAINED_DYNAMICS_DERIVATIVES).contains(&alg) || self.constraints.is_some()
     }
 }
 
 /// The timed algorithms, by the key used in every result file (the labels of the report are in
 /// benches/models.py; `aba_fd` is treedyn's own finite-difference baseline of the ABA derivatives;
 /// the constrained three only on the models of [`CONSTRAINT_SETS`], see [`Bench::has`]; the
-/// regressors on every model).
-pub const ALGORITHMS: [&str; 17] = [
+/// regressors and the centroidal ones on every model).
+pub const ALGORITHMS: [&str; 22] = [
     "fk",
     "jacobian",
     "rnea",
@@ -284,6 +284,12 @@ pub const ALGORITHMS: [&str; 17] = [
     "torque_regressor",
     "kinetic_energy_regressor",
     "potential_energy_regressor",
+    // centroidal dynamics (every model)
+    "com_jacobian",
+    "centroidal_map",
+    "centroidal_momentum",
+    "centroidal_map_derivative",
+    "centroidal_derivatives",
 ];
 
 pub const FK: usize = 0;
@@ -303,6 +309,11 @@ pub const CONSTRAINED_DYNAMICS_DERIVATIVES: usize = 13;
 pub const TORQUE_REGRESSOR: usize = 14;
 pub const KINETIC_ENERGY_REGRESSOR: usize = 15;
 pub const POTENTIAL_ENERGY_REGRESSOR: usize = 16;
+pub const COM_JACOBIAN: usize = 17;
+pub const CENTROIDAL_MAP: usize = 18;
+pub const CENTROIDAL_MOMENTUM: usize = 19;
+pub const CENTROIDAL_MAP_DERIVATIVE: usize = 20;
+pub const CENTROIDAL_DERIVATIVES: usize = 21;
 
 /// One call of algorithm `A` on state `k`; returns one entry of the result (to keep it observable).
 #[inline(always)]
@@ -341,6 +352,11 @@ pub fn call<const A: usize>(b: &mut Bench, k: usize) -> f64 {
         TORQUE_REGRESSOR => treedyn::torque_regressor(m, d, s.q(k), s.v(k), s.a(k)).unwrap()[0],
         KINETIC_ENERGY_REGRESSOR => treedyn::kinetic_energy_regressor(m, d, s.q(k), s.v(k)).unwrap()[0],
         POTENTIAL_ENERGY_REGRESSOR => treedyn::potential_energy_regressor(m, d, s.q(k)).unwrap()[0],
+        COM_JACOBIAN => treedyn::com_jacobian(m, d, s.q(k)).unwrap()[0],
+        CENTROIDAL_MAP => treedyn::centroidal_momentum_matrix(m, d, s.q(k)).unwrap()[0],
+        CENTROIDAL_MOMENTUM => treedyn::centroidal_momentum(m, d, s.q(k), s.v(k)).unwrap().n.0[0],
+        CENTROIDAL_MAP_DERIVATIVE => treedyn::centroidal_momentum_matrix_derivative(m, d, s.q(k), s.v(k)).unwrap()[0],
+        CENTROIDAL_DERIVATIVES => treedyn::centroidal_momentum_derivatives(m, d, s.q(k), s.v(k)).unwrap().0[0],
         _ => unreachable!(),
     }
 }
@@ -368,6 +384,11 @@ macro_rules! dispatch {
             $crate::TORQUE_REGRESSOR => $f::<{ $crate::TORQUE_REGRESSOR }>($($args),*),
             $crate::KINETIC_ENERGY_REGRESSOR => $f::<{ $crate::KINETIC_ENERGY_REGRESSOR }>($($args),*),
             $crate::POTENTIAL_ENERGY_REGRESSOR => $f::<{ $crate::POTENTIAL_ENERGY_REGRESSOR }>($($args),*),
+            $crate::COM_JACOBIAN => $f::<{ $crate::COM_JACOBIAN }>($($args),*),
+            $crate::CENTROIDAL_MAP => $f::<{ $crate::CENTROIDAL_MAP }>($($args),*),
+            $crate::CENTROIDAL_MOMENTUM => $f::<{ $crate::CENTROIDAL_MOMENTUM }>($($args),*),
+            $crate::CENTROIDAL_MAP_DERIVATIVE => $f::<{ $crate::CENTROIDAL_MAP_DERIVATIVE }>($($args),*),
+            $crate::CENTROIDAL_DERIVATIVES => $f::<{ $crate::CENTROIDAL_DERIVATIVES }>($($args),*),
             _ => unreachable!(),
         }
     };
