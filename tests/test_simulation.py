@@ -125,3 +125,16 @@ def test_plot_writes_a_png(arm, tmp_path):
     tr.plot(tmp_path / "run.png", joint_names=arm.joint_names)
     data = (tmp_path / "run.png").read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+
+
+def test_the_energy_panel_reports_a_change_not_a_drift_at_the_limits(arm):
+    # the limits' impacts take energy away: the panel says how much, not a "drift" of the integrator
+    pytest.importorskip("matplotlib")
+    q0 = np.zeros(arm.nq)
+    q0[1] = 0.5
+    limited = td.simulate(arm, q0, t_span=1.0, joint_limits=True)
+    assert limited.energy[-1] < limited.energy[0] - 1.0
+    title = limited.plot().axes[3].get_title()
+    assert title.startswith("energy ") and "joint limits" in title, title
+    free = td.simulate(arm, q0, t_span=0.2)
+    assert free.plot().axes[3].get_title().startswith("relative energy drift")

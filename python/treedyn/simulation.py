@@ -258,7 +258,8 @@ def simulate(
     finally:
         close()
     traj = _trajectory(out)
-    traj.info.update(wall_time=time.perf_counter() - start, integrator=integrator, dt=float(dt))
+    traj.info.update(wall_time=time.perf_counter() - start, integrator=integrator, dt=float(dt),
+                     joint_limits=bool(joint_limits))
     return traj
 
 
