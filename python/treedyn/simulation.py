@@ -90,7 +90,11 @@ class Trajectory:
             if self.ground is not None:
                 arrays.update({k: getattr(self, k) for k in CONTACT_ARRAYS})
                 arrays["ground"] = np.array(self.ground.as_tuple())
-            np.savez(path, **arrays)
+                # every candidate at every sample, the forces mostly zero: compressed (3 s of
+                # ANYmal's 492 candidates: 72.7 MB -> 26.8 MB)
+                np.savez_compressed(path, **arrays)
+            else:
+                np.savez(path, **arrays)
         elif path.endswith(".csv"):
             nq, nv = self.q.shape[1], self.v.shape[1]
             header = (["t"] + [f"q{i}" for i in range(nq)] + [f"v{i}" for i in range(nv)]
