@@ -47,7 +47,7 @@ def plot_trajectory(traj, path=None, joint_names=None, title=None):
     ax.legend(loc="upper right", fontsize=8)
     if len(e) and (contact or traj.info.get("joint_limits")):
         # impacts at the ground and the limits dissipate energy: a change, not an integration drift
-        ax.set_title(f"energy {e[0]:.4g} J -> {e[-1]:.4g} J (the ground and the joint limits take it)", fontsize=9)
+        ax.set_title(f"energy {e[0]:.4g} J -> {e[-1]:.4g} J (not conserved: impacts at the ground and the joint limits, and any controller)", fontsize=9)
     elif len(e):
         drift = np.max(np.abs(e - e[0])) / max(abs(e[0]), float(np.max(traj.kinetic_energy)), 1e-300)
         ax.set_title(f"relative energy drift {drift:.2e}", fontsize=9)
