@@ -84,6 +84,10 @@ def test_bit_identical_to_td_rollout_and_both_nodes_ran_shards(cluster, case):
     r2 = distributed.rollout(model, q0, v0, steps=30, dt=1e-3, controller="gravity", record=("q",), shards=5)
     assert r2.v is None and r2.tau is None and np.array_equal(r2.q, ref2.q)
     assert [b - a for a, b in r2.info["shards"]] == [5, 5, 5, 5, 4]
+    # the arm against its joint limits (the contact solve's path), semi-implicit Euler by default
+    ref3 = td.rollout(model, q0, v0, steps=40, dt=2e-3, joint_limits=True, record=("q",))
+    r3 = distributed.rollout(model, q0, v0, steps=40, dt=2e-3, joint_limits=True, record=("q",), shards=3)
+    assert np.array_equal(r3.q, ref3.q) and np.array_equal(r3.status, ref3.status)
 
 
 def damping(t, q, v):

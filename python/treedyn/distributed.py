@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from ._core import Model
-from .rollouts import RECORDS, STATUS, Rollout, _out_arrays, _physical_memory, _states, check_record
+from .rollouts import RECORDS, STATUS, Rollout, _out_arrays, _physical_memory, check_run_arguments
 from ._progress import progress_callback
 
 MANIFEST = "manifest.json"
@@ -159,11 +159,12 @@ def rollout(
     *,
     steps: int,
     dt: float,
-    integrator: str = "rk4",
+    integrator: str | None = None,
     tau=None,
     controller=None,
     joint_dynamics: bool = False,
     ground=None,
+    joint_limits: bool = False,
     record=RECORDS,
     out=None,
     f_ext=None,
@@ -180,7 +181,7 @@ def rollout(
 ) -> Rollout:
     """:func:`treedyn.rollout` on a Ray cluster: the same arguments (``model``, ``q0`` (N, nq),
     ``v0`` (N, nv), ``steps``, ``dt``, ``integrator``, ``tau`` (steps, nv) or (N, steps, nv),
-    ``controller``, ``joint_dynamics``, ``ground``, ``record``, ``out``, ``f_ext``,
+    ``controller``, ``joint_dynamics``, ``ground``, ``joint_limits``, ``record``, ``out``, ``f_ext``,
     ``max_speed``, ``chunk``) and the same result, bit for bit: a :class:`treedyn.Rollout` with
     ``q`` (N, steps + 1, nq), ``v`` (N, steps + 1, nv), ``tau`` (N, steps, nv) (those in
     ``record``), ``status``, ``samples``, ``failed_at`` (N,) and ``message`` (N strings), rows in
@@ -220,33 +221,11 @@ def rollout(
     """
     t_start = time.perf_counter()
     # the arguments, checked here before anything goes to the cluster
-    if ground is not None:
-        raise ValueError("argument 'ground': contact with the ground is not implemented yet (issue 15); only None is accepted")
-    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
-        raise ValueError(f"argument 'steps' must be a non-negative integer, got {steps!r}")
-    steps, dt = int(steps), float(dt)
-    record = check_record(record)
-    nq, nv = model.nq, model.nv
-    q0 = _states(q0, nq, "q0")
-    n = len(q0)
+    integrator, q0, v0, steps, dt, tau, per_run_tau, record = check_run_arguments(
+        model, q0, v0, steps, dt, integrator, tau, controller, ground, joint_limits, record)
+    nq, nv, n = model.nq, model.nv, len(q0)
     if n < 1:
         raise ValueError("argument 'q0' has no rows (runs)")
-    v0 = np.zeros((n, nv)) if v0 is None else _states(v0, nv, "v0")
-    if len(v0) != n:
-        raise ValueError(f"'q0' has {n} rows (runs) but 'v0' has {len(v0)}")
-    per_run_tau = False
-    if tau is not None:
-        if controller is not None:
-            raise ValueError("give either 'tau' (open loop) or 'controller', not both")
-        tau = np.asarray(tau)
-        if tau.dtype.kind not in "fiu":
-            raise ValueError(f"argument 'tau' must hold real numbers, got dtype {tau.dtype}")
-        if tau.shape == (n, steps, nv):
-            per_run_tau = True
-        elif tau.shape != (steps, nv):
-            raise ValueError(f"argument 'tau' has shape {tau.shape}, expected ({steps}, {nv}) (steps, nv) or "
-                             f"({n}, {steps}, {nv}) (N, steps, nv)")
-        tau = np.ascontiguousarray(tau, dtype=float)
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
         raise ValueError(f"argument 'threads' must be a positive integer or None, got {threads!r}")
     if isinstance(max_retries, bool) or not isinstance(max_retries, (int, np.integer)) or max_retries < 0:
@@ -254,6 +233,7 @@ def rollout(
     if not gather and out_dir is None:
         raise ValueError("gather=False keeps the records in the shard files only: it needs an out_dir")
     kwargs = dict(steps=steps, dt=dt, integrator=integrator, controller=controller, joint_dynamics=joint_dynamics,
+                  ground=ground, joint_limits=bool(joint_limits),
                   record=record, f_ext=f_ext, max_speed=max_speed, chunk=chunk)
 
     # the result arrays
@@ -292,7 +272,8 @@ def rollout(
         out_dir = os.fspath(out_dir)
         os.makedirs(out_dir, exist_ok=True)
         mh = model_hash(model)
-        ah = _digest(q0, v0, tau, steps, dt, integrator, controller, joint_dynamics, tuple(sorted(record)),
+        ah = _digest(q0, v0, tau, steps, dt, integrator, controller, joint_dynamics,
+                     None if ground is None else ground.as_tuple(), bool(joint_limits), tuple(sorted(record)),
                      f_ext if not isinstance(f_ext, dict) else sorted((k, np.asarray(w, dtype=float)) for k, w in f_ext.items()),
                      float(max_speed))
         manifest = _read_manifest(out_dir)

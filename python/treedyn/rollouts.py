@@ -92,6 +92,44 @@ def random_states(model: Model, n: int, seed: int = 0, q_spread: float = 1.0, v_
     return q0, v0
 
 
+def check_run_arguments(model: Model, q0, v0, steps, dt, integrator, tau, controller, ground, joint_limits, record):
+    """The arguments of :func:`rollout` (and of ``treedyn.distributed.rollout``), checked:
+    ``(integrator, q0 (N, nq), v0 (N, nv), steps, dt, tau, per_run_tau, record)`` with the
+    integrator's default (``"semi_implicit_euler"`` with a ground or joint limits, else ``"rk4"``),
+    v0 zero when None, tau None or a contiguous float array of (steps, nv) (``per_run_tau``
+    False) or (N, steps, nv) (True). A wrong type or shape is a ValueError naming the argument."""
+    from .simulation import Ground
+
+    if ground is not None and not isinstance(ground, Ground):
+        raise ValueError(f"argument 'ground' must be a treedyn.Ground, got {ground!r}")
+    if integrator is None:
+        integrator = "semi_implicit_euler" if (ground is not None or joint_limits) else "rk4"
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
+        raise ValueError(f"argument 'steps' must be a non-negative integer, got {steps!r}")
+    steps, dt = int(steps), float(dt)
+    record = check_record(record)
+    nq, nv = model.nq, model.nv
+    q0 = _states(q0, nq, "q0")
+    n = len(q0)
+    v0 = np.zeros((n, nv)) if v0 is None else _states(v0, nv, "v0")
+    if len(v0) != n:
+        raise ValueError(f"'q0' has {n} rows (runs) but 'v0' has {len(v0)}")
+    per_run_tau = False
+    if tau is not None:
+        if controller is not None:
+            raise ValueError("give either 'tau' (open loop) or 'controller', not both")
+        tau = np.asarray(tau)
+        if tau.dtype.kind not in "fiu":
+            raise ValueError(f"argument 'tau' must hold real numbers, got dtype {tau.dtype}")
+        if tau.shape == (n, steps, nv):
+            per_run_tau = True
+        elif tau.shape != (steps, nv):
+            raise ValueError(f"argument 'tau' has shape {tau.shape}, expected ({steps}, {nv}) (steps, nv) or "
+                             f"({n}, {steps}, {nv}) (N, steps, nv)")
+        tau = np.ascontiguousarray(tau, dtype=float)
+    return integrator, q0, v0, steps, dt, tau, per_run_tau, record
+
+
 def check_record(record) -> tuple:
     """``record`` (a name or names among :data:`RECORDS`) as a tuple; an unknown name is a
     ValueError."""
@@ -195,38 +233,9 @@ def rollout(
     ``max_speed``) or fails (a singular inertia, …) is marked in ``status`` with the time and the
     message; its rows after the failure are NaN; the other runs go on.
     """
-    from .simulation import Ground
-
-    if ground is not None and not isinstance(ground, Ground):
-        raise ValueError(f"argument 'ground' must be a treedyn.Ground, got {ground!r}")
-    if integrator is None:
-        integrator = "semi_implicit_euler" if (ground is not None or joint_limits) else "rk4"
-    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
-        raise ValueError(f"argument 'steps' must be a non-negative integer, got {steps!r}")
-    steps = int(steps)
-    dt = float(dt)
-    record = check_record(record)
-    nq, nv = model.nq, model.nv
-    q0 = _states(q0, nq, "q0")
-    n = len(q0)
-    v0 = np.zeros((n, nv)) if v0 is None else _states(v0, nv, "v0")
-    if len(v0) != n:
-        raise ValueError(f"'q0' has {n} rows (runs) but 'v0' has {len(v0)}")
-    per_run_tau = False
-    if tau is not None:
-        if controller is not None:
-            raise ValueError("give either 'tau' (open loop) or 'controller', not both")
-        tau = np.asarray(tau)
-        if tau.dtype.kind not in "fiu":
-            raise ValueError(f"argument 'tau' must hold real numbers, got dtype {tau.dtype}")
-        if tau.shape == (steps, nv):
-            pass
-        elif tau.shape == (n, steps, nv):
-            per_run_tau = True
-        else:
-            raise ValueError(f"argument 'tau' has shape {tau.shape}, expected ({steps}, {nv}) (steps, nv) or "
-                             f"({n}, {steps}, {nv}) (N, steps, nv)")
-        tau = np.ascontiguousarray(tau, dtype=float)
+    integrator, q0, v0, steps, dt, tau, per_run_tau, record = check_run_arguments(
+        model, q0, v0, steps, dt, integrator, tau, controller, ground, joint_limits, record)
+    nq, nv, n = model.nq, model.nv, len(q0)
     spec = None if controller is None else _controller_spec(model, controller)
     shapes = {"q": (n, steps + 1, nq), "v": (n, steps + 1, nv), "tau": (n, steps, nv)}
     shapes = {k: s for k, s in shapes.items() if k in record}
