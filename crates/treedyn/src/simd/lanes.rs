@@ -245,13 +245,11 @@ pub fn rnea_lanes(
         }
         return Ok(());
     }
-    // joint transforms per state (sines and cosines), packed per lane
-    pack_placements(model, ws, &q);
     for k in 0..model.nv {
         ws.qd[k] = lanes(|l| v[l][k]);
         ws.qdd[k] = lanes(|l| a[l][k]);
     }
-    passes_dispatch(model, ws);
+    passes_dispatch(model, ws, &q);
     for (l, t) in tau.into_iter().enumerate() {
         for k in 0..model.nv {
             t[k] = ws.tau[k][l];
@@ -268,28 +266,32 @@ fn check(model: &Model, q: &[f64], v: &[f64], (name, x): (&str, &[f64])) -> Resu
     model.check_v(name, x)
 }
 
-fn passes_dispatch(model: &Model, ws: &mut LaneData) {
+/// The joint transforms of the lanes' q ([`pack_placements`]) and the two RNEA passes, for AVX2
+/// when the processor has it (without FMA: the same bits as the single-state RNEA everywhere).
+fn passes_dispatch(model: &Model, ws: &mut LaneData, q: &[&[f64]; LANES]) {
     #[cfg(target_arch = "x86_64")]
     {
         // (the standard library caches the detection)
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor has AVX2 (checked above).
-            unsafe { passes_avx2(model, ws) };
+            unsafe { passes_avx2(model, ws, q) };
             return;
         }
     }
-    passes(model, ws);
+    passes(model, ws, q);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn passes_avx2(model: &Model, ws: &mut LaneData) {
-    passes(model, ws);
+unsafe fn passes_avx2(model: &Model, ws: &mut LaneData, q: &[&[f64]; LANES]) {
+    passes(model, ws, q);
 }
 
-/// The two RNEA passes on packed lanes.
+/// The two RNEA passes on packed lanes, after packing the joint transforms.
 #[inline(always)]
-fn passes(model: &Model, ws: &mut LaneData) {
+fn passes(model: &Model, ws: &mut LaneData, q: &[&[f64]; LANES]) {
+    // joint transforms per state, packed per lane
+    pack_placements(model, ws, q);
     let nb = model.n_bodies();
     let g = model.gravity;
     ws.v[0] = MotionL::default();
@@ -510,20 +512,6 @@ impl SL {
         }
         SL { a, b, c: c1 }
     }
-    fn lane(&self, l: usize) -> crate::spatial::SymSpatial {
-        let m = |x: &M3| Mat3(std::array::from_fn(|i| std::array::from_fn(|j| x.0[i][j][l])));
-        crate::spatial::SymSpatial { a: m(&self.a), b: m(&self.b), c: m(&self.c) }
-    }
-    /// Lane `l` set to `s`.
-    fn set_lane(&mut self, l: usize, s: &crate::spatial::SymSpatial) {
-        for (x, m) in [(&mut self.a, &s.a), (&mut self.b, &s.b), (&mut self.c, &s.c)] {
-            for i in 0..3 {
-                for j in 0..3 {
-                    x.0[i][j][l] = m.0[i][j];
-                }
-            }
-        }
-    }
 }
 
 #[inline(always)]
@@ -545,20 +533,66 @@ fn mdot(m: &MotionL, f: &ForceL) -> Lane {
     lanes(|l| x[l] + y[l])
 }
 
-fn force_lane(f: &ForceL, l: usize) -> crate::spatial::Force {
-    crate::spatial::Force { n: Vec3(std::array::from_fn(|k| f.n.0[k][l])), f: Vec3(std::array::from_fn(|k| f.f.0[k][l])) }
+/// As `SymSpatial::diagonal_scale`, per lane.
+#[inline(always)]
+fn diagonal_scale(s: &SL) -> Lane {
+    let (a, c) = (&s.a.0, &s.c.0);
+    lanes(|l| a[0][0][l].abs().max(a[1][1][l].abs()).max(a[2][2][l].abs()).max(c[0][0][l].abs()).max(c[1][1][l].abs()).max(c[2][2][l].abs()))
 }
 
-/// Lane `l` of `f` set to `x`.
-fn set_force_lane(f: &mut ForceL, l: usize, x: &crate::spatial::Force) {
-    for c in 0..3 {
-        f.n.0[c][l] = x.n[c];
-        f.f.0[c][l] = x.f[c];
+/// `crate::algorithms::aba::invert_spd` per lane (the same operations in the same order, so the
+/// same bits): the inverse of the symmetric positive definite `n × n` block `d` (n ≤ 6) by
+/// Cholesky. A pivot at or below the tolerance of the lane's `scale` (or not finite) is reported as
+/// `Err((lane, pivot))`, for the first such lane (its first such pivot).
+#[inline(always)]
+fn invert_spd_lanes(d: &[[Lane; 6]; 6], n: usize, scale: &Lane) -> std::result::Result<[[Lane; 6]; 6], (usize, f64)> {
+    use crate::algorithms::aba::pivot_tolerance;
+    let tol = lanes(|l| pivot_tolerance(scale[l]));
+    // the first failing pivot of each lane
+    let mut failed: [Option<f64>; LANES] = [None; LANES];
+    let mut check = |s: &Lane| {
+        for l in 0..LANES {
+            if failed[l].is_none() && !(s[l] > tol[l]) {
+                failed[l] = Some(s[l]);
+            }
+        }
+    };
+    let mut r = [[[0.0; LANES]; 6]; 6];
+    if n == 1 {
+        check(&d[0][0]);
+        r[0][0] = lanes(|l| 1.0 / d[0][0][l]);
+    } else {
+        let mut lo = [[[0.0; LANES]; 6]; 6];
+        for i in 0..n {
+            for k in 0..=i {
+                let s = lanes(|l| d[i][k][l] - (0..k).map(|m| lo[i][m][l] * lo[k][m][l]).sum::<f64>());
+                if i == k {
+                    check(&s);
+                    lo[i][i] = lanes(|l| s[l].sqrt());
+                } else {
+                    lo[i][k] = lanes(|l| s[l] / lo[k][k][l]);
+                }
+            }
+        }
+        // inverse of L, then D⁻¹ = L⁻ᵀ L⁻¹
+        let mut li = [[[0.0; LANES]; 6]; 6];
+        for i in 0..n {
+            li[i][i] = lanes(|l| 1.0 / lo[i][i][l]);
+            for k in 0..i {
+                let s = lanes(|l| (k..i).map(|m| lo[i][m][l] * li[m][k][l]).sum::<f64>());
+                li[i][k] = lanes(|l| -s[l] / lo[i][i][l]);
+            }
+        }
+        for i in 0..n {
+            for k in 0..n {
+                r[i][k] = lanes(|l| (i.max(k)..n).map(|m| li[m][i][l] * li[m][k][l]).sum());
+            }
+        }
     }
-}
-
-fn motion_lane(m: &MotionL, l: usize) -> crate::spatial::Motion {
-    crate::spatial::Motion { w: Vec3(std::array::from_fn(|k| m.w.0[k][l])), v: Vec3(std::array::from_fn(|k| m.v.0[k][l])) }
+    match (0..LANES).find_map(|l| failed[l].map(|p| (l, p))) {
+        Some(e) => Err(e),
+        None => Ok(r),
+    }
 }
 
 /// Workspace of [`aba_lanes`] (and, through [`AbaLaneData::rnea_data`], of [`rnea_lanes`]), sized
@@ -570,7 +604,8 @@ pub struct AbaLaneData {
     pa: Vec<ForceL>,
     u_cols: Vec<ForceL>,
     u: Vec<Lane>,
-    d_inv: Vec<[[f64; 6]; LANES]>,
+    /// Rows of D⁻¹ per coordinate: `d_inv[iv + k][m]` (row k of the joint's block, per lane).
+    d_inv: Vec<[Lane; 6]>,
 }
 
 impl AbaLaneData {
@@ -587,7 +622,7 @@ impl AbaLaneData {
             pa: vec![ForceL::default(); nb],
             u_cols: vec![ForceL::default(); nv],
             u: vec![[0.0; LANES]; nv],
-            d_inv: vec![[[0.0; 6]; LANES]; nv],
+            d_inv: vec![[[0.0; LANES]; 6]; nv],
         }
     }
 }
@@ -617,12 +652,11 @@ pub fn aba_lanes(
         }
         return Ok(());
     }
-    pack_placements(model, &mut ws.rnea, &q);
     for k in 0..model.nv {
         ws.rnea.qd[k] = lanes(|l| v[l][k]);
         ws.rnea.tau[k] = lanes(|l| tau[l][k]);
     }
-    let r = aba_dispatch(model, ws);
+    let r = aba_dispatch(model, ws, &q);
     r?;
     for (l, out) in ddq.into_iter().enumerate() {
         for k in 0..model.nv {
@@ -633,50 +667,90 @@ pub fn aba_lanes(
     Ok(())
 }
 
-/// The joint transforms `X_up` of every body for each lane's q, packed per lane; a revolute
-/// joint's sin and cos taken for the four lanes at once (the bits of a single call's).
+/// The joint transforms `X_up` of every body for each lane's q, packed per lane: a rotation about
+/// or a translation along a coordinate axis across the four lanes at once, with the operations of
+/// the single-state placement (`JointModel::child_placement_into`: two columns of the placement
+/// mixed by the angle's sin and cos, taken for the four lanes at once with the bits of a single
+/// call's, or the origin moved along a column), so the same bits; the other joints (free-flyer,
+/// ball, general axes, fixed) lane by lane.
+#[inline(always)]
 fn pack_placements(model: &Model, ws: &mut LaneData, q: &[&[f64]; LANES]) {
     for i in 1..model.n_bodies() {
         let j = &model.joints[i];
-        let x = &mut ws.x[i];
-        let sc: [(f64, f64); LANES] = if j.model.is_revolute() {
-            let (s, c) = crate::simd::trig::sin_cos4(std::array::from_fn(|l| q[l][j.idx_q]));
-            std::array::from_fn(|l| (s[l], c[l]))
-        } else {
-            [(0.0, 1.0); LANES]
-        };
-        for (l, ql) in q.iter().enumerate() {
-            let mut t = Transform::IDENTITY;
-            j.model.child_placement_into(&j.placement, &ql[j.idx_q..j.idx_q + j.nq()], sc[l], &mut t);
-            for r in 0..3 {
-                for c in 0..3 {
-                    x.rot[r][c][l] = t.rot.0[r][c];
+        let (x, p, iq) = (&mut ws.x[i], &j.placement, j.idx_q);
+        let angle = || crate::simd::trig::sin_cos4(lanes(|l| q[l][iq]));
+        match j.model {
+            JointModel::RevoluteX => rotate_columns::<1, 2>(p, angle(), x),
+            JointModel::RevoluteY => rotate_columns::<2, 0>(p, angle(), x),
+            JointModel::RevoluteZ => rotate_columns::<0, 1>(p, angle(), x),
+            JointModel::PrismaticX => translate_along::<0>(p, lanes(|l| q[l][iq]), x),
+            JointModel::PrismaticY => translate_along::<1>(p, lanes(|l| q[l][iq]), x),
+            JointModel::PrismaticZ => translate_along::<2>(p, lanes(|l| q[l][iq]), x),
+            _ => {
+                let sc: [(f64, f64); LANES] = if j.model.is_revolute() {
+                    let (s, c) = angle();
+                    std::array::from_fn(|l| (s[l], c[l]))
+                } else {
+                    [(0.0, 1.0); LANES]
+                };
+                for (l, ql) in q.iter().enumerate() {
+                    let mut t = Transform::IDENTITY;
+                    j.model.child_placement_into(p, &ql[iq..iq + j.nq()], sc[l], &mut t);
+                    for r in 0..3 {
+                        for c in 0..3 {
+                            x.rot[r][c][l] = t.rot.0[r][c];
+                        }
+                        x.trans.0[r][l] = t.trans.0[r];
+                    }
                 }
-                x.trans.0[r][l] = t.trans.0[r];
             }
         }
     }
 }
 
-fn aba_dispatch(model: &Model, ws: &mut AbaLaneData) -> std::result::Result<(), (usize, Error)> {
+/// `placement · R(angle)` per lane for a rotation about a coordinate axis (as the single-state
+/// `rotate_columns` of `joints`): columns (a, b) = (IA, IB) become (c a + s b, −s a + c b).
+#[inline(always)]
+fn rotate_columns<const IA: usize, const IB: usize>(p: &Transform, (s, c): (Lane, Lane), x: &mut XL) {
+    for r in 0..3 {
+        let (a, b) = (p.rot.0[r][IA], p.rot.0[r][IB]);
+        x.rot[r] = std::array::from_fn(|k| [p.rot.0[r][k]; LANES]);
+        x.rot[r][IA] = lanes(|l| c[l] * a + s[l] * b);
+        x.rot[r][IB] = lanes(|l| -s[l] * a + c[l] * b);
+    }
+    x.trans = V3(std::array::from_fn(|r| [p.trans.0[r]; LANES]));
+}
+
+/// `placement · Trans(d e_K)` per lane (as the single-state `translate_along` of `joints`).
+#[inline(always)]
+fn translate_along<const K: usize>(p: &Transform, d: Lane, x: &mut XL) {
+    x.rot = std::array::from_fn(|r| std::array::from_fn(|k| [p.rot.0[r][k]; LANES]));
+    x.trans = V3(std::array::from_fn(|r| lanes(|l| p.trans.0[r] + p.rot.0[r][K] * d[l])));
+}
+
+/// The joint transforms of the lanes' q and the three ABA passes, for AVX2 when the processor has
+/// it (as [`passes_dispatch`]).
+fn aba_dispatch(model: &Model, ws: &mut AbaLaneData, q: &[&[f64]; LANES]) -> std::result::Result<(), (usize, Error)> {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor has AVX2 (checked above).
-            return unsafe { aba_passes_avx2(model, ws) };
+            return unsafe { aba_passes_avx2(model, ws, q) };
         }
     }
-    aba_passes(model, ws)
+    aba_passes(model, ws, q)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn aba_passes_avx2(model: &Model, ws: &mut AbaLaneData) -> std::result::Result<(), (usize, Error)> {
-    aba_passes(model, ws)
+unsafe fn aba_passes_avx2(model: &Model, ws: &mut AbaLaneData, q: &[&[f64]; LANES]) -> std::result::Result<(), (usize, Error)> {
+    aba_passes(model, ws, q)
 }
 
 #[inline(always)]
-fn aba_passes(model: &Model, ws: &mut AbaLaneData) -> std::result::Result<(), (usize, Error)> {
+fn aba_passes(model: &Model, ws: &mut AbaLaneData, q: &[&[f64]; LANES]) -> std::result::Result<(), (usize, Error)> {
+    // joint transforms per state, packed per lane
+    pack_placements(model, &mut ws.rnea, q);
     let nb = model.n_bodies();
     let AbaLaneData { rnea: r, ia, pa, u_cols, u, d_inv } = ws;
     // pass 1 (forward): velocities, bias accelerations c_i (kept in r.a), I^A and p^A
@@ -701,66 +775,50 @@ fn aba_passes(model: &Model, ws: &mut AbaLaneData) -> std::result::Result<(), (u
         let iai = ia[i];
         let p = model.parent[i];
         if nvj != 1 {
-            // a multi-DoF joint: its dense block, and what it hands to its parent, per state (as
-            // crate::algorithms::aba's general case)
-            let mut art = SL::default();
-            let mut pa_art = ForceL::default();
-            for l in 0..LANES {
-                let s = iai.lane(l);
-                let scale = s.diagonal_scale();
-                let mut sf = [0.0; 6];
-                j.model.s_transpose_force(&force_lane(&pa[i], l), &mut sf);
-                let mut d = [[0.0; 6]; 6];
-                for k in 0..nvj {
-                    let uk = crate::algorithms::aba::u_column(&j.model, &s, k);
-                    for c in 0..3 {
-                        u_cols[iv + k].n.0[c][l] = uk.n[c];
-                        u_cols[iv + k].f.0[c][l] = uk.f[c];
-                    }
-                    u[iv + k][l] = r.tau[iv + k][l] - sf[k];
-                    let mut col = [0.0; 6];
-                    j.model.s_transpose_force(&uk, &mut col);
-                    for m in 0..nvj {
-                        d[m][k] = col[m];
-                    }
-                    d[k][k] += model.armature[iv + k];
+            // a multi-DoF joint (free-flyer, ball; a fixed joint has none): its dense block, and
+            // what it hands to its parent, across the lanes with the operations of
+            // crate::algorithms::aba's general case; S's columns are unit vectors (supports()), so
+            // U = I^A S holds columns of I^A and D = Sᵀ U its entries
+            let scale = diagonal_scale(&iai);
+            let pick = |f: &ForceL, c: usize| if c < 3 { f.n.0[c] } else { f.f.0[c - 3] };
+            let col = |k: usize| j.model.unit_column(k).unwrap_or(k);
+            let mut d = [[[0.0; LANES]; 6]; 6];
+            for k in 0..nvj {
+                let uk = iai.column(col(k));
+                u_cols[iv + k] = uk;
+                let sf = pick(&pa[i], col(k));
+                u[iv + k] = lanes(|l| r.tau[iv + k][l] - sf[l]);
+                for m in 0..nvj {
+                    d[m][k] = pick(&uk, col(m));
                 }
-                let dinv = crate::algorithms::aba::invert_spd(&d, nvj, scale)
-                    .map_err(|pivot| (l, Error::Singular { joint: j.name.clone(), pivot }))?;
-                for k in 0..nvj {
-                    d_inv[iv + k][l] = dinv[k];
-                }
-                if p > 0 {
-                    // I^a = I^A − U D⁻¹ Uᵀ,  p^a = p^A + I^a c + U D⁻¹ u
-                    let mut ia_art = s;
-                    let mut pa_l = force_lane(&pa[i], l);
-                    for k in 0..nvj {
-                        let mut g = crate::spatial::Force::ZERO;
-                        let mut du = 0.0;
-                        for m in 0..nvj {
-                            g += force_lane(&u_cols[iv + m], l) * dinv[k][m];
-                            du += dinv[k][m] * u[iv + m][l];
-                        }
-                        let uk = force_lane(&u_cols[iv + k], l);
-                        ia_art.sub_outer(&uk, &g);
-                        pa_l += uk * du;
-                    }
-                    pa_l += ia_art.mul_motion(&motion_lane(&r.a[i], l));
-                    art.set_lane(l, &ia_art);
-                    set_force_lane(&mut pa_art, l, &pa_l);
-                }
+                let arm = model.armature[iv + k];
+                d[k][k] = lanes(|l| d[k][k][l] + arm);
             }
+            let dinv = invert_spd_lanes(&d, nvj, &scale).map_err(|(l, pivot)| (l, Error::Singular { joint: j.name.clone(), pivot }))?;
+            d_inv[iv..iv + nvj].copy_from_slice(&dinv[..nvj]);
             if p > 0 {
+                // I^a = I^A − U D⁻¹ Uᵀ,  p^a = p^A + I^a c + U D⁻¹ u
+                let mut art = iai;
+                let mut pa_art = pa[i];
+                for k in 0..nvj {
+                    let mut g = ForceL::default();
+                    let mut du = [0.0; LANES];
+                    for m in 0..nvj {
+                        g = fadd(&g, &fscale(&u_cols[iv + m], &dinv[k][m]));
+                        du = lanes(|l| du[l] + dinv[k][m][l] * u[iv + m][l]);
+                    }
+                    let uk = u_cols[iv + k];
+                    art = SL { a: art.a.sub_outer(&uk.n, &g.n), b: art.b.sub_outer(&uk.n, &g.f), c: art.c.sub_outer(&uk.f, &g.f) };
+                    pa_art = fadd(&pa_art, &fscale(&uk, &du));
+                }
+                pa_art = fadd(&pa_art, &art.mul_motion(&r.a[i]));
                 let x = r.x[i];
                 ia[p] = ia[p].add(&art.act_kind(&x, j.up_rotation));
                 pa[p] = fadd(&pa[p], &act_force(&x, &pa_art));
             }
             continue;
         }
-        let scale = lanes(|l| {
-            iai.a.0[0][0][l].abs().max(iai.a.0[1][1][l].abs()).max(iai.a.0[2][2][l].abs())
-                .max(iai.c.0[0][0][l].abs()).max(iai.c.0[1][1][l].abs()).max(iai.c.0[2][2][l].abs())
-        });
+        let scale = diagonal_scale(&iai);
         let (uc, s_pa, dd) = match j.model.unit_axis() {
             Some(k) => {
                 let uc = iai.column(k);
@@ -783,9 +841,7 @@ fn aba_passes(model: &Model, ws: &mut AbaLaneData) -> std::result::Result<(), (u
         let ui = lanes(|l| r.tau[iv][l] - s_pa[l]);
         u_cols[iv] = uc;
         u[iv] = ui;
-        for l in 0..LANES {
-            d_inv[iv][l][0] = dinv[l];
-        }
+        d_inv[iv][0] = dinv;
         if p > 0 {
             let g = fscale(&uc, &dinv);
             let art = SL { a: iai.a.sub_outer(&uc.n, &g.n), b: iai.b.sub_outer(&uc.n, &g.f), c: iai.c.sub_outer(&uc.f, &g.f) };
@@ -806,21 +862,19 @@ fn aba_passes(model: &Model, ws: &mut AbaLaneData) -> std::result::Result<(), (u
         let ap = MotionL { w: t.w.add(&c.w), v: t.v.add(&c.v) };
         if nvj == 1 {
             let d = mdot(&ap, &u_cols[iv]);
-            let qdd = lanes(|l| d_inv[iv][l][0] * (u[iv][l] - d[l]));
+            let qdd = lanes(|l| d_inv[iv][0][l] * (u[iv][l] - d[l]));
             r.qdd[iv] = qdd;
             let m = joint_motion(&j.model, &r.qdd[iv..iv + 1]);
             r.a[i] = MotionL { w: ap.w.add(&m.w), v: ap.v.add(&m.v) };
             continue;
         }
-        for l in 0..LANES {
-            let apl = motion_lane(&ap, l);
-            let mut rr = [0.0; 6];
-            for k in 0..nvj {
-                rr[k] = u[iv + k][l] - apl.dot(&force_lane(&u_cols[iv + k], l));
-            }
-            for k in 0..nvj {
-                r.qdd[iv + k][l] = (0..nvj).map(|m| d_inv[iv + k][l][m] * rr[m]).sum();
-            }
+        let mut rr = [[0.0; LANES]; 6];
+        for k in 0..nvj {
+            let d = mdot(&ap, &u_cols[iv + k]);
+            rr[k] = lanes(|l| u[iv + k][l] - d[l]);
+        }
+        for k in 0..nvj {
+            r.qdd[iv + k] = lanes(|l| (0..nvj).map(|m| d_inv[iv + k][m][l] * rr[m][l]).sum());
         }
         let m = joint_motion(&j.model, &r.qdd[iv..iv + nvj]);
         r.a[i] = MotionL { w: ap.w.add(&m.w), v: ap.v.add(&m.v) };
