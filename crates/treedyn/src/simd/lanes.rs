@@ -22,6 +22,13 @@ use crate::spatial::{Inertia, Mat3, RotationKind, Transform, Vec3};
 pub const LANES: usize = 4;
 type Lane = [f64; LANES];
 
+/// `[f(0), f(1), f(2)]`, always inlined: `std::array::from_fn`, which the compiler may keep out of
+/// line, would then run the lanes' arithmetic without the AVX2 of the passes' build.
+#[inline(always)]
+fn arr3<T>(f: impl Fn(usize) -> T) -> [T; 3] {
+    [f(0), f(1), f(2)]
+}
+
 #[derive(Clone, Copy, Debug, Default)]
 struct V3([Lane; 3]);
 
@@ -33,11 +40,11 @@ fn lanes(f: impl Fn(usize) -> f64) -> Lane {
 impl V3 {
     #[inline(always)]
     fn add(&self, o: &V3) -> V3 {
-        V3(std::array::from_fn(|k| lanes(|l| self.0[k][l] + o.0[k][l])))
+        V3(arr3(|k| lanes(|l| self.0[k][l] + o.0[k][l])))
     }
     #[inline(always)]
     fn sub(&self, o: &V3) -> V3 {
-        V3(std::array::from_fn(|k| lanes(|l| self.0[k][l] - o.0[k][l])))
+        V3(arr3(|k| lanes(|l| self.0[k][l] - o.0[k][l])))
     }
     /// `self × o`, per lane, with the operation order of `Vec3::cross`.
     #[inline(always)]
@@ -63,11 +70,11 @@ impl V3 {
     #[inline(always)]
     fn const_mul(m: &Mat3, v: &V3) -> V3 {
         let (m, v) = (&m.0, &v.0);
-        V3(std::array::from_fn(|r| lanes(|l| m[r][0] * v[0][l] + m[r][1] * v[1][l] + m[r][2] * v[2][l])))
+        V3(arr3(|r| lanes(|l| m[r][0] * v[0][l] + m[r][1] * v[1][l] + m[r][2] * v[2][l])))
     }
     #[inline(always)]
     fn scale(&self, s: f64) -> V3 {
-        V3(std::array::from_fn(|k| lanes(|l| self.0[k][l] * s)))
+        V3(arr3(|k| lanes(|l| self.0[k][l] * s)))
     }
 }
 
@@ -83,13 +90,13 @@ impl XL {
     #[inline(always)]
     fn tr_mul(&self, v: &V3) -> V3 {
         let (m, v) = (&self.rot, &v.0);
-        V3(std::array::from_fn(|c| lanes(|l| m[0][c][l] * v[0][l] + m[1][c][l] * v[1][l] + m[2][c][l] * v[2][l])))
+        V3(arr3(|c| lanes(|l| m[0][c][l] * v[0][l] + m[1][c][l] * v[1][l] + m[2][c][l] * v[2][l])))
     }
     /// `R v`, with the order of `Mat3::mul_vec`.
     #[inline(always)]
     fn mul(&self, v: &V3) -> V3 {
         let (m, v) = (&self.rot, &v.0);
-        V3(std::array::from_fn(|r| lanes(|l| m[r][0][l] * v[0][l] + m[r][1][l] * v[1][l] + m[r][2][l] * v[2][l])))
+        V3(arr3(|r| lanes(|l| m[r][0][l] * v[0][l] + m[r][1][l] * v[1][l] + m[r][2][l] * v[2][l])))
     }
 }
 
@@ -153,11 +160,11 @@ fn joint_motion(j: &JointModel, x: &[Lane]) -> MotionL {
         JointModel::RevoluteX => MotionL { w: unit(0), v: z },
         JointModel::RevoluteY => MotionL { w: unit(1), v: z },
         JointModel::RevoluteZ => MotionL { w: unit(2), v: z },
-        JointModel::Revolute(a) => MotionL { w: V3(std::array::from_fn(|k| lanes(|l| a[k] * x[0][l]))), v: z },
+        JointModel::Revolute(a) => MotionL { w: V3(arr3(|k| lanes(|l| a[k] * x[0][l]))), v: z },
         JointModel::PrismaticX => MotionL { w: z, v: unit(0) },
         JointModel::PrismaticY => MotionL { w: z, v: unit(1) },
         JointModel::PrismaticZ => MotionL { w: z, v: unit(2) },
-        JointModel::Prismatic(a) => MotionL { w: z, v: V3(std::array::from_fn(|k| lanes(|l| a[k] * x[0][l]))) },
+        JointModel::Prismatic(a) => MotionL { w: z, v: V3(arr3(|k| lanes(|l| a[k] * x[0][l]))) },
         JointModel::Floating => MotionL { w: V3([x[0], x[1], x[2]]), v: V3([x[3], x[4], x[5]]) },
         JointModel::Spherical => MotionL { w: V3([x[0], x[1], x[2]]), v: z },
         JointModel::Fixed | JointModel::Planar { .. } => MotionL::default(),
@@ -295,7 +302,7 @@ fn passes(model: &Model, ws: &mut LaneData, q: &[&[f64]; LANES]) {
     let nb = model.n_bodies();
     let g = model.gravity;
     ws.v[0] = MotionL::default();
-    ws.a[0] = MotionL { w: V3::default(), v: V3(std::array::from_fn(|k| [-g[k]; LANES])) };
+    ws.a[0] = MotionL { w: V3::default(), v: V3(arr3(|k| [-g[k]; LANES])) };
     // forward pass: body velocities V_i and accelerations A_i, then the body wrench I A + V ×* I V
     for i in 1..nb {
         let j = &model.joints[i];
@@ -347,17 +354,17 @@ struct M3([[Lane; 3]; 3]);
 impl M3 {
     #[inline(always)]
     fn from_const(m: &Mat3) -> M3 {
-        M3(std::array::from_fn(|i| std::array::from_fn(|j| [m.0[i][j]; LANES])))
+        M3(arr3(|i| arr3(|j| [m.0[i][j]; LANES])))
     }
     #[inline(always)]
     fn mul_vec(&self, v: &V3) -> V3 {
         let (m, v) = (&self.0, &v.0);
-        V3(std::array::from_fn(|r| lanes(|l| m[r][0][l] * v[0][l] + m[r][1][l] * v[1][l] + m[r][2][l] * v[2][l])))
+        V3(arr3(|r| lanes(|l| m[r][0][l] * v[0][l] + m[r][1][l] * v[1][l] + m[r][2][l] * v[2][l])))
     }
     #[inline(always)]
     fn tr_mul_vec(&self, v: &V3) -> V3 {
         let (m, v) = (&self.0, &v.0);
-        V3(std::array::from_fn(|c| lanes(|l| m[0][c][l] * v[0][l] + m[1][c][l] * v[1][l] + m[2][c][l] * v[2][l])))
+        V3(arr3(|c| lanes(|l| m[0][c][l] * v[0][l] + m[1][c][l] * v[1][l] + m[2][c][l] * v[2][l])))
     }
     #[inline(always)]
     fn col(&self, k: usize) -> V3 {
@@ -365,12 +372,12 @@ impl M3 {
     }
     #[inline(always)]
     fn add(&self, o: &M3) -> M3 {
-        M3(std::array::from_fn(|i| std::array::from_fn(|j| lanes(|l| self.0[i][j][l] + o.0[i][j][l]))))
+        M3(arr3(|i| arr3(|j| lanes(|l| self.0[i][j][l] + o.0[i][j][l]))))
     }
     /// `self − a bᵀ` (as `Mat3 - Vec3::outer`).
     #[inline(always)]
     fn sub_outer(&self, a: &V3, b: &V3) -> M3 {
-        M3(std::array::from_fn(|i| std::array::from_fn(|j| lanes(|l| self.0[i][j][l] - a.0[i][l] * b.0[j][l]))))
+        M3(arr3(|i| arr3(|j| lanes(|l| self.0[i][j][l] - a.0[i][l] * b.0[j][l]))))
     }
 }
 
@@ -378,23 +385,37 @@ impl M3 {
 #[inline(always)]
 fn mat_mul(a: &M3, b: &M3) -> M3 {
     let (a, b) = (&a.0, &b.0);
-    M3(std::array::from_fn(|i| {
-        std::array::from_fn(|j| lanes(|l| a[i][0][l] * b[0][j][l] + a[i][1][l] * b[1][j][l] + a[i][2][l] * b[2][j][l]))
-    }))
+    let mut out = M3::default();
+    for i in 0..3 {
+        for j in 0..3 {
+            out.0[i][j] = lanes(|l| a[i][0][l] * b[0][j][l] + a[i][1][l] * b[1][j][l] + a[i][2][l] * b[2][j][l]);
+        }
+    }
+    out
+}
+
+/// Entry (i, j) of `t rᵀ`.
+#[inline(always)]
+fn mul_tr_entry(t: &M3, r: &M3, i: usize, j: usize) -> Lane {
+    lanes(|l| t.0[i][0][l] * r.0[j][0][l] + t.0[i][1][l] * r.0[j][1][l] + t.0[i][2][l] * r.0[j][2][l])
 }
 
 /// `R M Rᵀ` (as `Mat3::rotate_symmetric` or `Mat3::rotate`).
 #[inline(always)]
 fn rotate(m: &M3, r: &M3, symmetric: bool) -> M3 {
     let t = mat_mul(r, m);
-    let e = |i: usize, j: usize| {
-        lanes(|l| t.0[i][0][l] * r.0[j][0][l] + t.0[i][1][l] * r.0[j][1][l] + t.0[i][2][l] * r.0[j][2][l])
-    };
+    let e = |i: usize, j: usize| mul_tr_entry(&t, r, i, j);
     if symmetric {
         let (a00, a01, a02, a11, a12, a22) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
         M3([[a00, a01, a02], [a01, a11, a12], [a02, a12, a22]])
     } else {
-        M3(std::array::from_fn(|i| std::array::from_fn(|j| e(i, j))))
+        let mut out = M3::default();
+        for i in 0..3 {
+            for j in 0..3 {
+                out.0[i][j] = mul_tr_entry(&t, r, i, j);
+            }
+        }
+        out
     }
 }
 
@@ -516,7 +537,7 @@ impl SL {
 
 #[inline(always)]
 fn fscale(f: &ForceL, s: &Lane) -> ForceL {
-    let sc = |v: &V3| V3(std::array::from_fn(|k| lanes(|l| v.0[k][l] * s[l])));
+    let sc = |v: &V3| V3(arr3(|k| lanes(|l| v.0[k][l] * s[l])));
     ForceL { n: sc(&f.n), f: sc(&f.f) }
 }
 
@@ -714,18 +735,18 @@ fn pack_placements(model: &Model, ws: &mut LaneData, q: &[&[f64]; LANES]) {
 fn rotate_columns<const IA: usize, const IB: usize>(p: &Transform, (s, c): (Lane, Lane), x: &mut XL) {
     for r in 0..3 {
         let (a, b) = (p.rot.0[r][IA], p.rot.0[r][IB]);
-        x.rot[r] = std::array::from_fn(|k| [p.rot.0[r][k]; LANES]);
+        x.rot[r] = arr3(|k| [p.rot.0[r][k]; LANES]);
         x.rot[r][IA] = lanes(|l| c[l] * a + s[l] * b);
         x.rot[r][IB] = lanes(|l| -s[l] * a + c[l] * b);
     }
-    x.trans = V3(std::array::from_fn(|r| [p.trans.0[r]; LANES]));
+    x.trans = V3(arr3(|r| [p.trans.0[r]; LANES]));
 }
 
 /// `placement · Trans(d e_K)` per lane (as the single-state `translate_along` of `joints`).
 #[inline(always)]
 fn translate_along<const K: usize>(p: &Transform, d: Lane, x: &mut XL) {
-    x.rot = std::array::from_fn(|r| std::array::from_fn(|k| [p.rot.0[r][k]; LANES]));
-    x.trans = V3(std::array::from_fn(|r| lanes(|l| p.trans.0[r] + p.rot.0[r][K] * d[l])));
+    x.rot = arr3(|r| arr3(|k| [p.rot.0[r][k]; LANES]));
+    x.trans = V3(arr3(|r| lanes(|l| p.trans.0[r] + p.rot.0[r][K] * d[l])));
 }
 
 /// The joint transforms of the lanes' q and the three ABA passes, for AVX2 when the processor has
@@ -827,7 +848,7 @@ fn aba_passes(model: &Model, ws: &mut AbaLaneData, q: &[&[f64]; LANES]) -> std::
             }
             None => {
                 let s = j.model.s_column(0);
-                let sl = MotionL { w: V3(std::array::from_fn(|k| [s.w[k]; LANES])), v: V3(std::array::from_fn(|k| [s.v[k]; LANES])) };
+                let sl = MotionL { w: V3(arr3(|k| [s.w[k]; LANES])), v: V3(arr3(|k| [s.v[k]; LANES])) };
                 let uc = iai.mul_motion(&sl);
                 (uc, mdot(&sl, &pa[i]), mdot(&sl, &uc))
             }
@@ -853,7 +874,7 @@ fn aba_passes(model: &Model, ws: &mut AbaLaneData, q: &[&[f64]; LANES]) -> std::
     }
     // pass 3 (forward): accelerations A_i and q̈_i = D⁻¹(u − Uᵀ A')
     let g = model.gravity;
-    r.a[0] = MotionL { w: V3::default(), v: V3(std::array::from_fn(|k| [-g[k]; LANES])) };
+    r.a[0] = MotionL { w: V3::default(), v: V3(arr3(|k| [-g[k]; LANES])) };
     for i in 1..nb {
         let j = &model.joints[i];
         let (iv, nvj) = (j.idx_v, j.nv());
