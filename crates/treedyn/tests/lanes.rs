@@ -73,3 +73,12 @@ fn lanes_report_the_failing_lane() {
     assert_eq!(e.0, 2);
     assert!(e.1.to_string().contains("argument 'q' holds a non-finite value"));
 }
+
+/// The models the lanes do not pack (planar joints): each lane is the single-state call's result.
+#[test]
+fn lanes_equal_single_state_on_unpacked_models() {
+    let unpacked = |m: &Model| !supports(m);
+    let n = compare(23, unpacked, |m, ws, q, v, a, o| rnea_lanes(m, ws.rnea_data(), q, v, a, o), |m, d, q, v, a| rnea(m, d, q, v, a).unwrap().to_vec());
+    let k = compare(24, unpacked, aba_lanes, |m, d, q, v, tau| aba(m, d, q, v, tau, None).unwrap().to_vec());
+    assert!(n >= 1 && k == n, "{n} {k}");
+}

@@ -9,7 +9,7 @@
 //! (sines and cosines do not vectorise) and packed. On x86-64 an AVX2 build of the passes is chosen
 //! at run time when the processor has it.
 //!
-//! A model with mimic joints is not packed: [`rnea_lanes`] and [`aba_lanes`] run the single-state
+//! A model with mimic joints or a planar joint is not packed: [`rnea_lanes`] and [`aba_lanes`] run the single-state
 //! [`crate::rnea()`] and [`crate::aba()`] lane by lane for it (so that batched still equals single
 //! bit for bit), and [`supports`] says false, so that batched callers take the single-state path.
 
@@ -203,7 +203,8 @@ pub struct LaneData {
     qd: Vec<Lane>,
     qdd: Vec<Lane>,
     tau: Vec<Lane>,
-    /// The single-state workspace of a model with mimic joints, lane after lane.
+    /// The single-state workspace of a model that is not packed ([`supports`] false: mimic or
+    /// planar joints), lane after lane.
     single: Option<Box<crate::model::data::Data>>,
 }
 
@@ -212,7 +213,7 @@ impl LaneData {
     pub fn new(model: &Model) -> LaneData {
         let nb = model.n_bodies();
         LaneData {
-            single: model.coupling.as_ref().map(|_| Box::new(crate::model::data::Data::new(model))),
+            single: (!supports(model)).then(|| Box::new(crate::model::data::Data::new(model))),
             x: vec![XL::default(); nb],
             v: vec![MotionL::default(); nb],
             a: vec![MotionL::default(); nb],
