@@ -24,7 +24,7 @@ model.constrained_dynamics_derivatives(q, v, tau, cs)
                                                    pin.constraintDynamics(...) followed by
                                                    pin.computeConstraintDynamicsDerivatives(m, d, cms, cds, prox)
 
-bench_batched() (--batched, by default panda and talos_full) times a 10,000-state batch: Python
+bench_batched() (--batched, by default panda, solo12, anymal and talos_full) times a 10,000-state batch: Python
 loops over pin.rnea / pin.aba and over treedyn's model.rnea / model.aba, pin.rneaInParallel /
 pin.abaInParallel, and treedyn's model.rnea / model.aba with a leading batch axis.
 """
@@ -240,7 +240,8 @@ def constraint_cases(name: str, td, pm, pd, td_args: list[tuple], pin_args: list
 
 # --------------------------------------------------------------------------- batched API
 
-BATCHED_MODELS = ("panda", "talos_full")
+# the floating quadrupeds solo12 and anymal too (issue 16; benches/batched.py times held-out ones)
+BATCHED_MODELS = ("panda", "solo12", "anymal", "talos_full")
 
 
 def bench_batched(h: dict, batch: int = 10_000, num_threads: int | None = None, repeats: int = 3) -> dict:
