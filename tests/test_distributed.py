@@ -5,6 +5,7 @@ resumes without running its finished shards again, and other arguments refuse th
 
 import json
 import os
+import re
 import sys
 import time
 
@@ -227,7 +228,9 @@ def test_cli_rollout_on_ray_resumes_and_matches_the_local_run(cluster, tmp_path,
     assert main(args + ["--out", str(tmp_path / "local")]) == 0
     assert main(args + ["--ray", cluster.address, "--shards", "3", "--out", str(tmp_path / "ray")]) == 0
     out = capsys.readouterr().out
-    assert "Ray: 3 shards, 3 run on 2 nodes, 0 read back" in out and "with manifest.json" in out
+    # (which nodes ran these three tiny shards is Ray's choice: that both run shards is
+    # test_bit_identical_to_td_rollout_and_both_nodes_ran_shards's check)
+    assert re.search(r"Ray: 3 shards, 3 run on [12] nodes, 0 read back", out) and "with manifest.json" in out, out
     got = distributed.load(tmp_path / "ray")
     for k in ("q", "v", "tau"):
         assert np.array_equal(got.__dict__[k], np.load(tmp_path / "local" / f"{k}.npy")), k
