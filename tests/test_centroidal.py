@@ -10,9 +10,7 @@ random tree with ball joints and a mimic gripper, within 1e-9 relative.
 from __future__ import annotations
 
 import glob
-import importlib.util
 import os
-import sysconfig
 import warnings
 
 import numpy as np
@@ -117,16 +115,7 @@ pin = pytest.importorskip("pinocchio")
 from treedyn.interop.pinocchio import PinocchioMap, pinocchio_model_from_urdf  # noqa: E402
 
 
-def _robots_dir():
-    spec = importlib.util.find_spec("pinocchio")
-    cands = [os.path.join(sysconfig.get_paths()["purelib"], "cmeel.prefix", "share", "example-robot-data", "robots")]
-    if spec and spec.origin:
-        d = os.path.dirname(os.path.abspath(spec.origin))
-        while os.path.dirname(d) != d:
-            cands.append(os.path.join(d, "cmeel.prefix", "share", "example-robot-data", "robots"))
-            d = os.path.dirname(d)
-    return next((c for c in cands if os.path.isdir(c)), None)
-
+from conftest import robots_dir as _robots_dir  # noqa: E402
 
 ROBOTS = {
     "panda": ("panda_description/urdf/panda.urdf", False),

@@ -15,9 +15,7 @@ kinetic energy of impacts, batches against single calls, the errors.
 from __future__ import annotations
 
 import glob
-import importlib.util
 import os
-import sysconfig
 import warnings
 
 import numpy as np
@@ -290,16 +288,7 @@ pin = pytest.importorskip("pinocchio")
 from treedyn.interop.pinocchio import PinocchioMap  # noqa: E402
 
 
-def _robots_dir():
-    spec = importlib.util.find_spec("pinocchio")
-    cands = [os.path.join(sysconfig.get_paths()["purelib"], "cmeel.prefix", "share", "example-robot-data", "robots")]
-    if spec and spec.origin:
-        d = os.path.dirname(os.path.abspath(spec.origin))
-        while os.path.dirname(d) != d:
-            cands.append(os.path.join(d, "cmeel.prefix", "share", "example-robot-data", "robots"))
-            d = os.path.dirname(d)
-    return next((c for c in cands if os.path.isdir(c)), None)
-
+from conftest import robots_dir as _robots_dir  # noqa: E402
 
 ROBOTS = {
     "solo12": ("solo_description/robots/solo12.urdf", ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]),

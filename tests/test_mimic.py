@@ -6,10 +6,8 @@ loosely, and batched calls equal to single ones."""
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import re
-import sysconfig
 import warnings
 
 import numpy as np
@@ -140,12 +138,12 @@ from treedyn.interop.pinocchio import PinocchioMap  # noqa: E402
 
 
 def _robots_dir() -> str:
-    spec = importlib.util.find_spec("pinocchio")
-    for key in ("purelib", "platlib"):
-        d = os.path.join(sysconfig.get_paths()[key], "cmeel.prefix", "share", "example-robot-data", "robots")
-        if os.path.isdir(d):
-            return d
-    pytest.skip(f"example-robot-data not found next to {spec.origin if spec else 'pinocchio'}")
+    from conftest import robots_dir
+
+    d = robots_dir()
+    if d is None:
+        pytest.skip("example-robot-data is not installed")
+    return d
 
 
 def _pybullet(rel: str) -> str:

@@ -15,12 +15,10 @@ from __future__ import annotations
 
 import functools
 import glob
-import importlib.util
 import json
 import os
 import subprocess
 import sys
-import sysconfig
 import warnings
 
 import numpy as np
@@ -41,26 +39,7 @@ REFERENCES = {"local": "LOCAL", "world": "WORLD", "local_world_aligned": "LOCAL_
 # --------------------------------------------------------------------------- locating robots
 
 
-def _robots_dir() -> str | None:
-    """example-robot-data's ``robots`` folder, found next to the installed Pinocchio (cmeel layout)."""
-    candidates = []
-    spec = importlib.util.find_spec("pinocchio")
-    if spec is not None and spec.origin:
-        d = os.path.dirname(os.path.abspath(spec.origin))
-        while True:
-            candidates.append(os.path.join(d, "share", "example-robot-data", "robots"))
-            candidates.append(os.path.join(d, "cmeel.prefix", "share", "example-robot-data", "robots"))
-            parent = os.path.dirname(d)
-            if parent == d:
-                break
-            d = parent
-    for key in ("purelib", "platlib"):
-        candidates.append(os.path.join(sysconfig.get_paths()[key], "cmeel.prefix", "share", "example-robot-data", "robots"))
-    for c in candidates:
-        if os.path.isdir(c):
-            return c
-    return None
-
+from conftest import robots_dir as _robots_dir  # noqa: E402
 
 ROBOTS_DIR = _robots_dir()
 

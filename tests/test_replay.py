@@ -12,7 +12,6 @@ import os
 import re
 import shutil
 import struct
-import sysconfig
 import tempfile
 import time
 import zlib
@@ -759,14 +758,7 @@ def test_browser_depth_correct_overlap(browser, tmp_path):
     no_console_errors(browser)
 
 
-def _robots_dir() -> str | None:
-    cands = []
-    for key in ("purelib", "platlib"):
-        cands.append(os.path.join(sysconfig.get_paths()[key], "cmeel.prefix", "share", "example-robot-data", "robots"))
-    for p in map(os.path.abspath, __import__("sys").path):
-        cands.append(os.path.join(p, "cmeel.prefix", "share", "example-robot-data", "robots"))
-    return next((c for c in cands if os.path.isdir(c)), None)
-
+from conftest import robots_dir as _robots_dir  # noqa: E402
 
 def _robot(*rel) -> str:
     robots = _robots_dir()
