@@ -35,7 +35,9 @@ class Ground:
 class Trajectory:
     """A simulated (or loaded) trajectory of n samples: ``t`` (n,), ``q`` (n, nq), ``v``, ``a``,
     ``tau`` (n, nv) (controller torques, joint friction not included), ``kinetic_energy`` and
-    ``potential_energy`` (n,).
+    ``potential_energy`` (n,). ``a`` is q̈ of the smooth dynamics at each sample (ABA at
+    (q, v, τ)); with a ground or joint limits the contact and limit impulses are not in it (step k
+    changes v by ``h a[k-1] + M⁻¹ Jᵀ p``; ``contact_forces`` holds ``p / h``).
 
     With a ground (``simulate(..., ground=...)``; else None): ``contact_points`` (n, n_c, 3), the
     world position of each contact candidate's lowest point (``model.contact_candidates`` gives

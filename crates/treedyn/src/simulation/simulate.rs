@@ -135,7 +135,8 @@ pub struct Trajectory {
     pub q: Vec<f64>,
     /// Velocities (n × nv).
     pub v: Vec<f64>,
-    /// Accelerations q̈ (n × nv).
+    /// Accelerations q̈ (n × nv): the smooth dynamics' at each sample, ABA at (q, v, τ); with a
+    /// ground or joint limits the impulses are not in it (step k changes v by `h q̈_{k−1} + M⁻¹Jᵀp`).
     pub a: Vec<f64>,
     /// Controller torques τ (n × nv) as applied: zero on the coordinates that are not actuated
     /// ([`Model::actuated`]); joint damping and friction are not included.
