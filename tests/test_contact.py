@@ -112,3 +112,24 @@ def test_the_quadruped_drops_lands_and_stands():
     # only the feet touch: every candidate carrying force is on a foot's sphere
     bodies = {model.body_names[b] for (b, _, _), f in zip(model.contact_candidates, tr.contact_forces[-1]) if f[2] > 0}
     assert bodies and all("SHANK" in b or "FOOT" in b for b in bodies), bodies
+
+
+def test_steps_whose_solve_hits_the_sweep_cap_are_warned_about():
+    # gymnasium's ant dropped from qpos0 with its ankles outside their ranges: some steps' limit and
+    # contact solve stops at the cap unconverged (32 of 2000 when this was written); a resting box's
+    # never does, and it runs without the warning
+    import os
+    import warnings
+
+    gymnasium = pytest.importorskip("gymnasium")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ant = td.Model.from_mjcf(os.path.join(os.path.dirname(gymnasium.__file__), "envs", "mujoco", "assets", "ant.xml"))
+    with pytest.warns(RuntimeWarning, match=r"reached its cap of \d+ Gauss-Seidel sweeps unconverged in \d+ of 2000 steps"):
+        tr = td.simulate(ant, ant.initial_configuration, t_span=2.0, dt=1e-3, joint_dynamics=True, joint_limits=True,
+                         ground=td.Ground(friction=1.0))
+    assert (tr.contact_sweeps >= td._core.CONTACT_MAX_SWEEPS).sum() > 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        rest = td.simulate(box(), np.array([0, 0, 0.1, 1, 0, 0, 0.0]), t_span=0.2, ground=td.Ground())
+    assert rest.contact_sweeps.max() < td._core.CONTACT_MAX_SWEEPS

@@ -256,6 +256,10 @@ class Constraint:
 
 _Constraints = Constraint | Sequence[Constraint]
 
+#: the most projected Gauss–Seidel sweeps of one step's contact and limit solve (a step that
+#: reaches it ends unconverged: ``simulate`` warns)
+CONTACT_MAX_SWEEPS: int
+
 def bundled_models() -> dict[str, str]:
     """{name: URDF text} of the models bundled with treedyn."""
 

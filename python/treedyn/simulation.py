@@ -186,6 +186,24 @@ def _controller_spec(model: Model, controller):
     raise ValueError("argument 'controller' must be a name, a treedyn.controllers object or a callable")
 
 
+def _warn_unconverged_contact(traj: "Trajectory") -> None:
+    """A warning when the contact and limit solve of some steps stopped at its sweep cap
+    (``CONTACT_MAX_SWEEPS``) before converging: those steps' impulses are approximate."""
+    from ._core import CONTACT_MAX_SWEEPS
+
+    s = traj.contact_sweeps
+    if s is None or not len(s):
+        return
+    capped = np.flatnonzero(np.asarray(s) >= CONTACT_MAX_SWEEPS)
+    if len(capped):
+        import warnings
+
+        warnings.warn(f"the contact solve reached its cap of {CONTACT_MAX_SWEEPS} Gauss-Seidel sweeps unconverged in "
+                      f"{len(capped)} of {len(s) - 1} steps (first at t = {traj.t[capped[0]]:g} s): the contact and "
+                      "limit forces of those steps are approximate (trajectory.contact_sweeps has the sweeps per step)",
+                      RuntimeWarning, stacklevel=3)
+
+
 def simulate(
     model: Model,
     q0=None,
@@ -264,6 +282,7 @@ def simulate(
     finally:
         close()
     traj = _trajectory(out)
+    _warn_unconverged_contact(traj)
     traj.info.update(wall_time=time.perf_counter() - start, integrator=integrator, dt=float(dt),
                      joint_limits=bool(joint_limits))
     return traj

@@ -38,6 +38,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SingularInertiaError", m.py().get_type::<SingularInertiaError>())?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // the contact solve's sweep cap (td.simulate warns when a step reached it)
+    m.add("CONTACT_MAX_SWEEPS", treedyn::simulation::contact::MAX_SWEEPS)?;
     m.add_function(wrap_pyfunction!(batch::py_set_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(batch::py_get_num_threads, m)?)?;
     Ok(())
