@@ -37,8 +37,9 @@
 //! slide preferentially along its edges) and ‖f_t‖ ≤ μ f_n holds exactly after every projection.
 
 use crate::algorithms::crba::crba;
+use crate::algorithms::forward_dynamics::{cholesky, cholesky_solve, factor_mass_matrix};
 use crate::algorithms::jacobian::body_jacobian;
-use crate::algorithms::kinematics::forward_kinematics;
+use crate::algorithms::kinematics::{forward_kinematics, joint_placements};
 use crate::error::{Error, Result};
 use crate::model::collision::ContactCandidate;
 use crate::model::data::Data;
@@ -293,17 +294,24 @@ impl ContactWork {
         if rows == 0 {
             return Ok(());
         }
-        // M's Cholesky factor, W = M⁻¹ Jᵀ (row a of w is M⁻¹ J_aᵀ), G = J W
-        crba(model, &mut self.data, q)?;
-        self.chol.copy_from_slice(&self.data.m);
-        cholesky(&mut self.chol, nv).map_err(|k| Error::Diverged {
-            time: f64::NAN,
-            message: format!("the mass matrix is not positive definite (pivot {k}) in the contact solve"),
-        })?;
+        // M factorised as the constraint solvers do (M = Lᵀ D L on the tree's sparsity; with mimic
+        // joints the reduced M's dense Cholesky), W = M⁻¹ Jᵀ (row a of w is M⁻¹ J_aᵀ), G = J W
+        let coupled = model.coupling.is_some();
+        if coupled {
+            crba(model, &mut self.data, q)?;
+            cholesky(model, &self.data.m, &mut self.chol)?;
+        } else {
+            joint_placements(model, &mut self.data, q);
+            factor_mass_matrix(model, &mut self.data)?;
+        }
         for a in 0..rows {
             let (src, dst) = (&self.j[a * nv..(a + 1) * nv], &mut self.w[a * nv..(a + 1) * nv]);
             dst.copy_from_slice(src);
-            cholesky_solve(&self.chol, nv, dst);
+            if coupled {
+                cholesky_solve(nv, &self.chol, dst);
+            } else {
+                self.data.factors.solve(dst);
+            }
         }
         for a in 0..rows {
             for c in a..rows {
@@ -400,44 +408,4 @@ fn lowest_point(data: &Data, c: &ContactCandidate) -> Vec3 {
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// In-place dense Cholesky `A = L Lᵀ` (row-major n × n, L in the lower triangle); Err(k) at a
-/// non-positive pivot k.
-fn cholesky(a: &mut [f64], n: usize) -> std::result::Result<(), usize> {
-    for i in 0..n {
-        for j in 0..=i {
-            let mut s = a[i * n + j];
-            for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k];
-            }
-            if i == j {
-                if !(s > 0.0) {
-                    return Err(i);
-                }
-                a[i * n + i] = s.sqrt();
-            } else {
-                a[i * n + j] = s / a[j * n + j];
-            }
-        }
-    }
-    Ok(())
-}
-
-/// Solves `L Lᵀ x = b` in place (b → x) with the factor of [`cholesky`].
-fn cholesky_solve(l: &[f64], n: usize, x: &mut [f64]) {
-    for i in 0..n {
-        let mut s = x[i];
-        for k in 0..i {
-            s -= l[i * n + k] * x[k];
-        }
-        x[i] = s / l[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = x[i];
-        for k in i + 1..n {
-            s -= l[k * n + i] * x[k];
-        }
-        x[i] = s / l[i * n + i];
-    }
 }
