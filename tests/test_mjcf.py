@@ -350,7 +350,7 @@ def test_strings_paths_and_load_agree(tmp_path):
         a = td.Model.from_mjcf(SMALL)
     messages = [str(w.message) for w in rec]
     assert any("loaded as independent joints" in w and "<string>:9" in w for w in messages), messages
-    assert any("not loaded" in w and "1 actuator" in w and "contacts of 1 collision geom" in w for w in messages), messages
+    assert any("not loaded" in w and "1 actuator" in w and "collision geom" not in w for w in messages), messages
     f = tmp_path / "small.xml"
     f.write_text(SMALL)
     with pytest.warns(UserWarning):

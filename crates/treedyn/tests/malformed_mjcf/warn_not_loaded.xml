@@ -1,4 +1,4 @@
-<!-- warning: not loaded, as they do not change the mass matrix or the bias forces: contacts of 1 collision geom among themselves (their contact with a ground plane is simulated), 1 actuator -->
+<!-- warning: not loaded, as they do not change the mass matrix or the bias forces: 1 actuator -->
 <!-- line: 0 -->
 <mujoco><worldbody>
 <body><joint name="a"/><geom size="0.1"/></body>

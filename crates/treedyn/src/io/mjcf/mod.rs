@@ -218,13 +218,14 @@ fn build(text: &str, source: &str, dir: &Path, opts: &MjcfOptions) -> Result<(Mo
     tendons(&root, &classes, &mut warnings, &mut ignored)?;
     let couplings = equalities(&root, opts.mimic, &mut warnings, &mut ignored)?;
     let pairs: usize = root.children_named("contact").map(|c| c.children_named("pair").count()).sum();
-    if tree.collision_geoms > 0 || pairs > 0 {
-        let mut s = format!("contacts of {} collision geom{}", tree.collision_geoms, if tree.collision_geoms == 1 { "" } else { "s" });
+    // one geom has no other to touch: nothing is lost then (its contact with a ground is simulated)
+    if tree.collision_geoms > 1 || pairs > 0 {
+        let mut s = format!("the contacts between its {} collision geoms", tree.collision_geoms);
         if pairs > 0 {
-            s += &format!(" and {pairs} contact pair{}", if pairs == 1 { "" } else { "s" });
+            s += &format!(" and of {pairs} contact pair{}", if pairs == 1 { "" } else { "s" });
         }
         // their shapes are kept (Model::collision) for the simulator's ground contact
-        s += " among themselves (their contact with a ground plane is simulated)";
+        s += " (their contact with a ground plane is simulated)";
         ignored.insert(0, s);
     }
     let sensors: usize = root.children_named("sensor").map(|s| s.children.len()).sum();
