@@ -209,6 +209,34 @@ def test_rollout_writes_memory_maps_to_a_directory_and_reports_divergence(tmp_pa
         assert np.isfinite(q[i, :samples[i]]).all() and np.isnan(q[i, samples[i]:]).all()
 
 
+def test_rollout_with_a_ground_records_the_contact_forces(tmp_path, capsys):
+    """rollout --ground: boxes dropped from rest come to rest carrying m g, the contact records
+    in the npz are td.rollout's; a model without collision geometry is warned about."""
+    import numpy as np
+
+    import treedyn as td
+
+    xml = tmp_path / "box.xml"
+    xml.write_text('<mujoco><worldbody><body name="b" pos="0 0 0.2"><freejoint/>'
+                   '<geom type="box" size="0.1 0.1 0.05" mass="2"/></body></worldbody></mujoco>')
+    out = tmp_path / "runs.npz"
+    assert main(["rollout", str(xml), "--n", "3", "--steps", "800", "--q0-spread", "0", "--v0-spread", "0.3",
+                 "--ground", "--friction", "0.5", "--record", "q,contact_normal_force_total,max_penetration",
+                 "--out", str(out), "--no-progress"]) == 0
+    assert "with semi_implicit_euler" in capsys.readouterr().out
+    r = td.Rollout.load(out)
+    assert r.contact_normal_force_total.shape == (3, 801) and r.contact_forces is None
+    assert np.allclose(r.contact_normal_force_total[:, -1], 2 * 9.81, rtol=1e-6)
+    assert (r.max_penetration[:, -1] < 2e-3).all()
+    model = td.Model.from_mjcf(xml.read_text())
+    q0, v0 = td.rollouts.random_states(model, 3, seed=0, q_spread=0.0, v_spread=0.3)
+    ref = td.rollout(model, q0, v0, steps=800, dt=1e-3, ground=td.Ground(friction=0.5),
+                     record=("q", "contact_normal_force_total"))
+    assert np.array_equal(ref.q, r.q) and np.array_equal(ref.contact_normal_force_total, r.contact_normal_force_total)
+    with pytest.warns(UserWarning, match="no contact candidates"):
+        assert main(["rollout", "humanoid", "--n", "2", "--steps", "2", "--ground", "--no-progress"]) == 0
+
+
 def test_rollout_rejects_bad_arguments(capsys):
     assert main(["rollout", "arm7", "--n", "0", "--no-progress"]) == 2
     assert "number of runs must be positive" in capsys.readouterr().err

@@ -89,6 +89,16 @@ def test_bit_identical_to_td_rollout_and_both_nodes_ran_shards(cluster, case):
     ref3 = td.rollout(model, q0, v0, steps=40, dt=2e-3, joint_limits=True, record=("q",))
     r3 = distributed.rollout(model, q0, v0, steps=40, dt=2e-3, joint_limits=True, record=("q",), shards=3)
     assert np.array_equal(r3.q, ref3.q) and np.array_equal(r3.status, ref3.status)
+    # boxes dropped on a ground, with the contact records
+    box = td.Model.from_mjcf('<mujoco><worldbody><body pos="0 0 0.2"><freejoint/>'
+                             '<geom type="box" size="0.1 0.1 0.05" mass="2"/></body></worldbody></mujoco>')
+    bq0, bv0 = random_states(box, 6, seed=1, q_spread=0.0, v_spread=0.5)
+    kw4 = dict(steps=300, dt=1e-3, ground=td.Ground(friction=0.5), record=("q",) + td.rollouts.CONTACT_RECORDS)
+    ref4 = td.rollout(box, bq0, bv0, **kw4)
+    r4 = distributed.rollout(box, bq0, bv0, shards=3, **kw4)
+    for k in ("q",) + td.rollouts.CONTACT_RECORDS:
+        assert np.array_equal(getattr(r4, k), getattr(ref4, k)), k
+    assert r4.contact_forces.shape == (6, 301, 8, 3) and (ref4.contact_normal_force_total[:, -1] > 0).all()
 
 
 def damping(t, q, v):

@@ -313,7 +313,7 @@ def test_a_mimic_model_rolls_out_on_its_independent_coordinates():
 # a tumbling box's eight corners are redundant contacts: some steps' solve stops at the sweep cap
 # (simulate warns; the comparison here is bit for bit either way)
 @pytest.mark.filterwarnings("ignore:the contact solve reached its cap")
-def test_rollout_with_ground_and_limits_equals_simulate():
+def test_rollout_with_ground_and_limits_equals_simulate(tmp_path):
     box = td.Model.from_mjcf("""<mujoco><worldbody><body name="b" pos="0 0 1"><freejoint/>
       <geom type="box" size="0.2 0.15 0.1" mass="2"/></body></worldbody></mujoco>""")
     rng = np.random.default_rng(2)
@@ -321,12 +321,24 @@ def test_rollout_with_ground_and_limits_equals_simulate():
     q0[:, 2] += rng.uniform(0, 0.2, 5)
     v0 = rng.uniform(-1, 1, (5, 6))
     ground = td.Ground(friction=0.6)
-    r = td.rollout(box, q0, v0, steps=400, dt=1e-3, ground=ground)
+    r = td.rollout(box, q0, v0, steps=400, dt=1e-3, ground=ground, record=td.rollouts.ALL_RECORDS)
     assert r.ok.all() and r.info["integrator"] == "semi_implicit_euler"
+    assert r.contact_forces.shape == (5, 401, 8, 3) and r.max_penetration.shape == (5, 401)
     for i in range(5):
         s = td.simulate(box, q0[i], v0[i], t_span=0.4, dt=1e-3, ground=ground)
         assert_bits(r.q[i], s.q, f"box run {i}: q")
         assert_bits(r.v[i], s.v, f"box run {i}: v")
+        for k in td.rollouts.CONTACT_RECORDS:
+            assert_bits(getattr(r, k)[i], getattr(s, k), f"box run {i}: {k}")
+    # the boxes land: some samples carry forces
+    assert (r.contact_normal_force_total[:, -1] > 0).all()
+    # the records go through save/load, and a run without a ground cannot record them
+    r.save(tmp_path / "boxes.npz")
+    back = td.Rollout.load(tmp_path / "boxes.npz")
+    for k in td.rollouts.CONTACT_RECORDS:
+        assert_bits(getattr(back, k), getattr(r, k), k)
+    with pytest.raises(ValueError, match="max_penetration need a ground"):
+        td.rollout(box, q0, v0, steps=3, dt=1e-3, record=("q", "max_penetration"))
     arm = MODELS["arm7 fixed"]
     q0, v0 = initial_states(arm, 3, 4)
     r = td.rollout(arm, q0, v0, steps=200, dt=1e-3, joint_limits=True, controller="gravity")

@@ -81,12 +81,7 @@ def cmd_simulate(args) -> int:
     q0 = np.array(args.q0) if args.q0 is not None else model.initial_configuration
     v0 = np.array(args.v0) if args.v0 is not None else np.zeros(model.nv)
     ctrl = _controller(args, q0)
-    # contact: --ground, --friction, --restitution, --ground-height, --joint-limits
-    from .simulation import Ground
-
-    ground = Ground(args.ground_height, args.friction, args.restitution) if args.ground else None
-    if args.integrator is None:
-        args.integrator = "semi_implicit_euler" if (ground is not None or args.joint_limits) else "rk4"
+    ground = _ground(args)
     progress, done = _progress(args, "simulating", "step" if args.integrator != "dopri5" else "sample")
     try:
         traj = simulate(model, q0, v0, t_span=(0.0, args.duration), dt=args.dt, integrator=args.integrator,
@@ -138,8 +133,10 @@ def cmd_rollout(args) -> int:
     # without --out nothing is kept but the status of each run
     record = check_record(tuple(r for r in args.record.split(",") if r))
     record = record if args.out is not None else ()
+    ground = _ground(args)
     common = dict(steps=args.steps, dt=args.dt, integrator=args.integrator, controller=ctrl,
-                  joint_dynamics=args.joint_dynamics, max_speed=args.max_speed, record=record)
+                  joint_dynamics=args.joint_dynamics, max_speed=args.max_speed, record=record, ground=ground,
+                  joint_limits=args.joint_limits)
     if args.ray is None and args.shards is not None:
         raise ValueError("--shards applies to --ray runs only")
     progress, done = _progress(args, "rolling out", "run")
@@ -343,6 +340,27 @@ def cmd_identify(args) -> int:
     return 0
 
 
+def add_contact_args(p) -> None:
+    """--ground, --friction, --restitution, --ground-height, --joint-limits (simulate, rollout)."""
+    p.add_argument("--ground", action="store_true",
+                   help="a ground plane the collision geometry stands on (contact with Coulomb friction)")
+    p.add_argument("--friction", type=float, default=0.8, help="ground friction coefficient (default 0.8)")
+    p.add_argument("--restitution", type=float, default=0.0, help="ground restitution in [0, 1] (default 0)")
+    p.add_argument("--ground-height", type=float, default=0.0, help="height of the ground plane, m (default 0)")
+    p.add_argument("--joint-limits", action="store_true", help="hold the joints' position limits")
+
+
+def _ground(args):
+    """The Ground of --ground (None without it), and the integrator: --integrator, or by default
+    semi_implicit_euler with --ground or --joint-limits (which need it), else rk4."""
+    from .simulation import Ground
+
+    ground = Ground(args.ground_height, args.friction, args.restitution) if args.ground else None
+    if args.integrator is None:
+        args.integrator = "semi_implicit_euler" if (ground is not None or args.joint_limits) else "rk4"
+    return ground
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command line's parser (also read by the documentation's CLI page)."""
     parser = argparse.ArgumentParser(
@@ -414,12 +432,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--joint-dynamics", action="store_true",
                    help="apply the joints' damping, Coulomb friction and springs (URDF <dynamics>; MJCF damping, "
                         "frictionloss, stiffness and springref)")
-    p.add_argument("--ground", action="store_true",
-                   help="a ground plane the collision geometry stands on (contact with Coulomb friction)")
-    p.add_argument("--friction", type=float, default=0.8, help="ground friction coefficient (default 0.8)")
-    p.add_argument("--restitution", type=float, default=0.0, help="ground restitution in [0, 1] (default 0)")
-    p.add_argument("--ground-height", type=float, default=0.0, help="height of the ground plane, m (default 0)")
-    p.add_argument("--joint-limits", action="store_true", help="hold the joints' position limits")
+    add_contact_args(p)
     p.add_argument("--out", action="append", help="write the trajectory (.npz or .csv); repeatable")
     p.add_argument("--plot", help="write a PNG of positions, velocities, torques and energy")
     p.add_argument("--html", help="write a self-contained HTML 3D replay")
@@ -439,7 +452,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--n", type=int, default=1000, help="number of runs (default 1000)")
     p.add_argument("--steps", type=int, default=1000, help="steps per run (default 1000)")
     p.add_argument("--dt", type=_positive, default=1e-3, help="step, s (default 1e-3)")
-    p.add_argument("--integrator", default="rk4", choices=["euler", "semi_implicit_euler", "rk4"])
+    p.add_argument("--integrator", default=None, choices=["euler", "semi_implicit_euler", "rk4"],
+                   help="default rk4, or semi_implicit_euler with --ground or --joint-limits (which need it)")
     p.add_argument("--seed", type=int, default=0, help="random seed of the initial states (default 0)")
     p.add_argument("--q0-spread", type=float, default=1.0,
                    help="initial configurations q_i + s (random - q_i) on the manifold, q_i the model's initial "
@@ -449,7 +463,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--armature", type=_numbers, help="rotor inertia per joint: one value or nv comma-separated")
     p.add_argument("--joint-dynamics", action="store_true", help="apply the joints' damping, friction and springs")
     p.add_argument("--max-speed", type=_positive, default=1e6, help="speed above which a run diverges (default 1e6)")
-    p.add_argument("--record", default="q,v,tau", help="what --out keeps, comma-separated among q, v, tau (default all)")
+    add_contact_args(p)
+    p.add_argument("--record", default="q,v,tau", help="what --out keeps, comma-separated among q, v, tau (default: these "
+                   "three) and, with --ground, contact_forces, contact_normal_force_total, max_penetration")
     p.add_argument("--threads", type=int, help="worker threads (default: all cores)")
     p.add_argument("--out", help="an .npz file, or a directory for .npy memory maps and rollout.npz (with --ray: "
                    "for the shards, shard-*.npz, their manifest.json, and rollout.npz; a rerun resumes)")

@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from ._core import Model
-from .rollouts import RECORDS, STATUS, Rollout, _out_arrays, _physical_memory, check_run_arguments
+from .rollouts import ALL_RECORDS, CONTACT_RECORDS, RECORDS, STATUS, Rollout, _out_arrays, _physical_memory, check_run_arguments, record_shapes
 from ._progress import progress_callback
 
 MANIFEST = "manifest.json"
@@ -51,7 +51,7 @@ def _run_shard(model, q0, v0, tau, kwargs, threads):
     if threads is not None:
         _core.set_num_threads(threads)
     r = local_rollout(model, q0, v0, tau=tau, **kwargs)
-    out = {k: getattr(r, k) for k in RECORDS if getattr(r, k) is not None}
+    out = {k: getattr(r, k) for k in ALL_RECORDS if getattr(r, k) is not None}
     out.update(status=r.status, samples=r.samples, failed_at=r.failed_at, message=np.asarray(r.message, dtype=str))
     ctx = ray.get_runtime_context()
     return out, {"node": ctx.get_node_id(), "pid": os.getpid()}
@@ -149,7 +149,8 @@ def load(out_dir: str | os.PathLike) -> Rollout:
     cat = lambda k: np.concatenate([p[k] for p in parts]) if k in parts[0] else None  # noqa: E731
     return Rollout(t=np.arange(m["steps"] + 1, dtype=float) * m["dt"], q=cat("q"), v=cat("v"), tau=cat("tau"),
                    status=cat("status"), samples=cat("samples"), failed_at=cat("failed_at"),
-                   message=[str(x) for x in cat("message")], info={"out_dir": out_dir})
+                   message=[str(x) for x in cat("message")], info={"out_dir": out_dir},
+                   **{k: cat(k) for k in CONTACT_RECORDS})
 
 
 def rollout(
@@ -183,8 +184,8 @@ def rollout(
     ``v0`` (N, nv), ``steps``, ``dt``, ``integrator``, ``tau`` (steps, nv) or (N, steps, nv),
     ``controller``, ``joint_dynamics``, ``ground``, ``joint_limits``, ``record``, ``out``, ``f_ext``,
     ``max_speed``, ``chunk``) and the same result, bit for bit: a :class:`treedyn.Rollout` with
-    ``q`` (N, steps + 1, nq), ``v`` (N, steps + 1, nv), ``tau`` (N, steps, nv) (those in
-    ``record``), ``status``, ``samples``, ``failed_at`` (N,) and ``message`` (N strings), rows in
+    ``q`` (N, steps + 1, nq), ``v`` (N, steps + 1, nv), ``tau`` (N, steps, nv) and, with a
+    ground, the contact records (those in ``record``), ``status``, ``samples``, ``failed_at`` (N,) and ``message`` (N strings), rows in
     the order of ``q0``, in ``out`` when given (as for ``treedyn.rollout``: a dict of arrays or a
     directory of ``.npy`` memory maps), else in new arrays.
 
@@ -223,7 +224,7 @@ def rollout(
     # the arguments, checked here before anything goes to the cluster
     integrator, q0, v0, steps, dt, tau, per_run_tau, record = check_run_arguments(
         model, q0, v0, steps, dt, integrator, tau, controller, ground, joint_limits, record)
-    nq, nv, n = model.nq, model.nv, len(q0)
+    n = len(q0)
     if n < 1:
         raise ValueError("argument 'q0' has no rows (runs)")
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
@@ -237,8 +238,7 @@ def rollout(
                   record=record, f_ext=f_ext, max_speed=max_speed, chunk=chunk)
 
     # the result arrays
-    shapes = {"q": (n, steps + 1, nq), "v": (n, steps + 1, nv), "tau": (n, steps, nv)}
-    shapes = {k: s for k, s in shapes.items() if k in record} if gather else {}
+    shapes = record_shapes(model, n, steps, record) if gather else {}
     if out is None:
         need = 8 * sum(int(np.prod(s)) for s in shapes.values())
         if need > 0.8 * _physical_memory():
@@ -358,7 +358,7 @@ def rollout(
             "shards": ranges, "ran": todo, "skipped": skipped, "nodes": nodes, "threads": threads,
             "out_dir": out_dir}
     return Rollout(t=t, q=arrays.get("q"), v=arrays.get("v"), tau=arrays.get("tau"), status=status, samples=samples,
-                   failed_at=failed_at, message=message, info=info)
+                   failed_at=failed_at, message=message, info=info, **{k: arrays.get(k) for k in CONTACT_RECORDS})
 
 
 def _default_shards(ray, n: int, threads) -> int:

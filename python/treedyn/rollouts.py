@@ -14,6 +14,12 @@ from ._progress import progress_callback
 from .simulation import _controller_spec
 
 RECORDS = ("q", "v", "tau")
+"""The records :func:`rollout` keeps by default."""
+CONTACT_RECORDS = ("contact_forces", "contact_normal_force_total", "max_penetration")
+"""The records a run with a ground can also keep, as :class:`treedyn.Trajectory` has them:
+``contact_forces`` (N, steps + 1, n_c, 3), ``contact_normal_force_total`` and
+``max_penetration`` (N, steps + 1) (n_c = ``len(model.contact_candidates)``)."""
+ALL_RECORDS = RECORDS + CONTACT_RECORDS
 STATUS = ("ok", "diverged", "failed")
 """The run status codes of :attr:`Rollout.status`: 0 ok, 1 diverged (non-finite state or a speed
 above ``max_speed``), 2 failed (another error at a state, e.g. a singular inertia)."""
@@ -28,7 +34,10 @@ class Rollout:
     """N runs of ``steps`` steps: ``t`` (steps + 1,), ``q`` (N, steps + 1, nq), ``v`` (N, steps + 1,
     nv), ``tau`` (N, steps, nv) (the joint forces applied over each step: the controller's τ at
     the step's start, or the open-loop row; joint damping and friction not included), each None
-    when not recorded; per run ``status`` (N,) int8 (codes in :data:`STATUS`), ``samples`` (N,)
+    when not recorded; with a ground, when recorded (:data:`CONTACT_RECORDS`), ``contact_forces``
+    (N, steps + 1, n_c, 3) (the ground's force on each contact candidate, world frame, N; zero at
+    sample 0), ``contact_normal_force_total`` (N, steps + 1) and ``max_penetration`` (N, steps + 1)
+    (m), as in :class:`treedyn.Trajectory`; per run ``status`` (N,) int8 (codes in :data:`STATUS`), ``samples`` (N,)
     (rows recorded: steps + 1 for a finished run, NaN rows after), ``failed_at`` (N,) (the time of
     the failure, NaN for a finished run) and ``message`` (N strings, '' for a finished run)."""
 
@@ -41,6 +50,9 @@ class Rollout:
     failed_at: np.ndarray
     message: list
     info: dict = field(default_factory=dict)
+    contact_forces: np.ndarray | None = None
+    contact_normal_force_total: np.ndarray | None = None
+    max_penetration: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.status)
@@ -52,11 +64,11 @@ class Rollout:
 
     def save(self, path: str | os.PathLike, records: bool = True, **extra) -> None:
         """Writes a ``.npz`` with t, status, samples, failed_at, message, the recorded q, v, tau
-        (unless ``records`` is False: when they are memory maps already on disk) and the arrays of
+        and contact records (unless ``records`` is False: when they are memory maps already on disk) and the arrays of
         ``extra``."""
         arrays = {"t": self.t, "status": self.status, "samples": self.samples, "failed_at": self.failed_at,
                   "message": np.asarray(self.message, dtype=str), **extra}
-        for k in RECORDS:
+        for k in ALL_RECORDS:
             if records and getattr(self, k) is not None:
                 arrays[k] = getattr(self, k)
         np.savez(os.fspath(path), **arrays)
@@ -67,7 +79,8 @@ class Rollout:
         with np.load(os.fspath(path)) as z:
             get = lambda k: z[k] if k in z.files else None  # noqa: E731
             return cls(t=z["t"], q=get("q"), v=get("v"), tau=get("tau"), status=z["status"], samples=z["samples"],
-                       failed_at=z["failed_at"], message=[str(m) for m in z["message"]])
+                       failed_at=z["failed_at"], message=[str(m) for m in z["message"]],
+                       **{k: get(k) for k in CONTACT_RECORDS})
 
 
 def random_states(model: Model, n: int, seed: int = 0, q_spread: float = 1.0, v_spread: float = 0.0):
@@ -98,16 +111,21 @@ def check_run_arguments(model: Model, q0, v0, steps, dt, integrator, tau, contro
     integrator's default (``"semi_implicit_euler"`` with a ground or joint limits, else ``"rk4"``),
     v0 zero when None, tau None or a contiguous float array of (steps, nv) (``per_run_tau``
     False) or (N, steps, nv) (True). A wrong type or shape is a ValueError naming the argument."""
-    from .simulation import Ground
+    from .simulation import Ground, warn_ground
 
     if ground is not None and not isinstance(ground, Ground):
         raise ValueError(f"argument 'ground' must be a treedyn.Ground, got {ground!r}")
+    if ground is not None:
+        warn_ground(model, stacklevel=4)
     if integrator is None:
         integrator = "semi_implicit_euler" if (ground is not None or joint_limits) else "rk4"
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
         raise ValueError(f"argument 'steps' must be a non-negative integer, got {steps!r}")
     steps, dt = int(steps), float(dt)
     record = check_record(record)
+    if ground is None and any(r in CONTACT_RECORDS for r in record):
+        raise ValueError(f"argument 'record': {', '.join(r for r in record if r in CONTACT_RECORDS)} need a ground "
+                         "(ground=treedyn.Ground(...))")
     nq, nv = model.nq, model.nv
     q0 = _states(q0, nq, "q0")
     n = len(q0)
@@ -131,13 +149,23 @@ def check_run_arguments(model: Model, q0, v0, steps, dt, integrator, tau, contro
 
 
 def check_record(record) -> tuple:
-    """``record`` (a name or names among :data:`RECORDS`) as a tuple; an unknown name is a
+    """``record`` (a name or names among :data:`ALL_RECORDS`) as a tuple; an unknown name is a
     ValueError."""
     record = (record,) if isinstance(record, str) else tuple(record)
-    unknown = [r for r in record if r not in RECORDS]
+    unknown = [r for r in record if r not in ALL_RECORDS]
     if unknown:
-        raise ValueError(f"argument 'record': unknown {', '.join(map(repr, unknown))} (expected a subset of {RECORDS})")
+        raise ValueError(f"argument 'record': unknown {', '.join(map(repr, unknown))} (expected a subset of {ALL_RECORDS})")
     return record
+
+
+def record_shapes(model: Model, n: int, steps: int, record) -> dict:
+    """The shape of each record in ``record`` for ``n`` runs of ``steps`` steps (see
+    :class:`Rollout`)."""
+    n_c = len(model.contact_candidates) if "contact_forces" in record else 0
+    shapes = {"q": (n, steps + 1, model.nq), "v": (n, steps + 1, model.nv), "tau": (n, steps, model.nv),
+              "contact_forces": (n, steps + 1, n_c, 3), "contact_normal_force_total": (n, steps + 1),
+              "max_penetration": (n, steps + 1)}
+    return {k: s for k, s in shapes.items() if k in record}
 
 
 def _physical_memory() -> float:
@@ -213,17 +241,18 @@ def rollout(
     built-in controllers, which run in parallel); neither: τ = 0. ``joint_dynamics``, ``f_ext``
     and ``max_speed`` as in :func:`treedyn.simulate`. ``ground`` (a :class:`treedyn.Ground`) and
     ``joint_limits`` as in :func:`treedyn.simulate`: they need (and default to) the
-    ``"semi_implicit_euler"`` scheme, and the runs then go one by one (not through the lanes);
-    the contact forces are not recorded (use :func:`treedyn.simulate` for them). ``integrator``
-    defaults to ``"rk4"`` otherwise.
+    ``"semi_implicit_euler"`` scheme, and the runs then go one by one through the threads (not
+    four at a time through the lanes). ``integrator`` defaults to ``"rk4"`` otherwise.
 
-    ``record``: which of ``"q"``, ``"v"``, ``"tau"`` to keep (the others are None in the result;
-    records in memory larger than 80% of the machine's memory are refused: use ``out=DIRECTORY``).
-    ``out``: where the records go: a dict (or an object with attributes, e.g. an earlier
-    :class:`Rollout`) of float64 C-contiguous arrays ``q`` (N, steps + 1, nq), ``v`` (N, steps +
-    1, nv), ``tau`` (N, steps, nv), written in place (``numpy.memmap`` arrays too), or a
-    directory, where ``q.npy``, ``v.npy``, ``tau.npy`` are created as memory maps (for runs larger
-    than RAM). The runs go ``chunk`` at a time into Rust (default: as many as keep a chunk's rows
+    ``record``: which of ``"q"``, ``"v"``, ``"tau"`` (the default: all three) and, with a ground,
+    ``"contact_forces"``, ``"contact_normal_force_total"``, ``"max_penetration"``
+    (:data:`CONTACT_RECORDS`) to keep (the others are None in the result; records in memory larger
+    than 80% of the machine's memory are refused: use ``out=DIRECTORY``). ``out``: where the
+    records go: a dict (or an object with attributes, e.g. an earlier :class:`Rollout`) of float64
+    C-contiguous arrays of the shapes in :class:`Rollout` (``q`` (N, steps + 1, nq), ``v`` (N,
+    steps + 1, nv), ``tau`` (N, steps, nv), …), written in place (``numpy.memmap`` arrays too), or
+    a directory, where ``q.npy``, ``v.npy``, … are created as memory maps (for runs larger than
+    RAM). The runs go ``chunk`` at a time into Rust (default: as many as keep a chunk's rows
     under 64 MiB, in groups of four runs, and at least 50 chunks for a long rollout, for the progress
     bar); ``progress``: ``True`` for a tqdm bar on stderr over the runs (shown when stderr is a
     terminal, for calls over a second), a ``tqdm`` object to move, or a callable ``f(fraction)``
@@ -237,8 +266,7 @@ def rollout(
         model, q0, v0, steps, dt, integrator, tau, controller, ground, joint_limits, record)
     nq, nv, n = model.nq, model.nv, len(q0)
     spec = None if controller is None else _controller_spec(model, controller)
-    shapes = {"q": (n, steps + 1, nq), "v": (n, steps + 1, nv), "tau": (n, steps, nv)}
-    shapes = {k: s for k, s in shapes.items() if k in record}
+    shapes = record_shapes(model, n, steps, record)
     if out is None:
         need = 8 * sum(int(np.prod(s)) for s in shapes.values())
         if need > 0.8 * _physical_memory():
@@ -249,7 +277,8 @@ def rollout(
         arrays = {k: np.empty(s) for k, s in shapes.items()}
     else:
         arrays = _out_arrays(out, shapes)
-    row_bytes = 8 * ((steps + 1) * (nq + nv) + steps * nv * (2 if per_run_tau else 1))
+    row_bytes = 8 * ((steps + 1) * (nq + nv) + steps * nv * (2 if per_run_tau else 1)
+                     + sum(int(np.prod(s[1:])) for k, s in shapes.items() if k in CONTACT_RECORDS))
     if chunk is None:
         # a whole number of groups of four (the lockstep runs), a few per thread
         chunk = max(16 * get_num_threads(), -(-n // 50))
@@ -269,7 +298,8 @@ def rollout(
             got, failures = model._rollout(q0[a:b], v0[a:b], steps, dt, integrator, spec, part, joint_dynamics, f_ext,
                                            max_speed, *(arrays[k][a:b] if k in arrays else None for k in RECORDS),
                                            ground=None if ground is None else ground.as_tuple(),
-                                           joint_limits=bool(joint_limits))
+                                           joint_limits=bool(joint_limits),
+                                           **{f"{k}_out": arrays[k][a:b] for k in CONTACT_RECORDS if k in arrays})
             samples[a:b] = got
             for i, t, kind, msg in failures:
                 status[a + i] = STATUS.index(kind)
@@ -286,4 +316,4 @@ def rollout(
     info = {"wall_time": time.perf_counter() - start, "integrator": integrator, "dt": dt, "steps": steps,
             "threads": get_num_threads(), "chunk": chunk}
     return Rollout(t=t, q=arrays.get("q"), v=arrays.get("v"), tau=arrays.get("tau"), status=status, samples=samples,
-                   failed_at=failed_at, message=message, info=info)
+                   failed_at=failed_at, message=message, info=info, **{k: arrays.get(k) for k in CONTACT_RECORDS})

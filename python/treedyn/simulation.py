@@ -186,6 +186,21 @@ def _controller_spec(model: Model, controller):
     raise ValueError("argument 'controller' must be a name, a treedyn.controllers object or a callable")
 
 
+def warn_ground(model: Model, stacklevel: int = 2) -> None:
+    """The warnings of a run with a ground: the collision geometry it cannot use (meshes, …:
+    ``model.collision_skipped``), and a model with no contact candidates at all (nothing of it
+    touches the ground: e.g. MJCF geoms with contype="0" conaffinity="0")."""
+    import warnings
+
+    skipped = model.collision_skipped
+    if skipped:
+        warnings.warn(f"ground contact skips {len(skipped)} collision geometr{'y' if len(skipped) == 1 else 'ies'} "
+                      f"it cannot use: {'; '.join(skipped[:5])}{' …' if len(skipped) > 5 else ''}", stacklevel=stacklevel)
+    if not model.contact_candidates:
+        warnings.warn(f"model '{model.name}' has no collision geometry that can touch the ground (no contact "
+                      "candidates): the ground carries nothing and the model falls through it", stacklevel=stacklevel)
+
+
 def _warn_unconverged_contact(traj: "Trajectory") -> None:
     """A warning when the contact and limit solve of some steps stopped at its sweep cap
     (``CONTACT_MAX_SWEEPS``) before converging: those steps' impulses are approximate."""
@@ -259,12 +274,7 @@ def simulate(
     if ground is not None:
         if not isinstance(ground, Ground):
             raise ValueError(f"argument 'ground' must be a treedyn.Ground, got {ground!r}")
-        if model.collision_skipped:
-            import warnings
-
-            skipped = model.collision_skipped
-            warnings.warn(f"ground contact skips {len(skipped)} collision geometr{'y' if len(skipped) == 1 else 'ies'} "
-                          f"it cannot use: {'; '.join(skipped[:5])}{' …' if len(skipped) > 5 else ''}", stacklevel=2)
+        warn_ground(model, stacklevel=3)
     # the bar counts the output samples (one per dt; the steps of a fixed-step integrator)
     samples = max(1, int(round((t1 - t0) / float(dt)))) if float(dt) > 0 and np.isfinite(t1 - t0) else 1
     spec = _controller_spec(model, controller)

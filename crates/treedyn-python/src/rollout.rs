@@ -52,9 +52,11 @@ impl PyModel {
     /// `treedyn.controllers`, a callable, or None for τ = 0) or the open-loop `tau` ((steps, nv)
     /// for every run or (N, steps, nv)). Writes the rows of run i into `q_out` (N, steps + 1, nq),
     /// `v_out` (N, steps + 1, nv) and `tau_out` (N, steps, nv) where given (float64,
-    /// C-contiguous, writeable; NaN after a failure). Returns (samples recorded per run (N,), the
+    /// C-contiguous, writeable; NaN after a failure), and with a ground the contact records
+    /// `contact_forces_out` (N, steps + 1, n_c, 3), `contact_normal_force_total_out` (N, steps + 1)
+    /// and `max_penetration_out` (N, steps + 1) (n_c = `len(model.contact_candidates)`). Returns (samples recorded per run (N,), the
     /// failures as (run, time, "diverged" | "failed", message)).
-    #[pyo3(signature = (q0, v0, steps, dt, integrator="rk4", controller=None, tau=None, joint_dynamics=false, f_ext=None, max_speed=1e6, q_out=None, v_out=None, tau_out=None, ground=None, joint_limits=false))]
+    #[pyo3(signature = (q0, v0, steps, dt, integrator="rk4", controller=None, tau=None, joint_dynamics=false, f_ext=None, max_speed=1e6, q_out=None, v_out=None, tau_out=None, ground=None, joint_limits=false, contact_forces_out=None, contact_normal_force_total_out=None, max_penetration_out=None))]
     #[allow(clippy::too_many_arguments, clippy::type_complexity)]
     fn _rollout<'py>(
         &self,
@@ -74,6 +76,9 @@ impl PyModel {
         tau_out: Option<&Bound<'py, PyAny>>,
         ground: Option<(f64, f64, f64)>,
         joint_limits: bool,
+        contact_forces_out: Option<&Bound<'py, PyAny>>,
+        contact_normal_force_total_out: Option<&Bound<'py, PyAny>>,
+        max_penetration_out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Vec<usize>, Vec<(usize, f64, &'static str, String)>)> {
         let model = &self.model;
         let (nq, nv) = (model.nq, model.nv);
@@ -125,19 +130,33 @@ impl PyModel {
             _ => None,
         };
         // the record arrays, checked (shape, float64, C-contiguous, writeable, aligned)
-        let arrays = [(q_out, "q_out", [n, steps + 1, nq]), (v_out, "v_out", [n, steps + 1, nv]), (tau_out, "tau_out", [n, steps, nv])];
-        let mut outs = Vec::with_capacity(3);
-        for (o, name, shape) in arrays {
+        let given = |o: Option<&Bound<'py, PyAny>>| o.is_some_and(|o| !o.is_none());
+        let contact_records = [contact_forces_out, contact_normal_force_total_out, max_penetration_out];
+        if contact_records.iter().any(|&o| given(o)) && opts.ground.is_none() {
+            return Err(PyValueError::new_err("contact forces and penetrations are recorded only in runs with a ground"));
+        }
+        let n_c = if given(contact_forces_out) { model.contact_candidates().len() } else { 0 };
+        let arrays: [(_, _, Vec<usize>); 6] = [
+            (q_out, "q_out", vec![n, steps + 1, nq]),
+            (v_out, "v_out", vec![n, steps + 1, nv]),
+            (tau_out, "tau_out", vec![n, steps, nv]),
+            (contact_forces_out, "contact_forces_out", vec![n, steps + 1, n_c, 3]),
+            (contact_normal_force_total_out, "contact_normal_force_total_out", vec![n, steps + 1]),
+            (max_penetration_out, "max_penetration_out", vec![n, steps + 1]),
+        ];
+        let mut outs = Vec::with_capacity(arrays.len());
+        for (o, name, shape) in &arrays {
+            let (o, name) = (*o, *name);
             match o {
                 Some(o) if !o.is_none() => {
-                    let a = batch::output(py, Some(o), &shape, &[], None)
+                    let a = batch::output(py, Some(o), shape, &[], None)
                         .map_err(|e| PyValueError::new_err(format!("{name}: {}", e.value(py))))?;
                     outs.push(Some(a));
                 }
                 _ => outs.push(None),
             }
         }
-        let mut slices: Vec<Option<&mut [f64]>> = Vec::with_capacity(3);
+        let mut slices: Vec<Option<&mut [f64]>> = Vec::with_capacity(arrays.len());
         for a in &outs {
             // SAFETY: checked C-contiguous and writeable; the arrays are held (`outs`) for the
             // whole call, and no two of the slices overlap (checked below).
@@ -146,22 +165,31 @@ impl PyModel {
                 None => None,
             });
         }
-        for i in 0..3 {
-            for j in i + 1..3 {
+        for i in 0..slices.len() {
+            for j in i + 1..slices.len() {
                 let ((a0, a1), (b0, b1)) = (span(&slices[i]), span(&slices[j]));
                 if a0 < b1 && b0 < a1 {
                     return Err(PyValueError::new_err(format!("'{}' and '{}' share memory", arrays[i].1, arrays[j].1)));
                 }
             }
         }
-        let t_out = slices.pop().flatten();
-        let v_rows = slices.pop().flatten();
-        let q_rows = slices.pop().flatten();
-        let runs: Vec<_> = split(q_rows, n, (steps + 1) * nq)
+        let mut it = slices.into_iter();
+        let mut next = |width: usize| split(it.next().flatten(), n, width);
+        let (q_rows, v_rows, t_rows) = (next((steps + 1) * nq), next((steps + 1) * nv), next(steps * nv));
+        let (f_rows, fn_rows, pen_rows) = (next((steps + 1) * n_c * 3), next(steps + 1), next(steps + 1));
+        let runs: Vec<_> = q_rows
             .into_iter()
-            .zip(split(v_rows, n, (steps + 1) * nv))
-            .zip(split(t_out, n, steps * nv))
-            .map(|((q, v), tau)| RunRecord { q, v, tau })
+            .zip(v_rows)
+            .zip(t_rows)
+            .zip(f_rows.into_iter().zip(fn_rows).zip(pen_rows))
+            .map(|(((q, v), tau), ((contact_forces, contact_normal_force_total), max_penetration))| RunRecord {
+                q,
+                v,
+                tau,
+                contact_forces,
+                contact_normal_force_total,
+                max_penetration,
+            })
             .collect();
         let row = |w: usize, i: usize| i * w..(i + 1) * w;
         let inputs_of = |i: usize| -> Option<&[f64]> {

@@ -153,7 +153,7 @@ fn rollouts_stay_simulate_bit_for_bit() {
     }
     let opts = RolloutOptions { steps, dt: 1e-3, ..Default::default() };
     let (mut q, mut v, mut t) = (vec![0.0; n * (steps + 1) * nq], vec![0.0; n * (steps + 1) * nv], vec![0.0; n * steps * nv]);
-    let rec = RunRecord { q: Some(&mut q), v: Some(&mut v), tau: Some(&mut t) };
+    let rec = RunRecord { q: Some(&mut q), v: Some(&mut v), tau: Some(&mut t), ..Default::default() };
     let out = rollout(&model, n, &q0, &v0, &opts, &mut GravityCompensation, None, rec).unwrap();
     for i in 0..n {
         assert!(out[i].error.is_none());

@@ -289,15 +289,36 @@ fn rollouts_with_a_ground_are_simulate_bit_for_bit() {
         v0.extend((0..6).map(|_| rng.range(-1.0, 1.0)));
     }
     let opts = RolloutOptions { steps, dt: 1e-3, integrator: Integrator::SemiImplicitEuler, ground: ground(0.6), ..Default::default() };
+    let n_c = m.contact_candidates().len();
     let (mut q, mut v) = (vec![0.0; n * (steps + 1) * 7], vec![0.0; n * (steps + 1) * 6]);
-    let rec = RunRecord { q: Some(&mut q), v: Some(&mut v), tau: None };
+    let (mut f, mut fn_total, mut pen) = (vec![0.0; n * (steps + 1) * n_c * 3], vec![0.0; n * (steps + 1)], vec![0.0; n * (steps + 1)]);
+    let rec = RunRecord {
+        q: Some(&mut q),
+        v: Some(&mut v),
+        tau: None,
+        contact_forces: Some(&mut f),
+        contact_normal_force_total: Some(&mut fn_total),
+        max_penetration: Some(&mut pen),
+    };
     let out = rollout(&m, n, &q0, &v0, &opts, &mut ZeroTorque, None, rec).unwrap();
+    let run = |x: &[f64], i: usize, w: usize| bits(&x[i * (steps + 1) * w..(i + 1) * (steps + 1) * w]);
     for i in 0..n {
         assert!(out[i].error.is_none());
         let tr = sim(&m, &q0[i * 7..(i + 1) * 7], &v0[i * 6..(i + 1) * 6], steps as f64 * 1e-3, ground(0.6), false);
-        assert_eq!(bits(&q[i * (steps + 1) * 7..(i + 1) * (steps + 1) * 7]), bits(&tr.q), "run {i}");
-        assert_eq!(bits(&v[i * (steps + 1) * 6..(i + 1) * (steps + 1) * 6]), bits(&tr.v), "run {i}");
+        assert_eq!(run(&q, i, 7), bits(&tr.q), "run {i}");
+        assert_eq!(run(&v, i, 6), bits(&tr.v), "run {i}");
+        // the contact records as simulate's trajectory has them
+        assert_eq!(run(&f, i, n_c * 3), bits(&tr.contact_forces), "run {i}: contact forces");
+        assert_eq!(run(&fn_total, i, 1), bits(&tr.contact_normal_force_total), "run {i}: normal force");
+        assert_eq!(run(&pen, i, 1), bits(&tr.max_penetration), "run {i}: penetration");
     }
+    assert!(fn_total.iter().any(|&x| x > 0.0), "the boxes land");
+    // the contact records need a ground
+    let no_ground = RolloutOptions { ground: None, ..opts.clone() };
+    let mut pen1 = vec![0.0; steps + 1];
+    let rec = RunRecord { max_penetration: Some(&mut pen1), ..Default::default() };
+    let e = rollout(&m, 1, &q0[..7], &v0[..6], &no_ground, &mut ZeroTorque, None, rec).unwrap_err().to_string();
+    assert!(e.contains("only in runs with a ground"), "{e}");
     let bad = RolloutOptions { integrator: Integrator::Rk4, ..opts };
     let e = bad.check(&m).unwrap_err().to_string();
     assert!(e.contains("semi_implicit_euler"), "{e}");

@@ -58,7 +58,7 @@ fn algorithms_do_not_allocate() {
         let mut lane_rows: Vec<Vec<f64>> = vec![vec![0.0; 11 * model.nq]; 4];
         let mut run = |data: &mut Data| {
             for inputs in [Inputs::Controller(&mut pd), Inputs::OpenLoop(&open_loop)] {
-                let rec = RunRecord { q: Some(&mut roll_q), v: Some(&mut roll_v), tau: Some(&mut roll_tau) };
+                let rec = RunRecord { q: Some(&mut roll_q), v: Some(&mut roll_v), tau: Some(&mut roll_tau), ..Default::default() };
                 rollout_run(&model, &mut roll_ws, &q, &v, &roll_opts, inputs, rec).unwrap();
             }
             // four runs in lockstep (recording q)

@@ -30,7 +30,7 @@ struct Out {
 fn roll(model: &Model, n: usize, q0: &[f64], v0: &[f64], opts: &RolloutOptions, c: &mut dyn Controller, tau: Option<(&[f64], bool)>) -> Out {
     let (nq, nv, s) = (model.nq, model.nv, opts.steps);
     let (mut q, mut v, mut t) = (vec![0.0; n * (s + 1) * nq], vec![0.0; n * (s + 1) * nv], vec![0.0; n * s * nv]);
-    let rec = RunRecord { q: Some(&mut q), v: Some(&mut v), tau: Some(&mut t) };
+    let rec = RunRecord { q: Some(&mut q), v: Some(&mut v), tau: Some(&mut t), ..Default::default() };
     let outcomes = rollout(model, n, q0, v0, opts, c, tau, rec).unwrap();
     Out { q, v, tau: t, outcomes }
 }

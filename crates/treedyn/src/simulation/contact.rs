@@ -214,6 +214,14 @@ impl ContactWork {
         Ok(deepest)
     }
 
+    /// The deepest penetration of a candidate below the ground at q (m, ≥ 0; 0 without a
+    /// ground), as [`ContactWork::points`] gives it, without recording the points.
+    pub(crate) fn max_penetration(&mut self, model: &Model, q: &[f64]) -> Result<f64> {
+        let Some(gr) = self.ground else { return Ok(0.0) };
+        forward_kinematics(model, &mut self.data, q)?;
+        Ok(self.candidates.iter().fold(0.0, |deepest: f64, c| deepest.max(gr.height - lowest_point(&self.data, c).0[2])))
+    }
+
     /// Steps 2–4 of the [module documentation](self) for a step of length `h`: from q (nq) and
     /// v (nv) at the step's start and the free velocity `vf` (nv, `v + h q̈_free`), writes v⁺
     /// into `vf`; the forces per candidate are then in [`ContactWork::forces`]. (q⁺ = q ⊕ h v⁺

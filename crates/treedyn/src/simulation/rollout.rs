@@ -147,6 +147,16 @@ pub struct RunRecord<'a> {
     /// Joint forces applied over each step (steps × nv): the controller's τ at the step's start,
     /// or the open-loop row (joint damping and friction not included).
     pub tau: Option<&'a mut [f64]>,
+    /// With a ground ([`RolloutOptions::ground`]): the ground's force on each contact candidate
+    /// ((steps + 1) × n_c × 3, world frame `[x, y, z]`, N; n_c = `model.contact_candidates().len()`),
+    /// as [`crate::Trajectory::contact_forces`]: the impulses of the step that ended at the sample
+    /// over its length, zero at sample 0.
+    pub contact_forces: Option<&'a mut [f64]>,
+    /// With a ground: the sum of the normal forces at each sample (steps + 1, N).
+    pub contact_normal_force_total: Option<&'a mut [f64]>,
+    /// With a ground: the deepest penetration of a candidate below the ground at each sample
+    /// (steps + 1, m, ≥ 0).
+    pub max_penetration: Option<&'a mut [f64]>,
 }
 
 /// How a run ended.
@@ -228,8 +238,51 @@ impl RunRecord<'_> {
         }
     }
 
-    /// Checks the lengths of the rows against `steps` and the model.
-    fn check(&self, model: &Model, steps: usize) -> Result<()> {
+    /// Writes the contact records of sample `k` from the contact solve's last forces and the
+    /// penetration at q.
+    fn write_contact(&mut self, model: &Model, cw: &mut ContactWork, k: usize, q: &[f64]) -> Result<()> {
+        let n_c = cw.candidates.len();
+        let forces = cw.forces();
+        if let Some(r) = self.contact_forces.as_deref_mut() {
+            for (c, f) in forces.iter().enumerate() {
+                r[(k * n_c + c) * 3..(k * n_c + c + 1) * 3].copy_from_slice(f);
+            }
+        }
+        if let Some(r) = self.contact_normal_force_total.as_deref_mut() {
+            r[k] = forces.iter().map(|f| f[2]).sum();
+        }
+        if let Some(r) = self.max_penetration.as_deref_mut() {
+            r[k] = cw.max_penetration(model, q)?;
+        }
+        Ok(())
+    }
+
+    fn has_contact_records(&self) -> bool {
+        self.contact_forces.is_some() || self.contact_normal_force_total.is_some() || self.max_penetration.is_some()
+    }
+
+    /// Checks the lengths of the rows against `steps` and the model; contact records need a
+    /// ground in `opts`.
+    fn check(&self, model: &Model, opts: &RolloutOptions) -> Result<()> {
+        let steps = opts.steps;
+        if self.has_contact_records() {
+            if opts.ground.is_none() {
+                return Err(Error::InvalidArgument {
+                    argument: "record".into(),
+                    message: "contact forces and penetrations are recorded only in runs with a ground".into(),
+                });
+            }
+            let n_c = model.contact_candidates().len();
+            if let Some(r) = &self.contact_forces {
+                check_len("contact_forces (record)", r.len(), (steps + 1) * n_c * 3)?;
+            }
+            if let Some(r) = &self.contact_normal_force_total {
+                check_len("contact_normal_force_total (record)", r.len(), steps + 1)?;
+            }
+            if let Some(r) = &self.max_penetration {
+                check_len("max_penetration (record)", r.len(), steps + 1)?;
+            }
+        }
         if let Some(r) = &self.q {
             check_len("q (record)", r.len(), (steps + 1) * model.nq)?;
         }
@@ -255,6 +308,13 @@ impl RunRecord<'_> {
         if let Some(r) = self.tau {
             r[(samples * nv).min(steps * nv)..].iter_mut().for_each(|x| *x = f64::NAN);
         }
+        if let Some(r) = self.contact_forces {
+            let width = r.len() / (steps + 1);
+            r[samples * width..].iter_mut().for_each(|x| *x = f64::NAN);
+        }
+        for r in [self.contact_normal_force_total, self.max_penetration].into_iter().flatten() {
+            r[samples..].iter_mut().for_each(|x| *x = f64::NAN);
+        }
         let failed_at = match &error {
             Error::Diverged { time, .. } | Error::Interrupted { time } => *time,
             _ => opts.time(samples),
@@ -279,7 +339,7 @@ pub fn rollout_run(
 ) -> Result<RunOutcome> {
     check_len("q0", q0.len(), model.nq)?;
     check_len("v0", v0.len(), model.nv)?;
-    rec.check(model, opts.steps)?;
+    rec.check(model, opts)?;
     let mut samples = 0;
     // the start of `simulate`'s loop: q0 normalised
     work.q.copy_from_slice(q0);
@@ -324,7 +384,18 @@ fn continue_run(model: &Model, work: &mut RolloutWork, k0: usize, opts: &Rollout
         }
         let cw = contact.as_mut().expect("made above");
         cw.reset();
-        let mut csample = |dy: &mut Dynamics, _: &mut ContactWork, j: usize, t: f64, q: &[f64], v: &[f64], a: &[f64]| sample(dy, j, t, q, v, a);
+        let contact_records = rec.has_contact_records();
+        if contact_records {
+            rec.write_contact(model, cw, k0, q)?;
+        }
+        let mut csample = |dy: &mut Dynamics, cw: &mut ContactWork, j: usize, _t: f64, q: &[f64], v: &[f64], _a: &[f64]| {
+            rec.write(k0 + j, steps, q, v, dy.tau);
+            if contact_records {
+                rec.write_contact(model, cw, k0 + j, q)?;
+            }
+            *samples = k0 + j + 1;
+            Ok(())
+        };
         return contact_steps(model, &mut dy, cw, q, v, a, steps - k0, &out_time, opts.max_speed, ws, &mut before, &mut csample);
     }
     fixed_steps(model, &mut dy, opts.integrator, q, v, a, steps - k0, &out_time, opts.max_speed, ws, &mut before, &mut sample)
@@ -473,7 +544,7 @@ pub fn rollout_lanes(
     for l in 0..LANES {
         check_len("q0", q0[l].len(), model.nq)?;
         check_len("v0", v0[l].len(), nv)?;
-        recs[l].check(model, steps)?;
+        recs[l].check(model, opts)?;
     }
     // the last sample every lane reached in lockstep
     let mut reached: Option<usize> = None;
@@ -624,12 +695,31 @@ pub fn rollout(
     if let Some(r) = &rec.tau {
         check_len("tau (record)", r.len(), n * steps * nv)?;
     }
+    // the contact records (each run checks that it has a ground)
+    let n_c = if rec.has_contact_records() { model.contact_candidates().len() } else { 0 };
+    if let Some(r) = &rec.contact_forces {
+        check_len("contact_forces (record)", r.len(), n * (steps + 1) * n_c * 3)?;
+    }
+    for (r, name) in [(&rec.contact_normal_force_total, "contact_normal_force_total (record)"), (&rec.max_penetration, "max_penetration (record)")] {
+        if let Some(r) = r {
+            check_len(name, r.len(), n * (steps + 1))?;
+        }
+    }
     let mut work = RolloutWork::new(model);
     let mut lanes = LaneWork::new(model);
     let qs = split_rows(rec.q, n, (steps + 1) * nq);
     let vs = split_rows(rec.v, n, (steps + 1) * nv);
     let ts = split_rows(rec.tau, n, steps * nv);
-    let mut recs: Vec<RunRecord> = qs.into_iter().zip(vs).zip(ts).map(|((q, v), tau)| RunRecord { q, v, tau }).collect();
+    let fs = split_rows(rec.contact_forces, n, (steps + 1) * n_c * 3);
+    let ns = split_rows(rec.contact_normal_force_total, n, steps + 1);
+    let ps = split_rows(rec.max_penetration, n, steps + 1);
+    let mut recs: Vec<RunRecord> = qs
+        .into_iter()
+        .zip(vs)
+        .zip(ts)
+        .zip(fs.into_iter().zip(ns).zip(ps))
+        .map(|(((q, v), tau), ((contact_forces, contact_normal_force_total), max_penetration))| RunRecord { q, v, tau, contact_forces, contact_normal_force_total, max_penetration })
+        .collect();
     let rows = |i: usize| match tau {
         Some((rows, true)) => &rows[i * steps * nv..(i + 1) * steps * nv],
         Some((rows, false)) => rows,
