@@ -278,3 +278,18 @@ def test_info_check_and_simulate_a_gripper_with_mimic(tmp_path, capsys):
     # a q0 of the tree's size is refused, naming the argument and the expected shape
     assert main(["simulate", path, "--mimic", "--duration", "0.1", "--q0", ",".join(["0"] * 12), "--no-progress"]) == 2
     assert "(7,)" in capsys.readouterr().err
+
+
+def test_ctrl_c_ends_with_one_line_and_code_130(tmp_path):
+    """SIGINT during a long rollout: exit code 130 and one line on stderr, no traceback."""
+    import signal
+    import subprocess
+    import time
+
+    p = subprocess.Popen([sys.executable, "-m", "treedyn.cli", "rollout", "arm7", "--n", "20000", "--steps", "100000",
+                          "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    time.sleep(3.0)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=120)
+    assert p.returncode == 130, (p.returncode, err)
+    assert err.strip().endswith("treedyn rollout: interrupted") and "Traceback" not in err, err

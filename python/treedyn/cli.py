@@ -519,6 +519,10 @@ def main(argv: list[str] | None = None) -> int:
         # one line, no traceback (a missing optional package names the extra that installs it)
         print(f"treedyn {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        # Ctrl-C: one line, the shell's code for SIGINT (a directory --out with --ray resumes on a rerun)
+        print(f"treedyn {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":
