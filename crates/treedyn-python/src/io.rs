@@ -39,8 +39,14 @@ impl PyModel {
     /// refuses the inertia. `mimic=True` couples every joint with a `<mimic>` to the joint it
     /// names (q = multiplier · q_joint + offset; its coordinate leaves q and v, see
     /// `mimic_joints`); by default a mimic joint is loaded independent, with a warning.
+    /// `<collision>` meshes (their convex hulls are the contact candidates, see `collision`) are
+    /// found as the HTML replay finds visual meshes: `package://PKG/…` in the folders of
+    /// `package_dirs` (a list of folders holding package folders), then in the folders above the
+    /// URDF file, then in `ROS_PACKAGE_PATH` and `AMENT_PREFIX_PATH`; a relative name relative to
+    /// the URDF file's folder (the working directory for XML text). A mesh that cannot be found or
+    /// read is named in `collision_skipped`.
     #[staticmethod]
-    #[pyo3(signature = (path_or_xml, floating_base=false, gravity=None, *, strict=false, mimic=false))]
+    #[pyo3(signature = (path_or_xml, floating_base=false, gravity=None, *, strict=false, mimic=false, package_dirs=None))]
     fn from_urdf(
         py: Python<'_>,
         path_or_xml: &Bound<'_, PyAny>,
@@ -48,8 +54,10 @@ impl PyModel {
         gravity: Option<&Bound<'_, PyAny>>,
         strict: bool,
         mimic: bool,
+        package_dirs: Option<Vec<PathBuf>>,
     ) -> PyResult<Self> {
-        let mut opts = UrdfOptions { floating_base, strict, mimic, ..Default::default() };
+        let package_dirs = package_dirs.unwrap_or_default();
+        let mut opts = UrdfOptions { floating_base, strict, mimic, package_dirs: package_dirs.clone(), ..Default::default() };
         if let Some(g) = gravity {
             if !g.is_none() {
                 let g = in1(g, "gravity", 3)?;
@@ -66,12 +74,14 @@ impl PyModel {
             (model_from_urdf_str(&text, "<string>", &opts), text, None)
         } else {
             let xml = treedyn::urdf::read_urdf_file(&text).map_err(to_py)?;
+            opts.base_dir = Some(absolute(Path::new(&text).parent().unwrap_or(Path::new("."))));
             (model_from_urdf_str(&xml, &text, &opts), xml, Some(text))
         };
         let model = model.map_err(to_py)?;
         warn_all(py, &model)?;
         let name = path.clone().unwrap_or_else(|| "<string>".into());
-        Ok(PyModel::new(model, Source { xml: Some(xml), path, format: Some("urdf"), name, floating_base, strict, mimic, ..Default::default() }))
+        let source = Source { xml: Some(xml), path, format: Some("urdf"), name, dir: opts.base_dir, package_dirs, floating_base, strict, mimic, ..Default::default() };
+        Ok(PyModel::new(model, source))
     }
 
     /// Loads an MJCF (MuJoCo XML) from a file path or an XML string (whose `<include>` files are
@@ -108,7 +118,7 @@ impl PyModel {
             carried.push((absolute(f), std::sync::Arc::new(bytes)));
         }
         let files = carried;
-        Ok(PyModel::new(model, Source { xml: Some(xml), path, format: Some("mjcf"), name, dir, files, floating_base: false, strict, mimic }))
+        Ok(PyModel::new(model, Source { xml: Some(xml), path, format: Some("mjcf"), name, dir, files, floating_base: false, strict, mimic, ..Default::default() }))
     }
 
     /// The text the model was read from (URDF or MJCF; None for a model not read from a file).
@@ -259,6 +269,7 @@ impl PyModel {
         let files: Vec<_> = s.files.iter().map(|(p, b)| (p.to_string_lossy().into_owned(), pyo3::types::PyBytes::new(py, b))).collect();
         d.set_item("files", files)?;
         d.set_item("floating_base", s.floating_base)?;
+        d.set_item("package_dirs", s.package_dirs.iter().map(|p| p.to_string_lossy().into_owned()).collect::<Vec<_>>())?;
         d.set_item("strict", s.strict)?;
         d.set_item("mimic", s.mimic)?;
         d.set_item("gravity", self.model.gravity.0.to_vec())?;
@@ -301,12 +312,19 @@ impl PyModel {
         let armature: Vec<f64> = get("armature")?.extract()?;
         let warnings: Vec<String> = get("warnings")?.extract()?;
         let expected: Vec<f64> = get("fingerprint")?.extract()?;
+        // (absent from the pickles of treedyn versions before URDF collision meshes)
+        let package_dirs: Vec<PathBuf> = match state.get_item("package_dirs")? {
+            Some(p) => p.extract()?,
+            None => Vec::new(),
+        };
         let failed = |e: Error| PyValueError::new_err(format!("cannot read the pickled model '{name}' again: {e}"));
         let files: Vec<(PathBuf, Vec<u8>)> = files.into_iter().map(|(p, b)| (PathBuf::from(p), b)).collect();
         let (mut model, format, dir) = match format.as_str() {
             "urdf" => {
-                let opts = UrdfOptions { floating_base, strict, mimic, ..Default::default() };
-                (model_from_urdf_str(&xml, &name, &opts).map_err(failed)?, "urdf", None)
+                // collision meshes found again where they were found (the same folder)
+                let base_dir = dir.map(PathBuf::from);
+                let opts = UrdfOptions { floating_base, strict, mimic, base_dir: base_dir.clone(), package_dirs: package_dirs.clone(), ..Default::default() };
+                (model_from_urdf_str(&xml, &name, &opts).map_err(failed)?, "urdf", base_dir)
             }
             "mjcf" => {
                 let d = PathBuf::from(dir.unwrap_or_else(|| ".".into()));
@@ -324,6 +342,6 @@ impl PyModel {
             )));
         }
         let files = files.into_iter().map(|(p, b)| (p, std::sync::Arc::new(b))).collect();
-        Ok(PyModel::new(model, Source { xml: Some(xml), path, format: Some(format), name, dir, files, floating_base, strict, mimic }))
+        Ok(PyModel::new(model, Source { xml: Some(xml), path, format: Some(format), name, dir, files, floating_base, package_dirs, strict, mimic }))
     }
 }

@@ -18,13 +18,16 @@ pub(crate) struct Source {
     pub(crate) format: Option<&'static str>,
     /// The name of the text in the reader's messages (the path, or `<string>`).
     pub(crate) name: String,
-    /// The folder (absolute) MJCF includes and meshes were found relative to; None for URDF.
+    /// The folder (absolute) MJCF includes and meshes, or URDF collision meshes, were found
+    /// relative to; None for a URDF read from a string.
     pub(crate) dir: Option<std::path::PathBuf>,
     /// The files the MJCF reader read besides the text (includes, then meshes): each one's path
     /// (absolute) and its bytes, read right after loading (shared by the model's copies).
     pub(crate) files: Vec<(std::path::PathBuf, std::sync::Arc<Vec<u8>>)>,
     /// URDF: attach the root by a free-flyer.
     pub(crate) floating_base: bool,
+    /// URDF: the folders `package://` collision meshes were looked up in first.
+    pub(crate) package_dirs: Vec<std::path::PathBuf>,
     /// The reader's `strict` and `mimic` options.
     pub(crate) strict: bool,
     pub(crate) mimic: bool,
@@ -392,11 +395,61 @@ impl PyModel {
         Ok(PyModel::new(out, self.source.clone()))
     }
 
-    /// The collision geometry not kept for ground contact (meshes, planes, …), one line each
-    /// (file:line, link or geom, what it is).
+    /// The collision geometry not kept for ground contact (planes, ellipsoids, height fields,
+    /// meshes that cannot be read, …), one line each (file:line, link or geom, what it is, why).
     #[getter]
     fn collision_skipped(&self) -> Vec<String> {
         self.model.collision_skipped.clone()
+    }
+
+    /// The collision geometry ground contact uses, one dict per geom, in the order of the
+    /// contact candidates: `name` (the URDF link or MJCF body), `body` (index), `shape`
+    /// ("sphere", "capsule", "box", "cylinder" or "mesh"), `placement` (4, 4) (the shape's frame
+    /// in the body frame, homogeneous; a capsule's or cylinder's axis is its z), and the sizes
+    /// (m): `radius` (sphere, capsule, cylinder), `half_length` (capsule, cylinder), `half` (3,)
+    /// (box), and for a mesh `vertices` (n, 3) (its convex hull's vertices in the shape's frame,
+    /// its contact candidates) and `source` (the mesh file).
+    #[getter]
+    fn collision<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        use treedyn::Shape;
+        let mut out = Vec::with_capacity(self.model.collision.len());
+        for g in &self.model.collision {
+            let d = PyDict::new(py);
+            d.set_item("name", &g.name)?;
+            d.set_item("body", g.body)?;
+            let h: Vec<f64> = g.placement.to_homogeneous().iter().flatten().copied().collect();
+            d.set_item("placement", out2(py, &h, 4, 4))?;
+            let kind = match g.shape {
+                Shape::Sphere { radius } => {
+                    d.set_item("radius", radius)?;
+                    "sphere"
+                }
+                Shape::Capsule { radius, half_length } => {
+                    d.set_item("radius", radius)?;
+                    d.set_item("half_length", half_length)?;
+                    "capsule"
+                }
+                Shape::Box { half } => {
+                    d.set_item("half", out1(py, &half))?;
+                    "box"
+                }
+                Shape::Cylinder { radius, half_length } => {
+                    d.set_item("radius", radius)?;
+                    d.set_item("half_length", half_length)?;
+                    "cylinder"
+                }
+                Shape::Mesh { hull } => {
+                    let m = &self.model.collision_meshes[hull];
+                    let v: Vec<f64> = m.vertices.iter().flat_map(|p| p.0).collect();
+                    d.set_item("vertices", out2(py, &v, m.vertices.len(), 3))?;
+                    d.set_item("source", &m.source)?;
+                    "mesh"
+                }
+            };
+            d.set_item("shape", kind)?;
+            out.push(d);
+        }
+        Ok(out)
     }
 
     /// The ground-contact candidates: a list of (body, point (3,) in the body frame, radius), the

@@ -85,7 +85,7 @@ pub use error::{Error, Result};
 pub use joints::JointModel;
 pub use model::configuration::{difference, integrate, integrate_jacobians, neutral, normalize, random_configuration, Rng};
 pub use model::data::Data;
-pub use model::{CollisionGeom, ContactCandidate, Frame, Joint, Model, Shape};
+pub use model::{CollisionGeom, CollisionMesh, ContactCandidate, Frame, Joint, Model, Shape};
 pub use simulation::contact::{ContactWork, Ground};
 pub use simulation::controller::{ComputedTorque, ConstantTorque, Controller, GravityCompensation, Pd, ZeroTorque};
 pub use simulation::rollout::{

@@ -928,19 +928,21 @@ struct HullFace {
 }
 
 fn hull_face(p: &[Vec3], v: [usize; 3]) -> HullFace {
-    let n = (p[v[1]] - p[v[0]]).cross(&(p[v[2]] - p[v[0]]));
+    let (e1, e2) = (p[v[1]] - p[v[0]], p[v[2]] - p[v[0]]);
+    let n = e1.cross(&e2);
     let len = n.norm();
+    // a sliver (its corners collinear) has no normal: it is flagged by a zero normal, and
+    // removed with the first visible face next to it
     let n = if len > 0.0 { n * (1.0 / len) } else { Vec3::ZERO };
     HullFace { v, n, d: n.dot(&p[v[0]]), outside: Vec::new(), alive: true }
 }
 
-/// The triangles of the convex hull of `p`, outward (quickhull; points within a relative 1e-10 of
-/// a face count as inside). Errors, with MuJoCo's checks: all points colocated, collinear or
-/// coplanar.
-fn convex_hull(p: &[Vec3], source: &str) -> Result<Vec<[usize; 3]>> {
+/// The initial tetrahedron of quickhull: `p[0]`, the farthest point from it, the farthest from
+/// that line, the farthest from that plane; errors when the points are colocated, collinear or
+/// coplanar (within `relative` × the largest coordinate).
+fn initial_simplex(p: &[Vec3], source: &str, relative: f64) -> Result<[usize; 4]> {
     let extent = p.iter().fold(0.0f64, |m, x| m.max(x.0[0].abs()).max(x.0[1].abs()).max(x.0[2].abs())).max(MIN_VAL);
-    let eps = 1e-10 * extent;
-    // initial tetrahedron: the farthest point from p[0], then from that line, then from that plane
+    let eps = relative * extent;
     let a = 0;
     let dist = |i: usize| (p[i] - p[a]).norm();
     let b = (1..p.len()).max_by(|&i, &j| dist(i).total_cmp(&dist(j))).unwrap_or(0);
@@ -963,6 +965,23 @@ fn convex_hull(p: &[Vec3], source: &str) -> Result<Vec<[usize; 3]>> {
             "the vertices are coplanar: no convex hull (use inertia=\"shell\" or a thin box instead)",
         ));
     }
+    Ok([a, b, c, d])
+}
+
+/// The triangles of the convex hull of `p`, outward (quickhull; points within a relative 1e-10 of
+/// a face count as inside). Errors, with MuJoCo's checks: all points colocated, collinear or
+/// coplanar.
+fn convex_hull(p: &[Vec3], source: &str) -> Result<Vec<[usize; 3]>> {
+    convex_hull_within(p, source, 1e-10)
+}
+
+/// [`convex_hull`] with points within `relative` × (the largest coordinate) of a face inside.
+fn convex_hull_within(p: &[Vec3], source: &str, relative: f64) -> Result<Vec<[usize; 3]>> {
+    let extent = p.iter().fold(0.0f64, |m, x| m.max(x.0[0].abs()).max(x.0[1].abs()).max(x.0[2].abs())).max(MIN_VAL);
+    let eps = relative * extent;
+    let [a, b, c, d] = initial_simplex(p, source, relative)?;
+    let n = (p[b] - p[a]).cross(&(p[c] - p[a]));
+    let plane_dist = |i: usize| (p[i] - p[a]).dot(&n);
     let mut faces: Vec<HullFace> = if plane_dist(d) < 0.0 {
         vec![hull_face(p, [a, b, c]), hull_face(p, [a, d, b]), hull_face(p, [b, d, c]), hull_face(p, [c, d, a])]
     } else {
@@ -1007,7 +1026,8 @@ fn convex_hull(p: &[Vec3], source: &str) -> Result<Vec<[usize; 3]>> {
                 if let Some(&g) = edge.get(&(fv[(j + 1) % 3], fv[j])) {
                     if !seen.contains(&g) {
                         seen.insert(g);
-                        if faces[g].n.dot(&p[top]) - faces[g].d > eps {
+                        let sliver = faces[g].n == Vec3::ZERO;
+                        if sliver || faces[g].n.dot(&p[top]) - faces[g].d > eps {
                             visible.push(g);
                         }
                     }
@@ -1055,6 +1075,99 @@ fn convex_hull(p: &[Vec3], source: &str) -> Result<Vec<[usize; 3]>> {
     Ok(faces.iter().filter(|f| f.alive).map(|f| f.v).collect())
 }
 
+/// A hull corner sticks out of the hull of the other corners by more than this angle (radians):
+/// every other corner is at least this far below it, relative to its distance, along a direction
+/// its faces face.
+const CORNER_TOL: f64 = 1e-10;
+
+/// Points closer than this times the bounding box's diagonal count as one in
+/// [`convex_hull_vertices`].
+const SAME: f64 = 1e-12;
+
+/// The relative size of the perturbation of the points (their bounding box's diagonal times
+/// this) under which [`convex_hull_vertices`] builds the hull's faces.
+const JOGGLE: f64 = 1e-9;
+
+/// The vertices of the convex hull of `points`: the points that are corners of the hull, each
+/// once, sorted by z, then y, then x (a box's corners come in the order of
+/// [`crate::model::Shape::Box`]'s candidates). A point in a flat face or on a straight edge of
+/// the hull is not a corner, nor is a point that sticks out of the hull of the others by less
+/// than 1e-10 rad; of points closer than 1e-12 of the bounding box's diagonal, only the first in
+/// `points` is one. `source` names the points in errors.
+///
+/// CAD meshes hold many exactly coplanar points, on which a quickhull in floating point keeps
+/// points that are not corners and loses some that are. So the faces are built (quickhull) on
+/// the points perturbed by a seeded 1e-9 of their bounding box's diagonal, which leaves no
+/// coplanar points; each vertex of that hull is then kept if, in the points as given, every
+/// other vertex lies below it along the area-weighted sum of its faces' normals (by at least
+/// 1e-10 of its distance). A corner that sticks out by less than the perturbation may be missed.
+///
+/// Errors ([`Error::Mesh`]): fewer than 4 points, a non-finite point, all points colocated,
+/// collinear or coplanar.
+pub fn convex_hull_vertices(points: &[Vec3], source: &str) -> Result<Vec<Vec3>> {
+    if points.len() < 4 {
+        return Err(mesh_error(source, format!("a convex hull needs at least 4 vertices, the mesh has {}", points.len())));
+    }
+    if let Some(k) = points.iter().position(|v| !v.is_finite()) {
+        return Err(mesh_error(source, format!("vertex {} is not finite", k + 1)));
+    }
+    // the checks of degenerate sets (colocated, collinear, coplanar) on the points as given
+    initial_simplex(points, source, 1e-10)?;
+    let (lo, hi) = points.iter().fold((points[0], points[0]), |(lo, hi), v| {
+        (Vec3::new(lo.0[0].min(v.0[0]), lo.0[1].min(v.0[1]), lo.0[2].min(v.0[2])), Vec3::new(hi.0[0].max(v.0[0]), hi.0[1].max(v.0[1]), hi.0[2].max(v.0[2])))
+    });
+    let size = JOGGLE * (hi - lo).norm();
+    // points closer than this are one point (the first of them), before the hull is built:
+    // copies would share a corner's faces between them
+    let same = SAME * (hi - lo).norm();
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_by(|&i, &j| points[i].0[0].total_cmp(&points[j].0[0]).then(i.cmp(&j)));
+    let mut copy = vec![false; points.len()];
+    for (a, &i) in order.iter().enumerate() {
+        if copy[i] {
+            continue;
+        }
+        for &j in &order[a + 1..] {
+            if points[j].0[0] - points[i].0[0] > same {
+                break;
+            }
+            if !copy[j] && (points[j] - points[i]).norm() <= same {
+                copy[j.max(i)] = true;
+            }
+        }
+    }
+    let p: Vec<Vec3> = (0..points.len()).filter(|&i| !copy[i]).map(|i| points[i]).collect();
+    let mut rng = crate::Rng::new(0x5eed_c011);
+    let q: Vec<Vec3> = p.iter().map(|v| *v + Vec3::new(rng.range(-size, size), rng.range(-size, size), rng.range(-size, size))).collect();
+    // each vertex's direction: the area-weighted sum of its faces' normals, in the points as given
+    let mut dir = vec![Vec3::ZERO; p.len()];
+    let mut on_hull = vec![false; p.len()];
+    for f in convex_hull_within(&q, source, 1e-13)? {
+        let n = (p[f[1]] - p[f[0]]).cross(&(p[f[2]] - p[f[0]]));
+        for i in f {
+            dir[i] += n;
+            on_hull[i] = true;
+        }
+    }
+    let vertices: Vec<usize> = (0..p.len()).filter(|&i| on_hull[i]).collect();
+    let mut out: Vec<Vec3> = vertices
+        .iter()
+        .filter(|&&i| {
+            let len = dir[i].norm();
+            len > 0.0 && {
+                let u = dir[i] * (1.0 / len);
+                vertices.iter().all(|&j| {
+                    let d = p[j] - p[i];
+                    j == i || u.dot(&d) < -CORNER_TOL * d.norm()
+                })
+            }
+        })
+        .map(|&i| p[i])
+        .collect();
+    out.sort_by(|a, b| a.0[2].total_cmp(&b.0[2]).then(a.0[1].total_cmp(&b.0[1])).then(a.0[0].total_cmp(&b.0[0])));
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1091,6 +1204,32 @@ mod tests {
                 assert!((back.0[i][j] - a.0[i][j]).abs() < 1e-6, "{back:?} vs {a:?}");
             }
         }
+    }
+
+    #[test]
+    fn hull_vertices_of_a_box_are_its_corners() {
+        // a box with interior points, points on its faces and edges, and copies of its corners
+        let mut m = box_mesh(1.0, 2.0, 3.0);
+        let mut rng = crate::Rng::new(11);
+        let mut p = Vec::new();
+        for _ in 0..40 {
+            p.push(Vec3::new(rng.range(0.1, 0.9), rng.range(0.1, 1.9), rng.range(0.1, 2.9)));
+            p.push(Vec3::new(rng.range(0.0, 1.0), rng.range(0.0, 2.0), 3.0));
+            p.push(Vec3::new(0.0, rng.range(0.0, 2.0), 0.0));
+        }
+        p.extend(m.vertices.iter().rev().copied());
+        m.vertices.splice(0..0, p);
+        let hull = convex_hull_vertices(&m.vertices, "box").unwrap();
+        let corners = box_mesh(1.0, 2.0, 3.0).vertices;
+        assert_eq!(hull.len(), 8, "{hull:?}");
+        // the corners in the order of their index k = x + 2y + 4z
+        assert_eq!(hull, corners);
+        assert!(convex_hull_vertices(&corners[..3], "three").unwrap_err().to_string().contains("at least 4"));
+        let flat: Vec<Vec3> = corners.iter().map(|v| Vec3::new(v.0[0], v.0[1], 0.0)).collect();
+        assert!(convex_hull_vertices(&flat, "flat").unwrap_err().to_string().contains("coplanar"));
+        let mut bad = corners.clone();
+        bad[5] = Vec3::new(f64::NAN, 0.0, 0.0);
+        assert!(convex_hull_vertices(&bad, "nan").unwrap_err().to_string().contains("vertex 6 is not finite"));
     }
 
     #[test]

@@ -6,6 +6,7 @@
 //! and `<joint>` (materials, `<gazebo>`, `<transmission>`, …) are ignored.
 
 use std::collections::HashMap;
+use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::joints::JointModel;
@@ -31,17 +32,80 @@ pub struct UrdfOptions {
     /// honours the coupling ([`crate::model::mimic`]). Without it (the default) a mimic joint is
     /// loaded as an independent joint, with a warning.
     pub mimic: bool,
+    /// The folder of the URDF file: relative `<collision>` mesh file names are relative to it,
+    /// and `package://` names are looked up in the folders above it (see [`resolve_mesh_path`]).
+    /// `None`: the working directory for relative names, no folders above for packages.
+    /// [`model_from_urdf_file`] sets it to the file's folder when it is `None`.
+    pub base_dir: Option<PathBuf>,
+    /// Folders searched first for the package `PKG` of a `package://PKG/…` mesh file name: each
+    /// folder's `PKG` subfolder (or the folder itself when it is named `PKG`, or its
+    /// `share/PKG`), before the folders above [`UrdfOptions::base_dir`].
+    pub package_dirs: Vec<PathBuf>,
 }
 
 impl Default for UrdfOptions {
     fn default() -> Self {
-        UrdfOptions { floating_base: false, gravity: Vec3::new(0.0, 0.0, -9.81), strict: false, mimic: false }
+        UrdfOptions {
+            floating_base: false,
+            gravity: Vec3::new(0.0, 0.0, -9.81),
+            strict: false,
+            mimic: false,
+            base_dir: None,
+            package_dirs: Vec::new(),
+        }
     }
 }
 
-/// Reads a URDF file into a [`Model`].
+/// Reads a URDF file into a [`Model`]; its `<collision>` meshes are found relative to its folder
+/// (unless `opts.base_dir` says otherwise).
 pub fn model_from_urdf_file(path: &str, opts: &UrdfOptions) -> Result<Model> {
-    model_from_urdf_str(&read_urdf_file(path)?, path, opts)
+    let mut opts = opts.clone();
+    if opts.base_dir.is_none() {
+        opts.base_dir = Some(Path::new(path).parent().map(Path::to_path_buf).unwrap_or_default());
+    }
+    model_from_urdf_str(&read_urdf_file(path)?, path, &opts)
+}
+
+/// The file a URDF mesh `filename` names, or `None` when no such file exists, looked up as the
+/// HTML replay looks up visual meshes (`treedyn.replay.resolve_mesh_path`):
+/// - `package://PKG/rest`: `rest` under the folder of package `PKG`, the first that holds it
+///   among: for each folder `D` of `package_dirs`, then of the folders above `base_dir` (itself
+///   included, up to the root), then of `ROS_PACKAGE_PATH` and `AMENT_PREFIX_PATH`: `D` itself
+///   when it is named `PKG`, `D/PKG`, `D/share/PKG`;
+/// - `file://` is stripped; `model://` names nothing;
+/// - a relative name is relative to `base_dir` (the working directory when `None`).
+pub fn resolve_mesh_path(filename: &str, base_dir: Option<&Path>, package_dirs: &[PathBuf]) -> Option<PathBuf> {
+    let f = filename.trim();
+    let f = f.strip_prefix("file://").unwrap_or(f);
+    if let Some(rest) = f.strip_prefix("package://") {
+        let (pkg, sub) = rest.split_once('/').unwrap_or((rest, ""));
+        let in_dir = |d: &Path| -> Vec<PathBuf> {
+            let mut out = Vec::new();
+            if d.file_name().is_some_and(|n| n == pkg) {
+                out.push(d.to_path_buf());
+            }
+            out.push(d.join(pkg));
+            out.push(d.join("share").join(pkg));
+            out
+        };
+        let mut dirs: Vec<PathBuf> = package_dirs.to_vec();
+        if let Some(b) = base_dir {
+            let b = std::path::absolute(b).unwrap_or_else(|_| b.to_path_buf());
+            dirs.extend(b.ancestors().map(Path::to_path_buf));
+        }
+        for var in ["ROS_PACKAGE_PATH", "AMENT_PREFIX_PATH"] {
+            if let Some(v) = std::env::var_os(var) {
+                dirs.extend(std::env::split_paths(&v).filter(|d| !d.as_os_str().is_empty()));
+            }
+        }
+        return dirs.iter().flat_map(|d| in_dir(d)).map(|c| c.join(sub)).find(|p| p.is_file());
+    }
+    if f.starts_with("model://") {
+        return None;
+    }
+    let p = Path::new(f);
+    let p = if p.is_absolute() { p.to_path_buf() } else { base_dir.unwrap_or(Path::new(".")).join(p) };
+    p.is_file().then_some(p)
 }
 
 /// The text of the URDF file `path`. A file that is not UTF-8 (a Latin-1 comment, say) is an
@@ -135,7 +199,16 @@ struct Reader<'a> {
     strict: bool,
     /// Warnings about numbers read leniently (see [`Reader::floats`]).
     fixups: std::cell::RefCell<Vec<String>>,
+    /// Where `<collision>` mesh files are looked up ([`resolve_mesh_path`]).
+    base_dir: Option<&'a Path>,
+    package_dirs: &'a [PathBuf],
+    /// The convex hulls of the collision meshes read (for [`Model::collision_meshes`]), and
+    /// the index of each (file, scale) among them.
+    hulls: std::cell::RefCell<Hulls>,
 }
+
+/// The collision hulls read, and the index among them of each (file, scale bits).
+type Hulls = (Vec<crate::model::CollisionMesh>, HashMap<(PathBuf, [u64; 3]), usize>);
 
 impl<'a> Reader<'a> {
     fn line(&self, node: roxmltree::Node) -> u32 {
@@ -282,6 +355,13 @@ impl<'a> Reader<'a> {
                     }
                     Shape::Box { half: [s[0] / 2.0, s[1] / 2.0, s[2] / 2.0] }
                 }
+                "mesh" => match self.collision_mesh(g, el) {
+                    Ok(hull) => Shape::Mesh { hull },
+                    Err(why) => {
+                        skipped.push(format!("{}:{}: link '{name}': <collision> <mesh>: {why}", self.source, self.line(g)));
+                        continue;
+                    }
+                },
                 other => {
                     skipped.push(format!("{}:{}: link '{name}': <collision> <{other}>", self.source, self.line(g)));
                     continue;
@@ -290,6 +370,39 @@ impl<'a> Reader<'a> {
             out.push((origin, shape));
         }
         Ok(out)
+    }
+
+    /// The index in `self.hulls` of the convex hull of the `<mesh filename scale>` element `g`
+    /// (read once per file and scale), or why it cannot be used: no or an unknown file name, a
+    /// bad scale, a file that is not found or not read, a hull that cannot be built.
+    fn collision_mesh(&self, g: roxmltree::Node, el: &str) -> std::result::Result<usize, String> {
+        use crate::io::mesh::{convex_hull_vertices, read_mesh, MeshFormat};
+        let filename = g.attribute("filename").ok_or("no 'filename'")?;
+        let scale = match self.floats(g, "scale", 3, el) {
+            Ok(s) => s.map_or([1.0; 3], |s| [s[0], s[1], s[2]]),
+            Err(Error::Urdf { message, .. }) => return Err(message),
+            Err(e) => return Err(e.to_string()),
+        };
+        let path = resolve_mesh_path(filename, self.base_dir, self.package_dirs).ok_or_else(|| {
+            format!(
+                "mesh file '{filename}' not found{}",
+                if filename.trim().starts_with("package://") { " (looked up as package_dirs, the folders above the URDF, ROS_PACKAGE_PATH and AMENT_PREFIX_PATH say)" } else { "" }
+            )
+        })?;
+        let key = (path.clone(), scale.map(f64::to_bits));
+        if let Some(&k) = self.hulls.borrow().1.get(&key) {
+            return Ok(k);
+        }
+        if MeshFormat::from_path(&path).is_none() {
+            return Err(format!("mesh file '{}': the format is not read for collision (STL, OBJ, MSH are)", path.display()));
+        }
+        let mesh = read_mesh(&path, scale).map_err(|e| e.to_string())?;
+        let vertices = convex_hull_vertices(&mesh.vertices, &mesh.source).map_err(|e| e.to_string())?;
+        let mut h = self.hulls.borrow_mut();
+        let k = h.0.len();
+        h.0.push(crate::model::CollisionMesh { source: mesh.source, vertices });
+        h.1.insert(key, k);
+        Ok(k)
     }
 }
 
@@ -338,7 +451,15 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
     let xml: &str = &fixed;
     let doc = crate::io::parse_xml(xml, source, "a URDF")?;
     let line_starts = std::iter::once(0).chain(xml.match_indices('\n').map(|(i, _)| i + 1)).collect();
-    let r = Reader { source, line_starts, strict: opts.strict, fixups: Default::default() };
+    let r = Reader {
+        source,
+        line_starts,
+        strict: opts.strict,
+        fixups: Default::default(),
+        base_dir: opts.base_dir.as_deref(),
+        package_dirs: &opts.package_dirs,
+        hulls: Default::default(),
+    };
     let robot = doc.root_element();
     if robot.tag_name().name() != "robot" {
         return Err(r.err(robot, "document", format!("root element is <{}>, expected <robot>", robot.tag_name().name())));
@@ -613,6 +734,7 @@ pub fn model_from_urdf_str(xml: &str, source: &str, opts: &UrdfOptions) -> Resul
         });
     }
     check_body_inertias(&mut m, &links, source, opts.strict)?;
+    m.collision_meshes = r.hulls.take().0;
     m.finish_topology();
     couple_mimic_joints(&mut m, &joints, source)?;
     Ok(m)

@@ -94,6 +94,7 @@ impl Model {
             subtree_size: Vec::new(),
             actuated: Vec::new(),
             collision: Vec::new(),
+            collision_meshes: Vec::new(),
             collision_skipped: Vec::new(),
             warnings,
         }

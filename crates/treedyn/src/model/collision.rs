@@ -1,17 +1,20 @@
 //! Collision geometry, as the URDF (`<collision>`) and MJCF (colliding `<geom>`s) readers keep it,
 //! and the contact candidates the simulator tests against the ground plane.
 //!
-//! A [`CollisionGeom`] is a primitive shape on a body at a placement in the body frame (its z
-//! axis is the axis of a capsule or cylinder, as in MJCF and URDF). Its contact candidates
+//! A [`CollisionGeom`] is a shape on a body at a placement in the body frame (its z axis is the
+//! axis of a capsule or cylinder, as in MJCF and URDF): a primitive, or a mesh standing for its
+//! convex hull, whose vertices are kept in [`Model::collision_meshes`]. Its contact candidates
 //! ([`ContactCandidate`]) are points of the body with a radius: the surface point nearest the
 //! ground is the candidate's point minus `radius` along the world's z axis:
 //! - sphere: its centre, radius r;
 //! - capsule: the centres of its two end caps, radius r;
 //! - box: its 8 corners, radius 0;
-//! - cylinder: [`CYLINDER_RIM_POINTS`] points on each of its two rims, radius 0.
+//! - cylinder: [`CYLINDER_RIM_POINTS`] points on each of its two rims, radius 0;
+//! - mesh: the vertices of its convex hull, radius 0.
 //!
-//! Meshes, planes, ellipsoids and height fields are not kept: the readers warn about each one
-//! skipped.
+//! Planes, ellipsoids, height fields, MJCF primitives fitted to a mesh, and meshes that cannot be
+//! read (not found, an unknown format, a malformed or flat file) are not kept: the readers list
+//! each one skipped in [`Model::collision_skipped`], and the simulator warns about them.
 
 use crate::model::Model;
 use crate::spatial::{Transform, Vec3};
@@ -19,7 +22,7 @@ use crate::spatial::{Transform, Vec3};
 /// How many points stand for each rim of a cylinder.
 pub const CYLINDER_RIM_POINTS: usize = 8;
 
-/// A primitive collision shape (metres), centred at its geom's placement.
+/// A collision shape (metres), centred at its geom's placement (a mesh: in its geom's frame).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Shape {
     /// A sphere of this radius.
@@ -46,6 +49,23 @@ pub enum Shape {
         /// Half length.
         half_length: f64,
     },
+    /// A mesh, standing for its convex hull: `hull` indexes [`Model::collision_meshes`], which
+    /// holds the hull's vertices in the geom's frame (geoms using the same file at the same
+    /// scale share one entry).
+    Mesh {
+        /// Index into [`Model::collision_meshes`].
+        hull: usize,
+    },
+}
+
+/// The convex hull of a collision mesh, as its vertices.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CollisionMesh {
+    /// The mesh file it was read from (as found on disk), or the MJCF element of an inline mesh.
+    pub source: String,
+    /// The vertices of the mesh's convex hull (m), in the frame of the geoms using it, scale
+    /// applied; (n,) points, n ≥ 4, in the order of their first appearance in the file.
+    pub vertices: Vec<Vec3>,
 }
 
 /// One collision shape of the model.
@@ -105,6 +125,11 @@ impl Model {
                             let a = 2.0 * std::f64::consts::PI * k as f64 / CYLINDER_RIM_POINTS as f64;
                             push(Vec3::new(radius * a.cos(), radius * a.sin(), z), 0.0);
                         }
+                    }
+                }
+                Shape::Mesh { hull } => {
+                    for p in &self.collision_meshes[hull].vertices {
+                        push(*p, 0.0);
                     }
                 }
             }

@@ -22,7 +22,7 @@ pub mod configuration;
 pub mod data;
 pub mod mimic;
 
-pub use collision::{CollisionGeom, ContactCandidate, Shape};
+pub use collision::{CollisionGeom, CollisionMesh, ContactCandidate, Shape};
 pub use mimic::{Coupling, Mimic};
 
 use crate::error::{check_vec, Error, Result};
@@ -168,12 +168,15 @@ pub struct Model {
     /// joints its actuators drive (a mimic joint's: its primary's). Set with
     /// [`Model::set_actuated`].
     pub actuated: Vec<usize>,
-    /// The collision geometry (URDF `<collision>` spheres, boxes, cylinders, capsules; MJCF
-    /// colliding sphere, capsule, box and cylinder geoms), which the simulator's ground contact
-    /// reads ([`collision`]).
+    /// The collision geometry (URDF `<collision>` spheres, boxes, cylinders, capsules and
+    /// meshes; MJCF colliding sphere, capsule, box, cylinder and mesh geoms), which the
+    /// simulator's ground contact reads ([`collision`]).
     pub collision: Vec<CollisionGeom>,
-    /// The collision geometry not kept, one line each (file:line, link or geom, what it is:
-    /// meshes, planes, …): ground contact does not see it, and the simulator warns about it.
+    /// The convex hulls of the collision meshes, which [`Shape::Mesh`] geoms index.
+    pub collision_meshes: Vec<CollisionMesh>,
+    /// The collision geometry not kept, one line each (file:line, link or geom, what it is and
+    /// why: planes, ellipsoids, height fields, meshes that cannot be read, …): ground contact
+    /// does not see it, and the simulator warns about it.
     pub collision_skipped: Vec<String>,
     /// Warnings raised while building the model (mimic joints dropped, …).
     pub warnings: Vec<String>,

@@ -1,6 +1,6 @@
-//! `<asset><mesh>`: the meshes that mesh geoms name, read only when a geom's inertia needs them
-//! (through [`crate::io::mesh`]: STL, OBJ, MSH, vertices rounded to float32, MuJoCo's mass
-//! properties), each once. A mesh's file is found in the compiler's `meshdir` (else `assetdir`),
+//! `<asset><mesh>`: the meshes that mesh geoms name, read only when a geom's inertia or its
+//! collision geometry (the convex hull's vertices) needs them (through [`crate::io::mesh`]: STL,
+//! OBJ, MSH, vertices rounded to float32, MuJoCo's mass properties), each once. A mesh's file is found in the compiler's `meshdir` (else `assetdir`),
 //! itself relative to the model file's folder; its `name` defaults to the file name without
 //! folder and extension, as in MuJoCo.
 
@@ -11,7 +11,8 @@ use std::path::{Path, PathBuf};
 use super::defaults::{Classes, Compiler, Resolved};
 use super::xml::{Attributes, Elem};
 use crate::error::Result;
-use crate::io::mesh::{mass_properties, read_mesh_file, InertiaMode, Mesh, MeshInertia};
+use crate::io::mesh::{convex_hull_vertices, mass_properties, read_mesh_file, InertiaMode, Mesh, MeshInertia};
+use crate::model::CollisionMesh;
 use crate::spatial::Vec3;
 
 const MESH_ATTRS: &[&str] = &[
@@ -24,7 +25,11 @@ pub(crate) struct Meshes<'c, 'a> {
     classes: &'c Classes<'a>,
     meshdir: PathBuf,
     assets: HashMap<String, &'a Elem>,
-    cache: HashMap<String, MeshInertia>,
+    /// Each mesh read: its element, the mesh (refpos, refquat and scale applied), its inertia
+    /// mode, its mass properties once computed, and its hull's index in `hulls` once built.
+    cache: HashMap<String, Loaded<'a>>,
+    /// The convex hulls of the collision meshes, in MuJoCo's re-centred mesh frame.
+    hulls: Vec<CollisionMesh>,
     /// The mesh files read, as found (`meshdir` joined with the written path), in the order read.
     files: &'c RefCell<Vec<PathBuf>>,
 }
@@ -55,13 +60,48 @@ impl<'c, 'a> Meshes<'c, 'a> {
                 }
             }
         }
-        Ok(Meshes { classes, meshdir, assets, cache: HashMap::new(), files })
+        Ok(Meshes { classes, meshdir, assets, cache: HashMap::new(), hulls: Vec::new(), files })
     }
 
     /// The mass properties per unit density of mesh `name`, which geom `g` names.
     pub fn get(&mut self, g: &Elem, name: &str) -> Result<MeshInertia> {
-        if let Some(mi) = self.cache.get(name) {
-            return Ok(*mi);
+        let l = self.load(g, name)?;
+        if let Some(mi) = l.inertia {
+            return Ok(mi);
+        }
+        let mi = mass_properties(&l.mesh, l.mode).map_err(|err| l.e.err(err.to_string()))?;
+        l.inertia = Some(mi);
+        Ok(mi)
+    }
+
+    /// The collision hull of mesh `name`, which geom `g` names: its index in the hulls (see
+    /// [`Meshes::take_hulls`]) and the mesh's mass properties, whose frame
+    /// ([`MeshInertia::frame`]) MuJoCo moves the geom to; the hull's vertices are in that frame.
+    pub fn hull(&mut self, g: &Elem, name: &str) -> Result<(usize, MeshInertia)> {
+        let mi = self.get(g, name)?;
+        let k = self.hulls.len();
+        let l = self.load(g, name)?;
+        if let Some(k) = l.hull {
+            return Ok((k, mi));
+        }
+        let corners = convex_hull_vertices(&l.mesh.vertices, &l.mesh.source).map_err(|err| l.e.err(err.to_string()))?;
+        let centre = mi.frame();
+        let vertices = corners.iter().map(|v| centre.rot.tr_mul_vec(&(*v - centre.trans))).collect();
+        l.hull = Some(k);
+        let source = l.mesh.source.clone();
+        self.hulls.push(CollisionMesh { source, vertices });
+        Ok((k, mi))
+    }
+
+    /// The collision hulls built, which [`Meshes::hull`] indexes.
+    pub fn take_hulls(&mut self) -> Vec<CollisionMesh> {
+        std::mem::take(&mut self.hulls)
+    }
+
+    /// Mesh `name` read (once), with refpos, refquat and scale applied.
+    fn load(&mut self, g: &Elem, name: &str) -> Result<&mut Loaded<'a>> {
+        if self.cache.contains_key(name) {
+            return Ok(self.cache.get_mut(name).expect("cached"));
         }
         let e = *self.assets.get(name).ok_or_else(|| g.err(format!("mesh '{name}' is not a mesh asset")))?;
         let class = self.classes.class_of(e, "class", 0)?;
@@ -89,10 +129,17 @@ impl<'c, 'a> Meshes<'c, 'a> {
             _ => InertiaMode::Legacy,
         };
         mesh.transform(refpos, refquat, scale).map_err(|err| e.err(err.to_string()))?;
-        let mi = mass_properties(&mesh, mode).map_err(|err| e.err(err.to_string()))?;
-        self.cache.insert(name.to_string(), mi);
-        Ok(mi)
+        Ok(self.cache.entry(name.to_string()).or_insert(Loaded { e, mesh, mode, inertia: None, hull: None }))
     }
+}
+
+/// A mesh asset read.
+struct Loaded<'a> {
+    e: &'a Elem,
+    mesh: Mesh,
+    mode: InertiaMode,
+    inertia: Option<MeshInertia>,
+    hull: Option<usize>,
 }
 
 /// A mesh written in the file: `vertex` (float32, as MuJoCo stores them) and `face`.

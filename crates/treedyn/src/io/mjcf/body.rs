@@ -96,7 +96,8 @@ pub(crate) struct MjBody<'a> {
     pub joints: Vec<MjJoint<'a>>,
     /// Its sites.
     pub sites: Vec<MjSite>,
-    /// Its colliding primitive geoms (contype or conaffinity non-zero): pose in its frame, shape.
+    /// Its colliding primitive and mesh geoms (contype or conaffinity non-zero): pose in its
+    /// frame, shape.
     pub collision: Vec<(Pose, crate::model::Shape)>,
     /// Mass, centre and principal inertia, in its frame.
     pub inertia: MassProps,
@@ -110,8 +111,10 @@ pub(crate) struct Tree<'a> {
     pub bodies: Vec<MjBody<'a>>,
     /// Number of geoms that can collide (contype or conaffinity non-zero).
     pub collision_geoms: usize,
-    /// The colliding geoms of moving bodies not kept as collision geometry (meshes, …).
+    /// The colliding geoms of moving bodies not kept as collision geometry (planes, …).
     pub collision_skipped: Vec<String>,
+    /// The convex hulls of the collision meshes, which the bodies' `Shape::Mesh` geoms index.
+    pub collision_meshes: Vec<crate::model::CollisionMesh>,
 }
 
 /// Per-body reading state.
@@ -226,7 +229,8 @@ impl<'c, 'a> Reader<'c, 'a> {
                 ns += 1;
             }
         }
-        Ok(Tree { bodies: self.bodies, collision_geoms: self.collision_geoms, collision_skipped: self.collision_skipped })
+        let collision_meshes = self.meshes.take_hulls();
+        Ok(Tree { bodies: self.bodies, collision_geoms: self.collision_geoms, collision_skipped: self.collision_skipped, collision_meshes })
     }
 
     fn count(&mut self, e: &Elem) -> Result<()> {
@@ -586,15 +590,21 @@ impl<'c, 'a> Reader<'c, 'a> {
         if (contype != 0 || conaffinity != 0) && body != 0 {
             use crate::model::Shape as S;
             let kept = match (shape, mesh) {
-                (Some(Shape::Sphere(r)), None) => Some(S::Sphere { radius: r }),
-                (Some(Shape::Capsule(r, h)), None) => Some(S::Capsule { radius: r, half_length: h }),
-                (Some(Shape::Cylinder(r, h)), None) => Some(S::Cylinder { radius: r, half_length: h }),
-                (Some(Shape::Box(half)), None) => Some(S::Box { half }),
-                _ => None,
+                (Some(Shape::Sphere(r)), None) => Ok((Pose::IDENTITY, S::Sphere { radius: r })),
+                (Some(Shape::Capsule(r, h)), None) => Ok((Pose::IDENTITY, S::Capsule { radius: r, half_length: h })),
+                (Some(Shape::Cylinder(r, h)), None) => Ok((Pose::IDENTITY, S::Cylinder { radius: r, half_length: h })),
+                (Some(Shape::Box(half)), None) => Ok((Pose::IDENTITY, S::Box { half })),
+                // a mesh: its convex hull's vertices, the geom moved (as MuJoCo moves it) to the
+                // mesh's centre of mass and principal axes; a mesh that cannot be read is skipped
+                (None, Some(name)) if ty == "mesh" => match self.meshes.hull(c, name) {
+                    Ok((hull, mi)) => Ok((Pose { pos: mi.com.0, quat: mi.quat }, S::Mesh { hull })),
+                    Err(e) => Err(format!(": {e}")),
+                },
+                _ => Err(String::new()),
             };
             match kept {
-                Some(k) => self.bodies[body].collision.push((frame.then(&pose_), k)),
-                None => self.collision_skipped.push(format!("{}:{}: {}: a {ty} geom", c.file, c.line, c.describe())),
+                Ok((centre, k)) => self.bodies[body].collision.push((frame.then(&pose_.then(&centre)), k)),
+                Err(why) => self.collision_skipped.push(format!("{}:{}: {}: a {ty} geom{why}", c.file, c.line, c.describe())),
             }
         }
         if !infer {

@@ -261,6 +261,7 @@ fn build(text: &str, source: &str, dir: &Path, opts: &MjcfOptions) -> Result<(Mo
     let name = root.attr("model").unwrap_or("MuJoCo Model");
     let mut m = assemble(&tree, name, gravity, messages)?;
     m.collision_skipped = tree.collision_skipped.clone();
+    m.collision_meshes = tree.collision_meshes.clone();
     couple_joints(&mut m, &tree, &joint_at, &couplings, opts.strict)?;
     if let Some(names) = driven {
         set_actuated_joints(&mut m, &names)?;
