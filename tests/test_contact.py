@@ -114,10 +114,12 @@ def test_the_quadruped_drops_lands_and_stands():
     assert bodies and all("SHANK" in b or "FOOT" in b for b in bodies), bodies
 
 
-def test_steps_whose_solve_hits_the_sweep_cap_are_warned_about():
-    # gymnasium's ant dropped from qpos0 with its ankles outside their ranges: some steps' limit and
-    # contact solve stops at the cap unconverged (32 of 2000 when this was written); a resting box's
-    # never does, and it runs without the warning
+def test_steps_that_miss_the_stated_tolerance_are_warned_about():
+    # gymnasium's ant dropped from qpos0 with its ankles outside their ranges: redundant contacts
+    # (capsule ends) and limits, on which projected Gauss-Seidel creeps: some steps' residual stays
+    # above the stated tolerance at the sweep cap (431 of 2000 when this was written); a resting
+    # box's converges in every step and runs without the warning
+    import dataclasses
     import os
     import warnings
 
@@ -125,11 +127,23 @@ def test_steps_whose_solve_hits_the_sweep_cap_are_warned_about():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ant = td.Model.from_mjcf(os.path.join(os.path.dirname(gymnasium.__file__), "envs", "mujoco", "assets", "ant.xml"))
-    with pytest.warns(RuntimeWarning, match=r"reached its cap of \d+ Gauss-Seidel sweeps unconverged in \d+ of 2000 steps"):
+    with pytest.warns(RuntimeWarning, match=r"did not reach its tolerance within \d+ sweeps in \d+ of 2000 steps"):
         tr = td.simulate(ant, ant.initial_configuration, t_span=2.0, dt=1e-3, joint_dynamics=True, joint_limits=True,
                          ground=td.Ground(friction=1.0))
-    assert (tr.contact_sweeps >= td._core.CONTACT_MAX_SWEEPS).sum() > 0
+    assert tr.contact_converged.dtype == bool and not tr.contact_converged.all()
+    missed = ~tr.contact_converged
+    assert (tr.contact_sweeps[missed] == td._core.CONTACT_MAX_SWEEPS).all()
+    assert (tr.contact_residual[missed] > td._core.CONTACT_TOLERANCE_ABS).all()
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)
         rest = td.simulate(box(), np.array([0, 0, 0.1, 1, 0, 0, 0.0]), t_span=0.2, ground=td.Ground())
-    assert rest.contact_sweeps.max() < td._core.CONTACT_MAX_SWEEPS
+    assert rest.contact_converged.all() and rest.contact_residual.max() <= 2 * td._core.CONTACT_TOLERANCE_ABS
+    # the warning names the first step's time and the largest residual
+    bad = dataclasses.replace(rest, contact_converged=rest.contact_converged.copy(), contact_residual=rest.contact_residual.copy())
+    bad.contact_converged[7] = False
+    bad.contact_residual[7] = 3e-5
+    from treedyn.simulation import _warn_unconverged_contact
+
+    with pytest.warns(RuntimeWarning, match=r"did not reach its tolerance within \d+ sweeps in 1 of 200 steps "
+                                            r"\(first at t = 0.007 s, largest residual 3e-05 m/s\)"):
+        _warn_unconverged_contact(bad)

@@ -310,9 +310,9 @@ def test_a_mimic_model_rolls_out_on_its_independent_coordinates():
         assert np.array_equal(r.q[i], s.q) and np.array_equal(r.v[i], s.v)
 
 
-# a tumbling box's eight corners are redundant contacts: some steps' solve stops at the sweep cap
-# (simulate warns; the comparison here is bit for bit either way)
-@pytest.mark.filterwarnings("ignore:the contact solve reached its cap")
+# a tumbling box's eight corners are redundant contacts: some steps' solve may stop at the sweep
+# cap short of the tolerance (simulate warns; the comparison here is bit for bit either way)
+@pytest.mark.filterwarnings("ignore:the contact solve did not reach its tolerance")
 def test_rollout_with_ground_and_limits_equals_simulate():
     box = td.Model.from_mjcf("""<mujoco><worldbody><body name="b" pos="0 0 1"><freejoint/>
       <geom type="box" size="0.2 0.15 0.1" mass="2"/></body></worldbody></mujoco>""")

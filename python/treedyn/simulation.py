@@ -44,7 +44,15 @@ class Trajectory:
     the n_c candidates); ``contact_forces`` (n, n_c, 3), the ground's force on each over the step
     that ended at the sample (world frame, N; zero at sample 0); ``contact_normal_force_total``
     (n,), their summed normal (z) component; ``max_penetration`` (n,), the deepest candidate below
-    the ground (m, ≥ 0); ``ground`` the :class:`Ground`."""
+    the ground (m, ≥ 0); ``ground`` the :class:`Ground`.
+
+    With a ground or joint limits: ``contact_sweeps`` (n,), the solver's sweeps in the step that
+    ended at each sample; ``contact_residual`` (n,), the residual of that step's contact and limit
+    solve (m/s: the largest natural residual of the cone complementarity problem over its rows);
+    ``contact_converged`` (n,) bool, whether it reached the stated tolerance
+    ``_core.CONTACT_TOLERANCE_ABS + _core.CONTACT_TOLERANCE_REL · max |b|`` (all three 0, 0 and
+    True at sample 0 and in steps without an active contact or limit). :func:`simulate` warns when
+    a step did not converge."""
 
     t: np.ndarray
     q: np.ndarray
@@ -62,6 +70,8 @@ class Trajectory:
     max_penetration: np.ndarray | None = None
     ground: Ground | None = None
     contact_sweeps: np.ndarray | None = None
+    contact_residual: np.ndarray | None = None
+    contact_converged: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.t)
@@ -187,20 +197,21 @@ def _controller_spec(model: Model, controller):
 
 
 def _warn_unconverged_contact(traj: "Trajectory") -> None:
-    """A warning when the contact and limit solve of some steps stopped at its sweep cap
-    (``CONTACT_MAX_SWEEPS``) before converging: those steps' impulses are approximate."""
+    """A warning when the contact and limit solve of some steps did not reach its stated tolerance
+    within ``CONTACT_MAX_SWEEPS`` sweeps: those steps' impulses are approximate."""
     from ._core import CONTACT_MAX_SWEEPS
 
-    s = traj.contact_sweeps
-    if s is None or not len(s):
+    c = traj.contact_converged
+    if c is None or not len(c):
         return
-    capped = np.flatnonzero(np.asarray(s) >= CONTACT_MAX_SWEEPS)
-    if len(capped):
+    bad = np.flatnonzero(~np.asarray(c, dtype=bool))
+    if len(bad):
         import warnings
 
-        warnings.warn(f"the contact solve reached its cap of {CONTACT_MAX_SWEEPS} Gauss-Seidel sweeps unconverged in "
-                      f"{len(capped)} of {len(s) - 1} steps (first at t = {traj.t[capped[0]]:g} s): the contact and "
-                      "limit forces of those steps are approximate (trajectory.contact_sweeps has the sweeps per step)",
+        warnings.warn(f"the contact solve did not reach its tolerance within {CONTACT_MAX_SWEEPS} sweeps in "
+                      f"{len(bad)} of {len(c) - 1} steps (first at t = {traj.t[bad[0]]:g} s, largest residual "
+                      f"{np.max(traj.contact_residual[bad]):.3g} m/s): the contact and limit forces of those steps "
+                      "are approximate (trajectory.contact_residual and contact_converged have them per step)",
                       RuntimeWarning, stacklevel=3)
 
 
@@ -296,6 +307,8 @@ def _trajectory(out: dict) -> Trajectory:
     for k in ("contact_points", "contact_forces"):
         if k in out:
             out[k] = out[k].reshape(n, -1, 3)
+    if "contact_converged" in out:
+        out["contact_converged"] = np.asarray(out["contact_converged"]) != 0
     traj = Trajectory(**out)
     if g is not None:
         traj.ground = Ground(*g)

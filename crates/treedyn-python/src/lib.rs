@@ -38,8 +38,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SingularInertiaError", m.py().get_type::<SingularInertiaError>())?;
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
-    // the contact solve's sweep cap (td.simulate warns when a step reached it)
+    // the contact solve's sweep cap
     m.add("CONTACT_MAX_SWEEPS", treedyn::simulation::contact::MAX_SWEEPS)?;
+    // the contact solve's stated tolerance on its residual (m/s): TOLERANCE_ABS + TOLERANCE_REL·max|b|
+    m.add("CONTACT_TOLERANCE_ABS", treedyn::simulation::contact::TOLERANCE_ABS)?;
+    m.add("CONTACT_TOLERANCE_REL", treedyn::simulation::contact::TOLERANCE_REL)?;
     m.add_function(wrap_pyfunction!(batch::py_set_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(batch::py_get_num_threads, m)?)?;
     Ok(())

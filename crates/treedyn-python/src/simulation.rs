@@ -52,6 +52,10 @@ pub(crate) fn trajectory_dict<'py>(py: Python<'py>, tr: &treedyn::Trajectory) ->
     if !tr.contact_sweeps.is_empty() {
         let sweeps: Vec<f64> = tr.contact_sweeps.iter().map(|&x| x as f64).collect();
         d.set_item("contact_sweeps", out1(py, &sweeps))?;
+        d.set_item("contact_residual", out1(py, &tr.contact_residual))?;
+        // 1.0 / 0.0: made a bool array by treedyn.Trajectory
+        let converged: Vec<f64> = tr.contact_converged.iter().map(|&c| if c { 1.0 } else { 0.0 }).collect();
+        d.set_item("contact_converged", out1(py, &converged))?;
     }
     Ok(d)
 }

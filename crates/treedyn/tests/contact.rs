@@ -61,6 +61,30 @@ fn a_resting_box_carries_its_weight() {
 }
 
 #[test]
+fn every_step_records_its_residual_and_a_resting_box_reaches_the_tolerance() {
+    use treedyn::simulation::contact::{TOLERANCE_ABS, TOLERANCE_REL};
+    // eight corners on the ground: 24 rows of rank 6, the impulses not unique; the residual
+    // (velocity units) must reach the stated tolerance in every step, and the box be at rest
+    let m = box_model();
+    let tr = sim(&m, &[0.0, 0.0, 0.1, 1.0, 0.0, 0.0, 0.0], &[0.0; 6], 0.5, ground(0.8), false);
+    let n = tr.len();
+    assert_eq!((tr.contact_sweeps.len(), tr.contact_residual.len(), tr.contact_converged.len()), (n, n, n));
+    assert!(tr.contact_converged.iter().all(|&c| c));
+    // b here: the free velocity g h and the gap targets, under 0.1 m/s
+    assert!(tr.contact_residual.iter().all(|&r| r <= TOLERANCE_ABS + 0.1 * TOLERANCE_REL), "{:?}", tr.contact_residual);
+    let last = n - 1;
+    let speed = tr.v[last * 6..(last + 1) * 6].iter().map(|x| x.abs()).fold(0.0, f64::max);
+    assert!(speed < 1e-8, "still moving at {speed}");
+    // the arm thrown into its limits: the limit rows reach it too
+    let arm = bundled("arm7.urdf", false);
+    let (lo, hi) = (&arm.lower_position_limit, &arm.upper_position_limit);
+    let q0: Vec<f64> = (0..arm.nq).map(|i| 0.5 * (lo[i] + hi[i]) + 0.3 * (hi[i] - lo[i])).collect();
+    let tr = sim(&arm, &q0, &vec![0.0; arm.nv], 1.0, None, true);
+    assert!(tr.contact_sweeps.iter().any(|&s| s > 0));
+    assert!(tr.contact_converged.iter().all(|&c| c));
+}
+
+#[test]
 fn a_pushed_box_stops_after_v2_over_2_mu_g() {
     let m = box_model();
     let mu = 0.5;

@@ -177,6 +177,6 @@ fn the_contact_solve_does_not_allocate() {
             cw.solve(&model, &q, &v, &mut vf, 1e-3).unwrap();
         }
         assert_eq!(allocations() - before, 0, "{}: the contact solve allocated", model.name);
-        assert!(cw.sweeps() > 0, "{}: something was active", model.name);
+        assert!(cw.rows() > 0, "{}: something was active", model.name);
     }
 }

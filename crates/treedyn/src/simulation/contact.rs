@@ -35,6 +35,31 @@
 //! Pinocchio 4's PGS) but is not guaranteed: the run records iterations and the residual. The cone
 //! is the true Coulomb cone, not a pyramid: friction is isotropic (a pyramid's facets make a box
 //! slide preferentially along its edges) and ‖f_t‖ ≤ μ f_n holds exactly after every projection.
+//!
+//! **Convergence.** The solve stops on the problem's own residual, not on the impulses' changes
+//! (on redundant contacts the impulses are not unique and creep along G's null space while the
+//! velocities, which are unique, have converged). Per block, with ρ = 1/G_aa for a normal or
+//! limit row and ρ = 1/λ_max(G_tt) for the tangent pair, the natural residual
+//! `ρ⁻¹ ‖p − Π(p − ρ w)‖` in velocity units (m/s; rad/s on a limit): for a normal or a limit
+//! `|min(ρ⁻¹ p_n, w_n)|` (a pushing impulse with the point separating, or the point approaching
+//! the ground through its target); for the tangents `‖w_t‖` where the contact sticks and, where it
+//! slides, how far p_t is from the cone's rim opposed to w_t. It is zero exactly at a solution of
+//! the problem above. A step is **converged** when the largest over the rows is at most
+//! `TOLERANCE_ABS + TOLERANCE_REL · max_a |b_a|` = 1e-11 m/s + 1e-11 × the largest free
+//! velocity or target (about 1e-11 m/s for a robot walking or resting, 1e-10 m/s for a body
+//! hitting the ground at 10 m/s). What it means for a step of length h: each contact point's and
+//! limited joint's velocity after the step is within about that of the exact solution's, so its
+//! position within h × 1e-11 m (1e-14 m at h = 1 ms); a body of mass m resting on the contacts
+//! has its summed normal force within about m × 1e-11 / h N of m g (2e-8 N, 1e-9 relative, for a
+//! 2 kg box at 1 ms), and the impulses p do work of at most about |p| × 1e-11 J on it in a step
+//! (2e-13 J for that box: 1e-9 m/s let the box of tests/contact.rs gain 1.8e-11 J in a step, more
+//! than its energy check's 1e-12 relative allows).
+//! A step that does not reach the tolerance within [`MAX_SWEEPS`] sweeps keeps its last
+//! impulses (in the cone: every projection keeps them there), reports
+//! [`ContactWork::converged`] false and its residual ([`ContactWork::residual`], recorded per
+//! step in [`crate::Trajectory::contact_residual`] and `contact_converged`), and `td.simulate`
+//! warns. The sweeps keep w = G p + b up to date as they change p, so the residual costs O(rows)
+//! per sweep.
 
 use crate::algorithms::crba::crba;
 use crate::algorithms::forward_dynamics::{cholesky, cholesky_solve, factor_mass_matrix};
@@ -56,8 +81,12 @@ pub const BAUMGARTE: f64 = 0.2;
 pub const MAX_CORRECTION_SPEED: f64 = 0.5;
 /// Most Gauss–Seidel sweeps per step.
 pub const MAX_SWEEPS: usize = 5000;
-/// Sweeps stop when no impulse changed by more than this times the largest impulse (N·s).
-pub const TOLERANCE: f64 = 1e-13;
+/// The absolute part of the stated tolerance on the solve's residual (m/s, or rad/s for a limit;
+/// see "Convergence" in the [module documentation](self)).
+pub const TOLERANCE_ABS: f64 = 1e-11;
+/// The relative part of the stated tolerance: a step's tolerance is
+/// `TOLERANCE_ABS + TOLERANCE_REL · max_a |b_a|`, with b the rows' free velocities and targets.
+pub const TOLERANCE_REL: f64 = 1e-11;
 /// Restitution applies to a point hitting the ground faster than this (m/s).
 pub const RESTITUTION_SPEED: f64 = 1e-3;
 
@@ -121,6 +150,11 @@ pub struct ContactWork {
     g: Vec<f64>,
     b: Vec<f64>,
     p: Vec<f64>,
+    /// w = G p + b at the current p (rows), kept up to date by the sweeps.
+    vel: Vec<f64>,
+    /// Per row, the scale ρ⁻¹ of the residual (G_aa for a normal or limit row, the tangential
+    /// 2×2 block's largest eigenvalue for both tangent rows).
+    scale: Vec<f64>,
     jcol: Vec<f64>,
     warm_contact: Vec<[f64; 3]>,
     warm_limit: Vec<f64>,
@@ -128,6 +162,12 @@ pub struct ContactWork {
     pub(crate) forces: Vec<[f64; 3]>,
     /// Gauss–Seidel sweeps of the last step.
     pub(crate) sweeps: usize,
+    /// The residual of the last step's solution (m/s; 0 without an active row).
+    pub(crate) residual: f64,
+    /// Active rows of the last step.
+    rows: usize,
+    /// Whether the last step's residual reached the stated tolerance (true without an active row).
+    pub(crate) converged: bool,
 }
 
 impl ContactWork {
@@ -140,9 +180,26 @@ impl ContactWork {
     pub fn forces(&self) -> &[[f64; 3]] {
         &self.forces
     }
-    /// Gauss–Seidel sweeps of the last solve (0 when no contact or limit was active).
+    /// Gauss–Seidel sweeps of the last solve (0 when no contact or limit was active, or when the
+    /// warm start already met the tolerance).
     pub fn sweeps(&self) -> usize {
         self.sweeps
+    }
+    /// The active rows of the last solve: 3 per contact candidate in the solve, 1 per limit (0 when
+    /// none was active).
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+    /// The residual of the last solve's impulses (m/s, or rad/s on a limit row; the largest over
+    /// the rows, see "Convergence" in the [module documentation](self); 0 when no contact or
+    /// limit was active).
+    pub fn residual(&self) -> f64 {
+        self.residual
+    }
+    /// Whether the last solve reached the stated tolerance `TOLERANCE_ABS + TOLERANCE_REL ·
+    /// max |b|` within [`MAX_SWEEPS`] sweeps (true when no contact or limit was active).
+    pub fn converged(&self) -> bool {
+        self.converged
     }
     /// Forgets the warm start and the last forces, as at the start of a run.
     pub fn reset(&mut self) {
@@ -150,6 +207,9 @@ impl ContactWork {
         self.warm_limit.iter_mut().for_each(|p| *p = 0.0);
         self.forces.iter_mut().for_each(|f| *f = [0.0; 3]);
         self.sweeps = 0;
+        self.residual = 0.0;
+        self.converged = true;
+        self.rows = 0;
     }
     /// True when this solve was set up for `ground` and `joint_limits`.
     pub(crate) fn is_for(&self, ground: Option<Ground>, joint_limits: bool) -> bool {
@@ -192,10 +252,15 @@ impl ContactWork {
             g: vec![0.0; rows * rows],
             b: vec![0.0; rows],
             p: vec![0.0; rows],
+            vel: vec![0.0; rows],
+            scale: vec![0.0; rows],
             jcol: vec![0.0; 6 * nv],
             warm_contact: vec![[0.0; 3]; candidates.len()],
             forces: vec![[0.0; 3]; candidates.len()],
             sweeps: 0,
+            residual: 0.0,
+            converged: true,
+            rows: 0,
             candidates,
         }
     }
@@ -223,6 +288,9 @@ impl ContactWork {
         self.blocks.clear();
         self.forces.iter_mut().for_each(|f| *f = [0.0; 3]);
         self.sweeps = 0;
+        self.residual = 0.0;
+        self.converged = true;
+        self.rows = 0;
         let mut rows = 0;
         // contact rows
         if let Some(gr) = self.ground {
@@ -291,6 +359,7 @@ impl ContactWork {
             self.blocks.push((Row::Limit(li), rows));
             rows += 1;
         }
+        self.rows = rows;
         if rows == 0 {
             return Ok(());
         }
@@ -345,59 +414,102 @@ impl ContactWork {
         Ok(())
     }
 
-    /// Projected Gauss–Seidel on `w = G p + b` over the blocks (see the module documentation).
+    /// Projected Gauss–Seidel on `w = G p + b` over the blocks (see the module documentation),
+    /// until the residual reaches the stated tolerance or [`MAX_SWEEPS`] sweeps.
     fn pgs(&mut self, rows: usize, mu: f64) {
-        let (g, b, p) = (&self.g, &self.b, &mut self.p);
-        let w_of = |p: &[f64], a: usize| b[a] + dot(&g[a * rows..(a + 1) * rows], &p[..rows]);
-        for sweep in 0..MAX_SWEEPS {
-            let mut change: f64 = 0.0;
-            let mut largest: f64 = 0.0;
+        let (g, b, p, w, scale) = (&self.g, &self.b, &mut self.p, &mut self.vel, &mut self.scale);
+        // the residual's scales and w at the warm start
+        for &(row, a) in &self.blocks {
+            scale[a] = g[a * rows + a];
+            if let Row::Contact(_) = row {
+                let (t1, t2) = (a + 1, a + 2);
+                let (g11, g12, g22) = (g[t1 * rows + t1], g[t1 * rows + t2], g[t2 * rows + t2]);
+                let lmax = 0.5 * (g11 + g22) + (0.25 * (g11 - g22) * (g11 - g22) + g12 * g12).sqrt();
+                scale[t1] = lmax;
+                scale[t2] = lmax;
+            }
+        }
+        let mut vmax: f64 = 0.0;
+        for a in 0..rows {
+            w[a] = b[a] + dot(&g[a * rows..(a + 1) * rows], &p[..rows]);
+            vmax = vmax.max(b[a].abs());
+        }
+        let tol = TOLERANCE_ABS + TOLERANCE_REL * vmax;
+        // w += G_{·a} d after p_a changed by d (G symmetric: its row a)
+        let update = |w: &mut [f64], a: usize, d: f64| {
+            if d != 0.0 {
+                for (wi, gi) in w[..rows].iter_mut().zip(&g[a * rows..(a + 1) * rows]) {
+                    *wi += gi * d;
+                }
+            }
+        };
+        let mut res = residual(&self.blocks, p, w, scale, mu);
+        let mut sweeps = 0;
+        while res > tol && sweeps < MAX_SWEEPS {
             for &(row, a) in &self.blocks {
                 match row {
                     Row::Limit(_) => {
-                        let gaa = g[a * rows + a];
-                        let new = (p[a] - w_of(p, a) / gaa).max(0.0);
-                        change = change.max((new - p[a]).abs());
+                        let new = (p[a] - w[a] / scale[a]).max(0.0);
+                        update(w, a, new - p[a]);
                         p[a] = new;
-                        largest = largest.max(new);
                     }
                     Row::Contact(_) => {
                         // normal
-                        let gnn = g[a * rows + a];
-                        let pn = (p[a] - w_of(p, a) / gnn).max(0.0);
-                        change = change.max((pn - p[a]).abs());
+                        let pn = (p[a] - w[a] / scale[a]).max(0.0);
+                        update(w, a, pn - p[a]);
                         p[a] = pn;
                         // tangents: a step of 1/λ_max of their 2×2 block, then the disk of radius
                         // μ p_n (a scalar step: where the disk binds, the fixed point has the impulse
                         // opposed to the slip velocity w_t, Coulomb's maximal dissipation; the
                         // block's inverse would tilt it)
                         let (t1, t2) = (a + 1, a + 2);
-                        let (w1, w2) = (w_of(p, t1), w_of(p, t2));
-                        let (g11, g12, g22) = (g[t1 * rows + t1], g[t1 * rows + t2], g[t2 * rows + t2]);
-                        let lmax = 0.5 * (g11 + g22) + (0.25 * (g11 - g22) * (g11 - g22) + g12 * g12).sqrt();
-                        let step = 1.0 / lmax.max(1e-300);
-                        let (d1, d2) = (-w1 * step, -w2 * step);
-                        let (mut x, mut y) = (p[t1] + d1, p[t2] + d2);
-                        let norm = (x * x + y * y).sqrt();
-                        let limit = mu * pn;
-                        if norm > limit {
-                            let s = if norm > 0.0 { limit / norm } else { 0.0 };
-                            x *= s;
-                            y *= s;
-                        }
-                        change = change.max((x - p[t1]).abs()).max((y - p[t2]).abs());
+                        let step = 1.0 / scale[t1].max(1e-300);
+                        let (x, y) = disk(p[t1] - w[t1] * step, p[t2] - w[t2] * step, mu * pn);
+                        update(w, t1, x - p[t1]);
+                        update(w, t2, y - p[t2]);
                         p[t1] = x;
                         p[t2] = y;
-                        largest = largest.max(pn);
                     }
                 }
             }
-            self.sweeps = sweep + 1;
-            if change <= TOLERANCE * largest.max(1e-300) {
-                break;
-            }
+            sweeps += 1;
+            res = residual(&self.blocks, p, w, scale, mu);
+        }
+        self.sweeps = sweeps;
+        self.residual = res;
+        self.converged = res <= tol;
+    }
+}
+
+/// (x, y) projected on the disk of radius r ≥ 0 about the origin.
+fn disk(x: f64, y: f64, r: f64) -> (f64, f64) {
+    let norm = (x * x + y * y).sqrt();
+    if norm > r {
+        let s = if norm > 0.0 { r / norm } else { 0.0 };
+        (x * s, y * s)
+    } else {
+        (x, y)
+    }
+}
+
+/// The natural residual of the cone complementarity problem at p with w = G p + b, in velocity
+/// units: per block, `ρ⁻¹ ‖p − Π(p − ρ w)‖` with ρ = 1 / `scale` (Π: p_n, a limit's p ≥ 0; p_t
+/// in the disk of radius μ p_n), the largest over the blocks. Zero exactly at a solution.
+fn residual(blocks: &[(Row, usize)], p: &[f64], w: &[f64], scale: &[f64], mu: f64) -> f64 {
+    let mut r: f64 = 0.0;
+    for &(row, a) in blocks {
+        // |min(ρ⁻¹ p, w)|: the normal (or limit) complementarity
+        r = r.max((scale[a] * p[a]).min(w[a]).abs());
+        if let Row::Contact(_) = row {
+            // sticking: ‖w_t‖; sliding: p_t on the rim, opposed to w_t
+            let (t1, t2) = (a + 1, a + 2);
+            let s = scale[t1];
+            let (x, y) = (s * p[t1], s * p[t2]);
+            let (px, py) = disk(x - w[t1], y - w[t2], mu * s * p[a]);
+            r = r.max(((x - px) * (x - px) + (y - py) * (y - py)).sqrt());
         }
     }
+    r
 }
 
 /// The world position of a candidate's lowest point, from `data.o_m`.

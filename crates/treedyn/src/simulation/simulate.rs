@@ -166,6 +166,13 @@ pub struct Trajectory {
     /// Gauss–Seidel sweeps of the contact solve of the step that ended at each sample (n; 0 at
     /// sample 0 and for steps without an active contact or limit); empty without contact.
     pub contact_sweeps: Vec<usize>,
+    /// Residual of the contact solve of the step that ended at each sample (n, m/s or rad/s; the
+    /// largest over the active rows of the natural residual, [`crate::simulation::contact`]; 0 at
+    /// sample 0 and for steps without an active contact or limit); empty without contact.
+    pub contact_residual: Vec<f64>,
+    /// Whether that solve reached the stated tolerance (n; true at sample 0 and for steps without
+    /// an active contact or limit); empty without contact.
+    pub contact_converged: Vec<bool>,
 }
 
 impl Trajectory {
@@ -547,6 +554,8 @@ fn record_contacts(rec: &mut Trajectory, cw: &mut ContactWork, model: &Model, q:
         rec.contact_normal_force_total.push(total);
     }
     rec.contact_sweeps.push(if stepped { cw.sweeps } else { 0 });
+    rec.contact_residual.push(if stepped { cw.residual } else { 0.0 });
+    rec.contact_converged.push(!stepped || cw.converged);
     Ok(())
 }
 
