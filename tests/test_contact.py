@@ -114,11 +114,11 @@ def test_the_quadruped_drops_lands_and_stands():
     assert bodies and all("SHANK" in b or "FOOT" in b for b in bodies), bodies
 
 
-def test_steps_that_miss_the_stated_tolerance_are_warned_about():
+def test_the_ant_reaches_the_stated_tolerance_in_every_step():
     # gymnasium's ant dropped from qpos0 with its ankles outside their ranges: redundant contacts
-    # (capsule ends) and limits, on which projected Gauss-Seidel creeps: some steps' residual stays
-    # above the stated tolerance at the sweep cap (431 of 2000 when this was written); a resting
-    # box's converges in every step and runs without the warning
+    # (capsule ends) and limits, its feet sliding; under the old stop on impulse changes 32 of 2000
+    # steps hit the sweep cap, under plain Gauss-Seidel with the residual test 431 missed 1e-11.
+    # With the active-set polish every step reaches the stated tolerance and nothing is warned about.
     import dataclasses
     import os
     import warnings
@@ -127,18 +127,20 @@ def test_steps_that_miss_the_stated_tolerance_are_warned_about():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ant = td.Model.from_mjcf(os.path.join(os.path.dirname(gymnasium.__file__), "envs", "mujoco", "assets", "ant.xml"))
-    with pytest.warns(RuntimeWarning, match=r"did not reach its tolerance within \d+ sweeps in \d+ of 2000 steps"):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
         tr = td.simulate(ant, ant.initial_configuration, t_span=2.0, dt=1e-3, joint_dynamics=True, joint_limits=True,
                          ground=td.Ground(friction=1.0))
-    assert tr.contact_converged.dtype == bool and not tr.contact_converged.all()
-    missed = ~tr.contact_converged
-    assert (tr.contact_sweeps[missed] == td._core.CONTACT_MAX_SWEEPS).all()
-    assert (tr.contact_residual[missed] > td._core.CONTACT_TOLERANCE_ABS).all()
+    assert tr.contact_converged.dtype == bool and tr.contact_converged.all()
+    assert (tr.contact_sweeps > 0).sum() > 1000
+    # max |b| is a few m/s at most here
+    assert tr.contact_residual.max() <= td._core.CONTACT_TOLERANCE_ABS + 10 * td._core.CONTACT_TOLERANCE_REL
+    assert tr.contact_sweeps.max() < 200
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)
         rest = td.simulate(box(), np.array([0, 0, 0.1, 1, 0, 0, 0.0]), t_span=0.2, ground=td.Ground())
     assert rest.contact_converged.all() and rest.contact_residual.max() <= 2 * td._core.CONTACT_TOLERANCE_ABS
-    # the warning names the first step's time and the largest residual
+    # a step that did not converge is warned about, with its time and the largest residual
     bad = dataclasses.replace(rest, contact_converged=rest.contact_converged.copy(), contact_residual=rest.contact_residual.copy())
     bad.contact_converged[7] = False
     bad.contact_residual[7] = 3e-5
