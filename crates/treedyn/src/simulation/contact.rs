@@ -93,7 +93,7 @@ use crate::error::{Error, Result};
 use crate::model::collision::ContactCandidate;
 use crate::model::data::Data;
 use crate::model::Model;
-use crate::spatial::Vec3;
+use crate::spatial::{Motion, Vec3};
 
 /// A candidate or a limit enters the solve when its gap after a free step, `φ + h·v_n`, is under
 /// this (m, or rad for a limit).
@@ -343,6 +343,18 @@ impl ContactWork {
         // contact rows
         if let Some(gr) = self.ground {
             forward_kinematics(model, &mut self.data, q)?;
+            // without mimic joints, the body velocities at v_f (body frames) from one pass, which
+            // tell a candidate's free normal velocity without its Jacobian: the Jacobians are
+            // then built for the bodies with a candidate in the solve only
+            let screen = model.coupling.is_none();
+            if screen {
+                self.data.v[0] = Motion::ZERO;
+                for i in 1..model.n_bodies() {
+                    let jt = &model.joints[i];
+                    let vj = jt.model.motion(&vf[jt.idx_v..jt.idx_v + jt.nv()]);
+                    self.data.v[i] = self.data.x_up[i].inv_act_motion(&self.data.v[model.parent[i]]) + vj;
+                }
+            }
             let mut last_body = usize::MAX;
             for ci in 0..self.candidates.len() {
                 let c = self.candidates[ci];
@@ -352,6 +364,17 @@ impl ContactWork {
                 if phi > 0.5 {
                     self.warm_contact[ci] = [0.0; 3];
                     continue;
+                }
+                if screen {
+                    // the material point's velocity v + ω × r (body frame), its world z; a margin
+                    // of 1e-9 m keeps the rounding of this and J v_f from deciding
+                    let bv = self.data.v[c.body];
+                    let r = o.rot.transpose().mul_vec(&(low - o.trans));
+                    let vn = o.rot.mul_vec(&(bv.v + bv.w.cross(&r))).0[2];
+                    if phi + h * vn >= ACTIVE_GAP + 1e-9 {
+                        self.warm_contact[ci] = [0.0; 3];
+                        continue;
+                    }
                 }
                 if c.body != last_body {
                     let j = body_jacobian(model, &mut self.data, q, c.body)?;
