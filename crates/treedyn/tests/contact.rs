@@ -326,3 +326,53 @@ fn rollouts_with_a_ground_are_simulate_bit_for_bit() {
     let e = bad.check(&m).unwrap_err().to_string();
     assert!(e.contains("semi_implicit_euler"), "{e}");
 }
+
+#[test]
+fn a_gripper_with_mimic_fingers_rests_and_its_limits_hold() {
+    // a floating palm (a 1 kg box) with two fingers on vertical prismatic joints, the right one
+    // mimicking the left with multiplier −1: the model's one finger coordinate goes through the
+    // contact solve's dense Cholesky of the reduced M. The heavier left finger pulls the coordinate
+    // down onto its lower limit 0 while the palm lands on its four bottom corners.
+    let urdf = r#"<robot name="g">
+      <link name="palm"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+        <collision><geometry><box size="0.2 0.2 0.1"/></geometry></collision></link>
+      <link name="left"><inertial><origin xyz="0 0 0"/><mass value="0.3"/><inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial>
+        <collision><geometry><sphere radius="0.01"/></geometry></collision></link>
+      <link name="right"><inertial><origin xyz="0 0 0"/><mass value="0.1"/><inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial>
+        <collision><geometry><sphere radius="0.01"/></geometry></collision></link>
+      <joint name="left_finger" type="prismatic"><parent link="palm"/><child link="left"/><origin xyz="0 0.05 0.1"/><axis xyz="0 0 1"/>
+        <limit lower="0" upper="0.04" effort="10" velocity="1"/></joint>
+      <joint name="right_finger" type="prismatic"><parent link="palm"/><child link="right"/><origin xyz="0 -0.05 0.1"/><axis xyz="0 0 1"/>
+        <limit lower="-0.04" upper="0" effort="10" velocity="1"/><mimic joint="left_finger" multiplier="-1"/></joint>
+    </robot>"#;
+    let m = model_from_urdf_str(urdf, "g.urdf", &UrdfOptions { floating_base: true, mimic: true, ..Default::default() }).unwrap();
+    assert!(m.coupling.is_some());
+    assert_eq!((m.nq, m.nv), (8, 7));
+    let mass = m.total_mass();
+    assert!((mass - 1.4).abs() < 1e-12);
+    // the palm 5 cm above its resting height, the fingers half open
+    let q0 = [0.0, 0.0, 0.1, 1.0, 0.0, 0.0, 0.0, 0.02];
+    let tr = sim(&m, &q0, &[0.0; 7], 1.5, ground(0.8), true);
+    let n = tr.len();
+    // it landed and rests on the palm's corners carrying m g
+    assert!(tr.contact_normal_force_total.iter().any(|&f| f > 0.0));
+    for k in n - 200..n {
+        let total = tr.contact_normal_force_total[k];
+        assert!((total - mass * G).abs() <= 1e-6 * mass * G, "sample {k}: Σ f_n = {total}, m g = {}", mass * G);
+    }
+    assert!((tr.q[(n - 1) * 8 + 2] - 0.05).abs() < 1e-4, "palm at z = {}", tr.q[(n - 1) * 8 + 2]);
+    // the finger coordinate reached its lower limit and held it
+    let finger: Vec<f64> = (0..n).map(|k| tr.q[k * 8 + 7]).collect();
+    assert!(finger.iter().all(|&x| (-1e-3..=0.04 + 1e-3).contains(&x)), "{:?}", finger.iter().cloned().fold(f64::MAX, f64::min));
+    assert!(finger[n - 1].abs() < 1e-4, "finger at {}", finger[n - 1]);
+    assert!(tr.contact_converged.iter().all(|&c| c));
+    assert_cone(&tr, 0.8);
+    // no energy gained: the drop and the finger's stop only dissipate
+    let e = energy(&tr);
+    for k in 1..n {
+        assert!(e[k] <= e[k - 1] + 1e-12 * e[0].abs(), "energy rose at sample {k}: {} -> {}", e[k - 1], e[k]);
+    }
+    // without the limits the finger passes 0: the limit check can fail
+    let free = sim(&m, &q0, &[0.0; 7], 1.5, ground(0.8), false);
+    assert!(free.q[(free.len() - 1) * 8 + 7] < -1e-3);
+}
