@@ -50,7 +50,12 @@
 //! 1e-11; ω ≥ 1.6 diverged on some steps). On five tumbling boxes (400 steps each, eight corners,
 //! μ = 0.6) 0, 2, 0, 1 and 1 steps still miss the tolerance (1, 1, 0, 1, 1 without the polish) (residuals 5e-9 to 1e-5 m/s: a
 //! contact on the rim near zero slip whose active set the polish does not find); those steps
-//! are reported ([`ContactWork::converged`]) and warned about. ADMM on the cone (Pinocchio 4's
+//! are reported ([`ContactWork::converged`]) and warned about. The quadruped demo (ANYmal, 492
+//! candidates, `examples/quadruped_stand.py`, 3 s) reaches the tolerance in all 3000 steps, at
+//! most 8 sweeps. Steps/s (`python benches/contact.py`, the ant, best of 3, recording included):
+//! 9.8k with the old stop on impulse changes, 64k with the residual stop and the polish, 67-73k
+//! with the velocity screening of the candidates (MuJoCo's `mj_step` 98-140k in the same runs,
+//! on a shared 2-core machine). ADMM on the cone (Pinocchio 4's
 //! `ADMMContactSolver`) was not tried. The frictionless part is Gauss–Seidel on a positive
 //! semi-definite LCP, which converges; with friction the normal/tangential splitting converges
 //! in practice (as in ODE, Bullet and Pinocchio 4's PGS) but is not guaranteed. The cone is the
