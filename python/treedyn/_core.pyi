@@ -257,8 +257,13 @@ class Constraint:
 _Constraints = Constraint | Sequence[Constraint]
 
 #: the most projected Gauss–Seidel sweeps of one step's contact and limit solve (a step that
-#: reaches it ends unconverged: ``simulate`` warns)
+#: reaches it short of the tolerance ends unconverged: ``simulate`` warns)
 CONTACT_MAX_SWEEPS: int
+#: the absolute part of the contact solve's stated tolerance on its residual (m/s): a step is
+#: converged when its residual is at most CONTACT_TOLERANCE_ABS + CONTACT_TOLERANCE_REL · max |b|
+CONTACT_TOLERANCE_ABS: float
+#: the relative part of that tolerance (times the largest free velocity or target of the step's rows)
+CONTACT_TOLERANCE_REL: float
 
 def bundled_models() -> dict[str, str]:
     """{name: URDF text} of the models bundled with treedyn."""
