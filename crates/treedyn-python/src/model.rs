@@ -407,8 +407,11 @@ impl PyModel {
     /// ("sphere", "capsule", "box", "cylinder" or "mesh"), `placement` (4, 4) (the shape's frame
     /// in the body frame, homogeneous; a capsule's or cylinder's axis is its z), and the sizes
     /// (m): `radius` (sphere, capsule, cylinder), `half_length` (capsule, cylinder), `half` (3,)
-    /// (box), and for a mesh `vertices` (n, 3) (its convex hull's vertices in the shape's frame,
-    /// its contact candidates) and `source` (the mesh file).
+    /// (box), and for a mesh `vertices` (n, 3) (its convex hull's vertices in the shape's frame),
+    /// `candidates` (k, 3) (those of them that are its contact candidates: all when n ≤ 64, else
+    /// the support vertices of 64 directions), `candidate_error` (m: how much farther the hull
+    /// reaches than the candidates do, the largest over 1,024 directions) and `source` (the mesh
+    /// file).
     #[getter]
     fn collision<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         use treedyn::Shape;
@@ -442,6 +445,9 @@ impl PyModel {
                     let m = &self.model.collision_meshes[hull];
                     let v: Vec<f64> = m.vertices.iter().flat_map(|p| p.0).collect();
                     d.set_item("vertices", out2(py, &v, m.vertices.len(), 3))?;
+                    let c: Vec<f64> = m.candidates.iter().flat_map(|p| p.0).collect();
+                    d.set_item("candidates", out2(py, &c, m.candidates.len(), 3))?;
+                    d.set_item("candidate_error", m.candidate_error)?;
                     d.set_item("source", &m.source)?;
                     "mesh"
                 }

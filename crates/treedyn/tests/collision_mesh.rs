@@ -189,8 +189,10 @@ fn an_stl_box_in_an_mjcf_drops_and_rests_as_the_primitive_box() {
     assert!(max_diff(&pm.trans.0, &pp.trans.0) < 1e-15, "{:?} vs {:?}", pm.trans, pp.trans);
     assert!(max_diff(&pm.rot.col(2).0, &pp.rot.col(0).0) < 1e-12 || max_diff(&pm.rot.col(2).0, &(pp.rot.col(0) * -1.0).0) < 1e-12, "{:?} vs {:?}", pm.rot, pp.rot);
     // the geom frame's rounding (1e-16 m in the candidates) is all that differs: the contact solve,
-    // converged to its tolerance, carries it into forces and velocities at 1e-10 of their size
-    assert_same_as_box(&m, &primitive, 1e-15, 1e-10);
+    // converged to its tolerance (and its active-set polish, which takes a contact's state from
+    // the iterate), carries it into forces and velocities at under 1e-9 of their size (1.1e-10
+    // measured)
+    assert_same_as_box(&m, &primitive, 1e-15, 1e-9);
     let _ = std::fs::remove_dir_all(&root);
 }
 
@@ -238,4 +240,84 @@ fn collision_meshes_that_cannot_be_used_are_skipped_and_named() {
     assert_eq!(m.collision_skipped.len(), 1);
     assert!(m.collision_skipped[0].contains("gone.xml:2") && m.collision_skipped[0].contains("gone.stl"), "{:?}", m.collision_skipped);
     let _ = std::fs::remove_dir_all(&root);
+}
+
+/// A UV sphere of radius `r` (`lat` × `lon` vertices and the two poles), its outward triangles.
+fn uv_sphere(r: f32, lat: usize, lon: usize) -> (Vec<[f32; 3]>, Vec<[usize; 3]>) {
+    let mut p = vec![[0.0, 0.0, r], [0.0, 0.0, -r]];
+    for i in 0..lat {
+        let th = std::f32::consts::PI * (i as f32 + 1.0) / (lat as f32 + 1.0);
+        for j in 0..lon {
+            let ph = 2.0 * std::f32::consts::PI * j as f32 / lon as f32;
+            p.push([r * th.sin() * ph.cos(), r * th.sin() * ph.sin(), r * th.cos()]);
+        }
+    }
+    let at = |i: usize, j: usize| 2 + i * lon + j % lon;
+    let mut t = Vec::new();
+    for j in 0..lon {
+        t.push([0, at(0, j), at(0, j + 1)]);
+        t.push([1, at(lat - 1, j + 1), at(lat - 1, j)]);
+        for i in 0..lat - 1 {
+            t.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+            t.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+        }
+    }
+    (p, t)
+}
+
+#[test]
+fn a_mesh_with_many_hull_vertices_stands_on_its_support_vertices() {
+    // a sphere of radius 5 cm as a mesh of 722 vertices: its candidates are at most 64 of them,
+    // chosen as the support vertices of 64 directions; their error, checked here over 20,000
+    // random directions, is under the stated one (plus what lies between its 1,024 directions)
+    let root = scratch("sphere");
+    let (r, (points, tris)) = (0.05, uv_sphere(0.05, 36, 20));
+    write_stl(&root.join("ball.stl"), &points, &tris);
+    let xml = r#"<robot name="ball"><link name="ball"><inertial><mass value="1.5"/><inertia ixx="0.0015" iyy="0.0015" izz="0.0015" ixy="0" ixz="0" iyz="0"/></inertial>
+      <collision><geometry><mesh filename="ball.stl"/></geometry></collision></link></robot>"#;
+    let opts = UrdfOptions { floating_base: true, base_dir: Some(root.clone()), ..Default::default() };
+    let m = model_from_urdf_str(xml, "ball.urdf", &opts).unwrap();
+    assert!(m.collision_skipped.is_empty(), "{:?}", m.collision_skipped);
+    let hull = &m.collision_meshes[0];
+    assert_eq!(hull.vertices.len(), points.len());
+    assert!(hull.candidates.len() <= model::collision::MESH_CANDIDATE_DIRECTIONS && hull.candidates.len() > 40, "{}", hull.candidates.len());
+    assert!(hull.candidates.iter().all(|c| hull.vertices.contains(c)), "a candidate that is not a hull vertex");
+    assert_eq!(m.contact_candidates().len(), hull.candidates.len());
+    let mut rng = common_rng(7);
+    let mut worst: f64 = 0.0;
+    for _ in 0..20_000 {
+        let d = loop {
+            let d = Vec3::new(rng() * 2.0 - 1.0, rng() * 2.0 - 1.0, rng() * 2.0 - 1.0);
+            if d.norm() > 0.1 && d.norm() <= 1.0 {
+                break d * (1.0 / d.norm());
+            }
+        };
+        let reach = |p: &[Vec3]| p.iter().map(|v| v.dot(&d)).fold(f64::NEG_INFINITY, f64::max);
+        worst = worst.max(reach(&hull.vertices) - reach(&hull.candidates));
+    }
+    let e = hull.candidate_error;
+    // (2.7 mm stated, 3.1 mm seen: 64 directions resolve a sphere to about 6 % of its radius)
+    assert!(e > 0.0 && e < 3.5e-3 && worst <= 1.25 * e, "stated {e:e} m, seen {worst:e} m");
+    // dropped, it lands and rolls from face to face of its candidates' hull: its centre stays at
+    // most candidate_error below r (and never above it once down), its candidates never below the ground
+    let q0 = [0.0, 0.0, 0.3, 1.0, 0.0, 0.0, 0.0];
+    let sopts = SimOptions { t1: 2.0, dt: 1e-3, integrator: Integrator::SemiImplicitEuler, ground: Some(Ground::default()), ..Default::default() };
+    let tr = simulate(&m, &q0, &[0.0; 6], &sopts, &mut ZeroTorque, &mut |_| true).map_err(|f| f.error).unwrap();
+    for k in tr.len() / 2..tr.len() {
+        let z = tr.q[k * 7 + 2];
+        assert!(z <= r + 1e-6 && z >= r - e - 1e-6, "at t = {}: z = {z}, r = {r}, error {e:e}", tr.t[k]);
+        assert!(tr.max_penetration[k] < 1e-6, "{}", tr.max_penetration[k]);
+    }
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+/// Uniform numbers in [0, 1) from a seed (xorshift64*).
+fn common_rng(seed: u64) -> impl FnMut() -> f64 {
+    let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    move || {
+        s ^= s >> 12;
+        s ^= s << 25;
+        s ^= s >> 27;
+        (s.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
 }

@@ -400,7 +400,7 @@ impl<'a> Reader<'a> {
         let vertices = convex_hull_vertices(&mesh.vertices, &mesh.source).map_err(|e| e.to_string())?;
         let mut h = self.hulls.borrow_mut();
         let k = h.0.len();
-        h.0.push(crate::model::CollisionMesh { source: mesh.source, vertices });
+        h.0.push(crate::model::CollisionMesh::new(mesh.source, vertices));
         h.1.insert(key, k);
         Ok(k)
     }

@@ -10,7 +10,8 @@
 //! - capsule: the centres of its two end caps, radius r;
 //! - box: its 8 corners, radius 0;
 //! - cylinder: [`CYLINDER_RIM_POINTS`] points on each of its two rims, radius 0;
-//! - mesh: the vertices of its convex hull, radius 0.
+//! - mesh: the vertices of its convex hull (at most [`MESH_CANDIDATE_DIRECTIONS`] of them, see
+//!   [`CollisionMesh`]), radius 0.
 //!
 //! Planes, ellipsoids, height fields, MJCF primitives fitted to a mesh, and meshes that cannot be
 //! read (not found, an unknown format, a malformed or flat file) are not kept: the readers list
@@ -58,7 +59,43 @@ pub enum Shape {
     },
 }
 
-/// The convex hull of a collision mesh, as its vertices.
+/// How many directions choose a collision mesh's contact candidates (at most this many hull
+/// vertices stand for it). A CAD mesh's hull has hundreds to thousands of vertices
+/// (example-robot-data: median 205, up to 6,807 per geom, 7,858 on solo12), and every candidate
+/// is a column of the trajectory's contact arrays and a possible row of the contact solve. Against
+/// a plane, what a convex shape needs is its support point, the vertex lowest along the plane's
+/// normal; so a hull with more vertices is represented by its support vertices in this many
+/// directions spread evenly over the sphere ([`CollisionMesh::new`]), with the resulting error
+/// in [`CollisionMesh::candidate_error`] (as MuJoCo's `maxhullvert` caps the hull it collides
+/// with).
+pub const MESH_CANDIDATE_DIRECTIONS: usize = 64;
+
+/// The directions over which [`CollisionMesh::candidate_error`] is measured.
+pub const CANDIDATE_ERROR_DIRECTIONS: usize = 1024;
+
+/// `n` unit vectors spread evenly over the sphere (a Fibonacci lattice), the i-th of them.
+fn fibonacci_direction(i: usize, n: usize) -> Vec3 {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    let a = golden * i as f64;
+    Vec3::new(r * a.cos(), r * a.sin(), z)
+}
+
+/// The index of the vertex farthest along `d` (the first of equals).
+fn support(vertices: &[Vec3], d: &Vec3) -> usize {
+    let mut best = (0, f64::NEG_INFINITY);
+    for (i, v) in vertices.iter().enumerate() {
+        let x = v.dot(d);
+        if x > best.1 {
+            best = (i, x);
+        }
+    }
+    best.0
+}
+
+/// The convex hull of a collision mesh, as its vertices, and the ones that are its contact
+/// candidates.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CollisionMesh {
     /// The mesh file it was read from (as found on disk), or the MJCF element of an inline mesh.
@@ -66,6 +103,37 @@ pub struct CollisionMesh {
     /// The vertices of the mesh's convex hull (m), in the frame of the geoms using it, scale
     /// applied; (n,) points, n ≥ 4, in the order of their first appearance in the file.
     pub vertices: Vec<Vec3>,
+    /// The contact candidates: all of `vertices` when there are at most
+    /// [`MESH_CANDIDATE_DIRECTIONS`], else the support vertices (farthest along) of that many
+    /// directions spread over the sphere, each once, in the order of `vertices`.
+    pub candidates: Vec<Vec3>,
+    /// How much farther the hull reaches than its candidates' hull, the largest over
+    /// [`CANDIDATE_ERROR_DIRECTIONS`] directions spread over the sphere (m; 0 when every vertex is
+    /// a candidate): on a plane, the candidates' lowest point is about this much too high at
+    /// worst (between those directions it may be slightly more).
+    pub candidate_error: f64,
+}
+
+impl CollisionMesh {
+    /// The hull of `source` from its `vertices` (n ≥ 1), with its candidates and their error.
+    pub fn new(source: String, vertices: Vec<Vec3>) -> CollisionMesh {
+        let n = vertices.len();
+        if n <= MESH_CANDIDATE_DIRECTIONS {
+            return CollisionMesh { source, candidates: vertices.clone(), vertices, candidate_error: 0.0 };
+        }
+        let mut taken: Vec<usize> = (0..MESH_CANDIDATE_DIRECTIONS).map(|k| support(&vertices, &fibonacci_direction(k, MESH_CANDIDATE_DIRECTIONS))).collect();
+        taken.sort_unstable();
+        taken.dedup();
+        let candidates: Vec<Vec3> = taken.iter().map(|&i| vertices[i]).collect();
+        let mut error: f64 = 0.0;
+        for k in 0..CANDIDATE_ERROR_DIRECTIONS {
+            let d = fibonacci_direction(k, CANDIDATE_ERROR_DIRECTIONS);
+            let full = vertices[support(&vertices, &d)].dot(&d);
+            let reduced = candidates[support(&candidates, &d)].dot(&d);
+            error = error.max(full - reduced);
+        }
+        CollisionMesh { source, vertices, candidates, candidate_error: error }
+    }
 }
 
 /// One collision shape of the model.
@@ -128,7 +196,7 @@ impl Model {
                     }
                 }
                 Shape::Mesh { hull } => {
-                    for p in &self.collision_meshes[hull].vertices {
+                    for p in &self.collision_meshes[hull].candidates {
                         push(*p, 0.0);
                     }
                 }

@@ -166,8 +166,10 @@ enum Row {
     Limit(usize),
 }
 
-/// The contact solve of one model with its workspace, allocated once ([`ContactWork::new`]);
-/// [`ContactWork::solve`] then allocates nothing. What [`crate::simulate`] runs each step with
+/// The contact solve of one model with its workspace, allocated once ([`ContactWork::new`]),
+/// except for its rows × rows buffers, which grow to the most active rows a step has had:
+/// [`ContactWork::solve`] allocates only in a step with more active rows than every step before
+/// (and is reused from run to run in a rollout). What [`crate::simulate`] runs each step with
 /// a ground or joint limits.
 pub struct ContactWork {
     pub(crate) ground: Option<Ground>,
@@ -293,7 +295,7 @@ impl ContactWork {
             blocks: Vec::with_capacity(candidates.len() + rows),
             j: vec![0.0; rows * nv],
             w: vec![0.0; rows * nv],
-            g: vec![0.0; rows * rows],
+            g: Vec::new(),
             b: vec![0.0; rows],
             p: vec![0.0; rows],
             vel: vec![0.0; rows],
@@ -301,8 +303,8 @@ impl ContactWork {
             jcol: vec![0.0; 6 * nv],
             cols: Vec::with_capacity(rows),
             eqs: Vec::with_capacity(rows),
-            pa: vec![0.0; rows * rows],
-            paat: vec![0.0; rows * rows],
+            pa: Vec::new(),
+            paat: Vec::new(),
             pe: vec![0.0; rows],
             p_save: vec![0.0; rows],
             w_save: vec![0.0; rows],
@@ -446,6 +448,14 @@ impl ContactWork {
         self.rows = rows;
         if rows == 0 {
             return Ok(());
+        }
+        // the rows × rows buffers (G, the polish's A and A Aᵀ) grow to the most rows a step has
+        // had: a model may have thousands of candidates (mesh hulls) of which a few dozen are
+        // active; so a step allocates only when it has more active rows than every step before
+        if self.g.len() < rows * rows {
+            for buf in [&mut self.g, &mut self.pa, &mut self.paat] {
+                buf.resize(rows * rows, 0.0);
+            }
         }
         // M factorised as the constraint solvers do (M = Lᵀ D L on the tree's sparsity; with mimic
         // joints the reduced M's dense Cholesky), W = M⁻¹ Jᵀ (row a of w is M⁻¹ J_aᵀ), G = J W

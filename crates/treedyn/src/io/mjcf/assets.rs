@@ -89,7 +89,7 @@ impl<'c, 'a> Meshes<'c, 'a> {
         let vertices = corners.iter().map(|v| centre.rot.tr_mul_vec(&(*v - centre.trans))).collect();
         l.hull = Some(k);
         let source = l.mesh.source.clone();
-        self.hulls.push(CollisionMesh { source, vertices });
+        self.hulls.push(CollisionMesh::new(source, vertices));
         Ok((k, mi))
     }
 
