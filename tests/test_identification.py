@@ -243,3 +243,180 @@ def test_cli_identify(tmp_path, arm):
     np.savez(data, t=t, q=q)
     r = subprocess.run([sys.executable, "-m", "treedyn.cli", "identify", "arm7", str(data)], capture_output=True, text=True, timeout=300)
     assert r.returncode != 0 and "tau" in r.stderr
+
+
+# --- the physically consistent fit (fit_consistent): log-Cholesky coordinates, geometric prior ---
+
+
+def test_pseudo_inertia_of_point_masses_and_round_trip():
+    # closed form: a point mass m at p has J = m [p; 1][p; 1]ᵀ; two of them add
+    rng = np.random.default_rng(20)
+    pts, ms = rng.normal(size=(2, 3)), rng.uniform(0.5, 2.0, 2)
+    pi = np.zeros(10)
+    for m, p in zip(ms, pts):
+        i_o = m * (p @ p * np.eye(3) - np.outer(p, p))
+        pi += np.concatenate([[m], m * p, [i_o[0, 0], i_o[0, 1], i_o[1, 1], i_o[0, 2], i_o[1, 2], i_o[2, 2]]])
+    ref = sum(m * np.outer(np.append(p, 1.0), np.append(p, 1.0)) for m, p in zip(ms, pts))
+    np.testing.assert_allclose(ident.pseudo_inertia(pi)[0], ref, rtol=0, atol=1e-12)
+    x = rng.normal(size=30)
+    np.testing.assert_allclose(ident.parameters_from_pseudo_inertia(ident.pseudo_inertia(x)), x, rtol=0, atol=1e-14)
+
+
+def test_log_cholesky_coordinates_and_their_jacobian(arm):
+    rng = np.random.default_rng(21)
+    theta = rng.normal(size=(5, 10))
+    pi, dpi = ident.from_log_cholesky(theta, jacobian=True)
+    # every θ is a consistent body: positive definite pseudo-inertia, which is what physical_consistency checks
+    assert np.all(np.linalg.eigvalsh(ident.pseudo_inertia(pi))[:, 0] > 0)
+    np.testing.assert_allclose(ident.log_cholesky(pi), theta, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(ident.from_log_cholesky(theta)[0::10], np.exp(2 * theta[:, 0]), rtol=1e-14)
+    # the chain rule through J(θ) against central differences
+    h = 1e-6
+    fd = np.zeros_like(dpi)
+    for k in range(10):
+        e = np.zeros(10)
+        e[k] = h
+        fd[:, :, k] = ((ident.from_log_cholesky(theta + e) - ident.from_log_cholesky(theta - e)) / (2 * h)).reshape(5, 10)
+    assert np.max(np.abs(fd - dpi)) < 1e-7 * np.max(np.abs(dpi))
+    truth = arm.inertial_parameters()
+    np.testing.assert_allclose(ident.from_log_cholesky(ident.log_cholesky(truth)), truth, rtol=0, atol=1e-14)
+    bad = truth.copy()
+    bad[20] = -1.0
+    with pytest.raises(ValueError, match="body 2: the pseudo-inertia is not positive definite"):
+        ident.log_cholesky(bad)
+
+
+def test_geometric_distance_is_frame_and_unit_free(arm):
+    rng = np.random.default_rng(22)
+    pi0 = arm.inertial_parameters()
+    pi = ident.from_log_cholesky(ident.log_cholesky(pi0) + 0.02 * rng.normal(size=(7, 10)))
+    d = ident.geometric_distance(pi, pi0)
+    assert d.shape == (7,) and np.all(d > 0)
+    np.testing.assert_allclose(ident.geometric_distance(pi0, pi0), 0.0, atol=1e-12)
+    # a body scaled by k: ‖log(k 1₄)‖ = 2 |log k|
+    np.testing.assert_allclose(ident.geometric_distance(3.0 * pi0, pi0), 2 * np.log(3.0), rtol=1e-12)
+    # both bodies moved to another frame (J ↦ T J Tᵀ, T = [[R, p], [0, 1]]): the same distance
+    angle = rng.normal(size=3)
+    ax = angle / np.linalg.norm(angle)
+    k = np.array([[0, -ax[2], ax[1]], [ax[2], 0, -ax[0]], [-ax[1], ax[0], 0]])
+    rot = np.eye(3) + np.sin(0.7) * k + (1 - np.cos(0.7)) * k @ k
+    t = np.eye(4)
+    t[:3, :3], t[:3, 3] = rot, rng.normal(size=3)
+    moved = [ident.parameters_from_pseudo_inertia(t @ ident.pseudo_inertia(x) @ t.T) for x in (pi, pi0)]
+    np.testing.assert_allclose(ident.geometric_distance(*moved), d, rtol=1e-9)
+
+
+def test_objective_jacobian_by_finite_differences(arm):
+    # the residuals fit_consistent minimises (data rows and the log-metric prior) and their analytic Jacobian
+    rng = np.random.default_rng(23)
+    n = 70
+    rw = np.triu(rng.normal(size=(n, n)))
+    c = rng.normal(size=n)
+    j0 = ident.pseudo_inertia(arm.inertial_parameters())
+    l0inv = np.linalg.inv(np.linalg.cholesky(j0))
+    x = (ident.log_cholesky(arm.inertial_parameters()) + 0.2 * rng.normal(size=(7, 10))).reshape(-1)
+    r, jac = ident._objective(x, rw, c, 0.3, l0inv, 0.7)
+    assert r.shape == (140,) and jac.shape == (140, 70)
+    h = 1e-6
+    fd = np.column_stack([(ident._objective(x + h * e, rw, c, 0.3, l0inv, 0.7)[0]
+                           - ident._objective(x - h * e, rw, c, 0.3, l0inv, 0.7)[0]) / (2 * h) for e in np.eye(70)])
+    assert np.max(np.abs(fd - jac)) < 1e-6 * np.max(np.abs(jac))
+    # the prior rows' squares sum to w Σ_b (geometric distance)²
+    d = ident.geometric_distance(ident.from_log_cholesky(x.reshape(7, 10)), arm.inertial_parameters())
+    np.testing.assert_allclose(np.sum(r[70:] ** 2), 0.7 ** 2 * np.sum(d ** 2), rtol=1e-10)  # sqrt_w = 0.7
+
+
+def test_consistent_prior(arm):
+    truth = arm.inertial_parameters()
+    np.testing.assert_array_equal(ident.consistent_prior(truth), truth)  # consistent bodies are kept
+    rng = np.random.default_rng(0)
+    wrong = truth * (1.0 + 0.3 * rng.uniform(-1, 1, truth.size))
+    assert not ident.physical_consistency(arm, wrong).ok
+    fixed = ident.consistent_prior(wrong)
+    assert ident.physical_consistency(arm, fixed).ok
+    np.testing.assert_allclose(fixed[0::10], wrong[0::10], rtol=1e-14)  # masses and centres of mass kept
+    np.testing.assert_allclose(fixed[1::10], wrong[1::10], rtol=1e-12, atol=1e-15)
+    massless = truth.copy()
+    massless[30:40] = 0.0
+    ball = ident.consistent_prior(massless)[30:40]
+    assert np.isclose(ball[0], 1e-3 * np.min(truth[0::10])) and np.all(ball[1:4] == 0)
+
+
+def _check_consistent(model, f):
+    # mass > 0, pseudo-inertia positive definite, triangle inequality, for every body
+    assert f.consistency.ok, f.consistency.problems
+    assert np.all(f.pi[0::10] > 0)
+    assert np.all(np.linalg.eigvalsh(ident.pseudo_inertia(f.pi))[:, 0] > 0)
+    e = f.consistency.principal_moments
+    assert np.all(e[:, 0] + e[:, 1] >= e[:, 2])
+    assert f.method == "consistent" and f.unconstrained.method == "least-squares"
+
+
+def test_consistent_fit_recovers_noise_free_base_parameters(arm, arm_base):
+    t, q, v, a = _excitation(arm)
+    truth = arm.inertial_parameters()
+    prior = truth * (1.0 + 0.3 * np.random.default_rng(5).uniform(-1, 1, truth.size))  # a wrong, inconsistent start
+    f = ident.fit_consistent(arm, q, v, a, arm.rnea(q, v, a), base=arm_base, prior=prior)
+    _check_consistent(arm, f)
+    assert not f.unconstrained.consistency.ok  # the least-squares completion of this prior is not consistent
+    beta = arm_base.of(truth)
+    assert np.max(np.abs(f.beta - beta)) < 1e-8 * np.max(np.abs(beta))
+    np.testing.assert_allclose(f.beta, arm_base.of(f.pi), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ident.from_log_cholesky(f.theta), f.pi, rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize("sigma,seed", [(0.01, 11), (0.2, 12)])
+def test_consistent_fit_of_noisy_torques(arm, arm_base, sigma, seed):
+    t, q, v, a = _excitation(arm, n=800)
+    truth = arm.inertial_parameters()
+    beta = arm_base.of(truth)
+    rng = np.random.default_rng(seed)
+    prior = truth * (1.0 + 0.3 * rng.uniform(-1, 1, truth.size))
+    tau = arm.rnea(q, v, a) + rng.normal(scale=sigma, size=(t.size, arm.nv))
+    f = ident.fit_consistent(arm, q, v, a, tau, base=arm_base, prior=prior)
+    ls = f.unconstrained
+    _check_consistent(arm, f)
+    assert not ls.consistency.ok  # what the consistent fit is for
+    # within the stated confidence: χ² at 99.9 % in the least-squares covariance, every β within 5σ
+    chi2_999 = __import__("scipy.stats", fromlist=["chi2"]).chi2.ppf(0.999, arm_base.rank)
+    d = f.beta - beta
+    assert float(d @ np.linalg.solve(f.covariance, d)) < chi2_999
+    assert np.all(np.abs(d) <= f.confidence(5.0))
+    # its torque residual is no more than 3 % above the unconstrained one's
+    assert ls.residual_rms <= f.residual_rms < 1.03 * ls.residual_rms
+    np.testing.assert_allclose(f.moved_chi2, np.sum((arm_base.regressor(ident.stacked_regressor(arm, q, v, a)) @ (f.beta - ls.beta)) ** 2) / f.sigma ** 2, rtol=1e-9)
+    # the consistent π through treedyn's own RNEA equals Y π, and the URDF holds it
+    fitted = arm.with_inertial_parameters(f.pi)
+    y = ident.stacked_regressor(arm, q, v, a) @ f.pi
+    ref = fitted.rnea(q, v, a).reshape(-1)
+    assert np.max(np.abs(ref - y)) < 1e-10 * np.max(np.abs(ref))
+    back = td.Model.from_urdf(ident.urdf_with_parameters(arm, f.pi), strict=True)
+    np.testing.assert_allclose(back.inertial_parameters(), f.pi, rtol=0, atol=1e-12 * np.max(np.abs(f.pi)))
+
+
+def test_consistent_fit_with_massless_bodies():
+    # the MJCF humanoid: a floating torso, and multi-joint bodies that treedyn splits into massless ones
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = td.load("humanoid")
+    assert np.sum(model.inertial_parameters()[0::10] <= 0) > 0
+    rng = np.random.default_rng(30)
+    q = np.array([model.random_configuration(seed=s) for s in range(300)])
+    v, a = rng.normal(size=(2, 300, model.nv))
+    tau = model.rnea(q, v, a) + rng.normal(scale=0.05, size=(300, model.nv))
+    f = ident.fit_consistent(model, q, v, a, tau)
+    _check_consistent(model, f)
+    assert f.residual_rms < 1.03 * f.unconstrained.residual_rms
+
+
+def test_consistent_fit_errors(arm, arm_base):
+    t, q, v, a = _excitation(arm, n=50)
+    tau = arm.rnea(q, v, a)
+    with pytest.raises(ValueError, match="prior_weight"):
+        ident.fit_consistent(arm, q, v, a, tau, base=arm_base, prior_weight=0.0)
+    with pytest.raises(ValueError, match="'tau'"):
+        ident.fit_consistent(arm, q, v, a, tau[:, :3], base=arm_base)
+    with pytest.raises(ValueError, match="did not converge"):
+        ident.fit_consistent(arm, q, v, a, tau, base=arm_base, max_evaluations=2)

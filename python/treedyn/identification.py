@@ -16,18 +16,27 @@ least amount that gives β̂); :func:`physical_consistency` checks a π body by 
 positive-definite rotational inertia about the centre of mass, triangle inequality of its
 principal moments); :func:`urdf_with_parameters` writes a model's URDF with a π.
 
-Needs scipy (``scipy.linalg.qr`` with pivoting): ``pip install 'treedyn[identification]'``.
+With noisy torques the least-squares π is often not consistent (a light link's inertia cannot
+absorb the noise on its small base parameters). :func:`fit_consistent` fits only consistent
+bodies: each body's pseudo-inertia (:func:`pseudo_inertia`) in log-Cholesky coordinates
+(:func:`log_cholesky`, Rucker & Wensing, RA-L 2022), a nonlinear least squares
+(``scipy.optimize.least_squares``) with the geometric distance (:func:`geometric_distance`,
+Lee & Park) to the prior as the regulariser of the directions torques cannot see.
+
+Needs scipy (``scipy.linalg.qr`` with pivoting, ``scipy.optimize.least_squares``):
+``pip install 'treedyn[identification]'``.
 """
 
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from ._optional import require
+from ._progress import progress_callback as _progress_callback
 
 __all__ = [
     "BaseParameters",
@@ -37,6 +46,14 @@ __all__ = [
     "stacked_regressor",
     "base_parameters",
     "fit",
+    "ConsistentFit",
+    "fit_consistent",
+    "pseudo_inertia",
+    "parameters_from_pseudo_inertia",
+    "log_cholesky",
+    "from_log_cholesky",
+    "geometric_distance",
+    "consistent_prior",
     "physical_consistency",
     "fourier_excitation",
     "urdf_with_parameters",
@@ -213,6 +230,9 @@ class Fit:
     n_samples: int
     consistency: Consistency = field(repr=False)
 
+    #: which fit made it: "least-squares" (:func:`fit`) or "consistent" (:func:`fit_consistent`)
+    method: ClassVar[str] = "least-squares"
+
     def confidence(self, k: float = 3.0) -> np.ndarray:
         """Half-widths ``k · std`` of the intervals around β̂ (r,)."""
         return k * self.std
@@ -223,7 +243,16 @@ def fit(model, q, v, a, tau, base: BaseParameters | None = None, prior=None) -> 
     (N, nv). The model's armature is taken as known (``armature · a`` is taken off τ);
     joint friction and damping are not modelled. ``base`` defaults to
     ``base_parameters(model)``; ``prior`` (n,) to ``model.inertial_parameters()``.
+
+    The completed π need not be physically consistent (noise on the small base parameters can
+    give a light link a negative mass or an impossible inertia); :func:`fit_consistent` fits
+    only consistent bodies.
     """
+    return _least_squares(model, q, v, a, tau, base, prior)[0]
+
+
+def _least_squares(model, q, v, a, tau, base, prior):
+    """:func:`fit`, and the stacked regressor W (N·nv, n) and the torques y (N·nv,) it fitted."""
     q, v, a, tau = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, v, a, tau))
     n_s = q.shape[0]
     for name, x, width in (("v", v, model.nv), ("a", a, model.nv), ("tau", tau, model.nv)):
@@ -248,9 +277,430 @@ def fit(model, q, v, a, tau, base: BaseParameters | None = None, prior=None) -> 
     # the least change of the prior with B π = β̂: π = prior + B⁺ (β̂ − B prior)
     bm = base.matrix
     pi = prior + np.linalg.lstsq(bm, beta - bm @ prior, rcond=None)[0]
-    return Fit(base=base, beta=beta, covariance=cov, std=np.sqrt(np.maximum(np.diag(cov), 0.0)), pi=pi,
-               residual_rms=float(np.sqrt(np.mean((y - w @ pi) ** 2))), n_samples=n_s,
-               consistency=physical_consistency(model, pi))
+    f = Fit(base=base, beta=beta, covariance=cov, std=np.sqrt(np.maximum(np.diag(cov), 0.0)), pi=pi,
+            residual_rms=float(np.sqrt(np.mean((y - w @ pi) ** 2))), n_samples=n_s,
+            consistency=physical_consistency(model, pi))
+    return f, w, y
+
+
+# --- the physically consistent fit ---------------------------------------------------------------
+#
+# A body's parameters and its pseudo-inertia J = [[Σ, h], [hᵀ, m]] (Σ = ½ tr(I) 1 − I = ∫ r rᵀ dm
+# about the frame's origin) are one linear map apart; J ≻ 0 exactly when the body is physically
+# consistent. The log-Cholesky coordinates θ of J (Rucker & Wensing, RA-L 2022) reach every
+# J ≻ 0 and nothing else, so a nonlinear least squares over θ, without constraints, fits only
+# consistent bodies.
+
+# the entries of one body's π in J: π_k = Σ_ij _J_TO_PI[k, i, j] J_ij (and J from π, below)
+_J_TO_PI = np.zeros((10, 4, 4))
+_J_TO_PI[0, 3, 3] = 1.0
+for _k in range(3):
+    _J_TO_PI[1 + _k, _k, 3] = 1.0
+# I = tr(Σ) 1 − Σ, in the order I_xx, I_xy, I_yy, I_xz, I_yz, I_zz
+for _k, (_i, _j) in enumerate([(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)]):
+    if _i == _j:
+        for _l in range(3):
+            if _l != _i:
+                _J_TO_PI[4 + _k, _l, _l] = 1.0
+    else:
+        _J_TO_PI[4 + _k, _i, _j] = -1.0
+_IU = np.triu_indices(4)
+#: weights of the upper triangle's entries of a symmetric 4×4 matrix M, so that ‖w ∘ M[_IU]‖ = ‖M‖_F
+_IU_WEIGHT = np.where(_IU[0] == _IU[1], 1.0, np.sqrt(2.0))
+
+
+def _body_blocks(pi, name: str = "pi") -> np.ndarray:
+    pi = np.asarray(pi, dtype=float)
+    if pi.ndim != 1 or pi.size % 10 or not np.all(np.isfinite(pi)):
+        raise ValueError(f"argument '{name}' must be a vector of finite values, 10 per body, got shape {pi.shape}")
+    return pi.reshape(-1, 10)
+
+
+def pseudo_inertia(pi) -> np.ndarray:
+    """The pseudo-inertias (n_b, 4, 4) of π (10·n_b,): ``J = [[Σ, h], [hᵀ, m]]`` per body, with
+    ``Σ = ½ tr(I) 1 − I`` (= ∫ r rᵀ dm for a mass distribution), h = m c and I about the body
+    frame's origin. J is linear in π, and positive definite exactly when the body is physically
+    consistent: mass > 0, and principal moments about the centre of mass that are positive and
+    satisfy the triangle inequality strictly."""
+    p = _body_blocks(pi)
+    j = np.empty((p.shape[0], 4, 4))
+    m, h = p[:, 0], p[:, 1:4]
+    i_xx, i_xy, i_yy, i_xz, i_yz, i_zz = p[:, 4:10].T
+    half = 0.5 * (i_xx + i_yy + i_zz)
+    j[:, 0, 0], j[:, 1, 1], j[:, 2, 2] = half - i_xx, half - i_yy, half - i_zz
+    j[:, 0, 1] = j[:, 1, 0] = -i_xy
+    j[:, 0, 2] = j[:, 2, 0] = -i_xz
+    j[:, 1, 2] = j[:, 2, 1] = -i_yz
+    j[:, :3, 3] = j[:, 3, :3] = h
+    j[:, 3, 3] = m
+    return j
+
+
+def parameters_from_pseudo_inertia(j) -> np.ndarray:
+    """π (10·n_b,) of the pseudo-inertias ``j`` (n_b, 4, 4) (symmetric; the inverse of
+    :func:`pseudo_inertia`)."""
+    j = np.asarray(j, dtype=float)
+    if j.ndim != 3 or j.shape[1:] != (4, 4):
+        raise ValueError(f"argument 'j' has shape {j.shape}, expected (n_b, 4, 4)")
+    return np.einsum("kij,bij->bk", _J_TO_PI, j).reshape(-1)
+
+
+def log_cholesky(pi) -> np.ndarray:
+    """The log-Cholesky coordinates θ (n_b, 10) of the physically consistent π (10·n_b,):
+    ``θ = (α, d₁, d₂, d₃, s₁₂, s₂₃, s₁₃, t₁, t₂, t₃)`` with ``J = U Uᵀ``,
+    ``U = e^α [[e^d₁, s₁₂, s₁₃, t₁], [0, e^d₂, s₂₃, t₂], [0, 0, e^d₃, t₃], [0, 0, 0, 1]]``
+    (so m = e^{2α} and t is the centre of mass). Raises ValueError naming the first body
+    (0-based among the moving ones) whose pseudo-inertia is not positive definite."""
+    j = pseudo_inertia(pi)
+    # J = U Uᵀ with U upper triangular: the Cholesky factor of J with rows and columns reversed
+    rev = j[:, ::-1, ::-1]
+    ok = np.all(np.linalg.eigvalsh(rev) > 0.0, axis=1)
+    if not np.all(ok):
+        b = int(np.argmin(ok))
+        raise ValueError(f"body {b}: the pseudo-inertia is not positive definite (not physically consistent): "
+                         "no log-Cholesky coordinates")
+    u = np.linalg.cholesky(rev)[:, ::-1, ::-1]
+    scale = u[:, 3, 3]
+    theta = np.empty((j.shape[0], 10))
+    theta[:, 0] = np.log(scale)
+    theta[:, 1:4] = np.log(np.diagonal(u, axis1=1, axis2=2)[:, :3] / scale[:, None])
+    theta[:, 4] = u[:, 0, 1] / scale
+    theta[:, 5] = u[:, 1, 2] / scale
+    theta[:, 6] = u[:, 0, 2] / scale
+    theta[:, 7:10] = u[:, :3, 3] / scale[:, None]
+    return theta
+
+
+def from_log_cholesky(theta, jacobian: bool = False):
+    """π (10·n_b,) of log-Cholesky coordinates θ (n_b, 10) (see :func:`log_cholesky`): a
+    physically consistent body for every finite θ. With ``jacobian``, also ∂π_b/∂θ_b
+    (n_b, 10, 10), body by body (π_b depends on θ_b alone): ``dJ = dU Uᵀ + U dUᵀ``, with
+    ∂U/∂α = U, ∂U/∂d_i = e^{α+d_i} E_ii and ∂U/∂(s or t) = e^α E (at its entry)."""
+    theta = np.asarray(theta, dtype=float)
+    if theta.ndim != 2 or theta.shape[1] != 10 or not np.all(np.isfinite(theta)):
+        raise ValueError(f"argument 'theta' must be (n_b, 10) finite values, got shape {theta.shape}")
+    nb = theta.shape[0]
+    ea = np.exp(theta[:, 0])
+    u = np.zeros((nb, 4, 4))
+    du = np.zeros((nb, 10, 4, 4))
+    for k in range(3):
+        u[:, k, k] = ea * np.exp(theta[:, 1 + k])
+        du[:, 1 + k, k, k] = u[:, k, k]
+    for k, (i, jj) in enumerate([(0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (2, 3)]):
+        u[:, i, jj] = ea * theta[:, 4 + k]
+        du[:, 4 + k, i, jj] = ea
+    u[:, 3, 3] = ea
+    du[:, 0] = u
+    j = u @ np.swapaxes(u, 1, 2)
+    pi = parameters_from_pseudo_inertia(j)
+    if not jacobian:
+        return pi
+    dj = du @ np.swapaxes(u, 1, 2)[:, None]
+    dj = dj + np.swapaxes(dj, 2, 3)
+    dpi = np.einsum("kij,bnij->bkn", _J_TO_PI, dj)
+    return pi, dpi
+
+
+def _sym_log(s):
+    """log S of symmetric positive definite S (n_b, 4, 4) and the pieces of its derivative:
+    ``S = V diag(l) Vᵀ``; the divided differences G of log (``D log(S)[E] = V (G ∘ Vᵀ E V) Vᵀ``,
+    Daleckii–Krein)."""
+    l, vec = np.linalg.eigh(s)
+    ll = np.log(l)
+    logs = (vec * ll[:, None, :]) @ np.swapaxes(vec, 1, 2)
+    li, lj = l[:, :, None], l[:, None, :]
+    x = (li - lj) / lj
+    close = np.abs(x) < 1e-6
+    diff = np.where(close, 1.0, li - lj)
+    g = np.where(close, 2.0 / (li + lj), np.log1p(np.where(close, 0.0, x)) / diff)
+    return logs, vec, g
+
+
+def geometric_distance(pi, pi0) -> np.ndarray:
+    """The affine-invariant (Riemannian) distance of each body's pseudo-inertia from another's
+    (n_b,): ``‖log(J₀^{-½} J J₀^{-½})‖_F`` (Lee & Park's geometric distance between rigid
+    bodies: the same in every body frame and every unit of length or mass); π and π₀ (10·n_b,)
+    both physically consistent."""
+    j, j0 = pseudo_inertia(pi), pseudo_inertia(pi0)
+    if j.shape != j0.shape:
+        raise ValueError(f"arguments 'pi' and 'pi0' differ in length ({j.shape[0] * 10} and {j0.shape[0] * 10})")
+    for name, x in (("pi", j), ("pi0", j0)):
+        bad = np.linalg.eigvalsh(x)[:, 0] <= 0.0
+        if np.any(bad):
+            raise ValueError(f"argument '{name}': body {int(np.argmax(bad))} is not physically consistent")
+    l0inv = np.linalg.inv(np.linalg.cholesky(j0))
+    logs, _, _ = _sym_log(l0inv @ j @ np.swapaxes(l0inv, 1, 2))
+    return np.linalg.norm(logs, axis=(1, 2))
+
+
+#: a body's second moments about its centre of mass (the eigenvalues of Σ_c) are floored at this
+#: fraction of its largest by :func:`consistent_prior`
+PRIOR_MOMENT_FLOOR = 1e-2
+
+
+def consistent_prior(pi) -> np.ndarray:
+    """π (10·n_b,) with each body that is not physically consistent replaced by a near one that is
+    (the prior of :func:`fit_consistent`; consistent bodies are kept as they are):
+
+    - mass > 0: the same mass and centre of mass, and the second moments about the centre of
+      mass along its principal axes (the eigenvalues of ``Σ_c = ½ tr(I_c) 1 − I_c``) floored at
+      :data:`PRIOR_MOMENT_FLOOR` of the largest (a body whose moments are all ≤ 0 gets a ball of
+      1 cm radius of gyration): the principal moments then satisfy the triangle inequality;
+    - mass ≤ 0 (a massless link): a small ball at the frame's origin, 10⁻³ of the lightest
+      massive body's mass (10⁻³ kg if none) and 1 cm radius of gyration.
+    """
+    p = _body_blocks(pi).copy()
+    masses = p[:, 0]
+    light = float(np.min(masses[masses > 0])) if np.any(masses > 0) else 1.0
+    j = pseudo_inertia(p.reshape(-1))
+    for b in range(p.shape[0]):
+        if np.linalg.eigvalsh(j[b])[0] > 0.0:
+            continue
+        m = masses[b]
+        if m > 0:
+            c = p[b, 1:4] / m
+            sig_c = j[b, :3, :3] - m * np.outer(c, c)
+            l, vec = np.linalg.eigh(sig_c)
+            top = float(l[-1])
+            l = np.maximum(l, PRIOR_MOMENT_FLOOR * top) if top > 0 else np.full(3, m * 1e-4)
+            sig_c = (vec * l) @ vec.T
+        else:
+            m, c, sig_c = 1e-3 * light, np.zeros(3), 1e-3 * light * 1e-4 / 2.0 * np.eye(3)
+        j[b, :3, :3] = sig_c + m * np.outer(c, c)
+        j[b, :3, 3] = j[b, 3, :3] = m * c
+        j[b, 3, 3] = m
+        p[b] = parameters_from_pseudo_inertia(j[b: b + 1])
+    return p.reshape(-1)
+
+
+def _projected(j, floor):
+    """The nearest (Frobenius) pseudo-inertias with eigenvalues at least ``floor`` (n_b,)."""
+    l, vec = np.linalg.eigh(j)
+    l = np.maximum(l, floor[:, None])
+    return (vec * l[:, None, :]) @ np.swapaxes(vec, 1, 2)
+
+
+def _objective(x, rw, c, sigma, l0inv, sqrt_w):
+    """The residuals of :func:`fit_consistent` at θ = x (10·n_b,) and their Jacobian: the data
+    rows ``(R π(θ) − Qᵀ y) / σ`` (R (n, n) = ``rw``, Qᵀ y = ``c``), then per body the prior's
+    ``√w · log(L₀⁻¹ J L₀⁻ᵀ)`` upper triangle (off-diagonal entries × √2, so that their squares
+    sum to ‖log‖²_F; ``l0inv`` (n_b, 4, 4) = L₀⁻¹). (inf, None) where J is numerically singular."""
+    n = rw.shape[1]
+    nb = n // 10
+    l0inv_t = np.swapaxes(l0inv, 1, 2)
+    r_blocks = rw.reshape(n, nb, 10)
+    th = x.reshape(nb, 10)
+    pi, dpi = from_log_cholesky(th, jacobian=True)
+    r_data = (rw @ pi - c) / sigma
+    jac_data = np.einsum("nbk,bkl->nbl", r_blocks, dpi).reshape(n, n) / sigma
+    s = l0inv @ pseudo_inertia(pi) @ l0inv_t
+    l_s = np.linalg.eigvalsh(s) if np.all(np.isfinite(s)) else None
+    if l_s is None or np.any(l_s[:, 0] <= 1e-14 * l_s[:, 3]) or not np.all(np.isfinite(r_data)):
+        # a trial step to a J that rounding cannot tell from singular (or an overflow): an
+        # infinite residual, which the solver answers with a shorter step
+        return np.full(n + 10 * nb, np.inf), None
+    logs, vec, g = _sym_log(s)
+    r_prior = sqrt_w * (logs[:, _IU[0], _IU[1]] * _IU_WEIGHT).reshape(-1)
+    # ∂J/∂θ_k = pseudo_inertia(∂π/∂θ_k) (J is linear in π), then ∂ log S by Daleckii–Krein
+    dj = pseudo_inertia(np.swapaxes(dpi, 1, 2).reshape(-1)).reshape(nb, 10, 4, 4)
+    ds = l0inv[:, None] @ dj @ l0inv_t[:, None]
+    vt = np.swapaxes(vec, 1, 2)[:, None]
+    dlog = vec[:, None] @ (g[:, None] * (vt @ ds @ vec[:, None])) @ vt
+    blocks = sqrt_w * (dlog[:, :, _IU[0], _IU[1]] * _IU_WEIGHT)  # (nb, 10 θ, 10 entries)
+    jac_prior = np.zeros((nb, 10, nb, 10))
+    jac_prior[np.arange(nb), :, np.arange(nb), :] = np.swapaxes(blocks, 1, 2)
+    return np.concatenate([r_data, r_prior]), np.vstack([jac_data, jac_prior.reshape(nb * 10, n)])
+
+
+@dataclass
+class ConsistentFit(Fit):
+    """A physically consistent fit (:func:`fit_consistent`): every field of :class:`Fit`, with
+    ``pi`` the consistent parameters, ``beta = B pi`` their base parameters and ``residual_rms``
+    their torque residual; ``covariance`` and ``std`` are the least-squares fit's (the
+    consistent set is convex and holds the truth when the model is right, so the consistent β,
+    a projection of β̂ onto it in that covariance's metric, is no farther from the truth in it
+    than β̂; the prior's pull, small, aside).
+
+    Attributes:
+        unconstrained: the least-squares :class:`Fit` it started from.
+        theta: the log-Cholesky coordinates of ``pi`` (n_b, 10) (:func:`log_cholesky`).
+        prior: the prior π₀ (n,) it was pulled toward (bodies that were not consistent projected).
+        prior_weight: w, the weight of the prior (see :func:`fit_consistent`).
+        sigma: σ (N·m or N), the torque noise the data term is divided by.
+        moved_chi2: ``‖W_b (β − β̂)‖² / σ²``, how far β moved from the least-squares β̂ in its
+            covariance's metric (the growth of the squared torque residual, in units of σ²).
+        moved_std: ``max |β − β̂| / std``, the largest move of one base parameter in standard
+            deviations.
+        prior_distance: :func:`geometric_distance` of each body from the prior (n_b,).
+        evaluations: residual evaluations of the solver (both starts).
+        start: the start whose solution was kept, ``"prior"`` or ``"least-squares"``.
+        message: the solver's (scipy.optimize.least_squares) reason for stopping.
+    """
+
+    unconstrained: Fit
+    theta: np.ndarray
+    prior: np.ndarray
+    prior_weight: float
+    sigma: float
+    moved_chi2: float
+    moved_std: float
+    prior_distance: np.ndarray
+    evaluations: int
+    start: str
+    message: str
+
+    method: ClassVar[str] = "consistent"
+
+
+_SOLVER = dict(method="dogbox", x_scale=1.0, ftol=1e-12, xtol=1e-12, gtol=1e-10)
+_STAGE_FACTOR = 100.0
+_NOISE_FLOOR = 1e-7
+_START_FLOOR = 0.1
+
+
+def fit_consistent(model, q, v, a, tau, base: BaseParameters | None = None, prior=None, prior_weight: float = 1.0,
+                   max_evaluations: int = 1000, progress=None) -> ConsistentFit:
+    """A physically consistent fit of the full parameters π (n,) from N samples: q (N, nq), v, a
+    and τ (N, nv) (armature, ``base`` and ``prior`` as in :func:`fit`). Returns a
+    :class:`ConsistentFit` whose ``pi`` passes :func:`physical_consistency` and can be written
+    by :func:`urdf_with_parameters`.
+
+    Every body's π is written in log-Cholesky coordinates θ (:func:`from_log_cholesky`), which
+    give only physically consistent bodies, and θ (n_b, 10) minimises, without constraints
+    (``scipy.optimize.least_squares``, dogleg trust region, the analytic Jacobian)
+
+        ‖τ − armature·a − W π(θ)‖² / σ²  +  w Σ_b ‖log(J₀_b^{-½} J_b(θ) J₀_b^{-½})‖²_F
+
+    - The data term is in units of the noise: σ is the least-squares fit's residual standard
+      deviation (at least 10⁻⁷ of the torques' RMS, for noise-free data, where the prior then
+      moves the base parameters by ~10⁻¹¹ of the largest).
+    - The prior term is the squared geometric distance (:func:`geometric_distance`) of each body
+      from the prior's (``prior``, by default the model's parameters, made consistent by
+      :func:`consistent_prior` where they are not). It fixes the directions that torques cannot
+      see, where it alone acts, and is small next to N·nv data terms elsewhere.
+      ``prior_weight`` w = 1 (default) is a Gaussian prior of unit standard deviation on each
+      entry of that logarithm, counted like one torque sample's noise: the prior is believed
+      to within about a factor e in every mass and second moment, which matters only where the
+      data say little.
+    - The solve runs σ down from the torques' RMS by factors of 100 (each stage from the last
+      one's solution), from two starts: the prior, and the least-squares π (β̂ completed by the
+      least change of the prior in the prior term's metric, each body's pseudo-inertia
+      projected onto the positive definite ones, its eigenvalues floored at 0.1 of the prior
+      body's smallest); the lower objective is kept.
+
+    ``max_evaluations``: the limit of residual evaluations from one start; ``progress`` as in
+    :func:`treedyn.simulate` (a bar of the evaluations, shown when the fit lasts over a second).
+
+    Raises ValueError on arrays of the wrong shape (naming the argument), a weight that is not
+    positive, or a solver that stopped without converging from either start.
+    """
+    optimize = require("scipy.optimize", extra="identification", purpose="treedyn.identification.fit_consistent")
+    if not (prior_weight > 0.0 and np.isfinite(prior_weight)):
+        raise ValueError(f"argument 'prior_weight' must be a finite number > 0, got {prior_weight}")
+    if max_evaluations < 1:
+        raise ValueError(f"argument 'max_evaluations' must be at least 1, got {max_evaluations}")
+    ls, w, y = _least_squares(model, q, v, a, tau, base, prior)
+    base = ls.base
+    prior = model.inertial_parameters() if prior is None else np.asarray(prior, dtype=float)
+    n = prior.size
+    nb = n // 10
+    # the data term through the QR of W: ‖W π − y‖² = ‖R π − Qᵀ y‖² + const
+    qw, rw = np.linalg.qr(w, mode="reduced")
+    c = qw.T @ y
+    dof = w.shape[0] - base.rank
+    sigma_ls = float(np.sqrt(max(np.sum((y - base.regressor(w) @ ls.beta) ** 2), 0.0) / dof))
+    sigma = max(sigma_ls, _NOISE_FLOOR * float(np.sqrt(np.mean(y ** 2))), 1e-300)
+    # the prior, made consistent where it is not
+    prior = consistent_prior(prior)
+    j0 = pseudo_inertia(prior)
+    l0 = np.linalg.eigvalsh(j0)
+    l0inv = np.linalg.inv(np.linalg.cholesky(j0))
+    l0inv_t = np.swapaxes(l0inv, 1, 2)
+    # the start: the least-squares β̂ completed into a π by the least change of the prior in the
+    # prior term's metric at π₀ (‖M (π − π₀)‖, M the linear map π ↦ L₀⁻¹ J(π) L₀⁻ᵀ's entries:
+    # each body changed in proportion to its own size, not in raw units), then each body's
+    # pseudo-inertia projected onto the positive definite ones
+    unit = pseudo_inertia(np.eye(10).reshape(-1))  # (10, 4, 4): J of each unit π_b
+    m_blocks = (l0inv[:, None] @ unit[None] @ l0inv_t[:, None])[:, :, _IU[0], _IU[1]] * _IU_WEIGHT  # (nb, k, entry)
+    m_inv = np.linalg.inv(np.swapaxes(m_blocks, 1, 2))  # (nb, 10, 10): entries -> π_b
+    m_inv_full = np.zeros((n, n))
+    for b in range(nb):
+        m_inv_full[10 * b: 10 * b + 10, 10 * b: 10 * b + 10] = m_inv[b]
+    bm = base.matrix
+    start = prior + m_inv_full @ np.linalg.lstsq(bm @ m_inv_full, ls.beta - bm @ prior, rcond=None)[0]
+    theta0 = log_cholesky(parameters_from_pseudo_inertia(_projected(pseudo_inertia(start), _START_FLOOR * l0[:, 0])))
+    sqrt_w = np.sqrt(prior_weight)
+    cache: dict[str, Any] = {}
+    callback, close_bar = _progress_callback(progress, max_evaluations, "fitting", "evaluation")
+
+    def evaluate(x):
+        key = (x.tobytes(), cache["sigma"])
+        if cache.get("key") == key:
+            return cache["r"], cache["jac"]
+        r, jac = _objective(x, rw, c, cache["sigma"], l0inv, sqrt_w)
+        if jac is None:
+            return r, None
+        cache.update(key=key, r=r, jac=jac)
+        cache["evaluations"] = cache.get("evaluations", 0) + 1
+        if callback is not None:
+            callback(cache["evaluations"] / max_evaluations)
+        return r, jac
+
+    # continuation in σ: from the torques' RMS (data and prior about balanced) down to σ by
+    # factors of 100, each stage from the last one's solution (a direct start at a small σ leaves
+    # the trust region crawling along the data term's steep valley)
+    rms_y = float(np.sqrt(np.mean(y ** 2)))
+    stages = [sigma]
+    while stages[-1] * _STAGE_FACTOR < max(sigma, rms_y):
+        stages.append(stages[-1] * _STAGE_FACTOR)
+    total = 0
+
+    def solve(x, budget):
+        nonlocal total
+        sol, used = None, 0
+        for sig in stages[::-1]:
+            cache["sigma"] = sig
+            sol = optimize.least_squares(lambda x: evaluate(x)[0], x, jac=lambda x: evaluate(x)[1],
+                                         **_SOLVER, max_nfev=max(1, budget - used))
+            used += sol.nfev
+            x = sol.x
+            if sol.status <= 0:
+                break
+        total += used
+        return sol
+
+    # two starts, the lower objective kept: the prior itself, then the projected least-squares
+    # solution with at most 3× the evaluations the first took (from the second the trust region
+    # can zig-zag for long: 1000 evaluations without converging on the MJCF humanoid, where the
+    # prior's start took 21; where both converged they met at the same minimum)
+    try:
+        first = solve(log_cholesky(prior).reshape(-1), max_evaluations)
+        sols = [first, solve(theta0.reshape(-1), min(max_evaluations, 3 * total + 30))]
+    finally:
+        if callback is not None:
+            callback(1.0)
+        close_bar()
+    good = [s for s in sols if s.status > 0]
+    if not good:
+        raise ValueError(f"the consistent fit did not converge in {total} evaluations ({sols[-1].message}); "
+                         "raise 'max_evaluations'")
+    sol = min(good, key=lambda s: s.cost)
+    x = sol.x
+    start_used = "prior" if sol is sols[0] else "least-squares"
+    theta = x.reshape(nb, 10)
+    pi = from_log_cholesky(theta)
+    beta = base.of(pi)
+    d = beta - ls.beta
+    wb = base.regressor(w)
+    moved = float(np.sum((wb @ d) ** 2)) / sigma ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        moved_std = float(np.max(np.where(ls.std > 0, np.abs(d) / ls.std, 0.0), initial=0.0))
+    return ConsistentFit(base=base, beta=beta, covariance=ls.covariance, std=ls.std, pi=pi,
+                         residual_rms=float(np.sqrt(np.mean((y - w @ pi) ** 2))), n_samples=ls.n_samples,
+                         consistency=physical_consistency(model, pi), unconstrained=ls, theta=theta, prior=prior,
+                         prior_weight=float(prior_weight), sigma=sigma, moved_chi2=moved, moved_std=moved_std,
+                         prior_distance=geometric_distance(pi, prior), evaluations=int(total), start=start_used,
+                         message=str(sol.message))
 
 
 _ONE_COORDINATE = {"revolute", "continuous", "prismatic", "hinge", "slide"}
