@@ -10,6 +10,8 @@
 3. Fit the base parameters by least squares from a wrong starting model (every parameter off by up
    to 30 %), print them beside the true ones with their 3σ intervals, and check the completed
    parameters for physical consistency.
+4. Fit again with every body kept physically consistent (identification.fit_consistent), print
+   its base parameters beside the least-squares ones, and compare the two fits' torque residuals.
 """
 
 from __future__ import annotations
@@ -67,6 +69,23 @@ def main() -> None:
     print("completed parameters physically consistent" if ok.ok else
           "completed parameters not physically consistent (torques fix only the base parameters, and the noise on the "
           "small ones is larger than what the light links' inertias allow):\n  " + "\n  ".join(ok.problems))
+
+    # the consistent fit: every body a possible mass distribution, the starting model as the prior
+    t0 = time.perf_counter()
+    cfit = ident.fit_consistent(start, q, v, a, tau, base=base)
+    print(f"\nconsistent fit in {time.perf_counter() - t0:.2f} s ({cfit.evaluations} evaluations): torque residual RMS "
+          f"{cfit.residual_rms:.4f} N·m, {100 * (cfit.residual_rms / fit.residual_rms - 1):+.3f} % of the least squares'")
+    c_inside = np.abs(cfit.beta - beta_true) <= fit.confidence(3.0)
+    print(f"base parameters (true, least squares, consistent; the 3σ of the least squares):")
+    for k in np.argsort(-np.abs(beta_true)):
+        name = base.names[k]
+        name = name if len(name) <= 60 else name[:57] + "..."
+        print(f"  {beta_true[k]:+11.5f}  {fit.beta[k]:+11.5f}  {cfit.beta[k]:+11.5f} ± {fit.confidence(3.0)[k]:.5f}"
+              f"{'' if c_inside[k] else '  (outside)'}  {name}")
+    print(f"consistent: {int(c_inside.sum())} of {base.rank} within 3σ, largest error "
+          f"{np.max(np.abs(cfit.beta - beta_true)):.2e}; moved from the least squares by chi2 {cfit.moved_chi2:.3g}")
+    print("consistent parameters physically consistent" if cfit.consistency.ok else
+          "consistent parameters not consistent:\n  " + "\n  ".join(cfit.consistency.problems))
 
 if __name__ == "__main__":
     main()

@@ -211,6 +211,7 @@ def test_example_runs():
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     assert "base parameters" in out.stdout and "recovered" in out.stdout
+    assert "consistent fit" in out.stdout and "consistent parameters physically consistent" in out.stdout
 
 
 def test_cli_identify(tmp_path, arm):
@@ -225,14 +226,21 @@ def test_cli_identify(tmp_path, arm):
     r = subprocess.run([sys.executable, "-m", "treedyn.cli", "identify", "arm7", str(data), "--out", str(out_npz), "--urdf", str(out_urdf)],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr + r.stdout
+    assert "fit: consistent" in r.stdout and "least squares'" in r.stdout and "moved from the least-squares fit" in r.stdout
     res = np.load(out_npz)
+    assert str(res["fit"]) == "consistent" and bool(res["consistent"])
+    assert res["pi_least_squares"].shape == res["pi"].shape and float(res["residual_rms"]) < 1.03 * float(res["residual_rms_least_squares"])
     base = ident.base_parameters(arm)
     beta = base.of(arm.inertial_parameters())
     assert res["beta"].shape == beta.shape
     # with differentiated v and a the fit is biased by the differences' error: within 3 % of the largest
     assert np.max(np.abs(res["beta"] - beta)) < 3e-2 * np.max(np.abs(beta))
-    back = td.Model.from_urdf(str(out_urdf))
+    back = td.Model.from_urdf(str(out_urdf), strict=True)
     np.testing.assert_allclose(back.inertial_parameters(), res["pi"], rtol=0, atol=1e-12 * np.max(np.abs(res["pi"])))
+    # the URDF simulates: 1 s falling from the excitation's start, finite, and its energy kept by RK4
+    traj = td.simulate(back, q[0], np.zeros(back.nv), t_span=(0.0, 1.0), dt=1e-3, integrator="rk4")
+    e = traj.kinetic_energy + traj.potential_energy
+    assert np.all(np.isfinite(traj.q)) and np.max(np.abs(e - e[0])) < 1e-6 * max(1.0, np.max(np.abs(e)))
     # v and a given: used as they are
     np.savez(data, t=t, q=q, v=v, a=a, tau=arm.rnea(q, v, a))
     r = subprocess.run([sys.executable, "-m", "treedyn.cli", "identify", "arm7", str(data), "--out", str(out_npz), "--no-urdf"],
@@ -356,7 +364,9 @@ def test_consistent_fit_recovers_noise_free_base_parameters(arm, arm_base):
     t, q, v, a = _excitation(arm)
     truth = arm.inertial_parameters()
     prior = truth * (1.0 + 0.3 * np.random.default_rng(5).uniform(-1, 1, truth.size))  # a wrong, inconsistent start
-    f = ident.fit_consistent(arm, q, v, a, arm.rnea(q, v, a), base=arm_base, prior=prior)
+    seen = []
+    f = ident.fit_consistent(arm, q, v, a, arm.rnea(q, v, a), base=arm_base, prior=prior, progress=seen.append)
+    assert seen[-1] == 1.0 and all(0 <= x <= 1 for x in seen) and len(seen) > 2  # progress=callable(fraction)
     _check_consistent(arm, f)
     assert not f.unconstrained.consistency.ok  # the least-squares completion of this prior is not consistent
     beta = arm_base.of(truth)
@@ -420,3 +430,37 @@ def test_consistent_fit_errors(arm, arm_base):
         ident.fit_consistent(arm, q, v, a, tau[:, :3], base=arm_base)
     with pytest.raises(ValueError, match="did not converge"):
         ident.fit_consistent(arm, q, v, a, tau, base=arm_base, max_evaluations=2)
+
+
+def test_cli_identify_fit_choice_and_errors(tmp_path, arm):
+    # noisy torques of the example's excitation: the least-squares parameters are not consistent there
+    t = np.linspace(0.0, 20.0, 2001)
+    q, v, a = ident.fourier_excitation(arm, t, harmonics=5, base_frequency=0.1, amplitude=1.0, seed=0)
+    tau = arm.rnea(q, v, a) + np.random.default_rng(0).normal(scale=0.05, size=q.shape)
+    data = tmp_path / "run.npz"
+    np.savez(data, t=t, q=q, v=v, a=a, tau=tau)
+    cmd = [sys.executable, "-m", "treedyn.cli", "identify", "arm7", str(data), "--no-progress"]
+    out_npz, out_urdf = tmp_path / "ls.npz", tmp_path / "ls.urdf"
+    r = subprocess.run(cmd + ["--fit", "least-squares", "--out", str(out_npz), "--urdf", str(out_urdf)],
+                       capture_output=True, text=True, timeout=300)
+    # the parameters are written, no URDF (none can hold them), exit 1 (not bad input), the reason named
+    assert r.returncode == 1, r.stderr + r.stdout
+    assert "no URDF written" in r.stderr and "not physically consistent" in r.stderr and "body 'link" in r.stderr
+    assert out_npz.exists() and not out_urdf.exists()
+    res = np.load(out_npz)
+    assert str(res["fit"]) == "least-squares" and not bool(res["consistent"]) and "pi_least_squares" not in res
+    # the default (consistent) fit of the same data writes a URDF that loads strictly
+    r = subprocess.run(cmd + ["--out", str(tmp_path / "c.npz"), "--urdf", str(tmp_path / "c.urdf")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr + r.stdout
+    assert "(whose parameters are not physically consistent)" in r.stdout
+    back = td.Model.from_urdf(str(tmp_path / "c.urdf"), strict=True)
+    assert ident.physical_consistency(back, back.inertial_parameters()).ok
+    # bad input: exit 2 and the problem named
+    r = subprocess.run(cmd + ["--prior-weight", "0"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2 and "--prior-weight" in r.stderr
+    mj = tmp_path / "one.xml"
+    mj.write_text('<mujoco><worldbody><body><joint type="hinge"/><inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>'
+                  '</body></worldbody></mujoco>')
+    r = subprocess.run([sys.executable, "-m", "treedyn.cli", "identify", str(mj), str(data)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2 and "not read from URDF" in r.stderr and "--no-urdf" in r.stderr

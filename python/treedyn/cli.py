@@ -302,6 +302,9 @@ def cmd_identify(args) -> int:
     from .simulation import read_arrays
 
     model = _load(args)
+    if not args.no_urdf and model.urdf_xml is None:
+        raise ValueError(f"'{args.model}' was not read from URDF: a URDF with the fitted parameters can only be "
+                         "written for a URDF model (pass --no-urdf for the parameters alone)")
     arr = read_arrays(args.data)
     for key in ("t", "q", "tau"):
         if key not in arr:
@@ -315,14 +318,37 @@ def cmd_identify(args) -> int:
         how = "v and a differentiated from q (first and last two samples left out)"
         keep = slice(2, -2) if len(t) > 8 else slice(None)
     base = ident.base_parameters(model, seed=args.seed)
-    fit = ident.fit(model, q[keep], v[keep], a[keep], tau[keep], base=base)
+    if args.fit == "consistent":
+        progress, done = _progress(args, "fitting", "evaluation")
+        try:
+            fit = ident.fit_consistent(model, q[keep], v[keep], a[keep], tau[keep], base=base,
+                                       prior_weight=args.prior_weight, progress=progress)
+        finally:
+            done()
+        ls = fit.unconstrained
+    else:
+        fit = ls = ident.fit(model, q[keep], v[keep], a[keep], tau[keep], base=base)
     stem = os.path.splitext(args.data)[0]
     out = args.out or stem + "_identified.npz"
+    extra = {}
+    if fit is not ls:
+        extra = dict(pi_least_squares=ls.pi, beta_least_squares=ls.beta, residual_rms_least_squares=ls.residual_rms,
+                     moved_chi2=fit.moved_chi2, moved_std=fit.moved_std, prior_distance=fit.prior_distance,
+                     prior_weight=fit.prior_weight, theta=fit.theta)
     np.savez(out, pi=fit.pi, beta=fit.beta, beta_std=fit.std, base_names=np.array(base.names),
              base_matrix=base.matrix, independent=base.independent, parameter_names=np.array(ident.parameter_names(model)),
-             prior=model.inertial_parameters(), residual_rms=fit.residual_rms)
+             prior=model.inertial_parameters(), residual_rms=fit.residual_rms, fit=fit.method,
+             consistent=fit.consistency.ok, **extra)
     print(f"{model.name}: {fit.n_samples} samples ({how}), {base.rank} base parameters of {fit.pi.size}")
-    print(f"  torque residual RMS {fit.residual_rms:.6g}; wrote {out}")
+    if fit is ls:
+        print(f"  fit: least squares of the base parameters; torque residual RMS {fit.residual_rms:.6g}; wrote {out}")
+    else:
+        grow = 100.0 * (fit.residual_rms / ls.residual_rms - 1.0) if ls.residual_rms > 0 else 0.0
+        print(f"  fit: consistent (log-Cholesky, prior weight {fit.prior_weight:g}); torque residual RMS "
+              f"{fit.residual_rms:.6g}, {grow:+.3g} % of the least squares' {ls.residual_rms:.6g} (whose parameters are "
+              f"{'' if ls.consistency.ok else 'not '}physically consistent)")
+        print(f"  moved from the least-squares fit by chi2 {fit.moved_chi2:.3g} (the growth of the squared torque "
+              f"residual in noise variances), at most {fit.moved_std:.3g} sigma on one base parameter; wrote {out}")
     order = np.argsort(-np.abs(fit.beta))
     for k in order[: args.show]:
         print(f"  {fit.beta[k]:+.6g} ± {fit.confidence(3.0)[k]:.2g}  {base.names[k][:90]}")
@@ -333,10 +359,11 @@ def cmd_identify(args) -> int:
     if args.no_urdf:
         return 0
     urdf = args.urdf or stem + "_identified.urdf"
-    if model.urdf_xml is None:
-        print("treedyn identify: error: no URDF written: the model was not read from URDF", file=sys.stderr)
-        return 2
-    text = ident.urdf_with_parameters(model, fit.pi)  # (a ValueError names the body that a URDF cannot hold)
+    if not fit.consistency.ok:
+        print(f"treedyn identify: no URDF written: the least-squares parameters are not physically consistent "
+              f"(--fit consistent fits only consistent ones); the parameters are in {out}", file=sys.stderr)
+        return 1
+    text = ident.urdf_with_parameters(model, fit.pi)
     with open(urdf, "w") as f:
         f.write(text)
     print(f"  wrote {urdf}")
@@ -477,9 +504,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "identify",
         help="fit inertial parameters to measured torques (npz with t, q, tau)",
-        description="Least-squares fit of the base inertial parameters to the torques of a run (npz with t (N,), "
-        "q (N, nq), tau (N, nv); v and a (N, nv) are differentiated from q when absent), completed into full "
-        "parameters from the model's own; writes them (npz) and the model's URDF with them.",
+        description="Fit the inertial parameters to the torques of a run (npz with t (N,), q (N, nq), tau (N, nv); "
+        "v and a (N, nv) are differentiated from q when absent): by default a physically consistent fit of the "
+        "full parameters (treedyn.identification.fit_consistent), or the least-squares fit of the base parameters "
+        "completed from the model's own; writes them (npz) and the model's URDF with them. Exit 2 for bad input, "
+        "1 when --fit least-squares gives parameters that no URDF can hold.",
     )
     add_model_args(p)
     p.add_argument("data", help="an .npz file with arrays t, q, tau (and optionally v, a)")
@@ -488,6 +517,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-urdf", action="store_true", help="write the parameters only")
     p.add_argument("--show", type=int, default=12, help="base parameters printed (default 12, largest first)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random states that find the base parameters")
+    p.add_argument("--fit", choices=["consistent", "least-squares"], default="consistent",
+                   help="consistent: every body physically consistent, pulled toward the model's parameters where the "
+                        "torques say nothing (default); least-squares: the base parameters by least squares")
+    p.add_argument("--prior-weight", type=_positive, default=1.0,
+                   help="--fit consistent: weight of the model's parameters as the prior (default 1)")
+    add_progress_args(p)
     p.set_defaults(func=cmd_identify)
     return parser
 
