@@ -10,6 +10,12 @@ Steps (all outputs under bench/, none of them committed except results.md):
 
 Usage: python benches/report.py [--skip-build] [--skip-run] [--repeats R] [--min-ms MS]
 (run it with the venv's Python: it is also the Python whose `pin` wheel build.sh compiles against).
+
+Some rows only: `--only MODEL,... [--algs KEY,...] [--baseline DIR]` times those models (treedyn:
+those algorithms; Pinocchio's program has no algorithm filter and times all of the models' rows),
+with `--baseline` also the treedyn binaries of another build (DIR/rust-<variant>/release), the
+programs interleaved over the rounds as above, and prints the Rust-vs-C++ rows of those algorithms
+(the JSON in bench/json/subset/; results.md and the Python API are left alone).
 """
 
 from __future__ import annotations
@@ -51,8 +57,8 @@ def run(cmd: list[str], env: dict | None = None, capture: bool = False) -> str:
     return r.stdout if capture else ""
 
 
-def rust_bin(variant: str) -> str:
-    return os.path.join(BUILD, f"rust-{variant}", "release", "algorithms")
+def rust_bin(variant: str, build: str = BUILD) -> str:
+    return os.path.join(build, f"rust-{variant}", "release", "algorithms")
 
 
 def build(py: str) -> dict:
@@ -94,6 +100,60 @@ def python_leaves(res: dict):
         for part in ("ms", "ns_per_state"):
             for label in r.get(part, {}):
                 yield lambda x, m=m, part=part, label=label: (x["batched"][m][part], label)
+
+
+def run_subset(repeats: int, min_ms: float, rounds: int, only: str, algs: str | None, baseline: str | None) -> dict:
+    """The four timing programs on the models `only` (treedyn: the algorithms `algs`), and with
+    `baseline` the treedyn binaries of another build (`baseline-<variant>`), `rounds` times
+    interleaved; returns {program: merged result} with each cell's minimum over the rounds."""
+    out_dir = os.path.join(JSON_DIR, "subset")
+    os.makedirs(out_dir, exist_ok=True)
+    common = ["--states", STATES, "--repeats", str(repeats), "--min-ms", str(min_ms), "--only", only]
+    sel = ["--algs", algs] if algs else []
+    programs = [(f"treedyn-{v}", [rust_bin(v), "--variant", v] + sel) for v in RUST_VARIANTS]
+    if baseline:
+        programs += [(f"baseline-{v}", [rust_bin(v, baseline), "--variant", v] + sel) for v in RUST_VARIANTS]
+    programs += [
+        (f"pinocchio-{v}", [os.path.join(BUILD, f"pinocchio-timings-{v}"), "--variant", v]) for v in ("shipped", "native")
+    ]
+    runs: dict[str, list[dict]] = {name: [] for name, _ in programs}
+    for r in range(rounds):
+        log(f"round {r + 1} of {rounds}")
+        for name, cmd in programs:
+            runs[name].append(json.loads(run(cmd + common, capture=True)))
+    merged = {name: merge_min(rs, native_leaves) for name, rs in runs.items()}
+    for name, m in merged.items():
+        with open(os.path.join(out_dir, f"{name}.json"), "w") as f:
+            json.dump(m, f, indent=2)
+    return merged
+
+
+def subset_table(results: dict, algs: str | None) -> str:
+    """The Rust-vs-C++ rows of `run_subset`'s results (the algorithms `algs`, else all), with the
+    baseline's ratios first when it was timed."""
+    keys = [k for k, _ in ALGORITHMS + CONSTRAINT_ALGORITHMS + REGRESSOR_ALGORITHMS + CENTROIDAL_ALGORITHMS]
+    if algs:
+        keys = [k for k in keys if k in algs.split(",")]
+    get = lambda r, m, a: results[r]["models"].get(m, {}).get("ns", {}).get(a) if r in results else None  # noqa: E731
+    base = "baseline-default" in results
+    head = "| algorithm | model | treedyn | treedyn native | Pinocchio as shipped | Pinocchio native "
+    rule = "|---|---|--:|--:|--:|--:|"
+    if base:
+        head += "| baseline | baseline native | baseline: default / as shipped | native / native "
+        rule += "--:|--:|--:|--:|"
+    lines = [head + "| default / as shipped | native / native |", rule + "--:|--:|"]
+    for key in keys:
+        for m in results["pinocchio-shipped"]["models"]:
+            a, b = get("treedyn-default", m, key), get("treedyn-native", m, key)
+            c, d = get("pinocchio-shipped", m, key), get("pinocchio-native", m, key)
+            if a is None and c is None:
+                continue
+            row = f"| {key} | {m} | {fmt_ns(a)} | {fmt_ns(b)} | {fmt_ns(c)} | {fmt_ns(d)} "
+            if base:
+                e, f = get("baseline-default", m, key), get("baseline-native", m, key)
+                row += f"| {fmt_ns(e)} | {fmt_ns(f)} | {fmt_ratio(e, c)} | {fmt_ratio(f, d)} "
+            lines.append(row + f"| {fmt_ratio(a, c)} | {fmt_ratio(b, d)} |")
+    return "\n".join(lines)
 
 
 def run_all(py: str, repeats: int, min_ms: float, rounds: int) -> None:
@@ -338,8 +398,22 @@ def main() -> None:
     ap.add_argument("--min-ms", type=float, default=20.0)
     ap.add_argument("--rounds", type=int, default=2, help="runs of every program; each cell keeps its minimum")
     ap.add_argument("--out", default=os.path.join(BENCH, "results.md"))
+    ap.add_argument("--only", help="some rows only: these models (comma-separated; see the usage above)")
+    ap.add_argument("--algs", help="with --only: these algorithm keys (comma-separated), treedyn's side")
+    ap.add_argument("--baseline", help="with --only: also time the treedyn binaries DIR/rust-<variant>/release/algorithms "
+                    "(another checkout's bench/build, built as step 2 does), interleaved with the others")
     args = ap.parse_args()
     py = sys.executable
+    if args.only:
+        if not os.path.isdir(STATES):
+            run([py, os.path.join(ROOT, "benches", "states.py"), "--out", STATES])
+        if not args.skip_build:
+            build(py)
+        load = loadavg()
+        results = run_subset(args.repeats, args.min_ms, args.rounds, args.only, args.algs, args.baseline)
+        print(f"load average before / after: {load} / {loadavg()}; {args.rounds} rounds, interleaved, minima\n")
+        print(subset_table(results, args.algs))
+        return
     t0 = time.time()
     build_times = {}
     load_before = load_after = "?"
