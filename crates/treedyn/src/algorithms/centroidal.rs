@@ -9,7 +9,7 @@
 //!
 //! `A_G` alone (and `∂c/∂q`, its linear rows over the mass) comes from the composite inertias `Y_i`
 //! in body frames (CRBA's backward pass): column k of joint i is `⁰X_i* (Y_i S_k)` moved to the
-//! CoM. `h_G` alone is one pass over the body momenta. With q̇ (`Ȧ_G`, `∂h_G/∂q`) the passes are
+//! CoM. `h_G` alone: the body velocities forward, the subtrees' momenta backward (body frames). With q̇ (`Ȧ_G`, `∂h_G/∂q`) the passes are
 //! in the world frame (`⁰I_i` body i's inertia in the world, `S⁰_k` the world axis of coordinate
 //! k, spatial at the world origin):
 //! - forward: `⁰I_i = ⁰X_i* I_i ⁱX_0`; with q̇ the world velocities `⁰V_i = ⁰V_λ(i) + Σ S⁰_k q̇_k`,
@@ -27,6 +27,7 @@ use crate::algorithms::kinematics::forward_kinematics_unchecked;
 use crate::error::{finite_result, Result};
 use crate::model::data::Data;
 use crate::model::Model;
+use crate::simd::trig::joint_sin_cos;
 use crate::spatial::{Force, Inertia, Mat3, Motion, Vec3};
 
 /// The centroidal quantities, written by the functions of this module into `Data::centroidal`.
@@ -60,8 +61,13 @@ pub struct Centroidal {
     pub(crate) ov: Vec<Motion>,
     /// Subtree sums of the world momenta `H_i` (about the world origin), per body.
     pub(crate) oh: Vec<Force>,
-    /// Subtree masses and first moments `[m, h]` in body frames, per body (the CoM Jacobian's).
+    /// The children's terms of the subtree masses and first moments `[m, h]` in body frames, per
+    /// body (the CoM Jacobian's; zero but at the parents of children other than their first).
     pub(crate) mh: Vec<[f64; 4]>,
+    /// The same for the composite inertias of `A_G` (body frames).
+    pub(crate) acc: Vec<Inertia>,
+    /// The same for the subtree momenta of `h_G` (body frames).
+    pub(crate) hacc: Vec<Force>,
     /// The tree's matrices (nv_tree columns) of a model with mimic joints: `com_jacobian`, `ag`,
     /// `dag`, `dhg_dq` in that order (empty otherwise).
     pub(crate) tree: [Vec<f64>; 4],
@@ -82,6 +88,8 @@ impl Centroidal {
             ov: vec![Motion::ZERO; nb],
             oh: vec![Force::ZERO; nb],
             mh: vec![[0.0; 4]; nb],
+            acc: vec![Inertia::ZERO; nb],
+            hacc: vec![Force::ZERO; nb],
             tree: [tree(3), tree(6), tree(6), tree(6)],
             ..Default::default()
         }
@@ -107,6 +115,31 @@ pub(crate) enum Want {
 /// `data.centroidal`: on the tree directly, or for a model with mimic joints on the tree at
 /// `(G q + o, G q̇)` with the matrices reduced by G.
 pub(crate) fn centroidal_pass(model: &Model, data: &mut Data, q: &[f64], v: Option<&[f64]>, want: Want) {
+    if model.coupling.is_none() && matches!(want, Want::ComJacobian | Want::Map) {
+        // only the matrix and the composites' buffer taken out of `data.centroidal` (moving the
+        // whole struct out and back costs as much as a small model's columns)
+        let com_only = want == Want::ComJacobian;
+        let w = &mut data.centroidal;
+        let (mut out, mut mh, mut acc) = (std::mem::take(out_slot(w, false, com_only)), std::mem::take(&mut w.mh), std::mem::take(&mut w.acc));
+        let r = body_frame_pass(model, data, q, &mut out, &mut mh, &mut acc, com_only);
+        let w = &mut data.centroidal;
+        (*out_slot(w, false, com_only), w.mh, w.acc) = (out, mh, acc);
+        w.mass = r.mass;
+        w.com = r.com;
+        if let Some(i_o) = r.ig {
+            w.ig = Inertia { mass: r.mass, h: Vec3::ZERO, i_o };
+        }
+        return;
+    }
+    if model.coupling.is_none() && want == Want::Momentum {
+        let w = &mut data.centroidal;
+        let (mut hacc, mut mh) = (std::mem::take(&mut w.hacc), std::mem::take(&mut w.mh));
+        let r = momentum_pass(model, data, q, v.expect("a velocity"), &mut hacc, &mut mh);
+        let w = &mut data.centroidal;
+        (w.hacc, w.mh) = (hacc, mh);
+        (w.mass, w.com, w.com_velocity, w.hg) = (r.mass, r.com, r.com_velocity, r.hg);
+        return;
+    }
     let mut w = std::mem::take(&mut data.centroidal);
     match model.coupling.as_deref() {
         None => tree_pass(model, data, &mut w, q, v, want, false),
@@ -169,49 +202,156 @@ fn inertia_rate(i: &Inertia, v: &Motion, h_dot: Vec3) -> Inertia {
     Inertia { mass: 0.0, h: h_dot, i_o: r }
 }
 
-/// `h_G` alone at (q_tree, v_tree): body velocities and momenta in body frames (as
-/// [`crate::momentum`]), each moved to the world, `Σ m_i c_i = Σ (R_i h_i + m_i p_i)`.
-fn momentum_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64], v: &[f64]) {
-    crate::algorithms::energy::velocity_pass(model, data, q, v);
-    let (mut h0, mut mc, mut m) = (Force::ZERO, Vec3::ZERO, 0.0);
-    for i in 1..model.n_bodies() {
-        let inertia = &model.inertias[i];
-        let o = &data.o_m[i];
-        h0 += o.act_force(&inertia.mul_motion(&data.v[i]));
-        mc += o.rot.mul_vec(&inertia.h) + o.trans * inertia.mass;
-        m += inertia.mass;
+/// `h_G` alone at (q_tree, v_tree), in body frames (no world placement): the body velocities
+/// forward, then the subtrees' momenta and first moments of mass backward to the world (body 0
+/// is at the identity), `h_G` the total moved to the CoM.
+fn momentum_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], hacc: &mut [Force], mh: &mut [[f64; 4]]) -> Momentum {
+    let nb = model.n_bodies();
+    // forward pass: body velocities V_i = ⁱX_λ(i) V_λ(i) + S_i q̇_i (the joint placements only);
+    // the velocity of body i − 1 stays in registers for its child i
+    joint_sin_cos(model, q, &mut data.sin_q, &mut data.cos_q);
+    data.v[0] = Motion::ZERO;
+    let mut last = Motion::ZERO;
+    for i in 1..nb {
+        let j = &model.joints[i];
+        let p = model.parent[i];
+        let x = data.set_x_up(model, i, q);
+        let vp = if p == i - 1 { last } else { data.v[p] };
+        last = x.inv_act_motion_kind(&vp, j.up_rotation) + j.model.motion(&v[j.idx_v..j.idx_v + j.nv()]);
+        data.v[i] = last;
     }
-    let inv_m = if m > 0.0 { 1.0 / m } else { 0.0 };
-    w.mass = m;
-    w.com = mc * inv_m;
-    w.com_velocity = h0.f * inv_m;
-    w.hg = at(&w.com, &h0);
+    // backward pass: H_λ(i) += λ(i)X_i* H_i with H_i = I_i V_i + the children's, and the first
+    // moments [m, m c] likewise, summed at the roots into the world's; the children's terms in
+    // registers along a chain, else through `hacc`, `mh` (zeroed at the parents of such
+    // children, zero elsewhere)
+    for i in 2..nb {
+        let p = model.parent[i];
+        if p != 0 && p != i - 1 {
+            hacc[p] = Force::ZERO;
+            mh[p] = [0.0; 4];
+        }
+    }
+    let (mut h0, mut t) = (Force::ZERO, [0.0; 4]);
+    let (mut carry_h, mut carry_m) = (Force::ZERO, [0.0; 4]);
+    for i in (1..nb).rev() {
+        let y = &model.inertias[i];
+        let p = model.parent[i];
+        let (sh, sm) = (hacc[i], mh[i]);
+        let h = y.mul_motion(&data.v[i]) + sh + carry_h;
+        let m = y.mass + sm[0] + carry_m[0];
+        let c = Vec3([y.h[0] + sm[1] + carry_m[1], y.h[1] + sm[2] + carry_m[2], y.h[2] + sm[3] + carry_m[3]]);
+        let x = &data.x_up[i];
+        let k = model.joints[i].up_rotation;
+        let hp = x.act_force_kind(&h, k);
+        let cp = k.apply(&x.rot, &c) + x.trans * m;
+        let d = [m, cp[0], cp[1], cp[2]];
+        (carry_h, carry_m) = (Force::ZERO, [0.0; 4]);
+        if p == 0 {
+            h0 += hp;
+            (0..4).for_each(|r| t[r] += d[r]);
+        } else if p == i - 1 {
+            (carry_h, carry_m) = (hp, d);
+        } else {
+            hacc[p] += hp;
+            (0..4).for_each(|r| mh[p][r] += d[r]);
+        }
+    }
+    let inv_m = if t[0] > 0.0 { 1.0 / t[0] } else { 0.0 };
+    let com = Vec3([t[1], t[2], t[3]]) * inv_m;
+    Momentum { mass: t[0], com, com_velocity: h0.f * inv_m, hg: at(&com, &h0) }
 }
 
-/// `∂c/∂q` or `A_G` with the locked inertia at q_tree, from composite inertias in body frames
-/// (CRBA's backward pass with the joints' cheap rotations): column k of joint i is
-/// `⁰X_i* (Y_i S_k)`, moved to the CoM. For `∂c/∂q` only the masses and first moments are carried
-/// (`w.mh`) and only the linear part `R_i (m S_v + S_ω × h)` is formed; `A_G` leaves the
-/// composites in `data.ycrb`.
-fn body_frame_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64], out: &mut [f64], com_only: bool) {
+/// What [`momentum_pass`] finds.
+struct Momentum {
+    mass: f64,
+    com: Vec3,
+    com_velocity: Vec3,
+    hg: Force,
+}
+
+/// [`momentum_pass`] with the buffers of `w`, its results into `w`.
+fn momentum_into(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64], v: &[f64]) {
+    let r = momentum_pass(model, data, q, v, &mut w.hacc, &mut w.mh);
+    (w.mass, w.com, w.com_velocity, w.hg) = (r.mass, r.com, r.com_velocity, r.hg);
+}
+
+/// What [`body_frame_pass`] finds besides its matrix: the mass, the CoM and (for `A_G`) the
+/// locked rotational inertia about the CoM.
+struct BodyFrameTotals {
+    mass: f64,
+    com: Vec3,
+    ig: Option<Mat3>,
+}
+
+/// `∂c/∂q` or `A_G` with the locked inertia at q_tree into `out` (3 or 6 × nv_tree), from
+/// composite inertias in body frames (CRBA's backward pass with the joints' cheap rotations):
+/// column k of joint i is `⁰X_i* (Y_i S_k)`, moved to the CoM. For `∂c/∂q` only the masses and
+/// first moments are carried (the children's terms through `mh`, `A_G`'s through `acc`: nonzero
+/// only at the parents of children other than their first) and only the linear part `R_i (m S_v
+/// + S_ω × h)` is formed,
+/// over the mass of the moving bodies (known ahead: it does not depend on q); `A_G`'s columns
+/// first about the world origin, moved to the CoM once it is known. The composites are not kept
+/// (the copy of each into `data.ycrb` went through the stack and stalled the pass).
+fn body_frame_pass(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    out: &mut [f64],
+    mh: &mut [[f64; 4]],
+    acc: &mut [Inertia],
+    com_only: bool,
+) -> BodyFrameTotals {
     let nb = model.n_bodies();
     let nv = model.nv_tree;
     forward_kinematics_unchecked(model, data, q);
-    // backward pass: Y_λ(i) += λ(i)X_i* Y_i ⁱX_λ(i); the roots' composites in the world summed.
-    // A child's term goes to its parent in registers when the parent is the body just before it
-    // (along a chain), else through memory (`w.mh`, `data.ycrb`), read much later: a term stored
-    // and read back at once stalls the load when the two are split differently into vectors.
+    // backward pass: Y_λ(i) += λ(i)X_i* Y_i ⁱX_λ(i), the roots' composites in the world summed,
+    // and body i's columns as soon as Y_i is complete. A child's term goes to its parent in
+    // registers when the parent is the body just before it (along a chain), else through memory
+    // (`mh`, `acc`), read much later: a term stored and read back at once stalls the load when the
+    // two are split differently into vectors. Only the slots of parents with such children are
+    // zeroed first; the others stay zero (as allocated) and are read as they are.
+    for i in 2..nb {
+        let p = model.parent[i];
+        if p != 0 && p != i - 1 {
+            if com_only {
+                mh[p] = [0.0; 4];
+            } else {
+                acc[p] = Inertia::ZERO;
+            }
+        }
+    }
     let mut total = Inertia::ZERO;
     if com_only {
+        let m_total: f64 = model.inertias[1..].iter().map(|y| y.mass).sum();
+        let inv_m = if m_total > 0.0 { 1.0 / m_total } else { 0.0 };
         let (mut t, mut carry) = ([0.0; 4], [0.0; 4]);
-        w.mh.fill([0.0; 4]);
         for i in (1..nb).rev() {
-            let (a, y) = (w.mh[i], &model.inertias[i]);
+            let (a, y) = (mh[i], &model.inertias[i]);
             let m = y.mass + a[0] + carry[0];
             let h = Vec3([y.h[0] + a[1] + carry[1], y.h[1] + a[2] + carry[2], y.h[2] + a[3] + carry[3]]);
-            w.mh[i] = [m, h[0], h[1], h[2]];
+            // the linear part of Y_i S_k over the mass, in the world
+            let j = &model.joints[i];
+            let o = &data.o_m[i];
+            for k in j.idx_v..j.idx_v + j.nv() {
+                let f = match j.model.unit_column(k - j.idx_v) {
+                    Some(0) => Vec3([0.0, -h[2], h[1]]),
+                    Some(1) => Vec3([h[2], 0.0, -h[0]]),
+                    Some(2) => Vec3([-h[1], h[0], 0.0]),
+                    Some(3) => Vec3([m, 0.0, 0.0]),
+                    Some(4) => Vec3([0.0, m, 0.0]),
+                    Some(_) => Vec3([0.0, 0.0, m]),
+                    None => {
+                        let s = j.model.s_column(k - j.idx_v);
+                        s.v * m + s.w.cross(&h)
+                    }
+                };
+                let f = o.rot.mul_vec(&f) * inv_m;
+                for r in 0..3 {
+                    out[r * nv + k] = f[r];
+                }
+            }
             let x = &data.x_up[i];
-            let hp = model.joints[i].up_rotation.apply(&x.rot, &h) + x.trans * m;
+            let hp = j.up_rotation.apply(&x.rot, &h) + x.trans * m;
             let d = [m, hp[0], hp[1], hp[2]];
             let p = model.parent[i];
             carry = [0.0; 4];
@@ -220,18 +360,26 @@ fn body_frame_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64]
             } else if p == i - 1 {
                 carry = d;
             } else {
-                (0..4).for_each(|r| w.mh[p][r] += d[r]);
+                (0..4).for_each(|r| mh[p][r] += d[r]);
             }
         }
         total.mass = t[0];
         total.h = Vec3([t[1], t[2], t[3]]);
     } else {
-        data.ycrb[1..].fill(Inertia::ZERO);
         let mut carry = Inertia::ZERO;
         for i in (1..nb).rev() {
-            let y = model.inertias[i] + data.ycrb[i] + carry;
-            data.ycrb[i] = y;
-            let yp = y.act_kind_inlined(&data.x_up[i], model.joints[i].up_rotation);
+            let y = model.inertias[i] + acc[i] + carry;
+            // body i's columns about the world origin
+            let j = &model.joints[i];
+            let o = &data.o_m[i];
+            for k in j.idx_v..j.idx_v + j.nv() {
+                let f = match j.model.unit_column(k - j.idx_v) {
+                    Some(a) => y.column(a),
+                    None => y.mul_motion(&j.model.s_column(k - j.idx_v)),
+                };
+                put(out, nv, k, &o.act_force(&f));
+            }
+            let yp = y.act_kind_inlined(&data.x_up[i], j.up_rotation);
             let p = model.parent[i];
             carry = Inertia::ZERO;
             if p == 0 {
@@ -239,52 +387,25 @@ fn body_frame_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64]
             } else if p == i - 1 {
                 carry = yp;
             } else {
-                data.ycrb[p] += yp;
+                acc[p] += yp;
             }
         }
     }
-    w.mass = total.mass;
     let inv_m = if total.mass > 0.0 { 1.0 / total.mass } else { 0.0 };
     let c = total.h * inv_m;
-    w.com = c;
-    if !com_only {
-        w.ig = Inertia { mass: total.mass, h: Vec3::ZERO, i_o: total.inertia_about_com() };
+    if com_only {
+        return BodyFrameTotals { mass: total.mass, com: c, ig: None };
     }
-    // one column per coordinate k of joint i
-    for i in 1..nb {
-        let j = &model.joints[i];
-        let o = &data.o_m[i];
-        for k in j.idx_v..j.idx_v + j.nv() {
-            let axis = j.model.unit_column(k - j.idx_v);
-            if com_only {
-                // the linear part of Y_i S_k over the mass, in the world
-                let [m, h0, h1, h2] = w.mh[i];
-                let f = match axis {
-                    Some(0) => Vec3([0.0, -h2, h1]),
-                    Some(1) => Vec3([h2, 0.0, -h0]),
-                    Some(2) => Vec3([-h1, h0, 0.0]),
-                    Some(3) => Vec3([m, 0.0, 0.0]),
-                    Some(4) => Vec3([0.0, m, 0.0]),
-                    Some(_) => Vec3([0.0, 0.0, m]),
-                    None => {
-                        let s = j.model.s_column(k - j.idx_v);
-                        s.v * m + s.w.cross(&Vec3([h0, h1, h2]))
-                    }
-                };
-                let f = o.rot.mul_vec(&f) * inv_m;
-                for r in 0..3 {
-                    out[r * nv + k] = f[r];
-                }
-            } else {
-                let y = &data.ycrb[i];
-                let f = match axis {
-                    Some(a) => y.column(a),
-                    None => y.mul_motion(&j.model.s_column(k - j.idx_v)),
-                };
-                put(out, nv, k, &at(&c, &o.act_force(&f)));
-            }
+    // the columns moved to the CoM: n_G = n − c × f
+    let (ang, lin) = out.split_at_mut(3 * nv);
+    for k in 0..nv {
+        let f = Vec3([lin[k], lin[nv + k], lin[2 * nv + k]]);
+        let d = c.cross(&f);
+        for r in 0..3 {
+            ang[r * nv + k] -= d[r];
         }
     }
+    BodyFrameTotals { mass: total.mass, com: c, ig: Some(total.inertia_about_com()) }
 }
 
 /// The buffer of `∂c/∂q` (`com_only`) or `A_G`: the tree's (`tree`) or the model's.
@@ -297,18 +418,24 @@ fn out_slot(w: &mut Centroidal, tree: bool, com_only: bool) -> &mut Vec<f64> {
     }
 }
 
+/// [`body_frame_pass`] into the buffers of `w` (the tree's when `tree`), with its totals.
+fn body_frame_into(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64], com_only: bool, tree: bool) {
+    // the output taken out of `w` while the pass writes the rest of it (no allocation)
+    let mut out = std::mem::take(out_slot(w, tree, com_only));
+    let r = body_frame_pass(model, data, q, &mut out, &mut w.mh, &mut w.acc, com_only);
+    *out_slot(w, tree, com_only) = out;
+    w.mass = r.mass;
+    w.com = r.com;
+    if let Some(i_o) = r.ig {
+        w.ig = Inertia { mass: r.mass, h: Vec3::ZERO, i_o };
+    }
+}
+
 /// The passes on the tree at (q_tree, v_tree) into `w` (the matrices into `w.tree` when `tree`).
 fn tree_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64], v: Option<&[f64]>, want: Want, tree: bool) {
     match want {
-        Want::Momentum => return momentum_pass(model, data, w, q, v.expect("a velocity")),
-        Want::ComJacobian | Want::Map => {
-            let com_only = want == Want::ComJacobian;
-            // the output taken out of `w` while the pass writes the rest of it (no allocation)
-            let mut out = std::mem::take(out_slot(w, tree, com_only));
-            body_frame_pass(model, data, w, q, &mut out, com_only);
-            *out_slot(w, tree, com_only) = out;
-            return;
-        }
+        Want::Momentum => return momentum_into(model, data, w, q, v.expect("a velocity")),
+        Want::ComJacobian | Want::Map => return body_frame_into(model, data, w, q, want == Want::ComJacobian, tree),
         _ => {}
     }
     let nb = model.n_bodies();
@@ -399,8 +526,7 @@ fn tree_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64], v: O
 /// `∂c/∂q` (3 × nv, row-major) of the centre of mass `c` of the moving bodies (body 0 left out;
 /// see the module documentation) at q (nq), into `data.centroidal.com_jacobian`; the mass and
 /// `c` go to `data.centroidal.mass` and `.com`. Zero for massless moving bodies. Leaves the
-/// placements in `data.x_up`, `data.o_m` and the subtrees' masses and first moments (body
-/// frames) in `data.ycrb`.
+/// placements in `data.x_up`, `data.o_m`.
 pub fn com_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
     model.check_q(q)?;
     centroidal_pass(model, data, q, None, Want::ComJacobian);
@@ -410,7 +536,7 @@ pub fn com_jacobian<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<
 /// The centroidal momentum matrix `A_G` (6 × nv, row-major, rows [angular; linear] about the CoM
 /// of the moving bodies, world axes) at q (nq): `h_G = A_G q̇`. Into `data.centroidal.ag`; also
 /// writes the mass, the CoM and the locked inertia (`data.centroidal.ig`), and leaves the
-/// placements in `data.x_up`, `data.o_m` and the composite inertias (body frames) in `data.ycrb`.
+/// placements in `data.x_up`, `data.o_m`.
 pub fn centroidal_momentum_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> Result<&'d [f64]> {
     model.check_q(q)?;
     centroidal_pass(model, data, q, None, Want::Map);
@@ -419,8 +545,9 @@ pub fn centroidal_momentum_matrix<'d>(model: &Model, data: &'d mut Data, q: &[f6
 
 /// The centroidal momentum `h_G` ([angular; linear] about the CoM of the moving bodies, world
 /// axes) at (q (nq), q̇ (nv)): the linear part is `m ċ`. Into `data.centroidal.hg`, with the mass,
-/// the CoM and its velocity (not `A_G`: one pass over the bodies, as [`crate::momentum`]); also
-/// leaves the placements and the body velocities in `data.o_m` and `data.v`.
+/// the CoM and its velocity (not `A_G`: a forward pass of the body velocities and a backward pass
+/// of the subtrees' momenta, as Pinocchio's); also leaves the joint placements and the body
+/// velocities in `data.x_up` and `data.v` (not the world placements `data.o_m`).
 pub fn centroidal_momentum(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> Result<Force> {
     model.check_q(q)?;
     model.check_v("v", v)?;
