@@ -115,15 +115,26 @@ pub(crate) enum Want {
 /// `data.centroidal`: on the tree directly, or for a model with mimic joints on the tree at
 /// `(G q + o, G q̇)` with the matrices reduced by G.
 pub(crate) fn centroidal_pass(model: &Model, data: &mut Data, q: &[f64], v: Option<&[f64]>, want: Want) {
-    if model.coupling.is_none() && matches!(want, Want::ComJacobian | Want::Map) {
-        // only the matrix and the composites' buffer taken out of `data.centroidal` (moving the
+    if matches!(want, Want::ComJacobian | Want::Map) {
+        // only the matrices and the composites' buffers taken out of `data.centroidal` (moving the
         // whole struct out and back costs as much as a small model's columns)
         let com_only = want == Want::ComJacobian;
         let w = &mut data.centroidal;
-        let (mut out, mut mh, mut acc) = (std::mem::take(out_slot(w, false, com_only)), std::mem::take(&mut w.mh), std::mem::take(&mut w.acc));
-        let r = body_frame_pass(model, data, q, &mut out, &mut mh, &mut acc, com_only);
+        let (mut out, mut tree_out) = (std::mem::take(out_slot(w, false, com_only)), std::mem::take(out_slot(w, true, com_only)));
+        let (mut mh, mut acc) = (std::mem::take(&mut w.mh), std::mem::take(&mut w.acc));
+        let r = match model.coupling.as_deref() {
+            None => body_frame_pass(model, data, q, &mut out, &mut mh, &mut acc, com_only),
+            Some(c) => {
+                let r = data.on_tree(|d, t| {
+                    c.tree_configuration(q, &mut t.q);
+                    body_frame_pass(model, d, &t.q, &mut tree_out, &mut mh, &mut acc, com_only)
+                });
+                c.reduce_columns(if com_only { 3 } else { 6 }, &tree_out, &mut out);
+                r
+            }
+        };
         let w = &mut data.centroidal;
-        (*out_slot(w, false, com_only), w.mh, w.acc) = (out, mh, acc);
+        (*out_slot(w, false, com_only), *out_slot(w, true, com_only), w.mh, w.acc) = (out, tree_out, mh, acc);
         w.mass = r.mass;
         w.com = r.com;
         if let Some(i_o) = r.ig {
@@ -151,11 +162,9 @@ pub(crate) fn centroidal_pass(model: &Model, data: &mut Data, q: &[f64], v: Opti
                 }
                 tree_pass(model, d, &mut w, &t.q, v.map(|_| &t.v[..]), want, true);
             });
-            let [tj, ta, tda, tdh] = &w.tree;
+            let [_, ta, tda, tdh] = &w.tree;
             match want {
-                Want::ComJacobian => c.reduce_columns(3, tj, &mut w.com_jacobian),
-                Want::Map => c.reduce_columns(6, ta, &mut w.ag),
-                Want::Momentum => {}
+                Want::ComJacobian | Want::Map | Want::Momentum => {}
                 Want::MapDerivative => {
                     c.reduce_columns(6, ta, &mut w.ag);
                     c.reduce_columns(6, tda, &mut w.dag);
@@ -418,24 +427,11 @@ fn out_slot(w: &mut Centroidal, tree: bool, com_only: bool) -> &mut Vec<f64> {
     }
 }
 
-/// [`body_frame_pass`] into the buffers of `w` (the tree's when `tree`), with its totals.
-fn body_frame_into(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64], com_only: bool, tree: bool) {
-    // the output taken out of `w` while the pass writes the rest of it (no allocation)
-    let mut out = std::mem::take(out_slot(w, tree, com_only));
-    let r = body_frame_pass(model, data, q, &mut out, &mut w.mh, &mut w.acc, com_only);
-    *out_slot(w, tree, com_only) = out;
-    w.mass = r.mass;
-    w.com = r.com;
-    if let Some(i_o) = r.ig {
-        w.ig = Inertia { mass: r.mass, h: Vec3::ZERO, i_o };
-    }
-}
-
 /// The passes on the tree at (q_tree, v_tree) into `w` (the matrices into `w.tree` when `tree`).
 fn tree_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64], v: Option<&[f64]>, want: Want, tree: bool) {
     match want {
         Want::Momentum => return momentum_into(model, data, w, q, v.expect("a velocity")),
-        Want::ComJacobian | Want::Map => return body_frame_into(model, data, w, q, want == Want::ComJacobian, tree),
+        Want::ComJacobian | Want::Map => unreachable!("centroidal_pass runs body_frame_pass for these"),
         _ => {}
     }
     let nb = model.n_bodies();
