@@ -334,6 +334,18 @@ impl ContactWork {
         Ok(deepest)
     }
 
+    /// Grows the rows × rows buffers (G, the polish's A and A Aᵀ) to `rows` active rows: they
+    /// hold the most rows a step has had, since a model may have thousands of candidates (mesh
+    /// hulls) of which a few dozen are active; so a step allocates only when it has more active
+    /// rows than every step before.
+    fn reserve_rows(&mut self, rows: usize) {
+        if self.g.len() < rows * rows {
+            for buf in [&mut self.g, &mut self.pa, &mut self.paat] {
+                buf.resize(rows * rows, 0.0);
+            }
+        }
+    }
+
     /// The deepest penetration of a candidate below the ground at q (m, ≥ 0; 0 without a
     /// ground), as [`ContactWork::points`] gives it, without recording the points.
     pub(crate) fn max_penetration(&mut self, model: &Model, q: &[f64]) -> Result<f64> {
@@ -449,14 +461,7 @@ impl ContactWork {
         if rows == 0 {
             return Ok(());
         }
-        // the rows × rows buffers (G, the polish's A and A Aᵀ) grow to the most rows a step has
-        // had: a model may have thousands of candidates (mesh hulls) of which a few dozen are
-        // active; so a step allocates only when it has more active rows than every step before
-        if self.g.len() < rows * rows {
-            for buf in [&mut self.g, &mut self.pa, &mut self.paat] {
-                buf.resize(rows * rows, 0.0);
-            }
-        }
+        self.reserve_rows(rows);
         // M factorised as the constraint solvers do (M = Lᵀ D L on the tree's sparsity; with mimic
         // joints the reduced M's dense Cholesky), W = M⁻¹ Jᵀ (row a of w is M⁻¹ J_aᵀ), G = J W
         let coupled = model.coupling.is_some();
@@ -902,6 +907,7 @@ mod tests {
                 cw.p[a] = 0.0;
                 cw.b[a] = b[a];
             }
+            cw.reserve_rows(rows);
             cw.g[..rows * rows].copy_from_slice(&g);
             cw.pgs(rows, 0.0);
             assert!(cw.converged, "trial {trial}: residual {}", cw.residual);
@@ -954,6 +960,7 @@ mod tests {
             }
             cw.p[..rows].iter_mut().for_each(|x| *x = 0.0);
             cw.b[..rows].copy_from_slice(&b);
+            cw.reserve_rows(rows);
             cw.g[..rows * rows].copy_from_slice(&g);
             cw.pgs(rows, mu);
             let tol = TOLERANCE_ABS + TOLERANCE_REL * b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
