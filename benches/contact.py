@@ -54,7 +54,8 @@ def time_treedyn(path: str, steps: int, repeats: int):
             tr = td.simulate(model, q0, t_span=steps * 1e-3, dt=1e-3, joint_dynamics=True, joint_limits=True,
                              ground=td.Ground(height=0.0, friction=1.0))
             best = min(best, time.perf_counter() - t0)
-    return best, tr.q[-1, 2], len(model.contact_candidates), tr.max_penetration.max()
+    missed = int((~tr.contact_converged).sum())
+    return best, tr.q[-1, 2], len(model.contact_candidates), tr.max_penetration.max(), missed, float(tr.contact_residual.max())
 
 
 def time_mujoco(path: str, steps: int, repeats: int):
@@ -82,7 +83,7 @@ def main() -> None:
     ap.add_argument("--out", help="write the table (markdown)")
     args = ap.parse_args()
     path = ant_path()
-    t_td, z_td, n_c, pen = time_treedyn(path, args.steps, args.repeats)
+    t_td, z_td, n_c, pen, missed, residual = time_treedyn(path, args.steps, args.repeats)
     t_mj, z_mj = time_mujoco(path, args.steps, args.repeats)
     lines = [
         f"# Contact simulation: gymnasium ant.xml dropped, {args.steps} steps of 1 ms, best of {args.repeats}",
@@ -97,7 +98,8 @@ def main() -> None:
         f"| MuJoCo mj_step (Python loop), Euler, elliptic cones | {args.steps / t_mj:,.0f} | "
         f"{1e6 * t_mj / args.steps:.1f} | {z_mj:.4f} |",
         "",
-        f"treedyn's deepest penetration: {pen * 1e3:.3f} mm. MuJoCo's loop pays one Python call per step; "
+        f"treedyn's deepest penetration: {pen * 1e3:.3f} mm; its contact solve missed its tolerance in {missed} of "
+        f"{args.steps} steps (largest residual {residual:.2e} m/s). MuJoCo's loop pays one Python call per step; "
         "td.simulate runs its loop in Rust and records every sample.",
     ]
     text = "\n".join(lines) + "\n"

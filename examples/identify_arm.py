@@ -25,6 +25,16 @@ import treedyn as td
 from treedyn import identification as ident
 
 
+
+def print_table(base, truth, second, estimate, sigma3, inside) -> None:
+    """One line per base parameter, largest first: the truth, a second column, the estimate ±
+    its 3σ, marked when outside, and the parameter's name."""
+    for k in np.argsort(-np.abs(truth)):
+        name = base.names[k]
+        name = name if len(name) <= 60 else name[:57] + "..."
+        print(f"  {truth[k]:+11.5f}  {second[k]:+11.5f}  {estimate[k]:+11.5f} ± {sigma3[k]:.5f}"
+              f"{'' if inside[k] else '  (outside)'}  {name}")
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=2000, help="samples of the 20 s run (default 2000)")
@@ -57,11 +67,7 @@ def main() -> None:
     beta_start = base.of(start.inertial_parameters())
     inside = np.abs(fit.beta - beta_true) <= fit.confidence(3.0)
     print(f"\nbase parameters (true, starting model, recovered ± 3σ):")
-    for k in np.argsort(-np.abs(beta_true)):
-        name = base.names[k]
-        name = name if len(name) <= 60 else name[:57] + "..."
-        print(f"  {beta_true[k]:+11.5f}  {beta_start[k]:+11.5f}  {fit.beta[k]:+11.5f} ± {fit.confidence(3.0)[k]:.5f}"
-              f"{'' if inside[k] else '  (outside)'}  {name}")
+    print_table(base, beta_true, beta_start, fit.beta, fit.confidence(3.0), inside)
     err = np.max(np.abs(fit.beta - beta_true))
     print(f"\nrecovered {int(inside.sum())} of {base.rank} base parameters within 3σ; largest error {err:.2e} "
           f"(starting model's {np.max(np.abs(beta_start - beta_true)):.2e})")
@@ -77,11 +83,7 @@ def main() -> None:
           f"{cfit.residual_rms:.4f} N·m, {100 * (cfit.residual_rms / fit.residual_rms - 1):+.3f} % of the least squares'")
     c_inside = np.abs(cfit.beta - beta_true) <= fit.confidence(3.0)
     print(f"base parameters (true, least squares, consistent; the 3σ of the least squares):")
-    for k in np.argsort(-np.abs(beta_true)):
-        name = base.names[k]
-        name = name if len(name) <= 60 else name[:57] + "..."
-        print(f"  {beta_true[k]:+11.5f}  {fit.beta[k]:+11.5f}  {cfit.beta[k]:+11.5f} ± {fit.confidence(3.0)[k]:.5f}"
-              f"{'' if c_inside[k] else '  (outside)'}  {name}")
+    print_table(base, beta_true, fit.beta, cfit.beta, fit.confidence(3.0), c_inside)
     print(f"consistent: {int(c_inside.sum())} of {base.rank} within 3σ, largest error "
           f"{np.max(np.abs(cfit.beta - beta_true)):.2e}; moved from the least squares by chi2 {cfit.moved_chi2:.3g}")
     print("consistent parameters physically consistent" if cfit.consistency.ok else
