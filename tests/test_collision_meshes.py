@@ -255,3 +255,7 @@ def test_model_collision_lists_mesh_geoms_and_only_real_skips_are_warned(tmp_pat
     s = td.Model.from_urdf(text, package_dirs=[str(tmp_path)])
     assert [g["shape"] for g in s.collision] == ["mesh", "sphere"]
     assert [g["shape"] for g in td.Model.from_urdf(text).collision] == ["sphere"]
+    # td.load passes package_dirs on (URDF only)
+    assert [g["shape"] for g in td.load(text, package_dirs=[str(tmp_path)]).collision] == ["mesh", "sphere"]
+    with pytest.raises(ValueError, match="package_dirs applies to URDF only"):
+        td.load("<mujoco/>", package_dirs=[str(tmp_path)])

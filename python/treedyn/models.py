@@ -45,36 +45,42 @@ def _file_format(path: str) -> str:
     return xml_format(head) or "urdf"
 
 
-def _from(text: str, fmt: str, floating_base: bool, gravity, what: str, strict: bool, mimic: bool) -> Model:
+def _from(text: str, fmt: str, floating_base: bool, gravity, what: str, strict: bool, mimic: bool,
+          package_dirs=None) -> Model:
     if fmt == "mjcf":
         if floating_base:
             raise ValueError(f"floating_base applies to URDF only: the MJCF {what} declares its own free joints")
+        if package_dirs is not None:
+            raise ValueError(f"package_dirs applies to URDF only: the MJCF {what} finds its meshes by its <compiler meshdir>")
         model = Model.from_mjcf(text, strict=strict, mimic=mimic)
         return model if gravity is None else model.with_gravity(gravity)
-    return Model.from_urdf(text, floating_base=floating_base, gravity=gravity, strict=strict, mimic=mimic)
+    extra = {} if package_dirs is None else {"package_dirs": package_dirs}
+    return Model.from_urdf(text, floating_base=floating_base, gravity=gravity, strict=strict, mimic=mimic, **extra)
 
 
 def load(model: str | os.PathLike, floating_base: bool = False, gravity=None, *, strict: bool = False,
-         mimic: bool = False) -> Model:
+         mimic: bool = False, package_dirs=None) -> Model:
     """Loads ``model``: a URDF or MJCF file path (``.xml`` is MJCF), a URDF or MJCF XML string (told
     apart by the root element, ``<robot>`` or ``<mujoco>``), or the name of a bundled model.
     ``floating_base`` (URDF only) attaches the root link by a free-flyer; ``gravity`` (3,)
     replaces the file's gravity; ``strict`` refuses what the readers otherwise load with a warning;
     ``mimic`` couples the mimic joints (URDF ``<mimic>``, MJCF equality ``joint`` constraints with
-    a linear ``polycoef``) to their primaries, leaving only the independent coordinates in q and v
-    (see :meth:`Model.from_urdf` and :meth:`Model.from_mjcf`)."""
+    a linear ``polycoef``) to their primaries, leaving only the independent coordinates in q and v;
+    ``package_dirs`` (URDF only: folders) is where ``package://`` collision meshes are looked up
+    before the folders above the file and ``ROS_PACKAGE_PATH`` (see :meth:`Model.from_urdf` and
+    :meth:`Model.from_mjcf`)."""
     text = os.fspath(model)
     if text.lstrip("\ufeff").lstrip().startswith("<"):
-        return _from(text, xml_format(text) or "urdf", floating_base, gravity, "string", strict, mimic)
+        return _from(text, xml_format(text) or "urdf", floating_base, gravity, "string", strict, mimic, package_dirs)
     if os.path.exists(text):
-        return _from(text, _file_format(text), floating_base, gravity, f"file '{text}'", strict, mimic)
+        return _from(text, _file_format(text), floating_base, gravity, f"file '{text}'", strict, mimic, package_dirs)
     if os.sep in text or text.endswith(".urdf") or text.endswith(".xml"):
         kind = "MJCF" if text.endswith(".xml") else "URDF"
         raise ValueError(
             f"no {kind} file '{text}' (bundled models, loadable by name: {', '.join(bundled_model_names())})"
         )
     xml = bundled_model_xml(text)
-    return _from(xml, xml_format(xml) or "urdf", floating_base, gravity, f"model '{text}'", strict, mimic)
+    return _from(xml, xml_format(xml) or "urdf", floating_base, gravity, f"model '{text}'", strict, mimic, package_dirs)
 
 
 def _model_from_state(state: dict) -> Model:
