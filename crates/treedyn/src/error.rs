@@ -44,7 +44,7 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
-    /// A mesh file (STL, OBJ, MSH) that cannot be read, or a mesh whose volume or inertia cannot
+    /// A mesh file (STL, OBJ, MSH, COLLADA) that cannot be read, or a mesh whose volume or inertia cannot
     /// be computed (too few vertices, zero volume, inconsistent face orientation, …).
     Mesh {
         /// The file name, or the name the mesh was given.

@@ -4,6 +4,8 @@
 
 #[path = "fuzz_harness/algorithms.rs"]
 mod algorithms;
+#[path = "fuzz_harness/collada.rs"]
+mod collada;
 #[path = "fuzz_harness/mjcf.rs"]
 mod mjcf;
 #[path = "fuzz_harness/urdf.rs"]
@@ -64,6 +66,20 @@ fn mjcf_harness_passes_on_the_seeds_and_the_malformed_suite() {
             let r = std::panic::catch_unwind(|| mjcf::run(&bytes));
             assert!(r.is_ok(), "the mjcf fuzz harness fails on '{name}'");
         }
+    }
+}
+
+#[test]
+fn collada_harness_passes_on_the_seeds() {
+    // the collada fuzz target's checks hold on its seed corpus, and every seed reads (the
+    // malformed-COLLADA suite runs it too: tests/collada.rs)
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let seeds = files(&root.join("../../fuzz/seeds/collada"));
+    assert!(seeds.len() >= 3);
+    for (name, bytes) in seeds {
+        assert!(treedyn::io::collada::parse_collada(&bytes, &name).is_ok(), "seed '{name}' does not read");
+        let r = std::panic::catch_unwind(|| collada::run(&bytes));
+        assert!(r.is_ok(), "the collada fuzz harness fails on '{name}'");
     }
 }
 

@@ -2,6 +2,7 @@
 //! files with their mass properties.
 
 pub mod bundled;
+pub mod collada;
 pub mod mesh;
 pub mod mjcf;
 pub mod urdf;
