@@ -2,7 +2,8 @@
 //! STL mesh, in a URDF (`package://` and relative file names, `scale`) and in an MJCF (a mesh
 //! asset with `scale`, `refpos`, `refquat`, the geom moved to the mesh's centre of mass as MuJoCo
 //! moves it), has the primitive box's candidates and drops and rests exactly as the primitive box
-//! does (same forces, same trajectory); what cannot be read is skipped and named.
+//! does (same forces, same trajectory), and so does a COLLADA box in centimetres in a URDF; what
+//! cannot be read is skipped and named.
 use std::path::{Path, PathBuf};
 use treedyn::io::mjcf::{model_from_mjcf_file, MjcfOptions};
 use treedyn::urdf::{model_from_urdf_file, model_from_urdf_str, UrdfOptions};
@@ -138,6 +139,65 @@ fn an_stl_box_in_a_urdf_drops_and_rests_as_the_primitive_box() {
     let _ = std::fs::remove_dir_all(&root);
 }
 
+/// A COLLADA file of the cube [-1, 1]³ in centimetres (corners ±50 under a node `<scale>2 2 2`,
+/// `<unit meter="0.01">`), with the triangles of [`cube_triangles`] as a `<polylist>`.
+fn cube_dae(path: &Path) {
+    let pos: Vec<String> = cube().iter().map(|c| format!("{} {} {}", c[0] * 50.0, c[1] * 50.0, c[2] * 50.0)).collect();
+    let tris = cube_triangles();
+    let p: Vec<String> = tris.iter().flatten().map(|i| i.to_string()).collect();
+    let text = format!(
+        r##"<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="centimeter" meter="0.01"/><up_axis>Z_UP</up_axis></asset>
+  <library_geometries><geometry id="cube"><mesh>
+    <source id="cube-pos"><float_array id="cube-pos-array" count="24">{}</float_array>
+      <technique_common><accessor source="#cube-pos-array" count="8" stride="3"/></technique_common></source>
+    <vertices id="cube-vtx"><input semantic="POSITION" source="#cube-pos"/></vertices>
+    <polylist count="{}"><input semantic="VERTEX" source="#cube-vtx" offset="0"/><vcount>{}</vcount><p>{}</p></polylist>
+  </mesh></geometry></library_geometries>
+  <library_visual_scenes><visual_scene id="Scene"><node><scale>2 2 2</scale><instance_geometry url="#cube"/></node></visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#Scene"/></scene>
+</COLLADA>"##,
+        pos.join(" "),
+        tris.len(),
+        vec!["3"; tris.len()].join(" "),
+        p.join(" ")
+    );
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    std::fs::write(path, text).unwrap();
+}
+
+#[test]
+fn a_collada_box_in_a_urdf_drops_and_rests_as_the_primitive_box() {
+    let root = scratch("dae");
+    cube_dae(&root.join("pkg_box/meshes/box.dae"));
+    let primitive = model_from_urdf_str(&urdf(r#"<box size="0.4 0.3 0.2"/>"#), "box.urdf", &UrdfOptions { floating_base: true, ..Default::default() }).unwrap();
+    let path = root.join("pkg_box/urdf/box.urdf");
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    std::fs::write(&path, urdf(r#"<mesh filename="package://pkg_box/meshes/box.DAE" scale="0.2 0.15 0.1"/>"#).replace(".DAE", ".dae")).unwrap();
+    let m = model_from_urdf_file(path.to_str().unwrap(), &UrdfOptions { floating_base: true, ..Default::default() }).unwrap();
+    assert!(m.collision_skipped.is_empty(), "{:?}", m.collision_skipped);
+    assert_eq!(m.collision[0].shape, Shape::Mesh { hull: 0 });
+    assert!(m.collision_meshes[0].source.ends_with("box.dae"), "{}", m.collision_meshes[0].source);
+    // ±50 cm x 2 x 0.01 = ±1 m exactly, then the URDF scale: the STL box's corners, bit for bit
+    let want: Vec<[f64; 3]> = cube().iter().map(|c| [c[0] as f64 * 0.2, c[1] as f64 * 0.15, c[2] as f64 * 0.1]).collect();
+    assert_eq!(m.collision_meshes[0].vertices.iter().map(|v| v.0).collect::<Vec<_>>(), want);
+    assert_same_as_box(&m, &primitive, 0.0, 0.0);
+    // MJCF takes no .dae (MuJoCo reads none): the mesh asset is refused, naming the formats
+    let xml = format!(
+        r#"<mujoco><asset><mesh name="m" file="{}"/></asset><worldbody><body name="b"><freejoint/>
+      <inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/><geom type="mesh" mesh="m"/></body></worldbody></mujoco>"#,
+        root.join("pkg_box/meshes/box.dae").display()
+    );
+    std::fs::write(root.join("dae.xml"), xml).unwrap();
+    let text = match model_from_mjcf_file(root.join("dae.xml").to_str().unwrap(), &MjcfOptions::default()) {
+        Ok(m) => m.collision_skipped.join("\n"),
+        Err(e) => e.to_string(),
+    };
+    assert!(text.contains("box.dae") && text.contains(".stl, .obj or .msh"), "{text}");
+    let _ = std::fs::remove_dir_all(&root);
+}
+
 #[test]
 fn two_links_using_one_mesh_share_its_hull() {
     let root = scratch("shared");
@@ -205,6 +265,9 @@ fn collision_meshes_that_cannot_be_used_are_skipped_and_named() {
     std::fs::write(root.join("m.ply"), "ply\n").unwrap();
     std::fs::write(root.join("bad.stl"), vec![7u8; 90]).unwrap();
     write_stl(&root.join("box.stl"), &cube(), &cube_triangles());
+    cube_dae(&root.join("ok.dae"));
+    let broken = std::fs::read_to_string(root.join("ok.dae")).unwrap().replace("<float_array", "<int_array").replace("</float_array", "</int_array");
+    std::fs::write(root.join("bad.dae"), broken).unwrap();
     let geoms = [
         r#"<mesh filename="flat.stl"/>"#,
         r#"<mesh filename="m.ply"/>"#,
@@ -213,20 +276,23 @@ fn collision_meshes_that_cannot_be_used_are_skipped_and_named() {
         r#"<mesh/>"#,
         r#"<mesh filename="box.stl" scale="1 2"/>"#,
         r#"<mesh filename="box.stl" scale="1 1 1"/>"#,
+        r#"<mesh filename="bad.dae"/>"#,
+        r#"<mesh filename="ok.dae"/>"#,
     ];
     let collisions: String = geoms.iter().map(|g| format!("\n<collision><geometry>{g}</geometry></collision>")).collect();
     let text = format!(r#"<robot name="r"><link name="l">{INERTIAL}{collisions}</link></robot>"#);
     let m = model_from_urdf_str(&text, "r.urdf", &UrdfOptions { floating_base: true, base_dir: Some(root.clone()), ..Default::default() }).unwrap();
-    assert_eq!(m.collision.len(), 1, "{:?}", m.collision_skipped);
+    assert_eq!(m.collision.len(), 2, "{:?}", m.collision_skipped);
     let s = &m.collision_skipped;
-    assert_eq!(s.len(), 6, "{s:?}");
+    assert_eq!(s.len(), 7, "{s:?}");
     let expect = [
         (2, "coplanar"),
-        (3, "the format is not read"),
+        (3, "the format is not read for collision (STL, OBJ, MSH and COLLADA .dae are)"),
         (4, "STL"),
         (5, "'nothere.stl' not found"),
         (6, "no 'filename'"),
         (7, "has 2 numbers, expected 3"),
+        (9, "bad.dae: line 5: <source id='cube-pos'>: no <float_array>"),
     ];
     for (k, (line, what)) in expect.iter().enumerate() {
         assert!(s[k].starts_with(&format!("r.urdf:{line}: link 'l': <collision> <mesh>: ")) && s[k].contains(what), "{k}: {}", s[k]);

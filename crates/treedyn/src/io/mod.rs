@@ -1,5 +1,5 @@
-//! Reading robot models: the URDF and MJCF importers, the models bundled with treedyn, and mesh
-//! files with their mass properties.
+//! Reading robot models: the URDF and MJCF importers, the models bundled with treedyn, mesh
+//! files with their mass properties, and COLLADA meshes for URDF collision geometry.
 
 pub mod bundled;
 pub mod collada;

@@ -393,10 +393,13 @@ impl<'a> Reader<'a> {
         if let Some(&k) = self.hulls.borrow().1.get(&key) {
             return Ok(k);
         }
-        if MeshFormat::from_path(&path).is_none() {
-            return Err(format!("mesh file '{}': the format is not read for collision (STL, OBJ, MSH are)", path.display()));
+        // COLLADA is read for URDF collision meshes only (MuJoCo, so MJCF, takes no .dae)
+        let collada = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("dae"));
+        if !collada && MeshFormat::from_path(&path).is_none() {
+            return Err(format!("mesh file '{}': the format is not read for collision (STL, OBJ, MSH and COLLADA .dae are)", path.display()));
         }
-        let mesh = read_mesh(&path, scale).map_err(|e| e.to_string())?;
+        let mesh = if collada { crate::io::collada::read_collada(&path, scale) } else { read_mesh(&path, scale) };
+        let mesh = mesh.map_err(|e| e.to_string())?;
         let vertices = convex_hull_vertices(&mesh.vertices, &mesh.source).map_err(|e| e.to_string())?;
         let mut h = self.hulls.borrow_mut();
         let k = h.0.len();
