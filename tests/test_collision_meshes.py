@@ -1,6 +1,6 @@
 """Collision meshes as contact candidates: the vertices of their convex hulls, against trimesh's
-``convex_hull.vertices`` (qhull) on every STL and OBJ collision mesh of example-robot-data's
-URDFs; MJCF mesh geoms (scale, refpos, refquat, MuJoCo's re-centring) against MuJoCo's own hulls
+``convex_hull.vertices`` (qhull) on every STL, OBJ and COLLADA (.dae, trimesh through pycollada)
+collision mesh of example-robot-data's URDFs, and a small .dae box in centimetres written here; MJCF mesh geoms (scale, refpos, refquat, MuJoCo's re-centring) against MuJoCo's own hulls
 (its mesh graph) and geom frames (the gymnasium and dm_control wheels' MJCF files hold no
 colliding mesh geom: checked here, so the MJCF meshes are example-robot-data's STL files);
 ``Model.collision`` shows them, and the skipped-geometry warnings name only what is really
@@ -21,7 +21,7 @@ from conftest import robots_dir
 trimesh = pytest.importorskip("trimesh")
 
 # formats the core reads for collision (and so the ones compared here)
-READ = (".stl", ".obj")
+READ = (".stl", ".obj", ".dae")
 
 
 def _same_points(ours, ref, tol):
@@ -42,10 +42,27 @@ def _outside(points, hull_vertices):
     return (eq[:, :3] @ np.asarray(points, float).T + eq[:, 3:]).max(axis=0)
 
 
+def _dae_unit(path):
+    """A COLLADA file's ``<asset><unit meter>`` (1 when absent)."""
+    for _, el in ET.iterparse(path, events=("end",)):
+        tag = el.tag.rsplit("}", 1)[-1]
+        if tag == "unit" and el.get("meter"):
+            return float(el.get("meter"))
+        if tag == "asset":
+            break
+    return 1.0
+
+
 def _mesh_vertices(path, scale):
     """The mesh file's vertices as trimesh reads them, rounded to float32 (as the core, assimp in
-    Pinocchio, and MuJoCo store them; STL is float32 already), then scaled."""
+    Pinocchio, and MuJoCo store them; STL is float32 already), then scaled. A COLLADA file's
+    vertices are not rounded after trimesh has placed them by their nodes (pycollada reads the
+    numbers and the transform elements in float32, as the core does, and trimesh applies them in
+    double precision), and are multiplied by its ``<unit meter>``, which the core applies and
+    trimesh only records."""
     mesh = trimesh.load(path, force="mesh")
+    if path.lower().endswith(".dae"):
+        return np.asarray(mesh.vertices, dtype=float) * _dae_unit(path) * np.asarray(scale, float)
     return np.asarray(mesh.vertices, dtype=np.float32).astype(float) * np.asarray(scale, float)
 
 
@@ -132,8 +149,12 @@ def test_hull_vertices_of_every_example_robot_data_collision_mesh_match_trimesh(
     assert len(refused) <= 3, refused
     assert len(counts) > 700 and len(results) > 250
     same = sum(results.values())
-    print(f"\n{len(counts)} STL/OBJ collision geoms, {len(results)} distinct (file, scale): {same} with the same "
-          f"hull vertices as trimesh to 1e-9, the others within {NEAR} m; hull vertices per geom: median "
+    dae = {k: r for k, r in results.items() if k[0].lower().endswith(".dae")}
+    # every .dae collision file of example-robot-data (89 of them, in 205 <collision> elements)
+    assert len({k[0] for k in dae}) >= 85, len(dae)
+    print(f"\n{len(counts)} STL/OBJ/DAE collision geoms, {len(results)} distinct (file, scale): {same} with the same "
+          f"hull vertices as trimesh to 1e-9, the others within {NEAR} m; of them {len(dae)} .dae (file, scale) "
+          f"({len({k[0] for k in dae})} files), {sum(dae.values())} the same to 1e-9; hull vertices per geom: median "
           f"{int(np.median(counts))}, max {max(counts)}")
 
 
@@ -259,3 +280,52 @@ def test_model_collision_lists_mesh_geoms_and_only_real_skips_are_warned(tmp_pat
     assert [g["shape"] for g in td.load(text, package_dirs=[str(tmp_path)]).collision] == ["mesh", "sphere"]
     with pytest.raises(ValueError, match="package_dirs applies to URDF only"):
         td.load("<mujoco/>", package_dirs=[str(tmp_path)])
+
+
+def _write_box_dae(path, node_xf, unit):
+    """A COLLADA box [0, 10] x [0, 20] x [0, 30] (file units) as 12 triangles, with a point no face
+    uses, under the scene node transform ``node_xf`` (nested in a node translated by (0, 0, 5))."""
+    c = [(x, y, z) for z in (0, 30) for y in (0, 20) for x in (0, 10)] + [(100, 100, 100)]
+    quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]]
+    p = " ".join(str(i) for q in quads for i in (q[0], q[1], q[2], q[0], q[2], q[3]))
+    pos = " ".join(f"{x} {y} {z}" for x, y, z in c)
+    path.write_text(f"""<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="u" meter="{unit}"/><up_axis>Z_UP</up_axis></asset>
+  <library_geometries><geometry id="box-mesh"><mesh>
+    <source id="box-pos"><float_array id="box-pos-array" count="{3 * len(c)}">{pos}</float_array>
+      <technique_common><accessor source="#box-pos-array" count="{len(c)}" stride="3">
+        <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/></accessor></technique_common></source>
+    <vertices id="box-vtx"><input semantic="POSITION" source="#box-pos"/></vertices>
+    <triangles count="12"><input semantic="VERTEX" source="#box-vtx" offset="0"/><p>{p}</p></triangles>
+  </mesh></geometry></library_geometries>
+  <library_visual_scenes><visual_scene id="Scene"><node><translate>0 0 5</translate>
+    <node>{node_xf}<instance_geometry url="#box-mesh"/></node></node></visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#Scene"/></scene>
+</COLLADA>""")
+
+
+def test_a_collada_box_in_centimetres_has_exactly_its_corners(tmp_path):
+    # the box in cm, turned by a <matrix> (x -> y, y -> -x) and moved: p = 0.01 (t + R p_file)
+    _write_box_dae(tmp_path / "box.dae", "<matrix>0 -1 0 1  1 0 0 2  0 0 1 3  0 0 0 1</matrix>", "0.01")
+    urdf = f"""<robot name="r"><link name="base">
+      <inertial><mass value="2"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial>
+      <collision><geometry><mesh filename="{tmp_path / 'box.dae'}"/></geometry></collision></link></robot>"""
+    m = td.Model.from_urdf(urdf)
+    assert m.collision_skipped == []
+    (g,) = m.collision
+    assert g["shape"] == "mesh" and g["source"].endswith("box.dae")
+    corners = np.array([(1 - y, 2 + x, 5 + 3 + z) for z in (0, 30) for y in (0, 20) for x in (0, 10)], float) * 0.01
+    # sorted by z, then y, then x, as the hull vertices are
+    corners = corners[np.lexsort((corners[:, 0], corners[:, 1], corners[:, 2]))]
+    np.testing.assert_array_equal(g["vertices"], corners)
+    # trimesh (which leaves the unit out) agrees once the unit is applied
+    assert check_hull(g["vertices"], str(tmp_path / "box.dae"), (1.0, 1.0, 1.0))
+    # the URDF scale applies on top
+    s = td.Model.from_urdf(urdf.replace('box.dae"/>', 'box.dae" scale="2 1 0.5"/>'))
+    np.testing.assert_array_equal(s.collision[0]["vertices"], corners * [2, 1, 0.5])
+    # a malformed file is skipped, naming the file, the line and the element
+    (tmp_path / "bad.dae").write_text((tmp_path / "box.dae").read_text().replace('url="#box-mesh"', 'url="#gone"'))
+    b = td.Model.from_urdf(urdf.replace("box.dae", "bad.dae"))
+    assert b.collision == [] and len(b.collision_skipped) == 1
+    assert "bad.dae: line 12: <instance_geometry>: url='#gone': no element has the id 'gone'" in b.collision_skipped[0]
