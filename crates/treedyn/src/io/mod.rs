@@ -1,7 +1,8 @@
-//! Reading robot models: the URDF and MJCF importers, the models bundled with treedyn, and mesh
-//! files with their mass properties.
+//! Reading robot models: the URDF and MJCF importers, the models bundled with treedyn, mesh
+//! files with their mass properties, and COLLADA meshes for URDF collision geometry.
 
 pub mod bundled;
+pub mod collada;
 pub mod mesh;
 pub mod mjcf;
 pub mod urdf;
