@@ -269,8 +269,8 @@ def test_dae_units_up_axis_and_node_transforms(tmp_path):
     write_dae(str(tmp_path / "c.dae"), meter="0.01", up="Y_UP",
               node_xf="<translate>100 0 0</translate><scale>2 1 1</scale>")
     m = load_mesh(str(tmp_path / "c.dae"))
-    # in the file: x in [100, 102], y, z in [0, 1] (cm); Y_UP -> Z_UP: (x, y, z) -> (x, -z, y)
-    check_cube(m, lo=(1.0, -0.01, 0.0), hi=(1.02, 0.0, 0.01))
+    # in the file: x in [100, 102], y, z in [0, 1] (cm); Y_UP is not turned (as in Pinocchio, rviz)
+    check_cube(m, lo=(1.0, 0.0, 0.0), hi=(1.02, 0.01, 0.01))
     # a 4x4 <matrix> (row-major) and <rotate> (degrees)
     write_dae(str(tmp_path / "d.dae"),
               node_xf="<matrix>1 0 0 0 0 1 0 0 0 0 1 5 0 0 0 1</matrix><rotate>0 0 1 90</rotate>")
@@ -1003,3 +1003,22 @@ def test_mjcf_visuals_match_mujoco(name):
             if mj.geom_matid[g] >= 0 and np.allclose(rgba, [0.5, 0.5, 0.5, 1.0]):
                 rgba = mj.mat_rgba[mj.geom_matid[g]]
             np.testing.assert_allclose(v.rgba, np.clip(rgba, 0, 1), atol=1e-6, err_msg=f"{name} {body}")
+
+
+def test_a_y_up_dae_is_drawn_in_its_own_axes_as_pinocchio_reads_it():
+    """example-robot-data's go1 trunk (a Y_UP Collada file): the replay's vertices are the ones
+    Pinocchio's mesh loader (coal, through assimp) gives, not turned to Z up."""
+    coal = pytest.importorskip("coal")
+    from conftest import robots_dir
+
+    root = robots_dir()
+    if root is None:
+        pytest.skip("example-robot-data is not installed")
+    path = os.path.join(root, "go1_description", "meshes", "trunk.dae")
+    assert "Y_UP" in open(path, errors="replace").read()
+    ours = load_mesh(path).vertices
+    ref = np.asarray(coal.MeshLoader().load(path, np.ones(3)).vertices())
+    np.testing.assert_allclose(ours.min(0), ref.min(0), atol=1e-6)
+    np.testing.assert_allclose(ours.max(0), ref.max(0), atol=1e-6)
+    # the trunk is left-right symmetric in these axes
+    assert abs(ours[:, 1].min() + ours[:, 1].max()) < 1e-3

@@ -21,7 +21,7 @@ colours; without either, meshes are grey.
 MJCF models: their geoms (see :func:`parse_mjcf_visuals`), in their ``rgba`` or material colour.
 
 Mesh files are read by trimesh (pycollada for Collada DAE): STL, OBJ (``mtllib`` colours), DAE
-(``<unit meter>`` applied, Y_UP and X_UP turned to Z_UP, node transforms applied, material
+(``<unit meter>`` applied, ``<up_axis>`` not, as in Pinocchio and rviz; node transforms applied, material
 diffuse colours; textures are not drawn), PLY, OFF, glTF.
 
 Mesh file names: ``package://PKG/rest`` is looked up in ``package_dirs`` (a mapping
@@ -516,26 +516,25 @@ def _package_candidates(pkg, urdf_dir, package_dirs) -> Iterable[str]:
 # mesh files (read by trimesh; pycollada reads DAE for it)
 
 MESH_FORMATS = (".stl", ".obj", ".dae", ".ply", ".off", ".glb", ".gltf")
-_UP = {"Y_UP": np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]),  # (x, y, z) -> (x, -z, y)
-       "X_UP": np.array([[0.0, 0, -1], [0, 1, 0], [1, 0, 0]])}
 
 
-def _dae_asset(path: str) -> tuple[float, str]:
-    """``<unit meter>`` and ``<up_axis>`` of a Collada file (1 and Z_UP when absent); trimesh
-    keeps the file's units and axes."""
-    unit, up = 1.0, "Z_UP"
+def _dae_unit(path: str) -> float:
+    """``<unit meter>`` of a Collada file (1 when absent), which trimesh leaves out. Its
+    ``<up_axis>`` is not applied: Pinocchio (coal, through assimp), rviz, trimesh and the core's
+    collision reader (``io/collada.rs``) all draw a Y_UP or X_UP file in its own axes, and robot
+    description files are written for that (example-robot-data's go1 trunk, a Y_UP file, is
+    left-right symmetric only so)."""
+    unit = 1.0
     try:
         for _, el in ET.iterparse(path, events=("end",)):
             tag = el.tag.rsplit("}", 1)[-1]
             if tag == "unit" and el.get("meter"):
                 unit = float(el.get("meter"))
-            elif tag == "up_axis" and el.text:
-                up = el.text.strip().upper()
             elif tag == "asset":
                 break
     except (ET.ParseError, ValueError) as exc:
         raise MeshError(f"cannot parse '{path}': {exc}") from exc
-    return unit, up
+    return unit
 
 
 def _dae_without_broken_materials(path: str) -> bytes | None:
@@ -591,7 +590,7 @@ def _face_colors(geom, n_faces: int, dae: bool) -> np.ndarray | None:
 
 def load_mesh(path: str) -> Mesh:
     """Reads a mesh file with trimesh: STL, OBJ (with its MTL colours), Collada DAE (through
-    pycollada; ``<unit meter>`` is applied and Y_UP/X_UP turned to Z_UP), PLY, OFF, glTF. The
+    pycollada; ``<unit meter>`` is applied, ``<up_axis>`` is not, as in Pinocchio and rviz), PLY, OFF, glTF. The
     file's node transforms are applied and all its parts are joined into one Mesh, whose
     ``colors`` (m, 4) hold each face's colour (NaN rows where the file gives none). Raises
     MeshError for a file that is missing, unreadable, of another format or without triangles."""
@@ -604,7 +603,7 @@ def load_mesh(path: str) -> Mesh:
         import trimesh
     except ImportError as exc:
         raise MeshError(f"reading '{path}' needs trimesh (pip install 'treedyn[viewer]'): {exc}") from exc
-    unit, up = _dae_asset(path) if ext == ".dae" else (1.0, "Z_UP")
+    unit = _dae_unit(path) if ext == ".dae" else 1.0
     try:
         scene = trimesh.load_scene(path, file_type=ext[1:], process=False)
         parts = scene.dump(concatenate=False)
@@ -634,8 +633,6 @@ def load_mesh(path: str) -> Mesh:
     if not fs:
         raise MeshError(f"'{path}' has no triangles")
     v = np.concatenate(vs) * unit
-    if up in _UP:
-        v = v @ _UP[up].T
     f = np.concatenate(fs)
     if f.min() < 0 or f.max() >= len(v):
         raise MeshError(f"'{path}' has faces that index missing vertices")
