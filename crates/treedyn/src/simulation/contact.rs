@@ -92,13 +92,13 @@
 
 use crate::algorithms::crba::crba;
 use crate::algorithms::forward_dynamics::{cholesky, cholesky_solve, factor_mass_matrix};
-use crate::algorithms::jacobian::body_jacobian;
+use crate::algorithms::jacobian::{body_jacobian, local_jacobian};
 use crate::algorithms::kinematics::{forward_kinematics, joint_placements};
-use crate::error::{Error, Result};
+use crate::error::{finite_result, Error, Result};
 use crate::model::collision::ContactCandidate;
 use crate::model::data::Data;
 use crate::model::Model;
-use crate::spatial::{Motion, Vec3};
+use crate::spatial::{Motion, Transform, Vec3};
 
 /// A candidate or a limit enters the solve when its gap after a free step, `φ + h·v_n`, is under
 /// this (m, or rad for a limit).
@@ -190,7 +190,6 @@ pub struct ContactWork {
     /// Per row, the scale ρ⁻¹ of the residual (G_aa for a normal or limit row, the tangential
     /// 2×2 block's largest eigenvalue for both tangent rows).
     scale: Vec<f64>,
-    jcol: Vec<f64>,
     /// The polish's workspace: its unknowns (first row, rows, coefficients), equations (rows), A
     /// (k × k), A Aᵀ and its factor, the right-hand side; p and w before it.
     cols: Vec<(usize, usize, [f64; 3])>,
@@ -300,7 +299,6 @@ impl ContactWork {
             p: vec![0.0; rows],
             vel: vec![0.0; rows],
             scale: vec![0.0; rows],
-            jcol: vec![0.0; 6 * nv],
             cols: Vec::with_capacity(rows),
             eqs: Vec::with_capacity(rows),
             pa: Vec::new(),
@@ -320,15 +318,18 @@ impl ContactWork {
         }
     }
 
-    /// The world position of each candidate's lowest point at q into `points` (3 per candidate),
-    /// and the deepest penetration below the ground (≥ 0).
-    pub(crate) fn points(&mut self, model: &Model, q: &[f64], points: &mut Vec<f64>) -> Result<f64> {
+    /// The deepest penetration of a candidate below the ground at q (m, ≥ 0; 0 without a
+    /// ground), and with `Some(points)` the world position of each candidate's lowest point
+    /// appended to it (3 per candidate).
+    pub(crate) fn points(&mut self, model: &Model, q: &[f64], mut points: Option<&mut Vec<f64>>) -> Result<f64> {
         let Some(gr) = self.ground else { return Ok(0.0) };
         forward_kinematics(model, &mut self.data, q)?;
         let mut deepest: f64 = 0.0;
         for c in &self.candidates {
             let p = lowest_point(&self.data, c);
-            points.extend_from_slice(&p.0);
+            if let Some(points) = points.as_deref_mut() {
+                points.extend_from_slice(&p.0);
+            }
             deepest = deepest.max(gr.height - p.0[2]);
         }
         Ok(deepest)
@@ -344,14 +345,6 @@ impl ContactWork {
                 buf.resize(rows * rows, 0.0);
             }
         }
-    }
-
-    /// The deepest penetration of a candidate below the ground at q (m, ≥ 0; 0 without a
-    /// ground), as [`ContactWork::points`] gives it, without recording the points.
-    pub(crate) fn max_penetration(&mut self, model: &Model, q: &[f64]) -> Result<f64> {
-        let Some(gr) = self.ground else { return Ok(0.0) };
-        forward_kinematics(model, &mut self.data, q)?;
-        Ok(self.candidates.iter().fold(0.0, |deepest: f64, c| deepest.max(gr.height - lowest_point(&self.data, c).0[2])))
     }
 
     /// Steps 2–4 of the [module documentation](self) for a step of length `h`: from q (nq) and
@@ -392,30 +385,36 @@ impl ContactWork {
                     self.warm_contact[ci] = [0.0; 3];
                     continue;
                 }
+                // the material point at the lowest point, in body coordinates
+                let r = o.rot.transpose().mul_vec(&(low - o.trans));
                 if screen {
                     // the material point's velocity v + ω × r (body frame), its world z; a margin
                     // of 1e-9 m keeps the rounding of this and J v_f from deciding
                     let bv = self.data.v[c.body];
-                    let r = o.rot.transpose().mul_vec(&(low - o.trans));
                     let vn = o.rot.mul_vec(&(bv.v + bv.w.cross(&r))).0[2];
                     if phi + h * vn >= ACTIVE_GAP + 1e-9 {
                         self.warm_contact[ci] = [0.0; 3];
                         continue;
                     }
                 }
+                // the body Jacobian into data.j: without mimic joints from the joint placements the
+                // forward kinematics above left in data.x_up
                 if c.body != last_body {
-                    let j = body_jacobian(model, &mut self.data, q, c.body)?;
-                    self.jcol.copy_from_slice(j);
+                    if screen {
+                        if !local_jacobian(model, &mut self.data, None, c.body, Transform::IDENTITY) {
+                            finite_result("J", &self.data.j)?;
+                        }
+                    } else {
+                        body_jacobian(model, &mut self.data, q, c.body)?;
+                    }
                     last_body = c.body;
                 }
-                // the material point at the lowest point, in body coordinates
-                let r = o.rot.transpose().mul_vec(&(low - o.trans));
-                let rot = o.rot;
+                let (rot, jb) = (o.rot, &self.data.j);
                 let row0 = rows * nv;
                 // J_p = R (J_v − [r]× J_ω), rows x, y, z of the world
                 for k in 0..nv {
-                    let jw = Vec3::new(self.jcol[k], self.jcol[nv + k], self.jcol[2 * nv + k]);
-                    let jv = Vec3::new(self.jcol[3 * nv + k], self.jcol[4 * nv + k], self.jcol[5 * nv + k]);
+                    let jw = Vec3::new(jb[k], jb[nv + k], jb[2 * nv + k]);
+                    let jv = Vec3::new(jb[3 * nv + k], jb[4 * nv + k], jb[5 * nv + k]);
                     let lin = rot.mul_vec(&(jv + jw.cross(&r)));
                     // rows: normal (z), tangents (x, y)
                     self.j[row0 + k] = lin.0[2];
@@ -428,7 +427,7 @@ impl ContactWork {
                     continue;
                 }
                 let vn_before = dot(&self.j[row0..row0 + nv], v);
-                let mut s = if phi >= 0.0 { phi / h } else { (BAUMGARTE * phi / h).max(-MAX_CORRECTION_SPEED) };
+                let mut s = gap_target(phi, h);
                 if gr.restitution > 0.0 && vn_before < -RESTITUTION_SPEED && phi + h * vn_before < 0.0 {
                     s = s.min(gr.restitution * vn_before);
                 }
@@ -452,7 +451,7 @@ impl ContactWork {
             let row = &mut self.j[rows * nv..(rows + 1) * nv];
             row.iter_mut().for_each(|x| *x = 0.0);
             row[k] = sign;
-            self.b[rows] = vn_free + if phi >= 0.0 { phi / h } else { (BAUMGARTE * phi / h).max(-MAX_CORRECTION_SPEED) };
+            self.b[rows] = vn_free + gap_target(phi, h);
             self.p[rows] = self.warm_limit[li];
             self.blocks.push((Row::Limit(li), rows));
             rows += 1;
@@ -469,7 +468,11 @@ impl ContactWork {
             crba(model, &mut self.data, q)?;
             cholesky(model, &self.data.m, &mut self.chol)?;
         } else {
-            joint_placements(model, &mut self.data, q);
+            // the joint placements: the forward kinematics of the contact rows left them in
+            // data.x_up; a solve of joint limits only computes them here
+            if self.ground.is_none() {
+                joint_placements(model, &mut self.data, q);
+            }
             factor_mass_matrix(model, &mut self.data)?;
         }
         for a in 0..rows {
@@ -804,6 +807,17 @@ fn residual(blocks: &[(Row, usize)], p: &[f64], w: &[f64], scale: &[f64], mu: f6
         }
     }
     r
+}
+
+/// The velocity target s of a row at gap φ over a step h (see the module documentation): φ / h
+/// for φ ≥ 0 (approach the ground by φ at most), `max(β φ / h, −MAX_CORRECTION_SPEED)` for a
+/// penetration.
+fn gap_target(phi: f64, h: f64) -> f64 {
+    if phi >= 0.0 {
+        phi / h
+    } else {
+        (BAUMGARTE * phi / h).max(-MAX_CORRECTION_SPEED)
+    }
 }
 
 /// The world position of a candidate's lowest point, from `data.o_m`.

@@ -252,7 +252,7 @@ impl RunRecord<'_> {
             r[k] = forces.iter().map(|f| f[2]).sum();
         }
         if let Some(r) = self.max_penetration.as_deref_mut() {
-            r[k] = cw.max_penetration(model, q)?;
+            r[k] = cw.points(model, q, None)?;
         }
         Ok(())
     }

@@ -540,7 +540,7 @@ fn run(
 /// at the first sample).
 fn record_contacts(rec: &mut Trajectory, cw: &mut ContactWork, model: &Model, q: &[f64], stepped: bool) -> Result<()> {
     if cw.ground.is_some() {
-        let deepest = cw.points(model, q, &mut rec.contact_points)?;
+        let deepest = cw.points(model, q, Some(&mut rec.contact_points))?;
         rec.max_penetration.push(deepest);
         let mut total = 0.0;
         for f in &cw.forces {
