@@ -225,6 +225,10 @@ impl ContactWork {
     pub fn forces(&self) -> &[[f64; 3]] {
         &self.forces
     }
+    /// The sum of the normal (z) components of [`ContactWork::forces`] (N).
+    pub fn normal_force_total(&self) -> f64 {
+        self.forces.iter().fold(0.0, |s, f| s + f[2])
+    }
     /// Gauss–Seidel sweeps of the last solve (0 when no contact or limit was active, or when the
     /// warm start already met the tolerance).
     pub fn sweeps(&self) -> usize {

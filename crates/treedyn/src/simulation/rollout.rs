@@ -249,7 +249,7 @@ impl RunRecord<'_> {
             }
         }
         if let Some(r) = self.contact_normal_force_total.as_deref_mut() {
-            r[k] = forces.iter().map(|f| f[2]).sum();
+            r[k] = cw.normal_force_total();
         }
         if let Some(r) = self.max_penetration.as_deref_mut() {
             r[k] = cw.points(model, q, None)?;

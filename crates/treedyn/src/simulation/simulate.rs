@@ -542,16 +542,10 @@ fn record_contacts(rec: &mut Trajectory, cw: &mut ContactWork, model: &Model, q:
     if cw.ground.is_some() {
         let deepest = cw.points(model, q, Some(&mut rec.contact_points))?;
         rec.max_penetration.push(deepest);
-        let mut total = 0.0;
         for f in &cw.forces {
-            if stepped {
-                rec.contact_forces.extend_from_slice(f);
-                total += f[2];
-            } else {
-                rec.contact_forces.extend_from_slice(&[0.0; 3]);
-            }
+            rec.contact_forces.extend_from_slice(if stepped { f } else { &[0.0; 3] });
         }
-        rec.contact_normal_force_total.push(total);
+        rec.contact_normal_force_total.push(if stepped { cw.normal_force_total() } else { 0.0 });
     }
     rec.contact_sweeps.push(if stepped { cw.sweeps } else { 0 });
     rec.contact_residual.push(if stepped { cw.residual } else { 0.0 });
