@@ -224,15 +224,18 @@ impl JointModel {
     /// line and the result is read back from it, so that the arms meet on plain values: a transform
     /// returned by the out-of-line call would send every arm's result through a stack slot, and the
     /// wide loads that read it back stall store-to-load forwarding on the arms' narrow stores.
+    ///
+    /// A revolute joint about a general axis takes its rotation from `terms`, the model's
+    /// [`crate::Model`] `revolute_terms` of this joint and placement (`A + c B + s C`).
     #[inline(always)]
-    pub(crate) fn child_placement_into(&self, placement: &Transform, q: &[f64], sc: (f64, f64), out: &mut Transform) -> Transform {
+    pub(crate) fn child_placement_into(&self, placement: &Transform, terms: &[Mat3; 3], q: &[f64], sc: (f64, f64), out: &mut Transform) -> Transform {
         match self.axis_aligned_child_placement(placement, q, sc) {
             Some(x) => {
                 *out = x;
                 x
             }
             None => {
-                self.general_child_placement_into(placement, q, sc, out);
+                self.general_child_placement_into(placement, terms, q, sc, out);
                 *out
             }
         }
@@ -245,10 +248,22 @@ impl JointModel {
         placement.compose(&self.transform_sc(q, sc))
     }
 
-    /// [`JointModel::general_child_placement`] into `out`.
+    /// [`JointModel::general_child_placement`] into `out`; a revolute joint's rotation from
+    /// `terms` (`A + c B + s C`, see [`JointModel::child_placement_into`]), a prismatic joint's
+    /// origin moved along its axis in the parent (`P a q`) without the 3 × 3 product. Out of line, as the
+    /// general product: inlining this arm into the recursions' loops made the default build's
+    /// RNEA 8-13 % slower on models without such joints (panda, ur5, solo12).
     #[inline(never)]
-    fn general_child_placement_into(&self, placement: &Transform, q: &[f64], sc: (f64, f64), out: &mut Transform) {
-        *out = placement.compose(&self.transform_sc(q, sc));
+    fn general_child_placement_into(&self, placement: &Transform, terms: &[Mat3; 3], q: &[f64], sc: (f64, f64), out: &mut Transform) {
+        *out = match self {
+            JointModel::Revolute(_) => {
+                let ([a, b, c], (s, co)) = (terms, sc);
+                let r = Mat3(std::array::from_fn(|x| std::array::from_fn(|y| a.0[x][y] + co * b.0[x][y] + s * c.0[x][y])));
+                Transform::new(r, placement.trans)
+            }
+            JointModel::Prismatic(a) => Transform::new(placement.rot, placement.trans + placement.rot.mul_vec(&a) * q[0]),
+            _ => placement.compose(&self.transform_sc(q, sc)),
+        };
     }
 
     /// Column `k` of the motion subspace `S` expressed by `x` (`x · S_k`, x a transform from the

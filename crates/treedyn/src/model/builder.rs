@@ -97,6 +97,7 @@ impl Model {
             collision_meshes: Vec::new(),
             collision_skipped: Vec::new(),
             warnings,
+            revolute_terms: vec![[Mat3::ZERO; 3]],
         }
     }
 
@@ -119,6 +120,7 @@ impl Model {
             idx_v: self.nv_tree,
             up_rotation: up_rotation(&model, &j.placement),
         });
+        self.revolute_terms.push(revolute_terms(&model, &j.placement));
         let (nq, nv) = (model.nq(), model.nv());
         // the free-flyer's and ball joints' quaternions, for check_q and normalize
         if let Some(iw) = model.quaternion_index() {
@@ -170,6 +172,18 @@ impl Model {
                 self.subtree_size[p] += self.subtree_size[k];
             }
         }
+    }
+}
+
+/// [`Model::revolute_terms`] of a joint with this placement.
+fn revolute_terms(model: &JointModel, placement: &Transform) -> [Mat3; 3] {
+    match *model {
+        JointModel::Revolute(a) => {
+            let p = &placement.rot;
+            let t_a = p.mul_vec(&a).outer(&a);
+            [t_a, *p - t_a, p.mul_mat(&a.skew())]
+        }
+        _ => [Mat3::ZERO; 3],
     }
 }
 

@@ -195,7 +195,7 @@ impl Data {
     pub(crate) fn set_x_up(&mut self, model: &Model, i: usize, q: &[f64]) -> Transform {
         let j = &model.joints[i];
         let sc = (self.sin_q[j.idx_q], self.cos_q[j.idx_q]);
-        j.model.child_placement_into(&j.placement, &q[j.idx_q..j.idx_q + j.nq()], sc, &mut self.x_up[i])
+        j.model.child_placement_into(&j.placement, &model.revolute_terms[i], &q[j.idx_q..j.idx_q + j.nq()], sc, &mut self.x_up[i])
     }
     /// Runs `f` on the tree of a model with mimic joints: while it runs, `Data`'s τ, M, C, J and
     /// ∂V/∂q buffers are the tree-sized twins (which the recursions write), and the [`TreeData`]

@@ -180,6 +180,12 @@ pub struct Model {
     pub collision_skipped: Vec<String>,
     /// Warnings raised while building the model (mimic joints dropped, …).
     pub warnings: Vec<String>,
+    /// Per body, for a joint revolute about a general axis `a` (not +x, +y or +z), the rotation
+    /// of `X_up = placement · X_J(q)` as `A + cos q · B + sin q · C`: Rodrigues' formula
+    /// multiplied out with the placement's rotation P (`A = P a aᵀ`, `B = P − A`, `C = P [a×]`),
+    /// 18 multiply-adds in place of the axis rotation and a 3 × 3 product; zeros for the other
+    /// joints. Derived from the joints by the model's builder.
+    pub(crate) revolute_terms: Vec<[crate::spatial::Mat3; 3]>,
 }
 
 impl Model {

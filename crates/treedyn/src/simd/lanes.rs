@@ -717,7 +717,7 @@ fn pack_placements(model: &Model, ws: &mut LaneData, q: &[&[f64]; LANES]) {
                 };
                 for (l, ql) in q.iter().enumerate() {
                     let mut t = Transform::IDENTITY;
-                    j.model.child_placement_into(p, &ql[iq..iq + j.nq()], sc[l], &mut t);
+                    j.model.child_placement_into(p, &model.revolute_terms[i], &ql[iq..iq + j.nq()], sc[l], &mut t);
                     for r in 0..3 {
                         for c in 0..3 {
                             x.rot[r][c][l] = t.rot.0[r][c];
