@@ -26,7 +26,7 @@ use crate::algorithms::jacobian::world_axes;
 use crate::algorithms::kinematics::forward_kinematics_unchecked;
 use crate::error::{finite_result, Result};
 use crate::model::data::Data;
-use crate::model::Model;
+use crate::model::{Coupling, Model};
 use crate::simd::trig::joint_sin_cos;
 use crate::spatial::{Force, Inertia, Mat3, Motion, Vec3};
 
@@ -68,9 +68,10 @@ pub struct Centroidal {
     pub(crate) acc: Vec<Inertia>,
     /// The same for the subtree momenta of `h_G` (body frames).
     pub(crate) hacc: Vec<Force>,
-    /// The tree's matrices (nv_tree columns) of a model with mimic joints: `com_jacobian`, `ag`,
-    /// `dag`, `dhg_dq` in that order (empty otherwise).
-    pub(crate) tree: [Vec<f64>; 4],
+    /// The tree's matrices (nv_tree columns) of a model with mimic joints for the passes with a
+    /// velocity: `ag`, `dag`, `dhg_dq` in that order (empty otherwise; `∂c/∂q` and `A_G` alone are
+    /// reduced as their columns are written).
+    pub(crate) tree: [Vec<f64>; 3],
 }
 
 impl Centroidal {
@@ -90,7 +91,7 @@ impl Centroidal {
             mh: vec![[0.0; 4]; nb],
             acc: vec![Inertia::ZERO; nb],
             hacc: vec![Force::ZERO; nb],
-            tree: [tree(3), tree(6), tree(6), tree(6)],
+            tree: [tree(6), tree(6), tree(6)],
             ..Default::default()
         }
     }
@@ -120,21 +121,17 @@ pub(crate) fn centroidal_pass(model: &Model, data: &mut Data, q: &[f64], v: Opti
         // whole struct out and back costs as much as a small model's columns)
         let com_only = want == Want::ComJacobian;
         let w = &mut data.centroidal;
-        let (mut out, mut tree_out) = (std::mem::take(out_slot(w, false, com_only)), std::mem::take(out_slot(w, true, com_only)));
+        let mut out = std::mem::take(out_slot(w, com_only));
         let (mut mh, mut acc) = (std::mem::take(&mut w.mh), std::mem::take(&mut w.acc));
         let r = match model.coupling.as_deref() {
-            None => body_frame_pass(model, data, q, &mut out, &mut mh, &mut acc, com_only),
-            Some(c) => {
-                let r = data.on_tree(|d, t| {
-                    c.tree_configuration(q, &mut t.q);
-                    body_frame_pass(model, d, &t.q, &mut tree_out, &mut mh, &mut acc, com_only)
-                });
-                c.reduce_columns(if com_only { 3 } else { 6 }, &tree_out, &mut out);
-                r
-            }
+            None => body_frame_pass(model, data, q, &mut out, &mut mh, &mut acc, com_only, None),
+            Some(c) => data.on_tree(|d, t| {
+                c.tree_configuration(q, &mut t.q);
+                body_frame_pass(model, d, &t.q, &mut out, &mut mh, &mut acc, com_only, Some(c))
+            }),
         };
         let w = &mut data.centroidal;
-        (*out_slot(w, false, com_only), *out_slot(w, true, com_only), w.mh, w.acc) = (out, tree_out, mh, acc);
+        (*out_slot(w, com_only), w.mh, w.acc) = (out, mh, acc);
         w.mass = r.mass;
         w.com = r.com;
         if let Some(i_o) = r.ig {
@@ -162,7 +159,7 @@ pub(crate) fn centroidal_pass(model: &Model, data: &mut Data, q: &[f64], v: Opti
                 }
                 tree_pass(model, d, &mut w, &t.q, v.map(|_| &t.v[..]), want, true);
             });
-            let [_, ta, tda, tdh] = &w.tree;
+            let [ta, tda, tdh] = &w.tree;
             match want {
                 Want::ComJacobian | Want::Map | Want::Momentum => {}
                 Want::MapDerivative => {
@@ -191,6 +188,21 @@ fn put(out: &mut [f64], nv: usize, k: usize, f: &Force) {
     let a = f.to_array();
     for r in 0..6 {
         out[r * nv + k] = a[r];
+    }
+}
+
+/// Column `k` of the tree's coordinates into the row-major `ROWS × nv` block `out` of the model's:
+/// written into column k without a coupling, else added, times the factor of tree coordinate k,
+/// into the column of the coordinate it follows (`out` zeroed before: `A_tree G` column by
+/// column, without the tree's matrix).
+#[inline(always)]
+fn put_reduced<const ROWS: usize>(out: &mut [f64], nv: usize, coupling: Option<&Coupling>, k: usize, a: &[f64; ROWS]) {
+    match coupling {
+        None => (0..ROWS).for_each(|r| out[r * nv + k] = a[r]),
+        Some(c) => {
+            let (col, g) = (c.v_source[k], c.v_scale[k]);
+            (0..ROWS).for_each(|r| out[r * nv + col] += g * a[r]);
+        }
     }
 }
 
@@ -292,7 +304,8 @@ struct BodyFrameTotals {
     ig: Option<Mat3>,
 }
 
-/// `∂c/∂q` or `A_G` with the locked inertia at q_tree into `out` (3 or 6 × nv_tree), from
+/// `∂c/∂q` or `A_G` with the locked inertia at q_tree into `out` (3 or 6 × nv: the model's
+/// columns, reduced by `coupling` as they are written when the model has mimic joints), from
 /// composite inertias in body frames (CRBA's backward pass with the joints' cheap rotations):
 /// column k of joint i is `⁰X_i* (Y_i S_k)`, moved to the CoM. For `∂c/∂q` only the masses and
 /// first moments are carried (the children's terms through `mh`, `A_G`'s through `acc`: nonzero
@@ -309,9 +322,13 @@ fn body_frame_pass(
     mh: &mut [[f64; 4]],
     acc: &mut [Inertia],
     com_only: bool,
+    coupling: Option<&Coupling>,
 ) -> BodyFrameTotals {
     let nb = model.n_bodies();
-    let nv = model.nv_tree;
+    let nv = model.nv;
+    if coupling.is_some() {
+        out.fill(0.0);
+    }
     forward_kinematics_unchecked(model, data, q);
     // backward pass: Y_λ(i) += λ(i)X_i* Y_i ⁱX_λ(i), the roots' composites in the world summed,
     // and body i's columns as soon as Y_i is complete. A child's term goes to its parent in
@@ -354,10 +371,7 @@ fn body_frame_pass(
                         s.v * m + s.w.cross(&h)
                     }
                 };
-                let f = o.rot.mul_vec(&f) * inv_m;
-                for r in 0..3 {
-                    out[r * nv + k] = f[r];
-                }
+                put_reduced(out, nv, coupling, k, &(o.rot.mul_vec(&f) * inv_m).0);
             }
             let x = &data.x_up[i];
             let hp = j.up_rotation.apply(&x.rot, &h) + x.trans * m;
@@ -386,7 +400,7 @@ fn body_frame_pass(
                     Some(a) => y.column(a),
                     None => y.mul_motion(&j.model.s_column(k - j.idx_v)),
                 };
-                put(out, nv, k, &o.act_force(&f));
+                put_reduced(out, nv, coupling, k, &o.act_force(&f).to_array());
             }
             let yp = y.act_kind_inlined(&data.x_up[i], j.up_rotation);
             let p = model.parent[i];
@@ -417,13 +431,12 @@ fn body_frame_pass(
     BodyFrameTotals { mass: total.mass, com: c, ig: Some(total.inertia_about_com()) }
 }
 
-/// The buffer of `∂c/∂q` (`com_only`) or `A_G`: the tree's (`tree`) or the model's.
-fn out_slot(w: &mut Centroidal, tree: bool, com_only: bool) -> &mut Vec<f64> {
-    match (tree, com_only) {
-        (true, true) => &mut w.tree[0],
-        (true, false) => &mut w.tree[1],
-        (false, true) => &mut w.com_jacobian,
-        (false, false) => &mut w.ag,
+/// The buffer of `∂c/∂q` (`com_only`) or `A_G`.
+fn out_slot(w: &mut Centroidal, com_only: bool) -> &mut Vec<f64> {
+    if com_only {
+        &mut w.com_jacobian
+    } else {
+        &mut w.ag
     }
 }
 
@@ -485,7 +498,7 @@ fn tree_pass(model: &Model, data: &mut Data, w: &mut Centroidal, q: &[f64], v: O
         w.hg = at(&c, &h0);
         w.com_velocity = h0.f * inv_m;
     }
-    let [_, ta, tda, tdh] = &mut w.tree;
+    let [ta, tda, tdh] = &mut w.tree;
     let (ag, dag, dh) = if tree { (ta, tda, tdh) } else { (&mut w.ag, &mut w.dag, &mut w.dhg_dq) };
     let vc = w.com_velocity;
     // one column per coordinate k of joint i: F_k = Y_i S⁰_k and what follows from it

@@ -901,13 +901,22 @@ impl Inertia {
     }
     /// Column `k` of the 6×6 matrix (`self · e_k`), as a force: `[I_o e_k; −h × e_k]` for an
     /// angular unit vector, `[h × e_j; m e_j]` for a linear one.
+    ///
+    /// One arm per column with the entries written out: an index into the matrix at run time
+    /// sends an inertia held in registers through memory (a store and a stalled reload: 12 % of
+    /// `A_G`'s backward pass on panda).
     #[inline(always)]
     pub fn column(&self, k: usize) -> Force {
-        const E: [Vec3; 3] = [Vec3([1.0, 0.0, 0.0]), Vec3([0.0, 1.0, 0.0]), Vec3([0.0, 0.0, 1.0])];
-        match k {
-            0..=2 => Force { n: self.i_o.col(k), f: E[k].cross(&self.h) },
-            _ => Force { n: self.h.cross(&E[k - 3]), f: E[k - 3] * self.mass },
-        }
+        let (i, h, m) = (&self.i_o.0, self.h.0, self.mass);
+        let (n, f) = match k {
+            0 => ([i[0][0], i[1][0], i[2][0]], [0.0, -h[2], h[1]]),
+            1 => ([i[0][1], i[1][1], i[2][1]], [h[2], 0.0, -h[0]]),
+            2 => ([i[0][2], i[1][2], i[2][2]], [-h[1], h[0], 0.0]),
+            3 => ([0.0, h[2], -h[1]], [m, 0.0, 0.0]),
+            4 => ([-h[2], 0.0, h[0]], [0.0, m, 0.0]),
+            _ => ([h[1], -h[0], 0.0], [0.0, 0.0, m]),
+        };
+        Force { n: Vec3(n), f: Vec3(f) }
     }
     /// Kinetic energy `½ mᵀ I m`.
     pub fn kinetic_energy(&self, m: &Motion) -> f64 {
