@@ -231,3 +231,25 @@ fn inertial_parameters_round_trip_and_errors() {
     let e = kinetic_energy_regressor(&model, &mut data, &z, &vn).unwrap_err().to_string();
     assert!(e.contains('v'), "{e}");
 }
+
+/// Finite arguments whose regressor overflows (ω² beyond f64) are an error naming the result and
+/// an entry that is not finite, not a matrix with infinities in it; on a floating base and a
+/// model with mimic joints too (whose check runs on the reduced matrix).
+#[test]
+fn overflowing_regressor_is_an_error() {
+    for (name, model) in all_models() {
+        let mut data = Data::new(&model);
+        let mut rng = Rng::new(5);
+        let (q, mut v, a) = random_state(&model, &mut rng);
+        let y = torque_regressor(&model, &mut data, &q, &v, &a).unwrap().to_vec();
+        assert!(y.iter().all(|x| x.is_finite()), "{name}");
+        v.iter_mut().for_each(|x| *x = 1e200);
+        match torque_regressor(&model, &mut data, &q, &v, &a) {
+            Err(Error::Overflow { result, index }) => {
+                assert_eq!(result, "regressor", "{name}");
+                assert!(!data.regressor[index].is_finite(), "{name}: entry {index} is {}", data.regressor[index]);
+            }
+            other => panic!("{name}: {other:?}"),
+        }
+    }
+}

@@ -23,7 +23,9 @@
 use crate::error::{finite_result, Result};
 use crate::model::data::Data;
 use crate::model::Model;
-use crate::spatial::{Force, Motion, Vec3};
+use crate::spatial::{Motion, Vec3};
+#[cfg(test)]
+use crate::spatial::Force;
 
 /// Number of inertial parameters per moving body.
 pub const PARAMETERS_PER_BODY: usize = 10;
@@ -46,8 +48,13 @@ pub fn torque_regressor<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f
     match model.coupling.as_deref() {
         None => {
             let mut y = std::mem::take(&mut data.regressor);
-            regressor_pass(model, data, q, v, a, &mut y);
+            let finite = regressor_pass(model, data, q, v, a, &mut y);
             data.regressor = y;
+            if finite {
+                // every entry written is finite and the others are zeros: no scan of the whole
+                // matrix (8 % of the time on solo12)
+                return Ok(&data.regressor);
+            }
         }
         Some(c) => {
             let mut yt = std::mem::take(&mut data.regressor_tree);
@@ -79,8 +86,9 @@ pub fn torque_regressor<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f
 /// With `V = [ω; v]`, `A = [ω̇; a]` and `α = a + ω × v` (the origin's classical acceleration):
 /// mass `[0; α]`; first moment h (column k: `e_k`) `[e_k × α; ω̇ × e_k + ω × (ω × e_k)]`;
 /// rotational inertia `[L(ω̇) + ω × L(ω); 0]` with `I x = L(x) [I_xx, I_xy, I_yy, I_xz, I_yz, I_zz]`.
-#[inline(always)]
-pub(crate) fn body_regressor(vel: &Motion, acc: &Motion) -> [Force; PARAMETERS_PER_BODY] {
+/// (The passes use [`WorldBodyRegressor`]; this form is its reference in the tests.)
+#[cfg(test)]
+fn body_regressor(vel: &Motion, acc: &Motion) -> [Force; PARAMETERS_PER_BODY] {
     let (w, dw) = (vel.w, acc.w);
     let alpha = acc.v + w.cross(&vel.v);
     let e = [Vec3([1.0, 0.0, 0.0]), Vec3([0.0, 1.0, 0.0]), Vec3([0.0, 0.0, 1.0])];
@@ -101,10 +109,66 @@ pub(crate) fn body_regressor(vel: &Motion, acc: &Motion) -> [Force; PARAMETERS_P
     [Force { n: Vec3::ZERO, f: alpha }, h(0), h(1), h(2), rot(0), rot(1), rot(2), rot(3), rot(4), rot(5)]
 }
 
+/// The body regressor `Y_b(V, A)` (`F = I A + V ×* I V = Y_b π_b`) moved to the world frame, `0X_i* Y_b`, computed there from the world
+/// vectors `Rω`, `Rω̇`, `Rα` and the body's axes `r_k` (the columns of R) rather than by ten
+/// force transforms, with its zeros kept out of the arithmetic (a product with a literal 0.0 is
+/// not folded away by the compiler): mass `[p × Rα; Rα]`; first moment
+/// `[r_k × Rα + p × f_k; f_k]`, `f_k = Rω̇ × r_k + Rω × (Rω × r_k)`; rotational inertia
+/// `[R L(ω̇) + Rω × R L(ω); 0]` with `R L(x)` a sum of one or two `x_a r_b`.
+struct WorldBodyRegressor {
+    /// Moments of the mass and first-moment columns about the world origin, by coordinate (x, y,
+    /// z) then column: each row entry is a short sum of products over columns (vectorised).
+    n: [[f64; 4]; 3],
+    /// Their forces.
+    f: [[f64; 4]; 3],
+    /// Moments of the six rotational-inertia columns (their forces are zero).
+    n_rot: [[f64; 6]; 3],
+}
+
+impl WorldBodyRegressor {
+    #[inline(always)]
+    fn new(vel: &Motion, acc: &Motion, o: &crate::spatial::Transform) -> WorldBodyRegressor {
+        let (r, p) = (&o.rot, o.trans);
+        let (w, dw) = (r.mul_vec(&vel.w), r.mul_vec(&acc.w));
+        let alpha = r.mul_vec(&(acc.v + vel.w.cross(&vel.v)));
+        let (r0, r1, r2) = (r.col(0), r.col(1), r.col(2));
+        let h = |rk: Vec3| {
+            let f = dw.cross(&rk) + w.cross(&w.cross(&rk));
+            (rk.cross(&alpha) + p.cross(&f), f)
+        };
+        let (h0, h1, h2) = (h(r0), h(r1), h(r2));
+        let n = [p.cross(&alpha), h0.0, h1.0, h2.0];
+        let f = [alpha, h0.1, h1.1, h2.1];
+        // R L(x) for the entries xx, xy, yy, xz, yz, zz of I (x in body coordinates)
+        let rl = |x: &[f64; 3]| -> [Vec3; 6] {
+            [r0 * x[0], r0 * x[1] + r1 * x[0], r1 * x[1], r0 * x[2] + r2 * x[0], r1 * x[2] + r2 * x[1], r2 * x[2]]
+        };
+        let (ld, lw) = (rl(&acc.w.0), rl(&vel.w.0));
+        let n_rot: [Vec3; 6] = std::array::from_fn(|k| ld[k] + w.cross(&lw[k]));
+        WorldBodyRegressor {
+            n: std::array::from_fn(|d| std::array::from_fn(|c| n[c][d])),
+            f: std::array::from_fn(|d| std::array::from_fn(|c| f[c][d])),
+            n_rot: std::array::from_fn(|d| std::array::from_fn(|c| n_rot[c][d])),
+        }
+    }
+    /// The ten entries `sᵀ (0X_i* Y_b)` of a world motion-subspace column s into `row`.
+    #[inline(always)]
+    fn row(&self, s: &Motion, row: &mut [f64; PARAMETERS_PER_BODY]) {
+        let (w, v) = (&s.w.0, &s.v.0);
+        let (n, f, nr) = (&self.n, &self.f, &self.n_rot);
+        for c in 0..4 {
+            row[c] = w[0] * n[0][c] + w[1] * n[1][c] + w[2] * n[2][c] + v[0] * f[0][c] + v[1] * f[1][c] + v[2] * f[2][c];
+        }
+        for c in 0..6 {
+            row[4 + c] = w[0] * nr[0][c] + w[1] * nr[1][c] + w[2] * nr[2][c];
+        }
+    }
+}
+
 /// The passes on the tree (q: nq_tree, v and a: nv_tree, unchecked) into `y` (nv_tree × 10·(n_bodies −
 /// 1), row-major): the entries of each coordinate and the bodies it carries are written, the others
-/// (structural zeros) are left as they are.
-fn regressor_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f64], y: &mut [f64]) {
+/// (structural zeros) are left as they are. Returns whether every entry written is finite.
+fn regressor_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f64], y: &mut [f64]) -> bool {
     let nb = model.n_bodies();
     let cols = PARAMETERS_PER_BODY * (nb - 1);
     crate::simd::trig::joint_sin_cos(model, q, &mut data.sin_q, &mut data.cos_q);
@@ -129,18 +193,19 @@ fn regressor_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f64
     // coordinate k on its path to the root, S_kᵀ kX_i* Y_b = (0X_k S_k)ᵀ 0X_i* Y_b (the other
     // entries, coordinates off the path of body i, are structurally zero: set when the buffer was
     // allocated and never written)
+    let mut check = [0.0; PARAMETERS_PER_BODY];
     for i in 1..nb {
-        let yb = body_regressor(&data.v[i], &data.a[i]);
-        let o = &data.o_m[i];
-        let yw: [Force; PARAMETERS_PER_BODY] = std::array::from_fn(|c| o.act_force(&yb[c]));
+        let yw = WorldBodyRegressor::new(&data.v[i], &data.a[i], &data.o_m[i]);
         let col = PARAMETERS_PER_BODY * (i - 1);
         let j = &model.joints[i];
         let mut k = j.idx_v + j.nv() - 1;
         loop {
             let sk = data.s_world[k];
-            let row = &mut y[k * cols + col..k * cols + col + PARAMETERS_PER_BODY];
-            for (r, f) in row.iter_mut().zip(&yw) {
-                *r = sk.dot(f);
+            let row: &mut [f64; PARAMETERS_PER_BODY] = (&mut y[k * cols + col..k * cols + col + PARAMETERS_PER_BODY]).try_into().expect("ten columns");
+            yw.row(&sk, row);
+            // x · 0 is 0 for finite x, NaN otherwise: the sums stay 0 while every entry is finite
+            for (c, x) in row.iter().enumerate() {
+                check[c] += x * 0.0;
             }
             k = model.parent_dof[k];
             if k == crate::model::NO_PARENT {
@@ -148,6 +213,7 @@ fn regressor_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f64
             }
         }
     }
+    check.iter().all(|c| *c == 0.0)
 }
 
 impl Model {
@@ -169,5 +235,30 @@ impl Model {
             *inertia = crate::spatial::Inertia::from_parameters(p.try_into().expect("ten parameters"));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spatial::{Mat3, Transform};
+
+    #[test]
+    fn world_body_regressor_is_the_moved_body_regressor() {
+        let mut rng = crate::Rng::new(11);
+        for _ in 0..100 {
+            let mut r = || rng.range(-2.0, 2.0);
+            let vel = Motion { w: Vec3([r(), r(), r()]), v: Vec3([r(), r(), r()]) };
+            let acc = Motion { w: Vec3([r(), r(), r()]), v: Vec3([r(), r(), r()]) };
+            let axis = Vec3([r(), r(), r()]);
+            let o = Transform::new(Mat3::from_axis_angle(&(axis * (1.0 / axis.norm())), r()), Vec3([r(), r(), r()]));
+            let s = Motion { w: Vec3([r(), r(), r()]), v: Vec3([r(), r(), r()]) };
+            let mut row = [0.0; PARAMETERS_PER_BODY];
+            WorldBodyRegressor::new(&vel, &acc, &o).row(&s, &mut row);
+            for (c, f) in body_regressor(&vel, &acc).iter().enumerate() {
+                let want = s.dot(&o.act_force(f));
+                assert!((row[c] - want).abs() < 1e-12 * (1.0 + want.abs()), "column {c}: {} vs {want}", row[c]);
+            }
+        }
     }
 }
