@@ -124,10 +124,10 @@ pub(crate) fn centroidal_pass(model: &Model, data: &mut Data, q: &[f64], v: Opti
         let mut out = std::mem::take(out_slot(w, com_only));
         let (mut mh, mut acc) = (std::mem::take(&mut w.mh), std::mem::take(&mut w.acc));
         let r = match model.coupling.as_deref() {
-            None => body_frame_pass(model, data, q, &mut out, &mut mh, &mut acc, com_only, None),
+            None => body_frame_pass(model, data, q, &mut out, (&mut mh, &mut acc), com_only, None),
             Some(c) => data.on_tree(|d, t| {
                 c.tree_configuration(q, &mut t.q);
-                body_frame_pass(model, d, &t.q, &mut out, &mut mh, &mut acc, com_only, Some(c))
+                body_frame_pass(model, d, &t.q, &mut out, (&mut mh, &mut acc), com_only, Some(c))
             }),
         };
         let w = &mut data.centroidal;
@@ -319,8 +319,7 @@ fn body_frame_pass(
     data: &mut Data,
     q: &[f64],
     out: &mut [f64],
-    mh: &mut [[f64; 4]],
-    acc: &mut [Inertia],
+    (mh, acc): (&mut [[f64; 4]], &mut [Inertia]),
     com_only: bool,
     coupling: Option<&Coupling>,
 ) -> BodyFrameTotals {

@@ -261,7 +261,7 @@ impl JointModel {
                 let r = Mat3(std::array::from_fn(|x| std::array::from_fn(|y| a.0[x][y] + co * b.0[x][y] + s * c.0[x][y])));
                 Transform::new(r, placement.trans)
             }
-            JointModel::Prismatic(a) => Transform::new(placement.rot, placement.trans + placement.rot.mul_vec(&a) * q[0]),
+            JointModel::Prismatic(a) => Transform::new(placement.rot, placement.trans + placement.rot.mul_vec(a) * q[0]),
             _ => placement.compose(&self.transform_sc(q, sc)),
         };
     }
