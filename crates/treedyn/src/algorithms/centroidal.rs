@@ -391,7 +391,9 @@ fn body_frame_pass(
         let mut carry = Inertia::ZERO;
         for i in (1..nb).rev() {
             let y = model.inertias[i] + acc[i] + carry;
-            // body i's columns about the world origin
+            // body i's columns in world axes: about body i's origin (moved to the CoM below), or
+            // for a model with mimic joints about the world origin (columns of several bodies
+            // are summed)
             let j = &model.joints[i];
             let o = &data.o_m[i];
             for k in j.idx_v..j.idx_v + j.nv() {
@@ -399,7 +401,11 @@ fn body_frame_pass(
                     Some(a) => y.column(a),
                     None => y.mul_motion(&j.model.s_column(k - j.idx_v)),
                 };
-                put_reduced(out, nv, coupling, k, &o.act_force(&f).to_array());
+                let fw = match coupling {
+                    None => Force { n: o.rot.mul_vec(&f.n), f: o.rot.mul_vec(&f.f) },
+                    Some(_) => o.act_force(&f),
+                };
+                put_reduced(out, nv, coupling, k, &fw.to_array());
             }
             let yp = y.act_kind_inlined(&data.x_up[i], j.up_rotation);
             let p = model.parent[i];
@@ -418,13 +424,18 @@ fn body_frame_pass(
     if com_only {
         return BodyFrameTotals { mass: total.mass, com: c, ig: None };
     }
-    // the columns moved to the CoM: n_G = n − c × f
+    // the columns moved to the CoM: n_G = n + (p − c) × f, p the origin they are about (the
+    // body's, or the world's)
     let (ang, lin) = out.split_at_mut(3 * nv);
     for k in 0..nv {
         let f = Vec3([lin[k], lin[nv + k], lin[2 * nv + k]]);
-        let d = c.cross(&f);
-        for r in 0..3 {
-            ang[r * nv + k] -= d[r];
+        let r = match coupling {
+            None => data.o_m[model.v_body[k]].trans - c,
+            Some(_) => -c,
+        };
+        let d = r.cross(&f);
+        for x in 0..3 {
+            ang[x * nv + k] += d[x];
         }
     }
     BodyFrameTotals { mass: total.mass, com: c, ig: Some(total.inertia_about_com()) }
