@@ -27,6 +27,8 @@ $(STAMP): pyproject.toml
 	# the control extra (scipy: dlqr), the progress bars (tqdm) and the documentation site (make docs:
 	# MkDocs Material + mkdocstrings, black to lay out the signatures; no plugin fetches anything at build time)
 	$(PY) -m pip install --quiet "scipy==1.17.1" "tqdm==4.70.1"
+	# tests/test_identification.py: BLAS held to one thread around its many small fits (threadpoolctl)
+	$(PY) -m pip install --quiet "threadpoolctl==3.8.0"
 	$(PY) -m pip install --quiet "mkdocs==1.6.1" "mkdocs-material==9.8.1" "mkdocstrings==1.0.8" "mkdocstrings-python==2.0.11" "griffelib==2.4.1" "black==26.10.1"
 	# the HTML replay's mesh reading (treedyn[viewer]): trimesh, pycollada for DAE, fast-simplification
 	$(PY) -m pip install --quiet "trimesh==5.2.0" "pycollada==0.9.3" "fast-simplification==0.2.0"

@@ -5,7 +5,9 @@ Independent references: the base-parameter rule is checked on random states that
 see (Y π = Y_base B π for random π) and its rank against an SVD; a noise-free fit must give
 B π_true to 1e-8 from a wrong prior; a noisy fit's error must lie within its stated covariance
 (χ² test at 99.9 %, seeded); a written URDF must load back to the same parameters and the same
-inverse dynamics.
+inverse dynamics. The consistent fit's covariance: a Monte Carlo over noise and priors drawn as
+the prior says, the least-squares covariance where the prior is weak, and (JᵀJ)⁻¹ inverted
+directly where that is accurate.
 """
 
 from __future__ import annotations
@@ -23,6 +25,19 @@ import treedyn as td  # noqa: E402
 from treedyn import identification as ident  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _one_blas_thread():
+    # the fits here are many small solves: BLAS threads only wait on each other, and on a loaded
+    # 2-core machine they made the Monte Carlo below 25 times slower (101 s against 4 s)
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        yield
+        return
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
 
 
 @pytest.fixture(scope="module")
@@ -387,11 +402,17 @@ def test_consistent_fit_of_noisy_torques(arm, arm_base, sigma, seed):
     ls = f.unconstrained
     _check_consistent(arm, f)
     assert not ls.consistency.ok  # what the consistent fit is for
-    # within the stated confidence: χ² at 99.9 % in the least-squares covariance, every β within 5σ
+    # within the least-squares confidence: χ² at 99.9 % in the least-squares covariance, every β within
+    # 5σ (not in the fit's own covariance: this prior, consistent_prior of a 30 % error, lies 2 to 6
+    # of its own standard deviations (geometric distances at w = 1) from the truth, so a posterior
+    # covariance is not meant to cover the truth here; tests below check it where the prior is right)
     chi2_999 = __import__("scipy.stats", fromlist=["chi2"]).chi2.ppf(0.999, arm_base.rank)
     d = f.beta - beta
-    assert float(d @ np.linalg.solve(f.covariance, d)) < chi2_999
-    assert np.all(np.abs(d) <= f.confidence(5.0))
+    assert float(d @ np.linalg.solve(ls.covariance, d)) < chi2_999
+    assert np.all(np.abs(d) <= ls.confidence(5.0))
+    # the fit's own covariance: the data's information plus the prior's, never above the least squares'
+    assert np.all(f.std <= ls.std * (1 + 1e-9)) and np.min(f.std / ls.std) < 0.9
+    assert f.pi_covariance.shape == (70, 70) and np.all(np.linalg.eigvalsh(f.pi_covariance) > 0)
     # its torque residual is no more than 3 % above the unconstrained one's
     assert ls.residual_rms <= f.residual_rms < 1.03 * ls.residual_rms
     np.testing.assert_allclose(f.moved_chi2, np.sum((arm_base.regressor(ident.stacked_regressor(arm, q, v, a)) @ (f.beta - ls.beta)) ** 2) / f.sigma ** 2, rtol=1e-9)
@@ -464,3 +485,167 @@ def test_cli_identify_fit_choice_and_errors(tmp_path, arm):
                   '</body></worldbody></mujoco>')
     r = subprocess.run([sys.executable, "-m", "treedyn.cli", "identify", str(mj), str(data)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 2 and "not read from URDF" in r.stderr and "--no-urdf" in r.stderr
+
+
+# --- the consistent fit's covariance (ConsistentFit.covariance, .pi_covariance) ----------------
+
+
+def _arm3_urdf() -> str:
+    def link(name, m, c, i):
+        return (f'<link name="{name}"><inertial><origin xyz="{c[0]} {c[1]} {c[2]}" rpy="0 0 0"/><mass value="{m}"/>'
+                f'<inertia ixx="{i[0]}" ixy="0" ixz="0" iyy="{i[1]}" iyz="0" izz="{i[2]}"/></inertial></link>')
+
+    def joint(name, parent, child, xyz, axis):
+        return (f'<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+                f'<origin xyz="{xyz}" rpy="0 0 0"/><axis xyz="{axis}"/>'
+                '<limit lower="-2.5" upper="2.5" effort="100" velocity="10"/></joint>')
+
+    return ('<robot name="arm3"><link name="base"/>' + link("l1", 2.0, (0, 0, 0.15), (0.02, 0.025, 0.01))
+            + link("l2", 1.5, (0.2, 0, 0.01), (0.004, 0.03, 0.028)) + link("l3", 0.6, (0.12, 0.01, 0), (0.002, 0.008, 0.007))
+            + joint("j1", "base", "l1", "0 0 0.1", "0 0 1") + joint("j2", "l1", "l2", "0 0 0.3", "0 1 0")
+            + joint("j3", "l2", "l3", "0.4 0 0", "0 1 0") + "</robot>")
+
+
+@pytest.fixture(scope="module")
+def arm3():
+    """A 3-body spatial arm (yaw, pitch, pitch; 15 base parameters) and one excitation of it (400
+    samples over 10 s): (model, base, q, v, a, tau without noise)."""
+    model = td.Model.from_urdf(_arm3_urdf())
+    base = ident.base_parameters(model, seed=1)
+    t = np.linspace(0.0, 10.0, 400)
+    q, v, a = ident.fourier_excitation(model, t, seed=3, amplitude=1.2, base_frequency=0.2)
+    return model, base, q, v, a, model.rnea(q, v, a)
+
+
+def _prior_draw(rng, pi, w):
+    """A prior drawn about π as the prior term weighs it: per body J₀ = L e^X Lᵀ (J = L Lᵀ), X
+    symmetric with N(0, 1/w) on the diagonal and N(0, 1/(2w)) off it, so that the prior rows at the
+    truth, √w ‖log(J₀^{-½} J J₀^{-½})‖ entrywise, are standard normal."""
+    j = ident.pseudo_inertia(pi)
+    lo = np.linalg.cholesky(j)
+    g = rng.normal(size=j.shape) / np.sqrt(2.0 * w)
+    x = (g + np.swapaxes(g, 1, 2)) / np.sqrt(2.0)
+    lam, vec = np.linalg.eigh(x)
+    e = (vec * np.exp(lam)[:, None, :]) @ np.swapaxes(vec, 1, 2)
+    return ident.parameters_from_pseudo_inertia(lo @ e @ np.swapaxes(lo, 1, 2))
+
+
+def test_consistent_covariance_monte_carlo(arm3):
+    # K fits of the same excitation, each with its own torque noise and its own prior drawn about the
+    # truth as the prior says (w = 100: 10 % on each entry of the log), so that the posterior
+    # covariance is the covariance of the error β − β_true (over one fixed prior it would not be:
+    # the spread about a biased mean is smaller). σ = 0.05 N·m makes the data decide some base
+    # parameters (std ratio to the least squares' about 0.9-1) and the prior others (0.09-0.5).
+    model, base, q, v, a, tau0 = arm3
+    truth = model.inertial_parameters()
+    beta = base.of(truth)
+    w, sigma, k_draws = 100.0, 0.05, 300
+    rng = np.random.default_rng(40)
+    z, z_ls, chi2 = [], [], []
+    for _ in range(k_draws):
+        prior = _prior_draw(rng, truth, w)
+        tau = tau0 + rng.normal(scale=sigma, size=tau0.shape)
+        f = ident.fit_consistent(model, q, v, a, tau, base=base, prior=prior, prior_weight=w)
+        d = f.beta - beta
+        z.append(d / f.std)
+        z_ls.append(d / f.unconstrained.std)
+        chi2.append(float(d @ np.linalg.solve(f.covariance, d)))
+    z, z_ls = np.array(z), np.array(z_ls)
+    r = base.rank
+    # per base parameter, the empirical RMS of the error over the predicted std: the RMS of K = 300
+    # standard normals is 1 ± 1/√(2K) = ± 0.041; the band ± 0.15 is 3.7 of those (15 parameters:
+    # a chance failure of one ~ 3e-3), with room for the linearisation's few %
+    ratio = np.sqrt(np.mean(z ** 2, axis=0))
+    assert np.all(np.abs(ratio - 1.0) < 0.15), ratio
+    # the least-squares std would fail it: the prior pins several base parameters
+    assert np.sum(np.abs(np.sqrt(np.mean(z_ls ** 2, axis=0)) - 1.0) >= 0.15) >= 5
+    # ±2σ intervals: 95.45 %; per parameter (binomial std over 300 draws 1.2 %) at least 90 %, pooled
+    # over the 15 (4500, correlated within a draw) within 2 % (the least squares' would give ~99 %)
+    inside = np.abs(z) < 2.0
+    assert np.all(inside.mean(axis=0) >= 0.90), inside.mean(axis=0)
+    assert abs(inside.mean() - 0.9545) < 0.02, inside.mean()
+    # the whole matrix, correlations included: E[dᵀ Σ⁻¹ d] = r; the mean of K χ²_r is r ± √(2r/K) = ± 0.32
+    assert abs(np.mean(chi2) - r) < 1.5, np.mean(chi2)
+
+
+def test_consistent_covariance_is_the_least_squares_one_under_a_weak_prior(arm3):
+    # low noise (σ = 2 mN·m) and a consistent prior (each body scaled by 0.8-1.2): the least-squares
+    # β̂ is reached by consistent bodies (β = β̂ to 1e-3 of its std) well inside the consistent set
+    # (the least-squares completion need not be consistent: its unseen part is the prior's). Then Σ⁻¹ = A + P_β with A the
+    # least-squares information and P_β, the prior's information on β, proportional to w: the
+    # eigenvalues of Σ in the least-squares metric lie in [1 − c w, 1], c ~ 1e-2 here
+    model, base, q, v, a, tau0 = arm3
+    rng = np.random.default_rng(41)
+    truth = model.inertial_parameters()
+    prior = truth * np.repeat(rng.uniform(0.8, 1.2, model.n_bodies - 1), 10)
+    tau = tau0 + rng.normal(scale=0.002, size=tau0.shape)
+    dev = {}
+    for w in (1e-2, 1e-4):
+        f = ident.fit_consistent(model, q, v, a, tau, base=base, prior=prior, prior_weight=w)
+        ls = f.unconstrained
+        assert f.moved_std < 1e-3
+        assert np.all(np.linalg.eigvalsh(ident.pseudo_inertia(f.pi))[:, 0] > 0.05 * np.linalg.eigvalsh(ident.pseudo_inertia(truth))[:, 0])
+        li = np.linalg.inv(np.linalg.cholesky(ls.covariance))
+        e = np.linalg.eigvalsh(li @ f.covariance @ li.T)
+        assert e[-1] < 1.0 + 1e-9  # never above the least squares'
+        dev[w] = 1.0 - e[0]
+    # equal to 1e-5 (relative, every direction) at w = 1e-4, and the deviation is the prior's: linear in w
+    assert 0 < dev[1e-4] < 1e-5, dev
+    assert 50 < dev[1e-2] / dev[1e-4] < 200, dev
+
+
+def test_consistent_covariance_is_the_gauss_newton_one(arm3):
+    # at w = 1 (where JᵀJ, condition ~1e10, can still be inverted directly to ~1e-6): the covariances
+    # against B D (JᵀJ)⁻¹ Dᵀ Bᵀ and D (JᵀJ)⁻¹ Dᵀ, with J from _objective at θ* and D = ∂π/∂θ by
+    # central differences of from_log_cholesky at θ*
+    model, base, q, v, a, tau0 = arm3
+    rng = np.random.default_rng(42)
+    truth = model.inertial_parameters()
+    tau = tau0 + rng.normal(scale=0.05, size=tau0.shape)
+    f = ident.fit_consistent(model, q, v, a, tau, base=base, prior=_prior_draw(rng, truth, 1.0), prior_weight=1.0)
+    w = ident.stacked_regressor(model, q, v, a)
+    qw, rw = np.linalg.qr(w)
+    l0inv = np.linalg.inv(np.linalg.cholesky(ident.pseudo_inertia(f.prior)))
+    x = f.theta.reshape(-1)
+    _, jac = ident._objective(x, rw, qw.T @ (tau - model.armature * a).reshape(-1), f.sigma, l0inv, 1.0)
+    h = 1e-6
+    d = np.zeros((30, 30))
+    for k in range(30):
+        e = np.zeros(30)
+        e[k] = h
+        d[:, k] = (ident.from_log_cholesky((x + e).reshape(3, 10)) - ident.from_log_cholesky((x - e).reshape(3, 10))) / (2 * h)
+    _, dpi = ident.from_log_cholesky(f.theta, jacobian=True)
+    for b in range(3):
+        blk = d[10 * b: 10 * b + 10, 10 * b: 10 * b + 10]
+        assert np.max(np.abs(blk - dpi[b])) < 1e-7 * np.max(np.abs(dpi[b]))
+    cov_pi = d @ np.linalg.inv(jac.T @ jac) @ d.T
+    cov = base.matrix @ cov_pi @ base.matrix.T
+    li = np.linalg.inv(np.linalg.cholesky(cov))
+    e = np.linalg.eigvalsh(li @ f.covariance @ li.T)
+    assert np.all(np.abs(e - 1.0) < 1e-4), e
+    assert np.max(np.abs(f.pi_covariance - cov_pi)) < 1e-6 * np.max(np.abs(cov_pi))
+    np.testing.assert_allclose(f.std, np.sqrt(np.diag(f.covariance)), rtol=1e-14)
+    assert np.min(f.std / f.unconstrained.std) < 0.7  # a case where the two differ
+
+
+def test_consistent_covariance_refuses_an_unresolvable_body():
+    # the prior rows of body 'b1' made singular to rounding: an error naming it, not a zero variance
+    n, nb = 20, 2
+    rng = np.random.default_rng(43)
+    jac = np.zeros((2 * n, n))
+    jac[:n] = rng.normal(size=(n, n))
+    for b in range(nb):
+        jac[n + 10 * b: n + 10 * b + 10, 10 * b: 10 * b + 10] = np.eye(10) + 0.1 * rng.normal(size=(10, 10))
+    jac[n + 10 + 9, 10:20] = jac[n + 10 + 8, 10:20] * (1 + 1e-15)
+    dpi = np.broadcast_to(np.eye(10), (nb, 10, 10))
+    bm = np.eye(n)
+    with pytest.raises(ValueError, match="body 'b1'.*condition number.*double precision"):
+        ident._posterior_covariance(jac, dpi, bm, rng.normal(size=(40, n)), 1.0, ["b0", "b1"])
+    # resolvable: the covariance of π is (JᵀJ)⁻¹ (D = 1) and of β = π the same
+    jac[n + 10 + 9, 10:20] = rng.normal(size=10)
+    wb = rng.normal(size=(40, n))
+    jac[:n] = np.linalg.qr(wb)[1]
+    cov, cov_pi = ident._posterior_covariance(jac, dpi, bm, wb, 1.0, ["b0", "b1"])
+    ref = np.linalg.inv(jac.T @ jac)
+    np.testing.assert_allclose(cov_pi, ref, rtol=0, atol=1e-10 * np.max(np.abs(ref)))
+    np.testing.assert_allclose(cov, ref, rtol=0, atol=1e-10 * np.max(np.abs(ref)))

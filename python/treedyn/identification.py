@@ -512,25 +512,110 @@ def _objective(x, rw, c, sigma, l0inv, sqrt_w):
     return np.concatenate([r_data, r_prior]), np.vstack([jac_data, jac_prior.reshape(nb * 10, n)])
 
 
+#: the largest condition number of a body's prior rows (10 × 10) that the covariance of
+#: :func:`fit_consistent` inverts: beyond it fewer than about 4 of double precision's digits are left
+COVARIANCE_CONDITION_LIMIT = 1e12
+
+
+def _posterior_covariance(jac, dpi, bm, wb, sigma, body_names) -> tuple[np.ndarray, np.ndarray]:
+    """The covariances of β (r, r) and π (n, n) at θ*, ``B D (JᵀJ)⁻¹ Dᵀ Bᵀ`` and
+    ``D (JᵀJ)⁻¹ Dᵀ``, for J = ``jac`` (2n, n), the Jacobian of :func:`_objective`'s residual (n
+    data rows, then 10 prior rows per body, which depend on that body's θ alone), D = ∂π/∂θ
+    ``dpi`` (n_b, 10, 10), B = ``bm`` (r, n), the base regressor W_b = ``wb`` (N·nv, r) and σ;
+    ``body_names`` (n_b,) name a body whose prior rows cannot be inverted.
+
+    J's data rows are W D / σ with W = W_b B, so only the prior rows' blocks P_b are taken
+    from ``jac``. In the coordinates z that whiten the prior, π − π* = F z with F =
+    blockdiag(D_b P_b⁻¹), the data see only β − β* = H z, H = B F; with Hᵀ = Q R (QR, R (r, r))
+    and the SVD ``W_b Rᵀ / σ = U S Vᵀ``, ``(I + Hᵀ A H)⁻¹ = (I − Q Qᵀ) + Q V (I + S²)⁻¹ Vᵀ Qᵀ``
+    (A = W_bᵀ W_b / σ²), so that ``Σ_β = Rᵀ V (I + S²)⁻¹ Vᵀ R`` and ``Σ_π = F (…) Fᵀ``. Neither
+    JᵀJ (condition: the square of J's, 1e20 when σ is far below the prior's scale) nor Σ_π's
+    large unseen directions (the prior's spread, 1/w) enter Σ_β, which has the precision of
+    the least-squares covariance for every w."""
+    n = jac.shape[1]
+    nb = n // 10
+    idx = np.arange(nb)
+    p_blocks = jac[n:].reshape(nb, 10, nb, 10)[idx, :, idx, :]  # (nb, 10 rows, 10 θ)
+    cond = np.linalg.cond(p_blocks)
+    bad = ~(cond < COVARIANCE_CONDITION_LIMIT)
+    if np.any(bad):
+        b = int(np.argmax(bad))
+        raise ValueError(f"body '{body_names[b]}': the prior term's Jacobian at the fitted parameters has condition number "
+                         f"{cond[b]:.3g} (above {COVARIANCE_CONDITION_LIMIT:.0e}): the consistent fit's covariance cannot be "
+                         "resolved in double precision there (a body pushed to a nearly singular pseudo-inertia)")
+    f_blocks = dpi @ np.linalg.inv(p_blocks)  # (nb, 10 π, 10 z): the prior's covariance of π_b is F_b F_bᵀ
+    f = np.zeros((n, n))
+    for b in range(nb):
+        f[10 * b: 10 * b + 10, 10 * b: 10 * b + 10] = f_blocks[b]
+    h = bm @ f
+    qh, rh = np.linalg.qr(h.T)  # (n, r), (r, r)
+    _, s, vt = np.linalg.svd(wb @ rh.T / sigma, full_matrices=False)
+    shrink = 1.0 / np.sqrt(1.0 + s * s)
+    t_beta = rh.T @ vt.T * shrink
+    cov_beta = t_beta @ t_beta.T
+    fq = f @ qh
+    t_pi = fq @ vt.T * shrink
+    cov_pi = f @ f.T - fq @ fq.T + t_pi @ t_pi.T
+    return 0.5 * (cov_beta + cov_beta.T), 0.5 * (cov_pi + cov_pi.T)
+
+
 @dataclass
 class ConsistentFit(Fit):
     """A physically consistent fit (:func:`fit_consistent`): every field of :class:`Fit`, with
     ``pi`` the consistent parameters, ``beta = B pi`` their base parameters and ``residual_rms``
-    their torque residual; ``covariance`` and ``std`` are the least-squares fit's (the
-    consistent set is convex and holds the truth when the model is right, so the consistent β,
-    a projection of β̂ onto it in that covariance's metric, is no farther from the truth in it
-    than β̂; the prior's pull, small, aside).
+    their torque residual, and its own uncertainty:
+
+    - ``covariance`` (r, r) and ``std`` (r,): the covariance of ``beta`` at the solution θ*, the
+      Gauss–Newton (Laplace) approximation of the posterior of the regularised problem. With
+      r(θ) the stacked residual that :func:`fit_consistent` minimises (the data rows in units of
+      σ, then √w times the prior's log rows) and J = ∂r/∂θ at θ*, ``Σ_θ = (JᵀJ)⁻¹`` and, by the
+      delta method through π(θ) (:func:`from_log_cholesky`, ∂π/∂θ = D),
+      ``covariance = B D Σ_θ Dᵀ Bᵀ``. It is the posterior covariance of β when the torque
+      noise is white Gaussian of standard deviation σ and the prior is the Gaussian that the
+      prior term weighs (in the tangent space at J₀: standard deviation 1/√w on each diagonal
+      entry of ``log(J₀^{-½} J J₀^{-½})``, 1/√(2w) on each one off it), linearised at θ*: it
+      describes the error ``beta − β_true`` when the truth is as likely as the prior says (over
+      noise and truths, not over the noise alone for one fixed prior, which would give the
+      smaller ``Σ A Σ``, A below, about a biased mean). It is only as right as the prior: along
+      directions the prior pins, a prior several of its own standard deviations from the truth
+      (a geometric distance of several 1/√w) leaves the truth outside it.
+    - ``pi_covariance`` (n, n): the covariance of ``pi``, ``D Σ_θ Dᵀ`` (the URDF is written
+      from π). It has full rank: the directions torques cannot see have the prior's spread.
+
+    How it compares with the least-squares one (``unconstrained.covariance``,
+    ``σ² (W_bᵀ W_b)⁻¹ = A⁻¹``): J's data rows are ``W D / σ`` and its prior rows ``P D`` (P the
+    prior rows' Jacobian in π), so ``Σ_π = (WᵀW/σ² + PᵀP)⁻¹`` and, with W = W_b B,
+    ``covariance = (A + ((B (PᵀP)⁻¹ Bᵀ)⁻¹)⁻¹``: the data's information on β plus the prior's
+    (the prior's covariance of π seen through B, inverted). So it is never larger than the
+    least-squares covariance, and equal to it up to the relative size of the prior's
+    information next to the data's: close where the prior is weak (w small or many samples)
+    and the solution is inside the consistent set, away from its boundary (a pseudo-inertia
+    far from singular). It is smaller along directions the prior pins (base parameters the
+    torques barely excite), and along directions near the boundary of the consistent set: there
+    P grows like the inverse of the pseudo-inertia's smallest eigenvalue (the log's
+    derivative), so consistency itself pins them. Near that boundary the linearisation is only
+    a first approximation (the exact posterior is cut off there, not Gaussian).
+
+    Always of full rank: the prior rows alone are invertible (θ ↦ log(J₀^{-½} J(θ) J₀^{-½}) is a
+    diffeomorphism body by body, w > 0), so JᵀJ is positive definite; it is computed in the
+    coordinates that whiten the prior (``(I + KᵀK)⁻¹``, K the data rows over the prior rows,
+    eigenvalues ≥ 1), never by inverting JᵀJ itself, so σ ≪ the prior's scale loses no
+    precision. :func:`fit_consistent` raises ValueError naming the body when a body's prior
+    rows are too ill-conditioned at θ* to be inverted in double precision (a pseudo-inverse
+    would give such directions a zero variance, the opposite of the truth).
 
     Attributes:
-        unconstrained: the least-squares :class:`Fit` it started from.
+        unconstrained: the least-squares :class:`Fit` it started from (its ``covariance`` and
+            ``std`` are the least-squares ones).
+        pi_covariance: the covariance of ``pi`` (n, n) (see above).
         theta: the log-Cholesky coordinates of ``pi`` (n_b, 10) (:func:`log_cholesky`).
         prior: the prior π₀ (n,) it was pulled toward (bodies that were not consistent projected).
         prior_weight: w, the weight of the prior (see :func:`fit_consistent`).
         sigma: σ (N·m or N), the torque noise the data term is divided by.
         moved_chi2: ``‖W_b (β − β̂)‖² / σ²``, how far β moved from the least-squares β̂ in its
             covariance's metric (the growth of the squared torque residual, in units of σ²).
-        moved_std: ``max |β − β̂| / std``, the largest move of one base parameter in standard
-            deviations.
+        moved_std: ``max |β − β̂| / std``, the largest move of one base parameter in the
+            least-squares standard deviations (``unconstrained.std``).
         prior_distance: :func:`geometric_distance` of each body from the prior (n_b,).
         evaluations: residual evaluations of the solver (both starts).
         start: the start whose solution was kept, ``"prior"`` or ``"least-squares"``.
@@ -538,6 +623,7 @@ class ConsistentFit(Fit):
     """
 
     unconstrained: Fit
+    pi_covariance: np.ndarray = field(repr=False)
     theta: np.ndarray
     prior: np.ndarray
     prior_weight: float
@@ -695,9 +781,17 @@ def fit_consistent(model, q, v, a, tau, base: BaseParameters | None = None, prio
     moved = float(np.sum((wb @ d) ** 2)) / sigma ** 2
     with np.errstate(divide="ignore", invalid="ignore"):
         moved_std = float(np.max(np.where(ls.std > 0, np.abs(d) / ls.std, 0.0), initial=0.0))
-    return ConsistentFit(base=base, beta=beta, covariance=ls.covariance, std=ls.std, pi=pi,
+    # the covariance at θ*: the Jacobian of the final stage's residual (the data rows in units of σ)
+    _, jac = _objective(x, rw, c, sigma, l0inv, sqrt_w)
+    if jac is None:
+        raise ValueError("the consistent fit's solution has a pseudo-inertia that rounding cannot tell from singular: "
+                         "no covariance can be given there")
+    cov, pi_cov = _posterior_covariance(jac, from_log_cholesky(theta, jacobian=True)[1], bm, wb, sigma,
+                                        model.body_names[1:])
+    return ConsistentFit(base=base, beta=beta, covariance=cov, std=np.sqrt(np.maximum(np.diag(cov), 0.0)), pi=pi,
                          residual_rms=float(np.sqrt(np.mean((y - w @ pi) ** 2))), n_samples=ls.n_samples,
-                         consistency=physical_consistency(model, pi), unconstrained=ls, theta=theta, prior=prior,
+                         consistency=physical_consistency(model, pi), unconstrained=ls, pi_covariance=pi_cov,
+                         theta=theta, prior=prior,
                          prior_weight=float(prior_weight), sigma=sigma, moved_chi2=moved, moved_std=moved_std,
                          prior_distance=geometric_distance(pi, prior), evaluations=int(total), start=start_used,
                          message=str(sol.message))
