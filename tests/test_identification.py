@@ -244,6 +244,15 @@ def test_cli_identify(tmp_path, arm):
     assert "fit: consistent" in r.stdout and "least squares'" in r.stdout and "moved from the least-squares fit" in r.stdout
     res = np.load(out_npz)
     assert str(res["fit"]) == "consistent" and bool(res["consistent"])
+    # the std printed and written are the consistent fit's own: never above the least squares', and
+    # the largest base parameter's printed ± is 3 of them
+    assert "the consistent fit's own covariance" in r.stdout
+    assert np.all(res["beta_std"] <= res["beta_std_least_squares"] * (1 + 1e-9))
+    assert np.min(res["beta_std"] / res["beta_std_least_squares"]) < 0.99
+    assert res["pi_covariance"].shape == (res["pi"].size,) * 2
+    top = int(np.argmax(np.abs(res["beta"])))
+    line = next(x for x in r.stdout.splitlines() if x.strip().startswith(f"{res['beta'][top]:+.6g} ±"))
+    assert float(line.split("±")[1].split()[0]) == float(f"{3 * res['beta_std'][top]:.2g}")
     assert res["pi_least_squares"].shape == res["pi"].shape and float(res["residual_rms"]) < 1.03 * float(res["residual_rms_least_squares"])
     base = ident.base_parameters(arm)
     beta = base.of(arm.inertial_parameters())

@@ -331,7 +331,8 @@ def cmd_identify(args) -> int:
     if fit is not ls:
         extra = dict(pi_least_squares=ls.pi, beta_least_squares=ls.beta, residual_rms_least_squares=ls.residual_rms,
                      moved_chi2=fit.moved_chi2, moved_std=fit.moved_std, prior_distance=fit.prior_distance,
-                     prior_weight=fit.prior_weight, theta=fit.theta)
+                     prior_weight=fit.prior_weight, theta=fit.theta, pi_covariance=fit.pi_covariance,
+                     beta_std_least_squares=ls.std)
     np.savez(out, pi=fit.pi, beta=fit.beta, beta_std=fit.std, base_names=np.array(base.names),
              base_matrix=base.matrix, independent=base.independent, parameter_names=np.array(ident.parameter_names(model)),
              prior=model.inertial_parameters(), residual_rms=fit.residual_rms, fit=fit.method,
@@ -347,6 +348,7 @@ def cmd_identify(args) -> int:
         print(f"  moved from the least-squares fit by chi2 {fit.moved_chi2:.3g} (the growth of the squared torque "
               f"residual in noise variances), at most {fit.moved_std:.3g} sigma on one base parameter; wrote {out}")
     order = np.argsort(-np.abs(fit.beta))
+    print(f"  base parameters ± 3 std ({'the consistent' if fit is not ls else 'the least-squares'} fit's own covariance):")
     for k in order[: args.show]:
         print(f"  {fit.beta[k]:+.6g} ± {fit.confidence(3.0)[k]:.2g}  {base.names[k][:90]}")
     if len(order) > args.show:
@@ -523,7 +525,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Fit the inertial parameters to the torques of a run (npz with t (N,), q (N, nq), tau (N, nv); "
         "v and a (N, nv) are differentiated from q when absent): by default a physically consistent fit of the "
         "full parameters (treedyn.identification.fit_consistent), or the least-squares fit of the base parameters "
-        "completed from the model's own; writes them (npz) and the model's URDF with them. Exit 2 for bad input, "
+        "completed from the model's own; prints the largest base parameters ± 3 standard deviations of the fit "
+        "made (the consistent fit's own covariance, the posterior of its regularised problem; beta_std in the npz, "
+        "beta_std_least_squares beside it); writes them (npz) and the model's URDF with them. Exit 2 for bad input, "
         "1 when --fit least-squares gives parameters that no URDF can hold.",
     )
     add_model_args(p)
