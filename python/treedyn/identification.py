@@ -21,7 +21,9 @@ absorb the noise on its small base parameters). :func:`fit_consistent` fits only
 bodies: each body's pseudo-inertia (:func:`pseudo_inertia`) in log-Cholesky coordinates
 (:func:`log_cholesky`, Rucker & Wensing, RA-L 2022), a nonlinear least squares
 (``scipy.optimize.least_squares``) with the geometric distance (:func:`geometric_distance`,
-Lee & Park) to the prior as the regulariser of the directions torques cannot see.
+Lee & Park) to the prior as the regulariser of the directions torques cannot see; its
+covariance is its own (the Gauss–Newton posterior of that problem at the solution, see
+:class:`ConsistentFit`), the least-squares one staying in ``unconstrained``.
 
 Needs scipy (``scipy.linalg.qr`` with pivoting, ``scipy.optimize.least_squares``):
 ``pip install 'treedyn[identification]'``.
@@ -587,7 +589,8 @@ class ConsistentFit(Fit):
     prior rows' Jacobian in π), so ``Σ_π = (WᵀW/σ² + PᵀP)⁻¹`` and, with W = W_b B,
     ``covariance = (A + ((B (PᵀP)⁻¹ Bᵀ)⁻¹)⁻¹``: the data's information on β plus the prior's
     (the prior's covariance of π seen through B, inverted). So it is never larger than the
-    least-squares covariance, and equal to it up to the relative size of the prior's
+    least-squares covariance (σ the same: for noise-free data σ is floored, see ``sigma``, and
+    both are rounding), and equal to it up to the relative size of the prior's
     information next to the data's: close where the prior is weak (w small or many samples)
     and the solution is inside the consistent set, away from its boundary (a pseudo-inertia
     far from singular). It is smaller along directions the prior pins (base parameters the
@@ -677,8 +680,14 @@ def fit_consistent(model, q, v, a, tau, base: BaseParameters | None = None, prio
     ``max_evaluations``: the limit of residual evaluations from one start; ``progress`` as in
     :func:`treedyn.simulate` (a bar of the evaluations, shown when the fit lasts over a second).
 
+    The result's ``covariance`` (r, r), ``std`` (r,) and ``pi_covariance`` (n, n) are this
+    problem's own, from the Jacobian of the residual above at the solution (see
+    :class:`ConsistentFit` for what they are and when they equal the least-squares ones).
+
     Raises ValueError on arrays of the wrong shape (naming the argument), a weight that is not
-    positive, or a solver that stopped without converging from either start.
+    positive, a solver that stopped without converging from either start, or a solution where a
+    body's prior rows are too ill-conditioned for its covariance (condition above
+    :data:`COVARIANCE_CONDITION_LIMIT`, naming the body).
     """
     optimize = require("scipy.optimize", extra="identification", purpose="treedyn.identification.fit_consistent")
     if not (prior_weight > 0.0 and np.isfinite(prior_weight)):
