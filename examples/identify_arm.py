@@ -81,10 +81,11 @@ def main() -> None:
     cfit = ident.fit_consistent(start, q, v, a, tau, base=base)
     print(f"\nconsistent fit in {time.perf_counter() - t0:.2f} s ({cfit.evaluations} evaluations): torque residual RMS "
           f"{cfit.residual_rms:.4f} N·m, {100 * (cfit.residual_rms / fit.residual_rms - 1):+.3f} % of the least squares'")
-    c_inside = np.abs(cfit.beta - beta_true) <= fit.confidence(3.0)
-    print(f"base parameters (true, least squares, consistent; the 3σ of the least squares):")
-    print_table(base, beta_true, fit.beta, cfit.beta, fit.confidence(3.0), c_inside)
-    print(f"consistent: {int(c_inside.sum())} of {base.rank} within 3σ, largest error "
+    c_inside = np.abs(cfit.beta - beta_true) <= cfit.confidence(3.0)
+    print(f"base parameters (true, least squares, consistent ± the consistent fit's own 3σ):")
+    print_table(base, beta_true, fit.beta, cfit.beta, cfit.confidence(3.0), c_inside)
+    print(f"consistent: {int(c_inside.sum())} of {base.rank} within its own 3σ (at most "
+          f"{np.max(cfit.std / fit.std):.2f}, median {np.median(cfit.std / fit.std):.2f} of the least squares' std), largest error "
           f"{np.max(np.abs(cfit.beta - beta_true)):.2e}; moved from the least squares by chi2 {cfit.moved_chi2:.3g}")
     print("consistent parameters physically consistent" if cfit.consistency.ok else
           "consistent parameters not consistent:\n  " + "\n  ".join(cfit.consistency.problems))
