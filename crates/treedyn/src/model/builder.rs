@@ -96,6 +96,8 @@ impl Model {
             collision: Vec::new(),
             collision_meshes: Vec::new(),
             collision_skipped: Vec::new(),
+            visual: Vec::new(),
+            visual_skipped: Vec::new(),
             warnings,
             revolute_terms: vec![[Mat3::ZERO; 3]],
         }

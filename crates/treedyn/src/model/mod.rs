@@ -21,9 +21,11 @@ pub mod collision;
 pub mod configuration;
 pub mod data;
 pub mod mimic;
+pub mod visual;
 
 pub use collision::{CollisionGeom, CollisionMesh, ContactCandidate, Shape};
 pub use mimic::{Coupling, Mimic};
+pub use visual::{VisualGeom, VisualShape};
 
 use crate::error::{check_vec, Error, Result};
 use crate::joints::JointModel;
@@ -178,6 +180,16 @@ pub struct Model {
     /// why: planes, ellipsoids, height fields, meshes that cannot be read, …): ground contact
     /// does not see it, and the simulator warns about it.
     pub collision_skipped: Vec<String>,
+    /// The visual geometry ([`visual`]): MJCF geoms of groups 0 to 2 (planes left out), in the
+    /// order MuJoCo numbers geoms (body by body, depth first; document order within a body),
+    /// each with its body frame's name, carrying body, placement in that frame, shape and rgba.
+    /// Empty for URDF and built models.
+    pub visual: Vec<VisualGeom>,
+    /// The MJCF geoms of groups 0 to 2 not kept in [`Model::visual`] (height fields, SDFs, inline
+    /// meshes, primitives fitted to a mesh, mesh geoms naming no mesh asset), one line each
+    /// (file:line, geom, what and why); a geom whose `material` names no material asset is
+    /// kept in its own rgba and listed here too.
+    pub visual_skipped: Vec<String>,
     /// Warnings raised while building the model (mimic joints dropped, …).
     pub warnings: Vec<String>,
     /// Per body, for a joint revolute about a general axis `a` (not +x, +y or +z), the rotation

@@ -2,7 +2,7 @@
 //! collision geometry (the convex hull's vertices) needs them (through [`crate::io::mesh`]: STL,
 //! OBJ, MSH, vertices rounded to float32, MuJoCo's mass properties), each once. A mesh's file is found in the compiler's `meshdir` (else `assetdir`),
 //! itself relative to the model file's folder; its `name` defaults to the file name without
-//! folder and extension, as in MuJoCo.
+//! folder and extension, as in MuJoCo. `<material>` assets give the visual geoms their colour.
 
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -12,7 +12,7 @@ use super::defaults::{Classes, Compiler, Resolved};
 use super::xml::{Attributes, Elem};
 use crate::error::Result;
 use crate::io::mesh::{convex_hull_vertices, mass_properties, read_mesh_file, InertiaMode, Mesh, MeshInertia};
-use crate::model::CollisionMesh;
+use crate::model::{CollisionMesh, VisualShape};
 use crate::spatial::Vec3;
 
 const MESH_ATTRS: &[&str] = &[
@@ -98,6 +98,27 @@ impl<'c, 'a> Meshes<'c, 'a> {
         std::mem::take(&mut self.hulls)
     }
 
+    /// What a viewer needs of mesh `name` to draw it (the file is not read): the file as found,
+    /// `scale`, `refpos` and `refquat` (normalised). `Ok(Err(why))` for a mesh that cannot be
+    /// drawn from a file (not a mesh asset, written inline, builtin).
+    pub fn visual(&self, name: &str) -> Result<std::result::Result<VisualShape, String>> {
+        let Some(&e) = self.assets.get(name) else { return Ok(Err(format!("mesh '{name}' is not a mesh asset"))) };
+        let Some(f) = e.attr("file") else {
+            return Ok(Err(format!("mesh '{name}' has no file (inline or builtin meshes are not drawn)")));
+        };
+        let class = self.classes.class_of(e, "class", 0)?;
+        let r = Resolved { e, kind: "mesh", class, classes: self.classes };
+        let p = Path::new(f);
+        let file = if p.is_absolute() { p.to_path_buf() } else { self.meshdir.join(p) };
+        let scale = r.array::<3>("scale")?.unwrap_or([1.0; 3]);
+        let refpos = e.array::<3>("refpos")?.unwrap_or([0.0; 3]);
+        let mut refquat = e.array::<4>("refquat")?.unwrap_or([1.0, 0.0, 0.0, 0.0]);
+        if super::pose::normalize(&mut refquat) == 0.0 {
+            return Err(e.err(format!("refquat {refquat:?} is (nearly) zero")));
+        }
+        Ok(Ok(VisualShape::Mesh { file, scale, refpos, refquat }))
+    }
+
     /// Mesh `name` read (once), with refpos, refquat and scale applied.
     fn load(&mut self, g: &Elem, name: &str) -> Result<&mut Loaded<'a>> {
         if self.cache.contains_key(name) {
@@ -155,4 +176,18 @@ fn inline_mesh(e: &Elem) -> Result<Mesh> {
     }
     let faces = f.chunks(3).map(|c| [c[0] as usize, c[1] as usize, c[2] as usize]).collect();
     Ok(Mesh { source: e.describe(), vertices, faces })
+}
+
+/// The `rgba` of every `<material>` asset (its own, else its class's, else 1 1 1 1), by name.
+pub(crate) fn material_colours(root: &Elem, classes: &Classes) -> Result<HashMap<String, [f64; 4]>> {
+    let mut out = HashMap::new();
+    for a in root.children_named("asset") {
+        for e in a.children_named("material") {
+            let Some(name) = e.attr("name") else { continue };
+            let class = classes.class_of(e, "class", 0)?;
+            let r = Resolved { e, kind: "material", class, classes };
+            out.insert(name.to_string(), r.array::<4>("rgba")?.unwrap_or([1.0; 4]));
+        }
+    }
+    Ok(out)
 }

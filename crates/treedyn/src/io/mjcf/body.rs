@@ -8,7 +8,9 @@ use super::pose::{self, Alternative, Pose, EPS};
 use super::xml::{Attributes, Elem};
 use super::Warnings;
 use crate::error::Result;
+use crate::model::VisualShape;
 use crate::spatial::Mat3;
+use std::collections::HashMap;
 
 /// MuJoCo's `mjMINVAL`: the least mass and principal moment of a moving body.
 pub(crate) const MINVAL: f64 = 1e-15;
@@ -81,6 +83,23 @@ pub(crate) struct MjSite {
     pub pose: Pose,
 }
 
+/// A drawn geom (groups 0 to 2, not a plane) in its body's frame.
+#[derive(Clone, Debug)]
+pub(crate) struct MjVisual {
+    /// Its name with `<replicate>`'s suffix (`geom{id}` set by `finish` when it has none).
+    pub name: String,
+    /// Whether the file names it.
+    pub named: bool,
+    /// Its index among all the geoms of its body (MuJoCo's id less the geoms of earlier bodies).
+    pub index: usize,
+    /// Its pose in the body frame.
+    pub pose: Pose,
+    /// Its shape.
+    pub shape: VisualShape,
+    /// Its colour as MuJoCo's viewer draws it.
+    pub rgba: [f64; 4],
+}
+
 /// A body as the compiler sets it.
 #[derive(Clone, Debug)]
 pub(crate) struct MjBody<'a> {
@@ -99,6 +118,10 @@ pub(crate) struct MjBody<'a> {
     /// Its colliding primitive and mesh geoms (contype or conaffinity non-zero): pose in its
     /// frame, shape.
     pub collision: Vec<(Pose, crate::model::Shape)>,
+    /// Its drawn geoms.
+    pub visual: Vec<MjVisual>,
+    /// Number of its geoms (all of them, drawn or not).
+    pub n_geoms: usize,
     /// Mass, centre and principal inertia, in its frame.
     pub inertia: MassProps,
     /// Number of its child bodies.
@@ -115,6 +138,8 @@ pub(crate) struct Tree<'a> {
     pub collision_skipped: Vec<String>,
     /// The convex hulls of the collision meshes, which the bodies' `Shape::Mesh` geoms index.
     pub collision_meshes: Vec<crate::model::CollisionMesh>,
+    /// The geoms of groups 0 to 2 not kept as visual geometry, one line each.
+    pub visual_skipped: Vec<String>,
 }
 
 /// Per-body reading state.
@@ -152,16 +177,25 @@ pub(crate) struct Reader<'c, 'a> {
     pub compiler: &'c Compiler,
     pub classes: &'c Classes<'a>,
     pub warnings: &'c mut Warnings,
+    /// The `rgba` of each `<material>`, by name.
+    pub materials: HashMap<String, [f64; 4]>,
     pub bodies: Vec<MjBody<'a>>,
     work: Vec<BodyWork<'a>>,
     elements: usize,
     collision_geoms: usize,
     collision_skipped: Vec<String>,
+    visual_skipped: Vec<String>,
 }
 
 impl<'c, 'a> Reader<'c, 'a> {
     /// A reader with the world body only.
-    pub fn new(compiler: &'c Compiler, classes: &'c Classes<'a>, meshes: &'c mut super::assets::Meshes<'c, 'a>, warnings: &'c mut Warnings) -> Self {
+    pub fn new(
+        compiler: &'c Compiler,
+        classes: &'c Classes<'a>,
+        meshes: &'c mut super::assets::Meshes<'c, 'a>,
+        materials: HashMap<String, [f64; 4]>,
+        warnings: &'c mut Warnings,
+    ) -> Self {
         let world = MjBody {
             e: None,
             name: "world".into(),
@@ -170,6 +204,8 @@ impl<'c, 'a> Reader<'c, 'a> {
             joints: Vec::new(),
             sites: Vec::new(),
             collision: Vec::new(),
+            visual: Vec::new(),
+            n_geoms: 0,
             inertia: MassProps { mass: 0.0, pos: [0.0; 3], quat: [1.0, 0.0, 0.0, 0.0], diag: [0.0; 3] },
             n_children: 0,
         };
@@ -179,11 +215,13 @@ impl<'c, 'a> Reader<'c, 'a> {
             compiler,
             classes,
             warnings,
+            materials,
             bodies: vec![world],
             work: vec![work],
             elements: 0,
             collision_geoms: 0,
             collision_skipped: Vec::new(),
+            visual_skipped: Vec::new(),
         }
     }
 
@@ -214,7 +252,7 @@ impl<'c, 'a> Reader<'c, 'a> {
             self.align_free(b);
         }
         // unnamed joints and sites take MuJoCo's ids, which count them body by body
-        let (mut nj, mut ns) = (0, 0);
+        let (mut nj, mut ns, mut ng) = (0, 0, 0);
         for body in &mut self.bodies {
             for j in &mut body.joints {
                 if j.e.attr("name").is_none() {
@@ -228,9 +266,21 @@ impl<'c, 'a> Reader<'c, 'a> {
                 }
                 ns += 1;
             }
+            for v in &mut body.visual {
+                if !v.named {
+                    v.name = format!("geom{}", ng + v.index);
+                }
+            }
+            ng += body.n_geoms;
         }
         let collision_meshes = self.meshes.take_hulls();
-        Ok(Tree { bodies: self.bodies, collision_geoms: self.collision_geoms, collision_skipped: self.collision_skipped, collision_meshes })
+        Ok(Tree {
+            bodies: self.bodies,
+            collision_geoms: self.collision_geoms,
+            collision_skipped: self.collision_skipped,
+            collision_meshes,
+            visual_skipped: self.visual_skipped,
+        })
     }
 
     fn count(&mut self, e: &Elem) -> Result<()> {
@@ -276,6 +326,8 @@ impl<'c, 'a> Reader<'c, 'a> {
                         joints: Vec::new(),
                         sites: Vec::new(),
                         collision: Vec::new(),
+                        visual: Vec::new(),
+                        n_geoms: 0,
                         inertia: MassProps { mass: 0.0, pos: [0.0; 3], quat: [1.0, 0.0, 0.0, 0.0], diag: [0.0; 3] },
                         n_children: 0,
                     });
@@ -311,7 +363,7 @@ impl<'c, 'a> Reader<'c, 'a> {
                 }
                 "geom" => {
                     self.count(c)?;
-                    self.geom(c, body, frame, class)?;
+                    self.geom(c, body, frame, class, suffix)?;
                 }
                 "site" => {
                     self.count(c)?;
@@ -518,7 +570,7 @@ impl<'c, 'a> Reader<'c, 'a> {
     }
 
     /// A `<geom>`: its mass properties in the body frame when they count in the body's inertia.
-    fn geom(&mut self, c: &'a Elem, body: usize, frame: Pose, class: ClassId) -> Result<()> {
+    fn geom(&mut self, c: &'a Elem, body: usize, frame: Pose, class: ClassId, suffix: &str) -> Result<()> {
         c.check_attrs(GEOM_ATTRS)?;
         let class = self.classes.class_of(c, "class", class)?;
         let r = Resolved { e: c, kind: "geom", class, classes: self.classes };
@@ -607,6 +659,11 @@ impl<'c, 'a> Reader<'c, 'a> {
                 Err(why) => self.collision_skipped.push(format!("{}:{}: {}: a {ty} geom{why}", c.file, c.line, c.describe())),
             }
         }
+        let index = self.bodies[body].n_geoms;
+        self.bodies[body].n_geoms += 1;
+        if (0..=2).contains(&group) && ty != "plane" {
+            self.visual(&r, body, frame.then(&pose_), ty, size, mesh, index, suffix)?;
+        }
         if !infer {
             return Ok(());
         }
@@ -660,6 +717,57 @@ impl<'c, 'a> Reader<'c, 'a> {
         let diag = shape.moments(m, shell);
         let p = frame.then(&pose_);
         self.work[body].geoms.push(MassProps { mass: m, pos: p.pos, quat: p.quat, diag });
+        Ok(())
+    }
+
+    /// Geom `r` (of type `ty`, its `size` after `fromto`, at `pose` in the body frame, naming
+    /// `mesh`, the `index`-th geom of body `body`) kept as a drawn geom, or listed as skipped.
+    #[allow(clippy::too_many_arguments)]
+    fn visual(&mut self, r: &Resolved, body: usize, pose: Pose, ty: &str, size: [f64; 3], mesh: Option<&str>, index: usize, suffix: &str) -> Result<()> {
+        let c = r.e;
+        let skip = |why: String| format!("{}:{}: {}: a {ty} geom on body '{}' is not drawn: {why}", c.file, c.line, c.describe(), self.bodies[body].name);
+        let shape = match (ty, mesh) {
+            ("mesh", Some(m)) => match self.meshes.visual(m)? {
+                Ok(s) => s,
+                Err(why) => {
+                    self.visual_skipped.push(skip(why));
+                    return Ok(());
+                }
+            },
+            ("mesh", None) => {
+                self.visual_skipped.push(skip("it names no mesh".into()));
+                return Ok(());
+            }
+            (_, Some(m)) if matches!(ty, "sphere" | "capsule" | "cylinder" | "ellipsoid" | "box") => {
+                self.visual_skipped.push(skip(format!("a primitive fitted to mesh '{m}' is not supported")));
+                return Ok(());
+            }
+            ("sphere", None) => VisualShape::Sphere { radius: size[0] },
+            ("capsule", None) => VisualShape::Capsule { radius: size[0], half_length: size[1] },
+            ("cylinder", None) => VisualShape::Cylinder { radius: size[0], half_length: size[1] },
+            ("ellipsoid", None) => VisualShape::Ellipsoid { radii: size },
+            ("box", None) => VisualShape::Box { half: size },
+            _ => {
+                self.visual_skipped.push(skip("only spheres, capsules, cylinders, ellipsoids, boxes and file meshes are drawn".into()));
+                return Ok(());
+            }
+        };
+        const GREY: [f64; 4] = [0.5, 0.5, 0.5, 1.0];
+        let mut rgba = r.array::<4>("rgba")?.unwrap_or(GREY);
+        if let Some((_, m)) = r.raw("material") {
+            match self.materials.get(m) {
+                Some(&mat) if rgba == GREY => rgba = mat,
+                Some(_) => {}
+                None => self.visual_skipped.push(format!(
+                    "{}:{}: {}: material '{m}' is not a material asset: the geom is drawn in its own rgba",
+                    c.file,
+                    c.line,
+                    c.describe()
+                )),
+            }
+        }
+        let name = c.attr("name").map(|n| format!("{n}{suffix}")).unwrap_or_default();
+        self.bodies[body].visual.push(MjVisual { name, named: c.attr("name").is_some(), index, pose, shape, rgba });
         Ok(())
     }
 
@@ -786,6 +894,9 @@ impl<'c, 'a> Reader<'c, 'a> {
         body.inertia.quat = [1.0, 0.0, 0.0, 0.0];
         for s in &mut body.sites {
             s.pose = inv.then(&s.pose);
+        }
+        for v in &mut body.visual {
+            v.pose = inv.then(&v.pose);
         }
     }
 }

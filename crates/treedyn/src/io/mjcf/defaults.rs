@@ -168,6 +168,7 @@ fn kind_of(tag: &str) -> Option<&'static str> {
         "geom" => "geom",
         "site" => "site",
         "mesh" => "mesh",
+        "material" => "material",
         "tendon" => "tendon",
         "equality" => "equality",
         "general" | "motor" | "position" | "velocity" | "damper" | "intvelocity" | "orientation" | "pid" | "cylinder"

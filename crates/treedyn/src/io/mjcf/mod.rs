@@ -37,6 +37,10 @@
 //! name placed in the treedyn body that carries it; unnamed bodies, joints and sites are named
 //! `body{i}`, `joint{i}`, `site{i}` with MuJoCo's ids.
 //!
+//! **Visual geometry.** The geoms MuJoCo's viewer draws by default (groups 0 to 2, planes left
+//! out), with their `<material>`'s colour, are kept in [`Model::visual`]
+//! ([`crate::model::visual`]); they change nothing in the dynamics.
+//!
 //! **What is not loaded** does not change M or the bias and is reported in one warning:
 //! actuators (their armature and damping excepted), tendons, contacts, sensors; each equality
 //! `joint` constraint gets a warning of its own (the joints are loaded independent), unless
@@ -187,7 +191,8 @@ fn build(text: &str, source: &str, dir: &Path, opts: &MjcfOptions) -> Result<(Mo
         }
     }
     let mut meshes = assets::Meshes::read(&root, &classes, &compiler, dir, &mesh_files)?;
-    let mut reader = Reader::new(&compiler, &classes, &mut meshes, &mut warnings);
+    let materials = assets::material_colours(&root, &classes)?;
+    let mut reader = Reader::new(&compiler, &classes, &mut meshes, materials, &mut warnings);
     for w in root.children_named("worldbody") {
         reader.worldbody(w)?;
     }
@@ -263,6 +268,7 @@ fn build(text: &str, source: &str, dir: &Path, opts: &MjcfOptions) -> Result<(Mo
     let mut m = assemble(&tree, name, gravity, messages)?;
     m.collision_skipped = tree.collision_skipped.clone();
     m.collision_meshes = tree.collision_meshes.clone();
+    m.visual_skipped = tree.visual_skipped.clone();
     couple_joints(&mut m, &tree, &joint_at, &couplings, opts.strict)?;
     if let Some(names) = driven {
         set_actuated_joints(&mut m, &names)?;
@@ -546,6 +552,18 @@ fn assemble(tree: &Tree, name: &str, gravity: Vec3, warnings: Vec<String>) -> Re
         for (pose, shape) in &bodies[b].collision {
             let placement = offset[b].compose(&pose.transform());
             m.collision.push(crate::model::CollisionGeom { name: bodies[b].name.clone(), body: carrier[b], placement, shape: *shape });
+        }
+    }
+    for b in 0..n {
+        for v in &bodies[b].visual {
+            m.visual.push(crate::model::VisualGeom {
+                name: v.name.clone(),
+                frame: bodies[b].name.clone(),
+                body: carrier[b],
+                placement: v.pose.transform(),
+                shape: v.shape.clone(),
+                rgba: v.rgba,
+            });
         }
     }
     m.finish_topology();
