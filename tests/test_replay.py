@@ -941,13 +941,71 @@ def _gym_xml(name: str) -> str:
     return path
 
 
+def _check_visuals_against_mujoco(model, mj, label, seed=7):
+    """Every geom MuJoCo's viewer draws (groups 0-2, planes left out) against the core's
+    model.visual and the replay's Visuals made from it: at a random configuration, its name
+    (MuJoCo's, or geom{id} when unnamed), its world placement (our body frame times the Visual's
+    origin) against geom_xpos and geom_xmat (the axis only for capsules and cylinders, whose roll
+    is free), its size against geom_size and its colour against geom_rgba (its material's where
+    that is the default grey). Returns the number of geoms compared."""
+    import mujoco
+
+    rng = np.random.default_rng(seed)
+    q = np.array(model.neutral(), dtype=float)
+    q += rng.uniform(-0.5, 0.5, q.shape)
+    q = np.asarray(model.normalize(q))
+    d = mujoco.MjData(mj)
+    d.qpos[:] = q
+    mujoco.mj_kinematics(mj, d)
+    warnings: list[str] = []
+    vis = replay.parse_mjcf_visuals(model, warnings=warnings)
+    assert warnings == [] and model.visual_skipped == []
+    frames = np.asarray(model.frame_placements(q))
+    names = list(model.frame_names)
+    # MuJoCo's drawn geoms, body by body in document order
+    drawn = [g for g in range(mj.ngeom) if mj.geom_type[g] != mujoco.mjtGeom.mjGEOM_PLANE and mj.geom_group[g] <= 2]
+    assert [v["name"] for v in model.visual] == [
+        mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}" for g in drawn], label
+    want: dict[int, list[int]] = {}
+    for g in drawn:
+        want.setdefault(int(mj.geom_bodyid[g]), []).append(g)
+    assert sum(len(v) for v in vis.values()) == len(drawn) > 0
+    for b, geoms in want.items():
+        body = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, b) or ("world" if b == 0 else f"body{b}")
+        ours = vis[body]
+        assert len(ours) == len(geoms), body
+        for v, g in zip(ours, geoms):
+            w = frames[names.index(body)] @ v.origin
+            np.testing.assert_allclose(w[:3, 3], d.geom_xpos[g], atol=1e-9, err_msg=f"{label} {body}")
+            xm = d.geom_xmat[g].reshape(3, 3)
+            kind = int(mj.geom_type[g])
+            if kind in (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER):
+                assert abs(abs(w[:3, 2] @ xm[:, 2]) - 1) < 1e-9, (label, body)
+                assert v.radius == pytest.approx(mj.geom_size[g][0]) and v.length == pytest.approx(2 * mj.geom_size[g][1])
+            elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+                np.testing.assert_allclose(w[:3, :3] @ w[:3, :3].T, np.eye(3), atol=1e-9)
+                assert v.radius == pytest.approx(mj.geom_size[g][0])
+            elif kind == mujoco.mjtGeom.mjGEOM_BOX:
+                np.testing.assert_allclose(w[:3, :3], xm, atol=1e-9)
+                np.testing.assert_allclose(v.size, 2 * mj.geom_size[g], rtol=1e-12)
+            elif kind == mujoco.mjtGeom.mjGEOM_ELLIPSOID:  # a unit sphere scaled along MuJoCo's axes
+                np.testing.assert_allclose(w[:3, :3], xm * mj.geom_size[g], atol=1e-9)
+            else:
+                raise AssertionError(f"{label}: geom type {kind} not compared")
+            # MuJoCo's visualiser: the material's colour unless the geom's own is not the default grey
+            rgba = mj.geom_rgba[g]
+            if mj.geom_matid[g] >= 0 and np.allclose(rgba, [0.5, 0.5, 0.5, 1.0]):
+                rgba = mj.mat_rgba[mj.geom_matid[g]]
+            np.testing.assert_allclose(v.rgba, np.clip(rgba, 0, 1), atol=1e-6, err_msg=f"{label} {body}")
+    return len(drawn)
+
+
 @pytest.mark.parametrize("name", ["humanoid (bundled)", "ant.xml", "half_cheetah.xml", "hopper.xml", "walker2d.xml",
                                   "pusher.xml", "reacher.xml", "swimmer.xml"])
 def test_mjcf_visuals_match_mujoco(name):
-    """The drawn geoms of MJCF models against MuJoCo's own: at a random configuration, each geom's
-    world placement (our body frame times parse_mjcf_visuals' origin) is MuJoCo's geom_xpos and
-    geom_xmat (the axis only for capsules and cylinders, whose roll is free), its size is
-    geom_size and its colour geom_rgba (its material's where that is the default grey)."""
+    """The drawn geoms of MJCF models (the core's Model.visual, through the replay's Visuals)
+    against MuJoCo's own (see _check_visuals_against_mujoco); the old call with the XML text
+    gives the same Visuals."""
     mujoco = pytest.importorskip("mujoco")
     import warnings as _w
 
@@ -963,46 +1021,95 @@ def test_mjcf_visuals_match_mujoco(name):
     with _w.catch_warnings():
         _w.simplefilter("ignore")
         model = td.Model.from_mjcf(path or text)
-    rng = np.random.default_rng(7)
-    q = np.array(model.neutral(), dtype=float)
-    q += rng.uniform(-0.5, 0.5, q.shape)
-    q = np.asarray(model.normalize(q))
-    d = mujoco.MjData(mj)
-    d.qpos[:] = q
-    mujoco.mj_kinematics(mj, d)
-    warnings: list[str] = []
-    vis = replay.parse_mjcf_visuals(text, path, warnings)
-    assert warnings == []
-    frames = np.asarray(model.frame_placements(q))
-    names = list(model.frame_names)
-    # MuJoCo's drawn geoms, body by body in document order
-    want: dict[int, list[int]] = {}
-    for g in range(mj.ngeom):
-        if mj.geom_type[g] != mujoco.mjtGeom.mjGEOM_PLANE and mj.geom_group[g] <= 2:
-            want.setdefault(int(mj.geom_bodyid[g]), []).append(g)
-    assert sum(len(v) for v in vis.values()) == sum(len(v) for v in want.values()) > 0
-    for b, geoms in want.items():
-        body = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, b) or ("world" if b == 0 else f"body{b}")
-        ours = vis[body]
-        assert len(ours) == len(geoms), body
-        for v, g in zip(ours, geoms):
-            w = frames[names.index(body)] @ v.origin
-            np.testing.assert_allclose(w[:3, 3], d.geom_xpos[g], atol=1e-9, err_msg=f"{name} {body}")
-            xm = d.geom_xmat[g].reshape(3, 3)
-            kind = int(mj.geom_type[g])
-            if kind in (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER):
-                assert abs(abs(w[:3, 2] @ xm[:, 2]) - 1) < 1e-9, (name, body)
-                assert v.radius == pytest.approx(mj.geom_size[g][0]) and v.length == pytest.approx(2 * mj.geom_size[g][1])
-            elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
-                assert v.radius == pytest.approx(mj.geom_size[g][0])
-            elif kind == mujoco.mjtGeom.mjGEOM_BOX:
-                np.testing.assert_allclose(w[:3, :3], xm, atol=1e-9)
-                np.testing.assert_allclose(v.size, 2 * mj.geom_size[g], rtol=1e-12)
-            # MuJoCo's visualiser: the material's colour unless the geom's own is not the default grey
-            rgba = mj.geom_rgba[g]
-            if mj.geom_matid[g] >= 0 and np.allclose(rgba, [0.5, 0.5, 0.5, 1.0]):
-                rgba = mj.mat_rgba[mj.geom_matid[g]]
-            np.testing.assert_allclose(v.rgba, np.clip(rgba, 0, 1), atol=1e-6, err_msg=f"{name} {body}")
+    _check_visuals_against_mujoco(model, mj, name)
+    # parse_mjcf_visuals(text, path) (its old form) reads the same geoms through the core
+    a, b = replay.parse_mjcf_visuals(text, path), replay.parse_mjcf_visuals(model)
+    assert a.keys() == b.keys()
+    for k in a:
+        assert [(v.kind, v.rgba, v.radius, v.length, v.size) for v in a[k]] == [(v.kind, v.rgba, v.radius, v.length, v.size) for v in b[k]]
+        assert all(np.array_equal(x.origin, y.origin) for x, y in zip(a[k], b[k]))
+
+
+INCLUDED = """<mujoco>
+  <asset>
+    <material name="red" rgba="0.9 0.1 0.1 1"/>
+    <material name="teal" rgba="0 0.6 0.6 0.8"/>
+  </asset>
+  <worldbody>
+    <body name="arm" pos="0 0 1" euler="0 20 0">
+      <joint name="shoulder" axis="0 1 0"/>
+      <geom name="upper" type="capsule" fromto="0 0 0 0.3 0 0" size="0.04" material="red"/>
+      <body pos="0.3 0 0">
+        <joint name="elbow" axis="0 1 0"/>
+        <geom type="box" size="0.05 0.03 0.02" pos="0.1 0 0" euler="0 0 30" class="tinted"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+MAIN = """<mujoco model="visual-include-replicate">
+  <default>
+    <default class="tinted"><geom material="teal"/></default>
+  </default>
+  <include file="parts/arm.xml"/>
+  <worldbody>
+    <geom name="floor" type="plane" size="2 2 0.1"/>
+    <geom name="post" type="cylinder" fromto="1 1 0 1 1 0.5" size="0.02" rgba="0.2 0.2 0.9 1"/>
+    <frame pos="0 -1 0.2" euler="0 0 45">
+      <replicate count="3" offset="0.2 0 0" euler="0 0 10">
+        <body name="leaf" pos="0 0 0.1">
+          <joint name="hinge" axis="1 0 0"/>
+          <geom name="blade" type="ellipsoid" size="0.05 0.02 0.01" material="red" rgba="0.1 0.8 0.1 1"/>
+          <geom type="sphere" size="0.015" pos="0 0.03 0" class="tinted"/>
+          <geom name="ghost" type="sphere" size="0.2" group="4"/>
+        </body>
+      </replicate>
+    </frame>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_mjcf_visuals_of_included_and_replicated_geoms_match_mujoco(tmp_path):
+    """A model whose materials and arm are in an included file, with a <replicate> of three
+    bodies in a <frame>: every drawn geom against MuJoCo's (names, placements, sizes, colours),
+    and the replay draws them all."""
+    mujoco = pytest.importorskip("mujoco")
+    (tmp_path / "parts").mkdir()
+    (tmp_path / "parts" / "arm.xml").write_text(INCLUDED)
+    main = tmp_path / "main.xml"
+    main.write_text(MAIN)
+    mj = mujoco.MjModel.from_xml_path(str(main))
+    with pytest.warns(UserWarning, match="collision geoms"):
+        model = td.Model.from_mjcf(str(main))
+    n = _check_visuals_against_mujoco(model, mj, "include+replicate", seed=3)
+    assert n == 2 + 1 + 3 * 2  # upper, the box, post; blade and a sphere per replica
+    assert {v["frame"] for v in model.visual} == {"world", "arm", "body2", "leaf0", "leaf1", "leaf2"}
+    out = tmp_path / "r.html"
+    assert write_html(model, sine_traj(model, duration=0.2, rate=20.0), str(out)) == []
+    kinds = [p["kind"] for p in page_data(out)["parts"]]
+    assert sorted(kinds) == sorted(["capsule", "box", "cylinder"] + ["sphere"] * 6)
+
+
+def test_dm_control_humanoid_visuals_match_mujoco():
+    """dm_control's humanoid.xml includes its materials (common/materials.xml): its geoms'
+    colours are those materials', as MuJoCo draws them."""
+    mujoco = pytest.importorskip("mujoco")
+    dm_control = pytest.importorskip("dm_control")
+    path = os.path.join(os.path.dirname(dm_control.__file__), "suite", "humanoid.xml")
+    if not os.path.exists(path):
+        pytest.skip("dm_control's humanoid.xml not installed")
+    import warnings as _w
+
+    mj = mujoco.MjModel.from_xml_path(path)
+    with _w.catch_warnings():
+        _w.simplefilter("ignore")
+        model = td.Model.from_mjcf(path)
+    assert _check_visuals_against_mujoco(model, mj, "dm_control humanoid") > 10
+    # its body geoms take the included material "self" (not MuJoCo's default grey)
+    assert sum(1 for g in range(mj.ngeom) if mj.geom_matid[g] >= 0) > 10
+    assert all(not np.allclose(v["rgba"], [0.5, 0.5, 0.5, 1.0]) for v in model.visual)
 
 
 def test_a_y_up_dae_is_drawn_in_its_own_axes_as_pinocchio_reads_it():

@@ -18,7 +18,9 @@ URDF ``<visual>``: ``<origin xyz rpy>`` (R = Rz(yaw) Ry(pitch) Rx(roll)); ``<geo
 file (``<robot>`` level or an earlier visual). A URDF colour wins over the mesh file's own
 colours; without either, meshes are grey.
 
-MJCF models: their geoms (see :func:`parse_mjcf_visuals`), in their ``rgba`` or material colour.
+MJCF models: their geoms as the core's MJCF reader keeps them (``Model.visual``, see
+:func:`parse_mjcf_visuals`; those of included files and replicates too), in their ``rgba`` or
+material colour.
 
 Mesh files are read by trimesh (pycollada for Collada DAE): STL, OBJ (``mtllib`` colours), DAE
 (``<unit meter>`` applied, ``<up_axis>`` not, as in Pinocchio and rviz; node transforms applied, material
@@ -249,204 +251,71 @@ def _urdf_joints(urdf: str) -> list[tuple[str, str]]:
 
 
 # ----------------------------------------------------------------------------------------------
-# MJCF
+# MJCF: the core's reader keeps the geoms (Model.visual); this only turns them into Visuals
 
 
-_MJ_GREY = (0.5, 0.5, 0.5, 1.0)  # MuJoCo's default geom rgba
-
-
-def _mj_rotation(attrs: Mapping[str, str], degrees: bool, eulerseq: str) -> np.ndarray:
-    """The rotation of an MJCF element's ``quat`` (w x y z), ``axisangle``, ``euler``, ``xyaxes``
-    or ``zaxis`` (the identity without one)."""
-    if "quat" in attrs:
-        w, x, y, z = _floats(attrs["quat"], 4)
-        n = math.sqrt(w * w + x * x + y * y + z * z)
-        if n == 0:
-            raise ValueError(f"quat '{attrs['quat']}' is zero")
-        w, x, y, z = w / n, x / n, y / n, z / n
-        return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
-    unit = math.pi / 180 if degrees else 1.0
-    if "axisangle" in attrs:
-        ax, ay, az, ang = _floats(attrs["axisangle"], 4)
-        return _axis_rotation(np.array([ax, ay, az]), ang * unit)
-    if "euler" in attrs:
-        angles = _floats(attrs["euler"], 3)
-        r = np.eye(3)
-        for ch, a in zip(eulerseq, angles):
-            step = _axis_rotation(np.eye(3)["xyz".index(ch.lower())], a * unit)
-            r = r @ step if ch.islower() else step @ r  # lower case: the moving axes
-        return r
-    if "xyaxes" in attrs:
-        v = np.array(_floats(attrs["xyaxes"], 6))
-        x = v[:3] / np.linalg.norm(v[:3])
-        y = v[3:] - x * (x @ v[3:])
-        y /= np.linalg.norm(y)
-        return np.stack([x, y, np.cross(x, y)], axis=1)
-    if "zaxis" in attrs:
-        return _z_to(np.array(_floats(attrs["zaxis"], 3)))
-    return np.eye(3)
-
-
-def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
-    n = float(np.linalg.norm(axis))
-    if n == 0:
-        raise ValueError("a rotation axis is zero")
-    x, y, z = axis / n
-    c, s, t = math.cos(angle), math.sin(angle), 1 - math.cos(angle)
-    return np.array([[c + x * x * t, x * y * t - z * s, x * z * t + y * s],
-                     [y * x * t + z * s, c + y * y * t, y * z * t - x * s],
-                     [z * x * t - y * s, z * y * t + x * s, c + z * z * t]])
-
-
-def _z_to(z: np.ndarray) -> np.ndarray:
-    """The smallest rotation that takes (0, 0, 1) to the direction of ``z``."""
-    n = float(np.linalg.norm(z))
-    if n == 0:
-        raise ValueError("a z axis is zero")
-    z = z / n
-    axis = np.cross([0.0, 0.0, 1.0], z)
-    s = float(np.linalg.norm(axis))
-    if s < 1e-12:
-        return np.eye(3) if z[2] > 0 else np.diag([1.0, -1.0, -1.0])
-    return _axis_rotation(axis, math.atan2(s, z[2]))
-
-
-def _mj_pose(attrs: Mapping[str, str], degrees: bool, eulerseq: str) -> np.ndarray:
-    m = np.eye(4)
-    m[:3, :3] = _mj_rotation(attrs, degrees, eulerseq)
-    m[:3, 3] = _floats(attrs.get("pos"), 3, (0.0, 0.0, 0.0))
-    return m
-
-
-def parse_mjcf_visuals(xml: str, path: str | None = None,
-                       warnings: list[str] | None = None) -> dict[str, list[Visual]]:
-    """The geoms of an MJCF model (XML text; ``path`` the file, for mesh files) drawn as MuJoCo's
-    viewer does by default (groups 0-2; planes are left to the replay's ground): ``{body name:
-    [Visual, ...]}`` with world geoms under ``world`` and unnamed bodies named ``body{i}`` by
-    MuJoCo's ids, as treedyn's frames are. Read: ``<compiler angle eulerseq meshdir assetdir>``,
-    ``<default>`` classes (nested, ``class``, ``childclass``) for geoms and meshes, geom ``type``
-    (sphere, capsule, cylinder, box, ellipsoid, mesh), ``size``, ``fromto``, ``pos`` with
-    ``quat``/``axisangle``/``euler``/``xyaxes``/``zaxis``, ``rgba`` and ``material`` (its
-    ``rgba``), ``<frame>`` poses; ``<mesh file scale>`` assets. ``<include>`` and ``<replicate>``
-    are not read (a warning says so)."""
-    warnings = warnings if warnings is not None else []
-    root = _urdf_root(xml)
-    base_dir = os.path.dirname(os.path.abspath(path)) if path else os.getcwd()
-    comp = {}
-    for c in root.iter("compiler"):
-        comp.update(c.attrib)
-    degrees = comp.get("angle", "degree") != "radian"
-    eulerseq = comp.get("eulerseq", "xyz")
-    mesh_dir = os.path.join(base_dir, comp.get("meshdir", comp.get("assetdir", "")))
-    if root.find(".//include") is not None or root.find(".//replicate") is not None:
-        warnings.append("MJCF <include> and <replicate> are not read by the replay: their geoms are not drawn")
-
-    # default classes: {class: {tag: attrs}}, each inheriting its parent's
-    defaults: dict[str, dict[str, dict[str, str]]] = {"main": {}}
-
-    def walk_defaults(el: ET.Element, inherited: dict[str, dict[str, str]]) -> None:
-        name = el.get("class", "main")
-        own = {tag: dict(attrs) for tag, attrs in inherited.items()}
-        for child in el:
-            if child.tag != "default":
-                own.setdefault(child.tag, {}).update(child.attrib)
-        defaults[name] = own
-        for child in el:
-            if child.tag == "default":
-                walk_defaults(child, own)
-
-    for d in root.findall("default"):
-        walk_defaults(d, {})
-
-    def with_class(el: ET.Element, cls: str) -> dict[str, str]:
-        attrs = dict(defaults.get(el.get("class", cls), {}).get(el.tag, {}))
-        attrs.update(el.attrib)
-        return attrs
-
-    materials: dict[str, tuple] = {}
-    meshes: dict[str, tuple[str, tuple]] = {}
-    for asset in root.findall("asset"):
-        for mat in asset.findall("material"):
-            a = with_class(mat, "main")
-            rgba = _floats(a.get("rgba"), 4, (1.0, 1.0, 1.0, 1.0))
-            materials[a.get("name", "")] = tuple(float(min(1.0, max(0.0, v))) for v in rgba)
-        for mesh in asset.findall("mesh"):
-            a = with_class(mesh, "main")
-            if not a.get("file"):
-                continue
-            name = a.get("name") or os.path.splitext(os.path.basename(a["file"]))[0]
-            meshes[name] = (os.path.normpath(os.path.join(mesh_dir, a["file"])),
-                            _floats(a.get("scale"), 3, (1.0, 1.0, 1.0)))
-
+def _mjcf_visuals(model, warnings: list[str]) -> dict[str, list[Visual]]:
+    """``model.visual`` (the core MJCF reader's drawn geoms) as ``{body frame: [Visual, ...]}``;
+    the geoms it could not keep (``model.visual_skipped``) are added to ``warnings``."""
     out: dict[str, list[Visual]] = {}
-    counter = [0]
-
-    def geom(body: str, el: ET.Element, cls: str, frame: np.ndarray) -> None:
-        a = with_class(el, cls)
-        kind = a.get("type", "sphere")
-        if kind == "plane" or int(float(a.get("group", "0"))) > 2:
-            return
-        size = _floats(a.get("size"), None, ()) or ()
-        local = frame @ _mj_pose(a, degrees, eulerseq)
-        half = size[1] if len(size) > 1 else 0.0
-        if "fromto" in a and kind in ("capsule", "cylinder", "box", "ellipsoid"):
-            ft = np.array(_floats(a["fromto"], 6))
-            d = ft[3:] - ft[:3]
-            local = np.eye(4)
-            local[:3, :3] = _z_to(d) if np.linalg.norm(d) > 0 else np.eye(3)
-            local[:3, 3] = 0.5 * (ft[:3] + ft[3:])
-            local = frame @ local
-            half = 0.5 * float(np.linalg.norm(d))
-            if kind in ("box", "ellipsoid"):
-                size = (size[0], size[1] if len(size) > 1 else size[0], half)
-        rgba = _floats(a.get("rgba"), 4, None)
-        mat = a.get("material")
-        if mat in materials and (rgba is None or tuple(rgba) == _MJ_GREY):
-            rgba = materials[mat]
-        rgba = tuple(float(min(1.0, max(0.0, v))) for v in (rgba or _MJ_GREY))
-        r = size[0] if size else 0.0
+    for g in model.visual:
+        local = np.asarray(g["placement"], dtype=np.float64)
+        rgba = tuple(float(min(1.0, max(0.0, c))) for c in g["rgba"])
+        kind = g["shape"]
         if kind == "sphere":
-            v = Visual(body, "sphere", local, radius=r, rgba=rgba)
-        elif kind == "capsule":
-            v = Visual(body, "capsule", local, radius=r, length=2 * half, rgba=rgba)
-        elif kind == "cylinder":
-            v = Visual(body, "cylinder", local, radius=r, length=2 * half, rgba=rgba)
+            v = Visual(g["frame"], "sphere", local, radius=float(g["radius"]), rgba=rgba)
+        elif kind in ("capsule", "cylinder"):
+            v = Visual(g["frame"], kind, local, radius=float(g["radius"]), length=2.0 * float(g["half_length"]), rgba=rgba)
         elif kind == "box":
-            v = Visual(body, "box", local, size=tuple(2 * float(s) for s in (list(size) + [0, 0, 0])[:3]), rgba=rgba)
-        elif kind == "ellipsoid":
-            radii = (list(size) + [r, r])[:3]
-            v = Visual(body, "sphere", local @ np.diag(list(radii) + [1.0]), radius=1.0, rgba=rgba)
+            v = Visual(g["frame"], "box", local, size=tuple(2.0 * float(h) for h in g["half"]), rgba=rgba)
+        elif kind == "ellipsoid":  # a unit sphere scaled by the semi-axes
+            v = Visual(g["frame"], "sphere", local @ np.diag([*map(float, g["radii"]), 1.0]), radius=1.0, rgba=rgba)
         elif kind == "mesh":
-            name = a.get("mesh", "")
-            if name not in meshes:
-                warnings.append(f"body '{body}': mesh '{name}' is not a file <mesh> asset; not drawn")
-                return
-            fn, scale = meshes[name]
-            v = Visual(body, "mesh", local, filename=fn, scale=scale, rgba=rgba)
-        else:
-            warnings.append(f"body '{body}': geom type '{kind}' is not drawn")
-            return
-        out.setdefault(body, []).append(v)
-
-    def walk(el: ET.Element, body: str, cls: str, frame: np.ndarray) -> None:
-        for child in el:
-            try:
-                if child.tag == "geom":
-                    geom(body, child, cls, frame)
-                elif child.tag == "frame":
-                    walk(child, body, child.get("childclass", cls), frame @ _mj_pose(child.attrib, degrees, eulerseq))
-                elif child.tag == "body":
-                    counter[0] += 1
-                    name = child.get("name") or f"body{counter[0]}"
-                    walk(child, name, child.get("childclass", cls), np.eye(4))
-            except (ValueError, TypeError) as exc:
-                warnings.append(f"body '{body}': bad <{child.tag}> ({exc}); skipped")
-
-    for wb in root.findall("worldbody"):
-        walk(wb, "world", "main", np.eye(4))
+            # a file vertex x is drawn at diag(scale) R(refquat)^T (x - refpos) in the geom's frame;
+            # the replay draws origin @ diag(scale) @ x, so the reference moves into the origin
+            scale = np.asarray(g["scale"], dtype=np.float64)
+            refpos = np.asarray(g["refpos"], dtype=np.float64)
+            w, x, y, z = (float(c) for c in g["refquat"])
+            if np.any(refpos != 0) or (w, x, y, z) != (1.0, 0.0, 0.0, 0.0):
+                r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                              [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                              [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+                ref = np.eye(4)
+                ref[:3, :3] = np.diag(scale) @ r.T @ np.diag(1.0 / scale)
+                ref[:3, 3] = -(np.diag(scale) @ r.T @ refpos)
+                local = local @ ref
+            v = Visual(g["frame"], "mesh", local, filename=os.path.abspath(g["file"]), scale=tuple(scale), rgba=rgba)
+        else:  # not one the core keeps
+            warnings.append(f"body '{g['frame']}': geom '{g['name']}' of shape '{kind}' is not drawn")
+            continue
+        out.setdefault(g["frame"], []).append(v)
+    warnings.extend(model.visual_skipped)
     return out
+
+
+def parse_mjcf_visuals(xml, path: str | None = None,
+                       warnings: list[str] | None = None) -> dict[str, list[Visual]]:
+    """The geoms of an MJCF model drawn as MuJoCo's viewer does by default (groups 0-2; planes
+    are left to the replay's ground), as the core's MJCF reader keeps them (``Model.visual``:
+    ``<include>``, ``<replicate>``, ``<frame>``, default classes, ``fromto``, material colours):
+    ``{body frame name: [Visual, ...]}`` with world geoms under ``world`` and unnamed bodies
+    named ``body{i}`` by MuJoCo's ids, as treedyn's frames are. ``xml`` is a :class:`treedyn.Model`
+    read from MJCF, or MJCF text (``path`` its file, read instead when given, for includes and
+    meshes), which is then loaded with ``treedyn.Model.from_mjcf``. Ellipsoids are unit spheres
+    scaled by the semi-axes in ``origin``; a mesh's ``refpos``/``refquat`` are folded into
+    ``origin``. Geoms the core could not keep are named in ``warnings``."""
+    warnings = warnings if warnings is not None else []
+    if isinstance(xml, (str, os.PathLike)):
+        import warnings as _w
+
+        from . import Model
+
+        with _w.catch_warnings():  # the model's own load warnings are not about its geoms
+            _w.simplefilter("ignore")
+            model = Model.from_mjcf(path if path is not None else xml)
+    else:
+        model = xml
+    return _mjcf_visuals(model, warnings)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -823,8 +692,8 @@ def write_html(model, traj, path, *, title: str | None = None, max_fps: float = 
     if xml is not None:
         visuals = parse_visuals(xml, warnings)
         joints = _urdf_joints(xml)
-    elif getattr(model, "source_format", None) == "mjcf" and getattr(model, "source_xml", None):
-        visuals = parse_mjcf_visuals(model.source_xml, model.source_path, warnings)
+    elif getattr(model, "source_format", None) == "mjcf":
+        visuals = _mjcf_visuals(model, warnings)
     else:
         warnings.append("the model carries no URDF or MJCF text: only the stick figure is drawn")
 

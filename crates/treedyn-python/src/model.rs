@@ -458,6 +458,73 @@ impl PyModel {
         Ok(out)
     }
 
+    /// The visual geometry (MJCF geoms of groups 0 to 2, planes left out; empty for URDF), one
+    /// dict per geom in MuJoCo's geom order: `name`, `frame` (the MJCF body's frame name), `body`
+    /// (the index of the body carrying that frame), `placement` (4, 4) (the geom in that frame,
+    /// homogeneous; a capsule's or cylinder's axis is its z), `shape` ("sphere", "capsule",
+    /// "cylinder", "box", "ellipsoid" or "mesh"), `rgba` (4,) (the geom's, else its material's
+    /// when the geom's is the default grey) and the sizes as MuJoCo's geom_size (m): `radius`
+    /// (sphere, capsule, cylinder), `half_length` (capsule, cylinder), `half` (3,) (box),
+    /// `radii` (3,) (ellipsoid); a mesh: `file` (the path as found), `scale` (3,), `refpos` (3,)
+    /// and `refquat` (4,) (w, x, y, z): a file vertex v is drawn at
+    /// `diag(scale) R(refquat)ᵀ (v − refpos)` in the geom's frame.
+    #[getter]
+    fn visual<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        use treedyn::model::VisualShape;
+        let mut out = Vec::with_capacity(self.model.visual.len());
+        for g in &self.model.visual {
+            let d = PyDict::new(py);
+            d.set_item("name", &g.name)?;
+            d.set_item("frame", &g.frame)?;
+            d.set_item("body", g.body)?;
+            let h: Vec<f64> = g.placement.to_homogeneous().iter().flatten().copied().collect();
+            d.set_item("placement", out2(py, &h, 4, 4))?;
+            d.set_item("rgba", out1(py, &g.rgba))?;
+            let kind = match &g.shape {
+                VisualShape::Sphere { radius } => {
+                    d.set_item("radius", radius)?;
+                    "sphere"
+                }
+                VisualShape::Capsule { radius, half_length } => {
+                    d.set_item("radius", radius)?;
+                    d.set_item("half_length", half_length)?;
+                    "capsule"
+                }
+                VisualShape::Cylinder { radius, half_length } => {
+                    d.set_item("radius", radius)?;
+                    d.set_item("half_length", half_length)?;
+                    "cylinder"
+                }
+                VisualShape::Box { half } => {
+                    d.set_item("half", out1(py, half))?;
+                    "box"
+                }
+                VisualShape::Ellipsoid { radii } => {
+                    d.set_item("radii", out1(py, radii))?;
+                    "ellipsoid"
+                }
+                VisualShape::Mesh { file, scale, refpos, refquat } => {
+                    d.set_item("file", file.to_string_lossy().into_owned())?;
+                    d.set_item("scale", out1(py, scale))?;
+                    d.set_item("refpos", out1(py, refpos))?;
+                    d.set_item("refquat", out1(py, refquat))?;
+                    "mesh"
+                }
+            };
+            d.set_item("shape", kind)?;
+            out.push(d);
+        }
+        Ok(out)
+    }
+
+    /// The MJCF geoms of groups 0 to 2 not kept in `visual` (height fields, SDFs, inline meshes,
+    /// primitives fitted to a mesh, …), and geoms whose material is not an asset, one line each
+    /// (file:line, geom, what and why).
+    #[getter]
+    fn visual_skipped(&self) -> Vec<String> {
+        self.model.visual_skipped.clone()
+    }
+
     /// The ground-contact candidates: a list of (body, point (3,) in the body frame, radius), the
     /// columns of a trajectory's contact_points and contact_forces.
     #[getter]
