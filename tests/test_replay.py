@@ -976,9 +976,10 @@ def _check_visuals_against_mujoco(model, mj, label, seed=7):
         assert len(ours) == len(geoms), body
         for v, g in zip(ours, geoms):
             w = frames[names.index(body)] @ v.origin
-            np.testing.assert_allclose(w[:3, 3], d.geom_xpos[g], atol=1e-9, err_msg=f"{label} {body}")
             xm = d.geom_xmat[g].reshape(3, 3)
             kind = int(mj.geom_type[g])
+            if kind != mujoco.mjtGeom.mjGEOM_MESH:  # (a mesh geom's xpos is its mesh's centre of mass)
+                np.testing.assert_allclose(w[:3, 3], d.geom_xpos[g], atol=1e-9, err_msg=f"{label} {body}")
             if kind in (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER):
                 assert abs(abs(w[:3, 2] @ xm[:, 2]) - 1) < 1e-9, (label, body)
                 assert v.radius == pytest.approx(mj.geom_size[g][0]) and v.length == pytest.approx(2 * mj.geom_size[g][1])
@@ -990,6 +991,15 @@ def _check_visuals_against_mujoco(model, mj, label, seed=7):
                 np.testing.assert_allclose(v.size, 2 * mj.geom_size[g], rtol=1e-12)
             elif kind == mujoco.mjtGeom.mjGEOM_ELLIPSOID:  # a unit sphere scaled along MuJoCo's axes
                 np.testing.assert_allclose(w[:3, :3], xm * mj.geom_size[g], atol=1e-9)
+            elif kind == mujoco.mjtGeom.mjGEOM_MESH:
+                # MuJoCo's mesh vertices (scaled, moved by refpos/refquat, re-centred on the mesh's
+                # centre of mass, float32) in the world are the file's as the replay places them
+                a, n = mj.mesh_vertadr[mj.geom_dataid[g]], mj.mesh_vertnum[mj.geom_dataid[g]]
+                theirs = d.geom_xpos[g] + mj.mesh_vert[a:a + n] @ xm.T
+                x = load_mesh(v.filename).vertices
+                ours = (w[:3, :3] @ np.diag(v.scale) @ x.T).T + w[:3, 3]
+                gap = np.linalg.norm(ours[:, None, :] - theirs[None, :, :], axis=2)
+                assert gap.min(axis=1).max() < 1e-5 and gap.min(axis=0).max() < 1e-5, (label, body, gap.min(axis=1).max())
             else:
                 raise AssertionError(f"{label}: geom type {kind} not compared")
             # MuJoCo's visualiser: the material's colour unless the geom's own is not the default grey
@@ -1090,6 +1100,66 @@ def test_mjcf_visuals_of_included_and_replicated_geoms_match_mujoco(tmp_path):
     assert write_html(model, sine_traj(model, duration=0.2, rate=20.0), str(out)) == []
     kinds = [p["kind"] for p in page_data(out)["parts"]]
     assert sorted(kinds) == sorted(["capsule", "box", "cylinder"] + ["sphere"] * 6)
+
+
+MESH_MJCF = """<mujoco>
+  <compiler meshdir="assets"/>
+  <asset>
+    <mesh name="slab" file="slab.obj" scale="1 2 0.5" refpos="0.1 0.05 0" refquat="0.9 0.1 0.3 -0.2"/>
+    <mesh name="plain" file="slab.obj"/>
+  </asset>
+  <worldbody>
+    <body name="link" pos="0.2 0 0.5" euler="10 0 0">
+      <joint name="j" axis="0 1 0"/>
+      <geom type="mesh" mesh="slab" pos="0 0.1 0" euler="0 30 0" rgba="0.3 0.3 0.3 1"/>
+    </body>
+    <body name="free" pos="1 0 1">
+      <freejoint align="ALIGN"/>
+      <geom type="mesh" mesh="plain" euler="0 0 20"/>
+      <geom type="box" size="0.05 0.04 0.03" pos="0.2 0.1 0"/>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def _write_slab(path):
+    """A box 0.4 x 0.2 x 0.1 off the origin, as an OBJ (8 vertices, 12 triangles)."""
+    lo, hi = np.array([0.1, -0.1, 0.0]), np.array([0.5, 0.1, 0.1])
+    corners = [[(hi if (k >> i) & 1 else lo)[i] for i in range(3)] for k in range(8)]
+    quads = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
+    lines = [f"v {x} {y} {z}" for x, y, z in corners]
+    for a, b, c, e in quads:
+        lines += [f"f {a + 1} {b + 1} {c + 1}", f"f {a + 1} {c + 1} {e + 1}"]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_mjcf_mesh_visuals_match_mujoco_and_an_aligned_free_body_keeps_them(tmp_path):
+    """Mesh geoms (scale, refpos, refquat, the geom's own pose) are drawn where MuJoCo has the
+    mesh's vertices. A free body aligned to its inertial frame (align="true") has its geoms
+    re-expressed in that frame: at each model's initial configuration they are where the
+    unaligned model has them."""
+    mujoco = pytest.importorskip("mujoco")
+    (tmp_path / "assets").mkdir()
+    _write_slab(tmp_path / "assets" / "slab.obj")
+    models = {}
+    for align in ("false", "true"):
+        main = tmp_path / f"mesh_{align}.xml"
+        main.write_text(MESH_MJCF.replace("ALIGN", align))
+        with pytest.warns(UserWarning, match="collision geoms"):
+            models[align] = td.Model.from_mjcf(str(main))
+    mj = mujoco.MjModel.from_xml_path(str(tmp_path / "mesh_false.xml"))
+    model = models["false"]
+    assert _check_visuals_against_mujoco(model, mj, "meshes", seed=5) == 3
+    assert model.visual[0]["file"] == str(tmp_path / "assets" / "slab.obj")
+    world = {}
+    for align, m in models.items():
+        fr = np.asarray(m.frame_placements(m.initial_configuration))
+        names = list(m.frame_names)
+        world[align] = [fr[names.index(v["frame"])] @ v["placement"] for v in m.visual]
+    assert not np.allclose(models["true"].visual[1]["placement"], models["false"].visual[1]["placement"])
+    for a, b in zip(world["false"], world["true"]):
+        np.testing.assert_allclose(b, a, atol=1e-12)
 
 
 def test_dm_control_humanoid_visuals_match_mujoco():
