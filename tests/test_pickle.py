@@ -38,6 +38,10 @@ def assert_same(a: td.Model, b: td.Model, seed: int = 0) -> None:
     for k in ARRAYS:
         x, y = getattr(a, k), getattr(b, k)
         assert x.shape == y.shape and np.array_equal(x, y, equal_nan=True), k
+    # the drawn geoms, mesh files where they were (not where a rebuild from the pickled bytes read them)
+    assert len(a.visual) == len(b.visual) and a.visual_skipped == b.visual_skipped
+    for x, y in zip(a.visual, b.visual):
+        assert x.keys() == y.keys() and all(np.array_equal(x[k], y[k]) for k in x), (x, y)
     rng = np.random.default_rng(seed)
     for i in range(3):
         q = a.random_configuration(seed=seed + i)
@@ -142,6 +146,7 @@ def test_mjcf_with_mesh_and_include_files_survives_their_removal(mesh_model_dir)
         os.remove(mesh_model_dir / f)
     back = pickle.loads(data)
     assert_same(m, back)
+    assert [v["file"] for v in back.visual if v["shape"] == "mesh"] == [str(mesh_model_dir / "assets" / "box.obj")]
     # a mesh changed on disk is not read: the pickled bytes are
     (mesh_model_dir / "assets").mkdir(exist_ok=True)
     (mesh_model_dir / "assets" / "box.obj").write_text(OBJ.replace("0.15", "0.25"))

@@ -238,7 +238,16 @@ fn rebuild_mjcf(xml: &str, name: &str, dir: &Path, files: &[(PathBuf, Vec<u8>)],
         }
         let d = under(&root, dir);
         std::fs::create_dir_all(&d).map_err(|e| io(&d, e))?;
-        Ok(model_from_mjcf_in_dir(xml, name, &d, opts)?.0)
+        let mut m = model_from_mjcf_in_dir(xml, name, &d, opts)?.0;
+        // the drawn meshes (named, not read) keep the paths they had, not the temporary folder's
+        for v in &mut m.visual {
+            if let treedyn::model::VisualShape::Mesh { file, .. } = &mut v.shape {
+                if let Ok(rest) = file.strip_prefix(&root) {
+                    *file = Path::new(std::path::MAIN_SEPARATOR_STR).join(rest);
+                }
+            }
+        }
+        Ok(m)
     })();
     let _ = std::fs::remove_dir_all(&root);
     result

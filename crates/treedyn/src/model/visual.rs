@@ -54,7 +54,9 @@ pub enum VisualShape {
     /// vertices, not re-centred on their centre of mass as MuJoCo's `geom_xpos` is).
     Mesh {
         /// The mesh file as found: the compiler's `meshdir` (else `assetdir`, relative to the model
-        /// file's folder) joined with the path written in the asset; an absolute path as written.
+        /// file's folder, or to the working directory for a model read from a string) joined
+        /// with the path written in the asset, made absolute without reading the file system
+        /// (`std::path::absolute`); an absolute path as written.
         file: PathBuf,
         /// The asset's `scale` (three factors; default 1 1 1).
         scale: [f64; 3],

@@ -110,6 +110,8 @@ impl<'c, 'a> Meshes<'c, 'a> {
         let r = Resolved { e, kind: "mesh", class, classes: self.classes };
         let p = Path::new(f);
         let file = if p.is_absolute() { p.to_path_buf() } else { self.meshdir.join(p) };
+        // absolute (against the working directory for a model read from a string), as it is not read now
+        let file = std::path::absolute(&file).unwrap_or(file);
         let scale = r.array::<3>("scale")?.unwrap_or([1.0; 3]);
         let refpos = e.array::<3>("refpos")?.unwrap_or([0.0; 3]);
         let mut refquat = e.array::<4>("refquat")?.unwrap_or([1.0, 0.0, 0.0, 0.0]);
