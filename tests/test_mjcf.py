@@ -417,3 +417,35 @@ def test_our_mjcf_files_agree_with_mujoco(path):
     if path.endswith("humanoid.xml"):
         assert np.allclose(model.stiffness[model.v_index("left_knee")], 2.0)
         assert np.isclose(model.armature[model.v_index("left_knee")], 0.01 + 1e-4 * 40**2)
+
+
+def test_aligned_free_body_collision_geoms_sit_where_mujoco_has_them():
+    """A free body with ``align="true"`` takes its inertial frame as its frame: its collision
+    geoms are re-expressed in it, so at the initial configuration the box's contact corners are
+    MuJoCo's (geom_xpos + geom_xmat · (±size) at qpos0), and the same as without alignment."""
+    xml = """<mujoco><worldbody><body name="b" pos="0.1 -0.2 0.5" euler="10 20 30">
+      <freejoint align="{align}"/>
+      <geom name="big" type="box" size="0.2 0.1 0.05" pos="0.3 0 0" euler="0 0 25" mass="3"/>
+      <geom name="small" type="sphere" size="0.04" pos="-0.1 0.2 0.05" mass="1"/>
+    </body></worldbody></mujoco>"""
+    corners = {}
+    for align in ("true", "false"):
+        text = xml.replace("{align}", align)
+        model = td.Model.from_mjcf(text)
+        q0 = np.asarray(model.initial_configuration)
+        frames = np.asarray(model.frame_placements(q0))
+        names = list(model.frame_names)
+        world = frames[names.index("b")]
+        pts = np.array([world[:3, :3] @ p + world[:3, 3] for body, p, r in model.contact_candidates if r == 0.0])
+        corners[align] = pts
+        mj = mujoco.MjModel.from_xml_string(text)
+        d = mujoco.MjData(mj)
+        mujoco.mj_kinematics(mj, d)
+        g = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_GEOM, "big")
+        xm = d.geom_xmat[g].reshape(3, 3)
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        want = d.geom_xpos[g] + (signs * mj.geom_size[g]) @ xm.T
+        assert len(pts) == 8
+        dist = np.linalg.norm(pts[:, None, :] - want[None, :, :], axis=2)
+        assert dist.min(axis=1).max() < 1e-9, (align, dist.min(axis=1))
+    np.testing.assert_allclose(corners["true"], corners["false"], atol=1e-9)

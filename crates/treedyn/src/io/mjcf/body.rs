@@ -876,7 +876,7 @@ impl<'c, 'a> Reader<'c, 'a> {
 
     /// With `alignfree` (or the free joint's `align="true"`), a free body without children
     /// takes its inertial frame as its frame: qpos is then the pose of its centre and principal
-    /// axes, and its sites are re-expressed in that frame.
+    /// axes, and its sites, drawn geoms and collision geoms are re-expressed in that frame.
     fn align_free(&mut self, b: usize) {
         let body = &self.bodies[b];
         let align = self.work[b].align.unwrap_or(self.compiler.alignfree);
@@ -897,6 +897,9 @@ impl<'c, 'a> Reader<'c, 'a> {
         }
         for v in &mut body.visual {
             v.pose = inv.then(&v.pose);
+        }
+        for (pose, _) in &mut body.collision {
+            *pose = inv.then(pose);
         }
     }
 }
