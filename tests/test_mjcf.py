@@ -449,3 +449,24 @@ def test_aligned_free_body_collision_geoms_sit_where_mujoco_has_them():
         dist = np.linalg.norm(pts[:, None, :] - want[None, :, :], axis=2)
         assert dist.min(axis=1).max() < 1e-9, (align, dist.min(axis=1))
     np.testing.assert_allclose(corners["true"], corners["false"], atol=1e-9)
+
+
+def test_the_mujoco_map_refuses_an_aligned_body_framed_otherwise():
+    """An aligned free body whose principal axes treedyn and MuJoCo sign differently (here by a
+    half turn about x) has q ≠ qpos: the map says so instead of passing qpos through; without the
+    alignment the same body maps."""
+    xml = """<mujoco><worldbody><body name="b" pos="0.1 -0.2 0.5" euler="10 20 30">
+      <freejoint name="root" align="{align}"/>
+      <geom type="box" size="0.2 0.1 0.05" pos="0.3 0 0" euler="0 0 25" mass="3"/>
+      <geom type="sphere" size="0.04" pos="-0.1 0.2 0.05" mass="1"/>
+    </body></worldbody></mujoco>"""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        aligned = td.Model.from_mjcf(xml.replace("{align}", "true"))
+        plain = td.Model.from_mjcf(xml.replace("{align}", "false"))
+    mj = mujoco.MjModel.from_xml_string(xml.replace("{align}", "true"))
+    q_td, q_mj = np.asarray(aligned.initial_configuration), np.asarray(mj.qpos0)
+    assert np.abs(q_td[3:] - q_mj[3:]).max() > 0.1 and np.abs(q_td[3:] + q_mj[3:]).max() > 0.1  # framed otherwise
+    with pytest.raises(ValueError, match="free joint 'root'.*qpos0"):
+        MujocoMap(aligned, mj)
+    MujocoMap(plain, mujoco.MjModel.from_xml_string(xml.replace("{align}", "false")))

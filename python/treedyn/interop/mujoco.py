@@ -79,7 +79,9 @@ class MujocoMap:
         ValueError: the treedyn model has joint types MuJoCo does not (a URDF planar joint), or
             mimic joints (loaded with ``mimic=True``: its q and v hold the independent
             coordinates only, MuJoCo's qpos and qvel every joint), or the two models do not line
-            up (naming the first joint that differs).
+            up (naming the first joint that differs, or a free joint whose initial configuration is not
+            MuJoCo's ``qpos0``: a body aligned to its inertial frame whose principal axes the two
+            libraries sign differently).
 
     Attributes:
         td_model, mj_model: the models.
@@ -125,6 +127,21 @@ class MujocoMap:
                     f"joint {j}: MuJoCo's is '{mj_name}' ({mj_kind}, qpos {mj_model.jnt_qposadr[j]}, dof "
                     f"{mj_model.jnt_dofadr[j]}), treedyn's '{name}' ({kind}, q {iq}, v {iv})"
                 )
+            if kind in ("free", "floating"):
+                # q is qpos only where both place the body's frame alike: a free body aligned to its
+                # inertial frame (align="true", compiler alignfree) takes principal axes that MuJoCo
+                # may sign otherwise (its qpos0 then differs from treedyn's by a half turn)
+                ours = np.asarray(td_model.initial_configuration, dtype=float)[iq:iq + 7]
+                theirs = np.asarray(mj_model.qpos0, dtype=float)[iq:iq + 7]
+                turn = min(np.abs(ours[3:] - theirs[3:]).max(), np.abs(ours[3:] + theirs[3:]).max())
+                if np.abs(ours[:3] - theirs[:3]).max() > 1e-9 or turn > 1e-9:
+                    raise ValueError(
+                        f"free joint '{name}': treedyn's initial configuration {np.round(ours, 6).tolist()} is not MuJoCo's "
+                        f"qpos0 {np.round(theirs, 6).tolist()}: the two place its body's frame differently (a body "
+                        "aligned to its inertial frame, align=\"true\" or compiler alignfree, whose principal axes the "
+                        "two sign differently), so q is not qpos for it; load the file without the alignment to map "
+                        "its states"
+                    )
 
     def _vec(self, x: Any, n: int, what: str) -> np.ndarray:
         a = np.array(x, dtype=np.float64)
