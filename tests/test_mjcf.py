@@ -451,22 +451,36 @@ def test_aligned_free_body_collision_geoms_sit_where_mujoco_has_them():
     np.testing.assert_allclose(corners["true"], corners["false"], atol=1e-9)
 
 
-def test_the_mujoco_map_refuses_an_aligned_body_framed_otherwise():
-    """An aligned free body whose principal axes treedyn and MuJoCo sign differently (here by a
-    half turn about x) has q ≠ qpos: the map says so instead of passing qpos through; without the
-    alignment the same body maps."""
-    xml = """<mujoco><worldbody><body name="b" pos="0.1 -0.2 0.5" euler="10 20 30">
-      <freejoint name="root" align="{align}"/>
-      <geom type="box" size="0.2 0.1 0.05" pos="0.3 0 0" euler="0 0 25" mass="3"/>
-      <geom type="sphere" size="0.04" pos="-0.1 0.2 0.05" mass="1"/>
-    </body></worldbody></mujoco>"""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        aligned = td.Model.from_mjcf(xml.replace("{align}", "true"))
-        plain = td.Model.from_mjcf(xml.replace("{align}", "false"))
-    mj = mujoco.MjModel.from_xml_string(xml.replace("{align}", "true"))
-    q_td, q_mj = np.asarray(aligned.initial_configuration), np.asarray(mj.qpos0)
-    assert np.abs(q_td[3:] - q_mj[3:]).max() > 0.1 and np.abs(q_td[3:] + q_mj[3:]).max() > 0.1  # framed otherwise
+def test_aligned_free_bodies_take_mujocos_frame():
+    """A free body aligned to its inertial frame takes MuJoCo's principal axes (its body_iquat,
+    from mju_eig3's Jacobi): treedyn's initial configuration is MuJoCo's qpos0 (the quaternion up
+    to sign) on seeded random bodies of two to four geoms, and the MuJoCo map maps them; a MuJoCo
+    model whose qpos0 is not treedyn's initial configuration (the body moved) is refused, naming
+    the joint."""
+    rng = np.random.default_rng(21)
+    # first the body whose axes this reader's earlier Jacobi signed otherwise (a half turn about x)
+    fixed = ('<geom type="box" size="0.2 0.1 0.05" pos="0.3 0 0" euler="0 0 25" mass="3"/>'
+             '<geom type="sphere" size="0.04" pos="-0.1 0.2 0.05" mass="1"/>')
+    for case in range(13):
+        geoms = [] if case else [fixed]
+        for g in range(int(rng.integers(2, 5)) if case else 0):
+            kind = ["box", "sphere", "capsule", "ellipsoid"][int(rng.integers(4))]
+            size = {"box": 3, "sphere": 1, "capsule": 2, "ellipsoid": 3}[kind]
+            geoms.append(f'<geom type="{kind}" size="{" ".join(f"{x:.3f}" for x in rng.uniform(0.02, 0.2, size))}" '
+                         f'pos="{" ".join(f"{x:.3f}" for x in rng.uniform(-0.3, 0.3, 3))}" '
+                         f'euler="{" ".join(f"{x:.1f}" for x in rng.uniform(-90, 90, 3))}" mass="{rng.uniform(0.2, 3):.3f}"/>')
+        euler = " ".join(f"{x:.1f}" for x in rng.uniform(-90, 90, 3)) if case else "10 20 30"
+        xml = (f'<mujoco><worldbody><body name="b" pos="0.1 -0.2 0.5" euler="{euler}">'
+               f'<freejoint name="root" align="true"/>{"".join(geoms)}</body></worldbody></mujoco>')
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            model = td.Model.from_mjcf(xml)
+        mj = mujoco.MjModel.from_xml_string(xml)
+        q_td, q_mj = np.asarray(model.initial_configuration), np.asarray(mj.qpos0)
+        np.testing.assert_allclose(q_td[:3], q_mj[:3], atol=1e-12, err_msg=str(case))
+        turn = min(np.abs(q_td[3:] - q_mj[3:]).max(), np.abs(q_td[3:] + q_mj[3:]).max())
+        assert turn < 1e-9, (case, q_td[3:], q_mj[3:])
+        MujocoMap(model, mj)
+    moved = mujoco.MjModel.from_xml_string(xml.replace('pos="0.1 -0.2 0.5"', 'pos="0.1 -0.2 0.6"', 1))
     with pytest.raises(ValueError, match="free joint 'root'.*qpos0"):
-        MujocoMap(aligned, mj)
-    MujocoMap(plain, mujoco.MjModel.from_xml_string(xml.replace("{align}", "false")))
+        MujocoMap(model, moved)

@@ -80,8 +80,7 @@ class MujocoMap:
             mimic joints (loaded with ``mimic=True``: its q and v hold the independent
             coordinates only, MuJoCo's qpos and qvel every joint), or the two models do not line
             up (naming the first joint that differs, or a free joint whose initial configuration is not
-            MuJoCo's ``qpos0``: a body aligned to its inertial frame whose principal axes the two
-            libraries sign differently).
+            MuJoCo's ``qpos0``, where q would not be qpos).
 
     Attributes:
         td_model, mj_model: the models.
@@ -128,19 +127,18 @@ class MujocoMap:
                     f"{mj_model.jnt_dofadr[j]}), treedyn's '{name}' ({kind}, q {iq}, v {iv})"
                 )
             if kind in ("free", "floating"):
-                # q is qpos only where both place the body's frame alike: a free body aligned to its
-                # inertial frame (align="true", compiler alignfree) takes principal axes that MuJoCo
-                # may sign otherwise (its qpos0 then differs from treedyn's by a half turn)
+                # q is qpos only where both place the body's frame alike (another file, or a free
+                # body aligned to its inertial frame whose principal axes were signed otherwise:
+                # the reader takes MuJoCo's, this check is what says so if they ever differ)
                 ours = np.asarray(td_model.initial_configuration, dtype=float)[iq:iq + 7]
                 theirs = np.asarray(mj_model.qpos0, dtype=float)[iq:iq + 7]
                 turn = min(np.abs(ours[3:] - theirs[3:]).max(), np.abs(ours[3:] + theirs[3:]).max())
                 if np.abs(ours[:3] - theirs[:3]).max() > 1e-9 or turn > 1e-9:
                     raise ValueError(
                         f"free joint '{name}': treedyn's initial configuration {np.round(ours, 6).tolist()} is not MuJoCo's "
-                        f"qpos0 {np.round(theirs, 6).tolist()}: the two place its body's frame differently (a body "
-                        "aligned to its inertial frame, align=\"true\" or compiler alignfree, whose principal axes the "
-                        "two sign differently), so q is not qpos for it; load the file without the alignment to map "
-                        "its states"
+                        f"qpos0 {np.round(theirs, 6).tolist()}: the two place its body's frame differently (another file, or "
+                        "a body aligned to its inertial frame, align=\"true\" or compiler alignfree, whose principal axes "
+                        "the two sign differently), so q is not qpos for it"
                     )
 
     def _vec(self, x: Any, n: int, what: str) -> np.ndarray:

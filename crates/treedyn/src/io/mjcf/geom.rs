@@ -220,50 +220,62 @@ pub(crate) fn combine(parts: &[MassProps]) -> Option<MassProps> {
 }
 
 /// Principal axes (a unit quaternion whose rotation's columns are the axes) and moments,
-/// largest first, of a symmetric 3 × 3 tensor, by cyclic Jacobi rotations to convergence.
+/// largest first, of a symmetric 3 × 3 tensor, with the axes MuJoCo's compiler takes (its
+/// `body_iquat`, which is the frame of a free body aligned to its inertial frame, so that such a
+/// body's q is MuJoCo's qpos): the rotation is accumulated as a quaternion from the identity, one
+/// Jacobi rotation per step on the largest off-diagonal entry (ties to the earlier of (0, 1),
+/// (0, 2), (1, 2)), its angle the smaller root of the 2 × 2 Schur problem; then the moments are
+/// ordered largest first by up to three swaps of neighbours (0-1, 1-2, 0-1), each a quarter turn
+/// about the third axis, only where the two differ by more than 1e-12 of the tensor's largest
+/// entry. The sign of every axis follows from that sequence (another Jacobi ordering gives the
+/// same moments and a frame turned by a half turn, as this reader's did before).
 pub(crate) fn principal_axes(t: &Mat3) -> ([f64; 4], [f64; 3]) {
-    let mut a = t.0;
-    let mut v = Mat3::IDENTITY.0;
-    for _ in 0..64 {
-        let off = a[0][1].abs() + a[0][2].abs() + a[1][2].abs();
-        let scale = a[0][0].abs() + a[1][1].abs() + a[2][2].abs();
-        if off <= 1e-300 || off <= f64::EPSILON * 1e-3 * scale {
+    let a = &t.0;
+    let scale = a.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    // converged when the largest off-diagonal entry is at the rounding level of the tensor
+    let tol = scale * 4e-15;
+    let mut quat = [1.0, 0.0, 0.0, 0.0];
+    let mut moments = [a[0][0], a[1][1], a[2][2]];
+    for _ in 0..500 {
+        // D = Vᵀ A V with V the rotation of the quaternion so far
+        let v = pose::matrix(&quat);
+        let d = v.transpose().mul_mat(t).mul_mat(&v).0;
+        moments = [d[0][0], d[1][1], d[2][2]];
+        let (r, c, axis) = if d[0][1].abs() > d[0][2].abs() && d[0][1].abs() > d[1][2].abs() {
+            (0, 1, 2)
+        } else if d[0][2].abs() > d[1][2].abs() {
+            (0, 2, 1)
+        } else {
+            (1, 2, 0)
+        };
+        if d[r][c].abs() <= tol {
             break;
         }
-        for (p, q) in [(0usize, 1usize), (0, 2), (1, 2)] {
-            if a[p][q] == 0.0 {
-                continue;
-            }
-            let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
-            let t = if theta == 0.0 { 1.0 } else { theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt()) };
-            let c = 1.0 / (t * t + 1.0).sqrt();
-            let s = t * c;
-            // A ← Jᵀ A J, V ← V J with J the rotation in the (p, q) plane
-            for k in 0..3 {
-                let (akp, akq) = (a[k][p], a[k][q]);
-                a[k][p] = c * akp - s * akq;
-                a[k][q] = s * akp + c * akq;
-            }
-            for k in 0..3 {
-                let (apk, aqk) = (a[p][k], a[q][k]);
-                a[p][k] = c * apk - s * aqk;
-                a[q][k] = s * apk + c * aqk;
-            }
-            for row in v.iter_mut() {
-                let (vp, vq) = (row[p], row[q]);
-                row[p] = c * vp - s * vq;
-                row[q] = s * vp + c * vq;
-            }
+        // tan of the rotation angle (the root of t² + 2τt − 1 = 0 of least magnitude), then the
+        // quaternion of the rotation about `axis` by its half-angle tangent (accurate when small)
+        let tau = (d[c][c] - d[r][r]) / (2.0 * d[r][c]);
+        let tan = if tau >= 0.0 { 1.0 / (tau + (1.0 + tau * tau).sqrt()) } else { -1.0 / (-tau + (1.0 + tau * tau).sqrt()) };
+        let half = tan / (1.0 + (1.0 + tan * tan).sqrt());
+        let w = 1.0 / (1.0 + half * half).sqrt();
+        let mut step = [w, 0.0, 0.0, 0.0];
+        // the rotation in the (r, c) plane that zeroes D[r][c]: about +y for the (0, 2) plane,
+        // about −z and −x for the others (the plane's orientation against the axis)
+        step[axis + 1] = if axis == 1 { half } else { -half } * w;
+        quat = pose::mul(&quat, &step);
+    }
+    // largest moment first: swaps of neighbours, each a quarter turn about the remaining axis
+    let eps = scale * 1e-12;
+    let c45 = std::f64::consts::FRAC_1_SQRT_2;
+    for j in 0..3 {
+        let k = j % 2;
+        if moments[k] + eps < moments[k + 1] {
+            moments.swap(k, k + 1);
+            let mut step = [c45, 0.0, 0.0, 0.0];
+            step[(k + 2) % 3 + 1] = c45;
+            quat = pose::mul(&quat, &step);
         }
     }
-    // largest moment first; columns of V follow, kept right-handed
-    let mut order = [0usize, 1, 2];
-    order.sort_by(|&i, &j| a[j][j].partial_cmp(&a[i][i]).unwrap_or(std::cmp::Ordering::Equal));
-    let diag = [a[order[0]][order[0]], a[order[1]][order[1]], a[order[2]][order[2]]];
-    let col = |k: usize| [v[0][order[k]], v[1][order[k]], v[2][order[k]]];
-    let (x, y) = (col(0), col(1));
-    let z = [x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]];
-    (pose::from_axes(&x, &y, &z), diag)
+    (quat, moments)
 }
 
 #[cfg(test)]
