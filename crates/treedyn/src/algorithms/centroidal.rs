@@ -23,11 +23,10 @@
 //! With mimic joints the tree's matrices at `(G q + o, G q̇)` times G ([`crate::model::mimic`]).
 
 use crate::algorithms::jacobian::world_axes;
-use crate::algorithms::kinematics::forward_kinematics_unchecked;
+use crate::algorithms::kinematics::{body_velocities, forward_kinematics_unchecked};
 use crate::error::{finite_result, Result};
 use crate::model::data::Data;
 use crate::model::{Coupling, Model};
-use crate::simd::trig::joint_sin_cos;
 use crate::spatial::{Force, Inertia, Mat3, Motion, Vec3};
 
 /// The centroidal quantities, written by the functions of this module into `Data::centroidal`.
@@ -228,19 +227,8 @@ fn inertia_rate(i: &Inertia, v: &Motion, h_dot: Vec3) -> Inertia {
 /// is at the identity), `h_G` the total moved to the CoM.
 fn momentum_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], hacc: &mut [Force], mh: &mut [[f64; 4]]) -> Momentum {
     let nb = model.n_bodies();
-    // forward pass: body velocities V_i = ⁱX_λ(i) V_λ(i) + S_i q̇_i (the joint placements only);
-    // the velocity of body i − 1 stays in registers for its child i
-    joint_sin_cos(model, q, &mut data.sin_q, &mut data.cos_q);
-    data.v[0] = Motion::ZERO;
-    let mut last = Motion::ZERO;
-    for i in 1..nb {
-        let j = &model.joints[i];
-        let p = model.parent[i];
-        let x = data.set_x_up(model, i, q);
-        let vp = if p == i - 1 { last } else { data.v[p] };
-        last = x.inv_act_motion_kind(&vp, j.up_rotation) + j.model.motion(&v[j.idx_v..j.idx_v + j.nv()]);
-        data.v[i] = last;
-    }
+    // forward pass: body velocities (the joint placements only)
+    body_velocities(model, data, q, v, |_, _| {});
     // backward pass: H_λ(i) += λ(i)X_i* H_i with H_i = I_i V_i + the children's, and the first
     // moments [m, m c] likewise, summed at the roots into the world's; the children's terms in
     // registers along a chain, else through `hacc`, `mh` (zeroed at the parents of such

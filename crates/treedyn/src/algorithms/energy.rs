@@ -32,6 +32,12 @@ pub(crate) fn kinematics(model: &Model, data: &mut Data, q: &[f64], v: Option<&[
 /// Placements and body velocities of the tree at (q_tree, v_tree).
 pub(crate) fn velocity_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
     forward_kinematics_unchecked(model, data, q);
+    velocities_from_placements(model, data, v);
+}
+
+/// Body velocities `V_i = ⁱX_λ(i) V_λ(i) + S_i q̇_i` into `data.v` at v_tree (unchecked), from the
+/// joint placements already in `data.x_up`.
+pub(crate) fn velocities_from_placements(model: &Model, data: &mut Data, v: &[f64]) {
     data.v[0] = Motion::ZERO;
     for i in 1..model.n_bodies() {
         let j = &model.joints[i];

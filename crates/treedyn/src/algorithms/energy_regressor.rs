@@ -13,7 +13,8 @@ use crate::error::{finite_result, Result};
 use crate::model::data::Data;
 use crate::model::Model;
 use crate::simd::trig::joint_sin_cos;
-use crate::spatial::{Motion, Vec3};
+use crate::algorithms::kinematics::body_velocities;
+use crate::spatial::Vec3;
 
 /// The kinetic-energy regressor (10·(n_bodies − 1)) at q (nq), v (nv): `row · π =
 /// kinetic_energy(q, v) − ½ Σ armature_k v_k²` (the rotors' energy is not in π). Result in
@@ -39,25 +40,16 @@ pub fn kinetic_energy_regressor<'d>(model: &Model, data: &'d mut Data, q: &[f64]
 
 /// The kinetic rows on the tree at (q_tree, v_tree), into `row` (10·(n_bodies − 1)).
 fn kinetic_pass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], row: &mut [f64]) {
-    // forward pass: body velocities V_i = ⁱX_λ(i) V_λ(i) + S_i q̇_i (the joint placements only),
-    // and body i's row ½ V_iᵀ I_i V_i in π_i as soon as V_i is known. The velocity of body i − 1
-    // stays in registers for its child i (the common case along a chain).
-    joint_sin_cos(model, q, &mut data.sin_q, &mut data.cos_q);
-    data.v[0] = Motion::ZERO;
-    let mut last = Motion::ZERO;
-    for (i, r) in (1..model.n_bodies()).zip(row.chunks_exact_mut(PARAMETERS_PER_BODY)) {
-        let j = &model.joints[i];
-        let p = model.parent[i];
-        let x = data.set_x_up(model, i, q);
-        let vp = if p == i - 1 { last } else { data.v[p] };
-        let vi = x.inv_act_motion_kind(&vp, j.up_rotation) + j.model.motion(&v[j.idx_v..j.idx_v + j.nv()]);
-        data.v[i] = vi;
-        last = vi;
+    // forward pass: body velocities (the joint placements only), and body i's row ½ V_iᵀ I_i V_i
+    // in π_i as soon as V_i is known
+    let mut rows = row.chunks_exact_mut(PARAMETERS_PER_BODY);
+    body_velocities(model, data, q, v, |_, vi| {
         let (w, lin) = (vi.w.0, vi.v);
         let vw = lin.cross(&vi.w).0;
+        let r = rows.next().expect("a row per moving body, in body order");
         *r.first_chunk_mut::<10>().expect("ten") =
             [0.5 * lin.dot(&lin), vw[0], vw[1], vw[2], 0.5 * w[0] * w[0], w[0] * w[1], 0.5 * w[1] * w[1], w[0] * w[2], w[1] * w[2], 0.5 * w[2] * w[2]];
-    }
+    });
 }
 
 /// The potential-energy regressor (10·(n_bodies − 1)) at q (nq): `row · π = potential_energy(q) −

@@ -54,6 +54,29 @@ pub(crate) fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[
     }
 }
 
+/// Body velocities `V_i = ⁱX_λ(i) V_λ(i) + S_i q̇_i` (body frames) into `data.v` at (q_tree,
+/// v_tree) (unchecked), with the joint placements into `data.x_up` but not the world placements
+/// (`data.o_m` is left as it was): the forward pass of the quantities that need no world frame
+/// (the kinetic-energy regressor, `h_G`). The velocity of body i − 1 stays in registers for its
+/// child i (the common case along a chain); `each(i, V_i)` is called as soon as V_i is known
+/// (reading them back from `data.v` afterwards stalls on the stores: the kinetic-energy
+/// regressor's rows computed in a second loop were 13-26 % slower in the native build).
+#[inline(always)]
+pub(crate) fn body_velocities(model: &Model, data: &mut Data, q: &[f64], v: &[f64], mut each: impl FnMut(usize, &crate::spatial::Motion)) {
+    joint_sin_cos(model, q, &mut data.sin_q, &mut data.cos_q);
+    data.v[0] = crate::spatial::Motion::ZERO;
+    let mut last = crate::spatial::Motion::ZERO;
+    for i in 1..model.n_bodies() {
+        let j = &model.joints[i];
+        let p = model.parent[i];
+        let x = data.set_x_up(model, i, q);
+        let vp = if p == i - 1 { last } else { data.v[p] };
+        last = x.inv_act_motion_kind(&vp, j.up_rotation) + j.model.motion(&v[j.idx_v..j.idx_v + j.nv()]);
+        data.v[i] = last;
+        each(i, &last);
+    }
+}
+
 /// `data.x_up[i]` (placement of body i in its parent) for every body; q_tree (nq_tree) unchecked. The placements
 /// are inlined with compile-time columns ([`JointModel::child_placement_into`]), as in the forward
 /// kinematics.

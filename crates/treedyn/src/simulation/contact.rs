@@ -91,6 +91,7 @@
 //! per sweep.
 
 use crate::algorithms::crba::crba;
+use crate::algorithms::energy::velocities_from_placements;
 use crate::algorithms::forward_dynamics::{cholesky, cholesky_solve, factor_mass_matrix};
 use crate::algorithms::jacobian::{body_jacobian, local_jacobian};
 use crate::algorithms::kinematics::{forward_kinematics, joint_placements};
@@ -98,7 +99,7 @@ use crate::error::{finite_result, Error, Result};
 use crate::model::collision::ContactCandidate;
 use crate::model::data::Data;
 use crate::model::Model;
-use crate::spatial::{Motion, Transform, Vec3};
+use crate::spatial::{Transform, Vec3};
 
 /// A candidate or a limit enters the solve when its gap after a free step, `φ + h·v_n`, is under
 /// this (m, or rad for a limit).
@@ -372,12 +373,7 @@ impl ContactWork {
             // then built for the bodies with a candidate in the solve only
             let screen = model.coupling.is_none();
             if screen {
-                self.data.v[0] = Motion::ZERO;
-                for i in 1..model.n_bodies() {
-                    let jt = &model.joints[i];
-                    let vj = jt.model.motion(&vf[jt.idx_v..jt.idx_v + jt.nv()]);
-                    self.data.v[i] = self.data.x_up[i].inv_act_motion(&self.data.v[model.parent[i]]) + vj;
-                }
+                velocities_from_placements(model, &mut self.data, vf);
             }
             let mut last_body = usize::MAX;
             for ci in 0..self.candidates.len() {
