@@ -417,29 +417,20 @@ impl PyModel {
         use treedyn::Shape;
         let mut out = Vec::with_capacity(self.model.collision.len());
         for g in &self.model.collision {
-            let d = PyDict::new(py);
-            d.set_item("name", &g.name)?;
-            d.set_item("body", g.body)?;
-            let h: Vec<f64> = g.placement.to_homogeneous().iter().flatten().copied().collect();
-            d.set_item("placement", out2(py, &h, 4, 4))?;
+            let d = geom_dict(py, &g.name, g.body, &g.placement)?;
             let kind = match g.shape {
                 Shape::Sphere { radius } => {
                     d.set_item("radius", radius)?;
                     "sphere"
                 }
-                Shape::Capsule { radius, half_length } => {
+                Shape::Capsule { radius, half_length } | Shape::Cylinder { radius, half_length } => {
                     d.set_item("radius", radius)?;
                     d.set_item("half_length", half_length)?;
-                    "capsule"
+                    if matches!(g.shape, Shape::Capsule { .. }) { "capsule" } else { "cylinder" }
                 }
                 Shape::Box { half } => {
                     d.set_item("half", out1(py, &half))?;
                     "box"
-                }
-                Shape::Cylinder { radius, half_length } => {
-                    d.set_item("radius", radius)?;
-                    d.set_item("half_length", half_length)?;
-                    "cylinder"
                 }
                 Shape::Mesh { hull } => {
                     let m = &self.model.collision_meshes[hull];
@@ -473,27 +464,18 @@ impl PyModel {
         use treedyn::model::VisualShape;
         let mut out = Vec::with_capacity(self.model.visual.len());
         for g in &self.model.visual {
-            let d = PyDict::new(py);
-            d.set_item("name", &g.name)?;
+            let d = geom_dict(py, &g.name, g.body, &g.placement)?;
             d.set_item("frame", &g.frame)?;
-            d.set_item("body", g.body)?;
-            let h: Vec<f64> = g.placement.to_homogeneous().iter().flatten().copied().collect();
-            d.set_item("placement", out2(py, &h, 4, 4))?;
             d.set_item("rgba", out1(py, &g.rgba))?;
             let kind = match &g.shape {
                 VisualShape::Sphere { radius } => {
                     d.set_item("radius", radius)?;
                     "sphere"
                 }
-                VisualShape::Capsule { radius, half_length } => {
+                VisualShape::Capsule { radius, half_length } | VisualShape::Cylinder { radius, half_length } => {
                     d.set_item("radius", radius)?;
                     d.set_item("half_length", half_length)?;
-                    "capsule"
-                }
-                VisualShape::Cylinder { radius, half_length } => {
-                    d.set_item("radius", radius)?;
-                    d.set_item("half_length", half_length)?;
-                    "cylinder"
+                    if matches!(g.shape, VisualShape::Capsule { .. }) { "capsule" } else { "cylinder" }
                 }
                 VisualShape::Box { half } => {
                     d.set_item("half", out1(py, half))?;
@@ -543,4 +525,14 @@ impl PyModel {
             self.model.total_mass()
         )
     }
+}
+
+/// The entries every geom dict of `collision` and `visual` has: `name`, `body` and `placement`
+/// (4, 4) (homogeneous, in the body's or frame's coordinates).
+fn geom_dict<'py>(py: Python<'py>, name: &str, body: usize, placement: &treedyn::Transform) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("name", name)?;
+    d.set_item("body", body)?;
+    d.set_item("placement", out2(py, &crate::convert::homogeneous(placement), 4, 4))?;
+    Ok(d)
 }

@@ -131,10 +131,7 @@ impl PyModel {
         };
         // the record arrays, checked (shape, float64, C-contiguous, writeable, aligned)
         let given = |o: Option<&Bound<'py, PyAny>>| o.is_some_and(|o| !o.is_none());
-        let contact_records = [contact_forces_out, contact_normal_force_total_out, max_penetration_out];
-        if contact_records.iter().any(|&o| given(o)) && opts.ground.is_none() {
-            return Err(PyValueError::new_err("contact forces and penetrations are recorded only in runs with a ground"));
-        }
+        // (contact records without a ground: refused by the core's RunRecord::check)
         let n_c = if given(contact_forces_out) { model.contact_candidates().len() } else { 0 };
         let arrays: [(_, _, Vec<usize>); 6] = [
             (q_out, "q_out", vec![n, steps + 1, nq]),

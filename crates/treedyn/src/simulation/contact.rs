@@ -532,11 +532,8 @@ impl ContactWork {
                 scale[t2] = lmax;
             }
         }
-        let mut vmax: f64 = 0.0;
-        for a in 0..rows {
-            w[a] = b[a] + dot(&g[a * rows..(a + 1) * rows], &p[..rows]);
-            vmax = vmax.max(b[a].abs());
-        }
+        delassus_apply(g, b, p, w, rows);
+        let vmax = b[..rows].iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let tol = TOLERANCE_ABS + TOLERANCE_REL * vmax;
         let mut res = residual(&self.blocks, &self.p, &self.vel, &self.scale, mu);
         let mut sweeps = 0;
@@ -563,7 +560,7 @@ impl ContactWork {
                     };
                     self.p[..rows].copy_from_slice(&self.p_save[..rows]);
                     self.vel[..rows].copy_from_slice(&self.w_save[..rows]);
-                    let polished = self.polish(rows, mu, POLISH_PASSES, slide);
+                    let polished = self.polish(rows, mu, slide);
                     if polished < best {
                         best = polished;
                         self.p_best[..rows].copy_from_slice(&self.p[..rows]);
@@ -629,13 +626,13 @@ impl ContactWork {
     /// solves those equations: δ = Aᵀ y with A Aᵀ y = −e (A the equations' rows of G on the
     /// unknowns' columns, e their values), A Aᵀ factorised by a Cholesky that skips the null
     /// pivots of a redundant set (A Aᵀ y = −e is consistent: any solution gives the least-norm δ).
-    /// Repeated `passes` times (the slip directions and the active set follow p); the polished p
+    /// Repeated [`POLISH_PASSES`] times (the slip directions and the active set follow p); the polished p
     /// is projected back on the cone. Returns the residual at the new p; the caller keeps it or
     /// restores the old p.
-    fn polish(&mut self, rows: usize, mu: f64, passes: usize, slide: usize) -> f64 {
+    fn polish(&mut self, rows: usize, mu: f64, slide: usize) -> f64 {
         let (g, b, p, w, scale) = (&self.g, &self.b, &mut self.p, &mut self.vel, &self.scale);
         let (cols, eqs, a, aat, e) = (&mut self.cols, &mut self.eqs, &mut self.pa, &mut self.paat, &mut self.pe);
-        for _ in 0..passes {
+        for _ in 0..POLISH_PASSES {
             cols.clear();
             eqs.clear();
             for &(row, r) in &self.blocks {
@@ -680,9 +677,7 @@ impl ContactWork {
                     p[r + 2] = c[2] * p[r].max(0.0);
                 }
             }
-            for i in 0..rows {
-                w[i] = b[i] + dot(&g[i * rows..(i + 1) * rows], &p[..rows]);
-            }
+            delassus_apply(g, b, p, w, rows);
             // A (k × k) and e
             for (i, &ri) in eqs.iter().enumerate() {
                 let gi = &g[ri * rows..(ri + 1) * rows];
@@ -770,9 +765,7 @@ impl ContactWork {
                     p[r + 2] = y;
                 }
             }
-            for i in 0..rows {
-                w[i] = b[i] + dot(&g[i * rows..(i + 1) * rows], &p[..rows]);
-            }
+            delassus_apply(g, b, p, w, rows);
         }
         residual(&self.blocks, p, w, scale, mu)
     }
@@ -792,6 +785,14 @@ fn disk(x: f64, y: f64, r: f64) -> (f64, f64) {
 /// The natural residual of the cone complementarity problem at p with w = G p + b, in velocity
 /// units: per block, `ρ⁻¹ ‖p − Π(p − ρ w)‖` with ρ = 1 / `scale` (Π: p_n, a limit's p ≥ 0; p_t
 /// in the disk of radius μ p_n), the largest over the blocks. Zero exactly at a solution.
+/// `w = G p + b` on the first `rows` rows (G row-major, `rows` wide): the constraint-space
+/// velocities of the impulses p.
+fn delassus_apply(g: &[f64], b: &[f64], p: &[f64], w: &mut [f64], rows: usize) {
+    for i in 0..rows {
+        w[i] = b[i] + dot(&g[i * rows..(i + 1) * rows], &p[..rows]);
+    }
+}
+
 fn residual(blocks: &[(Row, usize)], p: &[f64], w: &[f64], scale: &[f64], mu: f64) -> f64 {
     let mut r: f64 = 0.0;
     for &(row, a) in blocks {

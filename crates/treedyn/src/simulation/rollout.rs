@@ -384,15 +384,11 @@ fn continue_run(model: &Model, work: &mut RolloutWork, k0: usize, opts: &Rollout
         }
         let cw = contact.as_mut().expect("made above");
         cw.reset();
-        let contact_records = rec.has_contact_records();
-        if contact_records {
-            rec.write_contact(model, cw, k0, q)?;
-        }
+        // (write_contact writes only the records asked for)
+        rec.write_contact(model, cw, k0, q)?;
         let mut csample = |dy: &mut Dynamics, cw: &mut ContactWork, j: usize, _t: f64, q: &[f64], v: &[f64], _a: &[f64]| {
             rec.write(k0 + j, steps, q, v, dy.tau);
-            if contact_records {
-                rec.write_contact(model, cw, k0 + j, q)?;
-            }
+            rec.write_contact(model, cw, k0 + j, q)?;
             *samples = k0 + j + 1;
             Ok(())
         };

@@ -500,11 +500,11 @@ fn run(
         let mut cw = ContactWork::new(model, opts.ground, opts.joint_limits);
         rec.ground = opts.ground;
         rec.n_contacts = cw.candidates.len();
-        record_contacts(rec, &mut cw, model, &q, false)?;
+        record_contacts(rec, &mut cw, model, &q)?;
         let taken = std::cell::Cell::new(0);
         let mut sample = |dy: &mut Dynamics, cw: &mut ContactWork, k: usize, t: f64, q: &[f64], v: &[f64], a: &[f64]| {
             rec.record(dy, t, q, v, a)?;
-            record_contacts(rec, cw, model, q, true)?;
+            record_contacts(rec, cw, model, q)?;
             if k % report_every == 0 && !progress(k as f64 / n_out as f64) {
                 return Err(Error::Interrupted { time: t });
             }
@@ -536,20 +536,19 @@ fn run(
     Ok(())
 }
 
-/// Appends the contact arrays of a sample at q (the forces of the step that ended there, or zeros
-/// at the first sample).
-fn record_contacts(rec: &mut Trajectory, cw: &mut ContactWork, model: &Model, q: &[f64], stepped: bool) -> Result<()> {
+/// Appends the contact arrays of a sample at q: the forces and the solve's figures of the step
+/// that ended there (at the first sample those of a new `ContactWork`: zero forces, no sweeps,
+/// converged).
+fn record_contacts(rec: &mut Trajectory, cw: &mut ContactWork, model: &Model, q: &[f64]) -> Result<()> {
     if cw.ground.is_some() {
         let deepest = cw.points(model, q, Some(&mut rec.contact_points))?;
         rec.max_penetration.push(deepest);
-        for f in &cw.forces {
-            rec.contact_forces.extend_from_slice(if stepped { f } else { &[0.0; 3] });
-        }
-        rec.contact_normal_force_total.push(if stepped { cw.normal_force_total() } else { 0.0 });
+        rec.contact_forces.extend(cw.forces.iter().flatten());
+        rec.contact_normal_force_total.push(cw.normal_force_total());
     }
-    rec.contact_sweeps.push(if stepped { cw.sweeps } else { 0 });
-    rec.contact_residual.push(if stepped { cw.residual } else { 0.0 });
-    rec.contact_converged.push(!stepped || cw.converged);
+    rec.contact_sweeps.push(cw.sweeps);
+    rec.contact_residual.push(cw.residual);
+    rec.contact_converged.push(cw.converged);
     Ok(())
 }
 

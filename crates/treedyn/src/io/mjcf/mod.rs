@@ -266,9 +266,9 @@ fn build(text: &str, source: &str, dir: &Path, opts: &MjcfOptions) -> Result<(Mo
         .collect();
     let name = root.attr("model").unwrap_or("MuJoCo Model");
     let mut m = assemble(&tree, name, gravity, messages)?;
-    m.collision_skipped = tree.collision_skipped.clone();
-    m.collision_meshes = tree.collision_meshes.clone();
-    m.visual_skipped = tree.visual_skipped.clone();
+    m.collision_skipped = std::mem::take(&mut tree.collision_skipped);
+    m.collision_meshes = std::mem::take(&mut tree.collision_meshes);
+    m.visual_skipped = std::mem::take(&mut tree.visual_skipped);
     couple_joints(&mut m, &tree, &joint_at, &couplings, opts.strict)?;
     if let Some(names) = driven {
         set_actuated_joints(&mut m, &names)?;
