@@ -380,13 +380,13 @@ def add_contact_args(p) -> None:
 
 
 def _ground(args):
-    """The Ground of --ground (None without it), and the integrator: --integrator, or by default
-    semi_implicit_euler with --ground or --joint-limits (which need it), else rk4."""
-    from .simulation import Ground
+    """The Ground of --ground (None without it); also sets ``args.integrator`` to
+    :func:`treedyn.simulation.default_integrator`'s choice when --integrator is not given (the
+    progress bar and the run read it)."""
+    from .simulation import Ground, default_integrator
 
     ground = Ground(args.ground_height, args.friction, args.restitution) if args.ground else None
-    if args.integrator is None:
-        args.integrator = "semi_implicit_euler" if (ground is not None or args.joint_limits) else "rk4"
+    args.integrator = args.integrator or default_integrator(ground, args.joint_limits)
     return ground
 
 

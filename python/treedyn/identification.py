@@ -254,7 +254,8 @@ def fit(model, q, v, a, tau, base: BaseParameters | None = None, prior=None) -> 
 
 
 def _least_squares(model, q, v, a, tau, base, prior):
-    """:func:`fit`, and the stacked regressor W (N·nv, n) and the torques y (N·nv,) it fitted."""
+    """:func:`fit`, and the stacked regressor W (N·nv, n), its base columns W_b (N·nv, r), the
+    torques y (N·nv,) it fitted and the residual variance σ̂² (the fit's, per equation)."""
     q, v, a, tau = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, v, a, tau))
     n_s = q.shape[0]
     for name, x, width in (("v", v, model.nv), ("a", a, model.nv), ("tau", tau, model.nv)):
@@ -282,7 +283,7 @@ def _least_squares(model, q, v, a, tau, base, prior):
     f = Fit(base=base, beta=beta, covariance=cov, std=np.sqrt(np.maximum(np.diag(cov), 0.0)), pi=pi,
             residual_rms=float(np.sqrt(np.mean((y - w @ pi) ** 2))), n_samples=n_s,
             consistency=physical_consistency(model, pi))
-    return f, w, y
+    return f, w, wb, y, sigma2
 
 
 # --- the physically consistent fit ---------------------------------------------------------------
@@ -546,9 +547,7 @@ def _posterior_covariance(jac, dpi, bm, wb, sigma, body_names) -> tuple[np.ndarr
                          f"{cond[b]:.3g} (above {COVARIANCE_CONDITION_LIMIT:.0e}): the consistent fit's covariance cannot be "
                          "resolved in double precision there (a body pushed to a nearly singular pseudo-inertia)")
     f_blocks = dpi @ np.linalg.inv(p_blocks)  # (nb, 10 π, 10 z): the prior's covariance of π_b is F_b F_bᵀ
-    f = np.zeros((n, n))
-    for b in range(nb):
-        f[10 * b: 10 * b + 10, 10 * b: 10 * b + 10] = f_blocks[b]
+    f = require("scipy.linalg", extra="identification", purpose="treedyn.identification").block_diag(*f_blocks)
     h = bm @ f
     qh, rh = np.linalg.qr(h.T)  # (n, r), (r, r)
     _, s, vt = np.linalg.svd(wb @ rh.T / sigma, full_matrices=False)
@@ -656,7 +655,7 @@ def fit_consistent(model, q, v, a, tau, base: BaseParameters | None = None, prio
 
     Every body's π is written in log-Cholesky coordinates θ (:func:`from_log_cholesky`), which
     give only physically consistent bodies, and θ (n_b, 10) minimises, without constraints
-    (``scipy.optimize.least_squares``, dogleg trust region, the analytic Jacobian)
+    (``scipy.optimize.least_squares``, its dogbox trust region, the analytic Jacobian)
 
         ‖τ − armature·a − W π(θ)‖² / σ²  +  w Σ_b ‖log(J₀_b^{-½} J_b(θ) J₀_b^{-½})‖²_F
 
@@ -694,7 +693,7 @@ def fit_consistent(model, q, v, a, tau, base: BaseParameters | None = None, prio
         raise ValueError(f"argument 'prior_weight' must be a finite number > 0, got {prior_weight}")
     if max_evaluations < 1:
         raise ValueError(f"argument 'max_evaluations' must be at least 1, got {max_evaluations}")
-    ls, w, y = _least_squares(model, q, v, a, tau, base, prior)
+    ls, w, wb, y, sigma2 = _least_squares(model, q, v, a, tau, base, prior)
     base = ls.base
     prior = model.inertial_parameters() if prior is None else np.asarray(prior, dtype=float)
     n = prior.size
@@ -702,9 +701,8 @@ def fit_consistent(model, q, v, a, tau, base: BaseParameters | None = None, prio
     # the data term through the QR of W: ‖W π − y‖² = ‖R π − Qᵀ y‖² + const
     qw, rw = np.linalg.qr(w, mode="reduced")
     c = qw.T @ y
-    dof = w.shape[0] - base.rank
-    sigma_ls = float(np.sqrt(max(np.sum((y - base.regressor(w) @ ls.beta) ** 2), 0.0) / dof))
-    sigma = max(sigma_ls, _NOISE_FLOOR * float(np.sqrt(np.mean(y ** 2))), 1e-300)
+    rms_y = float(np.sqrt(np.mean(y ** 2)))
+    sigma = max(float(np.sqrt(sigma2)), _NOISE_FLOOR * rms_y, 1e-300)
     # the prior, made consistent where it is not
     prior = consistent_prior(prior)
     j0 = pseudo_inertia(prior)
@@ -718,9 +716,7 @@ def fit_consistent(model, q, v, a, tau, base: BaseParameters | None = None, prio
     unit = pseudo_inertia(np.eye(10).reshape(-1))  # (10, 4, 4): J of each unit π_b
     m_blocks = (l0inv[:, None] @ unit[None] @ l0inv_t[:, None])[:, :, _IU[0], _IU[1]] * _IU_WEIGHT  # (nb, k, entry)
     m_inv = np.linalg.inv(np.swapaxes(m_blocks, 1, 2))  # (nb, 10, 10): entries -> π_b
-    m_inv_full = np.zeros((n, n))
-    for b in range(nb):
-        m_inv_full[10 * b: 10 * b + 10, 10 * b: 10 * b + 10] = m_inv[b]
+    m_inv_full = require("scipy.linalg", extra="identification", purpose="treedyn.identification").block_diag(*m_inv)
     bm = base.matrix
     start = prior + m_inv_full @ np.linalg.lstsq(bm @ m_inv_full, ls.beta - bm @ prior, rcond=None)[0]
     theta0 = log_cholesky(parameters_from_pseudo_inertia(_projected(pseudo_inertia(start), _START_FLOOR * l0[:, 0])))
@@ -738,13 +734,13 @@ def fit_consistent(model, q, v, a, tau, base: BaseParameters | None = None, prio
         cache.update(key=key, r=r, jac=jac)
         cache["evaluations"] = cache.get("evaluations", 0) + 1
         if callback is not None:
-            callback(cache["evaluations"] / max_evaluations)
+            # both starts together may take more than max_evaluations: the bar stops at its end
+            callback(min(1.0, cache["evaluations"] / max_evaluations))
         return r, jac
 
     # continuation in σ: from the torques' RMS (data and prior about balanced) down to σ by
     # factors of 100, each stage from the last one's solution (a direct start at a small σ leaves
     # the trust region crawling along the data term's steep valley)
-    rms_y = float(np.sqrt(np.mean(y ** 2)))
     stages = [sigma]
     while stages[-1] * _STAGE_FACTOR < max(sigma, rms_y):
         stages.append(stages[-1] * _STAGE_FACTOR)
@@ -786,7 +782,6 @@ def fit_consistent(model, q, v, a, tau, base: BaseParameters | None = None, prio
     pi = from_log_cholesky(theta)
     beta = base.of(pi)
     d = beta - ls.beta
-    wb = base.regressor(w)
     moved = float(np.sum((wb @ d) ** 2)) / sigma ** 2
     with np.errstate(divide="ignore", invalid="ignore"):
         moved_std = float(np.max(np.where(ls.std > 0, np.abs(d) / ls.std, 0.0), initial=0.0))

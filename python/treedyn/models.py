@@ -54,8 +54,8 @@ def _from(text: str, fmt: str, floating_base: bool, gravity, what: str, strict: 
             raise ValueError(f"package_dirs applies to URDF only: the MJCF {what} finds its meshes by its <compiler meshdir>")
         model = Model.from_mjcf(text, strict=strict, mimic=mimic)
         return model if gravity is None else model.with_gravity(gravity)
-    extra = {} if package_dirs is None else {"package_dirs": package_dirs}
-    return Model.from_urdf(text, floating_base=floating_base, gravity=gravity, strict=strict, mimic=mimic, **extra)
+    return Model.from_urdf(text, floating_base=floating_base, gravity=gravity, strict=strict, mimic=mimic,
+                           package_dirs=package_dirs)
 
 
 def load(model: str | os.PathLike, floating_base: bool = False, gravity=None, *, strict: bool = False,

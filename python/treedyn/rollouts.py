@@ -111,14 +111,14 @@ def check_run_arguments(model: Model, q0, v0, steps, dt, integrator, tau, contro
     integrator's default (``"semi_implicit_euler"`` with a ground or joint limits, else ``"rk4"``),
     v0 zero when None, tau None or a contiguous float array of (steps, nv) (``per_run_tau``
     False) or (N, steps, nv) (True). A wrong type or shape is a ValueError naming the argument."""
-    from .simulation import Ground, warn_ground
+    from .simulation import Ground, default_integrator, warn_ground
 
     if ground is not None and not isinstance(ground, Ground):
         raise ValueError(f"argument 'ground' must be a treedyn.Ground, got {ground!r}")
     if ground is not None:
         warn_ground(model, stacklevel=4)
     if integrator is None:
-        integrator = "semi_implicit_euler" if (ground is not None or joint_limits) else "rk4"
+        integrator = default_integrator(ground, joint_limits)
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
         raise ValueError(f"argument 'steps' must be a non-negative integer, got {steps!r}")
     steps, dt = int(steps), float(dt)

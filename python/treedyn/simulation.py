@@ -196,6 +196,12 @@ def _controller_spec(model: Model, controller):
     raise ValueError("argument 'controller' must be a name, a treedyn.controllers object or a callable")
 
 
+def default_integrator(ground, joint_limits: bool) -> str:
+    """The integrator a run takes unless told: ``semi_implicit_euler`` with a ground or joint
+    limits (the contact solve sits between its velocity and position updates), else ``rk4``."""
+    return "semi_implicit_euler" if (ground is not None or joint_limits) else "rk4"
+
+
 def warn_ground(model: Model, stacklevel: int = 2) -> None:
     """The warnings of a run with a ground: the collision geometry it cannot use (meshes, …:
     ``model.collision_skipped``), and a model with no contact candidates at all (nothing of it
@@ -281,7 +287,7 @@ def simulate(
     except (TypeError, IndexError, ValueError):
         raise ValueError(f"argument 't_span' must be (t0, t1) or a duration, got {t_span!r}") from None
     if integrator is None:
-        integrator = "semi_implicit_euler" if (ground is not None or joint_limits) else "rk4"
+        integrator = default_integrator(ground, joint_limits)
     if ground is not None:
         if not isinstance(ground, Ground):
             raise ValueError(f"argument 'ground' must be a treedyn.Ground, got {ground!r}")

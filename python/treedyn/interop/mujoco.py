@@ -115,6 +115,11 @@ class MujocoMap:
         if int(mj_model.njnt) != len(names):
             raise ValueError(f"the MuJoCo model has {mj_model.njnt} joints, treedyn's {len(names)}")
         td_kind = {"revolute": "hinge", "continuous": "hinge", "prismatic": "slide", "floating": "free"}
+        # q is qpos only where both place a free body's frame alike (another file, or a free body
+        # aligned to its inertial frame whose principal axes were signed otherwise: the reader
+        # takes MuJoCo's, this check says so if they ever differ); `difference` takes q and −q alike
+        q0 = np.asarray(td_model.initial_configuration, dtype=float)
+        dq0 = np.asarray(td_model.difference(q0, np.asarray(mj_model.qpos0, dtype=float))) if self.free else None
         for j, (name, kind) in enumerate(zip(names, types)):
             mj_name = mj_model.joint(j).name or f"joint{j}"
             mj_kind = _MJ_TYPES.get(int(mj_model.jnt_type[j]), "?")
@@ -126,20 +131,14 @@ class MujocoMap:
                     f"joint {j}: MuJoCo's is '{mj_name}' ({mj_kind}, qpos {mj_model.jnt_qposadr[j]}, dof "
                     f"{mj_model.jnt_dofadr[j]}), treedyn's '{name}' ({kind}, q {iq}, v {iv})"
                 )
-            if kind in ("free", "floating"):
-                # q is qpos only where both place the body's frame alike (another file, or a free
-                # body aligned to its inertial frame whose principal axes were signed otherwise:
-                # the reader takes MuJoCo's, this check is what says so if they ever differ)
-                ours = np.asarray(td_model.initial_configuration, dtype=float)[iq:iq + 7]
-                theirs = np.asarray(mj_model.qpos0, dtype=float)[iq:iq + 7]
-                turn = min(np.abs(ours[3:] - theirs[3:]).max(), np.abs(ours[3:] + theirs[3:]).max())
-                if np.abs(ours[:3] - theirs[:3]).max() > 1e-9 or turn > 1e-9:
-                    raise ValueError(
-                        f"free joint '{name}': treedyn's initial configuration {np.round(ours, 6).tolist()} is not MuJoCo's "
-                        f"qpos0 {np.round(theirs, 6).tolist()}: the two place its body's frame differently (another file, or "
-                        "a body aligned to its inertial frame, align=\"true\" or compiler alignfree, whose principal axes "
-                        "the two sign differently), so q is not qpos for it"
-                    )
+            if kind in ("free", "floating") and np.abs(dq0[iv:iv + 6]).max() > 1e-9:
+                ours, theirs = q0[iq:iq + 7], np.asarray(mj_model.qpos0, dtype=float)[iq:iq + 7]
+                raise ValueError(
+                    f"free joint '{name}': treedyn's initial configuration {np.round(ours, 6).tolist()} is not MuJoCo's "
+                    f"qpos0 {np.round(theirs, 6).tolist()}: the two place its body's frame differently (another file, or "
+                    "a body aligned to its inertial frame, align=\"true\" or compiler alignfree, whose principal axes "
+                    "the two sign differently), so q is not qpos for it"
+                )
 
     def _vec(self, x: Any, n: int, what: str) -> np.ndarray:
         a = np.array(x, dtype=np.float64)
