@@ -53,6 +53,9 @@ from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
+# the rotation of a (w, x, y, z) quaternion, MuJoCo's formula (treedyn.interop.mujoco imports no MuJoCo)
+from .interop.mujoco import _rotation as _quaternion_matrix
+
 __all__ = [
     "MESH_FORMATS",
     "Mesh",
@@ -275,16 +278,12 @@ def _mjcf_visuals(model, warnings: list[str]) -> dict[str, list[Visual]]:
             # the replay draws origin @ diag(scale) @ x, so the reference moves into the origin
             scale = np.asarray(g["scale"], dtype=np.float64)
             refpos = np.asarray(g["refpos"], dtype=np.float64)
-            w, x, y, z = (float(c) for c in g["refquat"])
-            if np.any(refpos != 0) or (w, x, y, z) != (1.0, 0.0, 0.0, 0.0):
-                r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                              [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                              [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
-                ref = np.eye(4)
-                ref[:3, :3] = np.diag(scale) @ r.T @ np.diag(1.0 / scale)
-                ref[:3, 3] = -(np.diag(scale) @ r.T @ refpos)
-                local = local @ ref
-            v = Visual(g["frame"], "mesh", local, filename=os.path.abspath(g["file"]), scale=tuple(scale), rgba=rgba)
+            r = _quaternion_matrix(g["refquat"])
+            ref = np.eye(4)
+            ref[:3, :3] = np.diag(scale) @ r.T @ np.diag(1.0 / scale)
+            ref[:3, 3] = -(np.diag(scale) @ r.T @ refpos)
+            # (the core's path is absolute)
+            v = Visual(g["frame"], "mesh", local @ ref, filename=g["file"], scale=tuple(scale), rgba=rgba)
         else:  # not one the core keeps
             warnings.append(f"body '{g['frame']}': geom '{g['name']}' of shape '{kind}' is not drawn")
             continue
