@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from ._core import Model
-from .rollouts import ALL_RECORDS, CONTACT_RECORDS, RECORDS, STATUS, Rollout, _out_arrays, _physical_memory, check_run_arguments, record_shapes
+from .rollouts import ALL_RECORDS, RECORDS, STATUS, Rollout, _out_arrays, _physical_memory, check_run_arguments, record_shapes
 from ._progress import progress_callback
 
 MANIFEST = "manifest.json"
@@ -147,10 +147,9 @@ def load(out_dir: str | os.PathLike) -> Rollout:
         with np.load(os.path.join(out_dir, s["file"])) as z:
             parts.append({k: z[k] for k in z.files})
     cat = lambda k: np.concatenate([p[k] for p in parts]) if k in parts[0] else None  # noqa: E731
-    return Rollout(t=np.arange(m["steps"] + 1, dtype=float) * m["dt"], q=cat("q"), v=cat("v"), tau=cat("tau"),
-                   status=cat("status"), samples=cat("samples"), failed_at=cat("failed_at"),
-                   message=[str(x) for x in cat("message")], info={"out_dir": out_dir},
-                   **{k: cat(k) for k in CONTACT_RECORDS})
+    return Rollout(t=np.arange(m["steps"] + 1, dtype=float) * m["dt"], status=cat("status"), samples=cat("samples"),
+                   failed_at=cat("failed_at"), message=[str(x) for x in cat("message")], info={"out_dir": out_dir},
+                   **{k: cat(k) for k in ALL_RECORDS})
 
 
 def rollout(
@@ -357,8 +356,8 @@ def rollout(
     info = {"wall_time": time.perf_counter() - t_start, "integrator": integrator, "dt": dt, "steps": steps,
             "shards": ranges, "ran": todo, "skipped": skipped, "nodes": nodes, "threads": threads,
             "out_dir": out_dir}
-    return Rollout(t=t, q=arrays.get("q"), v=arrays.get("v"), tau=arrays.get("tau"), status=status, samples=samples,
-                   failed_at=failed_at, message=message, info=info, **{k: arrays.get(k) for k in CONTACT_RECORDS})
+    return Rollout(t=t, status=status, samples=samples, failed_at=failed_at, message=message, info=info,
+                   **{k: arrays.get(k) for k in ALL_RECORDS})
 
 
 def _default_shards(ray, n: int, threads) -> int:

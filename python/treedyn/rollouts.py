@@ -78,9 +78,8 @@ class Rollout:
         """Reads a file written by :meth:`save`."""
         with np.load(os.fspath(path)) as z:
             get = lambda k: z[k] if k in z.files else None  # noqa: E731
-            return cls(t=z["t"], q=get("q"), v=get("v"), tau=get("tau"), status=z["status"], samples=z["samples"],
-                       failed_at=z["failed_at"], message=[str(m) for m in z["message"]],
-                       **{k: get(k) for k in CONTACT_RECORDS})
+            return cls(t=z["t"], status=z["status"], samples=z["samples"], failed_at=z["failed_at"],
+                       message=[str(m) for m in z["message"]], **{k: get(k) for k in ALL_RECORDS})
 
 
 def random_states(model: Model, n: int, seed: int = 0, q_spread: float = 1.0, v_spread: float = 0.0):
@@ -315,5 +314,5 @@ def rollout(
     t = np.arange(steps + 1, dtype=float) * dt
     info = {"wall_time": time.perf_counter() - start, "integrator": integrator, "dt": dt, "steps": steps,
             "threads": get_num_threads(), "chunk": chunk}
-    return Rollout(t=t, q=arrays.get("q"), v=arrays.get("v"), tau=arrays.get("tau"), status=status, samples=samples,
-                   failed_at=failed_at, message=message, info=info, **{k: arrays.get(k) for k in CONTACT_RECORDS})
+    return Rollout(t=t, status=status, samples=samples, failed_at=failed_at, message=message, info=info,
+                   **{k: arrays.get(k) for k in ALL_RECORDS})
